@@ -1,0 +1,168 @@
+//! The `taskframe` command line: a thin layer over `taskframe-core`.
+//!
+//! - `taskframe analyze RECIPE [--json]`: data → segmentation → derivation →
+//!   stiffness; a table per axis, or exactly one JSON document on stdout.
+//! - `taskframe simulate RECIPE --out DIR`: writes the recipe's trials (for
+//!   example from the simulated demonstrator) in the recording format.
+//! - `taskframe plugins [--markdown]`: every registered plugin by stage.
+#![forbid(unsafe_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use taskframe_core::output::write_dir_atomically;
+use taskframe_core::plugin::DataSource;
+use taskframe_core::registry::all_listings;
+use taskframe_core::{pipeline, recording, report, Error, Recipe};
+use taskframe_plugins as _;
+
+#[derive(Parser)]
+#[command(
+    name = "taskframe",
+    version,
+    about = "Derive per-axis robot control strategies from human demonstrations"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run data → segmentation → derivation → stiffness and print the result.
+    Analyze {
+        /// The recipe (TOML).
+        recipe: PathBuf,
+        /// Print exactly one JSON document on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Write the recipe's trials in the recording format (one directory per trial).
+    Simulate {
+        /// The recipe (TOML).
+        recipe: PathBuf,
+        /// Output directory (replaced atomically).
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// List every registered plugin, by stage.
+    Plugins {
+        /// Print the plugin reference page in Markdown.
+        #[arg(long)]
+        markdown: bool,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<(), Error> {
+    match cli.command {
+        Command::Analyze { recipe, json } => {
+            let recipe = Recipe::load(&recipe)?;
+            let analysis = pipeline::analyze(&recipe)?;
+            if json {
+                let doc = report::analysis_json(&analysis);
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&doc).expect("JSON values serialise")
+                );
+            } else {
+                print!("{}", report::analysis_table(&analysis));
+            }
+            Ok(())
+        }
+        Command::Simulate { recipe, out } => {
+            let recipe = Recipe::load(&recipe)?;
+            let data = recipe.data.build::<dyn DataSource>(&recipe.context)?;
+            let trials = data.load()?;
+            write_dir_atomically(&out, |tmp| {
+                for t in &trials {
+                    recording::write_trial(&tmp.join(&t.name), t)?;
+                }
+                let list: Vec<String> = trials.iter().map(|t| format!("{:?}", t.name)).collect();
+                let recipe_text = format!(
+                    "# Trials written by `taskframe simulate` from {}\nname = {:?}\n\n[data]\nplugin = \"recorded\"\ntrials = [{}]\n\n[segmenter]\nplugin = \"manual\"\n",
+                    display_name(&recipe.source.path),
+                    recipe.name,
+                    list.join(", ")
+                );
+                let p = tmp.join("recipe.toml");
+                std::fs::write(&p, recipe_text).map_err(|e| Error::io(&p, e))
+            })?;
+            eprintln!("wrote {} trial(s) to {}", trials.len(), out.display());
+            Ok(())
+        }
+        Command::Plugins { markdown } => {
+            let listings = all_listings();
+            for l in &listings {
+                if !l.duplicates.is_empty() {
+                    return Err(Error::stage(
+                        "registry",
+                        format!(
+                            "{} plugin name(s) registered more than once: {}",
+                            l.table,
+                            l.duplicates.join(", ")
+                        ),
+                    ));
+                }
+            }
+            if markdown {
+                print!("{}", plugins_markdown(&listings));
+            } else {
+                for l in &listings {
+                    println!("[{}]", l.table);
+                    for (name, summary, _) in &l.plugins {
+                        println!("  {name:<26} {summary}");
+                    }
+                }
+            }
+            Ok(())
+        }
+    }
+}
+
+fn display_name(p: &Path) -> String {
+    p.file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+fn plugins_markdown(listings: &[taskframe_core::registry::StageListing]) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::new();
+    let _ = writeln!(s, "# Plugin reference\n");
+    let _ = writeln!(
+        s,
+        "Generated by `taskframe plugins --markdown`; a test keeps this page equal to the registry.\n"
+    );
+    for l in listings {
+        let _ = writeln!(s, "## `[{}]`\n", l.table);
+        for (name, summary, params) in &l.plugins {
+            let _ = writeln!(s, "### `{name}`\n\n{summary}\n");
+            if params.is_empty() {
+                let _ = writeln!(s, "No parameters.\n");
+            } else {
+                let _ = writeln!(s, "| key | type | default | meaning |\n|---|---|---|---|");
+                for p in params.iter() {
+                    let _ = writeln!(
+                        s,
+                        "| `{}` | {} | `{}` | {} |",
+                        p.name, p.ty, p.default, p.doc
+                    );
+                }
+                let _ = writeln!(s);
+            }
+        }
+    }
+    s
+}

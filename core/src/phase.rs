@@ -1,0 +1,429 @@
+//! Segments and phase normalisation (method.md §2).
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::signal::{emg_activation, median_rate, EmgParams};
+use crate::trial::{EmgKind, Stream, Trial};
+
+/// One repetition of the action in a trial's clock.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Segment {
+    /// Start time, s.
+    pub start: f64,
+    /// End time, s (> start).
+    pub end: f64,
+    /// Optional time warp onto the template's axis: `warp[k]` is the trial
+    /// time that corresponds to normalised template time `k / (len - 1)`.
+    /// Non-decreasing, from `start` to `end`. `None`: linear in time.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub warp: Option<Vec<f64>>,
+}
+
+impl Segment {
+    /// A segment mapped linearly in time.
+    pub fn linear(start: f64, end: f64) -> Self {
+        Segment {
+            start,
+            end,
+            warp: None,
+        }
+    }
+
+    /// Trial time of normalised phase `phi` in [0, 1].
+    pub fn time_at(&self, phi: f64) -> f64 {
+        match &self.warp {
+            Some(w) if w.len() >= 2 => {
+                let u = phi.clamp(0.0, 1.0) * (w.len() - 1) as f64;
+                let k = (u.floor() as usize).min(w.len() - 2);
+                let f = u - k as f64;
+                w[k] + f * (w[k + 1] - w[k])
+            }
+            _ => self.start + phi * (self.end - self.start),
+        }
+    }
+
+    /// Duration, s.
+    pub fn duration(&self) -> f64 {
+        self.end - self.start
+    }
+}
+
+/// How motion enters the analysis (recipe `[phase] position`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PositionMode {
+    /// Positions as recorded in the task frame (default).
+    #[default]
+    Absolute,
+    /// Each segment's motion relative to its own mean, for demonstrations
+    /// performed at different places.
+    Relative,
+}
+
+/// Phase normalisation parameters (recipe table `[phase]`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PhaseParams {
+    /// Number of phase points N (100), both ends included.
+    pub points: usize,
+    /// Absolute or per-segment relative motion.
+    pub position: PositionMode,
+}
+
+impl Default for PhaseParams {
+    fn default() -> Self {
+        PhaseParams {
+            points: 100,
+            position: PositionMode::Absolute,
+        }
+    }
+}
+
+/// One variable on the phase grid, pooled over all segments of all trials.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PhaseVariable {
+    /// `μ_v(φ_j)`: mean over segments.
+    pub mu: Vec<f64>,
+    /// `σ_v(φ_j)`: population standard deviation over segments.
+    pub sigma: Vec<f64>,
+    /// Per trial, the mean over that trial's segments (`μ_v^i`).
+    pub trial_mu: Vec<Vec<f64>>,
+    /// Every segment's samples, `samples[s][j]`, segments in trial order.
+    pub samples: Vec<Vec<f64>>,
+}
+
+/// Every variable of every segment on the phase grid
+/// `φ_j = j/(N−1), j = 0..N−1` (method.md §2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PhaseSet {
+    /// The grid φ_j.
+    pub phase: Vec<f64>,
+    /// Trial names, in recipe order.
+    pub trials: Vec<String>,
+    /// Per trial, its segments.
+    pub segments: Vec<Vec<Segment>>,
+    /// Mean segment duration over all segments, s (turns phase into time).
+    pub mean_duration: f64,
+    /// Motion (`x` … `rz`), force (`fx` … `tz`) and EMG activation
+    /// (`emg.<muscle>`) variables present in every trial.
+    pub variables: BTreeMap<String, PhaseVariable>,
+    /// Per trial, `A^i`: mean activation over its segments, all muscles and
+    /// all φ; `None` where the trial has no EMG.
+    pub trial_activation: Vec<Option<f64>>,
+}
+
+impl PhaseSet {
+    /// The variable called `name`.
+    pub fn var(&self, name: &str) -> Option<&PhaseVariable> {
+        self.variables.get(name)
+    }
+
+    /// Number of phase points N.
+    pub fn points(&self) -> usize {
+        self.phase.len()
+    }
+
+    /// Total number of segments.
+    pub fn segment_count(&self) -> usize {
+        self.segments.iter().map(Vec::len).sum()
+    }
+
+    /// Builds the phase set from trials and their segments.
+    ///
+    /// Every stream of every segment is linearly interpolated onto the grid;
+    /// μ and σ pool all segments of all trials (σ divides by the count:
+    /// method.md §2, choice). At least two segments are required. Raw EMG is
+    /// turned into activation first (method.md §4); envelope EMG is divided
+    /// by its MVC.
+    pub fn build(
+        trials: &[Trial],
+        segments: &[Vec<Segment>],
+        params: &PhaseParams,
+        emg: &EmgParams,
+    ) -> Result<PhaseSet> {
+        let n = params.points;
+        if n < 3 {
+            return Err(Error::stage(
+                "phase",
+                format!("[phase] points = {n}: at least 3 phase points are needed"),
+            ));
+        }
+        if segments.len() != trials.len() {
+            return Err(Error::stage(
+                "segmenter",
+                format!(
+                    "returned segments for {} trials, expected {}",
+                    segments.len(),
+                    trials.len()
+                ),
+            ));
+        }
+        let total: usize = segments.iter().map(Vec::len).sum();
+        if total < 2 {
+            return Err(Error::stage(
+                "segmenter",
+                format!("found {total} segment(s) in all trials; at least 2 are needed to compute mean and standard deviation"),
+            ));
+        }
+        let phase: Vec<f64> = (0..n).map(|j| j as f64 / (n - 1) as f64).collect();
+
+        // Variables present in every trial.
+        let mut names: Vec<(String, Source)> = Vec::new();
+        let first = &trials[0];
+        for name in &first.motion.names {
+            if name != "t" && trials.iter().all(|t| t.motion.column(name).is_some()) {
+                names.push((name.clone(), Source::Motion));
+            }
+        }
+        for name in &first.force.names {
+            if name != "t" && trials.iter().all(|t| t.force.column(name).is_some()) {
+                names.push((name.clone(), Source::Force));
+            }
+        }
+        // EMG activation per trial (computed once per channel).
+        let activations: Vec<Option<Stream>> = trials
+            .iter()
+            .map(|t| {
+                t.emg.as_ref().map(|e| {
+                    let fs = median_rate(&e.stream.t);
+                    let columns = e
+                        .stream
+                        .columns
+                        .iter()
+                        .zip(&e.mvc)
+                        .map(|(c, &mvc)| match e.kind {
+                            EmgKind::Raw => emg_activation(c, fs, mvc, emg),
+                            EmgKind::Envelope => c.iter().map(|v| v / mvc).collect(),
+                        })
+                        .collect();
+                    Stream {
+                        t: e.stream.t.clone(),
+                        names: e.stream.names.clone(),
+                        columns,
+                    }
+                })
+            })
+            .collect();
+        if let Some(Some(a)) = activations.first() {
+            for name in &a.names {
+                if activations
+                    .iter()
+                    .all(|s| s.as_ref().is_some_and(|s| s.column(name).is_some()))
+                {
+                    names.push((format!("emg.{name}"), Source::Emg));
+                }
+            }
+        }
+
+        for (ti, (trial, segs)) in trials.iter().zip(segments).enumerate() {
+            let (t0, t1) = trial.common_span();
+            for (si, s) in segs.iter().enumerate() {
+                if !(s.start.is_finite() && s.end.is_finite()) || s.end <= s.start {
+                    return Err(Error::stage(
+                        "segmenter",
+                        format!(
+                            "trial `{}` segment {}: [{}, {}] must have end > start",
+                            trial.name,
+                            si + 1,
+                            s.start,
+                            s.end
+                        ),
+                    ));
+                }
+                if s.start < t0 - 1e-9 || s.end > t1 + 1e-9 {
+                    return Err(Error::stage(
+                        "segmenter",
+                        format!(
+                            "trial `{}` segment {}: [{}, {}] lies outside the recording [{t0}, {t1}]",
+                            trial.name,
+                            si + 1,
+                            s.start,
+                            s.end
+                        ),
+                    ));
+                }
+                let _ = ti;
+            }
+        }
+
+        let mut times = vec![0.0; n];
+        let mut variables = BTreeMap::new();
+        for (name, source) in &names {
+            let mut samples: Vec<Vec<f64>> = Vec::with_capacity(total);
+            let mut trial_mu = Vec::with_capacity(trials.len());
+            for (ti, (trial, segs)) in trials.iter().zip(segments).enumerate() {
+                let stream = match source {
+                    Source::Motion => &trial.motion,
+                    Source::Force => &trial.force,
+                    Source::Emg => activations[ti].as_ref().expect("checked above"),
+                };
+                let col_name = name.strip_prefix("emg.").unwrap_or(name);
+                let col = stream.column(col_name).expect("checked above");
+                let mut mu_i = vec![0.0; n];
+                for s in segs {
+                    for (j, tj) in times.iter_mut().enumerate() {
+                        *tj = s.time_at(phase[j]);
+                    }
+                    let mut v = vec![0.0; n];
+                    interpolate_into(&stream.t, col, &times, &mut v);
+                    if *source == Source::Motion && params.position == PositionMode::Relative {
+                        let m = v.iter().sum::<f64>() / n as f64;
+                        v.iter_mut().for_each(|x| *x -= m);
+                    }
+                    for (a, b) in mu_i.iter_mut().zip(&v) {
+                        *a += b;
+                    }
+                    samples.push(v);
+                }
+                if !segs.is_empty() {
+                    let k = segs.len() as f64;
+                    mu_i.iter_mut().for_each(|x| *x /= k);
+                }
+                trial_mu.push(mu_i);
+            }
+            let (mu, sigma) = mean_std(&samples, n);
+            variables.insert(
+                name.clone(),
+                PhaseVariable {
+                    mu,
+                    sigma,
+                    trial_mu,
+                    samples,
+                },
+            );
+        }
+
+        let trial_activation = (0..trials.len())
+            .map(|ti| {
+                let emg_vars: Vec<&PhaseVariable> = variables
+                    .iter()
+                    .filter(|(k, _)| k.starts_with("emg."))
+                    .map(|(_, v)| v)
+                    .collect();
+                if emg_vars.is_empty() || segments[ti].is_empty() {
+                    return None;
+                }
+                let sum: f64 = emg_vars
+                    .iter()
+                    .map(|v| v.trial_mu[ti].iter().sum::<f64>())
+                    .sum();
+                Some(sum / (emg_vars.len() * n) as f64)
+            })
+            .collect();
+
+        let mean_duration = segments
+            .iter()
+            .flatten()
+            .map(Segment::duration)
+            .sum::<f64>()
+            / total as f64;
+
+        Ok(PhaseSet {
+            phase,
+            trials: trials.iter().map(|t| t.name.clone()).collect(),
+            segments: segments.to_vec(),
+            mean_duration,
+            variables,
+            trial_activation,
+        })
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Source {
+    Motion,
+    Force,
+    Emg,
+}
+
+/// Pointwise mean and population standard deviation of equally long rows.
+pub fn mean_std(rows: &[Vec<f64>], n: usize) -> (Vec<f64>, Vec<f64>) {
+    let k = rows.len().max(1) as f64;
+    let mut mu = vec![0.0; n];
+    for r in rows {
+        for (m, v) in mu.iter_mut().zip(r) {
+            *m += v;
+        }
+    }
+    mu.iter_mut().for_each(|m| *m /= k);
+    let mut var = vec![0.0; n];
+    for r in rows {
+        for ((s, v), m) in var.iter_mut().zip(r).zip(&mu) {
+            *s += (v - m) * (v - m);
+        }
+    }
+    let sigma = var.into_iter().map(|s| (s / k).sqrt()).collect();
+    (mu, sigma)
+}
+
+/// Linear interpolation of `(t, y)` at increasing query times `tq`, written
+/// into `out`. Queries outside `[t0, tn]` take the end value.
+pub fn interpolate_into(t: &[f64], y: &[f64], tq: &[f64], out: &mut [f64]) {
+    let n = t.len();
+    if n == 0 {
+        out.iter_mut().for_each(|o| *o = 0.0);
+        return;
+    }
+    // Start the cursor by binary search, then walk forward.
+    let mut k = match tq.first() {
+        Some(&q) => t.partition_point(|&ti| ti <= q).saturating_sub(1),
+        None => 0,
+    };
+    for (q, o) in tq.iter().zip(out.iter_mut()) {
+        if *q <= t[0] {
+            *o = y[0];
+            continue;
+        }
+        if *q >= t[n - 1] {
+            *o = y[n - 1];
+            continue;
+        }
+        if t[k] > *q {
+            k = t.partition_point(|&ti| ti <= *q).saturating_sub(1);
+        }
+        while k + 1 < n && t[k + 1] <= *q {
+            k += 1;
+        }
+        let (t0, t1) = (t[k], t[k + 1]);
+        let f = (q - t0) / (t1 - t0);
+        *o = y[k] + f * (y[k + 1] - y[k]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn interpolation_hits_samples_and_midpoints() {
+        let t = [0.0, 1.0, 3.0];
+        let y = [0.0, 2.0, 6.0];
+        let mut out = [0.0; 5];
+        interpolate_into(&t, &y, &[-1.0, 0.5, 1.0, 2.0, 5.0], &mut out);
+        assert_eq!(out, [0.0, 1.0, 2.0, 4.0, 6.0]);
+    }
+
+    #[test]
+    fn warp_maps_phase_through_template_axis() {
+        let s = Segment {
+            start: 0.0,
+            end: 2.0,
+            warp: Some(vec![0.0, 1.5, 2.0]),
+        };
+        assert_eq!(s.time_at(0.0), 0.0);
+        assert_eq!(s.time_at(0.5), 1.5);
+        assert_eq!(s.time_at(0.75), 1.75);
+        assert_eq!(Segment::linear(1.0, 3.0).time_at(0.25), 1.5);
+    }
+
+    #[test]
+    fn population_std() {
+        let rows = vec![vec![1.0, 0.0], vec![3.0, 0.0]];
+        let (mu, sd) = mean_std(&rows, 2);
+        assert_eq!(mu, vec![2.0, 0.0]);
+        assert_eq!(sd, vec![1.0, 0.0]);
+    }
+}

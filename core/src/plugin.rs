@@ -1,0 +1,117 @@
+//! One small trait per pipeline stage.
+//!
+//! Each trait is object safe and `Send + Sync`; a plugin crate implements
+//! one and registers a [`crate::registry::PluginEntry`] for it with
+//! `inventory::submit!`.
+
+use std::path::PathBuf;
+
+use crate::error::Result;
+use crate::phase::{PhaseSet, Segment};
+use crate::strategy::Strategy;
+use crate::trial::Trial;
+
+/// Where a plugin is built: the recipe's folder, for relative paths.
+#[derive(Debug, Clone, Default)]
+pub struct BuildContext {
+    /// The folder of the recipe; relative paths resolve against it.
+    pub recipe_dir: PathBuf,
+    /// The recipe file.
+    pub recipe_file: PathBuf,
+}
+
+impl BuildContext {
+    /// Resolves `p` against the recipe's folder (absolute paths unchanged).
+    pub fn resolve(&self, p: impl AsRef<std::path::Path>) -> PathBuf {
+        let p = p.as_ref();
+        if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            self.recipe_dir.join(p)
+        }
+    }
+}
+
+/// Produces the trials (recorded from disk, or simulated).
+///
+/// # Implementation
+/// Return every trial in recipe order with [`Trial::name`] set to its name
+/// in the recipe. Streams must satisfy the recording contract (strictly
+/// increasing time, at least two samples, finite numbers); bad input is an
+/// [`crate::Error::Data`] naming the file and line or key.
+pub trait DataSource: Send + Sync {
+    /// Loads (or synthesises) the trials.
+    fn load(&self) -> Result<Vec<Trial>>;
+}
+
+/// Cuts trials into repetitions.
+///
+/// # Implementation
+/// Return one list per trial (same order as `trials`), each segment with
+/// `start < end` inside the trial's recording. A segment may carry a time
+/// warp onto a template axis ([`Segment::warp`]).
+pub trait Segmenter: Send + Sync {
+    /// Finds the segments of every trial.
+    fn segment(&self, trials: &[Trial]) -> Result<Vec<Vec<Segment>>>;
+}
+
+/// Signals handed to a dynamics model for one axis (condition 3).
+///
+/// All slices have the phase grid's length N; time derivatives use the mean
+/// segment duration to turn phase into time.
+#[derive(Debug, Clone, Copy)]
+pub struct DynamicsSignals<'a> {
+    /// μ_x.
+    pub x: &'a [f64],
+    /// dμ_x/dt.
+    pub xd: &'a [f64],
+    /// d²μ_x/dt².
+    pub xdd: &'a [f64],
+    /// μ_F.
+    pub force: &'a [f64],
+    /// Mean segment duration, s.
+    pub duration: f64,
+}
+
+/// A dynamics model that may explain a force pattern as a side effect of a
+/// motion (condition 3 of Peternel 2017).
+///
+/// # Implementation
+/// Return one or more residual metrics `(name, q)`, each ≥ 0 and finite,
+/// where `q < q_th` means "the force is explained by this term of the
+/// model". Names must be unique across the models of a recipe (for example
+/// `q_k`, `q_b`, `q_m`).
+pub trait DynamicsModel: Send + Sync + dyn_clone::DynClone {
+    /// The residuals of this model for one axis.
+    fn residuals(&self, signals: &DynamicsSignals<'_>) -> Vec<(String, f64)>;
+}
+dyn_clone::clone_trait_object!(DynamicsModel);
+
+/// Stiffness parameters (recipe table `[stiffness]`, method.md §4).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StiffnessParams {
+    /// `K_const` per axis x, y, z, rx, ry, rz (N/m, N·m/rad).
+    pub k_const: [f64; 6],
+    /// `k_K` per axis (1/m); applied to position axes only.
+    pub k_k: [f64; 6],
+}
+
+impl Default for StiffnessParams {
+    fn default() -> Self {
+        StiffnessParams {
+            k_const: [400.0, 400.0, 400.0, 200.0, 200.0, 200.0],
+            k_k: [40.0, 40.0, 0.0, 0.0, 0.0, 0.0],
+        }
+    }
+}
+
+/// Derives the per-axis strategy and the stiffness law from the phase set.
+///
+/// # Implementation
+/// Decide every axis present in `phase` (motion and force variables both
+/// present); never let NaN reach a decision or the strategy.
+pub trait Derivation: Send + Sync {
+    /// Derives the strategy.
+    fn derive(&self, phase: &PhaseSet, stiffness: &StiffnessParams) -> Result<Strategy>;
+}

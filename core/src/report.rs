@@ -1,0 +1,251 @@
+//! The JSON report of `analyze` (recipe.md) and its readable table.
+//!
+//! Infinite metrics are written as the strings `"inf"` / `"-inf"`; NaN is
+//! never written (it cannot reach a strategy, and is written as `null` if a
+//! bug ever let it through).
+
+use serde_json::{json, Map, Value};
+
+use crate::axis::Axis;
+use crate::pipeline::Analysis;
+use crate::strategy::{AxisDecision, ControllerKind, Reference};
+
+/// A JSON number, with ±∞ as `"inf"` / `"-inf"`.
+pub fn num(v: f64) -> Value {
+    if v.is_finite() {
+        json!(v)
+    } else if v == f64::INFINITY {
+        json!("inf")
+    } else if v == f64::NEG_INFINITY {
+        json!("-inf")
+    } else {
+        Value::Null
+    }
+}
+
+fn nums(v: &[f64]) -> Value {
+    Value::Array(v.iter().map(|x| num(*x)).collect())
+}
+
+/// The JSON object of one axis: controller, decided_by, every metric flat,
+/// thresholds, margins, reference.
+pub fn axis_json(d: &AxisDecision) -> Value {
+    let mut m = Map::new();
+    m.insert("controller".into(), json!(d.controller.as_str()));
+    m.insert("decided_by".into(), json!(d.decided_by.as_str()));
+    let mut margins = Map::new();
+    let mut thresholds = Map::new();
+    for (k, metric) in &d.metrics {
+        m.insert(k.clone(), num(metric.value));
+        margins.insert(k.clone(), num(metric.margin));
+        thresholds.insert(k.clone(), num(metric.threshold));
+    }
+    m.insert("margins".into(), Value::Object(margins));
+    m.insert("thresholds".into(), Value::Object(thresholds));
+    m.insert(
+        "explained_by".into(),
+        d.explained_by.as_ref().map_or(Value::Null, |s| json!(s)),
+    );
+    m.insert("reference".into(), reference_json(&d.reference));
+    m.insert("reason".into(), json!(d.reason));
+    Value::Object(m)
+}
+
+/// The JSON of a reference.
+pub fn reference_json(r: &Reference) -> Value {
+    match r {
+        Reference::Offset { offset, per_trial } => json!({
+            "kind": "offset",
+            "offset": num(*offset),
+            "per_trial": nums(per_trial),
+        }),
+        Reference::Pattern {
+            variable,
+            values,
+            duration_s,
+        } => {
+            let (lo, hi) = values
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                    (a.min(*v), b.max(*v))
+                });
+            let mean = values.iter().sum::<f64>() / values.len().max(1) as f64;
+            json!({
+                "kind": "pattern",
+                "variable": variable,
+                "duration_s": num(*duration_s),
+                "mean": num(mean),
+                "range": num(hi - lo),
+                "values": nums(values),
+            })
+        }
+        Reference::None => json!({ "kind": "none" }),
+    }
+}
+
+/// The whole `analyze --json` document.
+pub fn analysis_json(a: &Analysis) -> Value {
+    let mut segments = Map::new();
+    for (name, segs) in a.phase.trials.iter().zip(&a.phase.segments) {
+        segments.insert(
+            name.clone(),
+            Value::Array(
+                segs.iter()
+                    .map(|s| json!([num(s.start), num(s.end)]))
+                    .collect(),
+            ),
+        );
+    }
+    let mut axes = Map::new();
+    for (axis, d) in &a.strategy.axes {
+        axes.insert(axis.name().to_string(), axis_json(d));
+    }
+    let st = &a.strategy.stiffness;
+    let mut candidates = Map::new();
+    for (axis, s) in &st.candidates {
+        candidates.insert(axis.name().to_string(), num(*s));
+    }
+    let per_trial: Vec<Value> = st
+        .per_trial
+        .iter()
+        .map(|t| {
+            json!({
+                "trial": t.trial,
+                "force_reference": t.force_reference.map_or(Value::Null, num),
+                "k": nums(&t.k),
+            })
+        })
+        .collect();
+    json!({
+        "recipe": a.recipe_name,
+        "segments": Value::Object(segments),
+        "phase": {
+            "points": a.phase.points(),
+            "segment_count": a.phase.segment_count(),
+            "mean_duration_s": num(a.phase.mean_duration),
+        },
+        "axes": Value::Object(axes),
+        "stiffness": {
+            "coupled": st.coupled,
+            "variable": st.variable.map_or(Value::Null, |v| json!(v.name())),
+            "s": st.s.map_or(Value::Null, num),
+            "s_th": num(st.s_th),
+            "candidates": Value::Object(candidates),
+            "k_const": nums(&st.k_const),
+            "k_k": nums(&st.k_k),
+            "per_trial": per_trial,
+            "reason": st.reason,
+        },
+    })
+}
+
+fn fmt_num(v: f64) -> String {
+    if v.is_infinite() {
+        if v > 0.0 {
+            "inf".into()
+        } else {
+            "-inf".into()
+        }
+    } else if v != 0.0 && (v.abs() >= 1e4 || v.abs() < 1e-3) {
+        format!("{v:.3e}")
+    } else {
+        format!("{v:.3}")
+    }
+}
+
+/// The readable table printed by `analyze` without `--json`.
+pub fn analysis_table(a: &Analysis) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::new();
+    let _ = writeln!(s, "recipe: {}", a.recipe_name);
+    let _ = writeln!(
+        s,
+        "segments: {} over {} trial(s), {} phase points, mean duration {:.3} s",
+        a.phase.segment_count(),
+        a.phase.trials.len(),
+        a.phase.points(),
+        a.phase.mean_duration
+    );
+    for (name, segs) in a.phase.trials.iter().zip(&a.phase.segments) {
+        let _ = writeln!(s, "  {name}: {} segments", segs.len());
+    }
+    let _ = writeln!(s);
+    let _ = writeln!(
+        s,
+        "{:<5} {:<13} {:<11} {}",
+        "axis", "controller", "decided by", "metrics (value [margin]; margin > 0: test holds)"
+    );
+    for (axis, d) in &a.strategy.axes {
+        let metrics: Vec<String> = d
+            .metrics
+            .iter()
+            .map(|(k, m)| format!("{k}={} [{}]", fmt_num(m.value), fmt_num(m.margin)))
+            .collect();
+        let _ = writeln!(
+            s,
+            "{:<5} {:<13} {:<11} {}",
+            axis.name(),
+            d.controller.as_str(),
+            d.decided_by.as_str(),
+            metrics.join("  ")
+        );
+        match &d.reference {
+            Reference::Offset { offset, per_trial } => {
+                let pt: Vec<String> = per_trial.iter().map(|v| fmt_num(*v)).collect();
+                let _ = writeln!(
+                    s,
+                    "      reference: offset {} (per trial: {})",
+                    fmt_num(*offset),
+                    pt.join(", ")
+                );
+            }
+            Reference::Pattern {
+                variable,
+                duration_s,
+                ..
+            } => {
+                let _ = writeln!(
+                    s,
+                    "      reference: pattern of {variable} over {:.3} s",
+                    duration_s
+                );
+            }
+            Reference::None => {}
+        }
+        let _ = writeln!(s, "      {}", d.reason);
+    }
+    let st = &a.strategy.stiffness;
+    let _ = writeln!(s);
+    if st.coupled {
+        let v = st.variable.map_or("?", Axis::name);
+        let _ = writeln!(
+            s,
+            "stiffness: coupled to f{v} (s = {}), K = K_const + k_K |F_{v}| on position axes",
+            st.s.map_or("-".into(), fmt_num)
+        );
+    } else {
+        let _ = writeln!(s, "stiffness: constant K = K_const");
+    }
+    let _ = writeln!(s, "  {}", st.reason);
+    let pos: Vec<Axis> = a
+        .strategy
+        .axes
+        .iter()
+        .filter(|(_, d)| d.controller == ControllerKind::Position)
+        .map(|(a, _)| *a)
+        .collect();
+    for t in &st.per_trial {
+        let ks: Vec<String> = pos
+            .iter()
+            .map(|ax| format!("K_{}={:.1}", ax.name(), t.k[ax.index()]))
+            .collect();
+        let _ = writeln!(
+            s,
+            "  {}: force reference {}  {}",
+            t.trial,
+            t.force_reference.map_or("-".into(), fmt_num),
+            ks.join(" ")
+        );
+    }
+    s
+}

@@ -1,0 +1,197 @@
+//! Signal processing for EMG: 2nd-order Butterworth sections run forward and
+//! backward, and the activation envelope of method.md §4.
+
+use serde::{Deserialize, Serialize};
+
+/// A biquad (second-order IIR section), `a0 = 1`:
+/// `y[k] = b0 x[k] + b1 x[k-1] + b2 x[k-2] - a1 y[k-1] - a2 y[k-2]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Biquad {
+    /// Numerator `b0, b1, b2`.
+    pub b: [f64; 3],
+    /// Denominator `a1, a2` (a0 = 1).
+    pub a: [f64; 2],
+}
+
+impl Biquad {
+    /// 2nd-order Butterworth low-pass with cut-off `fc` (Hz) at sample rate
+    /// `fs` (Hz), by the bilinear transform with pre-warping (as
+    /// `scipy.signal.butter(2, fc, fs=fs)`).
+    pub fn butter_lowpass(fc: f64, fs: f64) -> Biquad {
+        let k = (std::f64::consts::PI * fc / fs).tan();
+        let q = std::f64::consts::FRAC_1_SQRT_2;
+        let norm = 1.0 / (1.0 + k / q + k * k);
+        let b0 = k * k * norm;
+        Biquad {
+            b: [b0, 2.0 * b0, b0],
+            a: [2.0 * (k * k - 1.0) * norm, (1.0 - k / q + k * k) * norm],
+        }
+    }
+
+    /// 2nd-order Butterworth high-pass with cut-off `fc` (Hz) at `fs` (Hz)
+    /// (as `scipy.signal.butter(2, fc, 'highpass', fs=fs)`).
+    pub fn butter_highpass(fc: f64, fs: f64) -> Biquad {
+        let k = (std::f64::consts::PI * fc / fs).tan();
+        let q = std::f64::consts::FRAC_1_SQRT_2;
+        let norm = 1.0 / (1.0 + k / q + k * k);
+        Biquad {
+            b: [norm, -2.0 * norm, norm],
+            a: [2.0 * (k * k - 1.0) * norm, (1.0 - k / q + k * k) * norm],
+        }
+    }
+
+    /// Steady-state gain for a constant input, `H(1) = Σb / (1 + Σa)`.
+    fn dc_gain(&self) -> f64 {
+        (self.b[0] + self.b[1] + self.b[2]) / (1.0 + self.a[0] + self.a[1])
+    }
+
+    /// Filters `x` in place, forward, starting from the steady state for the
+    /// first sample (transposed direct form II, like `lfilter` with
+    /// `lfilter_zi * x[0]`).
+    pub fn run(&self, x: &mut [f64]) {
+        let Some(&x0) = x.first() else { return };
+        let [b0, b1, b2] = self.b;
+        let [a1, a2] = self.a;
+        let y0 = self.dc_gain() * x0;
+        let mut z2 = b2 * x0 - a2 * y0;
+        let mut z1 = y0 - b0 * x0;
+        for v in x.iter_mut() {
+            let xi = *v;
+            let y = b0 * xi + z1;
+            z1 = b1 * xi - a1 * y + z2;
+            z2 = b2 * xi - a2 * y;
+            *v = y;
+        }
+    }
+
+    /// Zero-phase filtering (forward then backward) with odd extension of
+    /// `3 * 3 = 9` samples at each end, as `scipy.signal.filtfilt` does by
+    /// default for one biquad.
+    pub fn filtfilt(&self, x: &mut Vec<f64>) {
+        let n = x.len();
+        if n < 2 {
+            return;
+        }
+        let pad = 9.min(n - 1);
+        let mut ext = Vec::with_capacity(n + 2 * pad);
+        let (first, last) = (x[0], x[n - 1]);
+        for i in (1..=pad).rev() {
+            ext.push(2.0 * first - x[i]);
+        }
+        ext.extend_from_slice(x);
+        for i in 1..=pad {
+            ext.push(2.0 * last - x[n - 1 - i]);
+        }
+        self.run(&mut ext);
+        ext.reverse();
+        self.run(&mut ext);
+        ext.reverse();
+        x.clear();
+        x.extend_from_slice(&ext[pad..pad + n]);
+    }
+}
+
+/// EMG processing parameters (recipe table `[emg]`, method.md §4).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EmgParams {
+    /// High-pass cut-off that removes offset and motion artefact, Hz (20).
+    pub highpass_hz: f64,
+    /// Low-pass cut-off of the rectified signal, Hz (6).
+    pub lowpass_hz: f64,
+}
+
+impl Default for EmgParams {
+    fn default() -> Self {
+        EmgParams {
+            highpass_hz: 20.0,
+            lowpass_hz: 6.0,
+        }
+    }
+}
+
+/// Median sampling rate of a clock, Hz (robust to uneven sampling).
+pub fn median_rate(t: &[f64]) -> f64 {
+    let mut dt: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    if dt.is_empty() {
+        return 0.0;
+    }
+    let mid = dt.len() / 2;
+    let (_, m, _) = dt.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+    1.0 / *m
+}
+
+/// Activation envelope of one raw EMG channel (method.md §4, eq. 1 of
+/// Peternel 2017): `A(t) = LP(|HP(e)|) / MVC`, with 2nd-order Butterworth
+/// high-pass and low-pass filters each run forward and backward.
+///
+/// A cut-off at or above the Nyquist frequency skips that filter.
+pub fn emg_activation(raw: &[f64], fs: f64, mvc: f64, params: &EmgParams) -> Vec<f64> {
+    let mut v = raw.to_vec();
+    let nyq = fs / 2.0;
+    if params.highpass_hz > 0.0 && params.highpass_hz < nyq {
+        Biquad::butter_highpass(params.highpass_hz, fs).filtfilt(&mut v);
+    }
+    for s in v.iter_mut() {
+        *s = s.abs();
+    }
+    if params.lowpass_hz > 0.0 && params.lowpass_hz < nyq {
+        Biquad::butter_lowpass(params.lowpass_hz, fs).filtfilt(&mut v);
+    }
+    for s in v.iter_mut() {
+        *s /= mvc;
+    }
+    v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn butterworth_matches_scipy_coefficients() {
+        // scipy.signal.butter(2, 6, fs=1000) -> b, a
+        let lp = Biquad::butter_lowpass(6.0, 1000.0);
+        let b = [3.46041338e-04, 6.92082675e-04, 3.46041338e-04];
+        let a = [-1.94669754e+00, 9.48081706e-01];
+        for i in 0..3 {
+            assert!((lp.b[i] - b[i]).abs() < 1e-10, "{:?}", lp);
+        }
+        for i in 0..2 {
+            assert!((lp.a[i] - a[i]).abs() < 1e-8, "{:?}", lp);
+        }
+        // scipy.signal.butter(2, 20, 'highpass', fs=1000)
+        let hp = Biquad::butter_highpass(20.0, 1000.0);
+        assert!((hp.b[0] - 0.91497583).abs() < 1e-8, "{:?}", hp);
+        assert!((hp.a[0] - -1.82269493).abs() < 1e-8);
+        assert!((hp.a[1] - 0.83718165).abs() < 1e-8);
+    }
+
+    #[test]
+    fn envelope_of_sine_carrier_is_rectified_mean() {
+        // 80 Hz carrier of amplitude 0.5 plus offset 0.3: the envelope is the
+        // rectified mean 2A/pi once offset and carrier are filtered.
+        let fs = 1000.0;
+        let raw: Vec<f64> = (0..5000)
+            .map(|k| 0.3 + 0.5 * (2.0 * std::f64::consts::PI * 80.0 * k as f64 / fs).sin())
+            .collect();
+        let a = emg_activation(&raw, fs, 2.0, &EmgParams::default());
+        let expect = 2.0 * 0.5 / std::f64::consts::PI / 2.0;
+        for v in &a[1000..4000] {
+            assert!((v - expect).abs() < 0.01 * expect, "{v} vs {expect}");
+        }
+    }
+
+    #[test]
+    fn filtfilt_keeps_a_constant() {
+        let mut v = vec![2.5; 100];
+        Biquad::butter_lowpass(6.0, 1000.0).filtfilt(&mut v);
+        assert!(v.iter().all(|x| (x - 2.5).abs() < 1e-12));
+    }
+
+    #[test]
+    fn median_rate_of_uneven_clock() {
+        let t = [0.0, 0.01, 0.021, 0.03, 0.04];
+        assert!((median_rate(&t) - 100.0).abs() < 1e-9);
+    }
+}

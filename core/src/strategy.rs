@@ -1,0 +1,231 @@
+//! The derived control strategy: per axis the controller, the deciding
+//! condition, every metric with its margin, the references, and the
+//! stiffness law (method.md §3–§4).
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use crate::axis::Axis;
+
+/// The controller prescribed for one axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControllerKind {
+    /// Impedance control tracking the mean position pattern μ_x.
+    Position,
+    /// Force control of a constant offset (mean of μ_F).
+    ForceOffset,
+    /// Force control tracking the mean force pattern μ_F.
+    Force,
+    /// Zero stiffness, damping only.
+    Free,
+}
+
+impl ControllerKind {
+    /// The contract name (`position`, `force_offset`, `force`, `free`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ControllerKind::Position => "position",
+            ControllerKind::ForceOffset => "force_offset",
+            ControllerKind::Force => "force",
+            ControllerKind::Free => "free",
+        }
+    }
+}
+
+impl std::fmt::Display for ControllerKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// The condition of Fig. 2 (Peternel 2017) that decided an axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Condition {
+    /// Force offset, eqs. (2)–(3).
+    Condition1,
+    /// Consistency, eqs. (4)–(6).
+    Condition2,
+    /// Arbitration by a dynamics model, eqs. (7)–(10).
+    Condition3,
+}
+
+impl Condition {
+    /// The contract name (`condition1` …).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Condition::Condition1 => "condition1",
+            Condition::Condition2 => "condition2",
+            Condition::Condition3 => "condition3",
+        }
+    }
+}
+
+/// One metric of the derivation with its threshold and margin.
+///
+/// `margin` is signed so that a positive margin always means "the test
+/// holds": `value − threshold` for a `>` test (f1, f2, w), and
+/// `threshold − value` for a `<` test (q). It may be ±∞, never NaN.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Metric {
+    /// The metric's value (may be +∞, never NaN).
+    pub value: f64,
+    /// The threshold it is compared with.
+    pub threshold: f64,
+    /// Signed distance to the threshold; > 0 means the test holds.
+    pub margin: f64,
+    /// The test: `">"` or `"<"`.
+    pub test: Test,
+}
+
+/// Direction of a threshold test.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Test {
+    /// Holds when value > threshold.
+    #[serde(rename = ">")]
+    Above,
+    /// Holds when value < threshold.
+    #[serde(rename = "<")]
+    Below,
+}
+
+impl Metric {
+    /// A metric tested with `value > threshold`.
+    pub fn above(value: f64, threshold: f64) -> Metric {
+        Metric {
+            value,
+            threshold,
+            margin: finite_diff(value, threshold),
+            test: Test::Above,
+        }
+    }
+    /// A metric tested with `value < threshold`.
+    pub fn below(value: f64, threshold: f64) -> Metric {
+        Metric {
+            value,
+            threshold,
+            margin: finite_diff(threshold, value),
+            test: Test::Below,
+        }
+    }
+    /// Whether the test holds.
+    pub fn holds(&self) -> bool {
+        match self.test {
+            Test::Above => self.value > self.threshold,
+            Test::Below => self.value < self.threshold,
+        }
+    }
+}
+
+fn finite_diff(a: f64, b: f64) -> f64 {
+    let d = a - b;
+    if d.is_nan() {
+        0.0
+    } else {
+        d
+    }
+}
+
+/// The reference an axis' controller follows.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Reference {
+    /// Constant force: the mean of μ_F, and per trial the mean over that
+    /// trial's segments alone.
+    Offset {
+        /// Mean of μ_F over φ, N (or N·m).
+        offset: f64,
+        /// Per trial, in recipe order.
+        per_trial: Vec<f64>,
+    },
+    /// A pattern over phase (μ_x for position, μ_F for force).
+    Pattern {
+        /// The variable (`x`, `fx`, …).
+        variable: String,
+        /// μ_v on the phase grid.
+        values: Vec<f64>,
+        /// Mean segment duration, s: the pattern's period or length.
+        duration_s: f64,
+    },
+    /// No reference: zero stiffness, damping only.
+    None,
+}
+
+/// The decision for one axis.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AxisDecision {
+    /// The prescribed controller.
+    pub controller: ControllerKind,
+    /// The condition that decided it.
+    pub decided_by: Condition,
+    /// Every metric by name: `f1`, `f2`, `w_pos`, `w_force`, and each
+    /// dynamics model's residuals (`q_k`, `q_b`, `q_m` for the
+    /// mass-spring-damper), whether or not the decision needed it.
+    pub metrics: BTreeMap<String, Metric>,
+    /// The dynamics metric that resolved a conflict, if one did.
+    pub explained_by: Option<String>,
+    /// The reference.
+    pub reference: Reference,
+    /// One sentence on why, for readers of the report.
+    pub reason: String,
+}
+
+/// A trial's stiffness on every axis, at that trial's force reference.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrialStiffness {
+    /// Trial name.
+    pub trial: String,
+    /// The coupled axis' force reference in this trial (|mean μ_v^i|), where
+    /// coupled.
+    pub force_reference: Option<f64>,
+    /// K per axis x … rz: `K_const + k_K |v|` (N/m or N·m/rad).
+    pub k: [f64; 6],
+}
+
+/// The stiffness behaviour derived from muscle activity (method.md §4).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StiffnessLaw {
+    /// True when K follows a force variable, eq. (12).
+    pub coupled: bool,
+    /// The coupled force axis.
+    pub variable: Option<Axis>,
+    /// The chosen axis' s, eq. (11).
+    pub s: Option<f64>,
+    /// s of every force-controlled axis that could be computed.
+    pub candidates: BTreeMap<Axis, f64>,
+    /// The threshold s_th.
+    pub s_th: f64,
+    /// `K_const` per axis x … rz.
+    pub k_const: [f64; 6],
+    /// `k_K` per axis x … rz; applied on position axes only.
+    pub k_k: [f64; 6],
+    /// Per trial, K at that trial's force reference.
+    pub per_trial: Vec<TrialStiffness>,
+    /// Why the law is coupled or not.
+    pub reason: String,
+}
+
+impl StiffnessLaw {
+    /// Eqs. (12), (15): `K_a = K_const,a + k_K,a |v|` on position axes when
+    /// coupled; `K_const,a` elsewhere. `v` is the coupled axis' force
+    /// reference at that moment.
+    pub fn stiffness(&self, axis: Axis, position_axis: bool, v: f64) -> f64 {
+        let i = axis.index();
+        if self.coupled && position_axis {
+            self.k_const[i] + self.k_k[i] * v.abs()
+        } else {
+            self.k_const[i]
+        }
+    }
+}
+
+/// The derived strategy for all axes present.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Strategy {
+    /// Per axis, in order x … rz.
+    pub axes: BTreeMap<Axis, AxisDecision>,
+    /// The stiffness law.
+    pub stiffness: StiffnessLaw,
+}
