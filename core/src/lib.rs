@@ -16,16 +16,19 @@
 #![forbid(unsafe_code)]
 
 pub mod axis;
+pub mod control;
 pub mod error;
 pub mod output;
 pub mod params;
 pub mod phase;
 pub mod pipeline;
 pub mod plugin;
+pub mod primitive;
 pub mod recipe;
 pub mod recording;
 pub mod registry;
 pub mod report;
+pub mod robot;
 pub mod signal;
 pub mod strategy;
 pub mod trial;
@@ -40,5 +43,8 @@ pub use trial::Trial;
 /// Listings of the stages declared outside `registry` (primitive,
 /// controller, robot, …), appended to `taskframe plugins`.
 pub fn extra_listings() -> Vec<registry::StageListing> {
-    Vec::new()
+    let mut v = primitive::listings();
+    v.extend(control::listings());
+    v.extend(robot::listings());
+    v
 }

@@ -1,0 +1,8 @@
+//! taskframe simulated robots and contact environments: `sim-lwr`, `sim-point-mass`
+//!
+//! (Work in progress.)
+#![forbid(unsafe_code)]
+
+/// Plugins this crate registers, as `(stage table, name)`; the
+/// registration test in `taskframe-plugins` checks each is registered.
+pub const PLUGINS: &[(&str, &str)] = &[];

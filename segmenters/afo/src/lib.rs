@@ -1,0 +1,8 @@
+//! taskframe segmenter `afo`: adaptive frequency oscillator
+//!
+//! (Work in progress.)
+#![forbid(unsafe_code)]
+
+/// Plugins this crate registers, as `(stage table, name)`; the
+/// registration test in `taskframe-plugins` checks each is registered.
+pub const PLUGINS: &[(&str, &str)] = &[];
