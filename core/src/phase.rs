@@ -218,7 +218,7 @@ impl PhaseSet {
             }
         }
 
-        for (ti, (trial, segs)) in trials.iter().zip(segments).enumerate() {
+        for (trial, segs) in trials.iter().zip(segments) {
             let (t0, t1) = trial.common_span();
             for (si, s) in segs.iter().enumerate() {
                 if !(s.start.is_finite() && s.end.is_finite()) || s.end <= s.start {
@@ -245,7 +245,6 @@ impl PhaseSet {
                         ),
                     ));
                 }
-                let _ = ti;
             }
         }
 
@@ -396,6 +395,132 @@ pub fn interpolate_into(t: &[f64], y: &[f64], tq: &[f64], out: &mut [f64]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::trial::Stream;
+
+    fn trial(name: &str, amp: f64, fz: f64) -> Trial {
+        // x = amp sin(2 pi t) on 100 Hz, fz constant, 1 s periods.
+        let mut motion = Stream::with_names(&["x", "y", "z"]);
+        for k in 0..=400 {
+            let t = k as f64 * 0.01;
+            motion.push(t, &[amp * (2.0 * std::f64::consts::PI * t).sin(), 0.0, t]);
+        }
+        let mut force = Stream::with_names(&["fx", "fy", "fz"]);
+        for k in 0..=1200 {
+            let t = k as f64 / 300.0;
+            force.push(t, &[0.0, 1.0, fz]);
+        }
+        Trial {
+            name: name.into(),
+            title: None,
+            source: "mem".into(),
+            motion,
+            force,
+            emg: None,
+            bounds: None,
+        }
+    }
+
+    #[test]
+    fn phase_set_pools_segments_and_keeps_trial_means() {
+        let trials = vec![trial("a", 1.0, -10.0), trial("b", 2.0, -20.0)];
+        let segs = vec![
+            vec![Segment::linear(0.0, 1.0), Segment::linear(1.0, 2.0)],
+            vec![Segment::linear(2.0, 3.0)],
+        ];
+        let p = PhaseSet::build(
+            &trials,
+            &segs,
+            &PhaseParams::default(),
+            &EmgParams::default(),
+        )
+        .unwrap();
+        assert_eq!(p.points(), 100);
+        assert_eq!(p.segment_count(), 3);
+        assert!((p.mean_duration - 1.0).abs() < 1e-12);
+        let x = p.var("x").unwrap();
+        // Phase 0.25 is between grid points; check j = 0 and the pooled
+        // mean of amplitudes (1 + 1 + 2) / 3 at the peak-nearest point.
+        let j = 25; // phi = 25/99
+        let s = (2.0 * std::f64::consts::PI * 25.0 / 99.0).sin();
+        assert!((x.trial_mu[0][j] - s).abs() < 2e-3, "{}", x.trial_mu[0][j]);
+        assert!((x.trial_mu[1][j] - 2.0 * s).abs() < 4e-3);
+        assert!((x.mu[j] - 4.0 / 3.0 * s).abs() < 3e-3);
+        // Population sigma of {s, s, 2s}: sqrt(2/9) s.
+        assert!((x.sigma[j] - (2.0f64 / 9.0).sqrt() * s).abs() < 3e-3);
+        let fz = p.var("fz").unwrap();
+        assert!((fz.trial_mu[0][10] + 10.0).abs() < 1e-12);
+        assert!((fz.mu[10] + 40.0 / 3.0).abs() < 1e-12);
+        assert_eq!(p.trial_activation, vec![None, None]);
+        // z = t: linear interpolation is exact.
+        let z = p.var("z").unwrap();
+        assert!((z.samples[2][99] - 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn relative_position_removes_segment_mean() {
+        let trials = vec![trial("a", 1.0, -10.0)];
+        let segs = vec![vec![Segment::linear(0.0, 1.0), Segment::linear(2.0, 3.0)]];
+        let params = PhaseParams {
+            points: 50,
+            position: PositionMode::Relative,
+        };
+        let p = PhaseSet::build(&trials, &segs, &params, &EmgParams::default()).unwrap();
+        let z = p.var("z").unwrap();
+        for s in &z.samples {
+            assert!(s.iter().sum::<f64>().abs() < 1e-9);
+        }
+        // Forces are not made relative.
+        assert!((p.var("fz").unwrap().mu[3] + 10.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn too_few_segments_and_bad_bounds_are_errors() {
+        let trials = vec![trial("a", 1.0, -10.0)];
+        let e = PhaseSet::build(
+            &trials,
+            &[vec![Segment::linear(0.0, 1.0)]],
+            &PhaseParams::default(),
+            &EmgParams::default(),
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("at least 2 are needed"), "{e}");
+        let e = PhaseSet::build(
+            &trials,
+            &[vec![Segment::linear(0.0, 1.0), Segment::linear(3.5, 4.5)]],
+            &PhaseParams::default(),
+            &EmgParams::default(),
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("outside the recording"), "{e}");
+        let e = PhaseSet::build(
+            &trials,
+            &[vec![Segment::linear(0.0, 1.0), Segment::linear(2.0, 2.0)]],
+            &PhaseParams::default(),
+            &EmgParams::default(),
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("end > start"), "{e}");
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn interpolation_stays_within_neighbours(
+            ys in proptest::collection::vec(-1e3f64..1e3, 2..50),
+            qs in proptest::collection::vec(0.0f64..1.0, 1..40),
+        ) {
+            let n = ys.len();
+            let t: Vec<f64> = (0..n).map(|k| k as f64 / (n - 1) as f64).collect();
+            let mut q = qs.clone();
+            q.sort_by(f64::total_cmp);
+            let mut out = vec![0.0; q.len()];
+            interpolate_into(&t, &ys, &q, &mut out);
+            for (qi, o) in q.iter().zip(&out) {
+                let k = ((qi * (n - 1) as f64).floor() as usize).min(n - 2);
+                let (lo, hi) = (ys[k].min(ys[k + 1]), ys[k].max(ys[k + 1]));
+                proptest::prop_assert!(*o >= lo - 1e-9 && *o <= hi + 1e-9);
+            }
+        }
+    }
 
     #[test]
     fn interpolation_hits_samples_and_midpoints() {

@@ -327,3 +327,89 @@ pub fn merge_errors(errors: impl IntoIterator<Item = RecipeError>) -> Option<Rec
         Some(RecipeError { problems })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<Recipe, RecipeError> {
+        Recipe::parse(RecipeSource::new("dir/r.toml", text))
+    }
+
+    #[test]
+    fn minimal_recipe_takes_defaults() {
+        let r = parse("[data]\nplugin = \"recorded\"\ntrials = [\"a\", \"b\"]\n").unwrap();
+        assert_eq!(r.data.plugin, "recorded");
+        assert_eq!(r.data.line, Some(2));
+        assert_eq!(r.segmenter.plugin, "manual");
+        assert_eq!(r.derivation.plugin, "peternel2017");
+        assert_eq!(r.phase.points, 100);
+        assert_eq!(r.name, "r");
+        assert_eq!(r.context.recipe_dir, PathBuf::from("dir"));
+        assert_eq!(r.output_dir(), PathBuf::from("dir/out/r"));
+        assert!(r.data.params.table.contains_key("trials"));
+        assert!(!r.data.params.table.contains_key("plugin"));
+    }
+
+    #[test]
+    fn unknown_top_level_table_names_key_and_line() {
+        let e = parse("[data]\nplugin = \"recorded\"\n\n[segmentor]\nplugin = \"manual\"\n")
+            .unwrap_err();
+        assert_eq!(e.problems.len(), 1);
+        let p = &e.problems[0];
+        assert_eq!(p.location.line, Some(4), "{e}");
+        assert!(p.message.contains("segmentor"), "{e}");
+        assert_eq!(
+            e.to_string(),
+            format!("recipe error: dir/r.toml:4: {}", p.message)
+        );
+    }
+
+    #[test]
+    fn wrong_type_in_core_table_has_line() {
+        let e = parse("[data]\nplugin = \"recorded\"\n[phase]\npoints = \"many\"\n").unwrap_err();
+        assert_eq!(e.problems[0].location.line, Some(4), "{e}");
+        assert!(e.problems[0].message.contains("invalid type"), "{e}");
+    }
+
+    #[test]
+    fn missing_data_table_and_bad_ranges_are_all_reported() {
+        let e = parse("[phase]\npoints = 2\n[emg]\nlowpass_hz = -1.0\n").unwrap_err();
+        assert_eq!(e.problems.len(), 3, "{e}");
+        assert!(e.problems[0].message.contains("[data]"), "{e}");
+        assert_eq!(e.problems[1].location.line, Some(2), "{e}");
+        assert_eq!(e.problems[2].location.line, Some(4), "{e}");
+        assert!(e.to_string().starts_with("recipe has 3 errors:"), "{e}");
+    }
+
+    #[test]
+    fn stage_without_plugin_key() {
+        let e = parse("[data]\ntrials = []\n").unwrap_err();
+        assert_eq!(e.problems[0].location.key.as_deref(), Some("data.plugin"));
+        assert_eq!(e.problems[0].location.line, Some(1));
+    }
+
+    #[test]
+    fn syntax_error_has_line() {
+        let e = parse("[data]\nplugin = recorded\n").unwrap_err();
+        assert_eq!(e.problems[0].location.line, Some(2), "{e}");
+    }
+
+    #[test]
+    fn unknown_plugin_lists_registered_names() {
+        // No plugin crate is linked into core's own tests: the list is empty.
+        let r = parse("[data]\nplugin = \"recordd\"\n").unwrap();
+        let e = r
+            .data
+            .build::<dyn crate::plugin::DataSource>(&r.context)
+            .err()
+            .unwrap();
+        let p = &e.problems[0];
+        assert_eq!(p.location.line, Some(2));
+        assert_eq!(p.location.key.as_deref(), Some("data.plugin"));
+        assert_eq!(
+            p.message,
+            "unknown data plugin `recordd`; registered: (none)"
+        );
+    }
+}

@@ -172,8 +172,8 @@ pub fn analysis_table(a: &Analysis) -> String {
     let _ = writeln!(s);
     let _ = writeln!(
         s,
-        "{:<5} {:<13} {:<11} {}",
-        "axis", "controller", "decided by", "metrics (value [margin]; margin > 0: test holds)"
+        "{:<5} {:<13} {:<11} metrics (value [margin]; margin > 0: test holds)",
+        "axis", "controller", "decided by"
     );
     for (axis, d) in &a.strategy.axes {
         let metrics: Vec<String> = d

@@ -149,22 +149,38 @@ mod tests {
     use super::*;
 
     #[test]
-    fn butterworth_matches_scipy_coefficients() {
-        // scipy.signal.butter(2, 6, fs=1000) -> b, a
-        let lp = Biquad::butter_lowpass(6.0, 1000.0);
-        let b = [3.46041338e-04, 6.92082675e-04, 3.46041338e-04];
-        let a = [-1.94669754e+00, 9.48081706e-01];
-        for i in 0..3 {
-            assert!((lp.b[i] - b[i]).abs() < 1e-10, "{:?}", lp);
+    fn butterworth_and_filtfilt_match_scipy() {
+        // Golden data: core/scripts/golden_filtfilt.py (scipy.signal.butter
+        // and filtfilt with default odd padding).
+        let g: serde_json::Value =
+            serde_json::from_str(include_str!("../tests/data/filtfilt.json")).unwrap();
+        let fs = g["fs"].as_f64().unwrap();
+        let x: Vec<f64> = serde_json::from_value(g["x"].clone()).unwrap();
+        for case in g["cases"].as_array().unwrap() {
+            let fc = case["fc"].as_f64().unwrap();
+            let bq = match case["kind"].as_str().unwrap() {
+                "lowpass" => Biquad::butter_lowpass(fc, fs),
+                _ => Biquad::butter_highpass(fc, fs),
+            };
+            let b: Vec<f64> = serde_json::from_value(case["b"].clone()).unwrap();
+            let a: Vec<f64> = serde_json::from_value(case["a"].clone()).unwrap();
+            for i in 0..3 {
+                assert!((bq.b[i] - b[i]).abs() < 1e-14, "{bq:?} vs {b:?}");
+            }
+            for i in 0..2 {
+                assert!((bq.a[i] - a[i + 1]).abs() < 1e-14, "{bq:?} vs {a:?}");
+            }
+            let want: Vec<f64> = serde_json::from_value(case["y"].clone()).unwrap();
+            let mut y = x.clone();
+            bq.filtfilt(&mut y);
+            for (k, (u, v)) in y.iter().zip(&want).enumerate() {
+                assert!(
+                    (u - v).abs() < 1e-12,
+                    "{} {fc} Hz sample {k}: {u} vs {v}",
+                    case["kind"]
+                );
+            }
         }
-        for i in 0..2 {
-            assert!((lp.a[i] - a[i]).abs() < 1e-8, "{:?}", lp);
-        }
-        // scipy.signal.butter(2, 20, 'highpass', fs=1000)
-        let hp = Biquad::butter_highpass(20.0, 1000.0);
-        assert!((hp.b[0] - 0.91497583).abs() < 1e-8, "{:?}", hp);
-        assert!((hp.a[0] - -1.82269493).abs() < 1e-8);
-        assert!((hp.a[1] - 0.83718165).abs() < 1e-8);
     }
 
     #[test]

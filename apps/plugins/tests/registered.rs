@@ -30,7 +30,16 @@ fn every_expected_plugin_is_registered() {
 #[test]
 fn the_core_pipeline_plugins_are_expected() {
     let e = taskframe_plugins::expected();
-    for must in [("segmenter", "manual")] {
+    for must in [
+        ("data", "recorded"),
+        ("data", "simulated"),
+        ("segmenter", "manual"),
+        ("segmenter", "afo"),
+        ("segmenter", "dtw"),
+        ("derivation", "peternel2017"),
+        ("dynamics", "mass-spring-damper"),
+        ("primitive", "dmp"),
+    ] {
         assert!(e.contains(&must), "{must:?} not declared");
     }
 }
