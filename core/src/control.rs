@@ -1,10 +1,128 @@
-//! Controllers (stage `[controller]`).
+//! Controllers (stage `[controller]`): turn the robot's measured state and
+//! the references of the derived strategy into a command, once per control
+//! period (1 kHz), without allocating.
 //!
-//! (Owned by the hybrid-controller work; the trait is defined there.)
+//! Conventions: the task frame is the robot's base frame unless a recipe
+//! says otherwise; wrenches are `[fx, fy, fz, tx, ty, tz]`, twists
+//! `[vx, vy, vz, wx, wy, wz]`, both in the task frame; the measured wrench
+//! is the force the tool exerts *on the environment* (method.md §1), which
+//! in quasi-static contact equals the wrench the robot applies at the tool.
+
+use nalgebra::{Isometry3, Matrix6, SMatrix, SVector, Vector6};
 
 use crate::registry::StageListing;
+use crate::strategy::Strategy;
+
+/// Joints of the control path's fixed-size types (the 7-DOF LWR).
+pub const JOINTS: usize = 7;
+
+/// Joint vector of the control path.
+pub type JointVector = SVector<f64, JOINTS>;
+/// Task Jacobian (6 × 7), linear rows first.
+pub type Jacobian = SMatrix<f64, 6, JOINTS>;
+/// Joint-space matrix (7 × 7).
+pub type JointMatrix = SMatrix<f64, JOINTS, JOINTS>;
+
+/// What the controller sees in one control period.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlInput {
+    /// Time since the start of execution, s.
+    pub t: f64,
+    /// Control period, s.
+    pub dt: f64,
+    /// Measured tool pose in the task frame.
+    pub pose: Isometry3<f64>,
+    /// Measured tool twist in the task frame.
+    pub twist: Vector6<f64>,
+    /// Measured wrench the tool exerts on the environment, task frame.
+    pub wrench: Vector6<f64>,
+    /// Cartesian inertia Λ = (J M⁻¹ Jᵀ)⁻¹ at the tool (6 × 6, symmetric
+    /// positive definite); identity-scaled mass for a point-mass robot.
+    pub lambda: Matrix6<f64>,
+    /// Task Jacobian at the tool.
+    pub jacobian: Jacobian,
+    /// Inverse joint-space inertia M⁻¹ (for the null-space projector).
+    pub mass_inv: JointMatrix,
+    /// Joint positions, rad.
+    pub q: JointVector,
+    /// Joint velocities, rad/s.
+    pub qd: JointVector,
+}
+
+/// The references for one control period, produced by the primitives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Setpoint {
+    /// Desired tool pose (position axes and held orientation).
+    pub pose: Isometry3<f64>,
+    /// Desired tool twist.
+    pub twist: Vector6<f64>,
+    /// Force reference on force axes (what the tool should exert on the
+    /// environment).
+    pub wrench: Vector6<f64>,
+    /// Stiffness per axis (N/m, N·m/rad) from the stiffness law.
+    pub stiffness: Vector6<f64>,
+}
+
+/// A safety event raised by a controller.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SafetyEvent {
+    /// A NaN or infinite value in the input or setpoint.
+    NonFinite,
+    /// The commanded force exceeded its limit (it is clipped).
+    ForceLimit,
+    /// The tool moved faster than the velocity limit: safe stop.
+    VelocityLimit,
+    /// The tool left the workspace box: safe stop.
+    WorkspaceLimit,
+}
+
+/// The command of one control period.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlOutput {
+    /// Commanded wrench at the tool, task frame.
+    pub wrench: Vector6<f64>,
+    /// Joint torques `Jᵀ F + null-space torques` (gravity is compensated by
+    /// the robot).
+    pub tau: JointVector,
+    /// True once the controller has entered its safe stop (hold with
+    /// damping); it stays there.
+    pub safe_stop: bool,
+    /// The event raised in this period, if any.
+    pub event: Option<SafetyEvent>,
+}
+
+impl Default for ControlOutput {
+    fn default() -> Self {
+        ControlOutput {
+            wrench: Vector6::zeros(),
+            tau: JointVector::zeros(),
+            safe_stop: false,
+            event: None,
+        }
+    }
+}
+
+/// A Cartesian controller running at the control rate.
+///
+/// # Implementation
+/// `configure` is called once with the derived strategy before execution
+/// and may allocate. `step` is called every control period: it must not
+/// allocate, lock or do I/O, must write every field of `out`, and must never
+/// write a non-finite value (on bad input it enters a safe stop).
+pub trait Controller: Send + Sync + dyn_clone::DynClone {
+    /// Sets the per-axis modes from the strategy.
+    fn configure(&mut self, strategy: &Strategy) -> crate::Result<()>;
+    /// Resets internal state (integrators, safe stop) for a new execution.
+    fn reset(&mut self);
+    /// One control period.
+    fn step(&mut self, input: &ControlInput, setpoint: &Setpoint, out: &mut ControlOutput);
+}
+dyn_clone::clone_trait_object!(Controller);
+
+crate::declare_stage!(dyn Controller, "controller", Some("hybrid-force-impedance"));
 
 /// Listings of the stages declared in this module.
 pub fn listings() -> Vec<StageListing> {
-    Vec::new()
+    vec![crate::registry::listing::<dyn Controller>()]
 }

@@ -11,6 +11,7 @@ use taskframe_authority as _;
 use taskframe_data_recorded as _;
 use taskframe_data_simulated as _;
 use taskframe_dmp as _;
+use taskframe_hybrid as _;
 use taskframe_dynamics as _;
 use taskframe_robot_sim as _;
 use taskframe_segmenter_afo as _;
@@ -28,6 +29,7 @@ pub fn expected() -> Vec<(&'static str, &'static str)> {
     v.extend_from_slice(taskframe_segmenter_afo::PLUGINS);
     v.extend_from_slice(taskframe_segmenter_dtw::PLUGINS);
     v.extend_from_slice(taskframe_dmp::PLUGINS);
+    v.extend_from_slice(taskframe_hybrid::PLUGINS);
     v.extend_from_slice(taskframe_robot_sim::PLUGINS);
     v
 }

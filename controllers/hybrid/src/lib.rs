@@ -1,0 +1,444 @@
+//! Controller `hybrid-force-impedance`: the hybrid force/impedance
+//! controller of Peternel et al. 2017, eqs. (13)–(14), per task-frame axis.
+//!
+//! `F_cmd = F_imp + F_for`, with
+//! - position axes: impedance `F_imp = K (x_d − x) + D (ẋ_d − ẋ)`, K from
+//!   the stiffness law (changing with the force reference);
+//! - force axes: a PI loop with feed-forward of the reference and
+//!   anti-windup, `F_for = F_d + k_p (F_d − F) + ∫ k_i (F_d − F) dt`, plus
+//!   damping;
+//! - free axes: zero stiffness, damping only;
+//! - axes the strategy does not cover (orientation when rotational axes were
+//!   not recorded): held by impedance;
+//! - D by double diagonalisation (Albu-Schäffer, Ott, Frese, Hirzinger,
+//!   ICRA 2003) of the Cartesian inertia Λ and K with damping ratio ζ;
+//! - joint torques `τ = Jᵀ F_cmd + (I − Jᵀ J̄ᵀ) τ₀`, with the dynamically
+//!   consistent pseudo-inverse `J̄ = M⁻¹ Jᵀ Λ` and a posture torque
+//!   `τ₀ = k_n (q₀ − q) − d_n q̇` for the redundant joint (gravity is
+//!   compensated by the robot).
+//!
+//! Safety: force/torque limits clip the command; a non-finite input, a
+//! velocity above its limit or a pose outside the workspace box enter a safe
+//! stop (hold with damping) reported as an event. A step never allocates and
+//! never writes a non-finite value.
+#![forbid(unsafe_code)]
+
+use nalgebra::{Matrix6, Vector3, Vector6};
+use serde::Deserialize;
+use taskframe_core::control::{
+    ControlInput, ControlOutput, Controller, JointMatrix, JointVector, SafetyEvent, Setpoint,
+};
+use taskframe_core::params::PluginParams;
+use taskframe_core::plugin::BuildContext;
+use taskframe_core::registry::{ParamDoc, PluginEntry};
+use taskframe_core::strategy::{ControllerKind, Strategy};
+use taskframe_core::{Axis, RecipeError};
+
+/// Plugins this crate registers, as `(stage table, name)`.
+pub const PLUGINS: &[(&str, &str)] = &[("controller", "hybrid-force-impedance")];
+
+/// How one axis is controlled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AxisMode {
+    /// Impedance toward the reference pose with the setpoint's stiffness.
+    Impedance,
+    /// PI force control toward the setpoint's wrench, with damping.
+    Force,
+    /// Zero stiffness, damping only.
+    Free,
+}
+
+/// Parameters of `hybrid-force-impedance` (recipe table `[controller]`).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct HybridParams {
+    /// Damping ratio ζ of the double diagonalisation (0.7).
+    pub damping_ratio: f64,
+    /// Proportional force gain k_p (dimensionless, 0.5).
+    pub force_kp: f64,
+    /// Integral force gain k_i, 1/s (10).
+    pub force_ki: f64,
+    /// Bound of the force integrator, N (30); anti-windup also stops
+    /// integrating while the command is clipped.
+    pub integral_limit: f64,
+    /// Damping on force axes, N·s/m (40).
+    pub force_damping: f64,
+    /// Damping on free axes, N·s/m (40; N·m·s/rad on rotational axes uses
+    /// `free_damping / 10`).
+    pub free_damping: f64,
+    /// Null-space posture stiffness k_n, N·m/rad (5).
+    pub null_stiffness: f64,
+    /// Null-space posture damping d_n, N·m·s/rad (1).
+    pub null_damping: f64,
+    /// Limit of each commanded force component, N (80).
+    pub max_force: f64,
+    /// Limit of each commanded torque component, N·m (15).
+    pub max_torque: f64,
+    /// Tool speed that triggers a safe stop, m/s (1.0).
+    pub max_velocity: f64,
+    /// Workspace box, lower corner (m) in the task frame.
+    pub workspace_min: [f64; 3],
+    /// Workspace box, upper corner (m).
+    pub workspace_max: [f64; 3],
+    /// Damping of the safe stop, N·s/m (60).
+    pub stop_damping: f64,
+    /// Recompute D when Λ changed by more than this relative amount
+    /// (Frobenius norm) since the last decomposition (0.01); D is always
+    /// recomputed when K changes.
+    pub lambda_tolerance: f64,
+}
+
+impl Default for HybridParams {
+    fn default() -> Self {
+        HybridParams {
+            damping_ratio: 0.7,
+            force_kp: 0.5,
+            force_ki: 10.0,
+            integral_limit: 30.0,
+            force_damping: 40.0,
+            free_damping: 40.0,
+            null_stiffness: 5.0,
+            null_damping: 1.0,
+            max_force: 80.0,
+            max_torque: 15.0,
+            max_velocity: 1.0,
+            workspace_min: [-2.0, -2.0, -2.0],
+            workspace_max: [2.0, 2.0, 2.0],
+            stop_damping: 60.0,
+            lambda_tolerance: 0.01,
+        }
+    }
+}
+
+impl HybridParams {
+    fn check(&self, params: &PluginParams) -> Result<(), RecipeError> {
+        let nonneg = [
+            ("force_kp", self.force_kp),
+            ("force_ki", self.force_ki),
+            ("integral_limit", self.integral_limit),
+            ("force_damping", self.force_damping),
+            ("free_damping", self.free_damping),
+            ("null_stiffness", self.null_stiffness),
+            ("null_damping", self.null_damping),
+            ("stop_damping", self.stop_damping),
+            ("lambda_tolerance", self.lambda_tolerance),
+        ];
+        for (k, v) in nonneg {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(params.error(k, format!("{k} = {v}: expected a finite value ≥ 0")));
+            }
+        }
+        for (k, v) in [
+            ("damping_ratio", self.damping_ratio),
+            ("max_force", self.max_force),
+            ("max_torque", self.max_torque),
+            ("max_velocity", self.max_velocity),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(params.error(k, format!("{k} = {v}: expected a finite value > 0")));
+            }
+        }
+        for i in 0..3 {
+            let (lo, hi) = (self.workspace_min[i], self.workspace_max[i]);
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return Err(params.error(
+                    "workspace_min",
+                    "workspace_min must be below workspace_max on every axis",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Double diagonalisation (Albu-Schäffer et al. 2003): the damping matrix
+/// `D = Q^T D₀ Q` with `Λ = Q^T Q`, `K = Q^T K₀ Q`, `K₀` diagonal and
+/// `D₀ = diag(2 ζ √k₀ᵢ)`.
+///
+/// Computed with the Cholesky factor `Λ = L Lᵀ` and the symmetric eigen
+/// decomposition `L⁻¹ K L⁻ᵀ = V K₀ Vᵀ`, so `Q = Vᵀ Lᵀ` and
+/// `D = L V D₀ Vᵀ Lᵀ`. Every mode of `Λ ẍ + D ẋ + K x = 0` then has damping
+/// ratio ζ. Returns `None` when Λ is not positive definite. For a diagonal
+/// `Λ = m I`, `K = diag(kᵢ)`: `D = diag(2 ζ √(m kᵢ))`.
+pub fn double_diagonalisation(
+    lambda: &Matrix6<f64>,
+    k: &Matrix6<f64>,
+    zeta: f64,
+) -> Option<Matrix6<f64>> {
+    let l = lambda.cholesky()?.unpack();
+    let l_inv = l.try_inverse()?;
+    let a = l_inv * k * l_inv.transpose();
+    let a = (a + a.transpose()) * 0.5;
+    let eig = a.symmetric_eigen();
+    let mut d0 = Matrix6::zeros();
+    for i in 0..6 {
+        d0[(i, i)] = 2.0 * zeta * eig.eigenvalues[i].max(0.0).sqrt();
+    }
+    let lv = l * eig.eigenvectors;
+    let d = lv * d0 * lv.transpose();
+    Some((d + d.transpose()) * 0.5)
+}
+
+/// The hybrid force/impedance controller.
+#[derive(Debug, Clone)]
+pub struct HybridController {
+    params: HybridParams,
+    modes: [AxisMode; 6],
+    integral: Vector6<f64>,
+    damping: Matrix6<f64>,
+    last_k: Vector6<f64>,
+    last_lambda: Matrix6<f64>,
+    posture: Option<JointVector>,
+    safe_stop: bool,
+}
+
+impl HybridController {
+    /// A controller with all axes held by impedance until configured.
+    pub fn new(params: HybridParams) -> Self {
+        HybridController {
+            params,
+            modes: [AxisMode::Impedance; 6],
+            integral: Vector6::zeros(),
+            damping: Matrix6::zeros(),
+            last_k: Vector6::repeat(f64::NAN),
+            last_lambda: Matrix6::zeros(),
+            posture: None,
+            safe_stop: false,
+        }
+    }
+
+    /// Sets the axis modes directly.
+    pub fn set_modes(&mut self, modes: [AxisMode; 6]) {
+        self.modes = modes;
+        self.last_k = Vector6::repeat(f64::NAN);
+    }
+
+    /// The axis modes.
+    pub fn modes(&self) -> [AxisMode; 6] {
+        self.modes
+    }
+
+    /// The current damping matrix D (N·s/m).
+    pub fn damping(&self) -> &Matrix6<f64> {
+        &self.damping
+    }
+
+    /// The force integrator state.
+    pub fn integral(&self) -> &Vector6<f64> {
+        &self.integral
+    }
+
+    /// The posture the null-space term holds (set from the first step's q
+    /// unless given).
+    pub fn set_posture(&mut self, q0: JointVector) {
+        self.posture = Some(q0);
+    }
+
+    fn update_damping(&mut self, lambda: &Matrix6<f64>, k: &Vector6<f64>) -> bool {
+        let k_changed = (0..6).any(|i| self.last_k[i] != k[i]);
+        let dl = (lambda - self.last_lambda).norm();
+        let l_changed = dl > self.params.lambda_tolerance * lambda.norm();
+        if !(k_changed || l_changed) {
+            return true;
+        }
+        let kd = Matrix6::from_diagonal(k);
+        let Some(mut d) = double_diagonalisation(lambda, &kd, self.params.damping_ratio) else {
+            return false;
+        };
+        for (i, mode) in self.modes.iter().enumerate() {
+            let scale = if i < 3 { 1.0 } else { 0.1 };
+            match mode {
+                AxisMode::Impedance => {}
+                AxisMode::Force => d[(i, i)] += self.params.force_damping * scale,
+                AxisMode::Free => d[(i, i)] += self.params.free_damping * scale,
+            }
+        }
+        self.damping = d;
+        self.last_k = *k;
+        self.last_lambda = *lambda;
+        true
+    }
+
+    fn stop(&mut self, input: &ControlInput, out: &mut ControlOutput, event: Option<SafetyEvent>) {
+        self.safe_stop = true;
+        let mut w = -input.twist * self.params.stop_damping;
+        for i in 3..6 {
+            w[i] *= 0.1;
+        }
+        if !w.iter().all(|v| v.is_finite()) {
+            w = Vector6::zeros();
+        }
+        let tau = input.jacobian.transpose() * w;
+        out.wrench = w;
+        out.tau = if tau.iter().all(|v| v.is_finite()) {
+            tau
+        } else {
+            JointVector::zeros()
+        };
+        out.safe_stop = true;
+        out.event = event;
+    }
+}
+
+fn all_finite<I: IntoIterator<Item = f64>>(it: I) -> bool {
+    it.into_iter().all(f64::is_finite)
+}
+
+fn input_finite(i: &ControlInput, s: &Setpoint) -> bool {
+    all_finite(i.pose.translation.vector.iter().copied())
+        && all_finite(i.pose.rotation.coords.iter().copied())
+        && all_finite(i.twist.iter().copied())
+        && all_finite(i.wrench.iter().copied())
+        && all_finite(i.lambda.iter().copied())
+        && all_finite(i.jacobian.iter().copied())
+        && all_finite(i.mass_inv.iter().copied())
+        && all_finite(i.q.iter().copied())
+        && all_finite(i.qd.iter().copied())
+        && i.dt.is_finite()
+        && all_finite(s.pose.translation.vector.iter().copied())
+        && all_finite(s.pose.rotation.coords.iter().copied())
+        && all_finite(s.twist.iter().copied())
+        && all_finite(s.wrench.iter().copied())
+        && all_finite(s.stiffness.iter().copied())
+}
+
+impl Controller for HybridController {
+    fn configure(&mut self, strategy: &Strategy) -> taskframe_core::Result<()> {
+        let mut modes = [AxisMode::Impedance; 6];
+        for axis in Axis::ALL {
+            if let Some(d) = strategy.axes.get(&axis) {
+                modes[axis.index()] = match d.controller {
+                    ControllerKind::Position => AxisMode::Impedance,
+                    ControllerKind::ForceOffset | ControllerKind::Force => AxisMode::Force,
+                    ControllerKind::Free => AxisMode::Free,
+                };
+            }
+        }
+        self.set_modes(modes);
+        self.reset();
+        Ok(())
+    }
+
+    fn reset(&mut self) {
+        self.integral = Vector6::zeros();
+        self.safe_stop = false;
+        self.last_k = Vector6::repeat(f64::NAN);
+    }
+
+    fn step(&mut self, input: &ControlInput, sp: &Setpoint, out: &mut ControlOutput) {
+        out.event = None;
+        if self.safe_stop {
+            self.stop(input, out, None);
+            return;
+        }
+        if !input_finite(input, sp) {
+            self.stop(input, out, Some(SafetyEvent::NonFinite));
+            return;
+        }
+        let p = self.params.clone();
+        let v = input.twist.fixed_rows::<3>(0).norm();
+        if v > p.max_velocity {
+            self.stop(input, out, Some(SafetyEvent::VelocityLimit));
+            return;
+        }
+        let x = input.pose.translation.vector;
+        if (0..3).any(|i| x[i] < p.workspace_min[i] || x[i] > p.workspace_max[i]) {
+            self.stop(input, out, Some(SafetyEvent::WorkspaceLimit));
+            return;
+        }
+
+        // Pose error: translation, and the rotation vector of R_d R^T.
+        let e_p = sp.pose.translation.vector - x;
+        let e_r: Vector3<f64> = (sp.pose.rotation * input.pose.rotation.inverse()).scaled_axis();
+        let mut k = Vector6::zeros();
+        let mut e = Vector6::zeros();
+        let mut e_v = Vector6::zeros();
+        for i in 0..6 {
+            let pos_err = if i < 3 { e_p[i] } else { e_r[i - 3] };
+            match self.modes[i] {
+                AxisMode::Impedance => {
+                    k[i] = sp.stiffness[i].max(0.0);
+                    e[i] = pos_err;
+                    e_v[i] = sp.twist[i] - input.twist[i];
+                }
+                AxisMode::Force | AxisMode::Free => {
+                    e_v[i] = -input.twist[i];
+                }
+            }
+        }
+        if !self.update_damping(&input.lambda, &k) {
+            self.stop(input, out, Some(SafetyEvent::NonFinite));
+            return;
+        }
+        let mut f = k.component_mul(&e) + self.damping * e_v;
+
+        // Force loop with feed-forward and conditional integration.
+        let mut clipped = false;
+        for i in 0..6 {
+            let limit = if i < 3 { p.max_force } else { p.max_torque };
+            if self.modes[i] == AxisMode::Force {
+                let fd = sp.wrench[i];
+                let err = fd - input.wrench[i];
+                let trial = f[i] + fd + p.force_kp * err + self.integral[i];
+                let saturating = trial.abs() >= limit && trial.signum() == err.signum();
+                if !saturating {
+                    self.integral[i] = (self.integral[i] + p.force_ki * err * input.dt)
+                        .clamp(-p.integral_limit, p.integral_limit);
+                }
+                f[i] += fd + p.force_kp * err + self.integral[i];
+            }
+            if f[i].abs() > limit {
+                f[i] = f[i].clamp(-limit, limit);
+                clipped = true;
+            }
+        }
+
+        // Joint torques with null-space posture control.
+        let jt = input.jacobian.transpose();
+        let q0 = *self.posture.get_or_insert(input.q);
+        let tau0 = (q0 - input.q) * p.null_stiffness - input.qd * p.null_damping;
+        // N^T = I - J^T Λ J M^-1 (dynamically consistent).
+        let jbar_t = input.lambda * input.jacobian * input.mass_inv;
+        let proj = JointMatrix::identity() - jt * jbar_t;
+        let tau = jt * f + proj * tau0;
+        if !(all_finite(f.iter().copied()) && all_finite(tau.iter().copied())) {
+            self.stop(input, out, Some(SafetyEvent::NonFinite));
+            return;
+        }
+        out.wrench = f;
+        out.tau = tau;
+        out.safe_stop = false;
+        out.event = clipped.then_some(SafetyEvent::ForceLimit);
+    }
+}
+
+fn build(params: &PluginParams, _: &BuildContext) -> Result<Box<dyn Controller>, RecipeError> {
+    let p: HybridParams = params.parse()?;
+    p.check(params)?;
+    Ok(Box::new(HybridController::new(p)))
+}
+
+taskframe_core::inventory::submit! {
+    PluginEntry::<dyn Controller> {
+        name: "hybrid-force-impedance",
+        summary: "impedance on position axes, PI force loop on force axes, damping on free axes; D by double diagonalisation",
+        params: &[
+            ParamDoc { name: "damping_ratio", ty: "float", default: "0.7", doc: "damping ratio of the double diagonalisation" },
+            ParamDoc { name: "force_kp", ty: "float", default: "0.5", doc: "proportional force gain (dimensionless)" },
+            ParamDoc { name: "force_ki", ty: "float", default: "10.0", doc: "integral force gain, 1/s" },
+            ParamDoc { name: "integral_limit", ty: "float", default: "30.0", doc: "bound of the force integrator, N" },
+            ParamDoc { name: "force_damping", ty: "float", default: "40.0", doc: "damping on force axes, N·s/m" },
+            ParamDoc { name: "free_damping", ty: "float", default: "40.0", doc: "damping on free axes, N·s/m" },
+            ParamDoc { name: "null_stiffness", ty: "float", default: "5.0", doc: "null-space posture stiffness, N·m/rad" },
+            ParamDoc { name: "null_damping", ty: "float", default: "1.0", doc: "null-space posture damping, N·m·s/rad" },
+            ParamDoc { name: "max_force", ty: "float", default: "80.0", doc: "limit of each commanded force component, N" },
+            ParamDoc { name: "max_torque", ty: "float", default: "15.0", doc: "limit of each commanded torque component, N·m" },
+            ParamDoc { name: "max_velocity", ty: "float", default: "1.0", doc: "tool speed that triggers a safe stop, m/s" },
+            ParamDoc { name: "workspace_min", ty: "[float; 3]", default: "[-2.0, -2.0, -2.0]", doc: "workspace box lower corner, m" },
+            ParamDoc { name: "workspace_max", ty: "[float; 3]", default: "[2.0, 2.0, 2.0]", doc: "workspace box upper corner, m" },
+            ParamDoc { name: "stop_damping", ty: "float", default: "60.0", doc: "damping of the safe stop, N·s/m" },
+            ParamDoc { name: "lambda_tolerance", ty: "float", default: "0.01", doc: "relative change of Λ that triggers a new double diagonalisation" },
+        ],
+        build,
+    }
+}
