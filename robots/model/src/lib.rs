@@ -1,7 +1,43 @@
-//! taskframe robot model: URDF serial chains, kinematics and rigid-body dynamics in f64
+//! taskframe robot model: serial kinematic chains loaded from URDF, with forward
+//! kinematics, geometric Jacobians, inverse dynamics (RNEA), joint-space inertia (CRBA),
+//! gravity and Coriolis torques, Cartesian inertia and damped-least-squares inverse
+//! kinematics, all in f64 on nalgebra. [`RobotModel`] is the general, allocating model
+//! (any DOF); [`Chain`] / [`Chain7`] is its allocation-free fixed-size twin for the
+//! 1 kHz control loop. The project's KUKA LWR 4+ URDF and tool table ship with it
+//! ([`lwr4plus`], [`tools`]).
 //!
-//! (Work in progress.)
+//! Conventions (see `docs/robot-model.md`): all poses, Jacobians and the gravity
+//! vector are in the base link frame; Jacobian rows are linear velocity first, angular
+//! velocity second; default gravity `(0, 0, -9.81)` m/s^2.
 #![forbid(unsafe_code)]
 
-/// registration test in `taskframe-plugins` checks each is registered.
+pub mod error;
+mod fixed;
+mod kernels;
+mod model;
+pub mod tools;
+
+pub use error::ModelError;
+pub use fixed::{cartesian_inertia, damped_inverse6, Chain, Chain7, DynamicsState};
+pub use kernels::JointKind;
+pub use model::{
+    IkOptions, IkSolution, JointInfo, JointLimits, LambdaDamping, Payload, RobotModel,
+    DEFAULT_GRAVITY,
+};
+
+/// The project's KUKA LWR 4+ URDF (`urdf/lwr4plus.urdf`).
+pub const LWR4PLUS_URDF: &str = include_str!("../urdf/lwr4plus.urdf");
+/// Base link of [`LWR4PLUS_URDF`].
+pub const LWR4PLUS_BASE: &str = "lwr_base_link";
+/// Tip (flange) link of [`LWR4PLUS_URDF`].
+pub const LWR4PLUS_TIP: &str = "lwr_flange";
+
+/// The KUKA LWR 4+ model, base `lwr_base_link` to flange `lwr_flange`.
+pub fn lwr4plus() -> RobotModel {
+    // The URDF is part of the crate and tested: it always loads.
+    RobotModel::from_urdf_str(LWR4PLUS_URDF, LWR4PLUS_BASE, LWR4PLUS_TIP)
+        .expect("the bundled LWR 4+ URDF is valid (tested)")
+}
+
+/// This crate registers no plugins; kept for the registration test's uniform interface.
 pub const PLUGINS: &[(&str, &str)] = &[];

@@ -1,0 +1,293 @@
+//! [`Chain`]: allocation-free, fixed-size twin of [`crate::RobotModel`] for the 1 kHz loop.
+
+use nalgebra::{Isometry3, Matrix6, SMatrix, SVector, SymmetricEigen, Vector3, Vector6};
+
+use crate::error::ModelError;
+use crate::kernels::{self, Body, Frame, Scratch};
+use crate::model::{JointLimits, LambdaDamping, RobotModel};
+
+/// The KUKA LWR 4+ / any 7-joint arm.
+pub type Chain7 = Chain<7>;
+
+/// Everything a Cartesian controller needs at one configuration, filled by
+/// [`Chain::dynamics`] in one pass (one set of frame updates).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DynamicsState<const N: usize> {
+    /// Tool pose in the base frame.
+    pub pose: Isometry3<f64>,
+    /// Tool Jacobian (linear rows 0–2, angular rows 3–5, base coordinates).
+    pub jacobian: SMatrix<f64, 6, N>,
+    /// Joint-space inertia `M(q)`.
+    pub mass_matrix: SMatrix<f64, N, N>,
+    /// Gravity torques `g(q)`.
+    pub gravity: SVector<f64, N>,
+    /// Coriolis and centrifugal torques `C(q, qd) qd`.
+    pub coriolis: SVector<f64, N>,
+    /// Cartesian inertia `Lambda = (J M^-1 J^T)^-1`, damped ([`LambdaDamping`]).
+    pub lambda: Matrix6<f64>,
+}
+
+impl<const N: usize> Default for DynamicsState<N> {
+    fn default() -> Self {
+        DynamicsState {
+            pose: Isometry3::identity(),
+            jacobian: SMatrix::zeros(),
+            mass_matrix: SMatrix::identity(),
+            gravity: SVector::zeros(),
+            coriolis: SVector::zeros(),
+            lambda: Matrix6::identity(),
+        }
+    }
+}
+
+/// A serial chain of exactly `N` moving joints with its own preallocated scratch space:
+/// every method writes into `&mut` outputs and never allocates, locks or does I/O.
+/// Same conventions as [`RobotModel`] (base frame; Jacobian linear first, angular
+/// second). Built by [`RobotModel::fixed`]; clone it for each thread.
+#[derive(Debug, Clone)]
+pub struct Chain<const N: usize> {
+    bodies: [Body; N],
+    limits: [JointLimits; N],
+    tip_offset: Frame,
+    tool: Isometry3<f64>,
+    tool_offset: Frame,
+    gravity: Vector3<f64>,
+    damping: LambdaDamping,
+    s: [Scratch; N],
+}
+
+impl RobotModel {
+    /// The allocation-free fixed-size twin of this model (same tool and gravity).
+    /// Errors with [`ModelError::DofMismatch`] unless `dof() == N`.
+    pub fn fixed<const N: usize>(&self) -> Result<Chain<N>, ModelError> {
+        if self.dof() != N {
+            return Err(ModelError::DofMismatch {
+                requested: N,
+                dof: self.dof(),
+            });
+        }
+        let bodies: [Body; N] = std::array::from_fn(|i| self.bodies[i]);
+        let limits: [JointLimits; N] = std::array::from_fn(|i| self.joints[i].limits);
+        let mut c = Chain {
+            bodies,
+            limits,
+            tip_offset: self.tip_offset,
+            tool: self.tool,
+            tool_offset: Frame::default(),
+            gravity: self.gravity,
+            damping: LambdaDamping::default(),
+            s: [Scratch::default(); N],
+        };
+        c.set_tool(self.tool);
+        Ok(c)
+    }
+}
+
+impl<const N: usize> Chain<N> {
+    /// Number of joints, `N`.
+    pub const fn dof(&self) -> usize {
+        N
+    }
+    /// Joint limits, base to tip.
+    pub fn joint_limits(&self) -> &[JointLimits; N] {
+        &self.limits
+    }
+    /// Sets the tool frame relative to the tip link.
+    pub fn set_tool(&mut self, tool: Isometry3<f64>) {
+        self.tool = tool;
+        self.tool_offset = self.tip_offset.mul(&Frame::from_iso(&tool));
+    }
+    /// The tool frame relative to the tip link.
+    pub fn tool(&self) -> Isometry3<f64> {
+        self.tool
+    }
+    /// Sets the gravity vector (base frame, m/s^2).
+    pub fn set_gravity(&mut self, gravity: Vector3<f64>) {
+        self.gravity = gravity;
+    }
+    /// The gravity vector (base frame).
+    pub fn gravity_vector(&self) -> Vector3<f64> {
+        self.gravity
+    }
+    /// Sets the damping of the Cartesian-inertia inverse.
+    pub fn set_lambda_damping(&mut self, damping: LambdaDamping) {
+        self.damping = damping;
+    }
+
+    /// Tool pose `T_base_tool(q)`.
+    pub fn forward_kinematics(&mut self, q: &SVector<f64, N>) -> Isometry3<f64> {
+        kernels::update_frames(&self.bodies, q.as_slice(), &mut self.s);
+        kernels::end_frame(&self.s, &self.tool_offset).to_iso()
+    }
+
+    /// Pose of the frame of body `i` (the child link of joint `i`) in the base frame;
+    /// `None` when `i >= N`.
+    pub fn body_pose(&mut self, q: &SVector<f64, N>, i: usize) -> Option<Isometry3<f64>> {
+        kernels::update_frames(&self.bodies, q.as_slice(), &mut self.s);
+        self.s.get(i).map(|s| s.world.to_iso())
+    }
+
+    /// Tool pose and geometric Jacobian; see [`RobotModel::jacobian`].
+    pub fn jacobian(
+        &mut self,
+        q: &SVector<f64, N>,
+        jac: &mut SMatrix<f64, 6, N>,
+    ) -> Isometry3<f64> {
+        kernels::update_frames(&self.bodies, q.as_slice(), &mut self.s);
+        let end = kernels::end_frame(&self.s, &self.tool_offset);
+        kernels::jacobian(&self.bodies, &self.s, &end.p, jac.as_mut_slice());
+        end.to_iso()
+    }
+
+    /// Inverse dynamics `tau = M qdd + C qd + g` (RNEA).
+    pub fn rnea(
+        &mut self,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        qdd: &SVector<f64, N>,
+        tau: &mut SVector<f64, N>,
+    ) {
+        kernels::update_frames(&self.bodies, q.as_slice(), &mut self.s);
+        kernels::rnea(
+            &self.bodies,
+            &mut self.s,
+            Some(qd.as_slice()),
+            Some(qdd.as_slice()),
+            &self.gravity,
+            tau.as_mut_slice(),
+        );
+    }
+
+    /// Gravity torques `g(q)`.
+    pub fn gravity(&mut self, q: &SVector<f64, N>, g: &mut SVector<f64, N>) {
+        kernels::update_frames(&self.bodies, q.as_slice(), &mut self.s);
+        kernels::rnea(
+            &self.bodies,
+            &mut self.s,
+            None,
+            None,
+            &self.gravity,
+            g.as_mut_slice(),
+        );
+    }
+
+    /// Coriolis and centrifugal torques `C(q, qd) qd`.
+    pub fn coriolis(&mut self, q: &SVector<f64, N>, qd: &SVector<f64, N>, c: &mut SVector<f64, N>) {
+        kernels::update_frames(&self.bodies, q.as_slice(), &mut self.s);
+        kernels::rnea(
+            &self.bodies,
+            &mut self.s,
+            Some(qd.as_slice()),
+            None,
+            &Vector3::zeros(),
+            c.as_mut_slice(),
+        );
+    }
+
+    /// Joint-space inertia `M(q)` (CRBA).
+    pub fn mass_matrix(&mut self, q: &SVector<f64, N>, m: &mut SMatrix<f64, N, N>) {
+        kernels::update_frames(&self.bodies, q.as_slice(), &mut self.s);
+        kernels::crba(&self.bodies, &mut self.s, m.as_mut_slice());
+    }
+
+    /// Forward dynamics `qdd = M^-1 (tau - C qd - g)` (Featherstone 2008, eq. 6.1),
+    /// by RNEA for the bias and CRBA + Cholesky for M. Errors if M is not positive
+    /// definite.
+    pub fn forward_dynamics(
+        &mut self,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        tau: &SVector<f64, N>,
+        qdd: &mut SVector<f64, N>,
+    ) -> Result<(), ModelError> {
+        kernels::update_frames(&self.bodies, q.as_slice(), &mut self.s);
+        let mut bias = SVector::<f64, N>::zeros();
+        kernels::rnea(
+            &self.bodies,
+            &mut self.s,
+            Some(qd.as_slice()),
+            None,
+            &self.gravity,
+            bias.as_mut_slice(),
+        );
+        let mut m = SMatrix::<f64, N, N>::zeros();
+        kernels::crba(&self.bodies, &mut self.s, m.as_mut_slice());
+        let chol = m.cholesky().ok_or(ModelError::SingularMassMatrix)?;
+        *qdd = tau - bias;
+        chol.solve_mut(qdd);
+        Ok(())
+    }
+
+    /// Pose, Jacobian, M, g, C qd and Lambda at `(q, qd)` in one pass.
+    pub fn dynamics(
+        &mut self,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        out: &mut DynamicsState<N>,
+    ) -> Result<(), ModelError> {
+        kernels::update_frames(&self.bodies, q.as_slice(), &mut self.s);
+        let end = kernels::end_frame(&self.s, &self.tool_offset);
+        out.pose = end.to_iso();
+        kernels::jacobian(&self.bodies, &self.s, &end.p, out.jacobian.as_mut_slice());
+        kernels::crba(&self.bodies, &mut self.s, out.mass_matrix.as_mut_slice());
+        kernels::rnea(
+            &self.bodies,
+            &mut self.s,
+            None,
+            None,
+            &self.gravity,
+            out.gravity.as_mut_slice(),
+        );
+        kernels::rnea(
+            &self.bodies,
+            &mut self.s,
+            Some(qd.as_slice()),
+            None,
+            &Vector3::zeros(),
+            out.coriolis.as_mut_slice(),
+        );
+        cartesian_inertia(
+            &out.mass_matrix,
+            &out.jacobian,
+            &self.damping,
+            &mut out.lambda,
+        )
+    }
+}
+
+/// `Lambda = (J M^-1 J^T)^-1` (Khatib 1987, eq. 12) with the damped inverse of
+/// [`LambdaDamping`], allocation-free. Errors if `M` is not positive definite.
+pub fn cartesian_inertia<const N: usize>(
+    m: &SMatrix<f64, N, N>,
+    j: &SMatrix<f64, 6, N>,
+    damping: &LambdaDamping,
+    lambda: &mut Matrix6<f64>,
+) -> Result<(), ModelError> {
+    let chol = m.cholesky().ok_or(ModelError::SingularMassMatrix)?;
+    let x = chol.solve(&j.transpose());
+    let a = j * x;
+    *lambda = damped_inverse6(&a, damping);
+    Ok(())
+}
+
+/// Damped inverse of a symmetric positive semi-definite 6x6 matrix; see [`LambdaDamping`].
+pub fn damped_inverse6(a: &Matrix6<f64>, damping: &LambdaDamping) -> Matrix6<f64> {
+    let sym = (a + a.transpose()) * 0.5;
+    let eig = SymmetricEigen::new(sym);
+    let mut d = Vector6::zeros();
+    let eps = damping.threshold;
+    let lmax2 = damping.max_damping * damping.max_damping;
+    for k in 0..6 {
+        let s = eig.eigenvalues[k].max(0.0);
+        let l2 = if s < eps {
+            let r = s / eps;
+            lmax2 * (1.0 - r * r)
+        } else {
+            0.0
+        };
+        let den = s * s + l2;
+        d[k] = if den > 0.0 { s / den } else { 0.0 };
+    }
+    let v = eig.eigenvectors;
+    v * Matrix6::from_diagonal(&d) * v.transpose()
+}

@@ -1,0 +1,310 @@
+//! Slice-based rigid-body kernels shared by the dynamic-size [`crate::RobotModel`] and
+//! the fixed-size [`crate::Chain`]. Nothing here allocates.
+//!
+//! Conventions (Featherstone 2008, "Rigid Body Dynamics Algorithms", ch. 2–6, but with
+//! plain 3-vectors instead of 6x6 matrices for speed): body `i` has its frame at the
+//! URDF child link of joint `i`. A motion vector is `(w, v)` = angular velocity and
+//! velocity of the body-frame origin, a force vector is `(n, f)` = moment about the
+//! body-frame origin and force, both in body coordinates. A spatial inertia is kept as
+//! mass `m`, first moment `h = m c` and rotational inertia `I_o` about the frame origin.
+
+use nalgebra::{Matrix3, Vector3};
+
+/// Kind of a moving joint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    /// Rotation about the axis (URDF `revolute`, limited).
+    Revolute,
+    /// Rotation about the axis without position limits (URDF `continuous`).
+    Continuous,
+    /// Translation along the axis (URDF `prismatic`).
+    Prismatic,
+}
+
+impl JointKind {
+    /// Whether the joint rotates.
+    pub fn is_rotational(self) -> bool {
+        !matches!(self, JointKind::Prismatic)
+    }
+}
+
+/// A rigid transform as rotation matrix and translation: `x_parent = r x_child + p`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Frame {
+    pub r: Matrix3<f64>,
+    pub p: Vector3<f64>,
+}
+
+impl Default for Frame {
+    fn default() -> Self {
+        Frame {
+            r: Matrix3::identity(),
+            p: Vector3::zeros(),
+        }
+    }
+}
+
+impl Frame {
+    /// Composition `self * other`.
+    #[inline]
+    pub fn mul(&self, other: &Frame) -> Frame {
+        Frame {
+            r: self.r * other.r,
+            p: self.r * other.p + self.p,
+        }
+    }
+    pub fn from_iso(iso: &nalgebra::Isometry3<f64>) -> Frame {
+        Frame {
+            r: *iso.rotation.to_rotation_matrix().matrix(),
+            p: iso.translation.vector,
+        }
+    }
+    pub fn to_iso(self) -> nalgebra::Isometry3<f64> {
+        let rot = nalgebra::Rotation3::from_matrix_unchecked(self.r);
+        nalgebra::Isometry3::from_parts(
+            nalgebra::Translation3::from(self.p),
+            nalgebra::UnitQuaternion::from_rotation_matrix(&rot),
+        )
+    }
+}
+
+/// One moving body of a serial chain (its joint and its merged inertia).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Body {
+    /// Joint frame in the previous body's frame (or the base frame) at q = 0.
+    pub origin: Frame,
+    pub kind: JointKind,
+    /// Unit joint axis in the joint frame.
+    pub axis: Vector3<f64>,
+    /// Mass (kg).
+    pub mass: f64,
+    /// First moment of mass `m c` (kg m) in the body frame.
+    pub h: Vector3<f64>,
+    /// Rotational inertia about the body-frame origin (kg m^2), body frame.
+    pub inertia: Matrix3<f64>,
+}
+
+/// Per-body scratch space of the kernels.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Scratch {
+    /// Body frame in the previous body's frame at the current q.
+    pub local: Frame,
+    /// Body frame in the base frame.
+    pub world: Frame,
+    pub w: Vector3<f64>,
+    pub v: Vector3<f64>,
+    pub aw: Vector3<f64>,
+    pub av: Vector3<f64>,
+    pub n: Vector3<f64>,
+    pub f: Vector3<f64>,
+    /// Composite inertia (CRBA).
+    pub cm: f64,
+    pub ch: Vector3<f64>,
+    pub ci: Matrix3<f64>,
+}
+
+#[inline]
+fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
+}
+
+/// Rodrigues' formula: rotation by angle `q` about unit axis `a`,
+/// `R = I + sin q [a]x + (1 - cos q) [a]x^2`.
+#[inline]
+pub(crate) fn axis_angle(a: &Vector3<f64>, q: f64) -> Matrix3<f64> {
+    let (s, c) = q.sin_cos();
+    let k = skew(a);
+    Matrix3::identity() + k * s + k * k * (1.0 - c)
+}
+
+/// Local transforms `X_i(q_i) = origin_i * motion_i(q_i)` and world transforms
+/// `T_0i = T_0,i-1 X_i`.
+#[inline]
+pub(crate) fn update_frames(bodies: &[Body], q: &[f64], s: &mut [Scratch]) {
+    let mut prev = Frame::default();
+    for i in 0..bodies.len() {
+        let b = &bodies[i];
+        let local = match b.kind {
+            JointKind::Revolute | JointKind::Continuous => Frame {
+                r: b.origin.r * axis_angle(&b.axis, q[i]),
+                p: b.origin.p,
+            },
+            JointKind::Prismatic => Frame {
+                r: b.origin.r,
+                p: b.origin.p + b.origin.r * (b.axis * q[i]),
+            },
+        };
+        let world = prev.mul(&local);
+        s[i].local = local;
+        s[i].world = world;
+        prev = world;
+    }
+}
+
+/// Pose of a point frame rigidly attached to the last body (or to the base when the
+/// chain has no moving joints).
+#[inline]
+pub(crate) fn end_frame(s: &[Scratch], offset: &Frame) -> Frame {
+    match s.last() {
+        Some(last) => last.world.mul(offset),
+        None => *offset,
+    }
+}
+
+/// Geometric Jacobian at point `p_tool` (base coordinates), written column-major into
+/// `jac` (6 x n, rows 0..3 linear velocity of the point, rows 3..6 angular velocity,
+/// both in base coordinates). Column i: revolute `[a_i x (p - o_i); a_i]`, prismatic
+/// `[a_i; 0]` with `a_i` the world joint axis and `o_i` the joint origin
+/// (Siciliano et al. 2009, "Robotics", eq. 3.30). Needs [`update_frames`] first.
+#[inline]
+pub(crate) fn jacobian(bodies: &[Body], s: &[Scratch], p_tool: &Vector3<f64>, jac: &mut [f64]) {
+    for i in 0..bodies.len() {
+        let a = s[i].world.r * bodies[i].axis;
+        let col = &mut jac[6 * i..6 * i + 6];
+        if bodies[i].kind.is_rotational() {
+            let lin = a.cross(&(p_tool - s[i].world.p));
+            col[0] = lin.x;
+            col[1] = lin.y;
+            col[2] = lin.z;
+            col[3] = a.x;
+            col[4] = a.y;
+            col[5] = a.z;
+        } else {
+            col[0] = a.x;
+            col[1] = a.y;
+            col[2] = a.z;
+            col[3] = 0.0;
+            col[4] = 0.0;
+            col[5] = 0.0;
+        }
+    }
+}
+
+/// Recursive Newton–Euler inverse dynamics (Featherstone 2008, Table 5.1; Luh, Walker &
+/// Paul 1980): `tau = M(q) qdd + C(q, qd) qd + g(q)`, with gravity entering as a base
+/// acceleration `a_0 = -gravity`. `qd = None` / `qdd = None` mean zeros. Needs the
+/// `local` frames from [`update_frames`].
+#[inline]
+pub(crate) fn rnea(
+    bodies: &[Body],
+    s: &mut [Scratch],
+    qd: Option<&[f64]>,
+    qdd: Option<&[f64]>,
+    gravity: &Vector3<f64>,
+    tau: &mut [f64],
+) {
+    let n = bodies.len();
+    let mut w = Vector3::zeros();
+    let mut v = Vector3::zeros();
+    let mut aw = Vector3::zeros();
+    let mut av = -gravity;
+    for i in 0..n {
+        let b = &bodies[i];
+        let x = s[i].local;
+        let rt = x.r.transpose();
+        let dq = qd.map_or(0.0, |d| d[i]);
+        let ddq = qdd.map_or(0.0, |d| d[i]);
+        // Motion transform parent -> body: w' = R^T w, v' = R^T (v + w x p).
+        let mut wi = rt * w;
+        let mut vi = rt * (v + w.cross(&x.p));
+        let mut awi = rt * aw;
+        let mut avi = rt * (av + aw.cross(&x.p));
+        // Joint motion subspace S = (a, 0) revolute, (0, a) prismatic.
+        if b.kind.is_rotational() {
+            let sq = b.axis * dq;
+            wi += sq;
+            // a += S qdd + v x (S qd)
+            awi += b.axis * ddq + wi.cross(&sq);
+            avi += vi.cross(&sq);
+        } else {
+            let sq = b.axis * dq;
+            vi += sq;
+            avi += b.axis * ddq + wi.cross(&sq);
+        }
+        // f = I a + v x* (I v), with I v = (I_o w + h x v, m v - h x w).
+        let iv_n = b.inertia * wi + b.h.cross(&vi);
+        let iv_f = vi * b.mass - b.h.cross(&wi);
+        let ia_n = b.inertia * awi + b.h.cross(&avi);
+        let ia_f = avi * b.mass - b.h.cross(&awi);
+        s[i].n = ia_n + wi.cross(&iv_n) + vi.cross(&iv_f);
+        s[i].f = ia_f + wi.cross(&iv_f);
+        s[i].w = wi;
+        s[i].v = vi;
+        s[i].aw = awi;
+        s[i].av = avi;
+        w = wi;
+        v = vi;
+        aw = awi;
+        av = avi;
+    }
+    for i in (0..n).rev() {
+        let b = &bodies[i];
+        tau[i] = if b.kind.is_rotational() {
+            b.axis.dot(&s[i].n)
+        } else {
+            b.axis.dot(&s[i].f)
+        };
+        if i > 0 {
+            // Force transform body -> parent: f' = R f, n' = R n + p x f'.
+            let x = s[i].local;
+            let fp = x.r * s[i].f;
+            let np = x.r * s[i].n + x.p.cross(&fp);
+            s[i - 1].f += fp;
+            s[i - 1].n += np;
+        }
+    }
+}
+
+/// Composite-rigid-body algorithm (Featherstone 2008, Table 6.2; Walker & Orin 1982):
+/// joint-space inertia `M(q)` written column-major into `m` (n x n, symmetric).
+/// Needs the `local` frames from [`update_frames`].
+#[inline]
+pub(crate) fn crba(bodies: &[Body], s: &mut [Scratch], m: &mut [f64]) {
+    let n = bodies.len();
+    for i in 0..n {
+        s[i].cm = bodies[i].mass;
+        s[i].ch = bodies[i].h;
+        s[i].ci = bodies[i].inertia;
+    }
+    for i in (0..n).rev() {
+        // F = I^c_i S_i in body i coordinates.
+        let (cm, ch, ci) = (s[i].cm, s[i].ch, s[i].ci);
+        let a = bodies[i].axis;
+        let (mut fn_, mut ff) = if bodies[i].kind.is_rotational() {
+            (ci * a, -ch.cross(&a))
+        } else {
+            (ch.cross(&a), a * cm)
+        };
+        let dot = |k: usize, fn_: &Vector3<f64>, ff: &Vector3<f64>| {
+            if bodies[k].kind.is_rotational() {
+                bodies[k].axis.dot(fn_)
+            } else {
+                bodies[k].axis.dot(ff)
+            }
+        };
+        m[i + n * i] = dot(i, &fn_, &ff);
+        let mut j = i;
+        while j > 0 {
+            let x = s[j].local;
+            let f2 = x.r * ff;
+            fn_ = x.r * fn_ + x.p.cross(&f2);
+            ff = f2;
+            j -= 1;
+            let mij = dot(j, &fn_, &ff);
+            m[i + n * j] = mij;
+            m[j + n * i] = mij;
+        }
+        if i > 0 {
+            // Composite inertia to the parent: m' = m, h' = R h + m p,
+            // I' = R I R^T - ([R h]x [p]x + [p]x [R h]x + m [p]x^2).
+            let x = s[i].local;
+            let rh = x.r * ch;
+            let px = skew(&x.p);
+            let rhx = skew(&rh);
+            let ip = x.r * ci * x.r.transpose() - (rhx * px + px * rhx + px * px * cm);
+            s[i - 1].cm += cm;
+            s[i - 1].ch += rh + x.p * cm;
+            s[i - 1].ci += ip;
+        }
+    }
+}
