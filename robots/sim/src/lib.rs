@@ -1,8 +1,30 @@
-//! taskframe simulated robots and contact environments: `sim-lwr`, `sim-point-mass`
+//! taskframe simulated robots and contact environments.
 //!
-//! (Work in progress.)
+//! Robot backends (stage `[robot]`, trait
+//! [`taskframe_core::robot::RobotBackend`]):
+//! - `sim-point-mass` ([`point_mass`]): a Cartesian mass-damper robot for
+//!   quick controller tests.
+//!
+//! Contact environments (stage `[environment]`, trait
+//! [`taskframe_core::robot::ContactEnvironment`]; [`env`]): `plane`
+//! (wiping), `beam` (sawing), `material` (drilling) and `free`. The
+//! simulated backends build theirs from the recipe's `[environment]` table
+//! (default `plane`).
+//!
+//! Models, equations, parameters and the integrator choice:
+//! `docs/simulation.md`.
 #![forbid(unsafe_code)]
+
+pub mod common;
+pub mod env;
+pub mod point_mass;
 
 /// Plugins this crate registers, as `(stage table, name)`; the
 /// registration test in `taskframe-plugins` checks each is registered.
-pub const PLUGINS: &[(&str, &str)] = &[];
+pub const PLUGINS: &[(&str, &str)] = &[
+    ("robot", "sim-point-mass"),
+    ("environment", "plane"),
+    ("environment", "beam"),
+    ("environment", "material"),
+    ("environment", "free"),
+];

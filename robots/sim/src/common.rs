@@ -1,0 +1,174 @@
+//! Shared pieces of the simulated backends: seeded sensor noise, frames
+//! from recipe parameters, the `[environment]` table, Cartesian impedance.
+
+use nalgebra::{Isometry3, Matrix6, Translation3, UnitQuaternion, Vector6};
+use taskframe_core::params::PluginParams;
+use taskframe_core::plugin::BuildContext;
+use taskframe_core::registry::Registry;
+use taskframe_core::robot::{CommandFlags, ContactEnvironment, RobotCommand};
+use taskframe_core::RecipeError;
+
+/// A seeded Gaussian noise source: SplitMix64 (Steele, Lea & Flood, OOPSLA
+/// 2014) for uniform numbers, Box–Muller for normal deviates. Reproducible
+/// bit for bit for a given seed; allocation-free.
+#[derive(Debug, Clone)]
+pub struct Noise {
+    state: u64,
+    spare: Option<f64>,
+}
+
+impl Noise {
+    /// A source seeded with `seed`.
+    pub fn new(seed: u64) -> Self {
+        Noise {
+            state: seed ^ 0x5851_f42d_4c95_7f2d,
+            spare: None,
+        }
+    }
+    /// Next 64 random bits (SplitMix64).
+    pub fn next_u64(&mut self) -> u64 {
+        self.state = self.state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+    /// Uniform in (0, 1].
+    pub fn uniform(&mut self) -> f64 {
+        ((self.next_u64() >> 11) as f64 + 1.0) / (1u64 << 53) as f64
+    }
+    /// A standard normal deviate (Box–Muller: √(−2 ln u₁) cos 2πu₂).
+    pub fn normal(&mut self) -> f64 {
+        if let Some(s) = self.spare.take() {
+            return s;
+        }
+        let r = (-2.0 * self.uniform().ln()).sqrt();
+        let a = 2.0 * std::f64::consts::PI * self.uniform();
+        self.spare = Some(r * a.sin());
+        r * a.cos()
+    }
+}
+
+/// An isometry from a translation `xyz` (m) and roll-pitch-yaw `rpy` (rad,
+/// R = Rz(yaw) Ry(pitch) Rx(roll), the URDF convention).
+pub fn isometry(xyz: [f64; 3], rpy: [f64; 3]) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::new(xyz[0], xyz[1], xyz[2]),
+        UnitQuaternion::from_euler_angles(rpy[0], rpy[1], rpy[2]),
+    )
+}
+
+/// Checks that every number of `v` is finite, else an error at `key`.
+pub fn finite(params: &PluginParams, key: &str, v: &[f64]) -> Result<(), RecipeError> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(params.error(key, format!("`{key}` must contain finite numbers only")))
+    }
+}
+
+/// Checks `v ≥ 0` (or `> 0` when `!zero_ok`) for every entry.
+pub fn non_negative(
+    params: &PluginParams,
+    key: &str,
+    v: &[f64],
+    zero_ok: bool,
+) -> Result<(), RecipeError> {
+    if v.iter()
+        .all(|x| x.is_finite() && (*x > 0.0 || (zero_ok && *x == 0.0)))
+    {
+        Ok(())
+    } else {
+        Err(params.error(
+            key,
+            format!(
+                "`{key}` must be finite and {} 0",
+                if zero_ok { "≥" } else { ">" }
+            ),
+        ))
+    }
+}
+
+/// Builds the contact environment of a simulated robot from the recipe's
+/// `[environment]` table (`plugin = "plane" | "beam" | "material" | "free"`,
+/// default `plane`, then that plugin's parameters).
+pub fn environment_from_recipe(
+    robot: &PluginParams,
+    ctx: &BuildContext,
+) -> Result<Box<dyn ContactEnvironment>, RecipeError> {
+    let mut params = PluginParams::empty(&["environment"]);
+    params.source = robot.source.clone();
+    let mut name = "plane".to_string();
+    if let Some(src) = &robot.source {
+        if let Ok(t) = src.text.parse::<toml::Table>() {
+            if let Some(toml::Value::Table(env)) = t.get("environment") {
+                match env.get("plugin") {
+                    Some(toml::Value::String(s)) => name = s.clone(),
+                    Some(_) => {
+                        return Err(params
+                            .error("plugin", "`plugin` must be a string naming an environment"))
+                    }
+                    None => {}
+                }
+                let mut table = env.clone();
+                table.remove("plugin");
+                params.table = table;
+            }
+        }
+    }
+    Registry::<dyn ContactEnvironment>::get().build(&name, &params, ctx)
+}
+
+/// Pose error `[p_d − p; rotvec(R_d Rᵀ)]` of `pose` towards `desired`
+/// (task-frame axes).
+pub fn pose_error(desired: &Isometry3<f64>, pose: &Isometry3<f64>) -> Vector6<f64> {
+    let dp = desired.translation.vector - pose.translation.vector;
+    let dr = (desired.rotation * pose.rotation.inverse()).scaled_axis();
+    Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z)
+}
+
+/// Cartesian impedance wrench of [`CommandFlags::CARTESIAN_IMPEDANCE`]:
+/// W_i = K_i e_i + D_i (ẋ_d,i − ẋ_i), D_i = 2 ζ_i √(K_i Λ_ii), plus the
+/// commanded wrench and the hold. Returns the total wrench the robot applies
+/// to the tool (task frame).
+pub fn command_wrench(
+    cmd: &RobotCommand,
+    pose: &Isometry3<f64>,
+    twist: &Vector6<f64>,
+    lambda: &Matrix6<f64>,
+) -> Vector6<f64> {
+    let mut w = Vector6::zeros();
+    if cmd.flags.contains(CommandFlags::WRENCH) {
+        w += cmd.wrench;
+    }
+    if cmd.flags.contains(CommandFlags::CARTESIAN_IMPEDANCE) {
+        let e = pose_error(&cmd.pose, pose);
+        for i in 0..6 {
+            let k = cmd.stiffness[i];
+            let d = 2.0 * cmd.damping_ratio[i] * (k * lambda[(i, i)].max(0.0)).sqrt();
+            w[i] += k * e[i] + d * (cmd.twist[i] - twist[i]);
+        }
+    }
+    w
+}
+
+/// The hold law: a critically damped Cartesian spring to `anchor`,
+/// W = K e − 2 √(K Λ_ii) ẋ per axis with the given stiffnesses
+/// (translational, rotational).
+pub fn hold_wrench(
+    anchor: &Isometry3<f64>,
+    pose: &Isometry3<f64>,
+    twist: &Vector6<f64>,
+    lambda: &Matrix6<f64>,
+    k_lin: f64,
+    k_rot: f64,
+) -> Vector6<f64> {
+    let e = pose_error(anchor, pose);
+    let mut w = Vector6::zeros();
+    for i in 0..6 {
+        let k = if i < 3 { k_lin } else { k_rot };
+        let d = 2.0 * (k * lambda[(i, i)].max(0.0)).sqrt();
+        w[i] = k * e[i] - d * twist[i];
+    }
+    w
+}

@@ -1,0 +1,6 @@
+//! Integration tests of the simulated robots and contact environments.
+
+#[path = "suite/environments.rs"]
+mod environments;
+#[path = "suite/point_mass.rs"]
+mod point_mass;
