@@ -138,8 +138,10 @@ pub struct IkSolution {
 /// Jacobians are 6 x n with the **linear velocity of the tool point first** (rows 0–2)
 /// and the **angular velocity second** (rows 3–5), both in base coordinates (pinocchio's
 /// `LOCAL_WORLD_ALIGNED`). Fixed joints are merged: their child links' inertias are added
-/// to the moving body they hang from. Joints beyond the tip (e.g. gripper fingers) are
-/// treated as locked at 0 and their links' inertia is merged into the tip link.
+/// to the moving body they hang from. Moving joints that branch off the rigid end body
+/// (after the last moving joint of the chain, e.g. gripper fingers) are treated as
+/// locked at 0 and their links' inertia is merged into the last body; a moving branch
+/// anywhere before it is an error ([`ModelError::BranchingChain`]).
 /// Links hanging off the base by any joint are ignored (they do not move the chain).
 ///
 /// The methods here allocate and check lengths; for a 1 kHz loop use
@@ -329,7 +331,13 @@ impl RobotModel {
             name: name.to_string(),
             what,
         };
-        for &ji in &path_joints {
+        // Side branches with moving joints are locked at 0 only on the rigid end body
+        // (after the last moving joint of the chain, e.g. gripper fingers); before it
+        // they would make the chain a tree.
+        let last_moving = path_joints
+            .iter()
+            .rposition(|&ji| robot.joints[ji].joint_type != urdf_rs::JointType::Fixed);
+        for (k, &ji) in path_joints.iter().enumerate() {
             let j = &robot.joints[ji];
             if !finite3(&j.origin.xyz.0) || !finite3(&j.origin.rpy.0) {
                 return Err(bad("joint", &j.name, "origin is not finite".into()));
@@ -407,7 +415,7 @@ impl RobotModel {
             }
             // The child link of this joint, and its subtree off the path.
             let child = link_index[j.child.link.as_str()];
-            let is_tip = child == tip;
+            let end_body = last_moving.is_none_or(|lm| k >= lm);
             let mut stack = vec![(child, cur_offset)];
             while let Some((li, off)) = stack.pop() {
                 let link = &robot.links[li];
@@ -424,7 +432,7 @@ impl RobotModel {
                         continue;
                     }
                     let c = &robot.joints[cj];
-                    if c.joint_type != urdf_rs::JointType::Fixed && !is_tip {
+                    if c.joint_type != urdf_rs::JointType::Fixed && !end_body {
                         return Err(ModelError::BranchingChain {
                             base: base_link.to_string(),
                             tip: tip_link.to_string(),
@@ -435,7 +443,7 @@ impl RobotModel {
                     if !finite3(&c.origin.xyz.0) || !finite3(&c.origin.rpy.0) {
                         return Err(bad("joint", &c.name, "origin is not finite".into()));
                     }
-                    // Fixed, or beyond the tip: locked at q = 0.
+                    // Fixed, or a branch of the end body: locked at q = 0.
                     let cl = link_index[c.child.link.as_str()];
                     stack.push((cl, off.mul(&pose_frame(&c.origin))));
                 }

@@ -1,0 +1,5 @@
+mod analytic;
+mod bad_urdf;
+mod fixed;
+mod golden;
+mod ik_lambda_tools;
