@@ -1,0 +1,86 @@
+//! Property test: random valid tables written with core's
+//! `recording::stream_csv` read back bit for bit, whatever the line
+//! endings, trailing newline and chunking.
+
+use std::path::Path;
+
+use proptest::prelude::*;
+use taskframe_core::recording::stream_csv;
+use taskframe_core::trial::Stream;
+use taskframe_data_recorded::csv::Csv;
+
+fn finite() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        prop::num::f64::NORMAL,
+        prop::num::f64::SUBNORMAL,
+        prop::num::f64::ZERO,
+        (-1e6f64..1e6),
+        (-1000i64..1000).prop_map(|i| i as f64),
+    ]
+}
+
+fn table() -> impl Strategy<Value = Stream> {
+    (1usize..6, 2usize..60).prop_flat_map(|(ncols, nrows)| {
+        (
+            prop::collection::vec(1e-9f64..10.0, nrows),
+            -1e3f64..1e3,
+            prop::collection::vec(prop::collection::vec(finite(), nrows), ncols),
+        )
+            .prop_map(move |(steps, t0, columns)| {
+                let mut t = Vec::with_capacity(steps.len());
+                let mut acc = t0;
+                for s in steps {
+                    acc += s;
+                    t.push(acc);
+                }
+                Stream {
+                    t,
+                    names: (0..ncols).map(|c| format!("c{c}")).collect(),
+                    columns,
+                }
+            })
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    #[test]
+    fn stream_csv_round_trips_bit_for_bit(
+        s in table(),
+        crlf in any::<bool>(),
+        trailing in any::<bool>(),
+        threads in 1usize..4,
+        chunk in 1usize..200,
+    ) {
+        // stream_csv may have rounded t into equal neighbours only if the
+        // generated steps were tiny; keep strictly increasing tables.
+        prop_assume!(s.t.windows(2).all(|w| w[1] > w[0]));
+        let mut text = stream_csv(&s);
+        if !trailing {
+            text.pop();
+        }
+        if crlf {
+            text = text.replace('\n', "\r\n");
+        }
+        let csv = Csv::new(text.as_bytes(), Path::new("p.csv")).unwrap();
+        prop_assert_eq!(csv.header().len(), s.names.len() + 1);
+        let cols: Vec<usize> = (0..csv.header().len()).collect();
+        let got = csv.parse_chunked(&cols, threads, chunk).unwrap();
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        prop_assert_eq!(bits(&got[0]), bits(&s.t));
+        for (g, w) in got[1..].iter().zip(&s.columns) {
+            prop_assert_eq!(bits(g), bits(w));
+        }
+    }
+
+    #[test]
+    fn read_stream_round_trips(s in table()) {
+        prop_assume!(s.t.windows(2).all(|w| w[1] > w[0]));
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("s.csv");
+        std::fs::write(&p, stream_csv(&s)).unwrap();
+        let back = taskframe_data_recorded::read_stream(&p).unwrap();
+        prop_assert_eq!(back, s);
+    }
+}
