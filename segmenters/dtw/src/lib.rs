@@ -1,8 +1,21 @@
-//! taskframe segmenter `dtw`: subsequence dynamic time warping
+//! taskframe segmenter `dtw`: finds every repetition of a template in the
+//! trials by subsequence dynamic time warping, and warps each found
+//! repetition onto the template's time axis for phase normalisation.
 //!
-//! (Work in progress.)
+//! - [`dtw`]: a DTW core usable on its own (distance, path, Sakoe-Chiba
+//!   band, squared or absolute cost, root or not, multivariate).
+//! - [`spring`]: subsequence DTW by SPRING (Sakurai, Faloutsos and
+//!   Yamamuro, ICDE 2007), streaming, O(m) work and memory per sample.
+//! - [`segmenter`]: the `dtw` segmenter plugin (recipe.md), with its
+//!   resampling onto a common clock and z-normalisation.
+//!
+//! Conventions and the effect of alignment on σ: docs/segmentation-dtw.md.
 #![forbid(unsafe_code)]
+
+pub mod dtw;
+pub mod segmenter;
+pub mod spring;
 
 /// Plugins this crate registers, as `(stage table, name)`; the
 /// registration test in `taskframe-plugins` checks each is registered.
-pub const PLUGINS: &[(&str, &str)] = &[];
+pub const PLUGINS: &[(&str, &str)] = &[("segmenter", "dtw")];

@@ -1,0 +1,596 @@
+//! The `dtw` segmenter plugin (recipe.md): finds every repetition of a
+//! template in every trial with [`crate::spring`], and warps each found
+//! repetition onto the template's time axis ([`Segment::warp`]).
+//!
+//! Steps (docs/segmentation-dtw.md):
+//! 1. motion and force of each trial are resampled onto a common clock at
+//!    `rate_hz` (default 100 Hz): mean of the input samples within ±half a
+//!    period of each output time when the input is faster, linear
+//!    interpolation otherwise;
+//! 2. the template `[t_start, t_end]` of trial `template_trial` is sampled
+//!    on the same clock (`m` samples);
+//! 3. every channel is z-normalised with the *template's* mean and standard
+//!    deviation `σ_c`, floored at `std_floor · max σ` of the channels of the
+//!    same kind (translation, rotation, force, torque), and the same affine
+//!    map is applied to every trial;
+//! 4. SPRING with squared cost; a match is accepted when its normalised
+//!    distance `δ = D / (m · S)` is at most `threshold`, where
+//!    `S = (1/m) Σ_i ‖ŷ_i − mean ŷ‖²` is the template's self-scale (its
+//!    mean squared deviation after normalisation, = number of channels
+//!    without floor). A constant signal at the template's mean has δ ≥ 1.
+//! 5. `align = "dtw"`: DTW path between template and segment; warp entry `i`
+//!    is the mid-time of the segment samples matched to template sample `i`,
+//!    with the ends pinned to the segment's start and end.
+
+use serde::Deserialize;
+use taskframe_core::error::Result;
+use taskframe_core::params::PluginParams;
+use taskframe_core::phase::interpolate_into;
+use taskframe_core::plugin::{BuildContext, Segmenter};
+use taskframe_core::registry::{ParamDoc, PluginEntry};
+use taskframe_core::trial::Stream;
+use taskframe_core::{Axis, Error, RecipeError, Segment, Trial};
+
+use crate::dtw::{warping_path_nd, Cost, Options, Series};
+use crate::spring::{Spring, SpringOptions};
+
+/// How a found segment is mapped onto the phase grid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Align {
+    /// Warped onto the template's time axis by the DTW path (default).
+    #[default]
+    Dtw,
+    /// Linear in time between start and end (as `manual`).
+    Linear,
+}
+
+/// Parameters of the `dtw` segmenter (recipe table `[segmenter]`).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DtwParams {
+    /// Template `[t_start, t_end]`, s, in trial `template_trial`; default:
+    /// the first `[segments]` bound of that trial.
+    pub template: Option<[f64; 2]>,
+    /// The trial holding the template (its name in the recipe); default:
+    /// the first trial.
+    pub template_trial: Option<String>,
+    /// Channels matched (`x` … `rz`, `fx` … `tz`); default: every motion and
+    /// force axis present in all trials (channels constant over the
+    /// template are left out).
+    pub channels: Option<Vec<String>>,
+    /// Largest accepted normalised distance `δ = D / (m · S)` (module docs).
+    pub threshold: f64,
+    /// Sakoe-Chiba radius as a fraction of the template length (for the
+    /// search and the alignment); default: no band.
+    pub band: Option<f64>,
+    /// `dtw` (default) or `linear`.
+    pub align: Align,
+    /// Common clock for matching, Hz.
+    pub rate_hz: f64,
+    /// Shortest accepted repetition, as a fraction of the template length.
+    pub min_length: f64,
+    /// Longest accepted repetition, as a multiple of the template length.
+    pub max_length: f64,
+    /// Floor of each channel's standard deviation, as a fraction of the
+    /// largest standard deviation among channels of the same kind.
+    pub std_floor: f64,
+}
+
+impl Default for DtwParams {
+    fn default() -> Self {
+        DtwParams {
+            template: None,
+            template_trial: None,
+            channels: None,
+            threshold: 0.25,
+            band: None,
+            align: Align::Dtw,
+            rate_hz: 100.0,
+            min_length: 0.5,
+            max_length: 2.0,
+            std_floor: 0.1,
+        }
+    }
+}
+
+/// Parameter documentation (generates the user docs).
+pub const PARAMS: &[ParamDoc] = &[
+    ParamDoc {
+        name: "template",
+        ty: "[float; 2]",
+        default: "first [segments] bound of template_trial",
+        doc: "template [t_start, t_end] in seconds, in trial `template_trial`",
+    },
+    ParamDoc {
+        name: "template_trial",
+        ty: "string",
+        default: "the first trial",
+        doc: "name (as in [data] trials) of the trial holding the template",
+    },
+    ParamDoc {
+        name: "channels",
+        ty: "[string]",
+        default: "every motion and force axis present",
+        doc: "channels matched: x y z rx ry rz fx fy fz tx ty tz, each z-normalised with the template's statistics",
+    },
+    ParamDoc {
+        name: "threshold",
+        ty: "float",
+        default: "0.25",
+        doc: "largest accepted DTW distance per template sample relative to the template's own variance (a rest at the template's mean scores >= 1)",
+    },
+    ParamDoc {
+        name: "band",
+        ty: "float",
+        default: "none",
+        doc: "Sakoe-Chiba radius as a fraction of the template length, for the search and the alignment",
+    },
+    ParamDoc {
+        name: "align",
+        ty: "string",
+        default: "\"dtw\"",
+        doc: "\"dtw\": each segment warped onto the template's time axis; \"linear\": linear in time",
+    },
+    ParamDoc {
+        name: "rate_hz",
+        ty: "float",
+        default: "100.0",
+        doc: "common clock the streams are resampled to for matching (Hz)",
+    },
+    ParamDoc {
+        name: "min_length",
+        ty: "float",
+        default: "0.5",
+        doc: "shortest accepted repetition, fraction of the template length",
+    },
+    ParamDoc {
+        name: "max_length",
+        ty: "float",
+        default: "2.0",
+        doc: "longest accepted repetition, multiple of the template length",
+    },
+    ParamDoc {
+        name: "std_floor",
+        ty: "float",
+        default: "0.1",
+        doc: "floor of a channel's standard deviation, fraction of the largest among channels of the same kind (0: plain z-normalisation)",
+    },
+];
+
+/// One found repetition with its match quality.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Found {
+    /// The segment (with its warp when `align = "dtw"`).
+    pub segment: Segment,
+    /// Normalised distance `δ = D / (m · S)`.
+    pub distance: f64,
+}
+
+/// The `dtw` segmenter.
+#[derive(Debug, Clone)]
+pub struct DtwSegmenter {
+    params: DtwParams,
+    src: PluginParams,
+}
+
+const MOTION: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
+const FORCE: [&str; 6] = ["fx", "fy", "fz", "tx", "ty", "tz"];
+
+/// Kind of a channel for the standard-deviation floor: 0 translation,
+/// 1 rotation, 2 force, 3 torque.
+fn kind(name: &str) -> usize {
+    let a = Axis::from_name(name).map_or(0, |a| a.index());
+    let rot = usize::from(a >= 3);
+    if FORCE.contains(&name) {
+        2 + rot
+    } else {
+        rot
+    }
+}
+
+impl DtwSegmenter {
+    /// Parses and checks the recipe table (errors name the key and its
+    /// line).
+    pub fn from_params(src: &PluginParams) -> std::result::Result<Self, RecipeError> {
+        let params: DtwParams = src.parse()?;
+        check(&params, src)?;
+        Ok(DtwSegmenter {
+            params,
+            src: src.clone(),
+        })
+    }
+
+    /// A segmenter with `params` (no recipe: errors name the key only).
+    pub fn new(params: DtwParams) -> std::result::Result<Self, RecipeError> {
+        let src = PluginParams::empty(&["segmenter"]);
+        check(&params, &src)?;
+        Ok(DtwSegmenter { params, src })
+    }
+    /// The parameters.
+    pub fn params(&self) -> &DtwParams {
+        &self.params
+    }
+
+    fn err(&self, key: &str, msg: String) -> Error {
+        Error::Recipe(self.src.error(key, msg))
+    }
+
+    /// Finds the repetitions of every trial with their normalised distance.
+    pub fn find(&self, trials: &[Trial]) -> Result<Vec<Vec<Found>>> {
+        let p = &self.params;
+        if trials.is_empty() {
+            return Err(Error::stage("segmenter", "dtw: no trials to segment"));
+        }
+        let ti =
+            match &p.template_trial {
+                None => 0,
+                Some(name) => {
+                    trials.iter().position(|t| &t.name == name).ok_or_else(|| {
+                        self.err(
+                            "template_trial",
+                            format!(
+                        "template_trial = {name:?} is not a trial of this recipe; trials: {}",
+                        trials.iter().map(|t| t.name.as_str()).collect::<Vec<_>>().join(", ")
+                    ),
+                        )
+                    })?
+                }
+            };
+        let tt = &trials[ti];
+        let [ts, te] = match p.template {
+            Some(b) => b,
+            None => match tt.bounds.as_ref().and_then(|b| b.first()) {
+                Some(b) => *b,
+                None => {
+                    return Err(self.err(
+                        "template",
+                        format!(
+                            "segmenter `dtw` has no template: set `template = [t_start, t_end]` in [segmenter] or give `[segments] bounds` in {} (trial `{}`)",
+                            tt.source.join("trial.toml").display(),
+                            tt.name
+                        ),
+                    ))
+                }
+            },
+        };
+        // Channels.
+        let channels: Vec<String> = match &p.channels {
+            Some(c) => {
+                for t in trials {
+                    for name in c {
+                        if column(t, name).is_none() {
+                            return Err(self.err(
+                                "channels",
+                                format!(
+                                    "unknown channel `{name}` in trial `{}`: it has motion columns [{}] and force columns [{}]",
+                                    t.name,
+                                    t.motion.names.join(", "),
+                                    t.force.names.join(", ")
+                                ),
+                            ));
+                        }
+                    }
+                }
+                c.clone()
+            }
+            None => MOTION
+                .iter()
+                .chain(FORCE.iter())
+                .filter(|n| trials.iter().all(|t| column(t, n).is_some()))
+                .map(|n| n.to_string())
+                .collect(),
+        };
+        let rate = p.rate_hz;
+        let h = 1.0 / rate;
+        // Template on its own clock starting at ts.
+        let (s0, s1) = span(tt);
+        if ts < s0 - 1e-9 || te > s1 + 1e-9 {
+            return Err(self.err(
+                "template",
+                format!(
+                    "template [{ts}, {te}] lies outside the recording of trial `{}` [{s0}, {s1}]",
+                    tt.name
+                ),
+            ));
+        }
+        let m = ((te - ts) * rate).round() as usize + 1;
+        if m < 4 {
+            return Err(self.err(
+                "template",
+                format!("template [{ts}, {te}] has only {m} samples at rate_hz = {rate}; it needs at least 4"),
+            ));
+        }
+        let tclock: Vec<f64> = (0..m).map(|k| (ts + k as f64 * h).min(te)).collect();
+        let raw_tpl = resample(tt, &channels, &tclock, h);
+        // Statistics and floor.
+        let d0 = channels.len();
+        let mut mean = vec![0.0; d0];
+        let mut sd = vec![0.0; d0];
+        for c in 0..d0 {
+            let col = (0..m).map(|i| raw_tpl[i * d0 + c]);
+            let mu = col.clone().sum::<f64>() / m as f64;
+            let var = col.map(|v| (v - mu) * (v - mu)).sum::<f64>() / m as f64;
+            mean[c] = mu;
+            sd[c] = var.sqrt();
+        }
+        let mut keep = Vec::new();
+        for c in 0..d0 {
+            let flat = sd[c] <= 1e-12 * (1.0 + mean[c].abs());
+            if flat {
+                if p.channels.is_some() {
+                    return Err(self.err(
+                        "channels",
+                        format!(
+                            "channel `{}` is constant over the template [{ts}, {te}]; it cannot be matched, leave it out",
+                            channels[c]
+                        ),
+                    ));
+                }
+            } else {
+                keep.push(c);
+            }
+        }
+        if keep.is_empty() {
+            return Err(self.err(
+                "template",
+                format!("the template [{ts}, {te}] is constant on every channel; nothing to match"),
+            ));
+        }
+        let mut scale = vec![0.0; d0];
+        let mut self_scale = 0.0;
+        for &c in &keep {
+            let k = kind(&channels[c]);
+            let top = keep
+                .iter()
+                .filter(|&&q| kind(&channels[q]) == k)
+                .map(|&q| sd[q])
+                .fold(0.0, f64::max);
+            scale[c] = sd[c].max(p.std_floor * top);
+            self_scale += (sd[c] / scale[c]).powi(2);
+        }
+        let d = keep.len();
+        let znorm = |raw: &[f64]| -> Vec<f64> {
+            let n = raw.len() / d0;
+            let mut out = Vec::with_capacity(n * d);
+            for i in 0..n {
+                for &c in &keep {
+                    out.push((raw[i * d0 + c] - mean[c]) / scale[c]);
+                }
+            }
+            out
+        };
+        let tpl = znorm(&raw_tpl);
+        let tpl_s = Series::new(&tpl, d)
+            .map_err(|e| Error::stage("segmenter", format!("dtw: template: {e}")))?;
+        let norm = m as f64 * self_scale;
+        let band = p.band.map(|b| (b * m as f64).round() as usize);
+        let sopts = SpringOptions {
+            threshold: p.threshold * norm,
+            cost: Cost::Squared,
+            band,
+            min_len: ((p.min_length * m as f64).ceil() as usize).max(2),
+            max_len: (p.max_length * m as f64).floor() as usize,
+        };
+        let mut out = Vec::with_capacity(trials.len());
+        for trial in trials {
+            let (a, b) = span(trial);
+            let n = ((b - a) * rate).floor() as usize + 1;
+            let clock: Vec<f64> = (0..n).map(|k| (a + k as f64 * h).min(b)).collect();
+            let z = znorm(&resample(trial, &channels, &clock, h));
+            let mut sp = Spring::new(tpl_s, sopts);
+            let mut found = Vec::new();
+            for i in 0..n {
+                found.extend(sp.push(&z[i * d..(i + 1) * d]));
+            }
+            found.extend(sp.finish());
+            if found.is_empty() {
+                let low = sp.lowest_distance() / norm;
+                return Err(self.err(
+                    "threshold",
+                    format!(
+                        "no repetition of the template found in trial `{}`: lowest normalised distance {} > threshold = {} (raise `threshold`, or check `channels`/`template`)",
+                        trial.name,
+                        if low.is_finite() { format!("{low:.3}") } else { "(none of admissible length)".into() },
+                        p.threshold
+                    ),
+                ));
+            }
+            let mut segs = Vec::with_capacity(found.len());
+            for f in found {
+                let (start, end) = (clock[f.start], clock[f.end]);
+                let warp = match p.align {
+                    Align::Linear => None,
+                    Align::Dtw => {
+                        let seg = &z[f.start * d..(f.end + 1) * d];
+                        let seg_s = Series::new(seg, d)
+                            .map_err(|e| Error::stage("segmenter", format!("dtw: segment: {e}")))?;
+                        let a = warping_path_nd(
+                            tpl_s,
+                            seg_s,
+                            &Options {
+                                cost: Cost::Squared,
+                                band,
+                                root: false,
+                            },
+                        )
+                        .map_err(|e| Error::stage("segmenter", format!("dtw: {e}")))?;
+                        Some(warp_from_path(&a.path, m, &clock[f.start..=f.end]))
+                    }
+                };
+                segs.push(Found {
+                    segment: Segment { start, end, warp },
+                    distance: f.distance / norm,
+                });
+            }
+            out.push(segs);
+        }
+        Ok(out)
+    }
+}
+
+/// Warp of a template of `m` samples onto a segment with sample times
+/// `times`, from a DTW path `(template index, segment index)`: entry `i` is
+/// the mid-time of the segment samples matched to template sample `i`; the
+/// first and last entries are the segment's start and end. Non-decreasing
+/// because the path is monotone.
+pub fn warp_from_path(path: &[(usize, usize)], m: usize, times: &[f64]) -> Vec<f64> {
+    let mut lo = vec![usize::MAX; m];
+    let mut hi = vec![0usize; m];
+    for &(i, j) in path {
+        lo[i] = lo[i].min(j);
+        hi[i] = hi[i].max(j);
+    }
+    let mut w: Vec<f64> = (0..m)
+        .map(|i| 0.5 * (times[lo[i].min(times.len() - 1)] + times[hi[i].min(times.len() - 1)]))
+        .collect();
+    w[0] = times[0];
+    w[m - 1] = times[times.len() - 1];
+    w
+}
+
+/// Range checks of the parameters, located at their keys in `src`.
+fn check(p: &DtwParams, src: &PluginParams) -> std::result::Result<(), RecipeError> {
+    if let Some([a, b]) = p.template {
+        if !(a.is_finite() && b.is_finite() && b > a) {
+            return Err(src.error(
+                    "template",
+                    format!("template = [{a}, {b}]: expected [t_start, t_end] in seconds with t_end > t_start"),
+                ));
+        }
+    }
+    if !(p.threshold.is_finite() && p.threshold > 0.0) {
+        return Err(src.error(
+            "threshold",
+            format!(
+                "threshold = {}: expected a number > 0 (default 0.25)",
+                p.threshold
+            ),
+        ));
+    }
+    if let Some(b) = p.band {
+        if !(b.is_finite() && b >= 0.0) {
+            return Err(src.error(
+                "band",
+                format!("band = {b}: expected a fraction of the template length >= 0"),
+            ));
+        }
+    }
+    if !(p.rate_hz.is_finite() && p.rate_hz > 0.0 && p.rate_hz <= 10_000.0) {
+        return Err(src.error(
+            "rate_hz",
+            format!("rate_hz = {}: expected a rate in (0, 10000] Hz", p.rate_hz),
+        ));
+    }
+    if !(p.min_length.is_finite() && p.min_length > 0.0 && p.min_length <= 1.0) {
+        return Err(src.error(
+            "min_length",
+            format!(
+                "min_length = {}: expected a fraction in (0, 1]",
+                p.min_length
+            ),
+        ));
+    }
+    if !(p.max_length.is_finite() && p.max_length >= 1.0) {
+        return Err(src.error(
+            "max_length",
+            format!("max_length = {}: expected a multiple >= 1", p.max_length),
+        ));
+    }
+    if !(p.std_floor.is_finite() && (0.0..=1.0).contains(&p.std_floor)) {
+        return Err(src.error(
+            "std_floor",
+            format!("std_floor = {}: expected a fraction in [0, 1]", p.std_floor),
+        ));
+    }
+    if let Some(ch) = &p.channels {
+        if ch.is_empty() {
+            return Err(src.error("channels", "channels = []: name at least one channel"));
+        }
+        for (i, c) in ch.iter().enumerate() {
+            if !MOTION.contains(&c.as_str()) && !FORCE.contains(&c.as_str()) {
+                return Err(src.error(
+                    "channels",
+                    format!("unknown channel `{c}`; allowed: x y z rx ry rz fx fy fz tx ty tz"),
+                ));
+            }
+            if ch[..i].contains(c) {
+                return Err(src.error("channels", format!("channel `{c}` is listed twice")));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The column `name` of a trial's motion or force stream, with its stream.
+fn column<'a>(t: &'a Trial, name: &str) -> Option<(&'a Stream, &'a [f64])> {
+    if MOTION.contains(&name) {
+        t.motion.column(name).map(|c| (&t.motion, c))
+    } else {
+        t.force.column(name).map(|c| (&t.force, c))
+    }
+}
+
+/// Time span common to motion and force.
+fn span(t: &Trial) -> (f64, f64) {
+    let (a0, a1) = t.motion.span().unwrap_or((0.0, 0.0));
+    let (b0, b1) = t.force.span().unwrap_or((0.0, 0.0));
+    (a0.max(b0), a1.min(b1))
+}
+
+/// Channels of `t` at times `clock` (row-major n × channels): the mean of
+/// the input samples in `[tq − h/2, tq + h/2)` when there are at least two
+/// (input faster than the clock: anti-aliasing box filter), linear
+/// interpolation otherwise.
+fn resample(t: &Trial, channels: &[String], clock: &[f64], h: f64) -> Vec<f64> {
+    let n = clock.len();
+    let d = channels.len();
+    let mut out = vec![0.0; n * d];
+    let mut lin = vec![0.0; n];
+    for (c, name) in channels.iter().enumerate() {
+        let (s, col) = column(t, name).expect("channels checked by the caller");
+        interpolate_into(&s.t, col, clock, &mut lin);
+        let mut a = 0usize;
+        for (k, &tq) in clock.iter().enumerate() {
+            let (w0, w1) = (tq - 0.5 * h, tq + 0.5 * h);
+            while a < s.t.len() && s.t[a] < w0 {
+                a += 1;
+            }
+            let mut b = a;
+            let mut sum = 0.0;
+            while b < s.t.len() && s.t[b] < w1 {
+                sum += col[b];
+                b += 1;
+            }
+            let cnt = b - a;
+            out[k * d + c] = if cnt >= 2 { sum / cnt as f64 } else { lin[k] };
+        }
+    }
+    out
+}
+
+impl Segmenter for DtwSegmenter {
+    fn segment(&self, trials: &[Trial]) -> Result<Vec<Vec<Segment>>> {
+        Ok(self
+            .find(trials)?
+            .into_iter()
+            .map(|v| v.into_iter().map(|f| f.segment).collect())
+            .collect())
+    }
+}
+
+fn build(
+    params: &PluginParams,
+    _: &BuildContext,
+) -> std::result::Result<Box<dyn Segmenter>, RecipeError> {
+    Ok(Box::new(DtwSegmenter::from_params(params)?))
+}
+
+taskframe_core::inventory::submit! {
+    PluginEntry::<dyn Segmenter> {
+        name: "dtw",
+        summary: "repetitions of a template found by subsequence DTW (SPRING), warped onto the template's time axis",
+        params: PARAMS,
+        build,
+    }
+}

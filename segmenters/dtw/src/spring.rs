@@ -1,0 +1,305 @@
+//! Subsequence DTW by SPRING (Sakurai, Faloutsos and Yamamuro, "Stream
+//! monitoring under the time warping distance", ICDE 2007): every
+//! non-overlapping subsequence of a stream whose DTW distance to a template
+//! is below a threshold, each the best (lowest distance) among the
+//! subsequences overlapping it.
+//!
+//! # Recurrence (Sakurai et al. 2007, eq. 6–8, with star padding)
+//! Template `y_0 … y_{m−1}`, stream `x_0, x_1, …`; `d(t, i)` is the
+//! accumulated cost of the best warping path that matches `y_0 … y_i` to a
+//! stream subsequence ending at `t`, and `s(t, i)` its start:
+//! ```text
+//! d(t, 0) = c(t, 0),                                 s(t, 0) = t
+//! d(t, i) = c(t, i) + min( d(t, i−1), d(t−1, i−1), d(t−1, i) )
+//! ```
+//! (ties in that order), `s(t, i)` taken from the chosen predecessor. The
+//! local cost is [`Cost`] summed over channels (squared: `‖x_t − y_i‖²`).
+//! Matches are reported by the paper's rule: the running best candidate
+//! `(d_min, t_s, t_e)` with `d(t_e, m−1) = d_min ≤ ε` is reported once every
+//! cell either has `d(t, i) ≥ d_min` or starts after `t_e`; then every cell
+//! starting at or before `t_e` is reset to +∞, so matches never overlap.
+//!
+//! # Constraints (this crate's additions)
+//! - length: a match of `L = t_e − t_s + 1` samples is accepted only when
+//!   `min_len ≤ L ≤ max_len`; cells whose start is more than `max_len − 1`
+//!   samples back are +∞ (they can never become a valid match);
+//! - band `r` (optional): a cell `(t, i)` with start `s` is allowed only if
+//!   `|(t − s) − i| ≤ r`, a Sakoe-Chiba band around the diagonal through
+//!   the match's own start. Because `s` is a property of the path, this is
+//!   the usual greedy (path-dependent) form of the band in SPRING.
+//!
+//! Work per stream sample: O(m·d); memory O(m·d); no allocation per sample
+//! ([`Spring::push`]), so it can run live.
+
+use crate::dtw::{Cost, DtwError, Series};
+
+/// Parameters of a SPRING search.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpringOptions {
+    /// Threshold ε on the raw accumulated cost `d(t_e, m−1)` (no root).
+    pub threshold: f64,
+    /// Local cost.
+    pub cost: Cost,
+    /// Start-relative Sakoe-Chiba radius `r`, samples; `None`: no band.
+    pub band: Option<usize>,
+    /// Shortest accepted match, samples (≥ 1).
+    pub min_len: usize,
+    /// Longest accepted match, samples.
+    pub max_len: usize,
+}
+
+/// One found subsequence.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Match {
+    /// First stream sample of the match.
+    pub start: usize,
+    /// Last stream sample of the match (inclusive).
+    pub end: usize,
+    /// Raw accumulated cost `d(end, m−1)`.
+    pub distance: f64,
+}
+
+/// Streaming SPRING matcher: feed stream samples with [`Spring::push`],
+/// end with [`Spring::finish`].
+#[derive(Debug, Clone)]
+pub struct Spring {
+    template: Vec<f64>,
+    dims: usize,
+    opts: SpringOptions,
+    d: Vec<f64>,
+    s: Vec<usize>,
+    dn: Vec<f64>,
+    sn: Vec<usize>,
+    cost: Vec<f64>,
+    t: usize,
+    best: Option<Match>,
+    lowest: f64,
+}
+
+impl Spring {
+    /// A matcher for `template` (m × d, row-major).
+    pub fn new(template: Series<'_>, opts: SpringOptions) -> Self {
+        let m = template.len();
+        Spring {
+            template: template.data().to_vec(),
+            dims: template.dims(),
+            opts,
+            d: vec![f64::INFINITY; m],
+            s: vec![0; m],
+            dn: vec![f64::INFINITY; m],
+            sn: vec![0; m],
+            cost: vec![0.0; m],
+            t: 0,
+            best: None,
+            lowest: f64::INFINITY,
+        }
+    }
+
+    /// Template length m.
+    pub fn template_len(&self) -> usize {
+        self.d.len()
+    }
+
+    /// The lowest `d(t, m−1)` of any admissible-length path seen so far,
+    /// matched or not (for diagnosing a threshold that is too low).
+    pub fn lowest_distance(&self) -> f64 {
+        self.lowest
+    }
+
+    /// Consumes stream sample `x` (d values) at the next time index; returns
+    /// a match when one is confirmed. No allocation.
+    pub fn push(&mut self, x: &[f64]) -> Option<Match> {
+        let m = self.d.len();
+        let dims = self.dims;
+        let t = self.t;
+        // Local costs c(t, i).
+        match dims {
+            1 => {
+                let xv = x[0];
+                for (c, &y) in self.cost.iter_mut().zip(&self.template) {
+                    let e = xv - y;
+                    *c = match self.opts.cost {
+                        Cost::Squared => e * e,
+                        Cost::Absolute => e.abs(),
+                    };
+                }
+            }
+            _ => {
+                for (c, y) in self.cost.iter_mut().zip(self.template.chunks_exact(dims)) {
+                    let mut acc = 0.0;
+                    for (a, b) in x.iter().zip(y) {
+                        let e = a - b;
+                        acc += e * e;
+                    }
+                    *c = match self.opts.cost {
+                        Cost::Squared => acc,
+                        Cost::Absolute => acc.sqrt(),
+                    };
+                }
+            }
+        }
+        let max_back = self.opts.max_len.saturating_sub(1);
+        let band = self.opts.band;
+        let admissible = |s: usize, i: usize| -> bool {
+            let back = t - s;
+            back <= max_back && band.is_none_or(|r| back.abs_diff(i) <= r)
+        };
+        // i = 0: a fresh start at t always beats extending an older start.
+        self.dn[0] = self.cost[0];
+        self.sn[0] = t;
+        for i in 1..m {
+            let mut best = f64::INFINITY;
+            let mut start = t;
+            // Order of ties: d(t, i−1), d(t−1, i−1), d(t−1, i).
+            let cands = [
+                (self.dn[i - 1], self.sn[i - 1]),
+                (self.d[i - 1], self.s[i - 1]),
+                (self.d[i], self.s[i]),
+            ];
+            for (v, s) in cands {
+                if v < best && admissible(s, i) {
+                    best = v;
+                    start = s;
+                }
+            }
+            self.dn[i] = self.cost[i] + best;
+            self.sn[i] = start;
+        }
+        let mut out = None;
+        if let Some(b) = self.best {
+            let done = self
+                .dn
+                .iter()
+                .zip(&self.sn)
+                .all(|(&d, &s)| d >= b.distance || s > b.end);
+            if done {
+                out = Some(b);
+                self.best = None;
+                for (d, &s) in self.dn.iter_mut().zip(&self.sn) {
+                    if s <= b.end {
+                        *d = f64::INFINITY;
+                    }
+                }
+            }
+        }
+        let (dm, sm) = (self.dn[m - 1], self.sn[m - 1]);
+        let len = t - sm + 1;
+        if len >= self.opts.min_len && len <= self.opts.max_len {
+            self.lowest = self.lowest.min(dm);
+            if dm <= self.opts.threshold && self.best.is_none_or(|b| dm < b.distance) {
+                self.best = Some(Match {
+                    start: sm,
+                    end: t,
+                    distance: dm,
+                });
+            }
+        }
+        std::mem::swap(&mut self.d, &mut self.dn);
+        std::mem::swap(&mut self.s, &mut self.sn);
+        self.t += 1;
+        out
+    }
+
+    /// Ends the stream: the pending candidate, if any.
+    pub fn finish(&mut self) -> Option<Match> {
+        self.best.take()
+    }
+}
+
+/// Every match of `template` in `stream` (both m × d / n × d with the same
+/// d), in time order.
+pub fn search(
+    stream: Series<'_>,
+    template: Series<'_>,
+    opts: &SpringOptions,
+) -> Result<Vec<Match>, DtwError> {
+    if stream.dims() != template.dims() {
+        return Err(DtwError::Dims(stream.dims(), template.dims()));
+    }
+    let mut sp = Spring::new(template, *opts);
+    let mut out = Vec::new();
+    for t in 0..stream.len() {
+        if let Some(m) = sp.push(stream.sample(t)) {
+            out.push(m);
+        }
+    }
+    out.extend(sp.finish());
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dtw::{distance, Options};
+
+    fn opts(threshold: f64) -> SpringOptions {
+        SpringOptions {
+            threshold,
+            cost: Cost::Squared,
+            band: None,
+            min_len: 1,
+            max_len: usize::MAX,
+        }
+    }
+
+    #[test]
+    fn finds_exact_copies_with_zero_distance() {
+        let tpl = [0.0, 1.0, 3.0, 1.0, 0.0];
+        let mut stream = vec![5.0; 4];
+        stream.extend_from_slice(&tpl);
+        stream.extend_from_slice(&[5.0; 6]);
+        stream.extend_from_slice(&[0.0, 1.0, 1.0, 3.0, 3.0, 1.0, 0.0]); // warped copy
+        stream.extend_from_slice(&[5.0; 3]);
+        let s = Series::new(&stream, 1).unwrap();
+        let t = Series::new(&tpl, 1).unwrap();
+        let found = search(s, t, &opts(0.5)).unwrap();
+        assert_eq!(found.len(), 2, "{found:?}");
+        assert_eq!((found[0].start, found[0].end), (4, 8));
+        assert_eq!(found[0].distance, 0.0);
+        assert_eq!((found[1].start, found[1].end), (15, 21));
+        assert_eq!(found[1].distance, 0.0);
+    }
+
+    #[test]
+    fn match_distance_is_the_best_subsequence_dtw() {
+        // Brute force: min over all subsequences of the DTW distance
+        // equals SPRING's d for the single best match.
+        let stream = [0.3, -0.2, 1.1, 2.2, 0.9, 0.1, 0.4, 2.5, 2.0, 0.2, -0.1];
+        let tpl = [0.0, 1.0, 2.0, 1.0, 0.0];
+        let mut best = f64::INFINITY;
+        for a in 0..stream.len() {
+            for b in a..stream.len() {
+                let d = distance(&stream[a..=b], &tpl, &Options::raw(Cost::Squared)).unwrap();
+                best = best.min(d);
+            }
+        }
+        let s = Series::new(&stream, 1).unwrap();
+        let t = Series::new(&tpl, 1).unwrap();
+        let found = search(s, t, &opts(f64::INFINITY)).unwrap();
+        let lowest = found
+            .iter()
+            .map(|m| m.distance)
+            .fold(f64::INFINITY, f64::min);
+        assert!((lowest - best).abs() < 1e-12, "{lowest} vs {best}");
+    }
+
+    #[test]
+    fn threshold_and_length_reject() {
+        let tpl = [0.0, 2.0, 0.0];
+        let stream = [
+            9.0, 9.0, 0.0, 2.0, 0.0, 9.0, 0.0, 2.0, 2.0, 2.0, 2.0, 2.0, 0.0, 9.0,
+        ];
+        let s = Series::new(&stream, 1).unwrap();
+        let t = Series::new(&tpl, 1).unwrap();
+        assert!(search(s, t, &opts(-1.0)).unwrap().is_empty());
+        let mut o = opts(0.5);
+        assert_eq!(search(s, t, &o).unwrap().len(), 2);
+        o.max_len = 4; // the stretched copy (7 samples) is too long
+        let f = search(s, t, &o).unwrap();
+        assert_eq!(f.len(), 1);
+        assert_eq!((f[0].start, f[0].end), (2, 4));
+        o.max_len = usize::MAX;
+        o.band = Some(1); // stretching by 4 leaves the band
+        assert_eq!(search(s, t, &o).unwrap().len(), 1);
+    }
+}
