@@ -71,6 +71,7 @@ struct RecipeFile {
     primitive: Option<StageTable>,
     controller: Option<StageTable>,
     robot: Option<StageTable>,
+    environment: Option<StageTable>,
     #[serde(default)]
     stiffness: StiffnessParams,
     #[serde(default)]
@@ -79,7 +80,7 @@ struct RecipeFile {
     phase: PhaseParams,
     #[serde(default)]
     output: OutputParams,
-    /// Tables owned by later stages (`[run]`, `[environment]`, …) are kept
+    /// Tables owned by later stages (`[run]`) are kept
     /// raw here and parsed by those stages.
     run: Option<toml::Table>,
 }
@@ -131,6 +132,9 @@ pub struct Recipe {
     pub controller: Option<StageSpec>,
     /// `[robot]`, where written.
     pub robot: Option<StageSpec>,
+    /// `[environment]` (contact environment of a simulated robot), where
+    /// written.
+    pub environment: Option<StageSpec>,
     /// `[stiffness]`.
     pub stiffness: StiffnessParams,
     /// `[emg]`.
@@ -230,7 +234,10 @@ impl Recipe {
         });
         let robot = file
             .robot
-            .and_then(|t| spec(Some(t), "robot", None, &mut problems));
+            .and_then(|t| spec(Some(t), "robot", Some("sim-lwr"), &mut problems));
+        let environment = file
+            .environment
+            .and_then(|t| spec(Some(t), "environment", Some("plane"), &mut problems));
         if file.phase.points < 3 {
             problems.push(RecipeProblem {
                 location: loc_of(&source, "phase", "points"),
@@ -283,6 +290,7 @@ impl Recipe {
             primitive,
             controller,
             robot,
+            environment,
             stiffness: file.stiffness,
             emg: file.emg,
             phase: file.phase,
