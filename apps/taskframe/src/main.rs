@@ -37,6 +37,24 @@ enum Command {
         /// Print exactly one JSON document on stdout.
         #[arg(long)]
         json: bool,
+        /// Write figures (PNG and SVG per axis), `report.json` and a
+        /// self-contained `report.html` into this directory (replaced
+        /// atomically).
+        #[arg(long, value_name = "DIR")]
+        plot: Option<PathBuf>,
+    },
+    /// The whole pipeline end to end: analyze, fit primitives, execute on the
+    /// robot, and write report.json, timeseries.csv, figures and report.html.
+    Run {
+        /// The recipe (TOML).
+        recipe: PathBuf,
+        /// Output directory (default: the recipe's `[output] dir`, else
+        /// `out/<recipe name>` next to the recipe); replaced atomically.
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// No progress bar.
+        #[arg(long, short)]
+        quiet: bool,
     },
     /// Write the recipe's trials in the recording format (one directory per trial).
     Simulate {
@@ -67,9 +85,26 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
-        Command::Analyze { recipe, json } => {
+        Command::Analyze { recipe, json, plot } => {
             let recipe = Recipe::load(&recipe)?;
             let analysis = pipeline::analyze(&recipe)?;
+            if let Some(dir) = &plot {
+                write_dir_atomically(dir, |tmp| {
+                    let figs = taskframe_figures::analysis_figures(&analysis, tmp)?;
+                    let doc = report::analysis_json(&analysis);
+                    let p = tmp.join("report.json");
+                    std::fs::write(
+                        &p,
+                        serde_json::to_string_pretty(&doc).expect("JSON values serialise"),
+                    )
+                    .map_err(|e| Error::io(&p, e))?;
+                    let html =
+                        taskframe_figures::html_report(&analysis, &recipe.source.text, &figs, "")?;
+                    let p = tmp.join("report.html");
+                    std::fs::write(&p, html).map_err(|e| Error::io(&p, e))
+                })?;
+                eprintln!("wrote figures and report.html to {}", dir.display());
+            }
             if json {
                 let doc = report::analysis_json(&analysis);
                 println!(
@@ -81,6 +116,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             Ok(())
         }
+        Command::Run { recipe, out, quiet } => run_recipe(&recipe, out, quiet),
         Command::Simulate { recipe, out } => {
             let recipe = Recipe::load(&recipe)?;
             let data = recipe.data.build::<dyn DataSource>(&recipe.context)?;
@@ -165,4 +201,219 @@ fn plugins_markdown(listings: &[taskframe_core::registry::StageListing]) -> Stri
         }
     }
     s
+}
+
+fn run_recipe(path: &Path, out: Option<PathBuf>, quiet: bool) -> Result<(), Error> {
+    use std::io::IsTerminal as _;
+    let recipe = Recipe::load(path)?;
+    // Build every stage first, so a broken recipe does not start.
+    let analysis_stages = pipeline::AnalysisStages::build(&recipe);
+    let exec_stages = taskframe_exec::ExecutionStages::build(&recipe);
+    let (analysis_stages, mut exec_stages) = match (analysis_stages, exec_stages) {
+        (Ok(a), Ok(e)) => (a, e),
+        (a, e) => {
+            let errs = [a.err(), e.err()]
+                .into_iter()
+                .flatten()
+                .filter_map(|e| match e {
+                    Error::Recipe(r) => Some(r),
+                    _ => None,
+                });
+            return Err(Error::Recipe(
+                taskframe_core::recipe::merge_errors(errs).unwrap_or_else(|| {
+                    taskframe_core::RecipeError::one(
+                        taskframe_core::Location::file(path),
+                        "the recipe could not be built",
+                    )
+                }),
+            ));
+        }
+    };
+    let trials = analysis_stages.data.load()?;
+    let analysis = pipeline::analyze_trials(&recipe, &analysis_stages, trials)?;
+    let duration = exec_stages.params.duration_s.unwrap_or(20.0);
+    let show = !quiet && std::io::stderr().is_terminal() && duration > 2.0;
+    let bar = if show {
+        let b = indicatif::ProgressBar::new(1000);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{spinner} running {msg} [{bar:40}] {percent}% ({elapsed})",
+            )
+            .expect("valid template")
+            .progress_chars("=> "),
+        );
+        b.set_message(recipe.name.clone());
+        Some(b)
+    } else {
+        None
+    };
+    let mut progress = |f: f64| {
+        if let Some(b) = &bar {
+            b.set_position((f * 1000.0) as u64);
+        }
+    };
+    let execution = taskframe_exec::execute(&analysis, &mut exec_stages, &mut progress)?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let dir = out.unwrap_or_else(|| recipe.output_dir());
+    write_dir_atomically(&dir, |tmp| {
+        let axes: Vec<taskframe_core::Axis> = analysis.strategy.axes.keys().copied().collect();
+        let mut doc = report::analysis_json(&analysis);
+        doc["primitives"] =
+            serde_json::to_value(&execution.primitives).expect("primitives serialise");
+        doc["execution"] = taskframe_exec::execution_json(&execution);
+        let p = tmp.join("report.json");
+        std::fs::write(
+            &p,
+            serde_json::to_string_pretty(&doc).expect("JSON values serialise"),
+        )
+        .map_err(|e| Error::io(&p, e))?;
+        let p = tmp.join("timeseries.csv");
+        std::fs::write(&p, taskframe_exec::execution_csv(&execution, &axes))
+            .map_err(|e| Error::io(&p, e))?;
+        let mut figs = taskframe_figures::analysis_figures(&analysis, tmp)?;
+        figs.push(execution_figure(tmp, &recipe.name, &execution, &analysis)?);
+        let extra = execution_html(&execution);
+        let html = taskframe_figures::html_report(&analysis, &recipe.source.text, &figs, &extra)?;
+        let p = tmp.join("report.html");
+        std::fs::write(&p, html).map_err(|e| Error::io(&p, e))
+    })?;
+    print!("{}", report::analysis_table(&analysis));
+    println!();
+    println!("execution on {} ({} s):", execution.robot, duration);
+    for (a, x) in &execution.axes {
+        let mut parts = vec![format!("{:<13}", x.controller.as_str())];
+        if let Some(r) = x.position_rmse {
+            parts.push(format!("position RMSE {:.2} mm", r * 1e3));
+        }
+        if let Some(r) = x.force_rmse {
+            parts.push(format!("force RMSE {r:.3} N"));
+        }
+        println!("  {:<4} {}", a.name(), parts.join("  "));
+    }
+    println!(
+        "  stable: {}; {} event(s)",
+        execution.stable,
+        execution.events.len()
+    );
+    eprintln!("wrote {}", dir.display());
+    Ok(())
+}
+
+fn execution_figure(
+    dir: &Path,
+    name: &str,
+    e: &taskframe_exec::Execution,
+    analysis: &pipeline::Analysis,
+) -> Result<taskframe_figures::FigureFiles, Error> {
+    use taskframe_core::strategy::ControllerKind;
+    let t: Vec<f64> = e.samples.iter().map(|s| s.t).collect();
+    let mut cols: Vec<(String, String, Vec<f64>, Vec<f64>, &'static str)> = Vec::new();
+    let mut k_axes = Vec::new();
+    for (a, d) in &analysis.strategy.axes {
+        let i = a.index();
+        match d.controller {
+            ControllerKind::Position => {
+                cols.push((
+                    format!("position {}", a.name()),
+                    format!("{} (m)", a.motion()),
+                    e.samples.iter().map(|s| s.x_ref[i]).collect(),
+                    e.samples.iter().map(|s| s.x[i]).collect(),
+                    "actual",
+                ));
+                k_axes.push(*a);
+            }
+            ControllerKind::Force | ControllerKind::ForceOffset => cols.push((
+                format!("force {}", a.force()),
+                format!("{} (N)", a.force()),
+                e.samples.iter().map(|s| s.f_ref[i]).collect(),
+                e.samples.iter().map(|s| s.f[i]).collect(),
+                "measured",
+            )),
+            ControllerKind::Free => {}
+        }
+    }
+    let ks: Vec<(String, Vec<f64>)> = k_axes
+        .iter()
+        .map(|a| {
+            (
+                format!("K_{}", a.name()),
+                e.samples.iter().map(|s| s.k[a.index()]).collect(),
+            )
+        })
+        .collect();
+    let mut panels: Vec<taskframe_figures::Panel<'_>> = cols
+        .iter()
+        .map(|(cap, yl, r, m, mname)| taskframe_figures::Panel {
+            caption: cap.clone(),
+            ylabel: yl.clone(),
+            series: vec![
+                ("reference".into(), &t[..], &r[..]),
+                (mname.to_string(), &t[..], &m[..]),
+            ],
+        })
+        .collect();
+    if !ks.is_empty() {
+        panels.push(taskframe_figures::Panel {
+            caption: "stiffness".into(),
+            ylabel: "K (N/m)".into(),
+            series: ks
+                .iter()
+                .map(|(n, v)| (n.clone(), &t[..], &v[..]))
+                .collect(),
+        });
+    }
+    taskframe_figures::time_series_figure(
+        dir,
+        "execution",
+        &format!("{name}: execution on {}", e.robot),
+        &panels,
+    )
+}
+
+fn execution_html(e: &taskframe_exec::Execution) -> String {
+    use std::fmt::Write as _;
+    let mut h = String::new();
+    let _ = writeln!(h, "<h2>Execution on {}</h2>", e.robot);
+    let _ = writeln!(
+        h,
+        "<p>stable: {}; contact at {}; execution from {:.3} s; metrics after {} s settling.</p>",
+        e.stable,
+        e.contact_at_s.map_or("-".into(), |t| format!("{t:.3} s")),
+        e.execute_from_s,
+        e.params.settling_s
+    );
+    let _ = writeln!(
+        h,
+        "<table><tr><th>axis</th><th>controller</th><th>position RMSE</th><th>force RMSE</th></tr>"
+    );
+    for (a, x) in &e.axes {
+        let _ = writeln!(
+            h,
+            "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td></tr>",
+            a.name(),
+            x.controller.as_str(),
+            x.position_rmse
+                .map_or("-".into(), |r| format!("{:.3} mm", r * 1e3)),
+            x.force_rmse.map_or("-".into(), |r| format!("{r:.3} N"))
+        );
+    }
+    let _ = writeln!(h, "</table>");
+    if !e.events.is_empty() {
+        let _ = writeln!(h, "<ul>");
+        for ev in &e.events {
+            let _ = writeln!(
+                h,
+                "<li>{:.3} s: {}{}</li>",
+                ev.t,
+                ev.what,
+                ev.detail
+                    .as_deref()
+                    .map_or(String::new(), |d| format!(" ({d})"))
+            );
+        }
+        let _ = writeln!(h, "</ul>");
+    }
+    h
 }

@@ -1,0 +1,1013 @@
+//! taskframe-exec: executes a derived strategy on a robot backend and
+//! measures how well the robot did (`taskframe run`, method.md §5).
+//!
+//! The sequence:
+//! 1. **fit**: every position or force-pattern axis gets a fitted primitive
+//!    (the `[primitive]` plugin, default `dmp`); a force-offset axis a
+//!    constant, switched by the `[run] schedule` between the demonstrated
+//!    levels;
+//! 2. **approach**: position axes move from the robot's start pose to the
+//!    primitives' start values along a minimum-jerk path; every force axis
+//!    is position-controlled and advances at `approach_speed` in the
+//!    direction of its force reference until the measured force reaches
+//!    `contact_force` (gentle contact);
+//! 3. **contact**: the controller switches to the strategy's modes and the
+//!    force references ramp from the contact force to their values over
+//!    `ramp_s`;
+//! 4. **execute** for `duration_s`: primitives stepped at the control rate,
+//!    the stiffness following the law `K = K_const + k_K |F_ref|` of the
+//!    coupled axis' force *reference* (method.md §4);
+//! 5. **measure**: per axis RMSE after `settling_s` (counted from the start
+//!    of execution and from every schedule change), stability, events.
+//!
+//! The loop preallocates its records; one control cycle (primitives,
+//! controller, robot) allocates nothing.
+#![forbid(unsafe_code)]
+
+use std::collections::BTreeMap;
+
+use nalgebra::{Isometry3, Matrix6, Translation3, Vector6};
+use serde::{Deserialize, Serialize};
+use serde_json::{json, Value};
+use taskframe_core::control::{ControlInput, ControlOutput, Controller, SafetyEvent, Setpoint};
+use taskframe_core::params::PluginParams;
+use taskframe_core::pipeline::Analysis;
+use taskframe_core::primitive::{AxisPrimitive, Primitive, PrimitiveRunner, PrimitiveSet};
+use taskframe_core::recipe::{merge_errors, Recipe, StageSpec};
+use taskframe_core::report::num;
+use taskframe_core::robot::{
+    CommandFlags, RobotBackend, RobotCommand, RobotEventKind, RobotState, StateFlags,
+};
+use taskframe_core::strategy::{ControllerKind, Reference, Strategy};
+use taskframe_core::{Axis, Error, RecipeError, Result};
+
+/// One entry of the force-reference schedule (`[[run.schedule]]`).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScheduleEntry {
+    /// Time from the start of execution, s.
+    pub at_s: f64,
+    /// Switch to this trial's demonstrated level (by trial name).
+    pub trial: Option<String>,
+    /// Or to this force value (signed, the force the tool exerts on the
+    /// environment, N).
+    pub force: Option<f64>,
+    /// The force-offset axis it applies to (default: the coupled axis, else
+    /// the first force-offset axis).
+    pub axis: Option<String>,
+}
+
+/// Execution parameters (recipe table `[run]`).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunParams {
+    /// Execution duration after contact, s (default: `[robot] duration_s`
+    /// when given, else 20).
+    pub duration_s: Option<f64>,
+    /// Time excluded from the error metrics after the start of execution
+    /// and after each schedule change, s (0.5).
+    pub settling_s: f64,
+    /// Duration of the minimum-jerk approach of the position axes, s (2).
+    pub approach_s: f64,
+    /// Speed of the force axes toward contact, m/s (0.02).
+    pub approach_speed: f64,
+    /// Measured force that counts as contact, N (2).
+    pub contact_force: f64,
+    /// Longest wait for contact, s (10).
+    pub contact_timeout_s: f64,
+    /// Ramp of the force references from contact to their values, s (1).
+    pub ramp_s: f64,
+    /// Force-reference schedule for force-offset axes (default: the mean
+    /// offset throughout).
+    pub schedule: Vec<ScheduleEntry>,
+}
+
+impl Default for RunParams {
+    fn default() -> Self {
+        RunParams {
+            duration_s: None,
+            settling_s: 0.5,
+            approach_s: 2.0,
+            approach_speed: 0.02,
+            contact_force: 2.0,
+            contact_timeout_s: 10.0,
+            ramp_s: 1.0,
+            schedule: Vec::new(),
+        }
+    }
+}
+
+/// A phase of the execution.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RunPhase {
+    /// Moving to the start pose and toward contact.
+    Approach,
+    /// Force references ramping up.
+    Contact,
+    /// The task.
+    Execute,
+}
+
+impl RunPhase {
+    fn as_str(self) -> &'static str {
+        match self {
+            RunPhase::Approach => "approach",
+            RunPhase::Contact => "contact",
+            RunPhase::Execute => "execute",
+        }
+    }
+}
+
+/// One recorded control cycle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Time since the start of the run, s.
+    pub t: f64,
+    /// Phase.
+    pub phase: RunPhase,
+    /// Measured pose per axis (position m; rotation vector relative to the
+    /// start orientation, rad).
+    pub x: [f64; 6],
+    /// Reference pose per axis.
+    pub x_ref: [f64; 6],
+    /// Measured wrench (tool on environment).
+    pub f: [f64; 6],
+    /// Force reference per axis (0 where none).
+    pub f_ref: [f64; 6],
+    /// Stiffness per axis.
+    pub k: [f64; 6],
+    /// True while the metric of this sample counts (execution, settled).
+    pub settled: bool,
+}
+
+/// An event during execution.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunEvent {
+    /// Time since the start of the run, s.
+    pub t: f64,
+    /// What happened (a fixed text, so recording it allocates nothing).
+    pub what: &'static str,
+    /// Details, for the few events that end a run (robot errors).
+    pub detail: Option<String>,
+}
+
+/// Per-axis execution result.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AxisExecution {
+    /// The controller.
+    pub controller: ControllerKind,
+    /// Position RMSE after settling, m or rad (position axes).
+    pub position_rmse: Option<f64>,
+    /// Largest position error after settling.
+    pub position_max_error: Option<f64>,
+    /// Force RMSE after settling, N or N·m (force axes).
+    pub force_rmse: Option<f64>,
+    /// Largest force error after settling.
+    pub force_max_error: Option<f64>,
+    /// Range of motion during execution (free axes), m or rad.
+    pub motion_range: f64,
+}
+
+/// The result of an execution.
+#[derive(Debug, Clone)]
+pub struct Execution {
+    /// Backend name.
+    pub robot: &'static str,
+    /// Control period, s.
+    pub period_s: f64,
+    /// When contact was made, s (None without force axes).
+    pub contact_at_s: Option<f64>,
+    /// Start of the execute phase, s.
+    pub execute_from_s: f64,
+    /// Every recorded cycle.
+    pub samples: Vec<Sample>,
+    /// Per axis.
+    pub axes: BTreeMap<Axis, AxisExecution>,
+    /// Events (safety, robot).
+    pub events: Vec<RunEvent>,
+    /// No safe stop, no robot fault, finite, errors not growing.
+    pub stable: bool,
+    /// The fitted primitives.
+    pub primitives: PrimitiveSet,
+    /// The parameters used.
+    pub params: RunParams,
+    /// Force-offset levels over time `(at_s, axis, value)`.
+    pub schedule: Vec<(f64, Axis, f64)>,
+}
+
+/// The configured execution stages of a recipe.
+pub struct ExecutionStages {
+    /// The primitive plugin.
+    pub primitive: Box<dyn Primitive>,
+    /// The controller.
+    pub controller: Box<dyn Controller>,
+    /// The robot backend.
+    pub robot: Box<dyn RobotBackend>,
+    /// `[run]`.
+    pub params: RunParams,
+}
+
+fn default_spec(recipe: &Recipe, table: &str, plugin: &str) -> StageSpec {
+    StageSpec {
+        plugin: plugin.to_string(),
+        params: PluginParams {
+            table_path: vec![table.to_string()],
+            source: Some(recipe.source.clone()),
+            table: toml::Table::new(),
+        },
+        line: None,
+    }
+}
+
+impl ExecutionStages {
+    /// Builds primitive, controller and robot, collecting every recipe
+    /// problem.
+    pub fn build(recipe: &Recipe) -> Result<ExecutionStages> {
+        let ctx = &recipe.context;
+        let prim_spec = recipe
+            .primitive
+            .clone()
+            .unwrap_or_else(|| default_spec(recipe, "primitive", "dmp"));
+        let ctl_spec = recipe
+            .controller
+            .clone()
+            .unwrap_or_else(|| default_spec(recipe, "controller", "hybrid-force-impedance"));
+        let robot_spec = recipe
+            .robot
+            .clone()
+            .unwrap_or_else(|| default_spec(recipe, "robot", "sim-lwr"));
+        let primitive = prim_spec.build::<dyn Primitive>(ctx);
+        let controller = ctl_spec.build::<dyn Controller>(ctx);
+        let robot = robot_spec.build::<dyn RobotBackend>(ctx);
+        let params = run_params(recipe, &robot_spec);
+        match (primitive, controller, robot, params) {
+            (Ok(primitive), Ok(controller), Ok(robot), Ok(params)) => Ok(ExecutionStages {
+                primitive,
+                controller,
+                robot,
+                params,
+            }),
+            (a, b, c, d) => Err(Error::Recipe(
+                merge_errors([a.err(), b.err(), c.err(), d.err()].into_iter().flatten())
+                    .expect("one failed"),
+            )),
+        }
+    }
+}
+
+fn run_params(recipe: &Recipe, robot: &StageSpec) -> std::result::Result<RunParams, RecipeError> {
+    let params = PluginParams {
+        table_path: vec!["run".into()],
+        source: Some(recipe.source.clone()),
+        table: recipe.run.clone().unwrap_or_default(),
+    };
+    let mut p: RunParams = params.parse()?;
+    if p.duration_s.is_none() {
+        if let Some(v) = robot.params.table.get("duration_s") {
+            p.duration_s = v.as_float().or_else(|| v.as_integer().map(|i| i as f64));
+        }
+    }
+    let d = p.duration_s.unwrap_or(20.0);
+    let checks = [
+        ("duration_s", d, d > 0.0),
+        ("settling_s", p.settling_s, p.settling_s >= 0.0),
+        ("approach_s", p.approach_s, p.approach_s > 0.0),
+        ("approach_speed", p.approach_speed, p.approach_speed > 0.0),
+        ("contact_force", p.contact_force, p.contact_force > 0.0),
+        (
+            "contact_timeout_s",
+            p.contact_timeout_s,
+            p.contact_timeout_s > 0.0,
+        ),
+        ("ramp_s", p.ramp_s, p.ramp_s >= 0.0),
+    ];
+    for (k, v, ok) in checks {
+        if !(ok && v.is_finite()) {
+            return Err(params.error(
+                k,
+                format!("{k} = {v}: out of range (see docs/execution.md)"),
+            ));
+        }
+    }
+    for (i, e) in p.schedule.iter().enumerate() {
+        if e.trial.is_some() == e.force.is_some() {
+            return Err(params.error(
+                "schedule",
+                format!(
+                    "schedule entry {}: give exactly one of `trial` or `force`",
+                    i + 1
+                ),
+            ));
+        }
+        if !(e.at_s.is_finite() && e.at_s >= 0.0) {
+            return Err(params.error(
+                "schedule",
+                format!("schedule entry {}: at_s must be ≥ 0", i + 1),
+            ));
+        }
+        if let Some(a) = &e.axis {
+            if Axis::from_name(a).is_none() {
+                return Err(params.error(
+                    "schedule",
+                    format!("schedule entry {}: unknown axis `{a}`", i + 1),
+                ));
+            }
+        }
+    }
+    p.duration_s = Some(d);
+    Ok(p)
+}
+
+/// How each axis gets its reference during execution.
+enum AxisRef {
+    Pattern {
+        runner: Box<dyn PrimitiveRunner>,
+        start: f64,
+        periodic: bool,
+        duration: f64,
+        force: bool,
+    },
+    Offset,
+    None,
+}
+
+/// Resolves the schedule into `(at_s, axis, value)` steps, sorted by time.
+fn resolve_schedule(
+    strategy: &Strategy,
+    trials: &[String],
+    params: &RunParams,
+) -> Result<Vec<(f64, Axis, f64)>> {
+    let offsets: Vec<(Axis, f64, &Vec<f64>)> = strategy
+        .axes
+        .iter()
+        .filter_map(|(a, d)| match &d.reference {
+            Reference::Offset { offset, per_trial } => Some((*a, *offset, per_trial)),
+            _ => None,
+        })
+        .collect();
+    let mut out: Vec<(f64, Axis, f64)> = offsets.iter().map(|(a, o, _)| (0.0, *a, *o)).collect();
+    let default_axis = strategy
+        .stiffness
+        .variable
+        .filter(|v| offsets.iter().any(|(a, _, _)| a == v))
+        .or_else(|| offsets.first().map(|(a, _, _)| *a));
+    for (i, e) in params.schedule.iter().enumerate() {
+        let axis = match &e.axis {
+            Some(n) => Axis::from_name(n).expect("checked"),
+            None => default_axis.ok_or_else(|| {
+                Error::stage("run", format!("[run] schedule entry {}: the strategy has no force-offset axis to schedule", i + 1))
+            })?,
+        };
+        let Some((_, _, per_trial)) = offsets.iter().find(|(a, _, _)| *a == axis) else {
+            return Err(Error::stage(
+                "run",
+                format!(
+                    "[run] schedule entry {}: axis {axis} is not force-offset controlled",
+                    i + 1
+                ),
+            ));
+        };
+        let value = match (&e.trial, e.force) {
+            (Some(t), _) => {
+                let k = trials.iter().position(|n| n == t).ok_or_else(|| {
+                    Error::stage(
+                        "run",
+                        format!(
+                            "[run] schedule entry {}: unknown trial `{t}`; trials: {}",
+                            i + 1,
+                            trials.join(", ")
+                        ),
+                    )
+                })?;
+                per_trial[k]
+            }
+            (None, Some(f)) => f,
+            (None, None) => unreachable!("checked"),
+        };
+        out.push((e.at_s, axis, value));
+    }
+    out.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Ok(out)
+}
+
+fn min_jerk(s: f64) -> f64 {
+    let s = s.clamp(0.0, 1.0);
+    s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+}
+
+fn pose_coords(pose: &Isometry3<f64>, start: &Isometry3<f64>) -> [f64; 6] {
+    let p = pose.translation.vector;
+    let r = (pose.rotation * start.rotation.inverse()).scaled_axis();
+    [p.x, p.y, p.z, r.x, r.y, r.z]
+}
+
+fn control_input(state: &RobotState, t: f64) -> ControlInput {
+    let lambda = if state.flags.contains(StateFlags::CARTESIAN_INERTIA) {
+        state.cartesian_inertia
+    } else {
+        Matrix6::identity()
+    };
+    let mass_inv = if state.flags.contains(StateFlags::MODEL) {
+        state
+            .mass_matrix
+            .cholesky()
+            .map(|c| c.inverse())
+            .unwrap_or_else(taskframe_core::control::JointMatrix::identity)
+    } else {
+        taskframe_core::control::JointMatrix::identity()
+    };
+    ControlInput {
+        t,
+        dt: state.period,
+        pose: state.pose,
+        twist: state.twist,
+        wrench: state.wrench,
+        lambda,
+        jacobian: state.jacobian,
+        mass_inv,
+        q: state.q,
+        qd: state.qd,
+    }
+}
+
+fn approach_strategy(strategy: &Strategy) -> Strategy {
+    let mut s = strategy.clone();
+    for d in s.axes.values_mut() {
+        if matches!(
+            d.controller,
+            ControllerKind::Force | ControllerKind::ForceOffset
+        ) {
+            d.controller = ControllerKind::Position;
+        }
+    }
+    s
+}
+
+fn safety_name(e: SafetyEvent) -> &'static str {
+    match e {
+        SafetyEvent::NonFinite => "safe stop: non-finite value",
+        SafetyEvent::ForceLimit => "force limit: command clipped",
+        SafetyEvent::VelocityLimit => "safe stop: velocity limit",
+        SafetyEvent::WorkspaceLimit => "safe stop: workspace limit",
+    }
+}
+
+/// Executes `analysis.strategy` with `stages`; `progress(fraction)` is
+/// called about every 100 control cycles.
+pub fn execute(
+    analysis: &Analysis,
+    stages: &mut ExecutionStages,
+    progress: &mut dyn FnMut(f64),
+) -> Result<Execution> {
+    let strategy = &analysis.strategy;
+    let params = stages.params.clone();
+    let duration = params.duration_s.unwrap_or(20.0);
+    let primitives = stages.primitive.fit_strategy(strategy)?;
+    let schedule = resolve_schedule(strategy, &analysis.phase.trials, &params)?;
+
+    // Per-axis references.
+    let mut refs: Vec<(Axis, AxisRef)> = Vec::new();
+    for axis in Axis::ALL {
+        let r = match primitives.axes.get(&axis) {
+            Some(AxisPrimitive::Pattern {
+                controller,
+                primitive,
+            }) => {
+                let runner = stages.primitive.runner(primitive)?;
+                AxisRef::Pattern {
+                    periodic: runner.periodic(),
+                    runner,
+                    start: primitive.start.first().copied().unwrap_or(0.0),
+                    duration: primitive.duration_s,
+                    force: *controller == ControllerKind::Force,
+                }
+            }
+            Some(AxisPrimitive::Constant { .. }) => AxisRef::Offset,
+            _ => AxisRef::None,
+        };
+        refs.push((axis, r));
+    }
+    let force_axes: Vec<Axis> = strategy
+        .axes
+        .iter()
+        .filter(|(_, d)| {
+            matches!(
+                d.controller,
+                ControllerKind::Force | ControllerKind::ForceOffset
+            )
+        })
+        .map(|(a, _)| *a)
+        .collect();
+
+    let info = stages.robot.info();
+    let dt = info.period;
+    let mut state = RobotState::default();
+    stages
+        .robot
+        .start(&mut state)
+        .map_err(|e| Error::stage("robot", e.to_string()))?;
+    let start_pose = state.pose;
+    let x_start = pose_coords(&start_pose, &start_pose);
+
+    let approach_steps = (params.approach_s / dt).ceil() as usize;
+    let timeout_steps = ((params.approach_s + params.contact_timeout_s) / dt).ceil() as usize;
+    let ramp_steps = (params.ramp_s / dt).ceil() as usize;
+    let exec_steps = (duration / dt).round() as usize;
+    let mut samples: Vec<Sample> = Vec::with_capacity(timeout_steps + ramp_steps + exec_steps + 1);
+    let mut events: Vec<RunEvent> = Vec::with_capacity(256);
+    // Preallocated: recording an event never allocates; past the capacity
+    // further events are counted only.
+    let mut dropped_events = 0usize;
+    let push_event =
+        |events: &mut Vec<RunEvent>, dropped: &mut usize, t: f64, what: &'static str| {
+            if events.len() < events.capacity() {
+                events.push(RunEvent {
+                    t,
+                    what,
+                    detail: None,
+                });
+            } else {
+                *dropped += 1;
+            }
+        };
+
+    let mut ctl = dyn_clone::clone_box(&*stages.controller);
+    ctl.configure(&approach_strategy(strategy))?;
+    let mut out = ControlOutput::default();
+    let mut cmd = RobotCommand {
+        flags: CommandFlags::JOINT_TORQUE | CommandFlags::WRENCH,
+        ..RobotCommand::default()
+    };
+    let law = &strategy.stiffness;
+    let coupled = law.variable;
+    let position_axes: [bool; 6] = Axis::ALL.map(|a| {
+        strategy
+            .axes
+            .get(&a)
+            .is_some_and(|d| d.controller == ControllerKind::Position)
+    });
+    // Force reference of an offset axis at execution time te.
+    let offset_at = |axis: Axis, te: f64| -> f64 {
+        let mut v = 0.0;
+        for (at, a, val) in &schedule {
+            if *a == axis && *at <= te + 1e-12 {
+                v = *val;
+            }
+        }
+        v
+    };
+    let settle_points: Vec<f64> = {
+        let mut v: Vec<f64> = schedule.iter().map(|s| s.0).filter(|t| *t > 0.0).collect();
+        v.insert(0, 0.0);
+        v
+    };
+    let mut y = [0.0f64; 1];
+    let mut yd = [0.0f64; 1];
+    let mut ydd = [0.0f64; 1];
+    let mut x_target = [0.0; 6];
+    let mut xd_target = [0.0; 6];
+    let mut f_target = [0.0; 6];
+    // Primitive start values (targets of the approach).
+    let mut x_goal = x_start;
+    for (axis, r) in &refs {
+        if let AxisRef::Pattern {
+            start,
+            force: false,
+            ..
+        } = r
+        {
+            x_goal[axis.index()] = *start;
+        }
+    }
+    // Direction of each force axis toward contact (sign of its reference).
+    let mut push_dir = [0.0f64; 6];
+    for a in &force_axes {
+        let i = a.index();
+        let v = match &refs[i].1 {
+            AxisRef::Offset => offset_at(*a, 0.0),
+            _ => match &strategy.axes[a].reference {
+                Reference::Pattern { values, .. } => {
+                    values.iter().sum::<f64>() / values.len().max(1) as f64
+                }
+                _ => 0.0,
+            },
+        };
+        push_dir[i] = if v < 0.0 { -1.0 } else { 1.0 };
+    }
+    let mut contact_at: Option<f64> = None;
+    let mut contact_level = [0.0f64; 6];
+    let mut phase = RunPhase::Approach;
+    let mut phase_start = 0usize;
+    let mut k_step = 0usize;
+    let mut safe_stop = false;
+    let mut fault = false;
+    let mut last_event: Option<SafetyEvent> = None;
+    let total_steps_estimate = (approach_steps + ramp_steps + exec_steps).max(1);
+    let mut approach_x = x_start; // moving targets of force axes during approach
+    loop {
+        let t = k_step as f64 * dt;
+        let local = (k_step - phase_start) as f64 * dt;
+        // Phase transitions.
+        match phase {
+            RunPhase::Approach => {
+                let contact = force_axes.is_empty()
+                    || force_axes.iter().all(|a| {
+                        let i = a.index();
+                        state.wrench[i] * push_dir[i] >= params.contact_force
+                    });
+                if k_step >= approach_steps && contact {
+                    if !force_axes.is_empty() {
+                        contact_at = Some(t);
+                        push_event(&mut events, &mut dropped_events, t, "contact");
+                        for a in &force_axes {
+                            contact_level[a.index()] = state.wrench[a.index()];
+                        }
+                    }
+                    ctl.configure(strategy)?;
+                    phase = if force_axes.is_empty() {
+                        RunPhase::Execute
+                    } else {
+                        RunPhase::Contact
+                    };
+                    phase_start = k_step;
+                    for (_, r) in refs.iter_mut() {
+                        if let AxisRef::Pattern { runner, start, .. } = r {
+                            runner
+                                .reset(&[*start])
+                                .map_err(|e| Error::stage("primitive", e.to_string()))?;
+                        }
+                    }
+                    continue;
+                }
+                if k_step >= timeout_steps {
+                    let _ = stages.robot.stop();
+                    let axes: Vec<&str> = force_axes.iter().map(|a| a.name()).collect();
+                    return Err(Error::stage(
+                        "run",
+                        format!(
+                            "no contact on force axis {} within {} s of approach at {} m/s; check that the environment is in reach of the start pose ([robot] start_xyz, [environment])",
+                            axes.join(", "),
+                            params.contact_timeout_s,
+                            params.approach_speed
+                        ),
+                    ));
+                }
+            }
+            RunPhase::Contact => {
+                if k_step - phase_start >= ramp_steps {
+                    phase = RunPhase::Execute;
+                    phase_start = k_step;
+                    for (_, r) in refs.iter_mut() {
+                        if let AxisRef::Pattern { runner, start, .. } = r {
+                            runner
+                                .reset(&[*start])
+                                .map_err(|e| Error::stage("primitive", e.to_string()))?;
+                        }
+                    }
+                    continue;
+                }
+            }
+            RunPhase::Execute => {
+                if k_step - phase_start >= exec_steps {
+                    break;
+                }
+            }
+        }
+
+        // References.
+        let te = if phase == RunPhase::Execute {
+            local
+        } else {
+            0.0
+        };
+        let x_now = pose_coords(&state.pose, &start_pose);
+        for (axis, r) in refs.iter_mut() {
+            let i = axis.index();
+            match phase {
+                RunPhase::Approach => {
+                    let s = min_jerk(local / params.approach_s);
+                    x_target[i] = x_start[i] + s * (x_goal[i] - x_start[i]);
+                    xd_target[i] = 0.0;
+                    f_target[i] = 0.0;
+                    if force_axes.contains(axis) {
+                        // Advance toward contact until the force is there.
+                        if state.wrench[i] * push_dir[i] < params.contact_force {
+                            approach_x[i] += push_dir[i] * params.approach_speed * dt;
+                        }
+                        x_target[i] = approach_x[i];
+                        xd_target[i] = 0.0;
+                    }
+                }
+                RunPhase::Contact | RunPhase::Execute => {
+                    let ramp = if phase == RunPhase::Contact {
+                        min_jerk(local / params.ramp_s.max(dt))
+                    } else {
+                        1.0
+                    };
+                    match r {
+                        AxisRef::Pattern {
+                            runner,
+                            start,
+                            periodic,
+                            duration,
+                            force,
+                        } => {
+                            if phase == RunPhase::Execute {
+                                if !*periodic && runner.time() >= *duration {
+                                    runner
+                                        .reset(&[*start])
+                                        .map_err(|e| Error::stage("primitive", e.to_string()))?;
+                                }
+                                runner
+                                    .step(dt, &mut y, &mut yd, &mut ydd)
+                                    .map_err(|e| Error::stage("primitive", e.to_string()))?;
+                            } else {
+                                y[0] = *start;
+                                yd[0] = 0.0;
+                            }
+                            if *force {
+                                let c = contact_level[i];
+                                f_target[i] = c + ramp * (y[0] - c);
+                                x_target[i] = x_now[i];
+                            } else {
+                                x_target[i] = y[0];
+                                xd_target[i] = yd[0];
+                            }
+                        }
+                        AxisRef::Offset => {
+                            let c = contact_level[i];
+                            f_target[i] = c + ramp * (offset_at(*axis, te) - c);
+                            x_target[i] = x_now[i];
+                        }
+                        AxisRef::None => {
+                            if !strategy.axes.contains_key(axis) {
+                                x_target[i] = x_goal[i];
+                            } else {
+                                x_target[i] = x_now[i];
+                            }
+                            xd_target[i] = 0.0;
+                        }
+                    }
+                }
+            }
+        }
+        // Stiffness from the coupled axis' force reference.
+        let v_ref = coupled.map_or(0.0, |a| f_target[a.index()]);
+        let mut stiffness = Vector6::zeros();
+        for a in Axis::ALL {
+            stiffness[a.index()] = law.stiffness(a, position_axes[a.index()], v_ref);
+        }
+        let sp = Setpoint {
+            pose: Isometry3::from_parts(
+                Translation3::new(x_target[0], x_target[1], x_target[2]),
+                nalgebra::UnitQuaternion::from_scaled_axis(nalgebra::Vector3::new(
+                    x_target[3],
+                    x_target[4],
+                    x_target[5],
+                )) * start_pose.rotation,
+            ),
+            twist: Vector6::from_row_slice(&xd_target),
+            wrench: Vector6::from_row_slice(&f_target),
+            stiffness,
+        };
+        let input = control_input(&state, t);
+        ctl.step(&input, &sp, &mut out);
+        if out.event.is_some() && out.event != last_event {
+            push_event(
+                &mut events,
+                &mut dropped_events,
+                t,
+                safety_name(out.event.expect("checked")),
+            );
+        }
+        last_event = out.event;
+        if out.safe_stop {
+            safe_stop = true;
+        }
+        // Record.
+        let settled = phase == RunPhase::Execute
+            && settle_points
+                .iter()
+                .all(|p| te < *p || te >= p + params.settling_s);
+        let mut f = [0.0; 6];
+        f.copy_from_slice(state.wrench.as_slice());
+        samples.push(Sample {
+            t,
+            phase,
+            x: x_now,
+            x_ref: x_target,
+            f,
+            f_ref: f_target,
+            k: stiffness.into(),
+            settled,
+        });
+        cmd.tau = out.tau;
+        cmd.wrench = out.wrench;
+        cmd.q = state.q;
+        if let Err(e) = stages.robot.cycle(&cmd, &mut state) {
+            fault = true;
+            events.push(RunEvent {
+                t,
+                what: "robot error",
+                detail: Some(e.to_string()),
+            });
+            break;
+        }
+        while let Some(ev) = stages.robot.poll_event() {
+            let what = match ev.kind {
+                RobotEventKind::JointLimit { .. } => "robot: joint limit",
+                RobotEventKind::ContactMade => "robot: contact made",
+                RobotEventKind::ContactLost => "robot: contact lost",
+                RobotEventKind::HoldEngaged => "robot: hold engaged",
+                RobotEventKind::CommandRefused => "robot: command refused",
+                RobotEventKind::TorqueSaturated { .. } => "robot: torque saturated",
+                RobotEventKind::Fault => "robot: fault",
+                _ => "robot: event",
+            };
+            if matches!(ev.kind, RobotEventKind::Fault) {
+                fault = true;
+            }
+            // Contact made/lost at every bounce would flood the list; keep
+            // each kind once per second.
+            let recent = events
+                .iter()
+                .rev()
+                .take(8)
+                .any(|e| e.what == what && ev.time - e.t < 1.0);
+            if !recent {
+                push_event(&mut events, &mut dropped_events, ev.time, what);
+            }
+        }
+        k_step += 1;
+        if k_step % 100 == 0 {
+            progress((k_step as f64 / total_steps_estimate as f64).min(1.0));
+        }
+    }
+    let _ = stages.robot.stop();
+    progress(1.0);
+
+    // Metrics.
+    let mut axes = BTreeMap::new();
+    let mut growing = false;
+    for (axis, d) in &strategy.axes {
+        let i = axis.index();
+        let settled: Vec<&Sample> = samples.iter().filter(|s| s.settled).collect();
+        let exec: Vec<&Sample> = samples
+            .iter()
+            .filter(|s| s.phase == RunPhase::Execute)
+            .collect();
+        let err_stats = |f: &dyn Fn(&Sample) -> f64| -> Option<(f64, f64, f64, f64)> {
+            if settled.is_empty() {
+                return None;
+            }
+            let n = settled.len();
+            let e: Vec<f64> = settled.iter().map(|s| f(s)).collect();
+            let rmse = (e.iter().map(|v| v * v).sum::<f64>() / n as f64).sqrt();
+            let max = e.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            let q = (n / 4).max(1);
+            let r1 = (e[..q].iter().map(|v| v * v).sum::<f64>() / q as f64).sqrt();
+            let r4 = (e[n - q..].iter().map(|v| v * v).sum::<f64>() / q as f64).sqrt();
+            Some((rmse, max, r1, r4))
+        };
+        let (mut prmse, mut pmax, mut frmse, mut fmax) = (None, None, None, None);
+        match d.controller {
+            ControllerKind::Position => {
+                if let Some((r, m, r1, r4)) = err_stats(&|s| s.x_ref[i] - s.x[i]) {
+                    prmse = Some(r);
+                    pmax = Some(m);
+                    growing |= r4 > 2.0 * r1 + 1e-3;
+                }
+            }
+            ControllerKind::Force | ControllerKind::ForceOffset => {
+                if let Some((r, m, r1, r4)) = err_stats(&|s| s.f_ref[i] - s.f[i]) {
+                    frmse = Some(r);
+                    fmax = Some(m);
+                    growing |= r4 > 2.0 * r1 + 0.5;
+                }
+            }
+            ControllerKind::Free => {}
+        }
+        let (lo, hi) = exec
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), s| {
+                (a.min(s.x[i]), b.max(s.x[i]))
+            });
+        axes.insert(
+            *axis,
+            AxisExecution {
+                controller: d.controller,
+                position_rmse: prmse,
+                position_max_error: pmax,
+                force_rmse: frmse,
+                force_max_error: fmax,
+                motion_range: if hi >= lo { hi - lo } else { 0.0 },
+            },
+        );
+    }
+    let finite = samples
+        .iter()
+        .all(|s| s.x.iter().chain(&s.f).all(|v| v.is_finite()));
+    if growing {
+        events.push(RunEvent {
+            t: samples.last().map_or(0.0, |s| s.t),
+            what: "tracking error grew during execution",
+            detail: None,
+        });
+    }
+    if dropped_events > 0 {
+        events.push(RunEvent {
+            t: samples.last().map_or(0.0, |s| s.t),
+            what: "further events not recorded",
+            detail: Some(format!("{dropped_events} events")),
+        });
+    }
+    Ok(Execution {
+        robot: info.name,
+        period_s: dt,
+        contact_at_s: contact_at,
+        execute_from_s: samples
+            .iter()
+            .find(|s| s.phase == RunPhase::Execute)
+            .map_or(0.0, |s| s.t),
+        stable: !safe_stop && !fault && finite && !growing,
+        samples,
+        axes,
+        events,
+        primitives,
+        params,
+        schedule,
+    })
+}
+
+fn opt(v: Option<f64>) -> Value {
+    v.map_or(Value::Null, num)
+}
+
+/// The `execution` section of `report.json`.
+pub fn execution_json(e: &Execution) -> Value {
+    let unit = |a: &Axis| {
+        if a.is_translational() {
+            ("m", "n")
+        } else {
+            ("rad", "nm")
+        }
+    };
+    let mut axes = serde_json::Map::new();
+    for (a, x) in &e.axes {
+        let (pu, fu) = unit(a);
+        let mut m = serde_json::Map::new();
+        m.insert("controller".into(), json!(x.controller.as_str()));
+        if x.position_rmse.is_some() {
+            m.insert(format!("position_rmse_{pu}"), opt(x.position_rmse));
+            m.insert(
+                format!("position_max_error_{pu}"),
+                opt(x.position_max_error),
+            );
+        }
+        if x.force_rmse.is_some() {
+            m.insert(format!("force_rmse_{fu}"), opt(x.force_rmse));
+            m.insert(format!("force_max_error_{fu}"), opt(x.force_max_error));
+        }
+        m.insert(format!("motion_range_{pu}"), num(x.motion_range));
+        m.insert("stable".into(), json!(e.stable));
+        axes.insert(a.name().to_string(), Value::Object(m));
+    }
+    json!({
+        "robot": e.robot,
+        "period_s": num(e.period_s),
+        "duration_s": opt(e.params.duration_s),
+        "settling_s": num(e.params.settling_s),
+        "contact_at_s": opt(e.contact_at_s),
+        "execute_from_s": num(e.execute_from_s),
+        "stable": e.stable,
+        "axes": Value::Object(axes),
+        "schedule": e.schedule.iter().map(|(t, a, v)| json!({"at_s": num(*t), "axis": a.name(), "force": num(*v)})).collect::<Vec<_>>(),
+        "events": e.events.iter().map(|ev| json!({"t": num(ev.t), "what": ev.what, "detail": ev.detail})).collect::<Vec<_>>(),
+    })
+}
+
+/// The executed time series as CSV: `t, phase`, then per axis present in
+/// the strategy `<a>, <a>_ref, f<a>, f<a>_ref, k_<a>`.
+pub fn execution_csv(e: &Execution, axes: &[Axis]) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::with_capacity(e.samples.len() * (16 + axes.len() * 60));
+    s.push_str("t,phase");
+    for a in axes {
+        let _ = write!(s, ",{0},{0}_ref,{1},{1}_ref,k_{0}", a.motion(), a.force());
+    }
+    s.push('\n');
+    for x in &e.samples {
+        let _ = write!(s, "{},{}", x.t, x.phase.as_str());
+        for a in axes {
+            let i = a.index();
+            let _ = write!(
+                s,
+                ",{},{},{},{},{}",
+                x.x[i], x.x_ref[i], x.f[i], x.f_ref[i], x.k[i]
+            );
+        }
+        s.push('\n');
+    }
+    s
+}
