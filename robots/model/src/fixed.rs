@@ -147,7 +147,7 @@ impl<const N: usize> Chain<N> {
         qdd: &SVector<f64, N>,
         tau: &mut SVector<f64, N>,
     ) {
-        kernels::update_frames(&self.bodies, q.as_slice(), &mut self.s);
+        kernels::update_local(&self.bodies, q.as_slice(), &mut self.s);
         kernels::rnea(
             &self.bodies,
             &mut self.s,
@@ -160,7 +160,7 @@ impl<const N: usize> Chain<N> {
 
     /// Gravity torques `g(q)`.
     pub fn gravity(&mut self, q: &SVector<f64, N>, g: &mut SVector<f64, N>) {
-        kernels::update_frames(&self.bodies, q.as_slice(), &mut self.s);
+        kernels::update_local(&self.bodies, q.as_slice(), &mut self.s);
         kernels::rnea(
             &self.bodies,
             &mut self.s,
@@ -173,7 +173,7 @@ impl<const N: usize> Chain<N> {
 
     /// Coriolis and centrifugal torques `C(q, qd) qd`.
     pub fn coriolis(&mut self, q: &SVector<f64, N>, qd: &SVector<f64, N>, c: &mut SVector<f64, N>) {
-        kernels::update_frames(&self.bodies, q.as_slice(), &mut self.s);
+        kernels::update_local(&self.bodies, q.as_slice(), &mut self.s);
         kernels::rnea(
             &self.bodies,
             &mut self.s,
@@ -186,7 +186,7 @@ impl<const N: usize> Chain<N> {
 
     /// Joint-space inertia `M(q)` (CRBA).
     pub fn mass_matrix(&mut self, q: &SVector<f64, N>, m: &mut SMatrix<f64, N, N>) {
-        kernels::update_frames(&self.bodies, q.as_slice(), &mut self.s);
+        kernels::update_local(&self.bodies, q.as_slice(), &mut self.s);
         kernels::crba(&self.bodies, &mut self.s, m.as_mut_slice());
     }
 
@@ -200,7 +200,7 @@ impl<const N: usize> Chain<N> {
         tau: &SVector<f64, N>,
         qdd: &mut SVector<f64, N>,
     ) -> Result<(), ModelError> {
-        kernels::update_frames(&self.bodies, q.as_slice(), &mut self.s);
+        kernels::update_local(&self.bodies, q.as_slice(), &mut self.s);
         let mut bias = SVector::<f64, N>::zeros();
         kernels::rnea(
             &self.bodies,
@@ -271,8 +271,21 @@ pub fn cartesian_inertia<const N: usize>(
 }
 
 /// Damped inverse of a symmetric positive semi-definite 6x6 matrix; see [`LambdaDamping`].
+///
+/// Fast path: if the exact inverse exists and `||A^-1||_F <= 1 / threshold`, every
+/// eigenvalue of `A` is `>= threshold` (`||.||_2 <= ||.||_F`), so no damping applies and
+/// the exact inverse (by Cholesky) is returned; otherwise the eigen-decomposition.
 pub fn damped_inverse6(a: &Matrix6<f64>, damping: &LambdaDamping) -> Matrix6<f64> {
+    // Fast path: if the exact inverse exists and ||A^-1||_F <= 1 / threshold, every
+    // eigenvalue of A is >= threshold (||.||_2 <= ||.||_F), so no damping applies and
+    // the exact inverse is the damped inverse.
     let sym = (a + a.transpose()) * 0.5;
+    if let Some(ch) = sym.cholesky() {
+        let inv = ch.inverse();
+        if damping.threshold > 0.0 && inv.norm() * damping.threshold <= 1.0 {
+            return inv;
+        }
+    }
     let eig = SymmetricEigen::new(sym);
     let mut d = Vector6::zeros();
     let eps = damping.threshold;
@@ -290,4 +303,41 @@ pub fn damped_inverse6(a: &Matrix6<f64>, damping: &LambdaDamping) -> Matrix6<f64
     }
     let v = eig.eigenvectors;
     v * Matrix6::from_diagonal(&d) * v.transpose()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Rotation3;
+
+    fn with_eigenvalues(s: [f64; 6]) -> (Matrix6<f64>, Matrix6<f64>) {
+        let r1 = Rotation3::from_euler_angles(0.3, -0.2, 0.9);
+        let r2 = Rotation3::from_euler_angles(-0.5, 0.4, 0.1);
+        let mut v = Matrix6::zeros();
+        v.fixed_view_mut::<3, 3>(0, 0).copy_from(r1.matrix());
+        v.fixed_view_mut::<3, 3>(3, 3).copy_from(r2.matrix());
+        let a = v * Matrix6::from_diagonal(&Vector6::from(s)) * v.transpose();
+        (a, v)
+    }
+
+    #[test]
+    fn fast_path_equals_exact_inverse() {
+        let (a, v) = with_eigenvalues([2e-3, 5e-3, 0.1, 1.0, 3.0, 10.0]);
+        let inv = v
+            * Matrix6::from_diagonal(&Vector6::from([500.0, 200.0, 10.0, 1.0, 1.0 / 3.0, 0.1]))
+            * v.transpose();
+        let got = damped_inverse6(&a, &LambdaDamping::default());
+        assert!((got - inv).amax() < 1e-9 * inv.amax());
+    }
+
+    #[test]
+    fn damped_eigenvalue_below_threshold() {
+        // s = 5e-4 < threshold 1e-3: l^2 = 1e-6 (1 - 0.25), s / (s^2 + l^2) = 500.
+        let (a, v) = with_eigenvalues([5e-4, 0.0, 0.1, 1.0, 3.0, 10.0]);
+        let want = v
+            * Matrix6::from_diagonal(&Vector6::from([500.0, 0.0, 10.0, 1.0, 1.0 / 3.0, 0.1]))
+            * v.transpose();
+        let got = damped_inverse6(&a, &LambdaDamping::default());
+        assert!((got - want).amax() < 1e-7, "{got} vs {want}");
+    }
 }

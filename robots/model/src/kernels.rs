@@ -73,6 +73,8 @@ impl Frame {
 pub(crate) struct Body {
     /// Joint frame in the previous body's frame (or the base frame) at q = 0.
     pub origin: Frame,
+    /// Whether `origin.r` is exactly the identity (skips a 3x3 product).
+    pub origin_rot_identity: bool,
     pub kind: JointKind,
     /// Unit joint axis in the joint frame.
     pub axis: Vector3<f64>,
@@ -109,36 +111,65 @@ fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
 }
 
 /// Rodrigues' formula: rotation by angle `q` about unit axis `a`,
-/// `R = I + sin q [a]x + (1 - cos q) [a]x^2`.
+/// `R = cos q I + sin q [a]x + (1 - cos q) a a^T`.
 #[inline]
 pub(crate) fn axis_angle(a: &Vector3<f64>, q: f64) -> Matrix3<f64> {
     let (s, c) = q.sin_cos();
-    let k = skew(a);
-    Matrix3::identity() + k * s + k * k * (1.0 - c)
+    let t = 1.0 - c;
+    let (x, y, z) = (a.x, a.y, a.z);
+    Matrix3::new(
+        c + t * x * x,
+        t * x * y - s * z,
+        t * x * z + s * y,
+        t * x * y + s * z,
+        c + t * y * y,
+        t * y * z - s * x,
+        t * x * z - s * y,
+        t * y * z + s * x,
+        c + t * z * z,
+    )
 }
 
-/// Local transforms `X_i(q_i) = origin_i * motion_i(q_i)` and world transforms
-/// `T_0i = T_0,i-1 X_i`.
+/// Local transforms `X_i(q_i) = origin_i * motion_i(q_i)` (parent -> body i).
 #[inline]
-pub(crate) fn update_frames(bodies: &[Body], q: &[f64], s: &mut [Scratch]) {
-    let mut prev = Frame::default();
+pub(crate) fn update_local(bodies: &[Body], q: &[f64], s: &mut [Scratch]) {
     for i in 0..bodies.len() {
         let b = &bodies[i];
-        let local = match b.kind {
-            JointKind::Revolute | JointKind::Continuous => Frame {
-                r: b.origin.r * axis_angle(&b.axis, q[i]),
-                p: b.origin.p,
-            },
+        s[i].local = match b.kind {
+            JointKind::Revolute | JointKind::Continuous => {
+                let r = axis_angle(&b.axis, q[i]);
+                Frame {
+                    r: if b.origin_rot_identity {
+                        r
+                    } else {
+                        b.origin.r * r
+                    },
+                    p: b.origin.p,
+                }
+            }
             JointKind::Prismatic => Frame {
                 r: b.origin.r,
                 p: b.origin.p + b.origin.r * (b.axis * q[i]),
             },
         };
-        let world = prev.mul(&local);
-        s[i].local = local;
-        s[i].world = world;
-        prev = world;
     }
+}
+
+/// World transforms `T_0i = T_0,i-1 X_i`; needs [`update_local`] first.
+#[inline]
+pub(crate) fn update_world(s: &mut [Scratch]) {
+    let mut prev = Frame::default();
+    for si in s.iter_mut() {
+        si.world = prev.mul(&si.local);
+        prev = si.world;
+    }
+}
+
+/// [`update_local`] then [`update_world`].
+#[inline]
+pub(crate) fn update_frames(bodies: &[Body], q: &[f64], s: &mut [Scratch]) {
+    update_local(bodies, q, s);
+    update_world(s);
 }
 
 /// Pose of a point frame rigidly attached to the last body (or to the base when the

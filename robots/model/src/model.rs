@@ -397,6 +397,7 @@ impl RobotModel {
                     };
                     bodies.push(Body {
                         origin,
+                        origin_rot_identity: origin.r == Matrix3::identity(),
                         kind,
                         axis: a / norm,
                         mass: 0.0,
@@ -548,7 +549,7 @@ impl RobotModel {
         Ok(())
     }
 
-    fn frames(&self, q: &[f64]) -> Result<Vec<Scratch>, ModelError> {
+    pub(crate) fn frames(&self, q: &[f64]) -> Result<Vec<Scratch>, ModelError> {
         self.check("q", q)?;
         let mut s = vec![Scratch::default(); self.dof()];
         kernels::update_frames(&self.bodies, q, &mut s);
