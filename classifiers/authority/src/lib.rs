@@ -1,8 +1,370 @@
-//! taskframe derivation `peternel2017`: conditions 1-3 and the stiffness law of Peternel et al. 2017
+//! taskframe derivation `peternel2017`: which controller each task-frame
+//! axis needs (conditions 1–3 and "free" of Fig. 2 of Peternel, Rozo,
+//! Caldwell and Ajoudani, IEEE RA-L 2(2), 2017), and the stiffness law
+//! derived from muscle activity (eqs. (11), (12), (15)), exactly as
+//! `method.md` §3–§4 of the project specifies.
 //!
-//! (Work in progress.)
+//! The plugin reads a [`taskframe_core::PhaseSet`] (μ, σ and per-trial means
+//! of every variable on the phase grid) and returns a
+//! [`taskframe_core::strategy::Strategy`]: per axis the controller, the
+//! deciding condition, every metric with its threshold and signed margin,
+//! the reference, and a one-sentence reason; plus the stiffness law.
+//!
+//! Condition 3 asks the dynamics-model plugins named in the recipe's
+//! `dynamics` list (stage table `dynamics`, default `mass-spring-damper` of
+//! the `taskframe-dynamics` crate) whether a force pattern is a side effect
+//! of the motion.
+//!
+//! Division by zero follows one rule everywhere ([`ratio`]): `a/0 = +∞` for
+//! `a > 0` and `0/0 = 0`, so no NaN reaches a decision or the strategy.
 #![forbid(unsafe_code)]
+
+mod decide;
+mod numeric;
+mod stiffness;
+
+use serde::{Deserialize, Serialize};
+use taskframe_core::error::Result;
+use taskframe_core::params::PluginParams;
+use taskframe_core::plugin::{
+    BuildContext, Derivation, DynamicsModel, DynamicsSignals, StiffnessParams,
+};
+use taskframe_core::registry::{ParamDoc, PluginEntry, Registry};
+use taskframe_core::strategy::{AxisDecision, Strategy};
+use taskframe_core::{Axis, Error, PhaseSet, RecipeError};
+
+pub use numeric::{derivative_into, mean, range, ratio};
+pub use stiffness::s_factor;
 
 /// Plugins this crate registers, as `(stage table, name)`; the
 /// registration test in `taskframe-plugins` checks each is registered.
-pub const PLUGINS: &[(&str, &str)] = &[];
+pub const PLUGINS: &[(&str, &str)] = &[("derivation", "peternel2017")];
+
+/// Metric names the derivation itself uses; dynamics residuals must not
+/// reuse them.
+pub const RESERVED_METRICS: [&str; 4] = ["f1", "f2", "w_pos", "w_force"];
+
+/// What an unresolved conflict of condition 3 becomes (recipe key
+/// `unresolved_conflict`, method.md §3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum UnresolvedConflict {
+    /// The paper's rule "none of the conditions met → free" (default).
+    #[default]
+    Free,
+    /// Impedance control of the mean position pattern.
+    Position,
+    /// Force control of the mean force pattern.
+    Force,
+}
+
+/// Parameters of `peternel2017` (recipe table `[derivation]`), with the
+/// paper's values as defaults (Sec. III of Peternel 2017).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Peternel2017Params {
+    /// Condition 1, eq. (2): `f1 > f_th1` (default 2; ≥ 0).
+    pub f_th1: f64,
+    /// Condition 1, eq. (3): `f2 > f_th2`, in 1/N (default 0.1; ≥ 0).
+    pub f_th2: f64,
+    /// Condition 2, eq. (6): `w > w_th` (default 5; ≥ 0).
+    pub w_th: f64,
+    /// Condition 3, eqs. (8)–(10): `q < q_th` (default 0.3; ≥ 0).
+    pub q_th: f64,
+    /// Stiffness, eq. (11): coupled if `1/s_th ≤ s ≤ s_th` (default 2; ≥ 1).
+    pub s_th: f64,
+    /// What an unresolved conflict becomes (default `free`).
+    pub unresolved_conflict: UnresolvedConflict,
+    /// Dynamics-model plugins for condition 3 (default
+    /// `["mass-spring-damper"]`).
+    pub dynamics: Vec<String>,
+}
+
+impl Default for Peternel2017Params {
+    fn default() -> Self {
+        Peternel2017Params {
+            f_th1: 2.0,
+            f_th2: 0.1,
+            w_th: 5.0,
+            q_th: 0.3,
+            s_th: 2.0,
+            unresolved_conflict: UnresolvedConflict::Free,
+            dynamics: vec!["mass-spring-damper".into()],
+        }
+    }
+}
+
+impl Peternel2017Params {
+    /// Range checks: `(key, what is allowed)` for every bad value.
+    pub fn problems(&self) -> Vec<(&'static str, String)> {
+        let mut v = Vec::new();
+        for (key, x) in [
+            ("f_th1", self.f_th1),
+            ("f_th2", self.f_th2),
+            ("w_th", self.w_th),
+            ("q_th", self.q_th),
+        ] {
+            if !(x.is_finite() && x >= 0.0) {
+                v.push((key, format!("{key} = {x}: expected a finite threshold ≥ 0")));
+            }
+        }
+        if !(self.s_th.is_finite() && self.s_th >= 1.0) {
+            v.push((
+                "s_th",
+                format!(
+                    "s_th = {}: expected a finite ratio ≥ 1 (the band is [1/s_th, s_th])",
+                    self.s_th
+                ),
+            ));
+        }
+        if self.dynamics.is_empty() {
+            v.push((
+                "dynamics",
+                format!(
+                    "dynamics = []: condition 3 needs at least one dynamics model; registered: {}",
+                    registered_models()
+                ),
+            ));
+        }
+        for (i, name) in self.dynamics.iter().enumerate() {
+            if self.dynamics[..i].contains(name) {
+                v.push((
+                    "dynamics",
+                    format!("dynamics model `{name}` is listed twice"),
+                ));
+            }
+        }
+        v
+    }
+}
+
+fn registered_models() -> String {
+    let names = Registry::<dyn DynamicsModel>::get().names();
+    if names.is_empty() {
+        "(none)".into()
+    } else {
+        names.join(", ")
+    }
+}
+
+/// A configured dynamics model with its recipe name.
+#[derive(Clone)]
+pub struct NamedModel {
+    /// The plugin name (`mass-spring-damper`).
+    pub name: String,
+    /// The model.
+    pub model: Box<dyn DynamicsModel>,
+}
+
+impl std::fmt::Debug for NamedModel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("NamedModel")
+            .field("name", &self.name)
+            .finish()
+    }
+}
+
+/// The derivation of Peternel 2017 (method.md §3–§4).
+#[derive(Debug, Clone)]
+pub struct Peternel2017 {
+    params: Peternel2017Params,
+    models: Vec<NamedModel>,
+}
+
+impl Peternel2017 {
+    /// A derivation with explicit models (the names in
+    /// `params.dynamics` are not looked up). Bad parameters or colliding
+    /// residual names are recipe errors at `derivation.<key>`.
+    pub fn new(
+        params: Peternel2017Params,
+        models: Vec<NamedModel>,
+    ) -> std::result::Result<Self, RecipeError> {
+        let at = PluginParams::empty(&["derivation"]);
+        let mut problems: Vec<_> = params
+            .problems()
+            .into_iter()
+            .filter(|(k, _)| *k != "dynamics")
+            .map(|(k, m)| at.error(k, m))
+            .collect();
+        if let Err(e) = check_residual_names(&models, &at) {
+            problems.push(e);
+        }
+        merge(problems)?;
+        Ok(Peternel2017 { params, models })
+    }
+
+    /// Builds from the recipe table `[derivation]`: typed parameters (an
+    /// unknown key or wrong type names its line), range checks, and each
+    /// `dynamics` name built from the `dynamics` registry (an unknown name
+    /// is an error at `derivation.dynamics` listing the registered models).
+    /// Every problem is reported at once.
+    pub fn from_recipe(
+        params: &PluginParams,
+        ctx: &BuildContext,
+    ) -> std::result::Result<Self, RecipeError> {
+        let p: Peternel2017Params = params.parse()?;
+        let mut problems: Vec<RecipeError> = p
+            .problems()
+            .into_iter()
+            .map(|(k, m)| params.error(k, m))
+            .collect();
+        let registry = Registry::<dyn DynamicsModel>::get();
+        let mut models = Vec::new();
+        for name in &p.dynamics {
+            let located = registry.entry(name, || {
+                params.error("dynamics", "").problems.remove(0).location
+            });
+            let built = located.and_then(|_| {
+                registry.build(name, &PluginParams::empty(&["derivation", "dynamics"]), ctx)
+            });
+            match built {
+                Ok(model) if !models.iter().any(|m: &NamedModel| &m.name == name) => {
+                    models.push(NamedModel {
+                        name: name.clone(),
+                        model,
+                    })
+                }
+                Ok(_) => {}
+                Err(e) => problems.push(e),
+            }
+        }
+        if problems.is_empty() {
+            if let Err(e) = check_residual_names(&models, params) {
+                problems.push(e);
+            }
+        }
+        merge(problems)?;
+        Ok(Peternel2017 { params: p, models })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &Peternel2017Params {
+        &self.params
+    }
+
+    /// The configured dynamics models, in recipe order.
+    pub fn models(&self) -> &[NamedModel] {
+        &self.models
+    }
+
+    /// The axes this derivation decides: every [`Axis`] whose motion and
+    /// force variables are both in `phase`, in order x … rz.
+    pub fn axes(phase: &PhaseSet) -> Vec<Axis> {
+        Axis::ALL
+            .into_iter()
+            .filter(|a| phase.var(a.motion()).is_some() && phase.var(a.force()).is_some())
+            .collect()
+    }
+
+    /// Conditions 1, 2, 3 and free for one axis (method.md §3).
+    pub fn derive_axis(&self, phase: &PhaseSet, axis: Axis) -> Result<AxisDecision> {
+        decide::check_phase(phase)?;
+        decide::decide(self, phase, axis)
+    }
+}
+
+fn merge(problems: Vec<RecipeError>) -> std::result::Result<(), RecipeError> {
+    let mut it = problems.into_iter();
+    match it.next() {
+        None => Ok(()),
+        Some(mut first) => {
+            for e in it {
+                first.problems.extend(e.problems);
+            }
+            Err(first)
+        }
+    }
+}
+
+/// Runs every model once on a small probe signal to learn its residual
+/// names; a name used twice, or one of [`RESERVED_METRICS`], is an error.
+fn check_residual_names(
+    models: &[NamedModel],
+    at: &PluginParams,
+) -> std::result::Result<(), RecipeError> {
+    let x = [0.0, 1.0, 0.0, -1.0, 0.0];
+    let xd = [1.0, 0.0, -1.0, 0.0, 1.0];
+    let xdd = [0.0, -1.0, 0.0, 1.0, 0.0];
+    let probe = DynamicsSignals {
+        x: &x,
+        xd: &xd,
+        xdd: &xdd,
+        force: &x,
+        duration: 1.0,
+    };
+    let mut seen: Vec<(String, String)> = Vec::new();
+    for m in models {
+        for (q, _) in m.model.residuals(&probe) {
+            if RESERVED_METRICS.contains(&q.as_str()) {
+                return Err(at.error(
+                    "dynamics",
+                    format!(
+                        "dynamics model `{}` names a residual `{q}`, which the derivation uses itself",
+                        m.name
+                    ),
+                ));
+            }
+            if let Some((_, other)) = seen.iter().find(|(n, _)| *n == q) {
+                return Err(at.error(
+                    "dynamics",
+                    format!(
+                        "dynamics models `{other}` and `{}` both name a residual `{q}`; residual names must be unique",
+                        m.name
+                    ),
+                ));
+            }
+            seen.push((q, m.name.clone()));
+        }
+    }
+    Ok(())
+}
+
+impl Derivation for Peternel2017 {
+    fn derive(&self, phase: &PhaseSet, stiffness: &StiffnessParams) -> Result<Strategy> {
+        decide::check_phase(phase)?;
+        let axes = Self::axes(phase);
+        if axes.is_empty() {
+            let names: Vec<&str> = phase.variables.keys().map(String::as_str).collect();
+            return Err(Error::stage(
+                "derivation",
+                format!(
+                    "no task-frame axis has both its motion and its force variable in the phase set (variables: {})",
+                    names.join(", ")
+                ),
+            ));
+        }
+        let mut decisions = std::collections::BTreeMap::new();
+        for axis in axes {
+            decisions.insert(axis, decide::decide(self, phase, axis)?);
+        }
+        let law = stiffness::law(phase, &decisions, stiffness, self.params.s_th)?;
+        Ok(Strategy {
+            axes: decisions,
+            stiffness: law,
+        })
+    }
+}
+
+fn build(
+    params: &PluginParams,
+    ctx: &BuildContext,
+) -> std::result::Result<Box<dyn Derivation>, RecipeError> {
+    Ok(Box::new(Peternel2017::from_recipe(params, ctx)?))
+}
+
+taskframe_core::inventory::submit! {
+    PluginEntry::<dyn Derivation> {
+        name: "peternel2017",
+        summary: "conditions 1-3 of Peternel et al. 2017 per axis (force offset, consistency, dynamics arbitration) and the EMG stiffness law",
+        params: &[
+            ParamDoc { name: "f_th1", ty: "float", default: "2.0", doc: "condition 1, eq. (2): force offset is significant if f1 = |mean mu_F| / mean sigma_F > f_th1" },
+            ParamDoc { name: "f_th2", ty: "float", default: "0.1", doc: "condition 1, eq. (3): offset dominates its pattern if f2 = f1 / range(mu_F) > f_th2 (1/N)" },
+            ParamDoc { name: "w_th", ty: "float", default: "5.0", doc: "condition 2, eq. (6): a variable is consistent if w = range(mu) / mean sigma > w_th" },
+            ParamDoc { name: "q_th", ty: "float", default: "0.3", doc: "condition 3, eqs. (8)-(10): a dynamics residual q < q_th explains the force by the motion" },
+            ParamDoc { name: "s_th", ty: "float", default: "2.0", doc: "stiffness, eq. (11): coupled to a force axis if 1/s_th <= s <= s_th (>= 1)" },
+            ParamDoc { name: "unresolved_conflict", ty: "string", default: "\"free\"", doc: "what a conflict no dynamics model explains becomes: \"free\" | \"position\" | \"force\"" },
+            ParamDoc { name: "dynamics", ty: "[string]", default: "[\"mass-spring-damper\"]", doc: "dynamics-model plugins asked in condition 3 (stage table `dynamics`)" },
+        ],
+        build,
+    }
+}

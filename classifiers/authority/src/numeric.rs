@@ -1,0 +1,100 @@
+//! The few numerical primitives of the derivation, with the division rule
+//! of method.md §3.
+
+/// Division with the rule of method.md §3 (a **choice** of the project):
+/// `a/0 = +∞` for `a > 0`, `0/0 = 0` (and `a/0 = −∞` for `a < 0`, which the
+/// derivation never produces: its numerators are ≥ 0). Otherwise `a/b`.
+///
+/// `∞/∞` never arises from finite phase data (every denominator here is a
+/// finite mean or range); should it, it is 0 rather than NaN, so the result
+/// is never NaN for non-NaN input.
+///
+/// # Example
+/// ```
+/// use taskframe_authority::ratio;
+/// assert_eq!(ratio(3.0, 0.0), f64::INFINITY);
+/// assert_eq!(ratio(0.0, 0.0), 0.0);
+/// assert_eq!(ratio(3.0, 2.0), 1.5);
+/// ```
+pub fn ratio(a: f64, b: f64) -> f64 {
+    if b == 0.0 {
+        if a > 0.0 {
+            f64::INFINITY
+        } else if a < 0.0 {
+            f64::NEG_INFINITY
+        } else {
+            0.0
+        }
+    } else {
+        let r = a / b;
+        if r.is_nan() {
+            0.0
+        } else {
+            r
+        }
+    }
+}
+
+/// Arithmetic mean over φ (0 for an empty slice).
+pub fn mean(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        0.0
+    } else {
+        v.iter().sum::<f64>() / v.len() as f64
+    }
+}
+
+/// `range(v) = max(v) − min(v)` over φ (0 for an empty slice).
+pub fn range(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    let (lo, hi) = v
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(*x), b.max(*x))
+        });
+    hi - lo
+}
+
+/// Time derivative on a uniform grid with step `dt` (method.md §3): central
+/// differences inside, `(v[j+1] − v[j−1]) / (2 dt)`, one-sided at the ends,
+/// `(v[1] − v[0]) / dt` and `(v[N−1] − v[N−2]) / dt`; `numpy.gradient(v,
+/// dt)`. Fewer than two points or `dt ≤ 0` give zeros.
+///
+/// This is the same operator as `taskframe_dynamics::derivative_into`
+/// (a test checks they agree); it is repeated here so that this crate
+/// depends on `taskframe-core` only.
+pub fn derivative_into(v: &[f64], dt: f64, out: &mut [f64]) {
+    let n = v.len().min(out.len());
+    if n < 2 || !(dt > 0.0 && dt.is_finite()) {
+        out.iter_mut().for_each(|o| *o = 0.0);
+        return;
+    }
+    out[0] = (v[1] - v[0]) / dt;
+    out[n - 1] = (v[n - 1] - v[n - 2]) / dt;
+    let inv = 1.0 / (2.0 * dt);
+    for j in 1..n - 1 {
+        out[j] = (v[j + 1] - v[j - 1]) * inv;
+    }
+}
+
+/// A number for a reason sentence: `inf`, or at most three decimals with
+/// trailing zeros dropped (scientific outside [1e-3, 1e4)).
+pub(crate) fn show(v: f64) -> String {
+    if v == f64::INFINITY {
+        "inf".into()
+    } else if v == f64::NEG_INFINITY {
+        "-inf".into()
+    } else if v != 0.0 && (v.abs() >= 1e4 || v.abs() < 1e-3) {
+        format!("{v:.3e}")
+    } else {
+        let s = format!("{v:.3}");
+        let s = s.trim_end_matches('0').trim_end_matches('.');
+        if s == "-0" {
+            "0".into()
+        } else {
+            s.into()
+        }
+    }
+}
