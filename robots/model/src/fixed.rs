@@ -25,6 +25,8 @@ pub struct DynamicsState<const N: usize> {
     pub coriolis: SVector<f64, N>,
     /// Cartesian inertia `Lambda = (J M^-1 J^T)^-1`, damped ([`LambdaDamping`]).
     pub lambda: Matrix6<f64>,
+    /// Tool bias acceleration `Jdot qd` (linear first, angular second).
+    pub jacobian_dot_qd: Vector6<f64>,
 }
 
 impl<const N: usize> Default for DynamicsState<N> {
@@ -36,6 +38,7 @@ impl<const N: usize> Default for DynamicsState<N> {
             gravity: SVector::zeros(),
             coriolis: SVector::zeros(),
             lambda: Matrix6::identity(),
+            jacobian_dot_qd: Vector6::zeros(),
         }
     }
 }
@@ -184,6 +187,24 @@ impl<const N: usize> Chain<N> {
         );
     }
 
+    /// Tool bias acceleration `Jdot(q, qd) qd` (linear first, angular second, base
+    /// coordinates), so that the tool acceleration is `J qdd + Jdot qd`; see
+    /// `kernels::bias_acceleration`. Returns it; also runs FK.
+    pub fn jacobian_dot_qd(&mut self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> Vector6<f64> {
+        kernels::update_frames(&self.bodies, q.as_slice(), &mut self.s);
+        let mut tau = SVector::<f64, N>::zeros();
+        kernels::rnea(
+            &self.bodies,
+            &mut self.s,
+            Some(qd.as_slice()),
+            None,
+            &Vector3::zeros(),
+            tau.as_mut_slice(),
+        );
+        let (lin, ang) = kernels::bias_acceleration(&self.s, &self.tool_offset);
+        Vector6::new(lin.x, lin.y, lin.z, ang.x, ang.y, ang.z)
+    }
+
     /// Joint-space inertia `M(q)` (CRBA).
     pub fn mass_matrix(&mut self, q: &SVector<f64, N>, m: &mut SMatrix<f64, N, N>) {
         kernels::update_local(&self.bodies, q.as_slice(), &mut self.s);
@@ -218,7 +239,7 @@ impl<const N: usize> Chain<N> {
         Ok(())
     }
 
-    /// Pose, Jacobian, M, g, C qd and Lambda at `(q, qd)` in one pass.
+    /// Pose, Jacobian, M, g, C qd, Jdot qd and Lambda at `(q, qd)` in one pass.
     pub fn dynamics(
         &mut self,
         q: &SVector<f64, N>,
@@ -246,6 +267,8 @@ impl<const N: usize> Chain<N> {
             &Vector3::zeros(),
             out.coriolis.as_mut_slice(),
         );
+        let (lin, ang) = kernels::bias_acceleration(&self.s, &self.tool_offset);
+        out.jacobian_dot_qd = Vector6::new(lin.x, lin.y, lin.z, ang.x, ang.y, ang.z);
         cartesian_inertia(
             &out.mass_matrix,
             &out.jacobian,

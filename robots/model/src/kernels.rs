@@ -339,3 +339,20 @@ pub(crate) fn crba(bodies: &[Body], s: &mut [Scratch], m: &mut [f64]) {
         }
     }
 }
+
+/// Tool-point bias acceleration `Jdot qd = [a_p; a_w]` in base coordinates: the
+/// classical linear acceleration of the tool point and the angular acceleration when
+/// `qdd = 0`. From the spatial acceleration `(a_w, a_v)` and velocity `(w, v)` of the
+/// last body (Featherstone 2008, eq. 2.47: classical `a_o = a_v + w x v`), for the
+/// point `p` (body coordinates): `a_p = a_v + a_w x p + w x (v + w x p)`. Needs
+/// [`rnea`] run with `qdd = None`, zero gravity, and the world frames.
+#[inline]
+pub(crate) fn bias_acceleration(s: &[Scratch], offset: &Frame) -> (Vector3<f64>, Vector3<f64>) {
+    let Some(last) = s.last() else {
+        return (Vector3::zeros(), Vector3::zeros());
+    };
+    let p = offset.p;
+    let vp = last.v + last.w.cross(&p);
+    let ap = last.av + last.aw.cross(&p) + last.w.cross(&vp);
+    (last.world.r * ap, last.world.r * last.aw)
+}

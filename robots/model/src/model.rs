@@ -596,6 +596,30 @@ impl RobotModel {
         Ok(j)
     }
 
+    /// Tool bias acceleration `Jdot(q, qd) qd` (6-vector, linear first, angular second,
+    /// base coordinates): the tool acceleration is `J qdd + Jdot qd`.
+    pub fn jacobian_dot_qd(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+    ) -> Result<nalgebra::Vector6<f64>, ModelError> {
+        self.check("qd", qd)?;
+        let mut s = self.frames(q)?;
+        let mut tau = vec![0.0; self.dof()];
+        kernels::rnea(
+            &self.bodies,
+            &mut s,
+            Some(qd),
+            None,
+            &Vector3::zeros(),
+            &mut tau,
+        );
+        let (lin, ang) = kernels::bias_acceleration(&s, &self.tool_offset());
+        Ok(nalgebra::Vector6::new(
+            lin.x, lin.y, lin.z, ang.x, ang.y, ang.z,
+        ))
+    }
+
     /// Inverse dynamics by RNEA: `tau = M(q) qdd + C(q, qd) qd + g(q)` (N m or N).
     pub fn rnea(&self, q: &[f64], qd: &[f64], qdd: &[f64]) -> Result<DVector<f64>, ModelError> {
         self.check("qd", qd)?;

@@ -103,3 +103,31 @@ fn kinetic_energy_rate_matches_power() {
     let rhs = qd.dot(&tau);
     assert!((lhs - rhs).abs() < 1e-7, "{lhs} vs {rhs}");
 }
+
+#[test]
+fn jacobian_dot_qd_matches_finite_differences() {
+    let model = lwr4plus();
+    let mut c: Chain7 = model.fixed().unwrap();
+    let tool = Isometry3::from_parts(
+        Translation3::new(0.03, -0.01, 0.15),
+        UnitQuaternion::identity(),
+    );
+    c.set_tool(tool);
+    let mut dm = model.clone();
+    dm.set_tool(tool);
+    let q = q_test();
+    let qd = SVector::<f64, 7>::from_column_slice(&[0.5, -0.2, 0.9, -1.0, 0.3, 0.8, -0.4]);
+    let h = 1e-6;
+    let mut jp = SMatrix::<f64, 6, 7>::zeros();
+    let mut jm = SMatrix::<f64, 6, 7>::zeros();
+    c.jacobian(&(q + qd * h), &mut jp);
+    c.jacobian(&(q - qd * h), &mut jm);
+    let want = (jp - jm) / (2.0 * h) * qd;
+    let got = c.jacobian_dot_qd(&q, &qd);
+    assert!((got - want).amax() < 1e-7, "{got} vs {want}");
+    let got_dyn = dm.jacobian_dot_qd(q.as_slice(), qd.as_slice()).unwrap();
+    assert!((got_dyn - got).amax() < 1e-12);
+    let mut st = DynamicsState::<7>::default();
+    c.dynamics(&q, &qd, &mut st).unwrap();
+    assert!((st.jacobian_dot_qd - got).amax() < 1e-12);
+}
