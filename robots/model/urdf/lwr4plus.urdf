@@ -4,15 +4,16 @@
   Loaded by taskframe-robot-model (base `lwr_base_link`, tip `lwr_flange`).
 
   Sources:
-  [A] Kinematics: KUKA's published link lengths of the LWR 4+ (KUKA Roboter GmbH,
-      "Lightweight Robot 4+ Specification"): base plate to the A2 axis 310.5 mm, A2 to A4
-      400 mm, A4 to A6 390 mm, A6 to the flange 78 mm; axes A1, A3, A5, A7 about z and
-      A2, A4, A6 about y in the stretched (all-zero) pose pointing up. The split of each
-      length at the roll joints (A1 at 102 mm above the base plate, A3 at 191.5 mm above
-      A2, A5 at 191.5 mm above A4) and the axis signs (A2 -y, A4 +y, A6 -y) follow the
-      public model [B]; these splits do not change the kinematics of any link frame that
-      lies on a rotation axis and they match the public models we checked ([B], and the
-      CentroPiaggio kuka-lwr description, which uses the same signs).
+  [A] Kinematics: KUKA's published link lengths of the LWR 4+: base plate to the A2
+      axis 310.5 mm, A2 to A4 400 mm, A4 to A6 390 mm, A6 to the flange 78 mm; axes A1,
+      A3, A5, A7 about z and A2, A4, A6 about y in the stretched (all-zero) pose, which
+      points straight up. These are the lengths quoted for the arm (rounded to
+      0.31/0.4/0.39/0.078 m) and the ones of the public model [B]; the KUKA
+      specification document itself could not be opened here to check them.
+      The split of each length at the roll joints (A1 102 mm above the base plate, A3
+      191.5 mm above A2, A5 191.5 mm above A4) and the axis signs (A2 -y, A4 +y, A6 -y)
+      follow [B]; the split does not change the pose of the A2, A4, A6 or flange
+      frames.
       Joint limits: +-170, +-120, +-170, +-120, +-170, +-120, +-170 deg (KUKA).
       Effort limits 176, 176, 100, 100, 100, 38, 38 N m and velocity limits 110, 110, 128,
       128, 204, 184, 184 deg/s are the commonly quoted LWR 4+ data-sheet values;
@@ -21,14 +22,15 @@
       of ISIR (Sorbonne Universite), repository kuka-isir/rtt_lwr, file
       lwr_description/urdf/lwr.urdf.xacro (CAD-derived values, not an identification).
       Deviations from [B] are marked DEVIATION below.
-  Not used: the identified parameters of Jubien, Gautier & Janot 2014 ("Dynamic
-      identification of the Kuka LightWeight robot: comparison between actual and
-      confidential Kuka's parameters", IEEE/ASME AIM 2014) are *base* (grouped)
+  Not used: the identified parameters of Jubien, Gautier & Janot 2014, "Dynamic
+      identification of the Kuka LightWeight robot ..." (title as cited in the project's
+      issue 6). Inverse-dynamics identification of that kind yields *base* (grouped)
       parameters, which cannot be split into per-link URDF inertias without extra
-      assumptions; we could not verify them here, so they are not used.
+      assumptions, and the paper could not be consulted here, so none of its numbers
+      is used.
   The inertial origins are the centres of mass in the link frame (rpy 0), tensors about
-  the centre of mass in link axes. Total moving mass 12.4 kg (KUKA quotes ~16 kg for the
-  whole arm including the base).
+  the centre of mass in link axes. Total moving mass 12.4 kg (about 16 kg is the commonly
+  quoted weight of the whole arm with its base; not verified here).
 -->
 <robot name="kuka_lwr4plus">
   <!-- [B] CAD values of link_0 (fixed to the world: no effect on the dynamics). -->
