@@ -55,7 +55,7 @@ impl Demonstration<'_> {
         if self.dims == 0 {
             return Err(what("needs at least one dimension".into()));
         }
-        if self.values.len() % self.dims != 0 {
+        if !self.values.len().is_multiple_of(self.dims) {
             return Err(what(format!(
                 "{} values is not a whole number of {}-dimensional samples",
                 self.values.len(),

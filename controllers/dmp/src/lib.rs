@@ -1,8 +1,331 @@
-//! taskframe primitive `dmp`: discrete and rhythmic dynamical movement primitives
+//! taskframe primitive `dmp`: discrete and rhythmic dynamical movement
+//! primitives that encode the reference patterns of a derived strategy
+//! (method.md §5), so the robot can replay them, rescale them in time and
+//! amplitude, move their goal or anchor, and restart from anywhere.
 //!
-//! (Work in progress.)
+//! - Discrete DMP: Ijspeert, Nakanishi, Hoffmann, Pastor, Schaal 2013
+//!   ([`discrete`]); rhythmic DMP: Ijspeert, Nakanishi, Schaal 2002
+//!   ([`rhythmic`]). Multi-dimensional: the dimensions of one primitive
+//!   share its canonical system or oscillator.
+//! - Per pattern the kind is chosen from the data ([`fit::is_periodic`]:
+//!   start/end value and slope match → rhythmic, otherwise discrete) unless
+//!   the recipe forces it (`kind = "discrete" | "rhythmic"`).
+//! - [`fit_strategy`] turns a [`Strategy`] into a [`PrimitiveSet`]
+//!   (serde JSON, loadable again); [`runner`] makes a runnable primitive
+//!   whose `step` writes into caller storage and never allocates.
+//! - `convention = "movement_primitives"` reproduces movement_primitives
+//!   0.9.1 (DFKI) for discrete DMPs; every convention is compared with
+//!   movement_primitives, pydmps and dmpbbo in `docs/primitives.md`.
 #![forbid(unsafe_code)]
+
+pub mod basis;
+pub mod discrete;
+pub mod fit;
+pub mod rhythmic;
+
+use serde::{Deserialize, Serialize};
+use taskframe_core::error::{Error, Result};
+use taskframe_core::params::PluginParams;
+use taskframe_core::plugin::BuildContext;
+use taskframe_core::primitive::{
+    Demonstration, FittedPrimitive, Primitive, PrimitiveRunner, PrimitiveSet,
+};
+use taskframe_core::registry::{ParamDoc, PluginEntry};
+use taskframe_core::strategy::Strategy;
+use taskframe_core::RecipeError;
+
+pub use discrete::{DiscreteRunner, DiscreteState};
+pub use rhythmic::{RhythmicRunner, RhythmicState};
 
 /// Plugins this crate registers, as `(stage table, name)`; the
 /// registration test in `taskframe-plugins` checks each is registered.
-pub const PLUGINS: &[(&str, &str)] = &[];
+pub const PLUGINS: &[(&str, &str)] = &[("primitive", "dmp")];
+
+/// The plugin name written into [`FittedPrimitive::plugin`].
+pub const NAME: &str = "dmp";
+
+/// Which DMP a pattern gets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Kind {
+    /// Rhythmic for periodic patterns ([`fit::is_periodic`]), discrete otherwise.
+    Auto,
+    /// Always discrete.
+    Discrete,
+    /// Always rhythmic.
+    Rhythmic,
+}
+
+/// Whose conventions a discrete DMP follows (docs/primitives.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Convention {
+    /// taskframe's own: Gaussians equally spaced in phase time, LWR,
+    /// goal-offset scaling, RK4 with end-point forcing.
+    Taskframe,
+    /// movement_primitives 0.9.1: Gaussians in x with overlap 0.8,
+    /// α_x = −ln 0.01, joint ridge least squares, no (g − y0) scaling,
+    /// np.gradient derivatives with zero final velocity, its RK4.
+    MovementPrimitives,
+}
+
+/// Forcing-term scaling of a discrete DMP.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Scaling {
+    /// Ijspeert 2013 eq. 2.3: `f ∝ (g − y0)`, written as
+    /// `σ = (g − y0)/(g_demo − y0_demo)` times weights in demonstration
+    /// units; off (σ = 1) for a dimension whose demonstrated offset is below
+    /// 1e-3 of its range.
+    GoalOffset,
+    /// No scaling with the goal (movement_primitives, dmpbbo default).
+    None,
+}
+
+/// Parameters of `dmp` (recipe table `[primitive]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DmpParams {
+    /// `auto` | `discrete` | `rhythmic`.
+    pub kind: Kind,
+    /// Number of basis functions K per dimension.
+    pub basis: usize,
+    /// Spring gain α of the transformation system.
+    pub alpha: f64,
+    /// Damper ratio β; `None` means α/4 (critical damping).
+    pub beta: Option<f64>,
+    /// Canonical decay α_x of the discrete DMP: `x(τ) = exp(−α_x)`.
+    pub alpha_x: f64,
+    /// Value of a basis function at the neighbouring centre (sets widths).
+    pub overlap: f64,
+    /// Forcing-term scaling of the discrete DMP.
+    pub scaling: Scaling,
+    /// `taskframe` | `movement_primitives` (discrete DMPs).
+    pub convention: Convention,
+    /// Regularisation λ ≥ 0 of the weight fit.
+    pub regularization: f64,
+    /// Periodicity test: `|y(1) − y(0)| ≤ tol · range`.
+    pub periodic_value_tol: f64,
+    /// Periodicity test: `|y'(1) − y'(0)| ≤ tol · range` (slopes per unit phase).
+    pub periodic_slope_tol: f64,
+}
+
+impl Default for DmpParams {
+    fn default() -> Self {
+        DmpParams {
+            kind: Kind::Auto,
+            basis: 50,
+            alpha: 25.0,
+            beta: None,
+            alpha_x: fit::ALPHA_X_MP,
+            overlap: 0.5,
+            scaling: Scaling::GoalOffset,
+            convention: Convention::Taskframe,
+            regularization: 0.0,
+            periodic_value_tol: 0.05,
+            periodic_slope_tol: 0.5,
+        }
+    }
+}
+
+impl DmpParams {
+    /// β, defaulting to α/4.
+    pub fn beta(&self) -> f64 {
+        self.beta.unwrap_or(self.alpha / 4.0)
+    }
+
+    /// Range checks: `Err((key, what is allowed))`.
+    pub fn check(&self) -> std::result::Result<(), (&'static str, String)> {
+        let pos = |v: f64| v.is_finite() && v > 0.0;
+        if !(2..=10_000).contains(&self.basis) {
+            return Err(("basis", format!("{}; allowed 2 ..= 10000", self.basis)));
+        }
+        if !pos(self.alpha) {
+            return Err(("alpha", format!("{}; a finite value > 0", self.alpha)));
+        }
+        if let Some(b) = self.beta {
+            if !pos(b) {
+                return Err(("beta", format!("{b}; a finite value > 0")));
+            }
+        }
+        if !pos(self.alpha_x) || self.alpha_x > 700.0 {
+            return Err(("alpha_x", format!("{}; allowed (0, 700]", self.alpha_x)));
+        }
+        if !(self.overlap > 1e-6 && self.overlap < 1.0) {
+            return Err(("overlap", format!("{}; allowed (1e-6, 1)", self.overlap)));
+        }
+        if !(self.regularization.is_finite() && self.regularization >= 0.0) {
+            return Err((
+                "regularization",
+                format!("{}; a finite value ≥ 0", self.regularization),
+            ));
+        }
+        for (k, v) in [
+            ("periodic_value_tol", self.periodic_value_tol),
+            ("periodic_slope_tol", self.periodic_slope_tol),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err((k, format!("{v}; a finite value ≥ 0")));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The fitted state of either kind, as stored in [`FittedPrimitive::state`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum DmpState {
+    /// A discrete DMP.
+    Discrete(DiscreteState),
+    /// A rhythmic DMP.
+    Rhythmic(RhythmicState),
+}
+
+/// The `dmp` plugin: a configured prototype, cloned per axis.
+#[derive(Debug, Clone, Default)]
+pub struct Dmp {
+    /// Its parameters.
+    pub params: DmpParams,
+}
+
+fn stage_err(m: impl Into<String>) -> Error {
+    Error::stage("primitive", m)
+}
+
+impl Dmp {
+    /// A plugin with checked parameters.
+    pub fn new(params: DmpParams) -> Result<Dmp> {
+        params
+            .check()
+            .map_err(|(k, m)| stage_err(format!("dmp parameter `{k}` = {m}")))?;
+        Ok(Dmp { params })
+    }
+
+    /// Fits and returns the typed state (see [`Primitive::fit`]).
+    pub fn fit_state(&self, demo: &Demonstration<'_>) -> Result<DmpState> {
+        demo.validate("primitive", 4)?;
+        let p = &self.params;
+        let periodic = match p.kind {
+            Kind::Auto => fit::is_periodic(
+                demo.values,
+                demo.dims,
+                p.periodic_value_tol,
+                p.periodic_slope_tol,
+            ),
+            Kind::Discrete => false,
+            Kind::Rhythmic => true,
+        };
+        let r = if periodic {
+            fit::fit_rhythmic(demo.values, demo.dims, demo.duration_s, p).map(DmpState::Rhythmic)
+        } else {
+            fit::fit_discrete(demo.values, demo.dims, demo.duration_s, p).map(DmpState::Discrete)
+        };
+        r.map_err(|m| stage_err(format!("dmp fit of `{}`: {m}", demo.variable)))
+    }
+}
+
+impl Primitive for Dmp {
+    fn fit(&self, demo: &Demonstration<'_>) -> Result<FittedPrimitive> {
+        let state = self.fit_state(demo)?;
+        let (kind, periodic, start, goal) = match &state {
+            DmpState::Discrete(s) => ("discrete", false, s.start.clone(), s.goal.clone()),
+            DmpState::Rhythmic(s) => ("rhythmic", true, s.start.clone(), s.anchor.clone()),
+        };
+        Ok(FittedPrimitive {
+            plugin: NAME.into(),
+            variable: demo.variable.into(),
+            kind: kind.into(),
+            periodic,
+            dims: demo.dims,
+            duration_s: demo.duration_s,
+            start,
+            goal,
+            state: serde_json::to_value(&state)
+                .map_err(|e| stage_err(format!("cannot serialise dmp state: {e}")))?,
+        })
+    }
+
+    fn runner(&self, fitted: &FittedPrimitive) -> Result<Box<dyn PrimitiveRunner>> {
+        runner(fitted)
+    }
+}
+
+/// The typed state of a fitted primitive of this plugin.
+pub fn state_of(fitted: &FittedPrimitive) -> Result<DmpState> {
+    if fitted.plugin != NAME {
+        return Err(stage_err(format!(
+            "primitive of `{}` fitted by plugin `{}`, not `dmp`",
+            fitted.variable, fitted.plugin
+        )));
+    }
+    serde_json::from_value(fitted.state.clone()).map_err(|e| {
+        stage_err(format!(
+            "bad dmp state of `{}`: {e}; expected the `state` written by the dmp plugin",
+            fitted.variable
+        ))
+    })
+}
+
+/// A runner for a fitted `dmp` primitive (also after a JSON round trip).
+pub fn runner(fitted: &FittedPrimitive) -> Result<Box<dyn PrimitiveRunner>> {
+    let bad = |m: String| stage_err(format!("dmp state of `{}`: {m}", fitted.variable));
+    Ok(match state_of(fitted)? {
+        DmpState::Discrete(s) => Box::new(DiscreteRunner::new(&s).map_err(bad)?),
+        DmpState::Rhythmic(s) => Box::new(RhythmicRunner::new(&s).map_err(bad)?),
+    })
+}
+
+/// Every axis of a strategy: a fitted DMP for each position or force
+/// pattern, the constant for a force offset, nothing for a free axis.
+pub fn fit_strategy(strategy: &Strategy, params: &DmpParams) -> Result<PrimitiveSet> {
+    Dmp::new(params.clone())?.fit_strategy(strategy)
+}
+
+/// Runs `runner` open loop for `steps` steps of `dt` from its current state;
+/// returns positions, `steps × dims` row-major (allocates: for tests,
+/// benches and plots, not for the control loop).
+pub fn rollout(
+    runner: &mut dyn PrimitiveRunner,
+    dt: f64,
+    steps: usize,
+) -> std::result::Result<Vec<f64>, taskframe_core::primitive::StepError> {
+    let d = runner.dims();
+    let mut out = vec![0.0; steps * d];
+    let mut yd = vec![0.0; d];
+    let mut ydd = vec![0.0; d];
+    for row in out.chunks_exact_mut(d) {
+        runner.step(dt, row, &mut yd, &mut ydd)?;
+    }
+    Ok(out)
+}
+
+fn build(
+    params: &PluginParams,
+    _: &BuildContext,
+) -> std::result::Result<Box<dyn Primitive>, RecipeError> {
+    let p: DmpParams = params.parse()?;
+    p.check().map_err(|(k, m)| params.error(k, m))?;
+    Ok(Box::new(Dmp { params: p }))
+}
+
+taskframe_core::inventory::submit! {
+    PluginEntry::<dyn Primitive> {
+        name: "dmp",
+        summary: "dynamical movement primitives: rhythmic (Ijspeert 2002) for periodic patterns, discrete (Ijspeert 2013) otherwise",
+        params: &[
+            ParamDoc { name: "kind", ty: "string", default: "\"auto\"", doc: "auto (rhythmic when start/end value and slope match, else discrete) | discrete | rhythmic" },
+            ParamDoc { name: "basis", ty: "integer", default: "50", doc: "basis functions K per dimension (2 ..= 10000)" },
+            ParamDoc { name: "alpha", ty: "float", default: "25.0", doc: "spring gain α of τż = α(β(g−y) − z) + f" },
+            ParamDoc { name: "beta", ty: "float", default: "alpha/4", doc: "damper ratio β (α/4 = critically damped)" },
+            ParamDoc { name: "alpha_x", ty: "float", default: "4.605170185988091", doc: "discrete canonical decay, τẋ = −α_x x; default −ln 0.01 (x(τ) = 0.01)" },
+            ParamDoc { name: "overlap", ty: "float", default: "0.5", doc: "value of a basis function at its neighbour's centre, in (1e-6, 1); sets the widths" },
+            ParamDoc { name: "scaling", ty: "string", default: "\"goal_offset\"", doc: "discrete forcing scaling: goal_offset (f ∝ g − y0, Ijspeert 2013) | none" },
+            ParamDoc { name: "convention", ty: "string", default: "\"taskframe\"", doc: "taskframe | movement_primitives (discrete DMPs reproduce movement_primitives 0.9.1)" },
+            ParamDoc { name: "regularization", ty: "float", default: "0.0", doc: "λ ≥ 0 of the weight fit (LWR denominator, or ridge term in movement_primitives mode)" },
+            ParamDoc { name: "periodic_value_tol", ty: "float", default: "0.05", doc: "periodic if |y(end) − y(start)| ≤ tol · range" },
+            ParamDoc { name: "periodic_slope_tol", ty: "float", default: "0.5", doc: "and |dy/dφ(end) − dy/dφ(start)| ≤ tol · range (slope per unit phase)" },
+        ],
+        build,
+    }
+}

@@ -1,0 +1,146 @@
+//! Speed of the `dmp` primitive (docs/perf/dmp.md): 3-D, 50 basis
+//! functions, 1000 samples — fit plus full rollout, and one control step.
+//!
+//! `cargo bench -p taskframe-dmp --bench dmp`
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use taskframe_core::primitive::{Demonstration, Primitive, PrimitiveRunner};
+use taskframe_dmp::{Convention, Dmp, DmpParams, Kind};
+
+const N: usize = 1000;
+const TAU: f64 = 1.5;
+
+/// The same 3-D demonstration as scripts/bench_movement_primitives.py.
+fn discrete_demo() -> Vec<f64> {
+    let mut v = Vec::with_capacity(3 * N);
+    for j in 0..N {
+        let p = j as f64 / (N - 1) as f64;
+        let s = |p: f64| 1.0 / (1.0 + (-12.0 * (p - 0.5)).exp());
+        v.push(0.08 * (s(p) - s(0.0)) / (s(1.0) - s(0.0)));
+        v.push(0.3 + 0.2 * (10.0 * p.powi(3) - 15.0 * p.powi(4) + 6.0 * p.powi(5)));
+        v.push(-0.05 + 0.03 * (std::f64::consts::PI * p).sin().powi(2) + 0.01 * p);
+    }
+    v
+}
+
+fn rhythmic_demo() -> Vec<f64> {
+    let mut v = Vec::with_capacity(3 * N);
+    for j in 0..N {
+        let p = std::f64::consts::TAU * j as f64 / (N - 1) as f64;
+        v.push(0.4 + 0.1 * p.cos() + 0.015 * (2.0 * p + 0.3).cos());
+        v.push(-0.2 + 0.05 * p.sin() + 0.01 * (3.0 * p).sin());
+        v.push(0.1 + 0.02 * (2.0 * p).sin());
+    }
+    v
+}
+
+fn fit_and_rollout(dmp: &Dmp, values: &[f64]) -> f64 {
+    let demo = Demonstration {
+        variable: "xyz",
+        values,
+        dims: 3,
+        duration_s: TAU,
+    };
+    let fitted = dmp.fit(&demo).unwrap();
+    let mut r = dmp.runner(&fitted).unwrap();
+    let dt = TAU / (N - 1) as f64;
+    let (mut y, mut yd, mut ydd) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+    let mut acc = 0.0;
+    for _ in 0..N - 1 {
+        r.step(dt, &mut y, &mut yd, &mut ydd).unwrap();
+        acc += y[0];
+    }
+    acc
+}
+
+fn params(kind: Kind, convention: Convention) -> Dmp {
+    Dmp::new(DmpParams {
+        kind,
+        convention,
+        ..DmpParams::default()
+    })
+    .unwrap()
+}
+
+fn bench(c: &mut Criterion) {
+    let disc = discrete_demo();
+    let rhy = rhythmic_demo();
+    let cases = [
+        ("discrete", Kind::Discrete, Convention::Taskframe, &disc),
+        ("rhythmic", Kind::Rhythmic, Convention::Taskframe, &rhy),
+        (
+            "discrete_mp_mode",
+            Kind::Discrete,
+            Convention::MovementPrimitives,
+            &disc,
+        ),
+    ];
+    let mut g = c.benchmark_group("fit_plus_rollout_3d_k50_n1000");
+    g.measurement_time(Duration::from_secs(3))
+        .sample_size(30)
+        .warm_up_time(Duration::from_millis(500));
+    for (name, kind, conv, data) in &cases {
+        let dmp = params(*kind, *conv);
+        g.bench_function(*name, |b| b.iter(|| fit_and_rollout(&dmp, black_box(data))));
+    }
+    g.finish();
+
+    let mut g = c.benchmark_group("step");
+    g.measurement_time(Duration::from_secs(2))
+        .warm_up_time(Duration::from_millis(300));
+    for (name, kind, conv, data) in &cases {
+        let dmp = params(*kind, *conv);
+        let fitted = dmp
+            .fit(&Demonstration {
+                variable: "xyz",
+                values: data,
+                dims: 3,
+                duration_s: TAU,
+            })
+            .unwrap();
+        for dims in [3usize, 1] {
+            let mut r: Box<dyn PrimitiveRunner> = if dims == 3 {
+                dmp.runner(&fitted).unwrap()
+            } else {
+                // One axis of a strategy: a 1-D primitive.
+                let one: Vec<f64> = data.iter().step_by(3).copied().collect();
+                let f = dmp
+                    .fit(&Demonstration {
+                        variable: "x",
+                        values: &one,
+                        dims: 1,
+                        duration_s: TAU,
+                    })
+                    .unwrap();
+                dmp.runner(&f).unwrap()
+            };
+            let (mut y, mut yd, mut ydd) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+            let mut i = 0usize;
+            g.bench_function(format!("{name}_{dims}d"), |b| {
+                b.iter(|| {
+                    // Restart every 3000 steps so the phase stays in the
+                    // movement (a discrete DMP after its end is cheaper).
+                    i += 1;
+                    if i.is_multiple_of(3000) {
+                        r.reset(&fitted.start[..dims]).unwrap();
+                    }
+                    r.step(
+                        black_box(0.001),
+                        &mut y[..dims],
+                        &mut yd[..dims],
+                        &mut ydd[..dims],
+                    )
+                    .unwrap();
+                    y[0]
+                })
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,322 @@
+//! Discrete DMP (Ijspeert, Nakanishi, Hoffmann, Pastor, Schaal 2013,
+//! "Dynamical Movement Primitives: Learning Attractor Models for Motor
+//! Behaviors", Neural Computation 25(2)).
+//!
+//! Transformation system (eq. 2.1): `τ ż = α (β (g − y) − z) + f(x)`,
+//! `τ ẏ = z`; canonical system (eq. 2.2): `τ ẋ = −α_x x`, `x(0) = 1`;
+//! forcing term (eq. 2.3 with the scaling convention of [`Scaling`]):
+//! `f(x) = x σ Σ ψ_i w_i / Σ ψ_i`.
+
+use serde::{Deserialize, Serialize};
+use taskframe_core::primitive::{check_dims, PrimitiveRunner, StepError};
+
+use crate::basis::{Basis, Window};
+use crate::{Convention, Scaling};
+
+/// The fitted, serialisable state of a discrete DMP.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DiscreteState {
+    /// Which conventions it follows (taskframe or movement_primitives).
+    pub convention: Convention,
+    /// Number of dimensions D (they share one canonical system).
+    pub dims: usize,
+    /// Demonstrated duration τ, s.
+    pub tau: f64,
+    /// Spring gain α (α_z of Ijspeert 2013, α_y of movement_primitives).
+    pub alpha: f64,
+    /// Damper ratio β (α/4: critically damped).
+    pub beta: f64,
+    /// Canonical decay α_x: `x(t) = exp(−α_x t/τ)`.
+    pub alpha_x: f64,
+    /// Forcing-term scaling.
+    pub scaling: Scaling,
+    /// The basis.
+    pub basis: Basis,
+    /// Weights, `D × K` row-major (dimension d is `weights[d K .. (d+1) K]`).
+    pub weights: Vec<f64>,
+    /// Demonstrated start y0 per dimension.
+    pub start: Vec<f64>,
+    /// Demonstrated goal g per dimension.
+    pub goal: Vec<f64>,
+    /// Per dimension, the demonstrated `g − y0` used as reference of the
+    /// goal-offset scaling, or 0 where it is degenerate (then σ = 1).
+    pub demo_offset: Vec<f64>,
+}
+
+impl DiscreteState {
+    /// Checks a (loaded) state for consistency; the message says what is wrong.
+    pub fn validate(&self) -> Result<(), String> {
+        self.basis.validate()?;
+        let d = self.dims;
+        let k = self.basis.count();
+        if d == 0 {
+            return Err("dims must be ≥ 1".into());
+        }
+        if self.weights.len() != d * k {
+            return Err(format!(
+                "weights has {} values; dims × basis count = {}",
+                self.weights.len(),
+                d * k
+            ));
+        }
+        for (name, v) in [
+            ("start", &self.start),
+            ("goal", &self.goal),
+            ("demo_offset", &self.demo_offset),
+        ] {
+            if v.len() != d {
+                return Err(format!("{name} has {} values; dims = {d}", v.len()));
+            }
+        }
+        let all = self
+            .weights
+            .iter()
+            .chain(&self.start)
+            .chain(&self.goal)
+            .chain(&self.demo_offset);
+        if all.into_iter().any(|v| !v.is_finite()) {
+            return Err("all weights, starts and goals must be finite".into());
+        }
+        for (name, v) in [
+            ("tau", self.tau),
+            ("alpha", self.alpha),
+            ("beta", self.beta),
+            ("alpha_x", self.alpha_x),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{name} = {v}; a finite value > 0 is needed"));
+            }
+        }
+        Ok(())
+    }
+
+    /// The basis argument at phase time `s = t/τ`: `s` itself for
+    /// [`Basis::TimeGaussian`], `x = exp(−α_x s)` for a phase basis.
+    #[inline]
+    fn basis_arg(&self, s: f64, x: f64) -> f64 {
+        match self.basis {
+            Basis::TimeGaussian { .. } => s,
+            _ => x,
+        }
+    }
+}
+
+/// A running discrete DMP: state and scratch preallocated, `step` is
+/// allocation-free.
+#[derive(Debug, Clone)]
+pub struct DiscreteRunner {
+    st: DiscreteState,
+    win: Window,
+    tau: f64,
+    scale: f64,
+    t: f64,
+    s: f64,
+    y0: Vec<f64>,
+    goal: Vec<f64>,
+    sigma: Vec<f64>,
+    y: Vec<f64>,
+    v: Vec<f64>,
+    /// `x Σψw/Σψ` per dimension at the current phase (taskframe mode).
+    f_now: Vec<f64>,
+    f_next: Vec<f64>,
+    f_mid: Vec<f64>,
+}
+
+impl DiscreteRunner {
+    /// A runner at the demonstrated start and goal, nominal duration.
+    pub fn new(state: &DiscreteState) -> Result<DiscreteRunner, String> {
+        state.validate()?;
+        let d = state.dims;
+        let mut r = DiscreteRunner {
+            win: state.basis.window(),
+            tau: state.tau,
+            scale: 1.0,
+            t: 0.0,
+            s: 0.0,
+            y0: state.start.clone(),
+            goal: state.goal.clone(),
+            sigma: vec![1.0; d],
+            y: state.start.clone(),
+            v: vec![0.0; d],
+            f_now: vec![0.0; d],
+            f_next: vec![0.0; d],
+            f_mid: vec![0.0; d],
+            st: state.clone(),
+        };
+        r.update_sigma();
+        r.forcing_at(0.0, Which::Now);
+        Ok(r)
+    }
+
+    /// The fitted state.
+    pub fn state(&self) -> &DiscreteState {
+        &self.st
+    }
+
+    fn update_sigma(&mut self) {
+        for i in 0..self.st.dims {
+            let base = match self.st.scaling {
+                Scaling::GoalOffset if self.st.demo_offset[i] != 0.0 => {
+                    (self.goal[i] - self.y0[i]) / self.st.demo_offset[i]
+                }
+                _ => 1.0,
+            };
+            self.sigma[i] = base * self.scale;
+        }
+    }
+
+    /// `x Σψw/Σψ` at phase time `s` into one of the buffers.
+    fn forcing_at(&mut self, s: f64, which: Which) {
+        let x = (-self.st.alpha_x * s).exp();
+        self.st.basis.eval(self.st.basis_arg(s, x), &mut self.win);
+        let k = self.st.basis.count();
+        let out = match which {
+            Which::Now => &mut self.f_now,
+            Which::Next => &mut self.f_next,
+            Which::Mid => &mut self.f_mid,
+        };
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = x * self.win.normalised(&self.st.weights[i * k..(i + 1) * k]);
+        }
+    }
+
+    /// Acceleration of the transformation system, `ÿ = (α(β(g − y) − τ ẏ) + f)/τ²`.
+    #[inline]
+    fn acc(&self, i: usize, y: f64, v: f64, f: f64) -> f64 {
+        let (a, b, tau) = (self.st.alpha, self.st.beta, self.tau);
+        (a * (b * (self.goal[i] - y) - tau * v) + self.sigma[i] * f) / (tau * tau)
+    }
+
+    /// Current position.
+    pub fn position(&self) -> &[f64] {
+        &self.y
+    }
+}
+
+#[derive(Clone, Copy)]
+enum Which {
+    Now,
+    Next,
+    Mid,
+}
+
+impl PrimitiveRunner for DiscreteRunner {
+    fn dims(&self) -> usize {
+        self.st.dims
+    }
+
+    fn periodic(&self) -> bool {
+        false
+    }
+
+    fn reset(&mut self, start: &[f64]) -> Result<(), StepError> {
+        check_dims(self.st.dims, start.len())?;
+        if start.iter().any(|v| !v.is_finite()) {
+            return Err(StepError::InvalidValue("start"));
+        }
+        self.y0.copy_from_slice(start);
+        self.y.copy_from_slice(start);
+        self.v.iter_mut().for_each(|v| *v = 0.0);
+        self.t = 0.0;
+        self.s = 0.0;
+        self.update_sigma();
+        self.forcing_at(0.0, Which::Now);
+        Ok(())
+    }
+
+    fn set_goal(&mut self, goal: &[f64]) -> Result<(), StepError> {
+        check_dims(self.st.dims, goal.len())?;
+        if goal.iter().any(|v| !v.is_finite()) {
+            return Err(StepError::InvalidValue("goal"));
+        }
+        self.goal.copy_from_slice(goal);
+        self.update_sigma();
+        Ok(())
+    }
+
+    fn set_duration(&mut self, duration_s: f64) -> Result<(), StepError> {
+        if !(duration_s.is_finite() && duration_s > 0.0) {
+            return Err(StepError::InvalidValue("duration (must be finite and > 0)"));
+        }
+        self.tau = duration_s;
+        Ok(())
+    }
+
+    fn set_amplitude(&mut self, scale: f64) -> Result<(), StepError> {
+        if !scale.is_finite() {
+            return Err(StepError::InvalidValue("amplitude scale"));
+        }
+        self.scale = scale;
+        self.update_sigma();
+        Ok(())
+    }
+
+    /// RK4 on `(y, ẏ)`. taskframe convention: forcing at the step's ends,
+    /// midpoint value interpolated linearly (one basis evaluation per step).
+    /// movement_primitives convention: as its `dmp_step_rk4`, the forcing
+    /// is evaluated at `t_new`, `t_new + dt/2`, `t_new + dt` (one step
+    /// ahead of the state being integrated; reproduced on purpose).
+    fn step(
+        &mut self,
+        dt: f64,
+        y: &mut [f64],
+        yd: &mut [f64],
+        ydd: &mut [f64],
+    ) -> Result<(), StepError> {
+        let d = self.st.dims;
+        check_dims(d, y.len())?;
+        check_dims(d, yd.len())?;
+        check_dims(d, ydd.len())?;
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(StepError::InvalidValue("dt (must be finite and > 0)"));
+        }
+        let ds = dt / self.tau;
+        let s_new = self.s + ds;
+        let mp = self.st.convention == Convention::MovementPrimitives;
+        if mp {
+            self.forcing_at(s_new, Which::Now);
+            self.forcing_at(s_new + 0.5 * ds, Which::Mid);
+            self.forcing_at(s_new + ds, Which::Next);
+        } else {
+            self.forcing_at(s_new, Which::Next);
+            for i in 0..d {
+                self.f_mid[i] = 0.5 * (self.f_now[i] + self.f_next[i]);
+            }
+        }
+        let h2 = 0.5 * dt;
+        for i in 0..d {
+            let (y0, v0) = (self.y[i], self.v[i]);
+            let (f0, fm, f1) = (self.f_now[i], self.f_mid[i], self.f_next[i]);
+            let k0 = self.acc(i, y0, v0, f0);
+            let c1 = v0 + h2 * k0;
+            let k1 = self.acc(i, y0 + h2 * v0, c1, fm);
+            let c2 = v0 + h2 * k1;
+            let k2 = self.acc(i, y0 + h2 * c1, c2, fm);
+            let c3 = v0 + dt * k2;
+            let k3 = self.acc(i, y0 + dt * c2, c3, f1);
+            self.y[i] = y0 + dt * (v0 + dt / 6.0 * (k0 + k1 + k2));
+            self.v[i] = v0 + dt / 6.0 * (k0 + 2.0 * k1 + 2.0 * k2 + k3);
+        }
+        self.t += dt;
+        self.s = s_new;
+        // f_now now holds f(t_new) in both conventions (mp evaluated it first).
+        if !mp {
+            std::mem::swap(&mut self.f_now, &mut self.f_next);
+        }
+        for i in 0..d {
+            y[i] = self.y[i];
+            yd[i] = self.v[i];
+            ydd[i] = self.acc(i, self.y[i], self.v[i], self.f_now[i]);
+        }
+        Ok(())
+    }
+
+    fn phase(&self) -> f64 {
+        self.s
+    }
+
+    fn time(&self) -> f64 {
+        self.t
+    }
+}

@@ -1,0 +1,305 @@
+//! Fitting DMPs to a demonstration (off the control loop; may allocate).
+
+use nalgebra::DMatrix;
+
+use crate::basis::Basis;
+use crate::discrete::DiscreteState;
+use crate::rhythmic::RhythmicState;
+use crate::{Convention, DmpParams, Scaling};
+
+/// `−ln 0.01`: movement_primitives' canonical decay (x(τ) = 0.01).
+pub const ALPHA_X_MP: f64 = 4.605_170_185_988_091;
+
+/// Overlap of movement_primitives' RBFs (`ForcingTerm(..., overlap=0.8)`).
+pub const OVERLAP_MP: f64 = 0.8;
+
+/// Column `d` of a row-major `samples × dims` array.
+pub fn column(values: &[f64], dims: usize, d: usize) -> Vec<f64> {
+    values.iter().skip(d).step_by(dims).copied().collect()
+}
+
+/// Derivative of uniformly sampled `y` (step `h`): central differences
+/// inside; at the ends second-order one-sided differences
+/// (`(−3y₀ + 4y₁ − y₂)/2h`), as `numpy.gradient(edge_order=2)`.
+pub fn gradient2(y: &[f64], h: f64) -> Vec<f64> {
+    let n = y.len();
+    let mut g = vec![0.0; n];
+    for j in 1..n - 1 {
+        g[j] = (y[j + 1] - y[j - 1]) / (2.0 * h);
+    }
+    g[0] = (-3.0 * y[0] + 4.0 * y[1] - y[2]) / (2.0 * h);
+    g[n - 1] = (3.0 * y[n - 1] - 4.0 * y[n - 2] + y[n - 3]) / (2.0 * h);
+    g
+}
+
+/// `numpy.gradient` with its default `edge_order=1`: central inside,
+/// first-order one-sided at the ends.
+pub fn gradient1(y: &[f64], h: f64) -> Vec<f64> {
+    let n = y.len();
+    let mut g = vec![0.0; n];
+    for j in 1..n - 1 {
+        g[j] = (y[j + 1] - y[j - 1]) / (2.0 * h);
+    }
+    g[0] = (y[1] - y[0]) / h;
+    g[n - 1] = (y[n - 1] - y[n - 2]) / h;
+    g
+}
+
+/// Whether a pattern is periodic: for every dimension, with `R` its range,
+/// `|y(1) − y(0)| ≤ tol_value · R` and `|y'(1) − y'(0)| ≤ tol_slope · R`,
+/// slopes `dy/dφ` per unit phase by second-order one-sided differences at
+/// the ends. A constant dimension (R = 0) is not periodic.
+pub fn is_periodic(values: &[f64], dims: usize, tol_value: f64, tol_slope: f64) -> bool {
+    let n = values.len() / dims;
+    if n < 4 {
+        return false;
+    }
+    let h = 1.0 / (n as f64 - 1.0);
+    (0..dims).all(|d| {
+        let y = column(values, dims, d);
+        let (lo, hi) = y
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(*v), b.max(*v))
+            });
+        let r = hi - lo;
+        if r <= 0.0 {
+            return false;
+        }
+        let s0 = (-3.0 * y[0] + 4.0 * y[1] - y[2]) / (2.0 * h);
+        let s1 = (3.0 * y[n - 1] - 4.0 * y[n - 2] + y[n - 3]) / (2.0 * h);
+        (y[n - 1] - y[0]).abs() <= tol_value * r && (s1 - s0).abs() <= tol_slope * r
+    })
+}
+
+fn range(y: &[f64]) -> f64 {
+    let (lo, hi) = y
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(*v), b.max(*v))
+        });
+    hi - lo
+}
+
+/// Fits a discrete DMP to `samples × dims` values over `[0, duration]`.
+///
+/// Target forcing (Ijspeert 2013 eq. 2.12): `f_t = τ² ÿ − α (β (g − y) − τ ẏ)`
+/// with `g = y(τ)`, `y0 = y(0)`.
+/// - taskframe: derivatives by [`gradient2`] (applied twice), weights by
+///   locally weighted regression (eq. 2.14) `w_i = Σ_j ψ_ij x_j f_j /
+///   (Σ_j ψ_ij x_j² + λ)` in demonstration units (σ = 1 at the
+///   demonstration).
+/// - movement_primitives: derivatives by [`gradient1`] with final velocity
+///   and acceleration set to 0, weights by joint ridge least squares
+///   `W = pinv(X Xᵀ + λ I) X F` with `X_ij = x_j ψ_i(x_j)/Σ_k ψ_k(x_j)`
+///   (their `dmp_imitate`).
+pub fn fit_discrete(
+    values: &[f64],
+    dims: usize,
+    duration: f64,
+    p: &DmpParams,
+) -> Result<DiscreteState, String> {
+    let n = values.len() / dims;
+    let k = p.basis;
+    let tau = duration;
+    let h = tau / (n as f64 - 1.0);
+    let (alpha, beta) = (p.alpha, p.beta());
+    let mp = p.convention == Convention::MovementPrimitives;
+    let (alpha_x, basis, scaling) = if mp {
+        (
+            ALPHA_X_MP,
+            Basis::phase_gaussian_mp(k, ALPHA_X_MP, OVERLAP_MP),
+            Scaling::None,
+        )
+    } else {
+        (p.alpha_x, Basis::time_gaussian(k, p.overlap), p.scaling)
+    };
+    let mut start = vec![0.0; dims];
+    let mut goal = vec![0.0; dims];
+    let mut demo_offset = vec![0.0; dims];
+    // Targets, samples × dims.
+    let mut f = vec![0.0; n * dims];
+    for d in 0..dims {
+        let y = column(values, dims, d);
+        let (yd, ydd) = if mp {
+            let mut yd = gradient1(&y, h);
+            yd[n - 1] = 0.0;
+            let mut ydd = gradient1(&yd, h);
+            ydd[n - 1] = 0.0;
+            (yd, ydd)
+        } else {
+            let yd = gradient2(&y, h);
+            let ydd = gradient2(&yd, h);
+            (yd, ydd)
+        };
+        let g = y[n - 1];
+        start[d] = y[0];
+        goal[d] = g;
+        let off = g - y[0];
+        // Degenerate goal offset (Ijspeert 2013 §3.1.3): below 1e-3 of the
+        // range the (g − y0) scaling is switched off for this dimension.
+        demo_offset[d] = if scaling == Scaling::GoalOffset && off.abs() > 1e-3 * range(&y) {
+            off
+        } else {
+            0.0
+        };
+        for j in 0..n {
+            f[j * dims + d] = tau * tau * ydd[j] - alpha * (beta * (g - y[j]) - tau * yd[j]);
+        }
+    }
+    let arg = |s: f64, x: f64| if mp { x } else { s };
+    let mut win = basis.window();
+    let mut weights = vec![0.0; dims * k];
+    if mp {
+        let mut x_mat = DMatrix::<f64>::zeros(k, n);
+        for j in 0..n {
+            let s = j as f64 / (n as f64 - 1.0);
+            let x = (-alpha_x * s).exp();
+            basis.eval(arg(s, x), &mut win);
+            for (i, v) in win.active() {
+                x_mat[(i, j)] = x * v * win.inv_sum();
+            }
+        }
+        let f_mat = DMatrix::from_row_slice(n, dims, &f);
+        let w = ridge(&x_mat, &f_mat, p.regularization)?;
+        for d in 0..dims {
+            for i in 0..k {
+                weights[d * k + i] = w[(i, d)];
+            }
+        }
+    } else {
+        let mut den = vec![0.0; k];
+        let mut num = vec![0.0; dims * k];
+        for j in 0..n {
+            let s = j as f64 / (n as f64 - 1.0);
+            let x = (-alpha_x * s).exp();
+            basis.eval(arg(s, x), &mut win);
+            let row = &f[j * dims..(j + 1) * dims];
+            for (i, v) in win.active() {
+                den[i] += v * x * x;
+                for (d, fd) in row.iter().enumerate() {
+                    num[d * k + i] += v * x * fd;
+                }
+            }
+        }
+        for i in 0..k {
+            let q = den[i] + p.regularization;
+            for d in 0..dims {
+                weights[d * k + i] = if q > 0.0 { num[d * k + i] / q } else { 0.0 };
+            }
+        }
+    }
+    if weights.iter().any(|w| !w.is_finite()) {
+        return Err("the fit produced non-finite weights (check the demonstration)".into());
+    }
+    Ok(DiscreteState {
+        convention: p.convention,
+        dims,
+        tau,
+        alpha,
+        beta,
+        alpha_x,
+        scaling,
+        basis,
+        weights,
+        start,
+        goal,
+        demo_offset,
+    })
+}
+
+/// Fits a rhythmic DMP to one period: `samples × dims` values over
+/// `[0, period]`, both ends included.
+///
+/// The linear drift `(y(T) − y(0)) j/(N−1)` is removed so the pattern closes
+/// exactly, the duplicated end sample dropped; derivatives by periodic
+/// central differences; anchor `g` = mean; `τ = T/(2π)`; target
+/// `f_t = τ² ÿ − α (β (g − y) − τ ẏ)`; weights (r = 1) by joint ridge least
+/// squares `W = (X Xᵀ + λ I)⁻¹ X F` with `X_ij = ψ_i(φ_j)/Σ_k ψ_k(φ_j)`.
+///
+/// **Choice:** not LWR. The forcing term of a rhythmic DMP is dominated by
+/// `α β (y − g)`, and LWR's kernel smoothing (the weight is a local average,
+/// then averaged again by the normalised basis) attenuates a harmonic `n` by
+/// about `n²/h` — 1.1 % for the fundamental with K = 50, overlap 0.5, which
+/// shows 1:1 in the amplitude. Least squares has no such bias.
+pub fn fit_rhythmic(
+    values: &[f64],
+    dims: usize,
+    period: f64,
+    p: &DmpParams,
+) -> Result<RhythmicState, String> {
+    let n_all = values.len() / dims;
+    let n = n_all - 1;
+    let k = p.basis;
+    let h = period / n as f64;
+    let tau = period / std::f64::consts::TAU;
+    let (alpha, beta) = (p.alpha, p.beta());
+    let basis = Basis::von_mises(k, p.overlap);
+    let mut win = basis.window();
+    let mut anchor = vec![0.0; dims];
+    let mut amplitude = vec![0.0; dims];
+    let mut start = vec![0.0; dims];
+    let mut f = vec![0.0; n * dims];
+    for d in 0..dims {
+        let raw = column(values, dims, d);
+        let drift = raw[n] - raw[0];
+        let y: Vec<f64> = (0..n)
+            .map(|j| raw[j] - drift * j as f64 / n as f64)
+            .collect();
+        let g = y.iter().sum::<f64>() / n as f64;
+        anchor[d] = g;
+        amplitude[d] = 0.5 * range(&y);
+        start[d] = y[0];
+        for j in 0..n {
+            let (a, b) = (y[(j + n - 1) % n], y[(j + 1) % n]);
+            let yd = (b - a) / (2.0 * h);
+            let ydd = (b - 2.0 * y[j] + a) / (h * h);
+            f[j * dims + d] = tau * tau * ydd - alpha * (beta * (g - y[j]) - tau * yd);
+        }
+    }
+    // Joint least squares on the normalised features (see the doc comment).
+    let mut x_mat = DMatrix::<f64>::zeros(k, n);
+    for j in 0..n {
+        let phi = std::f64::consts::TAU * j as f64 / n as f64;
+        basis.eval(phi, &mut win);
+        for (i, v) in win.active() {
+            x_mat[(i, j)] = v * win.inv_sum();
+        }
+    }
+    let f_mat = DMatrix::from_row_slice(n, dims, &f);
+    let w = ridge(&x_mat, &f_mat, p.regularization)?;
+    let mut weights = vec![0.0; dims * k];
+    for d in 0..dims {
+        for i in 0..k {
+            weights[d * k + i] = w[(i, d)];
+        }
+    }
+    if weights.iter().any(|w| !w.is_finite()) {
+        return Err("the fit produced non-finite weights (check the demonstration)".into());
+    }
+    Ok(RhythmicState {
+        dims,
+        period,
+        alpha,
+        beta,
+        basis,
+        weights,
+        anchor,
+        amplitude,
+        start,
+    })
+}
+
+/// Ridge regression as movement_primitives' `ridge_regression`:
+/// `W = pinv(X Xᵀ + λ I) X F` (`numpy.linalg.pinv`: singular values below
+/// `1e-15 σ_max` dropped). `X` is `K × n`, `F` is `n × D`; returns `K × D`.
+pub fn ridge(x: &DMatrix<f64>, f: &DMatrix<f64>, lambda: f64) -> Result<DMatrix<f64>, String> {
+    let k = x.nrows();
+    let a = x * x.transpose() + DMatrix::identity(k, k) * lambda;
+    let svd = a.svd(true, true);
+    let smax = svd.singular_values.max();
+    let pinv = svd
+        .pseudo_inverse(1e-15 * smax)
+        .map_err(|e| format!("least squares failed: {e}"))?;
+    Ok(pinv * (x * f))
+}
