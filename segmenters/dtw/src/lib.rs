@@ -8,6 +8,7 @@
 //!   Yamamuro, ICDE 2007), streaming, O(m) work and memory per sample.
 //! - [`segmenter`]: the `dtw` segmenter plugin (recipe.md), with its
 //!   resampling onto a common clock and z-normalisation.
+//! - [`synth`]: synthetic drilling-like recordings with known bounds.
 //!
 //! Conventions and the effect of alignment on σ: docs/segmentation-dtw.md.
 #![forbid(unsafe_code)]
@@ -15,6 +16,7 @@
 pub mod dtw;
 pub mod segmenter;
 pub mod spring;
+pub mod synth;
 
 /// Plugins this crate registers, as `(stage table, name)`; the
 /// registration test in `taskframe-plugins` checks each is registered.

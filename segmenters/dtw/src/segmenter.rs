@@ -45,6 +45,20 @@ pub enum Align {
     Linear,
 }
 
+/// Whose statistics z-normalise the channels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Normalize {
+    /// The template's mean and standard deviation, one affine map for every
+    /// trial (default).
+    #[default]
+    Template,
+    /// Each trial's own mean and standard deviation over its whole
+    /// recording (the template with its trial's): invariant to a per-trial
+    /// gain and offset such as a different force level or sensor bias.
+    Trial,
+}
+
 /// Parameters of the `dtw` segmenter (recipe table `[segmenter]`).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -75,6 +89,8 @@ pub struct DtwParams {
     /// Floor of each channel's standard deviation, as a fraction of the
     /// largest standard deviation among channels of the same kind.
     pub std_floor: f64,
+    /// `template` (default) or `trial` statistics for z-normalisation.
+    pub normalize: Normalize,
 }
 
 impl Default for DtwParams {
@@ -83,13 +99,14 @@ impl Default for DtwParams {
             template: None,
             template_trial: None,
             channels: None,
-            threshold: 0.25,
+            threshold: 0.5,
             band: None,
             align: Align::Dtw,
             rate_hz: 100.0,
             min_length: 0.5,
             max_length: 2.0,
-            std_floor: 0.1,
+            std_floor: 0.5,
+            normalize: Normalize::Template,
         }
     }
 }
@@ -117,7 +134,7 @@ pub const PARAMS: &[ParamDoc] = &[
     ParamDoc {
         name: "threshold",
         ty: "float",
-        default: "0.25",
+        default: "0.5",
         doc: "largest accepted DTW distance per template sample relative to the template's own variance (a rest at the template's mean scores >= 1)",
     },
     ParamDoc {
@@ -153,8 +170,14 @@ pub const PARAMS: &[ParamDoc] = &[
     ParamDoc {
         name: "std_floor",
         ty: "float",
-        default: "0.1",
+        default: "0.5",
         doc: "floor of a channel's standard deviation, fraction of the largest among channels of the same kind (0: plain z-normalisation)",
+    },
+    ParamDoc {
+        name: "normalize",
+        ty: "string",
+        default: "\"template\"",
+        doc: "z-normalise with the \"template\"'s statistics (one map for all trials) or each \"trial\"'s own (invariant to per-trial force level and sensor offset)",
     },
 ];
 
@@ -303,20 +326,12 @@ impl DtwSegmenter {
         }
         let tclock: Vec<f64> = (0..m).map(|k| (ts + k as f64 * h).min(te)).collect();
         let raw_tpl = resample(tt, &channels, &tclock, h);
-        // Statistics and floor.
+        // Statistics, kept channels, floor.
         let d0 = channels.len();
-        let mut mean = vec![0.0; d0];
-        let mut sd = vec![0.0; d0];
-        for c in 0..d0 {
-            let col = (0..m).map(|i| raw_tpl[i * d0 + c]);
-            let mu = col.clone().sum::<f64>() / m as f64;
-            let var = col.map(|v| (v - mu) * (v - mu)).sum::<f64>() / m as f64;
-            mean[c] = mu;
-            sd[c] = var.sqrt();
-        }
+        let (tmean, tsd) = stats(&raw_tpl, d0);
         let mut keep = Vec::new();
         for c in 0..d0 {
-            let flat = sd[c] <= 1e-12 * (1.0 + mean[c].abs());
+            let flat = tsd[c] <= 1e-12 * (1.0 + tmean[c].abs());
             if flat {
                 if p.channels.is_some() {
                     return Err(self.err(
@@ -337,20 +352,50 @@ impl DtwSegmenter {
                 format!("the template [{ts}, {te}] is constant on every channel; nothing to match"),
             ));
         }
-        let mut scale = vec![0.0; d0];
-        let mut self_scale = 0.0;
-        for &c in &keep {
-            let k = kind(&channels[c]);
-            let top = keep
-                .iter()
-                .filter(|&&q| kind(&channels[q]) == k)
-                .map(|&q| sd[q])
-                .fold(0.0, f64::max);
-            scale[c] = sd[c].max(p.std_floor * top);
-            self_scale += (sd[c] / scale[c]).powi(2);
-        }
         let d = keep.len();
-        let znorm = |raw: &[f64]| -> Vec<f64> {
+        let floored = |mean: &[f64], sd: &[f64]| -> Vec<f64> {
+            let mut scale = vec![1.0; d0];
+            for &c in &keep {
+                let k = kind(&channels[c]);
+                let top = keep
+                    .iter()
+                    .filter(|&&q| kind(&channels[q]) == k)
+                    .map(|&q| sd[q])
+                    .fold(0.0, f64::max);
+                scale[c] = sd[c]
+                    .max(p.std_floor * top)
+                    .max(1e-12 * (1.0 + mean[c].abs()));
+            }
+            scale
+        };
+        // Every trial on the common clock.
+        let clocks: Vec<Vec<f64>> = trials
+            .iter()
+            .map(|t| {
+                let (a, b) = span(t);
+                let n = ((b - a) * rate).floor() as usize + 1;
+                (0..n).map(|k| (a + k as f64 * h).min(b)).collect()
+            })
+            .collect();
+        let raws: Vec<Vec<f64>> = trials
+            .iter()
+            .zip(&clocks)
+            .map(|(t, c)| resample(t, &channels, c, h))
+            .collect();
+        // The affine map (mean, scale) of each trial.
+        let tscale = floored(&tmean, &tsd);
+        let maps: Vec<(Vec<f64>, Vec<f64>)> = raws
+            .iter()
+            .map(|raw| match p.normalize {
+                Normalize::Template => (tmean.clone(), tscale.clone()),
+                Normalize::Trial => {
+                    let (mu, sd) = stats(raw, d0);
+                    let sc = floored(&mu, &sd);
+                    (mu, sc)
+                }
+            })
+            .collect();
+        let znorm = |raw: &[f64], (mean, scale): &(Vec<f64>, Vec<f64>)| -> Vec<f64> {
             let n = raw.len() / d0;
             let mut out = Vec::with_capacity(n * d);
             for i in 0..n {
@@ -360,10 +405,13 @@ impl DtwSegmenter {
             }
             out
         };
-        let tpl = znorm(&raw_tpl);
+        let tpl = znorm(&raw_tpl, &maps[ti]);
+        let self_scale: f64 = keep.iter().map(|&c| (tsd[c] / maps[ti].1[c]).powi(2)).sum();
         let tpl_s = Series::new(&tpl, d)
             .map_err(|e| Error::stage("segmenter", format!("dtw: template: {e}")))?;
         let norm = m as f64 * self_scale;
+        let tpl_stats = stats(&tpl, d);
+
         let band = p.band.map(|b| (b * m as f64).round() as usize);
         let sopts = SpringOptions {
             threshold: p.threshold * norm,
@@ -373,11 +421,10 @@ impl DtwSegmenter {
             max_len: (p.max_length * m as f64).floor() as usize,
         };
         let mut out = Vec::with_capacity(trials.len());
-        for trial in trials {
-            let (a, b) = span(trial);
-            let n = ((b - a) * rate).floor() as usize + 1;
-            let clock: Vec<f64> = (0..n).map(|k| (a + k as f64 * h).min(b)).collect();
-            let z = znorm(&resample(trial, &channels, &clock, h));
+        for (k, trial) in trials.iter().enumerate() {
+            let clock = &clocks[k];
+            let n = clock.len();
+            let z = znorm(&raws[k], &maps[k]);
             let mut sp = Spring::new(tpl_s, sopts);
             let mut found = Vec::new();
             for i in 0..n {
@@ -402,8 +449,8 @@ impl DtwSegmenter {
                 let warp = match p.align {
                     Align::Linear => None,
                     Align::Dtw => {
-                        let seg = &z[f.start * d..(f.end + 1) * d];
-                        let seg_s = Series::new(seg, d)
+                        let seg = level_matched(&z[f.start * d..(f.end + 1) * d], &tpl_stats, d);
+                        let seg_s = Series::new(&seg, d)
                             .map_err(|e| Error::stage("segmenter", format!("dtw: segment: {e}")))?;
                         let a = warping_path_nd(
                             tpl_s,
@@ -463,7 +510,7 @@ fn check(p: &DtwParams, src: &PluginParams) -> std::result::Result<(), RecipeErr
         return Err(src.error(
             "threshold",
             format!(
-                "threshold = {}: expected a number > 0 (default 0.25)",
+                "threshold = {}: expected a number > 0 (default 0.5)",
                 p.threshold
             ),
         ));
@@ -520,6 +567,44 @@ fn check(p: &DtwParams, src: &PluginParams) -> std::result::Result<(), RecipeErr
         }
     }
     Ok(())
+}
+
+/// A found segment (row-major n × d, already normalised) with each channel
+/// mapped affinely so that its mean and standard deviation equal the
+/// template's (`(v − μ_seg) · σ_tpl / σ_seg + μ_tpl`), for the alignment
+/// only: DTW then aligns shapes, not levels, so a repetition done with
+/// 10 % more force is not warped to "reach" the template's force earlier.
+/// A channel constant over the segment is shifted only.
+fn level_matched(seg: &[f64], (tm, ts): &(Vec<f64>, Vec<f64>), d: usize) -> Vec<f64> {
+    let (sm, ss) = stats(seg, d);
+    let mut out = seg.to_vec();
+    for row in out.chunks_exact_mut(d) {
+        for (c, v) in row.iter_mut().enumerate() {
+            let g = if ss[c] > 1e-12 { ts[c] / ss[c] } else { 1.0 };
+            *v = (*v - sm[c]) * g + tm[c];
+        }
+    }
+    out
+}
+
+/// Per-channel mean and population standard deviation of a row-major
+/// n × d block.
+fn stats(raw: &[f64], d: usize) -> (Vec<f64>, Vec<f64>) {
+    let n = (raw.len() / d).max(1) as f64;
+    let mut mean = vec![0.0; d];
+    for row in raw.chunks_exact(d) {
+        for (m, v) in mean.iter_mut().zip(row) {
+            *m += v;
+        }
+    }
+    mean.iter_mut().for_each(|m| *m /= n);
+    let mut var = vec![0.0; d];
+    for row in raw.chunks_exact(d) {
+        for ((s, v), m) in var.iter_mut().zip(row).zip(&mean) {
+            *s += (v - m) * (v - m);
+        }
+    }
+    (mean, var.into_iter().map(|s| (s / n).sqrt()).collect())
 }
 
 /// The column `name` of a trial's motion or force stream, with its stream.
