@@ -9,6 +9,23 @@
 //! Conventions (see `docs/robot-model.md`): all poses, Jacobians and the gravity
 //! vector are in the base link frame; Jacobian rows are linear velocity first, angular
 //! velocity second; default gravity `(0, 0, -9.81)` m/s^2.
+//!
+//! ```
+//! use nalgebra::SVector;
+//! use taskframe_robot_model::{lwr4plus, Chain7, DynamicsState};
+//!
+//! let model = lwr4plus();
+//! // Stretched pose: the flange is 0.3105 + 0.4 + 0.39 + 0.078 m above the base.
+//! let tip = model.forward_kinematics(&[0.0; 7]).unwrap();
+//! assert!((tip.translation.z - 1.1785).abs() < 1e-12);
+//!
+//! // In the control loop: fixed-size, allocation-free.
+//! let mut arm: Chain7 = model.fixed().unwrap();
+//! let q = SVector::<f64, 7>::from_column_slice(&[0.4, -0.7, 0.3, 1.4, -0.6, 0.9, 0.2]);
+//! let mut st = DynamicsState::<7>::default();
+//! arm.dynamics(&q, &SVector::zeros(), &mut st).unwrap();
+//! assert!(st.mass_matrix.cholesky().is_some());
+//! ```
 #![forbid(unsafe_code)]
 
 pub mod error;

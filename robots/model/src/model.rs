@@ -378,6 +378,13 @@ impl RobotModel {
                             effort: none_if_zero(lim.effort),
                         }
                     } else {
+                        if lim.lower == 0.0 && lim.upper == 0.0 && lim.velocity == 0.0 {
+                            return Err(bad(
+                                "joint",
+                                &j.name,
+                                "has no <limit lower=.. upper=.. velocity=..>; URDF requires one for revolute and prismatic joints (use type=\"continuous\" for an unlimited revolute joint)".into(),
+                            ));
+                        }
                         if lim.lower.is_nan() || lim.upper.is_nan() || lim.lower > lim.upper {
                             return Err(bad(
                                 "joint",

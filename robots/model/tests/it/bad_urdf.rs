@@ -115,6 +115,15 @@ fn bad_numbers_and_axis() {
         err(&u, "base", "a").0,
         ModelError::BadNumber { .. }
     ));
+    let u = robot(&joint("j1", "revolute", "base", "a")).replace(
+        r#"<limit lower="-1" upper="1" effort="1" velocity="1"/>"#,
+        "",
+    );
+    let (e, msg) = err(&u, "base", "a");
+    assert!(
+        matches!(e, ModelError::BadNumber { .. }) && msg.contains("`j1`") && msg.contains("<limit"),
+        "{msg}"
+    );
 }
 
 #[test]
