@@ -98,13 +98,18 @@ pub struct AfoOutput {
 
 /// State of one adaptive frequency oscillator with its Fourier series.
 ///
-/// `step` is O(M) per sample with a single `sin_cos` (harmonics by the
-/// angle-addition recurrence), allocation- and lock-free, so it can run in a
+/// `step` is O(M) per sample without any `sin`/`cos` call in the common
+/// case: (sin φ, cos φ) is rotated by each step's dφ (a short Taylor series)
+/// and resynchronised exactly once per cycle, the harmonics follow by the
+/// angle-addition recurrence. Allocation- and lock-free, so it can run in a
 /// 1 kHz control loop. The state is `Copy` (no heap data).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Afo {
     cfg: AfoConfig,
     phi: f64,
+    /// sin φ and cos φ, propagated by rotation (see [`Afo::step`]).
+    sin_phi: f64,
+    cos_phi: f64,
     omega: f64,
     alpha: [f64; MAX_HARMONICS + 1],
     beta: [f64; MAX_HARMONICS + 1],
@@ -117,6 +122,8 @@ impl Afo {
         cfg.harmonics = cfg.harmonics.clamp(1, MAX_HARMONICS);
         Afo {
             phi: 0.0,
+            sin_phi: 0.0,
+            cos_phi: 1.0,
             omega: cfg.omega0.clamp(cfg.omega_min, cfg.omega_max),
             alpha: [0.0; MAX_HARMONICS + 1],
             beta: [0.0; MAX_HARMONICS + 1],
@@ -186,6 +193,7 @@ impl Afo {
     /// Ω is clamped; `alpha`/`beta` beyond `M` are ignored.
     pub fn set_state(&mut self, phi: f64, omega: f64, alpha: &[f64], beta: &[f64]) {
         self.phi = wrap(phi);
+        (self.sin_phi, self.cos_phi) = self.phi.sin_cos();
         self.omega = omega.clamp(self.cfg.omega_min, self.cfg.omega_max);
         let m = self.cfg.harmonics;
         for (d, s) in self.alpha[..=m].iter_mut().zip(alpha) {
@@ -213,21 +221,40 @@ impl Afo {
             };
         }
         let m = self.cfg.harmonics;
-        let (s1, c1) = self.phi.sin_cos();
-        // cos(hφ), sin(hφ) for h = 0..=M by angle addition.
-        let mut cs = [0.0; MAX_HARMONICS + 1];
-        let mut sn = [0.0; MAX_HARMONICS + 1];
-        cs[0] = 1.0;
-        let (mut s, mut c) = (s1, c1);
-        let mut yhat = self.alpha[0];
-        for h in 1..=m {
-            cs[h] = c;
-            sn[h] = s;
-            yhat += self.alpha[h] * c + self.beta[h] * s;
-            let cn = c * c1 - s * s1;
-            s = s * c1 + c * s1;
-            c = cn;
+        let (s1, c1) = (self.sin_phi, self.cos_phi);
+        // cos(hφ), sin(hφ) for h = 1..=M by angle addition, in two
+        // independent chains (odd and even h, each advancing by 2φ) to halve
+        // the dependency latency.
+        let mut cs = [0.0; MAX_HARMONICS + 2];
+        let mut sn = [0.0; MAX_HARMONICS + 2];
+        let c2 = c1 * c1 - s1 * s1;
+        let s2 = 2.0 * s1 * c1;
+        let (mut ca, mut sa, mut cb, mut sb) = (c1, s1, c2, s2);
+        let mut h = 1;
+        while h <= m {
+            cs[h] = ca;
+            sn[h] = sa;
+            cs[h + 1] = cb;
+            sn[h + 1] = sb;
+            let can = ca * c2 - sa * s2;
+            sa = sa * c2 + ca * s2;
+            ca = can;
+            let cbn = cb * c2 - sb * s2;
+            sb = sb * c2 + cb * s2;
+            cb = cbn;
+            h += 2;
         }
+        let (mut ya, mut yb) = (self.alpha[0], 0.0);
+        let mut h = 1;
+        while h < m {
+            ya += self.alpha[h] * cs[h] + self.beta[h] * sn[h];
+            yb += self.alpha[h + 1] * cs[h + 1] + self.beta[h + 1] * sn[h + 1];
+            h += 2;
+        }
+        if h == m {
+            ya += self.alpha[h] * cs[h] + self.beta[h] * sn[h];
+        }
+        let yhat = ya + yb;
         let e = u - yhat;
         let ge = self.cfg.learning_rate * e * dt;
         self.alpha[0] += ge;
@@ -236,9 +263,25 @@ impl Afo {
             self.beta[h] += ge * sn[h];
         }
         let es = e * s1;
-        let mut phi = self.phi + dt * (self.omega - self.cfg.k_phase * es);
+        let dphi = dt * (self.omega - self.cfg.k_phase * es);
+        let mut phi = self.phi + dphi;
         self.omega =
             (self.omega - dt * self.cfg.k_omega * es).clamp(self.cfg.omega_min, self.cfg.omega_max);
+        // Rotate (sin φ, cos φ) by dφ: Taylor series of sin/cos to 5th/6th
+        // order for small steps (truncation below 2e-13 per step for
+        // |dφ| < 0.05, about 1e-20 for a 1 kHz step at 1 Hz), and an exact
+        // resync at every wrap bounds the drift of phase and norm.
+        let (sd, cd) = if dphi.abs() < 0.05 {
+            let d2 = dphi * dphi;
+            (
+                dphi * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0)),
+                1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0)),
+            )
+        } else {
+            dphi.sin_cos()
+        };
+        self.sin_phi = s1 * cd + c1 * sd;
+        self.cos_phi = c1 * cd - s1 * sd;
         let mut wrapped = false;
         if phi >= TAU {
             phi -= TAU;
@@ -246,8 +289,10 @@ impl Afo {
             if phi >= TAU {
                 phi = phi.rem_euclid(TAU);
             }
+            (self.sin_phi, self.cos_phi) = phi.sin_cos();
         } else if phi < 0.0 {
             phi = phi.rem_euclid(TAU);
+            (self.sin_phi, self.cos_phi) = phi.sin_cos();
         }
         self.phi = phi;
         AfoOutput {
@@ -458,6 +503,32 @@ mod tests {
         for d in [0.0, 1.0, 2.5] {
             let x = wrap(a.signal_phase(d) + r.signal_phase(-d));
             assert!(x < 1e-9 || TAU - x < 1e-9, "{x}");
+        }
+    }
+
+    #[test]
+    fn rotated_sin_cos_stay_equal_to_those_of_phi() {
+        let mut a = Afo::new(AfoConfig::new(0.7));
+        let mut worst: f64 = 0.0;
+        for k in 0..50_000 {
+            let t = k as f64 * 1e-3;
+            // Includes large errors (square wave) that make dφ jumpy.
+            let y = if (TAU * 0.8 * t).sin() > 0.0 {
+                1.5
+            } else {
+                -1.5
+            };
+            a.step(y, 1e-3);
+            let (s, c) = a.phase().sin_cos();
+            worst = worst.max((a.sin_phi - s).abs()).max((a.cos_phi - c).abs());
+        }
+        assert!(worst < 1e-10, "{worst}");
+        // Large steps take the exact branch.
+        let mut b = Afo::new(AfoConfig::new(2.0));
+        for k in 0..200 {
+            b.step((k as f64 * 0.9).sin(), 0.02);
+            let (s, c) = b.phase().sin_cos();
+            assert!((b.sin_phi - s).abs() < 1e-10 && (b.cos_phi - c).abs() < 1e-10);
         }
     }
 
