@@ -161,12 +161,14 @@ fn wiping_reproduces_the_paper() {
     let s = a.strategy.stiffness.s.unwrap();
     assert!((s - 1.44).abs() < 0.1, "s = {s}");
     // The force references are the demonstrated levels (16.2 and 28.0 N,
-    // pressing down: negative), within 3 %.
+    // pressing down: negative), within 8 % (the level drifts by 4 % per
+    // stroke with AR(1) coefficient 0.6: over 10 strokes the mean has a
+    // standard deviation of 2.5 %).
     match &a.strategy.axes[&Axis::Z].reference {
         Reference::Offset { offset, per_trial } => {
             assert_eq!(per_trial.len(), 2);
             for (got, want) in per_trial.iter().zip([-16.2, -28.0]) {
-                assert!((got - want).abs() < 0.03 * want.abs(), "{per_trial:?}");
+                assert!((got - want).abs() < 0.08 * want.abs(), "{per_trial:?}");
             }
             assert!((offset - (per_trial[0] + per_trial[1]) / 2.0).abs() < 1e-9);
         }
