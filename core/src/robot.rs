@@ -509,9 +509,18 @@ pub trait RobotBackend: Send {
 
     /// One cycle: [`write_command`](Self::write_command) then
     /// [`read_state`](Self::read_state) of the next cycle.
+    /// A refused command ([`RobotError::InvalidCommand`]) still completes
+    /// the cycle (the robot held): the state is read, then the error
+    /// returned.
     fn cycle(&mut self, command: &RobotCommand, state: &mut RobotState) -> Result<(), RobotError> {
-        self.write_command(command)?;
-        self.read_state(state)
+        match self.write_command(command) {
+            Ok(()) => self.read_state(state),
+            Err(e @ RobotError::InvalidCommand(_)) => {
+                self.read_state(state)?;
+                Err(e)
+            }
+            Err(e) => Err(e),
+        }
     }
 
     /// Holds the robot and ends the session.
@@ -550,6 +559,16 @@ pub trait RobotBackend: Send {
 pub trait ContactEnvironment: Send + Sync + dyn_clone::DynClone {
     /// Wrench on the tool for the TCP `pose` and `twist` (task frame).
     fn wrench(&self, pose: &Isometry3<f64>, twist: &Vector6<f64>) -> Vector6<f64>;
+
+    /// −∂W/∂twist: the contact's damping matrix (symmetric positive
+    /// semi-definite part of the negative derivative of [`wrench`](Self::wrench)
+    /// with respect to the twist, task axes) at `pose`/`twist`, for
+    /// integrators that treat contact damping and regularised friction
+    /// implicitly. Default: zero (fully explicit).
+    fn damping(&self, pose: &Isometry3<f64>, twist: &Vector6<f64>) -> Matrix6<f64> {
+        let _ = (pose, twist);
+        Matrix6::zeros()
+    }
 
     /// Updates the internal state after a physics step of `dt` seconds.
     fn advance(&mut self, pose: &Isometry3<f64>, twist: &Vector6<f64>, dt: f64) {

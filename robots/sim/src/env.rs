@@ -14,7 +14,7 @@
 //! 262, 2007). With |v_t| ≫ v_ε the tangential force is μ F_n within
 //! ½ (v_ε/|v_t|)².
 
-use nalgebra::{Isometry3, Vector3, Vector6};
+use nalgebra::{Isometry3, Matrix2, Matrix3, Matrix6, Vector2, Vector3, Vector6};
 use serde::Deserialize;
 use taskframe_core::params::PluginParams;
 use taskframe_core::plugin::BuildContext;
@@ -31,6 +31,15 @@ pub fn regularised_coulomb(mu: f64, normal: f64, v: &Vector3<f64>, v_eps: f64) -
     } else {
         Vector3::zeros()
     }
+}
+
+/// −∂F/∂v of the regularised Coulomb force for a tangential velocity `v`:
+/// μ F_n (I/s − v vᵀ/s³), s = √(|v|² + v_ε²) (symmetric, positive
+/// semi-definite).
+pub fn coulomb_damping(mu: f64, normal: f64, v: &Vector2<f64>, v_eps: f64) -> Matrix2<f64> {
+    let s2 = v.norm_squared() + v_eps * v_eps;
+    let s = s2.sqrt();
+    (Matrix2::identity() / s - v * v.transpose() / (s2 * s)) * (mu * normal)
 }
 
 fn wrench_from_force(f: Vector3<f64>) -> Vector6<f64> {
@@ -123,6 +132,27 @@ impl ContactEnvironment for Plane {
 
     fn in_contact(&self, pose: &Isometry3<f64>) -> bool {
         pose.translation.vector.z < self.p.height
+    }
+
+    fn damping(&self, pose: &Isometry3<f64>, twist: &Vector6<f64>) -> Matrix6<f64> {
+        let mut d = Matrix6::zeros();
+        let delta = self.p.height - pose.translation.vector.z;
+        if delta <= 0.0 {
+            return d;
+        }
+        let fn_ = self.p.stiffness * delta - self.p.damping * twist[2];
+        if fn_ <= 0.0 {
+            return d;
+        }
+        let c = coulomb_damping(
+            self.p.mu,
+            fn_,
+            &Vector2::new(twist[0], twist[1]),
+            self.p.v_eps,
+        );
+        d.fixed_view_mut::<2, 2>(0, 0).copy_from(&c);
+        d[(2, 2)] = self.p.damping;
+        d
     }
 
     fn potential_energy(&self, pose: &Isometry3<f64>) -> f64 {
@@ -268,6 +298,24 @@ impl ContactEnvironment for Beam {
 
     fn reset(&mut self) {
         self.depth = self.p.initial_depth;
+    }
+
+    fn damping(&self, pose: &Isometry3<f64>, twist: &Vector6<f64>) -> Matrix6<f64> {
+        let mut d = Matrix6::zeros();
+        let p = pose.translation.vector;
+        if p.z >= self.p.top {
+            return d;
+        }
+        let fz = self.normal(p.z, twist[2]);
+        let vx = twist[0];
+        let e2 = self.p.v_eps * self.p.v_eps;
+        let s2 = vx * vx + e2;
+        d[(0, 0)] = self.p.mu * fz * e2 / (s2 * s2.sqrt()) + self.p.cut_damping;
+        d[(1, 1)] = self.p.lateral_damping;
+        if fz > 0.0 {
+            d[(2, 2)] = self.p.damping;
+        }
+        d
     }
 
     fn in_contact(&self, pose: &Isometry3<f64>) -> bool {
@@ -442,6 +490,23 @@ impl ContactEnvironment for Material {
 
     fn reset(&mut self) {
         self.depth = 0.0;
+    }
+
+    fn damping(&self, pose: &Isometry3<f64>, twist: &Vector6<f64>) -> Matrix6<f64> {
+        let mut d = Matrix6::zeros();
+        let r = pose.translation.vector - self.e;
+        let s = r.dot(&self.n);
+        if s <= 0.0 {
+            return d;
+        }
+        let sd = Vector3::new(twist[0], twist[1], twist[2]).dot(&self.n);
+        let nn = self.n * self.n.transpose();
+        let mut c: Matrix3<f64> = (Matrix3::identity() - nn) * self.p.lateral_damping;
+        if self.normal(s, sd) > 0.0 {
+            c += nn * self.p.damping;
+        }
+        d.fixed_view_mut::<3, 3>(0, 0).copy_from(&c);
+        d
     }
 
     fn in_contact(&self, pose: &Isometry3<f64>) -> bool {

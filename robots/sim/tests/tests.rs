@@ -2,5 +2,7 @@
 
 #[path = "suite/environments.rs"]
 mod environments;
+#[path = "suite/lwr.rs"]
+mod lwr;
 #[path = "suite/point_mass.rs"]
 mod point_mass;

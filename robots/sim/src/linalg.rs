@@ -1,0 +1,113 @@
+//! Small dense Cholesky factorisations on fixed-size arrays, faster than
+//! nalgebra's generic ones for the 7×7 joint inertia and the 6×6 Cartesian
+//! mobility (the simulation's inner loop), allocation-free.
+//!
+//! A = L Lᵀ with l_jj = √(a_jj − Σ_{k<j} l_jk²),
+//! l_ij = (a_ij − Σ_{k<j} l_ik l_jk) / l_jj (Golub & Van Loan, *Matrix
+//! Computations*, 4th ed., Alg. 4.2.1).
+
+// Index loops mirror the textbook algorithm.
+#![allow(clippy::needless_range_loop)]
+
+use nalgebra::{SMatrix, SVector};
+
+/// The lower Cholesky factor of a symmetric positive-definite matrix.
+#[derive(Debug, Clone, Copy)]
+pub struct Chol<const N: usize> {
+    l: [[f64; N]; N],
+    inv_diag: [f64; N],
+}
+
+impl<const N: usize> Chol<N> {
+    /// Factors `a` (only its lower triangle is read); `None` unless
+    /// positive definite.
+    #[inline]
+    pub fn new(a: &SMatrix<f64, N, N>) -> Option<Self> {
+        let mut l = [[0.0; N]; N];
+        let mut inv_diag = [0.0; N];
+        for j in 0..N {
+            let mut d = a[(j, j)];
+            for k in 0..j {
+                d -= l[j][k] * l[j][k];
+            }
+            if d.is_nan() || d <= 0.0 {
+                return None;
+            }
+            let ljj = d.sqrt();
+            l[j][j] = ljj;
+            let inv = 1.0 / ljj;
+            inv_diag[j] = inv;
+            for i in (j + 1)..N {
+                let mut s = a[(i, j)];
+                for k in 0..j {
+                    s -= l[i][k] * l[j][k];
+                }
+                l[i][j] = s * inv;
+            }
+        }
+        Some(Chol { l, inv_diag })
+    }
+
+    /// Solves A x = b in place (forward then back substitution).
+    #[inline]
+    pub fn solve_mut(&self, b: &mut SVector<f64, N>) {
+        for i in 0..N {
+            let mut s = b[i];
+            for k in 0..i {
+                s -= self.l[i][k] * b[k];
+            }
+            b[i] = s * self.inv_diag[i];
+        }
+        for i in (0..N).rev() {
+            let mut s = b[i];
+            for k in (i + 1)..N {
+                s -= self.l[k][i] * b[k];
+            }
+            b[i] = s * self.inv_diag[i];
+        }
+    }
+
+    /// A⁻¹ b.
+    #[inline]
+    pub fn solve(&self, b: &SVector<f64, N>) -> SVector<f64, N> {
+        let mut x = *b;
+        self.solve_mut(&mut x);
+        x
+    }
+
+    /// A⁻¹ B for a matrix of `C` right-hand sides.
+    #[inline]
+    pub fn solve_cols<const C: usize>(&self, b: &SMatrix<f64, N, C>) -> SMatrix<f64, N, C> {
+        let mut x = *b;
+        for c in 0..C {
+            let mut col = x.column(c).into_owned();
+            self.solve_mut(&mut col);
+            x.set_column(c, &col);
+        }
+        x
+    }
+
+    /// A⁻¹ (symmetric).
+    #[inline]
+    pub fn inverse(&self) -> SMatrix<f64, N, N> {
+        self.solve_cols(&SMatrix::<f64, N, N>::identity())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn matches_nalgebra() {
+        let b = SMatrix::<f64, 7, 7>::from_fn(|i, j| ((i * 7 + j) as f64 * 0.37).sin());
+        let a = b * b.transpose() + SMatrix::<f64, 7, 7>::identity() * 0.5;
+        let r = SVector::<f64, 7>::from_fn(|i, _| i as f64 - 2.0);
+        let x = Chol::new(&a).unwrap().solve(&r);
+        let y = a.cholesky().unwrap().solve(&r);
+        assert!((x - y).norm() < 1e-12 * y.norm());
+        let inv = Chol::new(&a).unwrap().inverse();
+        assert!((inv * a - SMatrix::<f64, 7, 7>::identity()).norm() < 1e-10);
+        assert!(Chol::new(&(-a)).is_none());
+    }
+}

@@ -1,0 +1,967 @@
+//! Backend `sim-lwr`: the 7-DOF KUKA LWR 4+ (project URDF, via
+//! `taskframe-robot-model`) with a tool on a 6-axis F/T sensor, in contact
+//! with an environment.
+//!
+//! Joint-space dynamics (Featherstone 2008, eq. 6.1), with the robot's own
+//! gravity compensation g̃(q) (exact: the controller knows the tool load):
+//!
+//! M(q) q̈ + C(q, q̇) q̇ + g(q) = g̃(q) + τ_cmd + J(q)ᵀ W_env − f(q̇)
+//!
+//! - τ_cmd = sat(τ_overlay + Jᵀ (W + W_imp) + K_j (q_cmd − q) − D_j q̇),
+//!   saturated at the URDF effort limits (the gravity term is not counted);
+//! - W_env the environment's wrench on the tool at the TCP (task axes mapped
+//!   to the base with the task-frame rotation);
+//! - joint friction f(q̇) = b q̇ + F_c q̇ / √(q̇² + v_ε²) per joint (viscous
+//!   plus regularised Coulomb).
+//!
+//! Integrators (parameter `integrator`):
+//! - `semi-implicit` (default): per substep h,
+//!   (M + h B) Δq̇ = h (τ − C q̇ − (g − g̃) − f(q̇)), q̇ ← q̇ + Δq̇,
+//!   q ← q + h q̇ (symplectic Euler, velocity first), where
+//!   B = diag(∂f/∂q̇) = diag(b + F_c v_ε² / (q̇² + v_ε²)^{3/2}) linearises the
+//!   friction: it is implicit in the damping, so the steep regularised
+//!   Coulomb law stays stable at 1 kHz; the contact's damping and
+//!   regularised friction enter the same way, M + h B + h Jᵀ D_c J with
+//!   D_c = −∂W_env/∂twist ([`ContactEnvironment::damping`]) — a linearly
+//!   implicit Euler step in the dissipative terms.
+//! - `rk4`: classical Runge–Kutta on (q, q̇) for the rigid body, command and
+//!   contact, then the joint friction applied implicitly as above (Lie
+//!   splitting); far more accurate for free motion (energy), 4 evaluations
+//!   per substep.
+//!
+//! Joint limits are hard stops: a joint past its limit is put back on it and
+//! its velocity into the limit removed (an inelastic stop).
+
+use nalgebra::{Isometry3, Matrix3, Matrix6, SMatrix, Vector3, Vector6};
+use serde::Deserialize;
+use taskframe_core::params::PluginParams;
+use taskframe_core::plugin::BuildContext;
+use taskframe_core::registry::{ParamDoc, PluginEntry};
+use taskframe_core::robot::{
+    CommandFlags, ContactEnvironment, EventQueue, GroundTruth, JointMatrix, JointVector,
+    RobotBackend, RobotCommand, RobotError, RobotEvent, RobotEventKind, RobotInfo, RobotState,
+    StateFlags, TaskJacobian,
+};
+use taskframe_core::RecipeError;
+use taskframe_robot_model::{
+    damped_inverse6, tools, Chain7, IkOptions, LambdaDamping, RobotModel, LWR4PLUS_BASE,
+    LWR4PLUS_TIP, LWR4PLUS_URDF,
+};
+
+use crate::common::{self, Noise};
+use crate::linalg::Chol;
+
+/// Integration scheme of `sim-lwr`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Integrator {
+    /// Semi-implicit (symplectic) Euler with implicit joint damping.
+    SemiImplicit,
+    /// Classical fourth-order Runge–Kutta, explicit.
+    Rk4,
+}
+
+/// Parameters of `sim-lwr` (table `[robot]`).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LwrParams {
+    /// URDF file (relative to the recipe); `None`: the project's LWR 4+.
+    pub urdf: Option<String>,
+    /// Base link of the chain (with `urdf`).
+    pub base_link: String,
+    /// Tip link of the chain (with `urdf`).
+    pub tip_link: String,
+    /// Tool on the F/T sensor: `sponge`, `saw`, `drill` or `none`.
+    pub tool: String,
+    /// Task frame in the robot base frame: translation, m.
+    pub task_frame_xyz: [f64; 3],
+    /// Task frame in the robot base frame: roll, pitch, yaw, rad.
+    pub task_frame_rpy: [f64; 3],
+    /// Start joint angles, rad (takes precedence over `start_xyz`).
+    pub start_q: Option<[f64; 7]>,
+    /// Start TCP position in the task frame, m (solved by DLS IK).
+    pub start_xyz: [f64; 3],
+    /// Start TCP orientation in the task frame (roll, pitch, yaw), rad.
+    pub start_rpy: [f64; 3],
+    /// Seed of the start-pose IK, rad.
+    pub ik_seed: [f64; 7],
+    /// Control period, s.
+    pub period_s: f64,
+    /// Physics substeps per control period.
+    pub substeps: u32,
+    /// Integrator: `semi-implicit` or `rk4`.
+    pub integrator: Integrator,
+    /// Viscous joint friction b, N·m·s/rad.
+    pub viscous_friction: [f64; 7],
+    /// Coulomb joint friction F_c, N·m.
+    pub coulomb_friction: [f64; 7],
+    /// Regularisation velocity v_ε of the Coulomb friction, rad/s.
+    pub friction_velocity: f64,
+    /// Simulate gravity.
+    pub gravity: bool,
+    /// The robot compensates gravity (arm and tool).
+    pub gravity_compensation: bool,
+    /// Enforce the URDF joint position limits.
+    pub joint_limits: bool,
+    /// Saturate commanded torques at the URDF effort limits.
+    pub torque_limits: bool,
+    /// Joint stiffness of the robot's joint impedance around `q` of the
+    /// command (with `JOINT_POSITION`), N·m/rad.
+    pub joint_stiffness: [f64; 7],
+    /// Joint damping of that impedance, N·m·s/rad.
+    pub joint_damping: [f64; 7],
+    /// Joint stiffness of the hold (safe stop), N·m/rad; critically damped.
+    pub hold_stiffness: f64,
+    /// Standard deviation of the F/T sensor's force noise, N.
+    pub force_noise: f64,
+    /// Standard deviation of the F/T sensor's moment noise, N·m.
+    pub torque_noise: f64,
+    /// Seed of the sensor noise.
+    pub seed: u64,
+    /// Execution duration, s (read by `taskframe run`).
+    pub duration_s: f64,
+}
+
+/// Default start seed: elbow bent, flange pointing down in front of the base.
+pub const DEFAULT_IK_SEED: [f64; 7] = [0.0, -0.6, 0.0, 1.4, 0.0, -1.1, 0.0];
+
+impl Default for LwrParams {
+    fn default() -> Self {
+        LwrParams {
+            urdf: None,
+            base_link: LWR4PLUS_BASE.into(),
+            tip_link: LWR4PLUS_TIP.into(),
+            tool: "sponge".into(),
+            task_frame_xyz: [0.59, 0.0, 0.25],
+            task_frame_rpy: [0.0, 0.0, 0.0],
+            start_q: None,
+            start_xyz: [0.0, 0.0, 0.02],
+            start_rpy: [std::f64::consts::PI, 0.0, std::f64::consts::PI],
+            ik_seed: DEFAULT_IK_SEED,
+            period_s: 0.001,
+            substeps: 1,
+            integrator: Integrator::SemiImplicit,
+            viscous_friction: [0.5, 0.5, 0.3, 0.3, 0.2, 0.1, 0.1],
+            coulomb_friction: [0.5, 0.5, 0.3, 0.3, 0.2, 0.1, 0.1],
+            friction_velocity: 0.01,
+            gravity: true,
+            gravity_compensation: true,
+            joint_limits: true,
+            torque_limits: true,
+            joint_stiffness: [0.0; 7],
+            joint_damping: [0.0; 7],
+            hold_stiffness: 500.0,
+            force_noise: 0.0,
+            torque_noise: 0.0,
+            seed: 1,
+            duration_s: 20.0,
+        }
+    }
+}
+
+const LWR_DOCS: &[ParamDoc] = &[
+    ParamDoc {
+        name: "urdf",
+        ty: "string",
+        default: "(the project's LWR 4+)",
+        doc: "URDF of a 7-joint arm, relative to the recipe",
+    },
+    ParamDoc {
+        name: "base_link",
+        ty: "string",
+        default: "\"lwr_base_link\"",
+        doc: "base link of the chain",
+    },
+    ParamDoc {
+        name: "tip_link",
+        ty: "string",
+        default: "\"lwr_flange\"",
+        doc: "tip (flange) link of the chain",
+    },
+    ParamDoc {
+        name: "tool",
+        ty: "string",
+        default: "\"sponge\"",
+        doc: "tool on the F/T sensor: sponge, saw, drill or none",
+    },
+    ParamDoc {
+        name: "task_frame_xyz",
+        ty: "[float; 3]",
+        default: "[0.59, 0.0, 0.25]",
+        doc: "task frame origin in the base frame, m",
+    },
+    ParamDoc {
+        name: "task_frame_rpy",
+        ty: "[float; 3]",
+        default: "[0.0, 0.0, 0.0]",
+        doc: "task frame orientation in the base frame (roll, pitch, yaw), rad",
+    },
+    ParamDoc {
+        name: "start_q",
+        ty: "[float; 7]",
+        default: "(from start_xyz)",
+        doc: "start joint angles, rad; overrides start_xyz/start_rpy",
+    },
+    ParamDoc {
+        name: "start_xyz",
+        ty: "[float; 3]",
+        default: "[0.0, 0.0, 0.02]",
+        doc: "start TCP position in the task frame, m (DLS IK)",
+    },
+    ParamDoc {
+        name: "start_rpy",
+        ty: "[float; 3]",
+        default: "[3.14159…, 0.0, 3.14159…]",
+        doc: "start TCP orientation in the task frame, rad (tool pointing down)",
+    },
+    ParamDoc {
+        name: "ik_seed",
+        ty: "[float; 7]",
+        default: "[0.0, -0.6, 0.0, 1.4, 0.0, -1.1, 0.0]",
+        doc: "seed of the start-pose IK, rad",
+    },
+    ParamDoc {
+        name: "period_s",
+        ty: "float",
+        default: "0.001",
+        doc: "control period, s",
+    },
+    ParamDoc {
+        name: "substeps",
+        ty: "integer",
+        default: "1",
+        doc: "physics substeps per control period",
+    },
+    ParamDoc {
+        name: "integrator",
+        ty: "string",
+        default: "\"semi-implicit\"",
+        doc: "semi-implicit (implicit joint damping) or rk4",
+    },
+    ParamDoc {
+        name: "viscous_friction",
+        ty: "[float; 7]",
+        default: "[0.5, 0.5, 0.3, 0.3, 0.2, 0.1, 0.1]",
+        doc: "viscous joint friction, N·m·s/rad",
+    },
+    ParamDoc {
+        name: "coulomb_friction",
+        ty: "[float; 7]",
+        default: "[0.5, 0.5, 0.3, 0.3, 0.2, 0.1, 0.1]",
+        doc: "Coulomb joint friction, N·m",
+    },
+    ParamDoc {
+        name: "friction_velocity",
+        ty: "float",
+        default: "0.01",
+        doc: "regularisation velocity of the Coulomb friction, rad/s",
+    },
+    ParamDoc {
+        name: "gravity",
+        ty: "bool",
+        default: "true",
+        doc: "simulate gravity",
+    },
+    ParamDoc {
+        name: "gravity_compensation",
+        ty: "bool",
+        default: "true",
+        doc: "the robot compensates gravity of arm and tool",
+    },
+    ParamDoc {
+        name: "joint_limits",
+        ty: "bool",
+        default: "true",
+        doc: "enforce joint position limits (inelastic stops)",
+    },
+    ParamDoc {
+        name: "torque_limits",
+        ty: "bool",
+        default: "true",
+        doc: "saturate commanded torques at the effort limits",
+    },
+    ParamDoc {
+        name: "joint_stiffness",
+        ty: "[float; 7]",
+        default: "[0.0; 7]",
+        doc: "joint impedance stiffness around the commanded q, N·m/rad",
+    },
+    ParamDoc {
+        name: "joint_damping",
+        ty: "[float; 7]",
+        default: "[0.0; 7]",
+        doc: "joint impedance damping, N·m·s/rad",
+    },
+    ParamDoc {
+        name: "hold_stiffness",
+        ty: "float",
+        default: "500.0",
+        doc: "joint stiffness of the hold (safe stop), N·m/rad; critically damped",
+    },
+    ParamDoc {
+        name: "force_noise",
+        ty: "float",
+        default: "0.0",
+        doc: "F/T sensor force noise (std), N",
+    },
+    ParamDoc {
+        name: "torque_noise",
+        ty: "float",
+        default: "0.0",
+        doc: "F/T sensor moment noise (std), N·m",
+    },
+    ParamDoc {
+        name: "seed",
+        ty: "integer",
+        default: "1",
+        doc: "seed of the sensor noise",
+    },
+    ParamDoc {
+        name: "duration_s",
+        ty: "float",
+        default: "20.0",
+        doc: "execution duration, s (read by `taskframe run`)",
+    },
+];
+
+type Jac = SMatrix<f64, 6, 7>;
+
+/// Kinematics and dynamics at one (q, q̇).
+#[derive(Debug, Clone, Copy)]
+struct Eval {
+    /// TCP in the task frame.
+    pose: Isometry3<f64>,
+    /// Twist in task axes.
+    twist: Vector6<f64>,
+    /// Jacobian in base axes.
+    jac: Jac,
+    /// M(q).
+    m: JointMatrix,
+    /// C q̇ + (g − g̃).
+    bias: JointVector,
+    /// Environment wrench on the tool, task axes.
+    env: Vector6<f64>,
+}
+
+/// The `sim-lwr` backend.
+#[derive(Clone)]
+pub struct SimLwr {
+    p: LwrParams,
+    chain: Chain7,
+    env: Box<dyn ContactEnvironment>,
+    r_bt: Matrix3<f64>,
+    t_tb: Isometry3<f64>,
+    q_min: JointVector,
+    q_max: JointVector,
+    qd_max: JointVector,
+    tau_max: JointVector,
+    q0: JointVector,
+    q: JointVector,
+    qd: JointVector,
+    cur: Eval,
+    jac_t: TaskJacobian,
+    lambda: Matrix6<f64>,
+    noise: Noise,
+    events: EventQueue,
+    started: bool,
+    time: f64,
+    cycle: u64,
+    holding: bool,
+    anchor: JointVector,
+    dissipated: f64,
+    at_limit: [bool; 7],
+    saturated: [bool; 7],
+    in_contact: bool,
+}
+
+fn rot(iso: &Isometry3<f64>) -> Matrix3<f64> {
+    *iso.rotation.to_rotation_matrix().matrix()
+}
+
+impl SimLwr {
+    /// Builds the simulation: loads the URDF (the bundled LWR 4+ unless
+    /// `urdf` is set, resolved against `ctx`), attaches the tool and solves
+    /// the start pose. Errors are messages naming the parameter at fault as
+    /// `(key, message)`.
+    pub fn new(
+        p: LwrParams,
+        env: Box<dyn ContactEnvironment>,
+        ctx: &BuildContext,
+    ) -> Result<Self, (&'static str, String)> {
+        let mut model = match &p.urdf {
+            None => RobotModel::from_urdf_str(LWR4PLUS_URDF, LWR4PLUS_BASE, LWR4PLUS_TIP),
+            Some(f) => RobotModel::from_urdf_file(ctx.resolve(f), &p.base_link, &p.tip_link),
+        }
+        .map_err(|e| ("urdf", e.to_string()))?;
+        if model.dof() != 7 {
+            return Err((
+                "urdf",
+                format!(
+                    "`sim-lwr` needs a chain of 7 moving joints; {} → {} has {}",
+                    p.base_link,
+                    p.tip_link,
+                    model.dof()
+                ),
+            ));
+        }
+        if p.tool != "none" {
+            let tool = tools::tool(&p.tool).map_err(|e| ("tool", format!("{e} (or `none`)")))?;
+            model
+                .attach_payload(&tool.payload_in_flange())
+                .map_err(|e| ("tool", e.to_string()))?;
+            model.set_tool(tool.tcp);
+        }
+        let t_bt = common::isometry(p.task_frame_xyz, p.task_frame_rpy);
+        let q0 = match p.start_q {
+            Some(q) => JointVector::from(q),
+            None => {
+                let target = t_bt * common::isometry(p.start_xyz, p.start_rpy);
+                let sol = model
+                    .inverse_kinematics(&target, &p.ik_seed, &IkOptions::default())
+                    .map_err(|e| {
+                        (
+                            "start_xyz",
+                            format!("the start pose is not reachable from `ik_seed`: {e}"),
+                        )
+                    })?;
+                JointVector::from_iterator(sol.q.iter().copied())
+            }
+        };
+        let lim = model.joint_limits();
+        let q_min = JointVector::from_fn(|i, _| lim[i].lower);
+        let q_max = JointVector::from_fn(|i, _| lim[i].upper);
+        if p.joint_limits && (0..7).any(|i| q0[i] < q_min[i] || q0[i] > q_max[i]) {
+            return Err((
+                "start_q",
+                "the start pose is outside the joint limits".into(),
+            ));
+        }
+        let mut chain = model.fixed::<7>().map_err(|e| ("urdf", e.to_string()))?;
+        let g = model.gravity_vector();
+        chain.set_gravity(if p.gravity && !p.gravity_compensation {
+            g
+        } else {
+            Vector3::zeros()
+        });
+        let mut s = SimLwr {
+            r_bt: rot(&t_bt),
+            t_tb: t_bt.inverse(),
+            q_min,
+            q_max,
+            qd_max: JointVector::from_fn(|i, _| lim[i].velocity),
+            tau_max: JointVector::from_fn(|i, _| lim[i].effort),
+            q0,
+            q: q0,
+            qd: JointVector::zeros(),
+            cur: Eval {
+                pose: Isometry3::identity(),
+                twist: Vector6::zeros(),
+                jac: Jac::zeros(),
+                m: JointMatrix::identity(),
+                bias: JointVector::zeros(),
+                env: Vector6::zeros(),
+            },
+            jac_t: TaskJacobian::zeros(),
+            lambda: Matrix6::identity(),
+            noise: Noise::new(p.seed),
+            events: EventQueue::default(),
+            started: false,
+            time: 0.0,
+            cycle: 0,
+            holding: false,
+            anchor: q0,
+            dissipated: 0.0,
+            at_limit: [false; 7],
+            saturated: [false; 7],
+            in_contact: false,
+            chain,
+            env,
+            p,
+        };
+        s.reset();
+        Ok(s)
+    }
+
+    /// Checks parameters and builds, with the recipe's `[environment]`.
+    pub fn from_params(params: &PluginParams, ctx: &BuildContext) -> Result<Self, RecipeError> {
+        let p: LwrParams = params.parse()?;
+        common::finite(params, "task_frame_xyz", &p.task_frame_xyz)?;
+        common::finite(params, "task_frame_rpy", &p.task_frame_rpy)?;
+        if let Some(q) = &p.start_q {
+            common::finite(params, "start_q", q)?;
+        }
+        common::finite(params, "start_xyz", &p.start_xyz)?;
+        common::finite(params, "start_rpy", &p.start_rpy)?;
+        common::finite(params, "ik_seed", &p.ik_seed)?;
+        common::non_negative(params, "period_s", &[p.period_s], false)?;
+        if p.period_s > 0.1 {
+            return Err(params.error("period_s", "`period_s` must be at most 0.1 s"));
+        }
+        if p.substeps == 0 || p.substeps > 1000 {
+            return Err(params.error("substeps", "`substeps` must be 1 to 1000"));
+        }
+        common::non_negative(params, "viscous_friction", &p.viscous_friction, true)?;
+        common::non_negative(params, "coulomb_friction", &p.coulomb_friction, true)?;
+        common::non_negative(params, "friction_velocity", &[p.friction_velocity], false)?;
+        common::non_negative(params, "joint_stiffness", &p.joint_stiffness, true)?;
+        common::non_negative(params, "joint_damping", &p.joint_damping, true)?;
+        common::non_negative(params, "hold_stiffness", &[p.hold_stiffness], true)?;
+        common::non_negative(params, "force_noise", &[p.force_noise], true)?;
+        common::non_negative(params, "torque_noise", &[p.torque_noise], true)?;
+        common::non_negative(params, "duration_s", &[p.duration_s], false)?;
+        let env = common::environment_from_recipe(params, ctx)?;
+        SimLwr::new(p, env, ctx).map_err(|(k, m)| params.error(k, m))
+    }
+
+    /// The contact environment.
+    pub fn environment(&self) -> &dyn ContactEnvironment {
+        self.env.as_ref()
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &LwrParams {
+        &self.p
+    }
+
+    /// The start joint angles (given or solved by IK).
+    pub fn start_q(&self) -> JointVector {
+        self.q0
+    }
+
+    /// Total energy ½ q̇ᵀ M q̇ at the current state, J (gravity excluded).
+    pub fn kinetic_energy(&self) -> f64 {
+        0.5 * self.qd.dot(&(self.cur.m * self.qd))
+    }
+
+    /// Sets the joint state directly (tests, warm starts); recomputes the
+    /// model at it.
+    pub fn set_joint_state(&mut self, q: JointVector, qd: JointVector) {
+        self.q = q;
+        self.qd = qd;
+        self.cur = self.eval(&q, &qd);
+        self.update_cycle_model();
+    }
+
+    fn reset(&mut self) {
+        self.q = self.q0;
+        self.qd = JointVector::zeros();
+        self.anchor = self.q0;
+        self.time = 0.0;
+        self.cycle = 0;
+        self.holding = false;
+        self.dissipated = 0.0;
+        self.at_limit = [false; 7];
+        self.saturated = [false; 7];
+        self.noise = Noise::new(self.p.seed);
+        self.env.reset();
+        self.events.clear();
+        let (q, qd) = (self.q, self.qd);
+        self.cur = self.eval(&q, &qd);
+        self.update_cycle_model();
+        self.in_contact = self.env.in_contact(&self.cur.pose);
+    }
+
+    /// Kinematics, M, bias and the environment's wrench at (q, q̇).
+    fn eval(&mut self, q: &JointVector, qd: &JointVector) -> Eval {
+        let mut jac = Jac::zeros();
+        let pose_b = self.chain.jacobian(q, &mut jac);
+        let tw_b = jac * qd;
+        let r_tb = self.r_bt.transpose();
+        let v = r_tb * tw_b.fixed_rows::<3>(0);
+        let w = r_tb * tw_b.fixed_rows::<3>(3);
+        let twist = Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z);
+        let pose = self.t_tb * pose_b;
+        let env = self.env.wrench(&pose, &twist);
+        let mut m = JointMatrix::zeros();
+        self.chain.mass_matrix(q, &mut m);
+        let mut bias = JointVector::zeros();
+        self.chain.rnea(q, qd, &JointVector::zeros(), &mut bias);
+        Eval {
+            pose,
+            twist,
+            jac,
+            m,
+            bias,
+            env,
+        }
+    }
+
+    /// Task-axes wrench → base-axes wrench.
+    fn to_base(&self, w: &Vector6<f64>) -> Vector6<f64> {
+        let f = self.r_bt * w.fixed_rows::<3>(0);
+        let m = self.r_bt * w.fixed_rows::<3>(3);
+        Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z)
+    }
+
+    /// Joint friction f(q̇) and its slope ∂f/∂q̇.
+    fn friction(&self, qd: &JointVector) -> (JointVector, JointVector) {
+        let e = self.p.friction_velocity;
+        let mut f = JointVector::zeros();
+        let mut b = JointVector::zeros();
+        for i in 0..7 {
+            let v = qd[i];
+            let s = (v * v + e * e).sqrt();
+            let fc = self.p.coulomb_friction[i];
+            f[i] = self.p.viscous_friction[i] * v + fc * v / s;
+            b[i] = self.p.viscous_friction[i] + fc * e * e / (s * s * s);
+        }
+        (f, b)
+    }
+
+    /// The robot's commanded torque (beyond gravity compensation), saturated.
+    fn command_torque(
+        &mut self,
+        cmd: &RobotCommand,
+        ev: &Eval,
+        q: &JointVector,
+        qd: &JointVector,
+        record: bool,
+    ) -> JointVector {
+        let mut tau = JointVector::zeros();
+        if self.holding {
+            for i in 0..7 {
+                let k = self.p.hold_stiffness;
+                let d = 2.0 * (k * ev.m[(i, i)]).sqrt();
+                tau[i] = k * (self.anchor[i] - q[i]) - d * qd[i];
+            }
+        } else {
+            let w = common::command_wrench(cmd, &ev.pose, &ev.twist, &self.lambda);
+            if w != Vector6::zeros() {
+                tau += ev.jac.tr_mul(&self.to_base(&w));
+            }
+            if cmd.flags.contains(CommandFlags::JOINT_TORQUE) {
+                tau += cmd.tau;
+            }
+            if cmd.flags.contains(CommandFlags::JOINT_POSITION) {
+                for i in 0..7 {
+                    tau[i] += self.p.joint_stiffness[i] * (cmd.q[i] - q[i])
+                        - self.p.joint_damping[i] * qd[i];
+                }
+            }
+        }
+        if self.p.torque_limits {
+            for i in 0..7 {
+                let lim = self.tau_max[i];
+                let sat = tau[i].abs() > lim;
+                if sat {
+                    tau[i] = tau[i].clamp(-lim, lim);
+                }
+                if record && sat != self.saturated[i] {
+                    self.saturated[i] = sat;
+                    if sat {
+                        self.events.push(
+                            self.time,
+                            RobotEventKind::TorqueSaturated { joint: i as u8 },
+                        );
+                    }
+                }
+            }
+        }
+        tau
+    }
+
+    /// q̈ (explicit) at (q, q̇) with its evaluation.
+    fn accel(
+        &mut self,
+        cmd: &RobotCommand,
+        ev: &Eval,
+        q: &JointVector,
+        qd: &JointVector,
+    ) -> JointVector {
+        let tau = self.command_torque(cmd, ev, q, qd, false);
+        let rhs = tau + ev.jac.tr_mul(&self.to_base(&ev.env)) - ev.bias;
+        match Chol::new(&ev.m) {
+            Some(ch) => ch.solve(&rhs),
+            None => JointVector::from_element(f64::NAN),
+        }
+    }
+
+    fn substep_semi_implicit(&mut self, cmd: &RobotCommand, h: f64, first: bool) {
+        let (q, qd) = (self.q, self.qd);
+        let ev = self.cur;
+        let tau = self.command_torque(cmd, &ev, &q, &qd, first);
+        let (f, b) = self.friction(&qd);
+        let rhs = (tau + ev.jac.tr_mul(&self.to_base(&ev.env)) - ev.bias - f) * h;
+        let mut a = ev.m;
+        for i in 0..7 {
+            a[(i, i)] += h * b[i];
+        }
+        // Contact damping and regularised friction, implicit too:
+        // + h Jᵀ D_c J with D_c = −∂W_env/∂twist in base axes.
+        let dc = self.env.damping(&ev.pose, &ev.twist);
+        if dc != Matrix6::zeros() {
+            let mut rot6 = Matrix6::zeros();
+            rot6.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.r_bt);
+            rot6.fixed_view_mut::<3, 3>(3, 3).copy_from(&self.r_bt);
+            let jt = rot6.transpose() * ev.jac;
+            a += jt.tr_mul(&(dc * jt)) * h;
+        }
+        let dqd = match Chol::new(&a) {
+            Some(ch) => ch.solve(&rhs),
+            None => JointVector::from_element(f64::NAN),
+        };
+        let qd1 = qd + dqd;
+        self.dissipated += f.dot(&qd1) * h;
+        self.qd = qd1;
+        self.q = q + qd1 * h;
+    }
+
+    fn substep_rk4(&mut self, cmd: &RobotCommand, h: f64, first: bool) {
+        let (q, qd) = (self.q, self.qd);
+        let e1 = self.cur;
+        if first {
+            self.command_torque(cmd, &e1, &q, &qd, true);
+        }
+        let a1 = self.accel(cmd, &e1, &q, &qd);
+        let (q2, qd2) = (q + qd * (0.5 * h), qd + a1 * (0.5 * h));
+        let e2 = self.eval(&q2, &qd2);
+        let a2 = self.accel(cmd, &e2, &q2, &qd2);
+        let (q3, qd3) = (q + qd2 * (0.5 * h), qd + a2 * (0.5 * h));
+        let e3 = self.eval(&q3, &qd3);
+        let a3 = self.accel(cmd, &e3, &q3, &qd3);
+        let (q4, qd4) = (q + qd3 * h, qd + a3 * h);
+        let e4 = self.eval(&q4, &qd4);
+        let a4 = self.accel(cmd, &e4, &q4, &qd4);
+        self.q = q + (qd + qd2 * 2.0 + qd3 * 2.0 + qd4) * (h / 6.0);
+        let qd1 = qd + (a1 + a2 * 2.0 + a3 * 2.0 + a4) * (h / 6.0);
+        // Friction split off and applied implicitly (Lie splitting):
+        // (M + h B) Δq̇ = −h f(q̇), stable for the steep Coulomb law.
+        let (f, b) = self.friction(&qd1);
+        if f.iter().any(|v| *v != 0.0) {
+            let mut a = e1.m;
+            for i in 0..7 {
+                a[(i, i)] += h * b[i];
+            }
+            let d = match Chol::new(&a) {
+                Some(ch) => ch.solve(&(-f * h)),
+                None => JointVector::from_element(f64::NAN),
+            };
+            self.dissipated += f.dot(&(qd1 + d)) * h;
+            self.qd = qd1 + d;
+        } else {
+            self.qd = qd1;
+        }
+    }
+
+    /// Hard joint stops; raises an event on reaching one.
+    fn enforce_limits(&mut self) {
+        if !self.p.joint_limits {
+            return;
+        }
+        for i in 0..7 {
+            let mut hit = false;
+            if self.q[i] > self.q_max[i] {
+                self.q[i] = self.q_max[i];
+                self.qd[i] = self.qd[i].min(0.0);
+                hit = true;
+            } else if self.q[i] < self.q_min[i] {
+                self.q[i] = self.q_min[i];
+                self.qd[i] = self.qd[i].max(0.0);
+                hit = true;
+            }
+            let at = hit || self.q[i] >= self.q_max[i] || self.q[i] <= self.q_min[i];
+            if at && !self.at_limit[i] {
+                self.events
+                    .push(self.time, RobotEventKind::JointLimit { joint: i as u8 });
+            }
+            self.at_limit[i] = at;
+        }
+    }
+
+    /// Task Jacobian and Λ at the current evaluation (once per cycle).
+    fn update_cycle_model(&mut self) {
+        let r_tb = self.r_bt.transpose();
+        let jb = &self.cur.jac;
+        let mut jt = TaskJacobian::zeros();
+        jt.fixed_rows_mut::<3>(0)
+            .copy_from(&(r_tb * jb.fixed_rows::<3>(0)));
+        jt.fixed_rows_mut::<3>(3)
+            .copy_from(&(r_tb * jb.fixed_rows::<3>(3)));
+        self.jac_t = jt;
+        self.lambda = cartesian_inertia_fast(&self.cur.m, &jt);
+    }
+
+    fn fill(&mut self, s: &mut RobotState) {
+        s.time = self.time;
+        s.cycle = self.cycle;
+        s.period = self.p.period_s;
+        s.n_joints = 7;
+        s.q = self.q;
+        s.qd = self.qd;
+        s.tau_measured = JointVector::zeros();
+        s.tau_external = self.cur.jac.tr_mul(&self.to_base(&self.cur.env));
+        s.pose = self.cur.pose;
+        s.twist = self.cur.twist;
+        let mut w = -self.cur.env;
+        if self.p.force_noise > 0.0 {
+            for i in 0..3 {
+                w[i] += self.p.force_noise * self.noise.normal();
+            }
+        }
+        if self.p.torque_noise > 0.0 {
+            for i in 3..6 {
+                w[i] += self.p.torque_noise * self.noise.normal();
+            }
+        }
+        s.wrench = w;
+        s.jacobian = self.jac_t;
+        s.mass_matrix = self.cur.m;
+        s.cartesian_inertia = self.lambda;
+        let mut f = StateFlags::JOINTS
+            | StateFlags::EXTERNAL_TORQUE
+            | StateFlags::WRENCH
+            | StateFlags::MODEL
+            | StateFlags::CARTESIAN_INERTIA
+            | StateFlags::COMMANDING;
+        f.set(StateFlags::GRAVITY_COMPENSATED, self.p.gravity_compensation);
+        f.set(StateFlags::HOLDING, self.holding);
+        f.set(StateFlags::AT_LIMIT, self.at_limit.iter().any(|&b| b));
+        f.set(StateFlags::CONTACT, self.in_contact);
+        s.flags = f;
+    }
+}
+
+/// Λ = (J M⁻¹ Jᵀ)⁻¹ by Cholesky where well conditioned; the model's damped
+/// inverse ([`damped_inverse6`], default [`LambdaDamping`]) when any
+/// eigenvalue of J M⁻¹ Jᵀ may be below its threshold (tr Λ ≥ 1/threshold
+/// bounds λ_max(Λ)). Equal to `taskframe_robot_model::cartesian_inertia`
+/// away from singularities, and allocation-free.
+pub fn cartesian_inertia_fast(m: &JointMatrix, j: &TaskJacobian) -> Matrix6<f64> {
+    let damping = LambdaDamping::default();
+    let Some(ch) = Chol::new(m) else {
+        return Matrix6::zeros();
+    };
+    let x = ch.solve_cols(&j.transpose());
+    let a = j * x;
+    if let Some(c6) = Chol::new(&a) {
+        let l = c6.inverse();
+        if l.trace() < 1.0 / damping.threshold {
+            return l;
+        }
+    }
+    damped_inverse6(&a, &damping)
+}
+
+impl RobotBackend for SimLwr {
+    fn info(&self) -> RobotInfo {
+        RobotInfo {
+            name: "sim-lwr",
+            n_joints: 7,
+            period: self.p.period_s,
+            simulated: true,
+            q_min: self.q_min,
+            q_max: self.q_max,
+            qd_max: self.qd_max,
+            tau_max: self.tau_max,
+        }
+    }
+
+    fn start(&mut self, state: &mut RobotState) -> Result<(), RobotError> {
+        self.reset();
+        self.started = true;
+        self.events.push(0.0, RobotEventKind::CommandingStarted);
+        self.fill(state);
+        Ok(())
+    }
+
+    fn read_state(&mut self, state: &mut RobotState) -> Result<(), RobotError> {
+        if !self.started {
+            return Err(RobotError::NotStarted("sim-lwr"));
+        }
+        self.fill(state);
+        Ok(())
+    }
+
+    fn write_command(&mut self, command: &RobotCommand) -> Result<(), RobotError> {
+        if !self.started {
+            return Err(RobotError::NotStarted("sim-lwr"));
+        }
+        let refused = !command.is_finite();
+        let hold = refused || command.flags.contains(CommandFlags::HOLD);
+        if hold && !self.holding {
+            self.anchor = self.q;
+            self.events.push(self.time, RobotEventKind::HoldEngaged);
+        }
+        if refused {
+            self.events.push(self.time, RobotEventKind::CommandRefused);
+        }
+        self.holding = hold;
+        let n = self.p.substeps;
+        let h = self.p.period_s / n as f64;
+        for k in 0..n {
+            match self.p.integrator {
+                Integrator::SemiImplicit => self.substep_semi_implicit(command, h, k == 0),
+                Integrator::Rk4 => self.substep_rk4(command, h, k == 0),
+            }
+            self.enforce_limits();
+            let (q, qd) = (self.q, self.qd);
+            let ev = self.eval(&q, &qd);
+            self.env.advance(&ev.pose, &ev.twist, h);
+            // The environment's state may have changed: its wrench now.
+            self.cur = Eval {
+                env: self.env.wrench(&ev.pose, &ev.twist),
+                ..ev
+            };
+        }
+        self.cycle += 1;
+        self.time = self.cycle as f64 * self.p.period_s;
+        if !(self.q.iter().all(|v| v.is_finite()) && self.qd.iter().all(|v| v.is_finite())) {
+            self.started = false;
+            return Err(RobotError::Diverged {
+                time: self.time,
+                what: "joint state",
+            });
+        }
+        self.update_cycle_model();
+        let c = self.env.in_contact(&self.cur.pose);
+        if c != self.in_contact {
+            self.events.push(
+                self.time,
+                if c {
+                    RobotEventKind::ContactMade
+                } else {
+                    RobotEventKind::ContactLost
+                },
+            );
+            self.in_contact = c;
+        }
+        if refused {
+            return Err(RobotError::InvalidCommand(
+                "non-finite or negative number in the command",
+            ));
+        }
+        Ok(())
+    }
+
+    fn stop(&mut self) -> Result<(), RobotError> {
+        self.started = false;
+        Ok(())
+    }
+
+    fn poll_event(&mut self) -> Option<RobotEvent> {
+        self.events.pop()
+    }
+
+    fn ground_truth(&self, truth: &mut GroundTruth) -> bool {
+        truth.contact_wrench = -self.cur.env;
+        truth.kinetic_energy = self.kinetic_energy();
+        truth.gravity_energy = 0.0;
+        truth.contact_energy = self.env.potential_energy(&self.cur.pose);
+        truth.progress = self.env.progress();
+        truth.dissipated = self.dissipated;
+        true
+    }
+}
+
+fn build(params: &PluginParams, ctx: &BuildContext) -> Result<Box<dyn RobotBackend>, RecipeError> {
+    Ok(Box::new(SimLwr::from_params(params, ctx)?))
+}
+
+taskframe_core::inventory::submit! {
+    PluginEntry::<dyn RobotBackend> {
+        name: "sim-lwr",
+        summary: "simulated 7-DOF KUKA LWR 4+ (project URDF) with a tool on an F/T sensor, torque control, friction, limits, in the [environment]",
+        params: LWR_DOCS,
+        build,
+    }
+}
