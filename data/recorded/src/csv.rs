@@ -32,8 +32,8 @@ pub struct Csv<'a> {
     body: &'a [u8],
 }
 
-/// A parsed chunk: its columns and row count, or where it failed.
-type ChunkResult = std::result::Result<(Vec<Vec<f64>>, usize), ChunkError>;
+/// A parsed chunk: its row count, or where it failed.
+type ChunkResult = std::result::Result<usize, ChunkError>;
 
 /// What went wrong in a chunk, with the chunk-local row index.
 #[derive(Debug)]
@@ -168,15 +168,35 @@ impl<'a> Csv<'a> {
             threads
         };
         let chunks = split_chunks(self.body, threads, min_chunk_bytes);
+        // Exact row count per chunk (one row per line), so that every chunk
+        // writes straight into its part of the final columns: no growth, no
+        // concatenation.
+        let rows: Vec<usize> = chunks
+            .iter()
+            .map(|c| memchr::memchr_iter(b'\n', c).count() + usize::from(c.last() != Some(&b'\n')))
+            .collect();
+        let total: usize = rows.iter().sum();
+        let mut out: Vec<Vec<f64>> = (0..cols.len()).map(|_| vec![0.0; total]).collect();
+        // parts[c][o]: chunk c's rows of output column o.
+        let mut parts: Vec<Vec<&mut [f64]>> = (0..chunks.len()).map(|_| Vec::new()).collect();
+        for col in out.iter_mut() {
+            let mut rest: &mut [f64] = col;
+            for (c, &n) in rows.iter().enumerate() {
+                let (head, tail) = rest.split_at_mut(n);
+                parts[c].push(head);
+                rest = tail;
+            }
+        }
         let results: Vec<ChunkResult> = if chunks.len() == 1 {
-            vec![parse_chunk(chunks[0], ncols, &slot, cols.len())]
+            vec![parse_chunk(chunks[0], ncols, &slot, &mut parts[0])]
         } else {
             std::thread::scope(|s| {
                 let handles: Vec<_> = chunks
                     .iter()
-                    .map(|c| {
+                    .zip(parts.iter_mut())
+                    .map(|(c, part)| {
                         let slot = &slot;
-                        s.spawn(move || parse_chunk(c, ncols, slot, cols.len()))
+                        s.spawn(move || parse_chunk(c, ncols, slot, part))
                     })
                     .collect();
                 handles
@@ -185,35 +205,18 @@ impl<'a> Csv<'a> {
                     .collect()
             })
         };
+        drop(parts);
         let mut rows_before = 0usize;
-        let mut out: Option<Vec<Vec<f64>>> = None;
-        let total: usize = results
-            .iter()
-            .map(|r| r.as_ref().map_or(0, |(_, n)| *n))
-            .sum();
-        for r in results {
+        for (r, n) in results.into_iter().zip(&rows) {
             match r {
-                Ok((columns, rows)) => {
-                    rows_before += rows;
-                    match &mut out {
-                        None => {
-                            let mut first = columns;
-                            for c in &mut first {
-                                c.reserve_exact(total - c.len());
-                            }
-                            out = Some(first);
-                        }
-                        Some(o) => {
-                            for (dst, src) in o.iter_mut().zip(columns) {
-                                dst.extend_from_slice(&src);
-                            }
-                        }
-                    }
+                Ok(got) => {
+                    debug_assert_eq!(got, *n);
+                    rows_before += n;
                 }
                 Err(e) => return Err(self.chunk_error(rows_before + e.row, e.kind)),
             }
         }
-        Ok(out.unwrap_or_else(|| vec![Vec::new(); cols.len()]))
+        Ok(out)
     }
 
     fn chunk_error(&self, row: usize, kind: ChunkErrorKind) -> Error {
@@ -290,15 +293,6 @@ fn split_chunks(body: &[u8], threads: usize, min_bytes: usize) -> Vec<&[u8]> {
     out
 }
 
-/// Estimated number of lines of `chunk` from the mean length of its first
-/// lines, with 5 % margin.
-fn estimate_rows(chunk: &[u8]) -> usize {
-    let sample = &chunk[..chunk.len().min(8192)];
-    let lines = memchr::memchr_iter(b'\n', sample).count().max(1);
-    let est = chunk.len() as f64 * lines as f64 / sample.len().max(1) as f64;
-    (est * 1.05) as usize + 16
-}
-
 /// Parses one finite number from a cell (spaces and tabs around it allowed).
 #[inline]
 pub fn parse_cell(cell: &[u8]) -> Option<f64> {
@@ -308,64 +302,210 @@ pub fn parse_cell(cell: &[u8]) -> Option<f64> {
     v.is_finite().then_some(v)
 }
 
-/// Parses every row of `chunk`; `slot[j]` is the output index of header
-/// column `j` (`usize::MAX`: not wanted).
-fn parse_chunk(chunk: &[u8], ncols: usize, slot: &[usize], nout: usize) -> ChunkResult {
-    let est = estimate_rows(chunk);
-    let mut cols: Vec<Vec<f64>> = (0..nout).map(|_| Vec::with_capacity(est)).collect();
-    let mut row = 0usize;
-    let mut rest = chunk;
-    loop {
-        let (line, next) = match memchr::memchr(b'\n', rest) {
-            Some(i) => (&rest[..i], Some(&rest[i + 1..])),
-            None => (rest, None),
-        };
-        let line = strip_cr(line);
-        if ncols > 1 && line.trim_ascii().is_empty() {
-            return Err(ChunkError {
-                row,
-                kind: ChunkErrorKind::TooFew { found: 0 },
-            });
+/// Powers of ten exactly representable as f64.
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// Exact fast path for the usual cell `[-+]digits[.digits][(e|E)[-+]digits]`
+/// starting at `b[pos]`: returns the value and the index just past the
+/// number. Only taken when the decimal mantissa `m` has at most 19 digits,
+/// `m ≤ 2^53` and the decimal exponent `e` has `|e| ≤ 22`; then `m` and
+/// `10^|e|` are exact doubles and one IEEE multiplication or division
+/// gives the correctly rounded result (Clinger 1990, "How to read floating
+/// point numbers accurately", the fast path), the same bits as
+/// `str::parse`. Anything else returns `None` and goes to `str::parse`.
+#[inline]
+fn fast_number(b: &[u8], mut pos: usize) -> Option<(f64, usize)> {
+    let n = b.len();
+    // Sign without a branch (random signs would mispredict every cell).
+    let first = *b.get(pos)?;
+    let neg = first == b'-';
+    pos += usize::from(neg | (first == b'+'));
+    let mut m: u64 = 0;
+    let int_start = pos;
+    pos = digit_run(b, pos, &mut m);
+    let mut digits = pos - int_start;
+    let mut e: i32 = 0;
+    if pos < n && b[pos] == b'.' {
+        pos += 1;
+        let frac_start = pos;
+        pos = digit_run(b, pos, &mut m);
+        let frac = pos - frac_start;
+        digits += frac;
+        e = -(frac as i32);
+    }
+    if digits == 0 || digits > 19 || m > (1u64 << 53) {
+        return None;
+    }
+    if pos < n && (b[pos] | 0x20) == b'e' {
+        pos += 1;
+        let mut eneg = false;
+        if pos < n && (b[pos] == b'-' || b[pos] == b'+') {
+            eneg = b[pos] == b'-';
+            pos += 1;
         }
-        let mut cells = line.split(|&b| b == b',');
+        let exp_start = pos;
+        let mut x: i32 = 0;
+        while pos < n && b[pos].is_ascii_digit() && pos - exp_start < 4 {
+            x = x * 10 + i32::from(b[pos] - b'0');
+            pos += 1;
+        }
+        if pos == exp_start || (pos < n && b[pos].is_ascii_digit()) {
+            return None;
+        }
+        e += if eneg { -x } else { x };
+    }
+    let v = m as f64;
+    let v = match e {
+        0 => v,
+        1..=22 => v * POW10[e as usize],
+        -22..=-1 => v / POW10[(-e) as usize],
+        _ => return None,
+    };
+    Some((f64::from_bits(v.to_bits() | (u64::from(neg) << 63)), pos))
+}
+
+/// `10^k` for k = 0..=8.
+const POW10_U64: [u64; 9] = [
+    1,
+    10,
+    100,
+    1_000,
+    10_000,
+    100_000,
+    1_000_000,
+    10_000_000,
+    100_000_000,
+];
+
+/// Reads the run of ASCII digits at `b[pos..]` into `m` (`m = 10 m + d`
+/// per digit, wrapping: callers reject more than 19 digits) and returns
+/// the index after the run. Eight bytes at a time where eight are left:
+/// the digits of a little-endian word are found and combined with the
+/// SWAR steps of Lemire's fast_float (`parse_eight_digits_unrolled`).
+#[inline]
+fn digit_run(b: &[u8], mut pos: usize, m: &mut u64) -> usize {
+    const LOW: u64 = 0x3030_3030_3030_3030;
+    const HIGH: u64 = 0x8080_8080_8080_8080;
+    while let Some(word) = b.get(pos..pos + 8) {
+        let v = u64::from_le_bytes(word.try_into().expect("eight bytes"));
+        let x = v ^ LOW; // digits become 0..=9
+                         // High bit of a byte set where the byte is not a digit (≥ 10);
+                         // carries only reach later bytes, past the first non-digit.
+        let non_digit = (x.wrapping_add(0x7676_7676_7676_7676) | x) & HIGH;
+        let k = (non_digit.trailing_zeros() / 8) as usize;
+        if k == 0 {
+            return pos;
+        }
+        // Keep the first k digits, as the last k bytes of an 8-digit number.
+        let mut d = if k == 8 { x } else { x << (8 * (8 - k)) };
+        d = (d.wrapping_mul(10) + (d >> 8)) & 0x00FF_00FF_00FF_00FF;
+        d = (d.wrapping_mul(1 + (100 << 16)) >> 16) & 0x0000_FFFF_0000_FFFF;
+        d = d.wrapping_mul(1 + (10_000 << 32)) >> 32;
+        *m = m.wrapping_mul(POW10_U64[k]).wrapping_add(d);
+        pos += k;
+        if k < 8 {
+            return pos;
+        }
+    }
+    while pos < b.len() && b[pos].is_ascii_digit() {
+        *m = m.wrapping_mul(10).wrapping_add(u64::from(b[pos] - b'0'));
+        pos += 1;
+    }
+    pos
+}
+
+/// Index of the next `,` or `\n` at or after `pos` (or `b.len()`).
+#[inline]
+fn cell_end(b: &[u8], pos: usize) -> usize {
+    memchr::memchr2(b',', b'\n', &b[pos..]).map_or(b.len(), |k| pos + k)
+}
+
+/// Parses every row of `chunk` in one pass over its bytes into
+/// `cols[o][row]`; `slot[j]` is the output index of header column `j`
+/// (`usize::MAX`: not wanted). Each output slice has one entry per line of
+/// the chunk.
+fn parse_chunk(chunk: &[u8], ncols: usize, slot: &[usize], cols: &mut [&mut [f64]]) -> ChunkResult {
+    let b = chunk;
+    let len = b.len();
+    let mut row = 0usize;
+    let mut pos = 0usize;
+    let err = |row, kind| Err(ChunkError { row, kind });
+    while pos < len {
+        if ncols > 1 && (b[pos] == b'\n' || b[pos] == b'\r') {
+            return err(row, ChunkErrorKind::TooFew { found: 0 });
+        }
         for (j, &o) in slot.iter().enumerate() {
-            let Some(cell) = cells.next() else {
-                return Err(ChunkError {
-                    row,
-                    kind: ChunkErrorKind::TooFew { found: j },
-                });
-            };
             if o != usize::MAX {
-                match parse_cell(cell) {
-                    Some(v) => cols[o].push(v),
-                    None => {
-                        return Err(ChunkError {
-                            row,
-                            kind: ChunkErrorKind::BadNumber {
-                                col: j,
-                                text: String::from_utf8_lossy(cell.trim_ascii()).into_owned(),
-                            },
-                        })
+                let fast = fast_number(b, pos).filter(|&(_, end)| {
+                    end == len
+                        || match b[end] {
+                            b',' | b'\n' => true,
+                            b'\r' => end + 1 == len || b[end + 1] == b'\n',
+                            _ => false,
+                        }
+                });
+                match fast {
+                    Some((v, end)) => {
+                        cols[o][row] = v;
+                        pos = end;
                     }
+                    None => {
+                        let end = cell_end(b, pos);
+                        let mut cell = &b[pos..end];
+                        if end == len || b[end] == b'\n' {
+                            cell = strip_cr(cell);
+                        }
+                        match parse_cell(cell) {
+                            Some(v) => cols[o][row] = v,
+                            None => {
+                                return err(
+                                    row,
+                                    ChunkErrorKind::BadNumber {
+                                        col: j,
+                                        text: String::from_utf8_lossy(cell.trim_ascii())
+                                            .into_owned(),
+                                    },
+                                )
+                            }
+                        }
+                        pos = end;
+                    }
+                }
+            } else {
+                pos = cell_end(b, pos);
+            }
+            if j + 1 < ncols {
+                if pos < len && b[pos] == b',' {
+                    pos += 1;
+                } else {
+                    return err(row, ChunkErrorKind::TooFew { found: j + 1 });
                 }
             }
         }
-        if cells.next().is_some() {
-            return Err(ChunkError {
-                row,
-                kind: ChunkErrorKind::TooMany {
-                    found: ncols + 1 + cells.count(),
-                },
-            });
+        // End of the row: `\r`? then `\n` or the end of the chunk.
+        if pos < len && b[pos] == b'\r' && (pos + 1 == len || b[pos + 1] == b'\n') {
+            pos += 1;
+        }
+        if pos < len {
+            if b[pos] == b',' {
+                let line_end = memchr::memchr(b'\n', &b[pos..]).map_or(len, |k| pos + k);
+                let extra = memchr::memchr_iter(b',', &b[pos..line_end]).count();
+                return err(
+                    row,
+                    ChunkErrorKind::TooMany {
+                        found: ncols + extra,
+                    },
+                );
+            }
+            debug_assert_eq!(b[pos], b'\n');
+            pos += 1;
         }
         row += 1;
-        match next {
-            // A chunk other than the last ends right after its `\n`.
-            Some(n) if !n.is_empty() => rest = n,
-            _ => break,
-        }
     }
-    Ok((cols, row))
+    Ok(row)
 }
 
 #[cfg(test)]
@@ -408,17 +548,18 @@ mod tests {
         let one = csv.parse(&[0, 1, 2], 1).unwrap();
         let rows: usize = one[0].len();
         assert_eq!(rows, 5000);
-        // Force small chunks through the chunk machinery directly.
-        let chunks = split_chunks(body, 4, 1000);
-        assert_eq!(chunks.len(), 4);
-        let mut joined = vec![Vec::new(); 3];
-        for c in chunks {
-            let (cols, _) = parse_chunk(c, 3, &[0, 1, 2], 3).unwrap();
-            for (d, s) in joined.iter_mut().zip(cols) {
-                d.extend(s);
-            }
+        // Small chunks through the parallel path give the same columns.
+        for threads in 2..6 {
+            assert_eq!(csv.parse_chunked(&[0, 1, 2], threads, 1000).unwrap(), one);
         }
-        assert_eq!(joined, one);
+        // An error in a later chunk has its line in the whole file.
+        let bad = s.replace("\n4000,", "\n4000,x");
+        let csv = Csv::new(bad.as_bytes(), Path::new("a.csv")).unwrap();
+        let e = csv
+            .parse_chunked(&[0, 1, 2], 4, 1000)
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("a.csv:4002 "), "{e}");
     }
 
     #[test]
@@ -447,6 +588,70 @@ mod tests {
         let e = parse_all("t,x\n0,1\n\n1,2\n", 1).unwrap_err().to_string();
         assert!(e.starts_with("m.csv:3:"), "{e}");
         assert!(e.contains("empty row"), "{e}");
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(2000))]
+        /// The fast path gives exactly `str::parse`'s bits, or defers.
+        #[test]
+        fn fast_path_equals_std(
+            sign in "[-+]?",
+            int in "[0-9]{0,12}",
+            frac in proptest::option::of("[0-9]{0,12}"),
+            exp in proptest::option::of("[eE][-+]?[0-9]{1,3}"),
+            end in proptest::sample::select(vec!["", ",", "\n", "\r\n"]),
+        ) {
+            let num = format!(
+                "{sign}{int}{}{}",
+                frac.map(|f| format!(".{f}")).unwrap_or_default(),
+                exp.unwrap_or_default()
+            );
+            // Bytes after the number, so that the 8-byte path runs too.
+            let text = format!("{num}{end}x1234567");
+            let std = num.parse::<f64>().ok();
+            if let Some((v, e)) = fast_number(text.as_bytes(), 0) {
+                proptest::prop_assert_eq!(e, num.len());
+                proptest::prop_assert_eq!(Some(v.to_bits()), std.map(f64::to_bits), "{}", num);
+            }
+            // Through a whole file either way:
+            let file = format!("t,a\n0,{num}\n1,12345678.25\n");
+            let csv = Csv::new(file.as_bytes(), Path::new("f.csv")).unwrap();
+            let got = csv.parse(&[1], 1);
+            match std.filter(|v| v.is_finite()) {
+                Some(v) => proptest::prop_assert_eq!(got.unwrap()[0][0].to_bits(), v.to_bits()),
+                None => proptest::prop_assert!(got.is_err()),
+            }
+        }
+    }
+
+    #[test]
+    fn fast_path_examples() {
+        for (s, v) in [
+            ("0", 0.0f64),
+            ("-0", -0.0),
+            ("1.5", 1.5),
+            ("-2.25e2", -225.0),
+            ("3E-3", 3e-3),
+            ("+7.", 7.0),
+            (".5", 0.5),
+            ("9007199254740992", 9007199254740992.0),
+        ] {
+            let (x, e) = fast_number(s.as_bytes(), 0).unwrap();
+            assert_eq!(x.to_bits(), v.to_bits(), "{s}");
+            assert_eq!(e, s.len());
+        }
+        for s in [
+            "",
+            ".",
+            "-",
+            "1e",
+            "e5",
+            "12345678901234567890",
+            "1e23",
+            "9007199254740993",
+        ] {
+            assert!(fast_number(s.as_bytes(), 0).is_none(), "{s}");
+        }
     }
 
     #[test]
