@@ -7,6 +7,7 @@
 use std::hint::black_box;
 use std::time::Duration;
 
+#[path = "support/gen.rs"]
 mod gen;
 
 use criterion::{criterion_group, criterion_main, Criterion};

@@ -6,7 +6,7 @@
 //! CPU time is read from `/proc/self/stat` (Linux), so that a loaded
 //! machine can be told apart from a slow reader.
 
-#[path = "../benches/gen.rs"]
+#[path = "../benches/support/gen.rs"]
 mod gen;
 
 fn cpu_seconds() -> Option<f64> {

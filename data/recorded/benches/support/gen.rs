@@ -6,6 +6,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+/// EMG column names.
 pub const MUSCLES: [&str; 8] = ["PM", "LD", "AD", "PD", "BB", "TB", "FC", "EC"];
 
 /// A deterministic pseudo-random sequence in [-1, 1) (xorshift64*).
