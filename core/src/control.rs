@@ -56,6 +56,9 @@ pub struct Setpoint {
     pub pose: Isometry3<f64>,
     /// Desired tool twist.
     pub twist: Vector6<f64>,
+    /// Desired tool acceleration (for inertia feed-forward on impedance
+    /// axes).
+    pub accel: Vector6<f64>,
     /// Force reference on force axes (what the tool should exert on the
     /// environment).
     pub wrench: Vector6<f64>,

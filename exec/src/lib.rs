@@ -77,6 +77,9 @@ pub struct RunParams {
     pub contact_timeout_s: f64,
     /// Ramp of the force references from contact to their values, s (1).
     pub ramp_s: f64,
+    /// Playback time scale of the primitives: 1 plays the demonstrated
+    /// tempo, 2 twice as slow (1).
+    pub time_scale: f64,
     /// Force-reference schedule for force-offset axes (default: the mean
     /// offset throughout).
     pub schedule: Vec<ScheduleEntry>,
@@ -92,6 +95,7 @@ impl Default for RunParams {
             contact_force: 2.0,
             contact_timeout_s: 10.0,
             ramp_s: 1.0,
+            time_scale: 1.0,
             schedule: Vec::new(),
         }
     }
@@ -137,6 +141,8 @@ pub struct Sample {
     pub f_ref: [f64; 6],
     /// Stiffness per axis.
     pub k: [f64; 6],
+    /// Commanded wrench (robot on tool) per axis.
+    pub cmd: [f64; 6],
     /// True while the metric of this sample counts (execution, settled).
     pub settled: bool,
 }
@@ -281,6 +287,7 @@ fn run_params(recipe: &Recipe, robot: &StageSpec) -> std::result::Result<RunPara
             p.contact_timeout_s > 0.0,
         ),
         ("ramp_s", p.ramp_s, p.ramp_s >= 0.0),
+        ("time_scale", p.time_scale, p.time_scale > 0.0),
     ];
     for (k, v, ok) in checks {
         if !(ok && v.is_finite()) {
@@ -391,6 +398,15 @@ fn resolve_schedule(
     Ok(out)
 }
 
+/// Restarts a primitive at `start` with playback duration `duration`
+/// (allocation-free).
+fn restart(runner: &mut dyn PrimitiveRunner, start: f64, duration: f64) -> Result<()> {
+    runner
+        .reset(&[start])
+        .and_then(|_| runner.set_duration(duration))
+        .map_err(|e| Error::stage("primitive", e.to_string()))
+}
+
 fn min_jerk(s: f64) -> f64 {
     let s = s.clamp(0.0, 1.0);
     s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
@@ -479,7 +495,7 @@ pub fn execute(
                     periodic: runner.periodic(),
                     runner,
                     start: primitive.start.first().copied().unwrap_or(0.0),
-                    duration: primitive.duration_s,
+                    duration: primitive.duration_s * params.time_scale,
                     force: *controller == ControllerKind::Force,
                 }
             }
@@ -521,6 +537,15 @@ pub fn execute(
     let mut dropped_events = 0usize;
     let push_event =
         |events: &mut Vec<RunEvent>, dropped: &mut usize, t: f64, what: &'static str| {
+            // The same event again within a second is not recorded again.
+            if events
+                .iter()
+                .rev()
+                .take(16)
+                .any(|e| e.what == what && t - e.t < 1.0)
+            {
+                return;
+            }
             if events.len() < events.capacity() {
                 events.push(RunEvent {
                     t,
@@ -567,6 +592,7 @@ pub fn execute(
     let mut ydd = [0.0f64; 1];
     let mut x_target = [0.0; 6];
     let mut xd_target = [0.0; 6];
+    let mut xdd_target = [0.0; 6];
     let mut f_target = [0.0; 6];
     // Primitive start values (targets of the approach).
     let mut x_goal = x_start;
@@ -632,10 +658,14 @@ pub fn execute(
                     };
                     phase_start = k_step;
                     for (_, r) in refs.iter_mut() {
-                        if let AxisRef::Pattern { runner, start, .. } = r {
-                            runner
-                                .reset(&[*start])
-                                .map_err(|e| Error::stage("primitive", e.to_string()))?;
+                        if let AxisRef::Pattern {
+                            runner,
+                            start,
+                            duration,
+                            ..
+                        } = r
+                        {
+                            restart(runner.as_mut(), *start, *duration)?;
                         }
                     }
                     continue;
@@ -659,10 +689,14 @@ pub fn execute(
                     phase = RunPhase::Execute;
                     phase_start = k_step;
                     for (_, r) in refs.iter_mut() {
-                        if let AxisRef::Pattern { runner, start, .. } = r {
-                            runner
-                                .reset(&[*start])
-                                .map_err(|e| Error::stage("primitive", e.to_string()))?;
+                        if let AxisRef::Pattern {
+                            runner,
+                            start,
+                            duration,
+                            ..
+                        } = r
+                        {
+                            restart(runner.as_mut(), *start, *duration)?;
                         }
                     }
                     continue;
@@ -689,6 +723,7 @@ pub fn execute(
                     let s = min_jerk(local / params.approach_s);
                     x_target[i] = x_start[i] + s * (x_goal[i] - x_start[i]);
                     xd_target[i] = 0.0;
+                    xdd_target[i] = 0.0;
                     f_target[i] = 0.0;
                     if force_axes.contains(axis) {
                         // Advance toward contact until the force is there.
@@ -715,9 +750,7 @@ pub fn execute(
                         } => {
                             if phase == RunPhase::Execute {
                                 if !*periodic && runner.time() >= *duration {
-                                    runner
-                                        .reset(&[*start])
-                                        .map_err(|e| Error::stage("primitive", e.to_string()))?;
+                                    restart(runner.as_mut(), *start, *duration)?;
                                 }
                                 runner
                                     .step(dt, &mut y, &mut yd, &mut ydd)
@@ -725,6 +758,7 @@ pub fn execute(
                             } else {
                                 y[0] = *start;
                                 yd[0] = 0.0;
+                                ydd[0] = 0.0;
                             }
                             if *force {
                                 let c = contact_level[i];
@@ -733,6 +767,7 @@ pub fn execute(
                             } else {
                                 x_target[i] = y[0];
                                 xd_target[i] = yd[0];
+                                xdd_target[i] = ydd[0];
                             }
                         }
                         AxisRef::Offset => {
@@ -768,6 +803,7 @@ pub fn execute(
                 )) * start_pose.rotation,
             ),
             twist: Vector6::from_row_slice(&xd_target),
+            accel: Vector6::from_row_slice(&xdd_target),
             wrench: Vector6::from_row_slice(&f_target),
             stiffness,
         };
@@ -800,11 +836,21 @@ pub fn execute(
             f,
             f_ref: f_target,
             k: stiffness.into(),
+            cmd: out.wrench.into(),
             settled,
         });
         cmd.tau = out.tau;
         cmd.wrench = out.wrench;
-        cmd.q = state.q;
+        if out.safe_stop {
+            // Safe stop: the robot holds where it is (its own joint hold),
+            // with the controller's damping wrench on top.
+            if !cmd.flags.contains(CommandFlags::HOLD) {
+                cmd.q = state.q;
+            }
+            cmd.flags = CommandFlags::HOLD | CommandFlags::JOINT_POSITION | CommandFlags::WRENCH;
+        } else {
+            cmd.q = state.q;
+        }
         if let Err(e) = stages.robot.cycle(&cmd, &mut state) {
             fault = true;
             events.push(RunEvent {
@@ -828,16 +874,7 @@ pub fn execute(
             if matches!(ev.kind, RobotEventKind::Fault) {
                 fault = true;
             }
-            // Contact made/lost at every bounce would flood the list; keep
-            // each kind once per second.
-            let recent = events
-                .iter()
-                .rev()
-                .take(8)
-                .any(|e| e.what == what && ev.time - e.t < 1.0);
-            if !recent {
-                push_event(&mut events, &mut dropped_events, ev.time, what);
-            }
+            push_event(&mut events, &mut dropped_events, ev.time, what);
         }
         k_step += 1;
         if k_step % 100 == 0 {
@@ -987,24 +1024,30 @@ pub fn execution_json(e: &Execution) -> Value {
     })
 }
 
-/// The executed time series as CSV: `t, phase`, then per axis present in
-/// the strategy `<a>, <a>_ref, f<a>, f<a>_ref, k_<a>`.
-pub fn execution_csv(e: &Execution, axes: &[Axis]) -> String {
+/// The executed time series as CSV: `t, phase`, then for every axis
+/// `<a>, <a>_ref` (pose: m, or rotation vector from the start orientation,
+/// rad), `f<a>, f<a>_ref` (measured wrench and reference), `k_<a>`
+/// (stiffness) and `cmd_f<a>` (commanded wrench).
+pub fn execution_csv(e: &Execution) -> String {
     use std::fmt::Write as _;
-    let mut s = String::with_capacity(e.samples.len() * (16 + axes.len() * 60));
+    let mut s = String::with_capacity(e.samples.len() * 700);
     s.push_str("t,phase");
-    for a in axes {
-        let _ = write!(s, ",{0},{0}_ref,{1},{1}_ref,k_{0}", a.motion(), a.force());
+    for a in Axis::ALL {
+        let _ = write!(
+            s,
+            ",{0},{0}_ref,{1},{1}_ref,k_{0},cmd_{1}",
+            a.motion(),
+            a.force()
+        );
     }
     s.push('\n');
     for x in &e.samples {
         let _ = write!(s, "{},{}", x.t, x.phase.as_str());
-        for a in axes {
-            let i = a.index();
+        for i in 0..6 {
             let _ = write!(
                 s,
-                ",{},{},{},{},{}",
-                x.x[i], x.x_ref[i], x.f[i], x.f_ref[i], x.k[i]
+                ",{},{},{},{},{},{}",
+                x.x[i], x.x_ref[i], x.f[i], x.f_ref[i], x.k[i], x.cmd[i]
             );
         }
         s.push('\n');

@@ -258,7 +258,6 @@ fn run_recipe(path: &Path, out: Option<PathBuf>, quiet: bool) -> Result<(), Erro
     }
     let dir = out.unwrap_or_else(|| recipe.output_dir());
     write_dir_atomically(&dir, |tmp| {
-        let axes: Vec<taskframe_core::Axis> = analysis.strategy.axes.keys().copied().collect();
         let mut doc = report::analysis_json(&analysis);
         doc["primitives"] =
             serde_json::to_value(&execution.primitives).expect("primitives serialise");
@@ -270,7 +269,7 @@ fn run_recipe(path: &Path, out: Option<PathBuf>, quiet: bool) -> Result<(), Erro
         )
         .map_err(|e| Error::io(&p, e))?;
         let p = tmp.join("timeseries.csv");
-        std::fs::write(&p, taskframe_exec::execution_csv(&execution, &axes))
+        std::fs::write(&p, taskframe_exec::execution_csv(&execution))
             .map_err(|e| Error::io(&p, e))?;
         let mut figs = taskframe_figures::analysis_figures(&analysis, tmp)?;
         figs.push(execution_figure(tmp, &recipe.name, &execution, &analysis)?);

@@ -3,7 +3,8 @@
 //!
 //! `F_cmd = F_imp + F_for`, with
 //! - position axes: impedance `F_imp = K (x_d − x) + D (ẋ_d − ẋ)`, K from
-//!   the stiffness law (changing with the force reference);
+//!   the stiffness law (changing with the force reference), plus the
+//!   inertia feed-forward `Λ ẍ_d` (option `acceleration_feedforward`);
 //! - force axes: a PI loop with feed-forward of the reference and
 //!   anti-windup, `F_for = F_d + k_p (F_d − F) + ∫ k_i (F_d − F) dt`, plus
 //!   damping;
@@ -54,6 +55,9 @@ pub enum AxisMode {
 pub struct HybridParams {
     /// Damping ratio ζ of the double diagonalisation (0.7).
     pub damping_ratio: f64,
+    /// Add the inertia feed-forward `Λ ẍ_d` on impedance axes (true), so
+    /// that the impedance acts on the tracking error only.
+    pub acceleration_feedforward: bool,
     /// Proportional force gain k_p (dimensionless, 0.5).
     pub force_kp: f64,
     /// Integral force gain k_i, 1/s (10).
@@ -70,9 +74,9 @@ pub struct HybridParams {
     pub null_stiffness: f64,
     /// Null-space posture damping d_n, N·m·s/rad (1).
     pub null_damping: f64,
-    /// Limit of each commanded force component, N (80).
+    /// Limit of each commanded force component, N (120).
     pub max_force: f64,
-    /// Limit of each commanded torque component, N·m (15).
+    /// Limit of each commanded torque component, N·m (40).
     pub max_torque: f64,
     /// Tool speed that triggers a safe stop, m/s (1.0).
     pub max_velocity: f64,
@@ -92,6 +96,7 @@ impl Default for HybridParams {
     fn default() -> Self {
         HybridParams {
             damping_ratio: 0.7,
+            acceleration_feedforward: true,
             force_kp: 0.5,
             force_ki: 10.0,
             integral_limit: 30.0,
@@ -99,8 +104,8 @@ impl Default for HybridParams {
             free_damping: 40.0,
             null_stiffness: 5.0,
             null_damping: 1.0,
-            max_force: 80.0,
-            max_torque: 15.0,
+            max_force: 120.0,
+            max_torque: 40.0,
             max_velocity: 1.0,
             workspace_min: [-2.0, -2.0, -2.0],
             workspace_max: [2.0, 2.0, 2.0],
@@ -298,6 +303,7 @@ fn input_finite(i: &ControlInput, s: &Setpoint) -> bool {
         && all_finite(s.pose.translation.vector.iter().copied())
         && all_finite(s.pose.rotation.coords.iter().copied())
         && all_finite(s.twist.iter().copied())
+        && all_finite(s.accel.iter().copied())
         && all_finite(s.wrench.iter().copied())
         && all_finite(s.stiffness.iter().copied())
 }
@@ -371,6 +377,15 @@ impl Controller for HybridController {
             return;
         }
         let mut f = k.component_mul(&e) + self.damping * e_v;
+        if p.acceleration_feedforward {
+            let mut a = Vector6::zeros();
+            for i in 0..6 {
+                if self.modes[i] == AxisMode::Impedance {
+                    a[i] = sp.accel[i];
+                }
+            }
+            f += input.lambda * a;
+        }
 
         // Force loop with feed-forward and conditional integration.
         let mut clipped = false;
@@ -424,6 +439,7 @@ taskframe_core::inventory::submit! {
         summary: "impedance on position axes, PI force loop on force axes, damping on free axes; D by double diagonalisation",
         params: &[
             ParamDoc { name: "damping_ratio", ty: "float", default: "0.7", doc: "damping ratio of the double diagonalisation" },
+            ParamDoc { name: "acceleration_feedforward", ty: "bool", default: "true", doc: "add the inertia feed-forward Λ ẍ_d on impedance axes" },
             ParamDoc { name: "force_kp", ty: "float", default: "0.5", doc: "proportional force gain (dimensionless)" },
             ParamDoc { name: "force_ki", ty: "float", default: "10.0", doc: "integral force gain, 1/s" },
             ParamDoc { name: "integral_limit", ty: "float", default: "30.0", doc: "bound of the force integrator, N" },
@@ -431,8 +447,8 @@ taskframe_core::inventory::submit! {
             ParamDoc { name: "free_damping", ty: "float", default: "40.0", doc: "damping on free axes, N·s/m" },
             ParamDoc { name: "null_stiffness", ty: "float", default: "5.0", doc: "null-space posture stiffness, N·m/rad" },
             ParamDoc { name: "null_damping", ty: "float", default: "1.0", doc: "null-space posture damping, N·m·s/rad" },
-            ParamDoc { name: "max_force", ty: "float", default: "80.0", doc: "limit of each commanded force component, N" },
-            ParamDoc { name: "max_torque", ty: "float", default: "15.0", doc: "limit of each commanded torque component, N·m" },
+            ParamDoc { name: "max_force", ty: "float", default: "120.0", doc: "limit of each commanded force component, N" },
+            ParamDoc { name: "max_torque", ty: "float", default: "40.0", doc: "limit of each commanded torque component, N·m" },
             ParamDoc { name: "max_velocity", ty: "float", default: "1.0", doc: "tool speed that triggers a safe stop, m/s" },
             ParamDoc { name: "workspace_min", ty: "[float; 3]", default: "[-2.0, -2.0, -2.0]", doc: "workspace box lower corner, m" },
             ParamDoc { name: "workspace_max", ty: "[float; 3]", default: "[2.0, 2.0, 2.0]", doc: "workspace box upper corner, m" },

@@ -28,6 +28,7 @@ fn setpoint(x: Vector3<f64>, f: Vector6<f64>, k: f64) -> Setpoint {
     Setpoint {
         pose: Isometry3::from_parts(Translation3::from(x), UnitQuaternion::identity()),
         twist: Vector6::zeros(),
+        accel: Vector6::zeros(),
         wrench: f,
         stiffness: Vector6::repeat(k),
     }

@@ -55,6 +55,7 @@ fn a_control_step_does_not_allocate() {
     let mut sp = Setpoint {
         pose: Isometry3::translation(0.01, 0.0, 0.0),
         twist: Vector6::zeros(),
+        accel: Vector6::zeros(),
         wrench: Vector6::new(0.0, 0.0, -20.0, 0.0, 0.0, 0.0),
         stiffness: Vector6::repeat(400.0),
     };
