@@ -14,6 +14,7 @@ use taskframe_dmp as _;
 use taskframe_hybrid as _;
 use taskframe_dynamics as _;
 use taskframe_robot_sim as _;
+use taskframe_robot_kuka_fri as _;
 use taskframe_segmenter_afo as _;
 use taskframe_segmenter_dtw as _;
 use taskframe_segmenter_manual as _;
@@ -31,5 +32,6 @@ pub fn expected() -> Vec<(&'static str, &'static str)> {
     v.extend_from_slice(taskframe_dmp::PLUGINS);
     v.extend_from_slice(taskframe_hybrid::PLUGINS);
     v.extend_from_slice(taskframe_robot_sim::PLUGINS);
+    v.extend_from_slice(taskframe_robot_kuka_fri::PLUGINS);
     v
 }
