@@ -148,18 +148,27 @@ impl Spring {
         self.dn[0] = self.cost[0];
         self.sn[0] = t;
         for i in 1..m {
-            let mut best = f64::INFINITY;
-            let mut start = t;
             // Order of ties: d(t, i−1), d(t−1, i−1), d(t−1, i).
-            let cands = [
-                (self.dn[i - 1], self.sn[i - 1]),
-                (self.d[i - 1], self.s[i - 1]),
-                (self.d[i], self.s[i]),
-            ];
-            for (v, s) in cands {
-                if v < best && admissible(s, i) {
-                    best = v;
-                    start = s;
+            let (v0, s0) = (self.dn[i - 1], self.sn[i - 1]);
+            let (v1, s1) = (self.d[i - 1], self.s[i - 1]);
+            let (v2, s2) = (self.d[i], self.s[i]);
+            let (mut best, mut start) = (v0, s0);
+            if v1 < best {
+                (best, start) = (v1, s1);
+            }
+            if v2 < best {
+                (best, start) = (v2, s2);
+            }
+            if best.is_finite() && !admissible(start, i) {
+                // The best predecessor leaves the band or is too old: take
+                // the best admissible one.
+                best = f64::INFINITY;
+                start = t;
+                for (v, s) in [(v0, s0), (v1, s1), (v2, s2)] {
+                    if v < best && admissible(s, i) {
+                        best = v;
+                        start = s;
+                    }
                 }
             }
             self.dn[i] = self.cost[i] + best;

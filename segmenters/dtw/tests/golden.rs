@@ -109,3 +109,24 @@ fn paths_equal_dtaidistance() {
     }
     assert!(checked >= 20, "{checked} path cases");
 }
+
+/// The benchmark's data (xorshift random walks, `benches/dtw.rs` and
+/// `scripts/bench_dtaidistance.py`): dtaidistance's `distance_fast` printed
+/// 171.313479794137 for the two 1000-sample walks.
+#[test]
+fn bench_data_distance_equals_dtaidistance() {
+    fn walk(n: usize, mut s: u64) -> Vec<f64> {
+        let mut v = 0.0;
+        (0..n)
+            .map(|_| {
+                s ^= s << 13;
+                s ^= s >> 7;
+                s ^= s << 17;
+                v += (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+                v
+            })
+            .collect()
+    }
+    let d = distance(&walk(1000, 1), &walk(1000, 2), &Options::default()).unwrap();
+    assert!((d - 171.313479794137).abs() < 1e-9, "{d}");
+}

@@ -250,3 +250,39 @@ fn data_dependent_errors_name_the_key_and_line() {
     let e = recipe_error(s.segment(&ts));
     assert!(e.to_string().contains("at least 4"), "{e}");
 }
+
+#[test]
+fn trial_normalisation_handles_a_different_force_level_and_sensor_bias() {
+    let (mut ts, truth) = trials(2);
+    // Trial 2 pushed 60 % harder, with a 5 N sensor bias on every force axis.
+    for c in &mut ts[1].force.columns {
+        c.iter_mut().for_each(|v| *v = 1.6 * *v + 5.0);
+    }
+    let template = DtwSegmenter::new(DtwParams::default()).unwrap();
+    let r = template.find(&ts);
+    let missed = match &r {
+        Err(_) => true,
+        Ok(f) => f[1].len() < truth[1].len(),
+    };
+    assert!(
+        missed,
+        "template statistics cannot see through the gain and bias"
+    );
+    let trial = DtwSegmenter::new(DtwParams {
+        normalize: taskframe_segmenter_dtw::segmenter::Normalize::Trial,
+        ..Default::default()
+    })
+    .unwrap();
+    let found = trial.find(&ts).unwrap();
+    for (f, tr) in found.iter().zip(&truth) {
+        assert_eq!(f.len(), tr.len());
+        for (x, t) in f.iter().zip(tr) {
+            let dur = t[3] - t[0];
+            assert!(
+                (x.segment.start - t[0]).abs() <= 0.02 * dur,
+                "{x:?} vs {t:?}"
+            );
+            assert!((x.segment.end - t[3]).abs() <= 0.02 * dur, "{x:?} vs {t:?}");
+        }
+    }
+}
