@@ -88,6 +88,41 @@ fn bench(c: &mut Criterion) {
     }
     g.finish();
 
+    // The parts: typed fit only, fit through the serialised FittedPrimitive,
+    // and the rollout only.
+    let mut g = c.benchmark_group("parts_3d_k50_n1000");
+    g.measurement_time(Duration::from_secs(2))
+        .sample_size(30)
+        .warm_up_time(Duration::from_millis(300));
+    for (name, kind, conv, data) in &cases {
+        let dmp = params(*kind, *conv);
+        let demo = Demonstration {
+            variable: "xyz",
+            values: data,
+            dims: 3,
+            duration_s: TAU,
+        };
+        g.bench_function(format!("{name}_fit_state"), |b| {
+            b.iter(|| dmp.fit_state(black_box(&demo)).unwrap())
+        });
+        g.bench_function(format!("{name}_fit_and_runner"), |b| {
+            b.iter(|| dmp.runner(&dmp.fit(black_box(&demo)).unwrap()).unwrap())
+        });
+        let fitted = dmp.fit(&demo).unwrap();
+        g.bench_function(format!("{name}_rollout_999_steps"), |b| {
+            b.iter(|| {
+                let mut r = dmp.runner(&fitted).unwrap();
+                let (mut y, mut yd, mut ydd) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+                for _ in 0..N - 1 {
+                    r.step(TAU / (N - 1) as f64, &mut y, &mut yd, &mut ydd)
+                        .unwrap();
+                }
+                y[0]
+            })
+        });
+    }
+    g.finish();
+
     let mut g = c.benchmark_group("step");
     g.measurement_time(Duration::from_secs(2))
         .warm_up_time(Duration::from_millis(300));

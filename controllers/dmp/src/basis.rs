@@ -5,9 +5,10 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Basis functions below `exp(-CUTOFF)` (≈ 8.5e-17) relative to the
-/// nearest one are left out: their contribution is below f64 rounding.
-const CUTOFF: f64 = 37.0;
+/// Basis functions below `exp(-CUTOFF)` (≈ 9.4e-14) relative to the
+/// nearest one are left out: with K ≤ 10000 the normalised sum changes by
+/// less than 1e-9 relative, far below any fit error.
+const CUTOFF: f64 = 30.0;
 
 /// The basis of a forcing term.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -121,7 +122,88 @@ impl Basis {
             ranges: [(0, 0), (0, 0)],
             inv_sum: 0.0,
             plan: self.plan(),
+            u: vec![0.0; k],
+            march: None,
         }
+    }
+
+    /// Advances a [`Basis::TimeGaussian`] evaluation from the previous
+    /// phase time to `s_new = s_old + ds` without `exp` in the common case:
+    /// inside the active window `ψ_i(s + ds) = ψ_i(s) u_i` with
+    /// `u_i = exp(−h (2 (s − c_i) ds + ds²))` and `u_i ← u_i exp(−2 h ds²)`.
+    /// A centre entering the window (within `sqrt(CUTOFF/h)` of s) is
+    /// initialised exactly; the whole window is recomputed exactly when `ds`
+    /// changes, at the clamp `s = 1`, and every 1024 steps (rounding drift
+    /// stays below 1e-13). Other bases: same as [`Basis::eval`].
+    /// Allocation-free.
+    pub fn advance(&self, s_new: f64, ds: f64, win: &mut Window) {
+        let (Basis::TimeGaussian { count, h }, Plan::Time { d, .. }) = (self, &win.plan) else {
+            self.eval(s_new, win);
+            return;
+        };
+        let (k, h, d) = (*count, *h, *d);
+        let s = if s_new.is_nan() {
+            0.0
+        } else {
+            s_new.clamp(0.0, 1.0)
+        };
+        let r = (CUTOFF / h).sqrt();
+        let exact_one = |i: usize, s: f64, val: &mut [f64], u: &mut [f64]| {
+            let e = s - i as f64 * d;
+            val[i] = (-h * e * e).exp();
+            u[i] = (-h * (2.0 * e * ds + ds * ds)).exp();
+        };
+        let fresh = match &win.march {
+            Some(m) => m.ds != ds || m.steps >= 1024 || (s >= 1.0 && !m.frozen) || m.s > s,
+            None => true,
+        };
+        if fresh {
+            // Exact: window by position.
+            let lo = ((s - r) / d).ceil().max(0.0) as usize;
+            let hi = (((s + r) / d).floor() as usize).min(k - 1);
+            let (lo, hi) = if lo > hi {
+                let n = ((s / d).round() as usize).min(k - 1);
+                (n, n)
+            } else {
+                (lo, hi)
+            };
+            for i in lo..=hi {
+                exact_one(i, s, &mut win.val, &mut win.u);
+            }
+            win.march = Some(March {
+                ds,
+                v: (-2.0 * h * ds * ds).exp(),
+                lo,
+                hi,
+                s,
+                steps: 0,
+                frozen: s >= 1.0,
+            });
+        } else if let Some(m) = &mut win.march {
+            if !m.frozen {
+                for i in m.lo..=m.hi {
+                    win.val[i] *= win.u[i];
+                    win.u[i] *= m.v;
+                }
+                while m.hi + 1 < k && (m.hi + 1) as f64 * d - s < r {
+                    m.hi += 1;
+                    exact_one(m.hi, s, &mut win.val, &mut win.u);
+                }
+                while m.lo < m.hi && s - m.lo as f64 * d > r {
+                    m.lo += 1;
+                }
+                m.s = s;
+                m.steps += 1;
+            }
+        }
+        let m = win.march.as_ref().map(|m| (m.lo, m.hi)).unwrap_or((0, 0));
+        let sum: f64 = win.val[m.0..=m.1].iter().sum();
+        win.ranges = [(m.0, m.1 + 1), (0, 0)];
+        win.inv_sum = if sum > 0.0 && sum.is_finite() {
+            1.0 / sum
+        } else {
+            0.0
+        };
     }
 
     fn plan(&self) -> Plan {
@@ -136,12 +218,14 @@ impl Basis {
             Basis::PhaseGaussian { .. } => Plan::Direct,
             Basis::VonMises { count, h } => {
                 let d = std::f64::consts::TAU / *count as f64;
-                // Half-window m: centres with h (cos(o d − d/2) − 1) > −CUTOFF.
+                // Half-window m: every centre within angle acos(1 − CUTOFF/h)
+                // of φ; the nearest centre is at most d/2 away, so offsets
+                // o with o d − d/2 < acos(..) are needed.
                 let c = 1.0 - CUTOFF / h;
                 let m = if c <= -1.0 {
                     *count
                 } else {
-                    ((c.acos() / d) + 1.5).ceil() as usize
+                    ((c.acos() / d) + 0.5).floor() as usize
                 };
                 let (cos, sin) = (0..*count)
                     .map(|i| {
@@ -163,6 +247,18 @@ impl Basis {
     /// [`Basis::PhaseGaussian`], φ for [`Basis::VonMises`]) into `win`.
     /// Allocation-free.
     pub fn eval(&self, arg: f64, win: &mut Window) {
+        let (sp, cp) = match self {
+            Basis::VonMises { .. } => arg.sin_cos(),
+            _ => (0.0, 1.0),
+        };
+        self.eval_sin_cos(arg, sp, cp, win);
+    }
+
+    /// As [`Basis::eval`], with `sin φ`, `cos φ` given by the caller (a
+    /// rhythmic runner rotates them step by step instead of calling
+    /// `sin_cos`); ignored by the Gaussian bases.
+    pub fn eval_sin_cos(&self, arg: f64, sp: f64, cp: f64, win: &mut Window) {
+        win.march = None;
         let val = &mut win.val;
         let mut sum = 0.0;
         match (self, &win.plan) {
@@ -222,7 +318,6 @@ impl Basis {
                     sin: sc,
                 },
             ) => {
-                let (sp, cp) = arg.sin_cos();
                 let n = *count;
                 let mut put = |i: usize| {
                     let v = (h * (cp * cc[i] + sp * sc[i] - 1.0)).exp();
@@ -287,6 +382,21 @@ pub struct Window {
     ranges: [(usize, usize); 2],
     inv_sum: f64,
     plan: Plan,
+    /// Per-basis step ratios of [`Basis::advance`].
+    u: Vec<f64>,
+    march: Option<March>,
+}
+
+/// State of [`Basis::advance`] between steps.
+#[derive(Debug, Clone, Copy)]
+struct March {
+    ds: f64,
+    v: f64,
+    lo: usize,
+    hi: usize,
+    s: f64,
+    steps: u32,
+    frozen: bool,
 }
 
 impl Window {
@@ -294,13 +404,22 @@ impl Window {
     /// (`weights` holds one dimension's K weights); 0 if all ψ vanish.
     #[inline]
     pub fn normalised(&self, weights: &[f64]) -> f64 {
-        let mut acc = 0.0;
+        // Four partial sums: independent chains instead of one long one.
+        let mut acc = [0.0; 4];
         for &(a, b) in &self.ranges {
-            for (v, w) in self.val[a..b].iter().zip(&weights[a..b]) {
-                acc += v * w;
+            let (v, w) = (&self.val[a..b], &weights[a..b]);
+            let mut vc = v.chunks_exact(4);
+            let mut wc = w.chunks_exact(4);
+            for (v4, w4) in (&mut vc).zip(&mut wc) {
+                for q in 0..4 {
+                    acc[q] += v4[q] * w4[q];
+                }
+            }
+            for (x, y) in vc.remainder().iter().zip(wc.remainder()) {
+                acc[0] += x * y;
             }
         }
-        acc * self.inv_sum
+        ((acc[0] + acc[1]) + (acc[2] + acc[3])) * self.inv_sum
     }
 
     /// `(index, ψ_i)` of the active basis functions (unnormalised).
@@ -369,6 +488,33 @@ mod tests {
         check(&Basis::time_gaussian(50, 0.5), &args);
         check(&Basis::time_gaussian(5, 0.9), &args);
         check(&Basis::time_gaussian(2, 0.1), &args);
+    }
+
+    #[test]
+    fn time_gaussian_advance_matches_direct() {
+        for (k, ov) in [(50, 0.5), (5, 0.9), (200, 0.3)] {
+            let b = Basis::time_gaussian(k, ov);
+            let mut w = b.window();
+            let weights: Vec<f64> = (0..k).map(|i| (i as f64 * 0.7).sin()).collect();
+            let mut s = 0.0;
+            let mut ds = 0.0007;
+            b.eval(0.0, &mut w);
+            for step in 0..5000 {
+                if step == 700 {
+                    ds = 0.0003; // duration change
+                }
+                s += ds;
+                b.advance(s, ds, &mut w);
+                let d = direct(&b, s);
+                let sum: f64 = d.iter().sum();
+                let want: f64 = d.iter().zip(&weights).map(|(p, w)| p * w).sum::<f64>() / sum;
+                let got = w.normalised(&weights);
+                assert!(
+                    (got - want).abs() < 1e-11,
+                    "K {k} step {step}: {got} vs {want}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -109,9 +109,14 @@ pub struct DiscreteRunner {
     st: DiscreteState,
     win: Window,
     tau: f64,
+    inv_tau2: f64,
     scale: f64,
     t: f64,
     s: f64,
+    /// `x = exp(−α_x s)`, advanced by a cached factor.
+    x: f64,
+    /// `(ds, exp(−α_x ds))` of the last step.
+    decay: (f64, f64),
     y0: Vec<f64>,
     goal: Vec<f64>,
     sigma: Vec<f64>,
@@ -131,9 +136,12 @@ impl DiscreteRunner {
         let mut r = DiscreteRunner {
             win: state.basis.window(),
             tau: state.tau,
+            inv_tau2: 1.0 / (state.tau * state.tau),
             scale: 1.0,
             t: 0.0,
             s: 0.0,
+            x: 1.0,
+            decay: (0.0, 1.0),
             y0: state.start.clone(),
             goal: state.goal.clone(),
             sigma: vec![1.0; d],
@@ -166,10 +174,20 @@ impl DiscreteRunner {
         }
     }
 
-    /// `x Σψw/Σψ` at phase time `s` into one of the buffers.
+    /// `x Σψw/Σψ` at phase time `s` (with `x = exp(−α_x s)`) into one of
+    /// the buffers.
     fn forcing_at(&mut self, s: f64, which: Which) {
         let x = (-self.st.alpha_x * s).exp();
+        self.forcing_at_x(s, x, which);
+    }
+
+    fn forcing_at_x(&mut self, s: f64, x: f64, which: Which) {
         self.st.basis.eval(self.st.basis_arg(s, x), &mut self.win);
+        self.weighted(x, which);
+    }
+
+    /// `x Σψw/Σψ` per dimension from the current window.
+    fn weighted(&mut self, x: f64, which: Which) {
         let k = self.st.basis.count();
         let out = match which {
             Which::Now => &mut self.f_now,
@@ -185,7 +203,7 @@ impl DiscreteRunner {
     #[inline]
     fn acc(&self, i: usize, y: f64, v: f64, f: f64) -> f64 {
         let (a, b, tau) = (self.st.alpha, self.st.beta, self.tau);
-        (a * (b * (self.goal[i] - y) - tau * v) + self.sigma[i] * f) / (tau * tau)
+        (a * (b * (self.goal[i] - y) - tau * v) + self.sigma[i] * f) * self.inv_tau2
     }
 
     /// Current position.
@@ -220,6 +238,7 @@ impl PrimitiveRunner for DiscreteRunner {
         self.v.iter_mut().for_each(|v| *v = 0.0);
         self.t = 0.0;
         self.s = 0.0;
+        self.x = 1.0;
         self.update_sigma();
         self.forcing_at(0.0, Which::Now);
         Ok(())
@@ -240,6 +259,7 @@ impl PrimitiveRunner for DiscreteRunner {
             return Err(StepError::InvalidValue("duration (must be finite and > 0)"));
         }
         self.tau = duration_s;
+        self.inv_tau2 = 1.0 / (duration_s * duration_s);
         Ok(())
     }
 
@@ -279,7 +299,13 @@ impl PrimitiveRunner for DiscreteRunner {
             self.forcing_at(s_new + 0.5 * ds, Which::Mid);
             self.forcing_at(s_new + ds, Which::Next);
         } else {
-            self.forcing_at(s_new, Which::Next);
+            if ds != self.decay.0 {
+                self.decay = (ds, (-self.st.alpha_x * ds).exp());
+            }
+            let x_new = self.x * self.decay.1;
+            self.st.basis.advance(s_new, ds, &mut self.win);
+            self.weighted(x_new, Which::Next);
+            self.x = x_new;
             for i in 0..d {
                 self.f_mid[i] = 0.5 * (self.f_now[i] + self.f_next[i]);
             }

@@ -167,27 +167,10 @@ pub fn fit_discrete(
                 weights[d * k + i] = w[(i, d)];
             }
         }
+    } else if let Basis::TimeGaussian { h, .. } = basis {
+        lwr_time_gaussian(&f, dims, n, k, h, alpha_x, p.regularization, &mut weights);
     } else {
-        let mut den = vec![0.0; k];
-        let mut num = vec![0.0; dims * k];
-        for j in 0..n {
-            let s = j as f64 / (n as f64 - 1.0);
-            let x = (-alpha_x * s).exp();
-            basis.eval(arg(s, x), &mut win);
-            let row = &f[j * dims..(j + 1) * dims];
-            for (i, v) in win.active() {
-                den[i] += v * x * x;
-                for (d, fd) in row.iter().enumerate() {
-                    num[d * k + i] += v * x * fd;
-                }
-            }
-        }
-        for i in 0..k {
-            let q = den[i] + p.regularization;
-            for d in 0..dims {
-                weights[d * k + i] = if q > 0.0 { num[d * k + i] / q } else { 0.0 };
-            }
-        }
+        return Err("the taskframe discrete fit needs a time_gaussian basis".into());
     }
     if weights.iter().any(|w| !w.is_finite()) {
         return Err("the fit produced non-finite weights (check the demonstration)".into());
@@ -257,17 +240,26 @@ pub fn fit_rhythmic(
             f[j * dims + d] = tau * tau * ydd - alpha * (beta * (g - y[j]) - tau * yd);
         }
     }
-    // Joint least squares on the normalised features (see the doc comment).
-    let mut x_mat = DMatrix::<f64>::zeros(k, n);
+    // Joint least squares on the normalised features (see the doc comment),
+    // normal equations accumulated over each sample's active window.
+    let mut a = DMatrix::<f64>::zeros(k, k);
+    let mut b = DMatrix::<f64>::zeros(k, dims);
+    let mut act: Vec<(usize, f64)> = Vec::with_capacity(k);
     for j in 0..n {
         let phi = std::f64::consts::TAU * j as f64 / n as f64;
         basis.eval(phi, &mut win);
-        for (i, v) in win.active() {
-            x_mat[(i, j)] = v * win.inv_sum();
+        act.clear();
+        act.extend(win.active().map(|(i, v)| (i, v * win.inv_sum())));
+        for &(i, vi) in &act {
+            for &(l, vl) in &act {
+                a[(i, l)] += vi * vl;
+            }
+            for d in 0..dims {
+                b[(i, d)] += vi * f[j * dims + d];
+            }
         }
     }
-    let f_mat = DMatrix::from_row_slice(n, dims, &f);
-    let w = ridge(&x_mat, &f_mat, p.regularization)?;
+    let w = solve_spd(a, b, p.regularization)?;
     let mut weights = vec![0.0; dims * k];
     for d in 0..dims {
         for i in 0..k {
@@ -302,4 +294,97 @@ pub fn ridge(x: &DMatrix<f64>, f: &DMatrix<f64>, lambda: f64) -> Result<DMatrix<
         .pseudo_inverse(1e-15 * smax)
         .map_err(|e| format!("least squares failed: {e}"))?;
     Ok(pinv * (x * f))
+}
+
+/// Solves `(A + λ I) W = B` for a symmetric positive (semi)definite `A`:
+/// Cholesky, or the pseudo-inverse if `A + λ I` is singular.
+pub fn solve_spd(a: DMatrix<f64>, b: DMatrix<f64>, lambda: f64) -> Result<DMatrix<f64>, String> {
+    let k = a.nrows();
+    let a = a + DMatrix::identity(k, k) * lambda;
+    if let Some(ch) = a.clone().cholesky() {
+        let w = ch.solve(&b);
+        if w.iter().all(|v| v.is_finite()) {
+            return Ok(w);
+        }
+    }
+    let svd = a.svd(true, true);
+    let smax = svd.singular_values.max();
+    let pinv = svd
+        .pseudo_inverse(1e-15 * smax)
+        .map_err(|e| format!("least squares failed: {e}"))?;
+    Ok(pinv * b)
+}
+
+/// LWR (Ijspeert 2013 eq. 2.14) for equal-width Gaussians in phase time on
+/// uniformly spaced samples `s_j = j/(n−1)`: per basis function `i`,
+/// `w_i = Σ_j ψ_i(s_j) x_j f_j / (Σ_j ψ_i(s_j) x_j² + λ)`, the sums running
+/// outwards from the sample nearest `c_i` with the product recurrence
+/// `ψ(s ± δ) = ψ(s) a_±`, `a_± ← a_± exp(−2hδ²)` until `ψ < exp(−30)`.
+#[allow(clippy::too_many_arguments)]
+fn lwr_time_gaussian(
+    f: &[f64],
+    dims: usize,
+    n: usize,
+    k: usize,
+    h: f64,
+    alpha_x: f64,
+    lambda: f64,
+    weights: &mut [f64],
+) {
+    let delta = 1.0 / (n as f64 - 1.0);
+    let dc = 1.0 / (k as f64 - 1.0);
+    // x_j by the exact ratio exp(−α_x δ); x² and x f per sample.
+    let step = (-alpha_x * delta).exp();
+    let mut xx = vec![0.0; n];
+    let mut xf = vec![0.0; n * dims];
+    let mut x = 1.0;
+    for j in 0..n {
+        xx[j] = x * x;
+        for d in 0..dims {
+            xf[j * dims + d] = x * f[j * dims + d];
+        }
+        x *= step;
+    }
+    let q = (-2.0 * h * delta * delta).exp();
+    let floor = (-30.0f64).exp();
+    let mut num = vec![0.0; dims];
+    for i in 0..k {
+        let c = i as f64 * dc;
+        let j0 = ((c / delta).round() as usize).min(n - 1);
+        let e = j0 as f64 * delta - c;
+        let p0 = (-h * e * e).exp();
+        let a0 = (-h * (2.0 * e * delta + delta * delta)).exp();
+        let mut den = p0 * xx[j0];
+        num.iter_mut()
+            .enumerate()
+            .for_each(|(d, v)| *v = p0 * xf[j0 * dims + d]);
+        let (mut p, mut a) = (p0, a0);
+        for j in j0 + 1..n {
+            p *= a;
+            if p < floor {
+                break;
+            }
+            a *= q;
+            den += p * xx[j];
+            for (d, v) in num.iter_mut().enumerate() {
+                *v += p * xf[j * dims + d];
+            }
+        }
+        let (mut p, mut b) = (p0, q / a0);
+        for j in (0..j0).rev() {
+            p *= b;
+            if p < floor {
+                break;
+            }
+            b *= q;
+            den += p * xx[j];
+            for (d, v) in num.iter_mut().enumerate() {
+                *v += p * xf[j * dims + d];
+            }
+        }
+        let qd = den + lambda;
+        for d in 0..dims {
+            weights[d * k + i] = if qd > 0.0 { num[d] / qd } else { 0.0 };
+        }
+    }
 }

@@ -98,8 +98,15 @@ pub struct RhythmicRunner {
     win: Window,
     tau: f64,
     scale: f64,
+    inv_tau2: f64,
     t: f64,
     phi: f64,
+    /// `(sin φ, cos φ)`, rotated step by step.
+    sc: (f64, f64),
+    /// `(dφ, sin dφ, cos dφ)` of the last step.
+    rot: (f64, f64, f64),
+    /// Steps since `sc` was last computed exactly.
+    since_exact: u32,
     anchor: Vec<f64>,
     y: Vec<f64>,
     v: Vec<f64>,
@@ -115,9 +122,13 @@ impl RhythmicRunner {
         let mut r = RhythmicRunner {
             win: state.basis.window(),
             tau: state.period / TWO_PI,
+            inv_tau2: (TWO_PI / state.period).powi(2),
             scale: 1.0,
             t: 0.0,
             phi: 0.0,
+            sc: (0.0, 1.0),
+            rot: (0.0, 0.0, 1.0),
+            since_exact: 0,
             anchor: state.anchor.clone(),
             y: state.start.clone(),
             v: vec![0.0; d],
@@ -135,7 +146,9 @@ impl RhythmicRunner {
     }
 
     fn forcing_at(&mut self, phi: f64, now: bool) {
-        self.st.basis.eval(phi, &mut self.win);
+        self.st
+            .basis
+            .eval_sin_cos(phi, self.sc.0, self.sc.1, &mut self.win);
         let k = self.st.basis.count();
         let out = if now {
             &mut self.f_now
@@ -150,7 +163,7 @@ impl RhythmicRunner {
     #[inline]
     fn acc(&self, i: usize, y: f64, v: f64, f: f64) -> f64 {
         let (a, b, tau) = (self.st.alpha, self.st.beta, self.tau);
-        (a * (b * (self.anchor[i] - y) - tau * v) + self.scale * f) / (tau * tau)
+        (a * (b * (self.anchor[i] - y) - tau * v) + self.scale * f) * self.inv_tau2
     }
 }
 
@@ -172,6 +185,8 @@ impl PrimitiveRunner for RhythmicRunner {
         self.v.iter_mut().for_each(|v| *v = 0.0);
         self.t = 0.0;
         self.phi = 0.0;
+        self.sc = (0.0, 1.0);
+        self.since_exact = 0;
         self.forcing_at(0.0, true);
         Ok(())
     }
@@ -192,6 +207,7 @@ impl PrimitiveRunner for RhythmicRunner {
             return Err(StepError::InvalidValue("period (must be finite and > 0)"));
         }
         self.tau = duration_s / TWO_PI;
+        self.inv_tau2 = 1.0 / (self.tau * self.tau);
         Ok(())
     }
 
@@ -221,7 +237,22 @@ impl PrimitiveRunner for RhythmicRunner {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(StepError::InvalidValue("dt (must be finite and > 0)"));
         }
-        let phi_new = (self.phi + dt / self.tau).rem_euclid(TWO_PI);
+        let dphi = dt / self.tau;
+        let phi_new = (self.phi + dphi).rem_euclid(TWO_PI);
+        // sin/cos of the new phase: rotate by dφ (cached), exact every 256 steps.
+        self.since_exact += 1;
+        if self.since_exact >= 256 {
+            self.since_exact = 0;
+            self.sc = phi_new.sin_cos();
+        } else {
+            if dphi != self.rot.0 {
+                let (s, c) = dphi.sin_cos();
+                self.rot = (dphi, s, c);
+            }
+            let (s0, c0) = self.sc;
+            let (_, sd, cd) = self.rot;
+            self.sc = (s0 * cd + c0 * sd, c0 * cd - s0 * sd);
+        }
         self.forcing_at(phi_new, false);
         let h2 = 0.5 * dt;
         for i in 0..d {
