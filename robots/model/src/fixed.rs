@@ -286,9 +286,13 @@ pub fn cartesian_inertia<const N: usize>(
     damping: &LambdaDamping,
     lambda: &mut Matrix6<f64>,
 ) -> Result<(), ModelError> {
+    // M = L L^T, Y = L^-1 J^T, A = J M^-1 J^T = Y^T Y (symmetric by construction).
     let chol = m.cholesky().ok_or(ModelError::SingularMassMatrix)?;
-    let x = chol.solve(&j.transpose());
-    let a = j * x;
+    let y = chol
+        .l_dirty()
+        .solve_lower_triangular(&j.transpose())
+        .ok_or(ModelError::SingularMassMatrix)?;
+    let a = y.tr_mul(&y);
     *lambda = damped_inverse6(&a, damping);
     Ok(())
 }
@@ -302,11 +306,14 @@ pub fn damped_inverse6(a: &Matrix6<f64>, damping: &LambdaDamping) -> Matrix6<f64
     // Fast path: if the exact inverse exists and ||A^-1||_F <= 1 / threshold, every
     // eigenvalue of A is >= threshold (||.||_2 <= ||.||_F), so no damping applies and
     // the exact inverse is the damped inverse.
+    // A = C C^T, A^-1 = C^-T C^-1.
     let sym = (a + a.transpose()) * 0.5;
     if let Some(ch) = sym.cholesky() {
-        let inv = ch.inverse();
-        if damping.threshold > 0.0 && inv.norm() * damping.threshold <= 1.0 {
-            return inv;
+        if let Some(cinv) = ch.l_dirty().solve_lower_triangular(&Matrix6::identity()) {
+            let inv = cinv.tr_mul(&cinv);
+            if damping.threshold > 0.0 && inv.norm() * damping.threshold <= 1.0 {
+                return inv;
+            }
         }
     }
     let eig = SymmetricEigen::new(sym);
