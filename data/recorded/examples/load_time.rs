@@ -1,7 +1,9 @@
 //! Wall-clock and CPU time of loading the benchmark data set (2 trials of
 //! 5 minutes, about 55 MB of CSV) with the `recorded` reader, as a whole
 //! process would: `cargo run --release -p taskframe-data-recorded
-//! --example load_time [-- THREADS]` (THREADS = 0: all cores).
+//! --example load_time [-- THREADS [DIR]]` (THREADS = 0: all cores). With
+//! DIR the data set and a `recipe.toml` for `taskframe analyze` are written
+//! there and kept.
 //!
 //! CPU time is read from `/proc/self/stat` (Linux), so that a loaded
 //! machine can be told apart from a slow reader.
@@ -20,7 +22,16 @@ fn main() {
         .nth(1)
         .map_or(0, |s| s.parse().expect("THREADS must be a number"));
     let tmp = tempfile::tempdir().expect("temp dir");
-    let (trials, total) = gen::write_data_set(tmp.path(), 2, 300);
+    let root = match std::env::args().nth(2) {
+        Some(dir) => std::path::PathBuf::from(dir),
+        None => tmp.path().to_path_buf(),
+    };
+    let (trials, total) = gen::write_data_set(&root, 2, 300);
+    std::fs::write(
+        root.join("recipe.toml"),
+        "name = \"bench\"\n\n[data]\nplugin = \"recorded\"\ntrials = [\"trial0\", \"trial1\"]\n\n[segmenter]\nplugin = \"manual\"\n",
+    )
+    .expect("write recipe");
     let opts = taskframe_data_recorded::ReadOptions {
         threads,
         ..Default::default()
@@ -51,7 +62,7 @@ fn main() {
     );
 }
 
-#[allow(dead_code)]
+/// Timings of the parts of one file's load (`PARTS=1`).
 fn parts(trials: &[(String, std::path::PathBuf)]) {
     use taskframe_data_recorded::csv::Csv;
     let p = trials[0].1.join("emg.csv");

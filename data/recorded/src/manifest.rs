@@ -167,6 +167,12 @@ impl Manifest {
                 };
                 return Err(Error::data(Location::file(&path), msg));
             }
+            Err(e) if e.kind() == std::io::ErrorKind::InvalidData => {
+                return Err(Error::data(
+                    Location::file(&path),
+                    "trial.toml is not valid UTF-8 text; expected a TOML manifest",
+                ))
+            }
             Err(e) => return Err(Error::io(&path, e)),
         };
         Manifest::parse(path, text)

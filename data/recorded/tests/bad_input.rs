@@ -434,3 +434,23 @@ fn wrong_type_in_manifest() {
     d.put("trial.toml", &MANIFEST.replace("PM = 0.5", "PM = \"high\""));
     assert_at(&d.err(), "trial.toml", Some(5), None, "");
 }
+
+#[test]
+fn manifest_not_utf8() {
+    let d = Dir::base();
+    std::fs::write(d.file("trial.toml"), b"name = \"\xff\"\n").unwrap();
+    assert_at(&d.err(), "trial.toml", None, None, "not valid UTF-8");
+}
+
+#[test]
+fn cell_not_utf8() {
+    let d = Dir::base();
+    std::fs::write(d.file("force.csv"), b"t,fx,fy,fz\n0,0,0,0\n1,\xff,0,0\n").unwrap();
+    assert_at(
+        &d.err(),
+        "force.csv",
+        Some(3),
+        Some("fx"),
+        "is not a number",
+    );
+}

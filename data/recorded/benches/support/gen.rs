@@ -65,11 +65,19 @@ pub fn write_trial(dir: &Path, seconds: usize, seed: u64) -> usize {
     put("force.csv", force);
     put("emg.csv", emg);
     let mvc: Vec<String> = MUSCLES.iter().map(|m| format!("{m} = 0.3")).collect();
+    // One segment per motion period (1.3 s), from 1 s to the end.
+    let mut bounds = Vec::new();
+    let mut a = 1.0f64;
+    while a + 1.3 < seconds as f64 - 1.0 {
+        bounds.push(format!("[{a:.1}, {:.1}]", a + 1.3));
+        a += 1.3;
+    }
     put(
         "trial.toml",
         format!(
-            "name = \"bench\"\n[emg]\nkind = \"raw\"\nmvc = {{ {} }}\n[segments]\nbounds = [[1.0, 2.3], [2.3, 3.6]]\n",
-            mvc.join(", ")
+            "name = \"bench\"\n[emg]\nkind = \"raw\"\nmvc = {{ {} }}\n[segments]\nbounds = [\n  {},\n]\n",
+            mvc.join(", "),
+            bounds.join(",\n  ")
         ),
     );
     size
