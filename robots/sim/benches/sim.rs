@@ -56,6 +56,30 @@ fn bench_backend(c: &mut Criterion, name: &str, mut r: Box<dyn RobotBackend>) {
     });
 }
 
+/// One simulated second (1000 cycles at 1 kHz) of the default `sim-lwr`
+/// pressing and sliding on the plane: real-time factor = 1 s / this time.
+fn one_second(c: &mut Criterion) {
+    let text = "[robot]\nplugin = \"sim-lwr\"\nstart_xyz = [0.0, 0.0, 0.0]\nforce_noise = 0.2\n[environment]\nplugin = \"plane\"\n";
+    let mut r = SimLwr::from_params(&params(text), &BuildContext::default()).unwrap();
+    let mut s = RobotState::default();
+    r.start(&mut s).unwrap();
+    let mut k = 0u64;
+    let mut cmd = command(&s, 0);
+    c.bench_function(
+        "sim-lwr, 1 simulated second in contact (1000 cycles)",
+        |b| {
+            b.iter(|| {
+                for _ in 0..1000 {
+                    cmd.pose.translation.x = 0.05 * ((k % 4000) as f64 * 1e-3 - 2.0).abs();
+                    r.cycle(black_box(&cmd), &mut s).unwrap();
+                    k += 1;
+                }
+                black_box(s.wrench[2])
+            })
+        },
+    );
+}
+
 fn sim(c: &mut Criterion) {
     let ctx = BuildContext::default();
     for (name, extra) in [
@@ -87,6 +111,6 @@ criterion_group! {
         .sample_size(30)
         .measurement_time(std::time::Duration::from_secs(3))
         .warm_up_time(std::time::Duration::from_secs(1));
-    targets = sim
+    targets = sim, one_second
 }
 criterion_main!(benches);

@@ -90,7 +90,24 @@ impl<const N: usize> Chol<N> {
     /// A⁻¹ (symmetric).
     #[inline]
     pub fn inverse(&self) -> SMatrix<f64, N, N> {
-        self.solve_cols(&SMatrix::<f64, N, N>::identity())
+        let z = self.forward_cols(&SMatrix::<f64, N, N>::identity());
+        z.tr_mul(&z)
+    }
+
+    /// L⁻¹ B (forward substitution only), so that Bᵀ A⁻¹ B = (L⁻¹B)ᵀ (L⁻¹B).
+    #[inline]
+    pub fn forward_cols<const C: usize>(&self, b: &SMatrix<f64, N, C>) -> SMatrix<f64, N, C> {
+        let mut x = *b;
+        for c in 0..C {
+            // Column-major storage: column c is one contiguous run.
+            let v = &mut x.as_mut_slice()[c * N..(c + 1) * N];
+            for i in 0..N {
+                let row = &self.l[i][..i];
+                let s = v[i] - row.iter().zip(&v[..i]).map(|(a, b)| a * b).sum::<f64>();
+                v[i] = s * self.inv_diag[i];
+            }
+        }
+        x
     }
 }
 

@@ -690,11 +690,22 @@ impl SimLwr {
         // + h Jᵀ D_c J with D_c = −∂W_env/∂twist in base axes.
         let dc = self.env.damping(&ev.pose, &ev.twist);
         if dc != Matrix6::zeros() {
-            let mut rot6 = Matrix6::zeros();
-            rot6.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.r_bt);
-            rot6.fixed_view_mut::<3, 3>(3, 3).copy_from(&self.r_bt);
-            let jt = rot6.transpose() * ev.jac;
-            a += jt.tr_mul(&(dc * jt)) * h;
+            let r_tb = self.r_bt.transpose();
+            let jv = r_tb * ev.jac.fixed_rows::<3>(0);
+            let point_contact = dc.fixed_view::<3, 3>(0, 3) == Matrix3::zeros()
+                && dc.fixed_view::<3, 3>(3, 0) == Matrix3::zeros()
+                && dc.fixed_view::<3, 3>(3, 3) == Matrix3::zeros();
+            if point_contact {
+                // Translational block only (point contacts): Jvᵀ D Jv.
+                let d3 = dc.fixed_view::<3, 3>(0, 0).into_owned();
+                a += jv.tr_mul(&(d3 * jv)) * h;
+            } else {
+                let jw = r_tb * ev.jac.fixed_rows::<3>(3);
+                let mut jt = Jac::zeros();
+                jt.fixed_rows_mut::<3>(0).copy_from(&jv);
+                jt.fixed_rows_mut::<3>(3).copy_from(&jw);
+                a += jt.tr_mul(&(dc * jt)) * h;
+            }
         }
         let dqd = match Chol::new(&a) {
             Some(ch) => ch.solve(&rhs),
@@ -831,8 +842,9 @@ pub fn cartesian_inertia_fast(m: &JointMatrix, j: &TaskJacobian) -> Matrix6<f64>
     let Some(ch) = Chol::new(m) else {
         return Matrix6::zeros();
     };
-    let x = ch.solve_cols(&j.transpose());
-    let a = j * x;
+    // J M⁻¹ Jᵀ = Yᵀ Y with Y = L⁻¹ Jᵀ (M = L Lᵀ).
+    let y = ch.forward_cols(&j.transpose());
+    let a = y.tr_mul(&y);
     if let Some(c6) = Chol::new(&a) {
         let l = c6.inverse();
         if l.trace() < 1.0 / damping.threshold {
