@@ -10,7 +10,8 @@
 //! result does not depend on the number of threads.
 //!
 //! Accepted: CRLF or LF line endings, a trailing newline or not, blank
-//! trailing lines, a UTF-8 byte-order mark, spaces or tabs around a cell.
+//! trailing lines, a UTF-8 byte-order mark, spaces or tabs around a cell,
+//! column names in double quotes (`"fx"`).
 //! Rejected (each an [`Error::Data`] naming the file, the 1-based line and
 //! the column): a cell that is not a finite number (`NaN`, `inf`, empty,
 //! text, or a value that overflows to infinity), a row with fewer or more
@@ -72,7 +73,17 @@ impl<'a> Csv<'a> {
                 "expected a header of comma-separated column names on line 1 (e.g. `t,x,y,z`), found an empty line",
             ));
         }
-        let header: Vec<String> = head.split(',').map(|s| s.trim().to_string()).collect();
+        let header: Vec<String> = head
+            .split(',')
+            .map(|s| {
+                let s = s.trim();
+                // "name" as some loggers write it
+                s.strip_prefix('"')
+                    .and_then(|s| s.strip_suffix('"'))
+                    .unwrap_or(s)
+                    .to_string()
+            })
+            .collect();
         for (i, n) in header.iter().enumerate() {
             if n.is_empty() {
                 continue;
@@ -522,7 +533,7 @@ mod tests {
 
     #[test]
     fn basic_crlf_and_trailing_blank_lines() {
-        let (h, v) = parse_all("t, x\r\n0,1.5\r\n1 ,-2e-3\r\n\r\n\n", 1).unwrap();
+        let (h, v) = parse_all("t, \"x\"\r\n0,1.5\r\n1 ,-2e-3\r\n\r\n\n", 1).unwrap();
         assert_eq!(h, ["t", "x"]);
         assert_eq!(v, vec![vec![0.0, 1.0], vec![1.5, -2e-3]]);
         let (_, v) = parse_all("t,x\n0,1\n1,2", 1).unwrap();
