@@ -156,6 +156,13 @@ impl<'a> Series<'a> {
         Ok(Series { data, dims })
     }
 
+    /// A series without the checks, for data this crate produced itself
+    /// (finite, non-empty, `dims` > 0 dividing the length).
+    pub(crate) fn trusted(data: &'a [f64], dims: usize) -> Self {
+        debug_assert!(dims > 0 && !data.is_empty() && data.len() % dims == 0);
+        Series { data, dims }
+    }
+
     /// Number of samples n.
     pub fn len(&self) -> usize {
         self.data.len() / self.dims

@@ -9,10 +9,13 @@
 //!    interpolation otherwise;
 //! 2. the template `[t_start, t_end]` of trial `template_trial` is sampled
 //!    on the same clock (`m` samples);
-//! 3. every channel is z-normalised with the *template's* mean and standard
-//!    deviation `σ_c`, floored at `std_floor · max σ` of the channels of the
-//!    same kind (translation, rotation, force, torque), and the same affine
-//!    map is applied to every trial;
+//! 3. every channel is z-normalised (`normalize = "trial"`, default): the
+//!    template with its own mean and standard deviation `σ_c`, each trial
+//!    with those of its own repetitions (found in a first pass with the
+//!    trial's whole-recording statistics); `normalize = "template"`: every
+//!    trial with the template's. Each `σ_c` is floored at
+//!    `std_floor · max σ` of the channels of the same kind (translation,
+//!    rotation, force, torque);
 //! 4. SPRING with squared cost; a match is accepted when its normalised
 //!    distance `δ = D / (m · S)` is at most `threshold`, where
 //!    `S = (1/m) Σ_i ‖ŷ_i − mean ŷ‖²` is the template's self-scale (its
@@ -50,12 +53,14 @@ pub enum Align {
 #[serde(rename_all = "lowercase")]
 pub enum Normalize {
     /// The template's mean and standard deviation, one affine map for every
-    /// trial (default).
-    #[default]
+    /// trial.
     Template,
-    /// Each trial's own mean and standard deviation over its whole
-    /// recording (the template with its trial's): invariant to a per-trial
-    /// gain and offset such as a different force level or sensor bias.
+    /// Each trial with the mean and standard deviation of its own
+    /// repetitions, the template with its own (default): invariant to a
+    /// per-trial gain and offset such as a different force level or sensor
+    /// bias, and to the trial's rest fraction. Two passes: the repetitions
+    /// are first found with each trial's whole-recording statistics.
+    #[default]
     Trial,
 }
 
@@ -89,7 +94,7 @@ pub struct DtwParams {
     /// Floor of each channel's standard deviation, as a fraction of the
     /// largest standard deviation among channels of the same kind.
     pub std_floor: f64,
-    /// `template` (default) or `trial` statistics for z-normalisation.
+    /// `trial` (default) or `template` statistics for z-normalisation.
     pub normalize: Normalize,
 }
 
@@ -106,7 +111,7 @@ impl Default for DtwParams {
             min_length: 0.5,
             max_length: 2.0,
             std_floor: 0.5,
-            normalize: Normalize::Template,
+            normalize: Normalize::Trial,
         }
     }
 }
@@ -176,8 +181,8 @@ pub const PARAMS: &[ParamDoc] = &[
     ParamDoc {
         name: "normalize",
         ty: "string",
-        default: "\"template\"",
-        doc: "z-normalise with the \"template\"'s statistics (one map for all trials) or each \"trial\"'s own (invariant to per-trial force level and sensor offset)",
+        default: "\"trial\"",
+        doc: "z-normalise each \"trial\" with the statistics of its own repetitions (invariant to per-trial force level and sensor offset) or every trial with the \"template\"'s",
     },
 ];
 
@@ -382,19 +387,6 @@ impl DtwSegmenter {
             .zip(&clocks)
             .map(|(t, c)| resample(t, &channels, c, h))
             .collect();
-        // The affine map (mean, scale) of each trial.
-        let tscale = floored(&tmean, &tsd);
-        let maps: Vec<(Vec<f64>, Vec<f64>)> = raws
-            .iter()
-            .map(|raw| match p.normalize {
-                Normalize::Template => (tmean.clone(), tscale.clone()),
-                Normalize::Trial => {
-                    let (mu, sd) = stats(raw, d0);
-                    let sc = floored(&mu, &sd);
-                    (mu, sc)
-                }
-            })
-            .collect();
         let znorm = |raw: &[f64], (mean, scale): &(Vec<f64>, Vec<f64>)| -> Vec<f64> {
             let n = raw.len() / d0;
             let mut out = Vec::with_capacity(n * d);
@@ -405,34 +397,78 @@ impl DtwSegmenter {
             }
             out
         };
-        let tpl = znorm(&raw_tpl, &maps[ti]);
-        let self_scale: f64 = keep.iter().map(|&c| (tsd[c] / maps[ti].1[c]).powi(2)).sum();
-        let tpl_s = Series::new(&tpl, d)
-            .map_err(|e| Error::stage("segmenter", format!("dtw: template: {e}")))?;
-        let norm = m as f64 * self_scale;
-        let tpl_stats = stats(&tpl, d);
-
         let band = p.band.map(|b| (b * m as f64).round() as usize);
-        let sopts = SpringOptions {
-            threshold: p.threshold * norm,
+        let spring_opts = |self_scale: f64| SpringOptions {
+            threshold: p.threshold * m as f64 * self_scale,
             cost: Cost::Squared,
             band,
             min_len: ((p.min_length * m as f64).ceil() as usize).max(2),
             max_len: (p.max_length * m as f64).floor() as usize,
         };
+        let search =
+            |z: &[f64], tpl: &[f64], opts: SpringOptions| -> (Vec<crate::spring::Match>, f64) {
+                let tpl_s = Series::trusted(tpl, d);
+                let mut sp = Spring::new(tpl_s, opts);
+                let mut found = Vec::new();
+                for row in z.chunks_exact(d) {
+                    found.extend(sp.push(row));
+                }
+                found.extend(sp.finish());
+                (found, sp.lowest_distance())
+            };
+        // The affine map (mean, scale) of each trial, and the template's.
+        let tmap = (tmean.clone(), floored(&tmean, &tsd));
+        let maps: Vec<(Vec<f64>, Vec<f64>)> = match p.normalize {
+            Normalize::Template => vec![tmap.clone(); trials.len()],
+            Normalize::Trial => {
+                // Pass 1: each trial (and the template) with the trial's
+                // whole-recording statistics.
+                let maps1: Vec<(Vec<f64>, Vec<f64>)> = raws
+                    .iter()
+                    .map(|raw| {
+                        let (mu, sd) = stats(raw, d0);
+                        let sc = floored(&mu, &sd);
+                        (mu, sc)
+                    })
+                    .collect();
+                let tpl1 = znorm(&raw_tpl, &maps1[ti]);
+                let s1: f64 = keep
+                    .iter()
+                    .map(|&c| (tsd[c] / maps1[ti].1[c]).powi(2))
+                    .sum();
+                // Pass 2 uses the statistics of each trial's pass-1
+                // repetitions (independent of its rest fraction).
+                raws.iter()
+                    .zip(maps1)
+                    .map(|(raw, map1)| {
+                        let (found, _) = search(&znorm(raw, &map1), &tpl1, spring_opts(s1));
+                        if found.is_empty() {
+                            return map1;
+                        }
+                        let rows: Vec<f64> = found
+                            .iter()
+                            .flat_map(|f| raw[f.start * d0..(f.end + 1) * d0].iter().copied())
+                            .collect();
+                        let (mu, sd) = stats(&rows, d0);
+                        let sc = floored(&mu, &sd);
+                        (mu, sc)
+                    })
+                    .collect()
+            }
+        };
+        let tpl = znorm(&raw_tpl, &tmap);
+        let self_scale: f64 = keep.iter().map(|&c| (tsd[c] / tmap.1[c]).powi(2)).sum();
+        let tpl_s = Series::new(&tpl, d)
+            .map_err(|e| Error::stage("segmenter", format!("dtw: template: {e}")))?;
+        let norm = m as f64 * self_scale;
+        let tpl_stats = stats(&tpl, d);
         let mut out = Vec::with_capacity(trials.len());
         for (k, trial) in trials.iter().enumerate() {
             let clock = &clocks[k];
-            let n = clock.len();
             let z = znorm(&raws[k], &maps[k]);
-            let mut sp = Spring::new(tpl_s, sopts);
-            let mut found = Vec::new();
-            for i in 0..n {
-                found.extend(sp.push(&z[i * d..(i + 1) * d]));
-            }
-            found.extend(sp.finish());
+            let (found, lowest) = search(&z, &tpl, spring_opts(self_scale));
             if found.is_empty() {
-                let low = sp.lowest_distance() / norm;
+                let low = lowest / norm;
                 return Err(self.err(
                     "threshold",
                     format!(

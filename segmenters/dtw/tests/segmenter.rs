@@ -129,9 +129,9 @@ fn dtw_warp_is_monotone_and_recovers_the_phase_times() {
         "phase-time error: dtw mean {mean_dtw:.4} worst {worst_dtw:.4}; linear mean {mean_lin:.4}"
     );
     assert!(worst_dtw <= 0.05, "worst dtw phase-time error {worst_dtw}");
-    assert!(mean_dtw <= 0.02, "mean dtw phase-time error {mean_dtw}");
+    assert!(mean_dtw <= 0.015, "mean dtw phase-time error {mean_dtw}");
     assert!(
-        mean_dtw < 0.5 * mean_lin,
+        mean_dtw < 0.6 * mean_lin,
         "dtw {mean_dtw} vs linear {mean_lin}"
     );
     let lin = DtwSegmenter::new(DtwParams {
@@ -258,7 +258,11 @@ fn trial_normalisation_handles_a_different_force_level_and_sensor_bias() {
     for c in &mut ts[1].force.columns {
         c.iter_mut().for_each(|v| *v = 1.6 * *v + 5.0);
     }
-    let template = DtwSegmenter::new(DtwParams::default()).unwrap();
+    let template = DtwSegmenter::new(DtwParams {
+        normalize: taskframe_segmenter_dtw::segmenter::Normalize::Template,
+        ..Default::default()
+    })
+    .unwrap();
     let r = template.find(&ts);
     let missed = match &r {
         Err(_) => true,
