@@ -4,7 +4,8 @@ benches/dynamics.rs (see docs/perf/model.md).
 
 Each figure is the best of 5 repeats of `timeit` over 20000 calls from Python, so it
 includes the Python -> C++ call overhead (argument conversion through eigenpy); the
-`overhead` line times a trivial pinocchio call (pin.neutral) as an estimate of it.
+`overhead` lines time trivial pinocchio calls (pin.neutral; pin.integrate with two
+vector arguments) as an estimate of it.
 
 Run from robots/model:  python3 scripts/bench_pinocchio.py
 """
@@ -39,6 +40,7 @@ def all_four():
 
 cases = {
     "overhead (pin.neutral)": lambda: pin.neutral(model),
+    "overhead, 2 vector args (pin.integrate)": lambda: pin.integrate(model, q, qd),
     "rnea": lambda: pin.rnea(model, data, q, qd, qdd),
     "crba": lambda: pin.crba(model, data, q),
     "jacobian (computeFrameJacobian)": lambda: pin.computeFrameJacobian(

@@ -23,15 +23,15 @@ pub enum ModelError {
         message: String,
     },
     /// A link named as base, tip or FK target is not in the URDF.
-    #[error("{role} link `{link}` is not in the URDF {source_name} (links: {known})")]
+    #[error("{role} link `{link}` is not in {source_name} (links: {known})")]
     MissingLink {
         /// The missing link.
         link: String,
         /// `base`, `tip` or `target`.
         role: &'static str,
-        /// File name, or `<string>`.
+        /// Where it was looked for: the URDF (file name or `<string>`), or the chain.
         source_name: String,
-        /// Up to 12 link names that exist.
+        /// Link names that exist (up to 12 for a URDF).
         known: String,
     },
     /// A link is the child of two joints: the URDF is not a tree.

@@ -249,7 +249,7 @@ impl RobotModel {
                 return Err(ModelError::MissingLink {
                     link: l.to_string(),
                     role,
-                    source_name: source_name.to_string(),
+                    source_name: format!("the URDF {source_name}"),
                     known: known(),
                 });
             }
@@ -584,7 +584,10 @@ impl RobotModel {
                 .ok_or_else(|| ModelError::MissingLink {
                     link: link.to_string(),
                     role: "target",
-                    source_name: self.name.clone(),
+                    source_name: format!(
+                        "the chain `{}` -> `{}` of robot `{}`",
+                        self.base_link, self.tip_link, self.name
+                    ),
                     known: self.link_names().join(", "),
                 })?;
         Ok(match lf.body {

@@ -162,10 +162,14 @@ fn bad_inputs_to_the_model() {
         m.rnea(&[0.0; 7], &[0.0; 7], &[0.0; 3]).unwrap_err(),
         ModelError::WrongLength { what: "qdd", .. }
     ));
-    assert!(matches!(
-        m.link_pose(&[0.0; 7], "nope").unwrap_err(),
-        ModelError::MissingLink { role: "target", .. }
-    ));
+    let e = m.link_pose(&[0.0; 7], "nope").unwrap_err();
+    assert!(matches!(e, ModelError::MissingLink { role: "target", .. }));
+    assert!(
+        e.to_string()
+            .contains("the chain `lwr_base_link` -> `lwr_flange`"),
+        "{e}"
+    );
+    assert!(e.to_string().contains("lwr_link_4"), "{e}");
     assert!(matches!(
         m.fixed::<6>().unwrap_err(),
         ModelError::DofMismatch {
