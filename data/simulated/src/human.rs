@@ -161,6 +161,8 @@ pub fn effort(m: &MuscleParams, f: &[f64; 3]) -> f64 {
     let n = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt() / m.force_max_n;
     if m.exponent == 1.0 {
         n
+    } else if m.exponent == 2.0 {
+        n * n
     } else {
         n.powf(m.exponent)
     }

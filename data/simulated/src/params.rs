@@ -220,7 +220,7 @@ pub struct WipingParams {
     /// Normal force target per trial, N ([16.2, 28.0]); trials beyond the
     /// list interpolate between its first and last value.
     pub force_levels_n: Vec<f64>,
-    /// Co-contraction per trial, 0 to 1 ([0.02, 0.105]); interpolated like
+    /// Co-contraction per trial, 0 to 1 ([0.02, 0.102]); interpolated like
     /// `force_levels_n`.
     pub cocontraction: Vec<f64>,
     /// Relative modulation of the normal force over a stroke (0.05).
@@ -243,7 +243,7 @@ impl Default for WipingParams {
             period_s: 0.8,
             semi_axes_m: [0.12, 0.09],
             force_levels_n: vec![16.2, 28.0],
-            cocontraction: vec![0.02, 0.105],
+            cocontraction: vec![0.02, 0.102],
             force_modulation: 0.05,
             tool_mass_kg: 1.5,
             friction: 0.1,

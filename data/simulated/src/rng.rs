@@ -7,8 +7,11 @@
 //! - [`Xoshiro256`] is xoshiro256** 1.0 (Blackman and Vigna, "Scrambled
 //!   linear pseudorandom number generators", ACM TOMS 2021), seeded from
 //!   SplitMix64 as its authors recommend.
-//! - Normal variates by the Box–Muller transform (Box and Muller 1958),
-//!   both values of each pair used.
+//! - Normal variates by the Ziggurat method (Marsaglia and Tsang, "The
+//!   Ziggurat method for generating random variables", J. Stat. Softw.
+//!   5(8), 2000), 128 layers, with the layer index and the sample taken
+//!   from disjoint bits of one 64-bit draw (the correlation fix of Leong et
+//!   al. 2005); [`Xoshiro256::normal_box_muller`] is the slower reference.
 
 /// SplitMix64: `z = (s += 0x9E3779B97F4A7C15)`, then two xor-shift-multiply
 /// rounds (`z ^= z >> 30; z *= 0xBF58476D1CE4E5B9; z ^= z >> 27;
@@ -39,6 +42,49 @@ impl SplitMix64 {
 pub struct Xoshiro256 {
     s: [u64; 4],
     spare: Option<f64>,
+    zig: &'static Ziggurat,
+}
+
+/// The 128-layer Ziggurat tables of Marsaglia and Tsang (2000) for the
+/// standard normal: `r = 3.442619855899` (start of the tail), layer area
+/// `v = 9.91256303526217e-3`.
+#[derive(Debug)]
+pub struct Ziggurat {
+    kn: [u32; 128],
+    wn: [f64; 128],
+    fn_: [f64; 128],
+}
+
+impl Ziggurat {
+    fn new() -> Ziggurat {
+        let m1 = 2_147_483_648.0_f64;
+        let mut dn = 3.442_619_855_899_f64;
+        let mut tn = dn;
+        let vn = 9.912_563_035_262_17e-3_f64;
+        let mut kn = [0u32; 128];
+        let mut wn = [0.0; 128];
+        let mut fn_ = [0.0; 128];
+        let q = vn / (-0.5 * dn * dn).exp();
+        kn[0] = ((dn / q) * m1) as u32;
+        kn[1] = 0;
+        wn[0] = q / m1;
+        wn[127] = dn / m1;
+        fn_[0] = 1.0;
+        fn_[127] = (-0.5 * dn * dn).exp();
+        for i in (1..=126).rev() {
+            dn = (-2.0 * (vn / dn + (-0.5 * dn * dn).exp()).ln()).sqrt();
+            kn[i + 1] = ((dn / tn) * m1) as u32;
+            tn = dn;
+            fn_[i] = (-0.5 * dn * dn).exp();
+            wn[i] = dn / m1;
+        }
+        Ziggurat { kn, wn, fn_ }
+    }
+
+    fn get() -> &'static Ziggurat {
+        static Z: std::sync::OnceLock<Ziggurat> = std::sync::OnceLock::new();
+        Z.get_or_init(Ziggurat::new)
+    }
 }
 
 impl Xoshiro256 {
@@ -46,7 +92,11 @@ impl Xoshiro256 {
     pub fn new(seed: u64) -> Self {
         let mut sm = SplitMix64::new(seed);
         let s = [sm.next_u64(), sm.next_u64(), sm.next_u64(), sm.next_u64()];
-        Xoshiro256 { s, spare: None }
+        Xoshiro256 {
+            s,
+            spare: None,
+            zig: Ziggurat::get(),
+        }
     }
 
     /// An independent stream for `(seed, stream)`: the stream label is mixed
@@ -82,10 +132,52 @@ impl Xoshiro256 {
         2.0 * self.uniform() - 1.0
     }
 
+    /// Standard normal by the Ziggurat method: one 64-bit draw gives the
+    /// signed 32-bit sample `hz` (high bits) and the layer `i` (low 7
+    /// bits); `hz · w_i` is accepted at once when `|hz| < k_i` (≈ 98.8 %),
+    /// otherwise the wedge or the tail (`x = −ln(u)/r`) is sampled exactly.
+    #[inline]
+    pub fn normal(&mut self) -> f64 {
+        let u = self.next_u64();
+        let hz = (u >> 32) as u32 as i32;
+        let iz = (u & 127) as usize;
+        if hz.unsigned_abs() < self.zig.kn[iz] {
+            return hz as f64 * self.zig.wn[iz];
+        }
+        self.normal_fix(hz, iz)
+    }
+
+    #[cold]
+    fn normal_fix(&mut self, mut hz: i32, mut iz: usize) -> f64 {
+        const R: f64 = 3.442_620;
+        let z = self.zig;
+        loop {
+            let x = hz as f64 * z.wn[iz];
+            if iz == 0 {
+                loop {
+                    let x = -(1.0 - self.uniform()).ln() / R;
+                    let y = -(1.0 - self.uniform()).ln();
+                    if y + y >= x * x {
+                        return if hz > 0 { R + x } else { -R - x };
+                    }
+                }
+            }
+            if z.fn_[iz] + self.uniform() * (z.fn_[iz - 1] - z.fn_[iz]) < (-0.5 * x * x).exp() {
+                return x;
+            }
+            let u = self.next_u64();
+            hz = (u >> 32) as u32 as i32;
+            iz = (u & 127) as usize;
+            if hz.unsigned_abs() < z.kn[iz] {
+                return hz as f64 * z.wn[iz];
+            }
+        }
+    }
+
     /// Standard normal by Box–Muller: with `u1 ∈ (0, 1]`, `u2 ∈ [0, 1)`,
     /// `r = √(−2 ln u1)`, the pair `(r cos 2πu2, r sin 2πu2)`; the sine
     /// value is kept for the next call.
-    pub fn normal(&mut self) -> f64 {
+    pub fn normal_box_muller(&mut self) -> f64 {
         if let Some(z) = self.spare.take() {
             return z;
         }
@@ -119,6 +211,7 @@ mod tests {
         let mut g = Xoshiro256 {
             s: [1, 2, 3, 4],
             spare: None,
+            zig: Ziggurat::get(),
         };
         assert_eq!(g.next_u64(), 11_520);
         assert_eq!(g.next_u64(), 0);
@@ -126,22 +219,53 @@ mod tests {
         assert_eq!(g.next_u64(), 1_215_971_899_390_074_240);
     }
 
-    #[test]
-    fn normal_moments() {
-        let mut g = Xoshiro256::new(42);
-        let n = 200_000;
-        let (mut s1, mut s2) = (0.0, 0.0);
+    fn moments(mut draw: impl FnMut() -> f64) {
+        let n = 400_000;
+        let (mut s1, mut s2, mut s4) = (0.0, 0.0, 0.0);
+        let mut bins = [0usize; 4]; // |z| < 0.5, < 1, < 2, < 3
+        let mut tail = 0usize;
         for _ in 0..n {
-            let z = g.normal();
+            let z = draw();
             s1 += z;
             s2 += z * z;
+            s4 += z * z * z * z;
+            let a = z.abs();
+            for (b, lim) in bins.iter_mut().zip([0.5, 1.0, 2.0, 3.0]) {
+                if a < lim {
+                    *b += 1;
+                }
+            }
+            if a > 3.5 {
+                tail += 1;
+            }
         }
-        let mean = s1 / n as f64;
-        let var = s2 / n as f64 - mean * mean;
-        // Standard errors: 1/sqrt(n) = 0.0022 for the mean, sqrt(2/n) =
-        // 0.0032 for the variance; 5 standard errors.
-        assert!(mean.abs() < 0.011, "{mean}");
-        assert!((var - 1.0).abs() < 0.016, "{var}");
+        let nf = n as f64;
+        let mean = s1 / nf;
+        let var = s2 / nf - mean * mean;
+        // Standard errors: 1/√n = 0.0016 (mean), √(2/n) = 0.0022 (variance),
+        // √(96/n) = 0.015 (4th moment, 3); 5 standard errors each.
+        assert!(mean.abs() < 0.008, "{mean}");
+        assert!((var - 1.0).abs() < 0.011, "{var}");
+        assert!((s4 / nf - 3.0).abs() < 0.08, "{}", s4 / nf);
+        // P(|Z| < a) = erf(a/√2): 0.38292, 0.68269, 0.95450, 0.99730.
+        for (b, p) in bins.iter().zip([0.382925, 0.682689, 0.954500, 0.997300]) {
+            let se = (p * (1.0 - p) / nf).sqrt();
+            assert!((*b as f64 / nf - p).abs() < 5.0 * se, "{b} vs {p}");
+        }
+        // P(|Z| > 3.5) = 4.653e-4: 186 expected, the tail is sampled.
+        assert!((120..260).contains(&tail), "{tail}");
+    }
+
+    #[test]
+    fn ziggurat_normal_distribution() {
+        let mut g = Xoshiro256::new(42);
+        moments(|| g.normal());
+    }
+
+    #[test]
+    fn box_muller_normal_distribution() {
+        let mut g = Xoshiro256::new(43);
+        moments(|| g.normal_box_muller());
     }
 
     #[test]

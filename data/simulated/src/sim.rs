@@ -242,7 +242,7 @@ pub fn simulate_trial(sim: &SimParams, i: usize, name: &str) -> Trial {
         prev_p = p;
         prev_f = f_sensor;
         prev_e = eff;
-        env.advance(&p, &v, DT);
+        env.advance(&p, &v, &f_env, DT);
         for ax in 0..3 {
             v[ax] += acc[ax] * DT;
             p[ax] += v[ax] * DT;

@@ -27,8 +27,9 @@ pub trait Environment {
     /// Force the tool exerts on the environment at position `p` and
     /// velocity `v` (the negative of the environment's reaction), N.
     fn force(&self, p: &[f64; 3], v: &[f64; 3]) -> [f64; 3];
-    /// Advances the environment's own state (cut depth, hole depth) by `dt`.
-    fn advance(&mut self, p: &[f64; 3], v: &[f64; 3], dt: f64);
+    /// Advances the environment's own state (cut depth, hole depth) by `dt`,
+    /// given the force `f` of [`Environment::force`] at `p`, `v`.
+    fn advance(&mut self, p: &[f64; 3], v: &[f64; 3], f: &[f64; 3], dt: f64);
     /// Mass of the tool below the force sensor, kg.
     fn tool_mass(&self) -> f64;
     /// Co-contraction of this trial.
@@ -217,7 +218,7 @@ impl Environment for Wiping {
         self.contact(n, v[0], v[1])
     }
 
-    fn advance(&mut self, _: &[f64; 3], _: &[f64; 3], _: f64) {}
+    fn advance(&mut self, _: &[f64; 3], _: &[f64; 3], _: &[f64; 3], _: f64) {}
 
     fn tool_mass(&self) -> f64 {
         self.w.tool_mass_kg
@@ -339,9 +340,8 @@ impl Environment for Sawing {
         [f[0], fy, f[1]]
     }
 
-    fn advance(&mut self, p: &[f64; 3], v: &[f64; 3], dt: f64) {
+    fn advance(&mut self, p: &[f64; 3], v: &[f64; 3], f: &[f64; 3], dt: f64) {
         // Material removal proportional to the friction work along the kerf.
-        let f = self.force(p, v);
         let s = p[0] / self.w.kerf_radius_m;
         let r = 1.0 / (1.0 + s * s).sqrt();
         let vt = (v[0] + s * v[2]) * r;
@@ -483,8 +483,8 @@ impl Environment for Drilling {
         [n, kl * p[1], kl * p[2]]
     }
 
-    fn advance(&mut self, p: &[f64; 3], v: &[f64; 3], dt: f64) {
-        let n = self.force(p, v)[0];
+    fn advance(&mut self, _: &[f64; 3], _: &[f64; 3], f: &[f64; 3], dt: f64) {
+        let n = f[0];
         self.v_hole = self.w.feed_m_per_n_s * (n - self.w.yield_force_n).max(0.0);
         self.x_hole += self.v_hole * dt;
     }

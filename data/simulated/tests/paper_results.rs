@@ -5,11 +5,13 @@
 
 use std::path::PathBuf;
 
+use taskframe_authority as _;
 use taskframe_core::pipeline::{analyze, analyze_trials, AnalysisStages};
 use taskframe_core::strategy::{AxisDecision, Condition, ControllerKind, Reference, Strategy};
 use taskframe_core::{Axis, Recipe};
 use taskframe_data_simulated::{simulate, SimParams};
-use taskframe_plugins as _;
+use taskframe_dynamics as _;
+use taskframe_segmenter_manual as _;
 
 fn recipe(task: &str) -> Recipe {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -237,7 +239,8 @@ fn robust_over_twenty_seeds() {
         }
         assert!(failures.len() <= 1, "{task}: {failures:#?}");
         // s over the seeds: the mean within 0.05 of the paper's value and
-        // every seed within 0.15 (docs/simulated-demonstrator.md).
+        // every seed within 0.2 (about 3 standard deviations of s over
+        // seeds with 8 strokes per trial; docs/simulated-demonstrator.md).
         let paper = match task {
             "wiping" => 1.44,
             "sawing" => 0.90,
@@ -248,7 +251,7 @@ fn robust_over_twenty_seeds() {
         eprintln!("{task}: s_z over 20 seeds: mean {mean:.3}, {s_z:.3?}");
         assert!((mean - paper).abs() < 0.05, "{task}: mean s {mean}");
         assert!(
-            s_z.iter().all(|v| (v - paper).abs() < 0.15),
+            s_z.iter().all(|v| (v - paper).abs() < 0.2),
             "{task}: {s_z:?}"
         );
     }

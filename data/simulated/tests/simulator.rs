@@ -77,9 +77,9 @@ fn seed_fingerprint_is_stable() {
 }
 
 const GOLDEN: (f64, f64, f64) = (
-    -4.903702799111567e4,
-    4.39673406768038e-1,
-    1.4559432224031782e-1,
+    -5.377041068479235e4,
+    5.49015649468793e-1,
+    -2.3619577967099487e-1,
 );
 
 fn check_stream(s: &Stream, rate: f64, names: &[&str]) {
