@@ -95,7 +95,7 @@ pub struct AfoParams {
     /// Consecutive locked cycles that mean "converged" (3).
     pub window_cycles: usize,
     /// Largest relative cycle-to-cycle change of the cycle duration T of a
-    /// locked cycle; `|T Ω̄/2π − 1|` may be twice this (0.05).
+    /// locked cycle; `|T Ω̄/2π − 1|` may be twice this (0.1).
     pub frequency_tolerance: f64,
     /// Largest relative prediction error `rms(e)/std(u)` of a locked
     /// cycle (0.3).
@@ -117,7 +117,7 @@ impl Default for AfoParams {
             passes: 2,
             start_at: StartAt::Maximum,
             window_cycles: 3,
-            frequency_tolerance: 0.05,
+            frequency_tolerance: 0.1,
             error_tolerance: 0.3,
             min_amplitude: 0.2,
         }
@@ -184,7 +184,7 @@ pub const PARAM_DOCS: &[ParamDoc] = &[
     ParamDoc {
         name: "frequency_tolerance",
         ty: "float",
-        default: "0.05",
+        default: "0.1",
         doc: "max relative cycle-to-cycle change of the cycle duration T; |T Omega/2pi - 1| may be twice this",
     },
     ParamDoc {
@@ -308,11 +308,12 @@ fn run_pass(afo: &mut Afo, u: &[f64], dt: f64, delta: f64, criteria: &Criteria) 
         }
         big = big_new;
     }
-    // A locked cycle followed by an unlocked one is where the oscillator
-    // starts to lose lock: not kept either.
+    // A locked cycle next to an unlocked one is where the oscillator starts
+    // to lose lock or has just regained it: not kept either.
     let raw: Vec<bool> = cycles.iter().map(|c| c.3).collect();
     for (i, c) in cycles.iter_mut().enumerate() {
-        if raw.get(i + 1) == Some(&false) {
+        let prev_unlocked = i > 0 && !raw[i - 1];
+        if raw.get(i + 1) == Some(&false) || prev_unlocked {
             c.3 = false;
         }
     }
@@ -569,13 +570,25 @@ impl AfoSegmenter {
                 .filter(|c| c.locked && c.end > c.start)
                 .collect();
             backward.reverse();
-            // Union: every backward cycle, plus the forward cycles that do
-            // not overlap one of them by more than a tenth of a period.
+            // Merge. A cycle found by both passes (overlap > 90 %) gets the
+            // mean of their bounds: the two passes lag the signal in opposite
+            // directions, so the mean cancels the lag (as filtfilt does).
+            // Other cycles come from whichever pass found them, skipping a
+            // forward cycle that overlaps a backward one by > 10 %.
             for f in &kept {
-                let overlaps = backward.iter().any(|b| {
+                let mut overlaps = false;
+                for b in backward.iter_mut() {
                     let o = f.end.min(b.end) - f.start.max(b.start);
-                    o > 0.1 * f.stats.duration
-                });
+                    if o > 0.9 * f.stats.duration.max(b.end - b.start) {
+                        b.start = 0.5 * (b.start + f.start);
+                        b.end = 0.5 * (b.end + f.end);
+                        overlaps = true;
+                        break;
+                    }
+                    if o > 0.1 * f.stats.duration {
+                        overlaps = true;
+                    }
+                }
                 if !overlaps {
                     backward.push(*f);
                 }

@@ -350,7 +350,7 @@ impl Default for Criteria {
     fn default() -> Self {
         Criteria {
             window_cycles: 3,
-            frequency_tolerance: 0.05,
+            frequency_tolerance: 0.1,
             error_tolerance: 0.3,
             min_amplitude: 0.2,
         }

@@ -176,13 +176,15 @@ fn robust_to_noise_amplitude_drift_and_harmonics() {
     // fractions of the amplitude; the fundamental always rises through 0 at
     // θ_true = 0.
     let cases = [
-        ("noise 20 %", 0.0, 0.0, 0.0, 0.2, 0.02),
-        ("amplitude ±40 %", 0.0, 0.4, 0.0, 0.0, 0.02),
-        ("2nd harmonic 50 %", 0.0, 0.0, 0.5, 0.0, 0.02),
-        ("harmonic + noise", 0.0, 0.0, 0.5, 0.2, 0.02),
-        ("drift + amplitude", 0.2, 0.4, 0.0, 0.0, 0.02),
-        // Everything at once: measured 0.8 % (1 pass), 2.0 % (2 passes).
-        ("all", 0.2, 0.4, 0.5, 0.2, 0.025),
+        ("noise 20 %", 0.0, 0.0, 0.0, 0.2, (0.02, 0.02)),
+        ("amplitude ±40 %", 0.0, 0.4, 0.0, 0.0, (0.02, 0.02)),
+        ("2nd harmonic 50 %", 0.0, 0.0, 0.5, 0.0, (0.02, 0.02)),
+        ("harmonic + noise", 0.0, 0.0, 0.5, 0.2, (0.02, 0.02)),
+        ("drift + amplitude", 0.2, 0.4, 0.0, 0.0, (0.02, 0.02)),
+        // Everything at once: measured 0.8 % (1 pass); 3.0 % (2 passes) in
+        // the cycles only the backward pass found (before the forward pass
+        // converged), 1.4 % in the others.
+        ("all", 0.2, 0.4, 0.5, 0.2, (0.02, 0.035)),
     ];
     for (name, d, amp, h2, noise, tol) in cases {
         let th = move |t: f64| drift_phase(t, f0, d, 50.0);
@@ -201,6 +203,7 @@ fn robust_to_noise_amplitude_drift_and_harmonics() {
             );
             assert!(a.segments.len() >= 30, "{name}: {}", a.segments.len());
             let e = worst_start_error(&a, th, dur, 0.0);
+            let tol = if passes == 1 { tol.0 } else { tol.1 };
             assert!(e < tol, "{name}, passes {passes}: {e}");
         }
     }

@@ -1,0 +1,75 @@
+//! End to end: the periodic example demonstrations (simulated wiping and
+//! sawing) give the same labels with `afo` as with `manual` segmentation.
+
+use std::path::PathBuf;
+
+use taskframe_core::params::RecipeSource;
+use taskframe_core::pipeline::analyze;
+use taskframe_core::Recipe;
+use taskframe_plugins as _;
+
+fn example(name: &str) -> (PathBuf, String) {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../examples")
+        .join(name);
+    let text = std::fs::read_to_string(&path).unwrap();
+    (path, text)
+}
+
+/// The recipe with its `[segmenter]` table replaced by `afo` (defaults).
+fn with_afo(text: &str) -> String {
+    let mut out = String::new();
+    let mut in_seg = false;
+    for line in text.lines() {
+        let l = line.trim();
+        if l.starts_with('[') {
+            in_seg = l == "[segmenter]";
+            out.push_str(line);
+            out.push('\n');
+            if in_seg {
+                out.push_str("plugin = \"afo\"\n");
+            }
+            continue;
+        }
+        if !in_seg {
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+    assert!(out.contains("plugin = \"afo\""), "no [segmenter] table");
+    out
+}
+
+fn labels(path: &PathBuf, text: &str) -> (Vec<String>, String, usize) {
+    let recipe = Recipe::parse(RecipeSource::new(path, text)).unwrap();
+    let a = analyze(&recipe).unwrap();
+    let axes = a
+        .strategy
+        .axes
+        .iter()
+        .map(|(axis, d)| format!("{axis}: {:?}", d.controller))
+        .collect();
+    let stiff = format!(
+        "coupled {} to {:?}",
+        a.strategy.stiffness.coupled, a.strategy.stiffness.variable
+    );
+    (axes, stiff, a.phase.segment_count())
+}
+
+#[test]
+fn periodic_examples_give_the_same_labels_with_afo_as_with_manual() {
+    for name in ["wiping.toml", "sawing.toml"] {
+        let (path, text) = example(name);
+        let (manual, manual_k, n_manual) = labels(&path, &text);
+        let afo_text = with_afo(&text);
+        let (afo, afo_k, n_afo) = labels(&path, &afo_text);
+        eprintln!("{name}: manual {n_manual} segments {manual:?} {manual_k}; afo {n_afo} segments {afo:?} {afo_k}");
+        assert_eq!(afo, manual, "{name}");
+        assert_eq!(afo_k, manual_k, "{name}");
+        // afo finds (nearly) all the strokes: at most one cycle per trial lost.
+        assert!(
+            n_afo + 2 >= n_manual && n_afo > 0,
+            "{name}: {n_afo} vs {n_manual}"
+        );
+    }
+}
