@@ -1,6 +1,30 @@
 //! Robot backend `kuka-fri`: the client side of the KUKA Fast Research
-//! Interface (Sunrise FRI), and an emulator of the controller side.
+//! Interface (Sunrise FRI, LBR iiwa / Med), and an emulator of the
+//! controller side that runs the simulated LWR (`sim-lwr`) behind the FRI
+//! session state machine, for tests and dry runs without a robot.
+//!
+//! - [`proto`]: the protobuf messages (hand-written `prost` structs, field
+//!   numbers of the protocol facts, `shared/reference/fri-protocol.md`);
+//! - [`wire`]: the datagram framing of SDK 1.15 and SDK 2.7 (length +
+//!   CRC-32) and the checked decoders;
+//! - [`client`]: the `kuka-fri` [`taskframe_core::robot::RobotBackend`];
+//! - [`model`]: the client-side LWR model (pose, twist, J, M, Λ);
+//! - [`emulator`]: the controller emulator ([`emulator::Emulator::spawn`],
+//!   [`emulator::run_emulator`] for `taskframe fri-emulator RECIPE`).
+//!
+//! Protocol, parameters, fault injection and fuzzing: `docs/fri.md`.
 #![forbid(unsafe_code)]
 
-/// Plugins this crate registers, as `(stage table, name)`.
-pub const PLUGINS: &[(&str, &str)] = &[];
+pub mod client;
+pub mod emulator;
+pub mod model;
+pub mod proto;
+pub mod wire;
+
+pub use client::{FriClient, FriParams};
+pub use emulator::{run_emulator, Emulator, EmulatorHandle, EmulatorParams, EmulatorReport};
+pub use wire::WireFormat;
+
+/// Plugins this crate registers, as `(stage table, name)`; the
+/// registration test in `taskframe-plugins` checks each is registered.
+pub const PLUGINS: &[(&str, &str)] = &[("robot", "kuka-fri")];

@@ -1,0 +1,931 @@
+//! Emulator of the Sunrise FRI controller side: the simulated LWR
+//! (`sim-lwr`) behind the FRI session state machine, over UDP.
+//!
+//! Every send period the emulator sends a monitoring message to the client
+//! (default `127.0.0.1:30200`), collects the answers, computes the
+//! connection quality, steps its state machine and advances the simulation
+//! by one period:
+//!
+//! - IDLE → MONITORING_WAIT when the session opens (at once);
+//! - MONITORING_WAIT → MONITORING_READY when quality ≥ GOOD;
+//! - MONITORING_READY → COMMANDING_WAIT after `ready_cycles` cycles at
+//!   GOOD or better (the emulated robot application starts commanding,
+//!   with `auto_command`);
+//! - COMMANDING_WAIT → COMMANDING_ACTIVE after `commanding_wait_cycles`
+//!   cycles with valid answers;
+//! - any MONITORING_READY / COMMANDING_* → MONITORING_WAIT when quality
+//!   drops below GOOD, or (commanding) on an invalid command (missing or
+//!   non-finite joint positions, missing torques in torque mode).
+//!
+//! Quality over the last `quality_window` expected answers (every
+//! `receive_multiplier`-th message): answer rate r of answers in time
+//! (realtime: within one control period; lockstep: within
+//! `answer_timeout_ms`), EXCELLENT r ≥ 0.98, GOOD r ≥ 0.85, FAIR r ≥ 0.6,
+//! else POOR; a mean latency above `latency_limit_ms` caps it at FAIR. A
+//! window with fewer than half its expected answers is POOR.
+//!
+//! The simulation in COMMANDING_ACTIVE gets the last valid command:
+//! `JOINT_POSITION` (the joint-impedance set point, stiffness and damping =
+//! `sim-lwr`'s `joint_stiffness` / `joint_damping`) plus `JOINT_TORQUE`
+//! (torque mode) or `WRENCH` (wrench mode, task-frame axes); in every other
+//! state it holds (`HOLD`, `sim-lwr`'s hold).
+//!
+//! Pacing: `realtime` sends on a wall-clock grid of the send period (a real
+//! controller); `lockstep` sends the next message as soon as the answer
+//! came or `answer_timeout_ms` passed (deterministic tests on a loaded
+//! machine; simulated time still advances one period per message).
+//!
+//! Faults (seeded): `loss` (monitoring messages dropped), `answer_loss`
+//! (answers dropped on receipt), `delay` (a message sent `delay_cycles`
+//! later), `duplicate` (sent twice), `reorder` (sent after the next one),
+//! `corrupt` (one bit flipped), and an outage of `outage_cycles` messages
+//! from `outage_start_cycle`.
+
+use std::io::ErrorKind;
+use std::net::{SocketAddr, UdpSocket};
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use serde::Deserialize;
+use taskframe_core::params::{PluginParams, RecipeSource};
+use taskframe_core::plugin::BuildContext;
+use taskframe_core::registry::ParamDoc;
+use taskframe_core::robot::{
+    CommandFlags, GroundTruth, JointVector, RobotBackend, RobotCommand, RobotState,
+};
+use taskframe_core::Error;
+use taskframe_robot_sim::common::Noise;
+use taskframe_robot_sim::lwr::{LwrParams, SimLwr};
+
+use crate::proto::{
+    self, ClientCommandMode, ConnectionInfo, ConnectionQuality, ControlMode, DriveState,
+    FriCommandMessage, FriMonitoringMessage, MessageHeader, MessageIpoData, MessageMonitorData,
+    OperationMode, OverlayType, RobotInfo, SafetyState, SessionState, TimeStamp, MAX_DATAGRAM,
+    MONITORING_ID,
+};
+use crate::wire::{self, FrameError, WireFormat};
+
+/// How the emulator paces its messages.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Pacing {
+    /// A wall-clock grid of the send period (a real controller).
+    #[default]
+    Realtime,
+    /// Next message after the answer (or `answer_timeout_ms`).
+    Lockstep,
+}
+
+/// Fault injection (seeded).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FaultParams {
+    /// Probability that a monitoring message is dropped.
+    pub loss: f64,
+    /// Probability that an answer is dropped on receipt.
+    pub answer_loss: f64,
+    /// Probability that a monitoring message is delayed by `delay_cycles`.
+    pub delay: f64,
+    /// Delay of a delayed message, cycles.
+    pub delay_cycles: u32,
+    /// Probability that a message is sent twice.
+    pub duplicate: f64,
+    /// Probability that a message is sent after the next one.
+    pub reorder: f64,
+    /// Probability that one bit of a message is flipped.
+    pub corrupt: f64,
+    /// First cycle of an outage (no monitoring messages), if any.
+    pub outage_start_cycle: Option<u64>,
+    /// Length of the outage, cycles.
+    pub outage_cycles: u64,
+    /// Seed of the fault generator.
+    pub seed: u64,
+}
+
+impl Default for FaultParams {
+    fn default() -> Self {
+        FaultParams {
+            loss: 0.0,
+            answer_loss: 0.0,
+            delay: 0.0,
+            delay_cycles: 3,
+            duplicate: 0.0,
+            reorder: 0.0,
+            corrupt: 0.0,
+            outage_start_cycle: None,
+            outage_cycles: 0,
+            seed: 1,
+        }
+    }
+}
+
+/// The emulated robot application's command mode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum EmulatedMode {
+    /// ClientCommandMode TORQUE (joint torque overlay).
+    #[default]
+    Torque,
+    /// ClientCommandMode WRENCH (Cartesian wrench overlay).
+    Wrench,
+}
+
+/// Parameters of the emulator (`[robot.emulator]` of a `kuka-fri` recipe,
+/// or built in code).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EmulatorParams {
+    /// The client's address (where monitoring messages go).
+    pub client: String,
+    /// Local address to bind (port 0: ephemeral).
+    pub bind: String,
+    /// Wire format: `"1.15"` or `"2.7"`.
+    pub sdk: String,
+    /// Send period, ms (1–100); the simulation's period is set to it.
+    pub send_period_ms: u32,
+    /// Receive multiplier announced to the client.
+    pub receive_multiplier: u32,
+    /// Client command mode of the emulated application.
+    pub command_mode: EmulatedMode,
+    /// `realtime` or `lockstep`.
+    pub pacing: Pacing,
+    /// Lockstep: longest wait for an answer, ms.
+    pub answer_timeout_ms: u32,
+    /// Expected answers in the quality window.
+    pub quality_window: u32,
+    /// Mean latency above which quality is at most FAIR, ms (default: one
+    /// control period in realtime, none in lockstep).
+    pub latency_limit_ms: Option<f64>,
+    /// Cycles in MONITORING_READY at GOOD before commanding starts.
+    pub ready_cycles: u32,
+    /// Cycles in COMMANDING_WAIT before COMMANDING_ACTIVE.
+    pub commanding_wait_cycles: u32,
+    /// The emulated application starts commanding by itself.
+    pub auto_command: bool,
+    /// It starts commanding again after a drop to monitoring.
+    pub recommand: bool,
+    /// Stop after this many cycles (none: until stopped).
+    pub max_cycles: Option<u64>,
+    /// Fault injection.
+    pub faults: FaultParams,
+    /// `sim-lwr` parameters (`[robot.emulator.sim]`; read separately).
+    pub sim: Option<toml::Table>,
+}
+
+impl Default for EmulatorParams {
+    fn default() -> Self {
+        EmulatorParams {
+            client: "127.0.0.1:30200".into(),
+            bind: "0.0.0.0:0".into(),
+            sdk: "1.15".into(),
+            send_period_ms: 1,
+            receive_multiplier: 1,
+            command_mode: EmulatedMode::Torque,
+            pacing: Pacing::Realtime,
+            answer_timeout_ms: 50,
+            quality_window: 100,
+            latency_limit_ms: None,
+            ready_cycles: 50,
+            commanding_wait_cycles: 10,
+            auto_command: true,
+            recommand: true,
+            max_cycles: None,
+            faults: FaultParams::default(),
+            sim: None,
+        }
+    }
+}
+
+/// Parameter documentation of `[robot.emulator]`.
+pub const EMULATOR_DOCS: &[ParamDoc] = &[
+    ParamDoc { name: "client", ty: "string", default: "\"127.0.0.1:30200\"", doc: "the client's address" },
+    ParamDoc { name: "bind", ty: "string", default: "\"0.0.0.0:0\"", doc: "local address of the emulator" },
+    ParamDoc { name: "sdk", ty: "string", default: "\"1.15\"", doc: "wire format: \"1.15\" or \"2.7\"" },
+    ParamDoc { name: "send_period_ms", ty: "integer", default: "1", doc: "send period, ms (1–100)" },
+    ParamDoc { name: "receive_multiplier", ty: "integer", default: "1", doc: "receive multiplier announced to the client" },
+    ParamDoc { name: "command_mode", ty: "string", default: "\"torque\"", doc: "client command mode: torque or wrench" },
+    ParamDoc { name: "pacing", ty: "string", default: "\"realtime\"", doc: "realtime (wall-clock grid) or lockstep (next message after the answer)" },
+    ParamDoc { name: "answer_timeout_ms", ty: "integer", default: "50", doc: "lockstep: longest wait for an answer, ms" },
+    ParamDoc { name: "quality_window", ty: "integer", default: "100", doc: "expected answers in the quality window" },
+    ParamDoc { name: "latency_limit_ms", ty: "float", default: "one period (realtime)", doc: "mean latency above which quality is at most FAIR" },
+    ParamDoc { name: "ready_cycles", ty: "integer", default: "50", doc: "cycles at GOOD in MONITORING_READY before commanding" },
+    ParamDoc { name: "commanding_wait_cycles", ty: "integer", default: "10", doc: "cycles in COMMANDING_WAIT" },
+    ParamDoc { name: "auto_command", ty: "bool", default: "true", doc: "the emulated application starts commanding" },
+    ParamDoc { name: "recommand", ty: "bool", default: "true", doc: "it starts again after a drop to monitoring" },
+    ParamDoc { name: "max_cycles", ty: "integer", default: "none", doc: "stop after this many cycles" },
+    ParamDoc { name: "faults", ty: "table", default: "none", doc: "loss, answer_loss, delay, delay_cycles, duplicate, reorder, corrupt, outage_start_cycle, outage_cycles, seed" },
+    ParamDoc { name: "sim", ty: "table", default: "sim-lwr defaults", doc: "sim-lwr parameters of the emulated robot" },
+];
+
+/// What the emulator did.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct EmulatorReport {
+    /// Cycles run.
+    pub cycles: u64,
+    /// Monitoring datagrams sent (duplicates included).
+    pub sent: u64,
+    /// Monitoring messages dropped by fault injection (loss and outage).
+    pub injected_losses: u64,
+    /// Answers accepted.
+    pub answers: u64,
+    /// Answers in time.
+    pub in_time: u64,
+    /// Answers dropped: bad size, CRC, encoding or identifier.
+    pub bad_answers: u64,
+    /// Invalid commands in commanding (→ MONITORING_WAIT).
+    pub invalid_commands: u64,
+    /// Cycles in COMMANDING_ACTIVE.
+    pub commanding_cycles: u64,
+    /// Drops from commanding to monitoring.
+    pub drops_to_monitoring: u64,
+    /// Session transitions `(cycle, new state)`.
+    pub transitions: Vec<(u64, SessionState)>,
+    /// The simulation's last state.
+    pub final_state: Option<RobotState>,
+    /// The simulation's ground truth at the end.
+    pub truth: GroundTruth,
+    /// Error that ended the emulation, if any.
+    pub error: Option<String>,
+}
+
+struct Window {
+    slots: Vec<(bool, f64)>,
+    next: usize,
+    filled: usize,
+}
+
+impl Window {
+    fn push(&mut self, ok: bool, latency: f64) {
+        let n = self.slots.len();
+        self.slots[self.next] = (ok, latency);
+        self.next = (self.next + 1) % n;
+        self.filled = (self.filled + 1).min(n);
+    }
+    fn quality(&self, latency_limit: Option<f64>) -> ConnectionQuality {
+        let n = self.slots.len();
+        if self.filled * 2 < n {
+            return ConnectionQuality::Poor;
+        }
+        let (mut ok, mut lat) = (0usize, 0.0);
+        for i in 0..self.filled {
+            let (a, l) = self.slots[(self.next + n - 1 - i) % n];
+            if a {
+                ok += 1;
+                lat += l;
+            }
+        }
+        let r = ok as f64 / self.filled as f64;
+        let mut q = if r >= 0.98 {
+            ConnectionQuality::Excellent
+        } else if r >= 0.85 {
+            ConnectionQuality::Good
+        } else if r >= 0.6 {
+            ConnectionQuality::Fair
+        } else {
+            ConnectionQuality::Poor
+        };
+        if let (Some(lim), true) = (latency_limit, ok > 0) {
+            if lat / ok as f64 > lim && q > ConnectionQuality::Fair {
+                q = ConnectionQuality::Fair;
+            }
+        }
+        q
+    }
+}
+
+/// The controller emulator (runs on its own thread via [`Emulator::spawn`]).
+pub struct Emulator {
+    p: EmulatorParams,
+    format: WireFormat,
+    sim: SimLwr,
+    socket: UdpSocket,
+    client: SocketAddr,
+    rng: Noise,
+    session: SessionState,
+    quality: ConnectionQuality,
+    seq: u32,
+    last_client_seq: u32,
+    window: Window,
+    send_times: Vec<Option<Instant>>,
+    answered: Vec<bool>,
+    delayed: Vec<(u64, Vec<u8>)>,
+    mon: FriMonitoringMessage,
+    rx_msg: FriCommandMessage,
+    tx: Vec<u8>,
+    rx: Vec<u8>,
+    last_cmd: Option<RobotCommand>,
+    answer_this_cycle: bool,
+    last_latency: f64,
+    state: RobotState,
+    ipo_q: JointVector,
+    commanded_tau: JointVector,
+    counter: u32,
+    commanded_once: bool,
+    report: EmulatorReport,
+}
+
+/// A running emulator.
+pub struct EmulatorHandle {
+    addr: SocketAddr,
+    stop: Arc<AtomicBool>,
+    join: Option<JoinHandle<EmulatorReport>>,
+}
+
+impl EmulatorHandle {
+    /// The emulator's UDP address (the client answers to it).
+    pub fn local_addr(&self) -> SocketAddr {
+        self.addr
+    }
+    /// Stops the emulator and returns its report.
+    pub fn stop(mut self) -> EmulatorReport {
+        self.stop.store(true, Ordering::SeqCst);
+        self.join_inner()
+    }
+    /// Waits until the emulator ends (`max_cycles`) and returns its report.
+    pub fn join(mut self) -> EmulatorReport {
+        self.join_inner()
+    }
+    fn join_inner(&mut self) -> EmulatorReport {
+        match self.join.take().map(|j| j.join()) {
+            Some(Ok(r)) => r,
+            Some(Err(_)) => EmulatorReport {
+                error: Some("the emulator thread panicked".into()),
+                ..Default::default()
+            },
+            None => EmulatorReport::default(),
+        }
+    }
+}
+
+impl Drop for EmulatorHandle {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::SeqCst);
+        if let Some(j) = self.join.take() {
+            let _ = j.join();
+        }
+    }
+}
+
+fn check_prob(v: f64) -> bool {
+    v.is_finite() && (0.0..=1.0).contains(&v)
+}
+
+impl Emulator {
+    /// An emulator with `p` around `sim` (its period must equal the send
+    /// period); binds the socket.
+    pub fn new(p: EmulatorParams, sim: SimLwr) -> Result<Emulator, String> {
+        let format = WireFormat::parse(&p.sdk)
+            .ok_or_else(|| format!("`sdk` must be \"1.15\" or \"2.7\", not \"{}\"", p.sdk))?;
+        if p.send_period_ms == 0 || p.send_period_ms > 100 {
+            return Err("`send_period_ms` must be 1 to 100".into());
+        }
+        if p.receive_multiplier == 0 || p.receive_multiplier > 100 {
+            return Err("`receive_multiplier` must be 1 to 100".into());
+        }
+        if p.quality_window < 2 {
+            return Err("`quality_window` must be at least 2".into());
+        }
+        let f = &p.faults;
+        for (k, v) in [
+            ("loss", f.loss),
+            ("answer_loss", f.answer_loss),
+            ("delay", f.delay),
+            ("duplicate", f.duplicate),
+            ("reorder", f.reorder),
+            ("corrupt", f.corrupt),
+        ] {
+            if !check_prob(v) {
+                return Err(format!("`faults.{k}` must be a probability in [0, 1]"));
+            }
+        }
+        let period = p.send_period_ms as f64 * 1e-3;
+        if (sim.params().period_s - period).abs() > 1e-12 {
+            return Err(format!(
+                "the simulation's period_s ({} s) differs from send_period_ms ({} ms)",
+                sim.params().period_s,
+                p.send_period_ms
+            ));
+        }
+        let client: SocketAddr = p.client.parse().map_err(|_| {
+            format!(
+                "`client` must be an address such as \"127.0.0.1:30200\", not \"{}\"",
+                p.client
+            )
+        })?;
+        let socket =
+            UdpSocket::bind(p.bind.as_str()).map_err(|e| format!("bind {}: {e}", p.bind))?;
+        let n = p.quality_window as usize;
+        Ok(Emulator {
+            format,
+            socket,
+            client,
+            rng: Noise::new(p.faults.seed),
+            session: SessionState::Idle,
+            quality: ConnectionQuality::Poor,
+            seq: 0,
+            last_client_seq: 0,
+            window: Window {
+                slots: vec![(false, 0.0); n],
+                next: 0,
+                filled: 0,
+            },
+            send_times: vec![None; 4096],
+            answered: vec![false; 4096],
+            delayed: Vec::new(),
+            mon: FriMonitoringMessage::default(),
+            rx_msg: FriCommandMessage::default(),
+            tx: Vec::with_capacity(MAX_DATAGRAM),
+            rx: vec![0; MAX_DATAGRAM + 1],
+            last_cmd: None,
+            answer_this_cycle: false,
+            last_latency: 0.0,
+            state: RobotState::default(),
+            ipo_q: sim.start_q(),
+            commanded_tau: JointVector::zeros(),
+            counter: 0,
+            commanded_once: false,
+            report: EmulatorReport::default(),
+            sim,
+            p,
+        })
+    }
+
+    /// Builds and starts the emulator on its own thread.
+    pub fn spawn(p: EmulatorParams, sim: SimLwr) -> Result<EmulatorHandle, String> {
+        let mut e = Emulator::new(p, sim)?;
+        let addr = e.socket.local_addr().map_err(|x| x.to_string())?;
+        let stop = Arc::new(AtomicBool::new(false));
+        let s2 = stop.clone();
+        let join = std::thread::Builder::new()
+            .name("fri-emulator".into())
+            .spawn(move || e.run(&s2))
+            .map_err(|x| x.to_string())?;
+        Ok(EmulatorHandle {
+            addr,
+            stop,
+            join: Some(join),
+        })
+    }
+
+    /// The emulator's UDP address.
+    pub fn local_addr(&self) -> std::io::Result<SocketAddr> {
+        self.socket.local_addr()
+    }
+
+    fn period(&self) -> f64 {
+        self.p.send_period_ms as f64 * 1e-3
+    }
+
+    /// Runs until `stop` is set or `max_cycles` is reached.
+    pub fn run(&mut self, stop: &AtomicBool) -> EmulatorReport {
+        if let Err(e) = self.sim.start(&mut self.state) {
+            self.report.error = Some(e.to_string());
+            return std::mem::take(&mut self.report);
+        }
+        let period = Duration::from_micros(self.p.send_period_ms as u64 * 1000);
+        let t_start = Instant::now();
+        let mut k: u64 = 0;
+        self.transition(0, SessionState::MonitoringWait);
+        while !stop.load(Ordering::Relaxed) && self.p.max_cycles.is_none_or(|m| k < m) {
+            let sent = self.send_monitoring(k);
+            let expected = (k + 1).checked_rem(self.p.receive_multiplier as u64) == Some(0);
+            self.answer_this_cycle = false;
+            match self.p.pacing {
+                Pacing::Realtime => {
+                    let deadline = t_start + period * (k as u32 + 1);
+                    self.collect(deadline, None);
+                }
+                Pacing::Lockstep => {
+                    if sent && expected && self.session != SessionState::Idle {
+                        let deadline =
+                            Instant::now() + Duration::from_millis(self.p.answer_timeout_ms as u64);
+                        self.collect(deadline, Some(self.seq.wrapping_sub(1)));
+                    } else {
+                        self.collect(Instant::now(), None);
+                    }
+                }
+            }
+            if expected {
+                let i = (self.seq.wrapping_sub(1) as usize) % self.answered.len();
+                let ok = self.answered[i];
+                self.window.push(ok, self.last_latency);
+            }
+            let q = self.window.quality(self.latency_limit());
+            self.quality = q;
+            if let Err(e) = self.step_sim() {
+                self.report.error = Some(e);
+                break;
+            }
+            self.state_machine(k);
+            k += 1;
+        }
+        self.report.cycles = k;
+        self.report.final_state = Some(self.state);
+        self.sim.ground_truth(&mut self.report.truth);
+        std::mem::take(&mut self.report)
+    }
+
+    fn latency_limit(&self) -> Option<f64> {
+        match (self.p.latency_limit_ms, self.p.pacing) {
+            (Some(l), _) => Some(l * 1e-3),
+            (None, Pacing::Realtime) => Some(self.period() * self.p.receive_multiplier as f64),
+            (None, Pacing::Lockstep) => None,
+        }
+    }
+
+    fn transition(&mut self, k: u64, s: SessionState) {
+        if s != self.session {
+            if self.session == SessionState::CommandingActive {
+                self.report.drops_to_monitoring += 1;
+                self.ipo_q = self.state.q;
+            }
+            if s == SessionState::CommandingActive {
+                self.commanded_once = true;
+            }
+            self.session = s;
+            self.counter = 0;
+            self.report.transitions.push((k, s));
+        }
+    }
+
+    fn state_machine(&mut self, k: u64) {
+        let good = self.quality >= ConnectionQuality::Good;
+        self.counter = self.counter.saturating_add(1);
+        match self.session {
+            SessionState::Idle => self.transition(k, SessionState::MonitoringWait),
+            SessionState::MonitoringWait => {
+                if good {
+                    self.transition(k, SessionState::MonitoringReady);
+                }
+            }
+            SessionState::MonitoringReady => {
+                if !good {
+                    self.transition(k, SessionState::MonitoringWait);
+                } else if self.p.auto_command
+                    && (!self.commanded_once || self.p.recommand)
+                    && self.counter >= self.p.ready_cycles
+                {
+                    self.transition(k, SessionState::CommandingWait);
+                }
+            }
+            SessionState::CommandingWait => {
+                if !good {
+                    self.transition(k, SessionState::MonitoringWait);
+                } else if self.counter >= self.p.commanding_wait_cycles && self.last_cmd.is_some() {
+                    self.transition(k, SessionState::CommandingActive);
+                }
+            }
+            SessionState::CommandingActive => {
+                self.report.commanding_cycles += 1;
+                if !good {
+                    self.transition(k, SessionState::MonitoringWait);
+                }
+            }
+        }
+    }
+
+    fn step_sim(&mut self) -> Result<(), String> {
+        let cmd = match (self.session, self.last_cmd) {
+            (SessionState::CommandingActive, Some(c)) => c,
+            _ => RobotCommand {
+                flags: CommandFlags::HOLD,
+                ..RobotCommand::default()
+            },
+        };
+        self.commanded_tau = if cmd.flags.contains(CommandFlags::JOINT_TORQUE) {
+            cmd.tau
+        } else {
+            JointVector::zeros()
+        };
+        if cmd.flags.contains(CommandFlags::JOINT_POSITION) {
+            self.ipo_q = cmd.q;
+        }
+        self.sim
+            .cycle(&cmd, &mut self.state)
+            .map_err(|e| e.to_string())?;
+        while self.sim.poll_event().is_some() {}
+        Ok(())
+    }
+
+    fn fill_monitoring(&mut self) {
+        let s = &self.state;
+        let t = s.time;
+        let m = &mut self.mon;
+        m.header = MessageHeader {
+            message_identifier: MONITORING_ID,
+            sequence_counter: self.seq,
+            reflected_sequence_counter: self.last_client_seq,
+        };
+        m.robot_info = Some(RobotInfo {
+            number_of_joints: Some(7),
+            safety_state: Some(SafetyState::NormalOperation as i32),
+            drive_state: vec![DriveState::Active as i32; 7],
+            operation_mode: Some(OperationMode::AutomaticMode as i32),
+            control_mode: Some(ControlMode::JointImpedance as i32),
+        });
+        let md = m
+            .monitor_data
+            .get_or_insert_with(MessageMonitorData::default);
+        proto::set_values(&mut md.measured_joint_position, s.q.as_slice());
+        proto::set_values(&mut md.measured_torque, self.commanded_tau.as_slice());
+        if self.format == WireFormat::Sdk115 {
+            proto::set_values(&mut md.commanded_joint_position, self.ipo_q.as_slice());
+            md.external_force = None;
+        } else {
+            md.commanded_joint_position = None;
+            proto::set_elements(&mut md.external_force, s.wrench.as_slice());
+        }
+        proto::set_values(&mut md.commanded_torque, self.commanded_tau.as_slice());
+        proto::set_values(&mut md.external_torque, s.tau_external.as_slice());
+        let base = 1_700_000_000.0 + t;
+        md.timestamp = Some(TimeStamp {
+            sec: base.floor() as u32,
+            nanosec: (((base - base.floor()) * 1e9).round() as u32).min(999_999_999),
+        });
+        m.connection_info = Some(ConnectionInfo {
+            session_state: self.session as i32,
+            quality: self.quality as i32,
+            send_period: Some(self.p.send_period_ms),
+            receive_multiplier: Some(self.p.receive_multiplier),
+        });
+        let ipo = m.ipo_data.get_or_insert_with(MessageIpoData::default);
+        proto::set_values(&mut ipo.joint_position, self.ipo_q.as_slice());
+        ipo.client_command_mode = Some(match self.p.command_mode {
+            EmulatedMode::Torque => ClientCommandMode::Torque as i32,
+            EmulatedMode::Wrench => ClientCommandMode::Wrench as i32,
+        });
+        ipo.overlay_type = Some(OverlayType::Joint as i32);
+        ipo.tracking_performance = Some(1.0);
+    }
+
+    /// Sends monitoring message k (with faults); `false` when it was not
+    /// sent this cycle.
+    fn send_monitoring(&mut self, k: u64) -> bool {
+        if self.session == SessionState::Idle {
+            return false;
+        }
+        self.fill_monitoring();
+        let i = (self.seq as usize) % self.send_times.len();
+        self.send_times[i] = Some(Instant::now());
+        self.answered[i] = false;
+        self.seq = self.seq.wrapping_add(1);
+        if wire::frame(self.format, &self.mon, &mut self.tx).is_err() {
+            return false;
+        }
+        let f = self.p.faults.clone();
+        let in_outage = f
+            .outage_start_cycle
+            .is_some_and(|s| k >= s && k < s + f.outage_cycles);
+        let mut sent = false;
+        // Delayed messages due now go first.
+        let mut j = 0;
+        while j < self.delayed.len() {
+            if self.delayed[j].0 <= k {
+                let (_, bytes) = self.delayed.swap_remove(j);
+                let _ = self.socket.send_to(&bytes, self.client);
+                self.report.sent += 1;
+            } else {
+                j += 1;
+            }
+        }
+        if in_outage || (f.loss > 0.0 && self.rng.uniform() < f.loss) {
+            self.report.injected_losses += 1;
+            return false;
+        }
+        let mut bytes = self.tx.clone();
+        if f.corrupt > 0.0 && self.rng.uniform() < f.corrupt && !bytes.is_empty() {
+            let pos = (self.rng.next_u64() % bytes.len() as u64) as usize;
+            let bit = (self.rng.next_u64() % 8) as u8;
+            bytes[pos] ^= 1 << bit;
+        }
+        if f.delay > 0.0 && self.rng.uniform() < f.delay {
+            self.delayed.push((k + f.delay_cycles.max(1) as u64, bytes));
+            return false;
+        }
+        if f.reorder > 0.0 && self.rng.uniform() < f.reorder {
+            self.delayed.push((k + 1, bytes));
+            return false;
+        }
+        if self.socket.send_to(&bytes, self.client).is_ok() {
+            sent = true;
+        }
+        self.report.sent += 1;
+        if f.duplicate > 0.0 && self.rng.uniform() < f.duplicate {
+            let _ = self.socket.send_to(&bytes, self.client);
+            self.report.sent += 1;
+        }
+        sent
+    }
+
+    /// Receives answers until `deadline`, or (lockstep) until the answer to
+    /// `want` came.
+    fn collect(&mut self, deadline: Instant, want: Option<u32>) {
+        loop {
+            let now = Instant::now();
+            let wait = if now >= deadline {
+                // One non-blocking poll for answers already queued.
+                Duration::from_micros(1)
+            } else {
+                deadline - now
+            };
+            if self.socket.set_read_timeout(Some(wait)).is_err() {
+                return;
+            }
+            match self.socket.recv_from(&mut self.rx) {
+                Ok((n, _from)) => {
+                    let got = self.handle_answer(n);
+                    if want.is_some() && got == want {
+                        return;
+                    }
+                }
+                Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => {
+                    if Instant::now() >= deadline {
+                        return;
+                    }
+                }
+                Err(_) => {
+                    if Instant::now() >= deadline {
+                        return;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Handles one answer datagram; returns the reflected sequence counter
+    /// of an accepted answer.
+    fn handle_answer(&mut self, n: usize) -> Option<u32> {
+        if n > MAX_DATAGRAM {
+            self.report.bad_answers += 1;
+            return None;
+        }
+        let f = self.p.faults.answer_loss;
+        if f > 0.0 && self.rng.uniform() < f {
+            return None;
+        }
+        if let Err(e) = wire::decode_command(self.format, &self.rx[..n], &mut self.rx_msg) {
+            let _: FrameError = e;
+            self.report.bad_answers += 1;
+            return None;
+        }
+        let r = self.rx_msg.header.reflected_sequence_counter;
+        let i = (r as usize) % self.send_times.len();
+        let t = self.send_times[i]?;
+        if self.answered[i] {
+            return None;
+        }
+        self.answered[i] = true;
+        self.report.answers += 1;
+        self.last_client_seq = self.rx_msg.header.sequence_counter;
+        let lat = t.elapsed().as_secs_f64();
+        let in_time = match self.p.pacing {
+            Pacing::Realtime => lat <= self.period() * self.p.receive_multiplier as f64,
+            Pacing::Lockstep => lat <= self.p.answer_timeout_ms as f64 * 1e-3,
+        };
+        if in_time {
+            self.report.in_time += 1;
+        } else {
+            self.answered[i] = false;
+        }
+        self.last_latency = lat;
+        self.answer_this_cycle = true;
+        // The command content.
+        let cd = self.rx_msg.command_data.as_ref();
+        let q = cd.map(|c| proto::values(&c.joint_position)).unwrap_or(&[]);
+        let valid_q = q.len() == 7 && q.iter().all(|v| v.is_finite());
+        let commanding = matches!(
+            self.session,
+            SessionState::CommandingWait | SessionState::CommandingActive
+        );
+        if commanding {
+            let mut cmd = RobotCommand {
+                flags: CommandFlags::JOINT_POSITION,
+                ..RobotCommand::default()
+            };
+            let mut valid = valid_q;
+            if valid_q {
+                cmd.q = JointVector::from_column_slice(q);
+            }
+            match self.p.command_mode {
+                EmulatedMode::Torque => {
+                    let t = cd.map(|c| proto::values(&c.joint_torque)).unwrap_or(&[]);
+                    if t.len() == 7 && t.iter().all(|v| v.is_finite()) {
+                        cmd.tau = JointVector::from_column_slice(t);
+                        cmd.flags = cmd.flags | CommandFlags::JOINT_TORQUE;
+                    } else {
+                        valid = false;
+                    }
+                }
+                EmulatedMode::Wrench => {
+                    let w = cd
+                        .map(|c| proto::elements(&c.cartesian_wrench_feed_forward))
+                        .unwrap_or(&[]);
+                    if w.len() == 6 && w.iter().all(|v| v.is_finite()) {
+                        cmd.wrench = nalgebra::Vector6::from_column_slice(w);
+                        cmd.flags = cmd.flags | CommandFlags::WRENCH;
+                    } else {
+                        valid = false;
+                    }
+                }
+            }
+            if valid {
+                self.last_cmd = Some(cmd);
+            } else {
+                self.report.invalid_commands += 1;
+                self.last_cmd = None;
+                if self.session == SessionState::CommandingActive {
+                    let k = self.report.cycles;
+                    self.transition(k, SessionState::MonitoringWait);
+                }
+            }
+        }
+        Some(r)
+    }
+}
+
+/// Reads the emulator's configuration from a recipe: with `[robot] plugin =
+/// "kuka-fri"`, `[robot.emulator]` ([`EmulatorParams`]) and
+/// `[robot.emulator.sim]` (`sim-lwr` parameters); with `plugin = "sim-lwr"`
+/// (or no `[robot]`), the `[robot]` table is the simulation and the
+/// emulator uses its defaults. The contact environment is the recipe's
+/// `[environment]`. The send period is the simulation's `period_s`.
+pub fn emulator_from_recipe(recipe_path: &Path) -> Result<(EmulatorParams, SimLwr), Error> {
+    let text = std::fs::read_to_string(recipe_path).map_err(|e| Error::io(recipe_path, e))?;
+    let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+        Error::Recipe(RecipeSource::new(recipe_path, text.as_str()).toml_error("", &e))
+    })?;
+    let source = RecipeSource::new(recipe_path, text.as_str());
+    let ctx = BuildContext {
+        recipe_dir: recipe_path
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default(),
+        recipe_file: recipe_path.to_path_buf(),
+    };
+    let plugin = table
+        .get("robot")
+        .and_then(|r| r.get("plugin"))
+        .and_then(|p| p.as_str())
+        .unwrap_or("sim-lwr")
+        .to_string();
+    let params_at = |path: &[&str]| PluginParams {
+        table_path: path.iter().map(|s| s.to_string()).collect(),
+        source: Some(source.clone()),
+        table: toml::Table::new(),
+    };
+    let (mut ep, sim_params) = match plugin.as_str() {
+        "kuka-fri" => {
+            let ep: EmulatorParams = params_at(&["robot", "emulator"]).parse()?;
+            (ep, params_at(&["robot", "emulator", "sim"]))
+        }
+        "sim-lwr" => (EmulatorParams::default(), params_at(&["robot"])),
+        other => {
+            return Err(Error::Recipe(params_at(&["robot"]).error(
+                "plugin",
+                format!("the FRI emulator runs `kuka-fri` or `sim-lwr` recipes, not `{other}`"),
+            )))
+        }
+    };
+    let mut sp: LwrParams = sim_params.parse()?;
+    if plugin == "sim-lwr" {
+        let ms = (sp.period_s * 1e3).round();
+        if (ms * 1e-3 - sp.period_s).abs() > 1e-9 || !(1.0..=100.0).contains(&ms) {
+            return Err(Error::Recipe(sim_params.error(
+                "period_s",
+                "the FRI send period is a whole number of milliseconds, 1 to 100",
+            )));
+        }
+        ep.send_period_ms = ms as u32;
+    }
+    sp.period_s = ep.send_period_ms as f64 * 1e-3;
+    let env = taskframe_robot_sim::common::environment_from_recipe(&sim_params, &ctx)?;
+    let sim = SimLwr::new(sp, env, &ctx).map_err(|(k, m)| Error::Recipe(sim_params.error(k, m)))?;
+    Ok((ep, sim))
+}
+
+/// Runs the emulator of `recipe_path` (see [`emulator_from_recipe`]) in
+/// this thread, for `duration_s` seconds of robot time if given (else until
+/// the process ends or `max_cycles`), and returns its report. This is what
+/// `taskframe fri-emulator RECIPE` calls.
+pub fn run_emulator(recipe_path: &Path, duration_s: Option<f64>) -> Result<EmulatorReport, Error> {
+    let (mut ep, sim) = emulator_from_recipe(recipe_path)?;
+    if let Some(d) = duration_s {
+        if !(d.is_finite() && d > 0.0) {
+            return Err(Error::stage(
+                "fri-emulator",
+                "the duration must be a positive number of seconds",
+            ));
+        }
+        ep.max_cycles = Some((d / (ep.send_period_ms as f64 * 1e-3)).round() as u64);
+    }
+    let mut e = Emulator::new(ep, sim).map_err(|m| Error::stage("fri-emulator", m))?;
+    let stop = AtomicBool::new(false);
+    let r = e.run(&stop);
+    match &r.error {
+        Some(m) => Err(Error::stage("fri-emulator", m.clone())),
+        None => Ok(r),
+    }
+}
