@@ -159,7 +159,7 @@ impl<'a> Series<'a> {
     /// A series without the checks, for data this crate produced itself
     /// (finite, non-empty, `dims` > 0 dividing the length).
     pub(crate) fn trusted(data: &'a [f64], dims: usize) -> Self {
-        debug_assert!(dims > 0 && !data.is_empty() && data.len() % dims == 0);
+        debug_assert!(dims > 0 && !data.is_empty() && data.len() / dims * dims == data.len());
         Series { data, dims }
     }
 
