@@ -84,3 +84,33 @@ proptest! {
         prop_assert_eq!(back, s);
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(2000))]
+
+    /// Arbitrary text from CSV-ish characters never panics the parser: it
+    /// gives equal-length columns or an error with a line inside the file.
+    #[test]
+    fn garbage_never_panics(
+        text in "[0-9.,eE+\\-\r\n \tna]{0,300}",
+        threads in 1usize..4,
+        chunk in 1usize..64,
+    ) {
+        let path = Path::new("g.csv");
+        if let Ok(csv) = Csv::new(text.as_bytes(), path) {
+            let cols: Vec<usize> = (0..csv.header().len()).collect();
+            match csv.parse_chunked(&cols, threads, chunk) {
+                Ok(v) => {
+                    let n = v.first().map_or(0, Vec::len);
+                    prop_assert!(v.iter().all(|c| c.len() == n));
+                    prop_assert!(v.iter().flatten().all(|x| x.is_finite()));
+                }
+                Err(taskframe_core::Error::Data { location, .. }) => {
+                    let lines = text.split('\n').count();
+                    prop_assert!(location.line.is_some_and(|l| l >= 1 && l <= lines), "{:?}", location);
+                }
+                Err(e) => prop_assert!(false, "unexpected error kind: {e}"),
+            }
+        }
+    }
+}
