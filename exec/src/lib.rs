@@ -560,8 +560,17 @@ pub fn execute(
     let mut ctl = dyn_clone::clone_box(&*stages.controller);
     ctl.configure(&approach_strategy(strategy))?;
     let mut out = ControlOutput::default();
+    // A joint robot gets τ = Jᵀ F_cmd + null-space torque, which carries the
+    // whole command (the wrench is filled for information only: with the
+    // WRENCH flag too the backend would apply it a second time); a
+    // Cartesian robot (no joints) gets the wrench.
+    let command_flags = if info.n_joints > 0 {
+        CommandFlags::JOINT_TORQUE
+    } else {
+        CommandFlags::WRENCH
+    };
     let mut cmd = RobotCommand {
-        flags: CommandFlags::JOINT_TORQUE | CommandFlags::WRENCH,
+        flags: command_flags,
         ..RobotCommand::default()
     };
     let law = &strategy.stiffness;
@@ -847,7 +856,7 @@ pub fn execute(
             if !cmd.flags.contains(CommandFlags::HOLD) {
                 cmd.q = state.q;
             }
-            cmd.flags = CommandFlags::HOLD | CommandFlags::JOINT_POSITION | CommandFlags::WRENCH;
+            cmd.flags = CommandFlags::HOLD | CommandFlags::JOINT_POSITION;
         } else {
             cmd.q = state.q;
         }
@@ -862,12 +871,40 @@ pub fn execute(
         }
         while let Some(ev) = stages.robot.poll_event() {
             let what = match ev.kind {
-                RobotEventKind::JointLimit { .. } => "robot: joint limit",
                 RobotEventKind::ContactMade => "robot: contact made",
                 RobotEventKind::ContactLost => "robot: contact lost",
                 RobotEventKind::HoldEngaged => "robot: hold engaged",
                 RobotEventKind::CommandRefused => "robot: command refused",
-                RobotEventKind::TorqueSaturated { .. } => "robot: torque saturated",
+                RobotEventKind::TorqueSaturated { joint } => {
+                    const NAMES: [&str; 8] = [
+                        "robot: torque saturated (joint 1)",
+                        "robot: torque saturated (joint 2)",
+                        "robot: torque saturated (joint 3)",
+                        "robot: torque saturated (joint 4)",
+                        "robot: torque saturated (joint 5)",
+                        "robot: torque saturated (joint 6)",
+                        "robot: torque saturated (joint 7)",
+                        "robot: torque saturated",
+                    ];
+                    NAMES[usize::from(joint).min(7)]
+                }
+                RobotEventKind::JointLimit { joint } => {
+                    const NAMES: [&str; 8] = [
+                        "robot: joint limit (joint 1)",
+                        "robot: joint limit (joint 2)",
+                        "robot: joint limit (joint 3)",
+                        "robot: joint limit (joint 4)",
+                        "robot: joint limit (joint 5)",
+                        "robot: joint limit (joint 6)",
+                        "robot: joint limit (joint 7)",
+                        "robot: joint limit",
+                    ];
+                    NAMES[usize::from(joint).min(7)]
+                }
+                RobotEventKind::CommandingStarted => "robot: commanding started",
+                RobotEventKind::CommandingStopped => "robot: commanding stopped",
+                RobotEventKind::MissedCycles { .. } => "robot: missed cycles",
+                RobotEventKind::Quality { .. } => "robot: connection quality changed",
                 RobotEventKind::Fault => "robot: fault",
                 _ => "robot: event",
             };

@@ -16,7 +16,8 @@
 //! - joint torques `τ = Jᵀ F_cmd + (I − Jᵀ J̄ᵀ) τ₀`, with the dynamically
 //!   consistent pseudo-inverse `J̄ = M⁻¹ Jᵀ Λ` and a posture torque
 //!   `τ₀ = k_n (q₀ − q) − d_n q̇` for the redundant joint (gravity is
-//!   compensated by the robot).
+//!   compensated by the robot), plus optional model-based joint friction
+//!   compensation `F̂_c tanh(q̇/v_f) + B̂ q̇`.
 //!
 //! Safety: force/torque limits clip the command; a non-finite input, a
 //! velocity above its limit or a pose outside the workspace box enter a safe
@@ -86,6 +87,15 @@ pub struct HybridParams {
     pub workspace_max: [f64; 3],
     /// Damping of the safe stop, N·s/m (60).
     pub stop_damping: f64,
+    /// Identified Coulomb friction of each joint to compensate, N·m
+    /// (zeros: off). Added as `F̂_c tanh(q̇ / v_f)` from the measured joint
+    /// velocity (model-based friction compensation).
+    pub friction_coulomb: [f64; 7],
+    /// Identified viscous friction of each joint to compensate, N·m·s/rad
+    /// (zeros: off), added as `B̂ q̇`.
+    pub friction_viscous: [f64; 7],
+    /// Smoothing velocity v_f of the Coulomb compensation, rad/s (0.01).
+    pub friction_velocity: f64,
     /// Recompute D when Λ changed by more than this relative amount
     /// (Frobenius norm) since the last decomposition (0.01); D is always
     /// recomputed when K changes.
@@ -111,6 +121,9 @@ impl Default for HybridParams {
             workspace_max: [2.0, 2.0, 2.0],
             stop_damping: 60.0,
             lambda_tolerance: 0.01,
+            friction_coulomb: [0.0; 7],
+            friction_viscous: [0.0; 7],
+            friction_velocity: 0.01,
         }
     }
 }
@@ -128,6 +141,23 @@ impl HybridParams {
             ("stop_damping", self.stop_damping),
             ("lambda_tolerance", self.lambda_tolerance),
         ];
+        if self
+            .friction_coulomb
+            .iter()
+            .chain(&self.friction_viscous)
+            .any(|v| !(v.is_finite() && *v >= 0.0))
+        {
+            return Err(params.error(
+                "friction_coulomb",
+                "friction_coulomb and friction_viscous: expected seven finite values ≥ 0",
+            ));
+        }
+        if !(self.friction_velocity.is_finite() && self.friction_velocity > 0.0) {
+            return Err(params.error(
+                "friction_velocity",
+                "friction_velocity: expected a value > 0",
+            ));
+        }
         for (k, v) in nonneg {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(params.error(k, format!("{k} = {v}: expected a finite value ≥ 0")));
@@ -415,7 +445,12 @@ impl Controller for HybridController {
         // N^T = I - J^T Λ J M^-1 (dynamically consistent).
         let jbar_t = input.lambda * input.jacobian * input.mass_inv;
         let proj = JointMatrix::identity() - jt * jbar_t;
-        let tau = jt * f + proj * tau0;
+        let mut tau = jt * f + proj * tau0;
+        for i in 0..tau.len() {
+            let qd = input.qd[i];
+            tau[i] += p.friction_coulomb[i] * (qd / p.friction_velocity).tanh()
+                + p.friction_viscous[i] * qd;
+        }
         if !(all_finite(f.iter().copied()) && all_finite(tau.iter().copied())) {
             self.stop(input, out, Some(SafetyEvent::NonFinite));
             return;
@@ -453,6 +488,9 @@ taskframe_core::inventory::submit! {
             ParamDoc { name: "workspace_min", ty: "[float; 3]", default: "[-2.0, -2.0, -2.0]", doc: "workspace box lower corner, m" },
             ParamDoc { name: "workspace_max", ty: "[float; 3]", default: "[2.0, 2.0, 2.0]", doc: "workspace box upper corner, m" },
             ParamDoc { name: "stop_damping", ty: "float", default: "60.0", doc: "damping of the safe stop, N·s/m" },
+            ParamDoc { name: "friction_coulomb", ty: "[float; 7]", default: "[0.0; 7]", doc: "identified joint Coulomb friction to compensate, N·m" },
+            ParamDoc { name: "friction_viscous", ty: "[float; 7]", default: "[0.0; 7]", doc: "identified joint viscous friction to compensate, N·m·s/rad" },
+            ParamDoc { name: "friction_velocity", ty: "float", default: "0.01", doc: "smoothing velocity of the Coulomb compensation, rad/s" },
             ParamDoc { name: "lambda_tolerance", ty: "float", default: "0.01", doc: "relative change of Λ that triggers a new double diagonalisation" },
         ],
         build,
