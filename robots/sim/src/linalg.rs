@@ -26,10 +26,8 @@ impl<const N: usize> Chol<N> {
         let mut l = [[0.0; N]; N];
         let mut inv_diag = [0.0; N];
         for j in 0..N {
-            let mut d = a[(j, j)];
-            for k in 0..j {
-                d -= l[j][k] * l[j][k];
-            }
+            let lj = l[j];
+            let d = a[(j, j)] - lj[..j].iter().map(|x| x * x).sum::<f64>();
             if d.is_nan() || d <= 0.0 {
                 return None;
             }
@@ -37,12 +35,14 @@ impl<const N: usize> Chol<N> {
             l[j][j] = ljj;
             let inv = 1.0 / ljj;
             inv_diag[j] = inv;
-            for i in (j + 1)..N {
-                let mut s = a[(i, j)];
-                for k in 0..j {
-                    s -= l[i][k] * l[j][k];
-                }
-                l[i][j] = s * inv;
+            for (i, li) in l.iter_mut().enumerate().skip(j + 1) {
+                let s = a[(i, j)]
+                    - li[..j]
+                        .iter()
+                        .zip(&lj[..j])
+                        .map(|(x, y)| x * y)
+                        .sum::<f64>();
+                li[j] = s * inv;
             }
         }
         Some(Chol { l, inv_diag })
@@ -51,19 +51,22 @@ impl<const N: usize> Chol<N> {
     /// Solves A x = b in place (forward then back substitution).
     #[inline]
     pub fn solve_mut(&self, b: &mut SVector<f64, N>) {
+        let v = b.as_mut_slice();
         for i in 0..N {
-            let mut s = b[i];
-            for k in 0..i {
-                s -= self.l[i][k] * b[k];
-            }
-            b[i] = s * self.inv_diag[i];
+            let s = v[i]
+                - self.l[i][..i]
+                    .iter()
+                    .zip(&v[..i])
+                    .map(|(x, y)| x * y)
+                    .sum::<f64>();
+            v[i] = s * self.inv_diag[i];
         }
         for i in (0..N).rev() {
-            let mut s = b[i];
+            let mut s = v[i];
             for k in (i + 1)..N {
-                s -= self.l[k][i] * b[k];
+                s -= self.l[k][i] * v[k];
             }
-            b[i] = s * self.inv_diag[i];
+            v[i] = s * self.inv_diag[i];
         }
     }
 
