@@ -129,3 +129,35 @@ fn recipe_bias_errors_have_lines() {
         assert!(e.to_string().contains(what), "{bias}: {e}");
     }
 }
+
+#[test]
+fn recipe_bias_applies_and_its_load_errors_name_the_recipe_line() {
+    let root = tempfile::tempdir().unwrap();
+    let d = root.path().join("a");
+    std::fs::create_dir_all(&d).unwrap();
+    std::fs::write(d.join("trial.toml"), "[bias]\noffsets = [9, 9, 9]\n").unwrap();
+    std::fs::write(d.join("motion.csv"), MOTION).unwrap();
+    std::fs::write(d.join("force.csv"), FORCE).unwrap();
+    // The recipe's offsets replace the manifest's.
+    let src = build(
+        root.path(),
+        "[data]\nplugin = \"recorded\"\ntrials = [\"a\"]\nbias = { offsets = [0.0, 0.0, -1.0] }\n",
+    )
+    .unwrap();
+    let t = src.load().unwrap();
+    assert_eq!(t[0].force.columns[2], [0.0, -1.0, -2.0]);
+    // A window with no force sample: a data error at the recipe's line.
+    let src = build(
+        root.path(),
+        "[data]\nplugin = \"recorded\"\ntrials = [\"a\"]\nbias = { window = [5.0, 6.0] }\n",
+    )
+    .unwrap();
+    let e = data_err(src.load().unwrap_err());
+    assert_at(
+        &e,
+        "recipe.toml",
+        Some(4),
+        Some("data.bias"),
+        "no sample of",
+    );
+}
