@@ -84,3 +84,115 @@ mu = 0.2
     );
     assert!((before.f_ref[2] + 16.2).abs() < 1e-12 && (after.f_ref[2] + 28.0).abs() < 1e-12);
 }
+
+const FRICTION_COMPENSATION: &str = r#"
+[controller]
+plugin = "hybrid-force-impedance"
+friction_coulomb = [0.5, 0.5, 0.3, 0.3, 0.2, 0.1, 0.1]
+friction_viscous = [0.5, 0.5, 0.3, 0.3, 0.2, 0.1, 0.1]
+"#;
+
+#[test]
+fn sawing_strokes_with_zero_lateral_force_and_a_cutting_force() {
+    let recipe = example(
+        "sawing",
+        &format!(
+            "[run]\nduration_s = 8.0\n\n[robot]\nplugin = \"sim-lwr\"\ntool = \"saw\"\n\n[environment]\nplugin = \"beam\"\n{FRICTION_COMPENSATION}"
+        ),
+    );
+    let (a, e) = run(&recipe);
+    assert_eq!(
+        a.strategy.axes[&Axis::X].controller,
+        ControllerKind::Position
+    );
+    assert_eq!(a.strategy.axes[&Axis::Y].controller, ControllerKind::Force);
+    assert_eq!(
+        a.strategy.axes[&Axis::Z].controller,
+        ControllerKind::ForceOffset
+    );
+    assert!(e.stable, "events: {:?}", e.events);
+    // The beam resists the stroke with mu F_z plus cutting damping, about
+    // 8-10 N at K = 1100 N/m: the stroke lags by about a centimetre.
+    let x = e.axes[&Axis::X].position_rmse.unwrap();
+    assert!(x < 0.015, "x RMSE {x}");
+    let y = e.axes[&Axis::Y].force_rmse.unwrap();
+    assert!(y < 0.5, "fy RMSE {y}");
+    let z = e.axes[&Axis::Z].force_rmse.unwrap();
+    assert!(z < 1.0, "fz RMSE {z}");
+    // The stroke is played: the blade moves over most of the demonstrated range.
+    assert!(e.axes[&Axis::X].motion_range > 0.1);
+}
+
+#[test]
+fn drilling_follows_the_force_pattern_and_the_bit_advances() {
+    let recipe = example(
+        "drilling",
+        &format!(
+            "[run]\nduration_s = 8.0\n\n[robot]\nplugin = \"sim-lwr\"\ntool = \"drill\"\n\n[environment]\nplugin = \"material\"\n{FRICTION_COMPENSATION}"
+        ),
+    );
+    let (a, e) = run(&recipe);
+    assert_eq!(a.strategy.axes[&Axis::X].controller, ControllerKind::Force);
+    assert!(e.stable, "events: {:?}", e.events);
+    let x = &e.axes[&Axis::X];
+    assert!(x.force_rmse.unwrap() < 1.0, "fx RMSE {:?}", x.force_rmse);
+    // Pushing beyond the material's threshold makes the bit advance.
+    assert!(x.motion_range > 0.01, "bit advanced {} m", x.motion_range);
+    for axis in [Axis::Y, Axis::Z] {
+        if let Some(d) = e.axes.get(&axis) {
+            if d.controller == ControllerKind::Free {
+                assert!(
+                    d.motion_range < 0.005,
+                    "{axis} drifted {} m",
+                    d.motion_range
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn a_run_without_contact_fails_with_a_clear_error() {
+    let recipe = example(
+        "wiping",
+        "[run]\nduration_s = 1.0\ncontact_timeout_s = 0.5\n\n[environment]\nplugin = \"free\"\n",
+    );
+    let analysis = pipeline::analyze(&recipe).unwrap();
+    let mut stages = ExecutionStages::build(&recipe).unwrap();
+    let err = execute(&analysis, &mut stages, &mut |_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("no contact on force axis z"), "{err}");
+}
+
+#[test]
+fn bad_run_parameters_are_recipe_errors_with_lines() {
+    let path = format!("{}/../examples/wiping.toml", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap();
+    for (extra, key) in [
+        ("[run]\nduration_s = -1.0\n", "duration_s"),
+        ("[run]\nspeed = 2.0\n", "speed"),
+        ("[run]\nschedule = [{ at_s = 1.0 }]\n", "schedule"),
+        (
+            "[run]\nschedule = [{ at_s = 1.0, force = 3.0, axis = \"w\" }]\n",
+            "schedule",
+        ),
+    ] {
+        let full = format!("{text}\n{extra}");
+        let line = full
+            .lines()
+            .position(|l| l.starts_with(key))
+            .map(|i| i + 1)
+            .unwrap();
+        let recipe = Recipe::parse(RecipeSource::new(&path, full.clone())).unwrap();
+        let err = match ExecutionStages::build(&recipe) {
+            Err(e) => e.to_string(),
+            Ok(_) => panic!("{extra} accepted"),
+        };
+        assert!(err.contains(key), "{extra}: {err}");
+        assert!(
+            err.contains(&format!("wiping.toml:{line}")),
+            "{extra}: {err}"
+        );
+    }
+}
