@@ -8,7 +8,7 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use taskframe_core::primitive::{Demonstration, Primitive, PrimitiveRunner};
-use taskframe_dmp::{Convention, Dmp, DmpParams, Kind};
+use taskframe_dmp::{Convention, DiscreteRunner, Dmp, DmpParams, DmpState, Kind};
 
 const N: usize = 1000;
 const TAU: f64 = 1.5;
@@ -86,6 +86,28 @@ fn bench(c: &mut Criterion) {
         let dmp = params(*kind, *conv);
         g.bench_function(*name, |b| b.iter(|| fit_and_rollout(&dmp, black_box(data))));
     }
+    // The typed path (no FittedPrimitive / JSON value in between).
+    let dmp = params(Kind::Discrete, Convention::Taskframe);
+    g.bench_function("discrete_typed", |b| {
+        b.iter(|| {
+            let demo = Demonstration {
+                variable: "xyz",
+                values: black_box(&disc),
+                dims: 3,
+                duration_s: TAU,
+            };
+            let DmpState::Discrete(st) = dmp.fit_state(&demo).unwrap() else {
+                unreachable!()
+            };
+            let mut r = DiscreteRunner::new(&st).unwrap();
+            let (mut y, mut yd, mut ydd) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+            for _ in 0..N - 1 {
+                r.step(TAU / (N - 1) as f64, &mut y, &mut yd, &mut ydd)
+                    .unwrap();
+            }
+            y[0]
+        })
+    });
     g.finish();
 
     // The parts: typed fit only, fit through the serialised FittedPrimitive,

@@ -259,7 +259,7 @@ pub fn state_of(fitted: &FittedPrimitive) -> Result<DmpState> {
             fitted.variable, fitted.plugin
         )));
     }
-    serde_json::from_value(fitted.state.clone()).map_err(|e| {
+    DmpState::deserialize(&fitted.state).map_err(|e| {
         stage_err(format!(
             "bad dmp state of `{}`: {e}; expected the `state` written by the dmp plugin",
             fitted.variable
