@@ -189,11 +189,15 @@ fn plugins_markdown(listings: &[taskframe_core::registry::StageListing]) -> Stri
                 let _ = writeln!(s, "No parameters.\n");
             } else {
                 let _ = writeln!(s, "| key | type | default | meaning |\n|---|---|---|---|");
+                let cell = |t: &str| t.replace('|', "\\|");
                 for p in params.iter() {
                     let _ = writeln!(
                         s,
                         "| `{}` | {} | `{}` | {} |",
-                        p.name, p.ty, p.default, p.doc
+                        cell(p.name),
+                        cell(p.ty),
+                        cell(p.default),
+                        cell(p.doc)
                     );
                 }
                 let _ = writeln!(s);

@@ -148,3 +148,19 @@ fn usage_error_exits_with_two() {
     let o = run(&["analyze".as_ref()]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+#[test]
+fn plugin_reference_page_is_generated_from_the_registry() {
+    // docs/plugins.md is `taskframe plugins --markdown`; regenerate it with
+    //   cargo run -p taskframe -- plugins --markdown > docs/plugins.md
+    let o = run(&["plugins".as_ref(), "--markdown".as_ref()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let generated = String::from_utf8(o.stdout).unwrap();
+    let committed = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/plugins.md"))
+        .unwrap()
+        .replace("\r\n", "\n");
+    assert!(
+        generated == committed,
+        "docs/plugins.md is out of date: regenerate it with `cargo run -p taskframe -- plugins --markdown > docs/plugins.md`"
+    );
+}
