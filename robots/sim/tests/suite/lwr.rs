@@ -320,3 +320,43 @@ fn fast_cartesian_inertia_equals_the_models() {
         );
     }
 }
+
+#[test]
+fn task_start_poses_for_the_three_tools_are_reachable() {
+    // Wiping and sawing press down (tool z = task -z, the default); drilling
+    // drills along task +x (tool z = task +x), 20 cm further out: the elbow
+    // limit (120 deg) makes the default spot unreachable with a horizontal
+    // 21 cm drill.
+    let down = "[0.0, -0.6, 0.0, 1.4, 0.0, -1.1, 0.0]";
+    let level = "[0.0, -0.8, 0.0, 1.76, 0.0, 0.98, 0.0]";
+    let pi = std::f64::consts::PI;
+    for (tool, xyz, rpy, seed) in [
+        ("sponge", [0.0, 0.0, 0.02], [pi, 0.0, pi], down),
+        ("saw", [0.0, 0.0, 0.02], [pi, 0.0, pi], down),
+        ("drill", [0.2, 0.0, 0.02], [0.0, pi / 2.0, 0.0], level),
+    ] {
+        let text = format!(
+            "[robot]\ntool = \"{tool}\"\nstart_xyz = {xyz:?}\nstart_rpy = {rpy:?}\nik_seed = {seed}\n[environment]\nplugin = \"free\"\n"
+        );
+        let mut r = match SimLwr::from_params(&params(&text), &BuildContext::default()) {
+            Ok(r) => r,
+            Err(e) => panic!("{tool}: {e}"),
+        };
+        let mut s = RobotState::default();
+        r.start(&mut s).unwrap();
+        let p = s.pose.translation.vector;
+        assert!(
+            (p - nalgebra::Vector3::from(xyz)).norm() < 1e-5,
+            "{tool}: {p}"
+        );
+        let want = taskframe_robot_sim::common::isometry(xyz, rpy).rotation;
+        assert!(s.pose.rotation.angle_to(&want) < 1e-5, "{tool}");
+        let info = r.info();
+        for i in 0..7 {
+            assert!(
+                r.start_q()[i] > info.q_min[i] + 0.1 && r.start_q()[i] < info.q_max[i] - 0.1,
+                "{tool}: joint {i} near its limit"
+            );
+        }
+    }
+}
