@@ -157,6 +157,13 @@ pub struct SensorParams {
     /// EMG electrode noise floor, relative to the carrier RMS at full
     /// activation (0.005).
     pub emg_noise: f64,
+    /// Resolution (quantisation step) of the motion capture, m (1e-5);
+    /// 0 records unquantised values.
+    pub motion_lsb_m: f64,
+    /// Resolution of the force sensor, N (0.001).
+    pub force_lsb_n: f64,
+    /// Resolution of the EMG amplifier's converter, raw units (0.0001).
+    pub emg_lsb: f64,
 }
 
 impl Default for SensorParams {
@@ -165,6 +172,9 @@ impl Default for SensorParams {
             motion_noise_m: 0.0002,
             force_noise_n: 0.15,
             emg_noise: 0.005,
+            motion_lsb_m: 1e-5,
+            force_lsb_n: 1e-3,
+            emg_lsb: 1e-4,
         }
     }
 }
@@ -595,6 +605,27 @@ impl SimParams {
             0.0,
             10.0,
             "a relative amplitude",
+        );
+        c.range(
+            "sensor.motion_lsb_m",
+            s.motion_lsb_m,
+            0.0,
+            0.01,
+            "a resolution in m",
+        );
+        c.range(
+            "sensor.force_lsb_n",
+            s.force_lsb_n,
+            0.0,
+            1.0,
+            "a resolution in N",
+        );
+        c.range(
+            "sensor.emg_lsb",
+            s.emg_lsb,
+            0.0,
+            0.1,
+            "a resolution in raw EMG units",
         );
         let m = &self.muscles;
         c.range("muscles.rest", m.rest, 0.0, 1.0, "an activation");

@@ -169,6 +169,11 @@ pub fn simulate_trial(sim: &SimParams, i: usize, name: &str) -> Trial {
     let mn = sim.sensor.motion_noise_m;
     let fn_ = sim.sensor.force_noise_n;
     let en = sim.sensor.emg_noise;
+    let (qm, qf, qe) = (
+        Quantiser::new(sim.sensor.motion_lsb_m),
+        Quantiser::new(sim.sensor.force_lsb_n),
+        Quantiser::new(sim.sensor.emg_lsb),
+    );
 
     let start = env.intention(0.0);
     let mut p = start.p;
@@ -210,9 +215,9 @@ pub fn simulate_trial(sim: &SimParams, i: usize, name: &str) -> Trial {
         while let Some(ts) = sm.due(t) {
             let u = if step == 0 { 1.0 } else { (ts - t0) / DT };
             let vals = [
-                lerp(prev_p[0], p[0], u) + mn * r_mnoise.normal(),
-                lerp(prev_p[1], p[1], u) + mn * r_mnoise.normal(),
-                lerp(prev_p[2], p[2], u) + mn * r_mnoise.normal(),
+                qm.apply(lerp(prev_p[0], p[0], u) + mn * r_mnoise.normal()),
+                qm.apply(lerp(prev_p[1], p[1], u) + mn * r_mnoise.normal()),
+                qm.apply(lerp(prev_p[2], p[2], u) + mn * r_mnoise.normal()),
             ];
             motion.push(ts, &vals);
             sm.next += 1;
@@ -220,9 +225,9 @@ pub fn simulate_trial(sim: &SimParams, i: usize, name: &str) -> Trial {
         while let Some(ts) = sf.due(t) {
             let u = if step == 0 { 1.0 } else { (ts - t0) / DT };
             let vals = [
-                lerp(prev_f[0], f_sensor[0], u) + fn_ * r_fnoise.normal(),
-                lerp(prev_f[1], f_sensor[1], u) + fn_ * r_fnoise.normal(),
-                lerp(prev_f[2], f_sensor[2], u) + fn_ * r_fnoise.normal(),
+                qf.apply(lerp(prev_f[0], f_sensor[0], u) + fn_ * r_fnoise.normal()),
+                qf.apply(lerp(prev_f[1], f_sensor[1], u) + fn_ * r_fnoise.normal()),
+                qf.apply(lerp(prev_f[2], f_sensor[2], u) + fn_ * r_fnoise.normal()),
             ];
             force.push(ts, &vals);
             sf.next += 1;
@@ -233,7 +238,7 @@ pub fn simulate_trial(sim: &SimParams, i: usize, name: &str) -> Trial {
                 activations(mp, lerp(prev_e, eff, u), kappa, &mut act);
                 for m in 0..8 {
                     let c = carriers[m].step(r_emg.normal());
-                    row[m] = mp.gain[m] * (act[m] * c + en * r_emg.normal());
+                    row[m] = qe.apply(mp.gain[m] * (act[m] * c + en * r_emg.normal()));
                 }
                 emg.push(ts, &row);
                 se.next += 1;
@@ -271,6 +276,34 @@ pub fn simulate_trial(sim: &SimParams, i: usize, name: &str) -> Trial {
             mvc: mvc(mp, sim.emg_rate_hz).to_vec(),
         }),
         bounds: Some(env.bounds()),
+    }
+}
+
+/// A converter's quantisation: `v ↦ round(v/q)·q`. When `1/q` is an
+/// integer (q = 10⁻ⁿ) it is computed as `round(v·s)/s` with `s = 1/q`
+/// exact, so that a recorded value is the double nearest its decimal and
+/// prints short. `q = 0`: unquantised.
+#[derive(Debug, Clone, Copy)]
+struct Quantiser {
+    q: f64,
+    s: f64,
+}
+
+impl Quantiser {
+    fn new(q: f64) -> Quantiser {
+        let s = if q > 0.0 { (1.0 / q).round() } else { 0.0 };
+        Quantiser { q, s }
+    }
+    #[inline]
+    fn apply(&self, v: f64) -> f64 {
+        if self.q <= 0.0 {
+            v
+        } else if (self.s * self.q - 1.0).abs() < 1e-12 {
+            // `+ 0.0` turns a rounded −0 into +0.
+            (v * self.s).round() / self.s + 0.0
+        } else {
+            (v / self.q).round() * self.q + 0.0
+        }
     }
 }
 

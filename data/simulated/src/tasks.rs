@@ -411,8 +411,8 @@ impl Drilling {
         let mut jitter = |d: f64| d * (1.0 + cv * rng.normal()).clamp(0.5, 1.5);
         let mut pushes = Vec::with_capacity(n);
         let mut bounds = Vec::with_capacity(n);
-        let mut rest_before = jitter(w.rest_s);
-        let mut t = sim.lead_in_s + rest_before / 2.0;
+        let mut seg_start = sim.lead_in_s;
+        let mut t = seg_start + jitter(w.rest_s) / 2.0;
         for u in ul.iter().take(n) {
             let p = Push {
                 onset: t,
@@ -423,10 +423,12 @@ impl Drilling {
             };
             let rest_after = jitter(w.rest_s);
             let end = t + p.push + p.hold + p.release;
-            bounds.push([t - rest_before / 2.0, end + rest_after / 2.0]);
+            // Segments meet in the middle of each rest.
+            let seg_end = end + rest_after / 2.0;
+            bounds.push([seg_start, seg_end]);
             pushes.push(p);
             t = end + rest_after;
-            rest_before = rest_after;
+            seg_start = seg_end;
         }
         let duration = bounds.last().map_or(t, |b| b[1]) + sim.tail_s;
         Drilling {

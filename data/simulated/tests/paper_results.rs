@@ -256,3 +256,42 @@ fn robust_over_twenty_seeds() {
         );
     }
 }
+
+/// The small committed recordings `examples/data/<task>/` (written by
+/// `taskframe simulate examples/data/recipes/<task>.toml --out
+/// examples/data/<task>`) read through the `recorded` data source give the
+/// paper's results too.
+#[test]
+fn small_recordings_reproduce_the_paper() {
+    use taskframe_data_recorded as _;
+    for task in ["wiping", "sawing", "drilling"] {
+        let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("../../examples/data")
+            .join(task)
+            .join("recipe.toml");
+        let r = Recipe::load(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        let a = analyze(&r).unwrap();
+        let bad = paper_checks(task, &a.strategy, true);
+        assert!(bad.is_empty(), "{task}: {bad:#?}");
+    }
+}
+
+/// The committed recordings are exactly what their generator recipe
+/// simulates now: regenerate them (command in
+/// docs/simulated-demonstrator.md) whenever the model changes.
+#[test]
+fn small_recordings_match_their_generator() {
+    for task in ["wiping", "sawing", "drilling"] {
+        let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/data");
+        let r = Recipe::load(root.join("recipes").join(format!("{task}.toml"))).unwrap();
+        let p = SimParams::from_recipe(&r.data.params).unwrap();
+        for t in simulate(&p) {
+            let dir = root.join(task).join(&t.name);
+            let read = taskframe_data_recorded::read_trial(&dir, &t.name).unwrap();
+            assert_eq!(read.motion, t.motion, "{task}/{}: motion", t.name);
+            assert_eq!(read.force, t.force, "{task}/{}: force", t.name);
+            assert_eq!(read.emg, t.emg, "{task}/{}: emg", t.name);
+            assert_eq!(read.bounds, t.bounds, "{task}/{}: bounds", t.name);
+        }
+    }
+}
