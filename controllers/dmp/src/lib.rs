@@ -317,7 +317,7 @@ taskframe_core::inventory::submit! {
             ParamDoc { name: "kind", ty: "string", default: "\"auto\"", doc: "auto (rhythmic when start/end value and slope match, else discrete) | discrete | rhythmic" },
             ParamDoc { name: "basis", ty: "integer", default: "50", doc: "basis functions K per dimension (2 ..= 10000)" },
             ParamDoc { name: "alpha", ty: "float", default: "25.0", doc: "spring gain α of τż = α(β(g−y) − z) + f" },
-            ParamDoc { name: "beta", ty: "float", default: "alpha/4", doc: "damper ratio β (α/4 = critically damped)" },
+            ParamDoc { name: "beta", ty: "float", default: "6.25", doc: "damper ratio β; when not given, alpha/4 (critically damped), i.e. 6.25 for the default alpha" },
             ParamDoc { name: "alpha_x", ty: "float", default: "4.605170185988091", doc: "discrete canonical decay, τẋ = −α_x x; default −ln 0.01 (x(τ) = 0.01)" },
             ParamDoc { name: "overlap", ty: "float", default: "0.5", doc: "value of a basis function at its neighbour's centre, in (1e-6, 1); sets the widths" },
             ParamDoc { name: "scaling", ty: "string", default: "\"goal_offset\"", doc: "discrete forcing scaling: goal_offset (f ∝ g − y0, Ijspeert 2013) | none" },
