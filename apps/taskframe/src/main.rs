@@ -24,6 +24,9 @@ use taskframe_plugins as _;
     about = "Derive per-axis robot control strategies from human demonstrations"
 )]
 struct Cli {
+    /// More log output on stderr (-v info, -vv debug); RUST_LOG overrides.
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    verbose: u8,
     #[command(subcommand)]
     command: Command,
 }
@@ -74,6 +77,7 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    init_logging(cli.verbose);
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -83,11 +87,61 @@ fn main() -> ExitCode {
     }
 }
 
+/// Logging to stderr with `tracing`: warnings by default, `-v` info, `-vv`
+/// debug; `RUST_LOG` (e.g. `RUST_LOG=taskframe=debug`) overrides.
+fn init_logging(verbose: u8) {
+    let default = match verbose {
+        0 => "warn",
+        1 => "info",
+        _ => "debug",
+    };
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
+        .with_target(false)
+        .try_init();
+}
+
+/// Runs the analysis of a recipe with its built stages, logging each
+/// stage's time.
+fn analyze_logged(
+    recipe: &Recipe,
+    stages: &pipeline::AnalysisStages,
+) -> Result<pipeline::Analysis, Error> {
+    let t = std::time::Instant::now();
+    let trials = stages.data.load()?;
+    let samples: usize = trials
+        .iter()
+        .map(|t| t.motion.len() + t.force.len() + t.emg.as_ref().map_or(0, |e| e.stream.len()))
+        .sum();
+    tracing::info!(
+        trials = trials.len(),
+        samples,
+        ms = t.elapsed().as_secs_f64() * 1e3,
+        "data `{}` loaded",
+        recipe.data.plugin
+    );
+    let t = std::time::Instant::now();
+    let analysis = pipeline::analyze_trials(recipe, stages, trials)?;
+    tracing::info!(
+        segments = analysis.phase.segment_count(),
+        ms = t.elapsed().as_secs_f64() * 1e3,
+        "segmented (`{}`), normalised and derived (`{}`)",
+        recipe.segmenter.plugin,
+        recipe.derivation.plugin
+    );
+    Ok(analysis)
+}
+
 fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
         Command::Analyze { recipe, json, plot } => {
             let recipe = Recipe::load(&recipe)?;
-            let analysis = pipeline::analyze(&recipe)?;
+            let stages = pipeline::AnalysisStages::build(&recipe)?;
+            let analysis = analyze_logged(&recipe, &stages)?;
             if let Some(dir) = &plot {
                 write_dir_atomically(dir, |tmp| {
                     let figs = taskframe_figures::analysis_figures(&analysis, tmp)?;
@@ -233,8 +287,7 @@ fn run_recipe(path: &Path, out: Option<PathBuf>, quiet: bool) -> Result<(), Erro
             ));
         }
     };
-    let trials = analysis_stages.data.load()?;
-    let analysis = pipeline::analyze_trials(&recipe, &analysis_stages, trials)?;
+    let analysis = analyze_logged(&recipe, &analysis_stages)?;
     let duration = exec_stages.params.duration_s.unwrap_or(20.0);
     let show = !quiet && std::io::stderr().is_terminal() && duration > 2.0;
     let bar = if show {
