@@ -184,29 +184,7 @@ impl PhaseSet {
             }
         }
         // EMG activation per trial (computed once per channel).
-        let activations: Vec<Option<Stream>> = trials
-            .iter()
-            .map(|t| {
-                t.emg.as_ref().map(|e| {
-                    let fs = median_rate(&e.stream.t);
-                    let columns = e
-                        .stream
-                        .columns
-                        .iter()
-                        .zip(&e.mvc)
-                        .map(|(c, &mvc)| match e.kind {
-                            EmgKind::Raw => emg_activation(c, fs, mvc, emg),
-                            EmgKind::Envelope => c.iter().map(|v| v / mvc).collect(),
-                        })
-                        .collect();
-                    Stream {
-                        t: e.stream.t.clone(),
-                        names: e.stream.names.clone(),
-                        columns,
-                    }
-                })
-            })
-            .collect();
+        let activations = activations(trials, emg);
         if let Some(Some(a)) = activations.first() {
             for name in &a.names {
                 if activations
@@ -329,6 +307,63 @@ impl PhaseSet {
             trial_activation,
         })
     }
+}
+
+/// EMG activation of every trial (method.md §4), the channels of all
+/// trials filtered in parallel on the available cores.
+fn activations(trials: &[Trial], emg: &EmgParams) -> Vec<Option<Stream>> {
+    let jobs: Vec<(usize, usize)> = trials
+        .iter()
+        .enumerate()
+        .flat_map(|(ti, t)| {
+            let n = t.emg.as_ref().map_or(0, |e| e.stream.columns.len());
+            (0..n).map(move |c| (ti, c))
+        })
+        .collect();
+    let rates: Vec<f64> = trials
+        .iter()
+        .map(|t| t.emg.as_ref().map_or(0.0, |e| median_rate(&e.stream.t)))
+        .collect();
+    let one = |&(ti, c): &(usize, usize)| -> Vec<f64> {
+        let e = trials[ti].emg.as_ref().expect("job of a trial with EMG");
+        let (col, mvc) = (&e.stream.columns[c], e.mvc[c]);
+        match e.kind {
+            EmgKind::Raw => emg_activation(col, rates[ti], mvc, emg),
+            EmgKind::Envelope => col.iter().map(|v| v / mvc).collect(),
+        }
+    };
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(jobs.len())
+        .max(1);
+    let mut results: Vec<Vec<f64>> = Vec::with_capacity(jobs.len());
+    if threads == 1 {
+        results.extend(jobs.iter().map(one));
+    } else {
+        let chunk = jobs.len().div_ceil(threads);
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = jobs
+                .chunks(chunk)
+                .map(|part| scope.spawn(move || part.iter().map(one).collect::<Vec<_>>()))
+                .collect();
+            for h in handles {
+                results.extend(h.join().expect("EMG filtering does not panic"));
+            }
+        });
+    }
+    let mut results = results.into_iter();
+    trials
+        .iter()
+        .map(|t| {
+            t.emg.as_ref().map(|e| Stream {
+                t: e.stream.t.clone(),
+                names: e.stream.names.clone(),
+                columns: (0..e.stream.columns.len())
+                    .map(|_| results.next().expect("one result per job"))
+                    .collect(),
+            })
+        })
+        .collect()
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
