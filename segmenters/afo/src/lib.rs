@@ -247,9 +247,9 @@ struct Cycle {
     locked: bool,
 }
 
-/// One pass of the oscillator over `u` (already in pass order); returns
-/// the cycles as fractional sample positions in pass order, the position
-/// of the end of the last locked cycle, and the oscillator state there.
+/// The result of one pass of the oscillator over `u` (in pass order):
+/// the cycles as fractional sample positions, when it converged, and the
+/// oscillator state at the end of the last locked cycle.
 struct PassResult {
     /// (start position, end position, stats, locked), pass order.
     cycles: Vec<(f64, f64, CycleStats, bool)>,
@@ -291,7 +291,13 @@ fn run_pass(afo: &mut Afo, u: &[f64], dt: f64, delta: f64, criteria: &Criteria) 
                 1.0
             };
             let pos = k as f64 + frac;
-            let stats = mon.end_cycle();
+            // The stretch before the first wrap is a partial cycle.
+            let stats = if last_wrap.is_some() {
+                mon.end_cycle()
+            } else {
+                mon.restart_cycle();
+                None
+            };
             if let (Some(start), Some((stats, locked))) = (last_wrap, stats) {
                 cycles.push((start, pos, stats, locked));
                 if locked {

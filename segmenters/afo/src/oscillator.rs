@@ -442,13 +442,19 @@ impl ConvergenceMonitor {
         let locked = self.criteria.locked(&c, self.last.as_ref());
         self.run = if locked { self.run + 1 } else { 0 };
         self.last = Some(c);
+        self.restart_cycle();
+        Some((c, locked))
+    }
+
+    /// Discards the samples of the current cycle without closing it (for a
+    /// partial cycle, e.g. from the start of the signal to the first wrap).
+    pub fn restart_cycle(&mut self) {
         self.n = 0;
         self.t = 0.0;
         self.sum_w = 0.0;
         self.sum_e2 = 0.0;
         self.sum_u = 0.0;
         self.sum_u2 = 0.0;
-        Some((c, locked))
     }
 
     /// Number of consecutive locked cycles up to the last closed one.

@@ -40,7 +40,7 @@ fn with_afo(text: &str) -> String {
     out
 }
 
-fn labels(path: &PathBuf, text: &str) -> (Vec<String>, String, usize) {
+fn labels(path: &PathBuf, text: &str) -> (Vec<String>, String, usize, f64) {
     let recipe = Recipe::parse(RecipeSource::new(path, text)).unwrap();
     let a = analyze(&recipe).unwrap();
     let axes = a
@@ -53,16 +53,16 @@ fn labels(path: &PathBuf, text: &str) -> (Vec<String>, String, usize) {
         "coupled {} to {:?}",
         a.strategy.stiffness.coupled, a.strategy.stiffness.variable
     );
-    (axes, stiff, a.phase.segment_count())
+    (axes, stiff, a.phase.segment_count(), a.phase.mean_duration)
 }
 
 #[test]
 fn periodic_examples_give_the_same_labels_with_afo_as_with_manual() {
     for name in ["wiping.toml", "sawing.toml"] {
         let (path, text) = example(name);
-        let (manual, manual_k, n_manual) = labels(&path, &text);
+        let (manual, manual_k, n_manual, d_manual) = labels(&path, &text);
         let afo_text = with_afo(&text);
-        let (afo, afo_k, n_afo) = labels(&path, &afo_text);
+        let (afo, afo_k, n_afo, d_afo) = labels(&path, &afo_text);
         eprintln!("{name}: manual {n_manual} segments {manual:?} {manual_k}; afo {n_afo} segments {afo:?} {afo_k}");
         assert_eq!(afo, manual, "{name}");
         assert_eq!(afo_k, manual_k, "{name}");
