@@ -71,5 +71,10 @@ fn periodic_examples_give_the_same_labels_with_afo_as_with_manual() {
             n_afo + 2 >= n_manual && n_afo > 0,
             "{name}: {n_afo} vs {n_manual}"
         );
+        // ... of the same mean duration (whatever feature the bounds start at).
+        assert!(
+            (d_afo / d_manual - 1.0).abs() < 0.02,
+            "{name}: {d_afo} vs {d_manual}"
+        );
     }
 }
