@@ -181,7 +181,7 @@ fn robust_to_noise_amplitude_drift_and_harmonics() {
         ("2nd harmonic 50 %", 0.0, 0.0, 0.5, 0.0, (0.02, 0.02)),
         ("harmonic + noise", 0.0, 0.0, 0.5, 0.2, (0.02, 0.02)),
         ("drift + amplitude", 0.2, 0.4, 0.0, 0.0, (0.02, 0.02)),
-        // Everything at once: measured 0.8 % (1 pass); 3.0 % (2 passes) in
+        // Everything at once: measured 1.2 % (1 pass); 3.0 % (2 passes) in
         // the cycles only the backward pass found (before the forward pass
         // converged), 1.4 % in the others.
         ("all", 0.2, 0.4, 0.5, 0.2, (0.02, 0.035)),
