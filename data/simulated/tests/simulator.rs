@@ -306,3 +306,51 @@ fn recipe_errors_name_key_and_line() {
     let p = SimParams::from_recipe(&recipe_params("[data]\nplugin = \"simulated\"\n")).unwrap();
     assert_eq!(p, SimParams::default());
 }
+
+/// Every field of the parameter structs has a `ParamDoc` (the generated
+/// plugin reference), and every `ParamDoc` names a field.
+#[test]
+fn every_parameter_is_documented() {
+    let p = SimParams {
+        wiping: Some(Default::default()),
+        sawing: Some(Default::default()),
+        drilling: Some(Default::default()),
+        ..SimParams::default()
+    };
+    let v = toml::Value::try_from(&p).unwrap();
+    let mut keys = Vec::new();
+    for (k, val) in v.as_table().unwrap() {
+        match val.as_table() {
+            Some(t) => keys.extend(t.keys().map(|n| format!("{k}.{n}"))),
+            None => keys.push(k.clone()),
+        }
+    }
+    keys.sort();
+    let mut docs: Vec<String> = taskframe_data_simulated::PARAMS
+        .iter()
+        .map(|d| d.name.to_string())
+        .collect();
+    docs.sort();
+    assert_eq!(keys, docs);
+    // And each documented default is the actual default.
+    let num = |v: &toml::Value| v.as_float().or(v.as_integer().map(|i| i as f64));
+    for d in taskframe_data_simulated::PARAMS {
+        let actual = match d.name.split_once('.') {
+            Some((t, k)) => &v[t][k],
+            None => &v[d.name],
+        };
+        let doc: toml::Value = toml::from_str::<toml::Table>(&format!("x = {}", d.default))
+            .unwrap_or_else(|e| panic!("{}: {e}", d.name))["x"]
+            .clone();
+        let same = match (actual.as_array(), doc.as_array()) {
+            (Some(a), Some(b)) => {
+                a.len() == b.len() && a.iter().zip(b).all(|(x, y)| num(x) == num(y))
+            }
+            _ => match (num(actual), num(&doc)) {
+                (Some(x), Some(y)) => x == y,
+                _ => *actual == doc,
+            },
+        };
+        assert!(same, "{}: documented {} but is {actual}", d.name, d.default);
+    }
+}
