@@ -238,6 +238,63 @@ pub struct FriClient {
     good_cycles: u32,
     faulted: bool,
     saturated: [bool; 7],
+    rx_at: Option<Instant>,
+    handling: Handling,
+}
+
+/// A fixed histogram of handling times (1 µs bins up to 10 ms; longer in
+/// the last bin), allocation-free to record.
+#[derive(Clone)]
+pub struct Handling {
+    bins: Box<[u32; Handling::BINS]>,
+    count: u64,
+    max_ns: u64,
+}
+
+impl Default for Handling {
+    fn default() -> Self {
+        Handling {
+            bins: Box::new([0; Handling::BINS]),
+            count: 0,
+            max_ns: 0,
+        }
+    }
+}
+
+impl Handling {
+    const BINS: usize = 10_000;
+
+    /// Records one handling time.
+    pub fn record(&mut self, d: Duration) {
+        let ns = d.as_nanos().min(u64::MAX as u128) as u64;
+        let b = ((ns / 1000) as usize).min(Self::BINS - 1);
+        self.bins[b] = self.bins[b].saturating_add(1);
+        self.count += 1;
+        self.max_ns = self.max_ns.max(ns);
+    }
+    /// Number of recorded cycles.
+    pub fn count(&self) -> u64 {
+        self.count
+    }
+    /// The `p`-quantile (0–1), µs (upper edge of its 1 µs bin).
+    pub fn quantile_us(&self, p: f64) -> f64 {
+        if self.count == 0 {
+            return 0.0;
+        }
+        let target = ((p.clamp(0.0, 1.0) * self.count as f64).ceil() as u64).max(1);
+        let mut acc = 0u64;
+        for (i, &n) in self.bins.iter().enumerate() {
+            acc += n as u64;
+            if acc >= target {
+                return (i + 1) as f64;
+            }
+        }
+        Self::BINS as f64
+    }
+    /// The longest recorded handling time, µs.
+    pub fn max_us(&self) -> f64 {
+        self.max_ns as f64 * 1e-3
+    }
 }
 
 impl FriClient {
@@ -297,6 +354,8 @@ impl FriClient {
             good_cycles: 0,
             faulted: false,
             saturated: [false; 7],
+            rx_at: None,
+            handling: Handling::default(),
             p,
         })
     }
@@ -421,55 +480,84 @@ impl FriClient {
                 Err(e) if e.kind() == ErrorKind::ConnectionRefused => continue,
                 Err(e) => return Err(RobotError::Connection(e.to_string())),
             };
-            if n > MAX_DATAGRAM {
-                self.counters.bad_size += 1;
-                continue;
-            }
-            match wire::decode_monitoring(self.format, &self.rx[..n], &mut self.mon) {
-                Ok(()) => {}
-                Err(e) => {
-                    match e {
-                        FrameError::Size | FrameError::TooLarge => self.counters.bad_size += 1,
-                        FrameError::Crc => self.counters.bad_crc += 1,
-                        FrameError::Decode => self.counters.bad_decode += 1,
-                        FrameError::Identifier => self.counters.bad_identifier += 1,
-                    }
-                    continue;
-                }
-            }
-            let seq = self.mon.header.sequence_counter;
-            if let Some(last) = self.last_ctrl_seq {
-                let d = seq.wrapping_sub(last) as i32;
-                if d <= 0 {
-                    self.counters.stale += 1;
-                    continue;
-                }
-            }
-            if !self.accept(from)? {
-                self.counters.bad_content += 1;
-                continue;
-            }
-            if let Some(last) = self.last_ctrl_seq {
-                let gap = seq.wrapping_sub(last).wrapping_sub(1);
-                if gap > 0 {
-                    self.note_missed(gap);
-                } else {
-                    self.consecutive_missed = 0;
-                }
-            }
-            self.last_ctrl_seq = Some(seq);
-            self.counters.received += 1;
-            self.rx_count += 1;
-            let m = self.p.receive_multiplier as u64;
-            if self.session != SessionState::Idle && self.rx_count.checked_rem(m) == Some(0) {
-                self.reply_due = true;
-                return Ok(());
-            }
-            if self.session == SessionState::Idle {
-                self.reply_due = false;
+            self.rx_at = Some(Instant::now());
+            let rx = std::mem::take(&mut self.rx);
+            let r = self.handle_datagram(&rx[..n.min(rx.len())], from);
+            self.rx = rx;
+            if r? {
                 return Ok(());
             }
         }
+    }
+
+    /// Handles one received datagram (sans I/O; `receive` calls it for each
+    /// datagram): checks and decodes it, maps it into the state and decides
+    /// whether it is answered. `Ok(true)` when it completes a cycle (a reply
+    /// is due, or the session is IDLE), `Ok(false)` when it was dropped
+    /// (counted) or is not answered (receive multiplier).
+    pub fn handle_datagram(
+        &mut self,
+        datagram: &[u8],
+        from: SocketAddr,
+    ) -> Result<bool, RobotError> {
+        if datagram.len() > MAX_DATAGRAM {
+            self.counters.bad_size += 1;
+            return Ok(false);
+        }
+        if let Err(e) = wire::decode_monitoring(self.format, datagram, &mut self.mon) {
+            match e {
+                FrameError::Size | FrameError::TooLarge => self.counters.bad_size += 1,
+                FrameError::Crc => self.counters.bad_crc += 1,
+                FrameError::Decode => self.counters.bad_decode += 1,
+                FrameError::Identifier => self.counters.bad_identifier += 1,
+            }
+            return Ok(false);
+        }
+        let seq = self.mon.header.sequence_counter;
+        if let Some(last) = self.last_ctrl_seq {
+            let d = seq.wrapping_sub(last) as i32;
+            if d <= 0 {
+                self.counters.stale += 1;
+                return Ok(false);
+            }
+        }
+        if !self.accept(from)? {
+            self.counters.bad_content += 1;
+            return Ok(false);
+        }
+        if let Some(last) = self.last_ctrl_seq {
+            let gap = seq.wrapping_sub(last).wrapping_sub(1);
+            if gap > 0 {
+                self.note_missed(gap);
+            } else {
+                self.consecutive_missed = 0;
+            }
+        }
+        self.last_ctrl_seq = Some(seq);
+        self.counters.received += 1;
+        self.rx_count += 1;
+        let m = self.p.receive_multiplier as u64;
+        if self.session == SessionState::Idle {
+            self.reply_due = false;
+            return Ok(true);
+        }
+        if self.rx_count.checked_rem(m) == Some(0) {
+            self.reply_due = true;
+            return Ok(true);
+        }
+        Ok(false)
+    }
+
+    /// The state of the last accepted monitoring message.
+    pub fn state(&self) -> &RobotState {
+        &self.state
+    }
+
+    /// Handling time of the client per answered cycle (datagram received
+    /// → reply sent, including the caller's control step), fixed 1 µs
+    /// histogram up to 10 ms.
+    pub fn handling(&self) -> &Handling {
+        &self.handling
     }
 
     fn note_missed(&mut self, n: u32) {
@@ -655,8 +743,8 @@ impl FriClient {
         Ok(true)
     }
 
-    /// Fills and sends the reply to the last monitoring message.
-    fn reply(&mut self, command: &RobotCommand, refused: bool) -> Result<(), RobotError> {
+    /// Fills the reply to the last monitoring message into `self.tx`.
+    fn build_reply(&mut self, command: &RobotCommand, refused: bool) -> Result<(), RobotError> {
         let hold_cmd = refused || command.flags.contains(CommandFlags::HOLD);
         if hold_cmd {
             self.engage_hold(HoldReason::Command);
@@ -765,6 +853,21 @@ impl FriClient {
         }
         wire::frame(self.format, &self.cmd, &mut self.tx)
             .map_err(|e| RobotError::Connection(e.to_string()))?;
+        Ok(())
+    }
+
+    /// Builds the reply to the last accepted monitoring message for
+    /// `command` (sans I/O: encoded into the client's buffer, not sent; the
+    /// sequence counter is not advanced). For benches and tests.
+    pub fn encode_reply(&mut self, command: &RobotCommand) -> Result<&[u8], RobotError> {
+        let refused = !command.is_finite();
+        self.build_reply(command, refused)?;
+        Ok(&self.tx)
+    }
+
+    /// Fills and sends the reply to the last monitoring message.
+    fn reply(&mut self, command: &RobotCommand, refused: bool) -> Result<(), RobotError> {
+        self.build_reply(command, refused)?;
         let (Some(sock), Some(peer)) = (&self.socket, self.peer) else {
             return Err(RobotError::NotStarted("kuka-fri"));
         };
@@ -781,6 +884,9 @@ impl FriClient {
         }
         self.seq = self.seq.wrapping_add(1);
         self.counters.sent += 1;
+        if let Some(t) = self.rx_at.take() {
+            self.handling.record(t.elapsed());
+        }
         self.reply_due = false;
         // Refresh the flags for the hold decided in this reply.
         self.state

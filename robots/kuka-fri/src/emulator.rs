@@ -696,10 +696,12 @@ impl Emulator {
             return false;
         }
         let mut bytes = self.tx.clone();
+        let mut corrupted = false;
         if f.corrupt > 0.0 && self.rng.uniform() < f.corrupt && !bytes.is_empty() {
             let pos = (self.rng.next_u64() % bytes.len() as u64) as usize;
             let bit = (self.rng.next_u64() % 8) as u8;
             bytes[pos] ^= 1 << bit;
+            corrupted = true;
         }
         if f.delay > 0.0 && self.rng.uniform() < f.delay {
             self.delayed.push((k + f.delay_cycles.max(1) as u64, bytes));
@@ -709,7 +711,10 @@ impl Emulator {
             self.delayed.push((k + 1, bytes));
             return false;
         }
-        if self.socket.send_to(&bytes, self.client).is_ok() {
+        // A corrupted message counts as not sent: lockstep does not wait
+        // for its answer (a client may still answer it if the flipped bit
+        // went unnoticed, as with SDK 1.15).
+        if self.socket.send_to(&bytes, self.client).is_ok() && !corrupted {
             sent = true;
         }
         self.report.sent += 1;
