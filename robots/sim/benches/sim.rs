@@ -80,6 +80,48 @@ fn one_second(c: &mut Criterion) {
     );
 }
 
+/// As `sim-lwr cycle` but the impedance is computed outside (as the hybrid
+/// controller does) and sent as a wrench, with `cartesian_inertia = false`:
+/// the backend then skips Λ.
+fn wrench_only(c: &mut Criterion) {
+    let text = "[robot]\nplugin = \"sim-lwr\"\nstart_xyz = [0.0, 0.0, 0.0]\ncartesian_inertia = false\n[environment]\nplugin = \"plane\"\n";
+    let mut r = SimLwr::from_params(&params(text), &BuildContext::default()).unwrap();
+    let mut s = RobotState::default();
+    r.start(&mut s).unwrap();
+    let x0 = s.pose;
+    let mut cmd = RobotCommand {
+        flags: CommandFlags::WRENCH,
+        ..Default::default()
+    };
+    let mut k = 0u64;
+    let step = |s: &RobotState, cmd: &mut RobotCommand, k: u64| {
+        let xd = 0.05 * ((k % 4000) as f64 * 1e-3 - 2.0).abs();
+        let e = taskframe_robot_sim::common::pose_error(&x0, &s.pose);
+        for i in 0..6 {
+            let (kp, d) = if i < 3 { (1000.0, 40.0) } else { (100.0, 2.0) };
+            cmd.wrench[i] = kp * e[i] - d * s.twist[i];
+        }
+        cmd.wrench[0] += 1000.0 * xd;
+        cmd.wrench[2] = -20.0;
+    };
+    for _ in 0..1000 {
+        step(&s, &mut cmd, k);
+        r.cycle(&cmd, &mut s).unwrap();
+        k += 1;
+    }
+    c.bench_function(
+        "sim-lwr cycle, semi-implicit, 1 substep, wrench command, no state Λ",
+        |b| {
+            b.iter(|| {
+                step(&s, &mut cmd, k);
+                r.cycle(black_box(&cmd), &mut s).unwrap();
+                k += 1;
+                black_box(s.wrench[2])
+            })
+        },
+    );
+}
+
 fn sim(c: &mut Criterion) {
     let ctx = BuildContext::default();
     for (name, extra) in [
@@ -111,6 +153,6 @@ criterion_group! {
         .sample_size(30)
         .measurement_time(std::time::Duration::from_secs(3))
         .warm_up_time(std::time::Duration::from_secs(1));
-    targets = sim, one_second
+    targets = sim, wrench_only, one_second
 }
 criterion_main!(benches);

@@ -120,6 +120,9 @@ pub struct LwrParams {
     pub seed: u64,
     /// Execution duration, s (read by `taskframe run`).
     pub duration_s: f64,
+    /// Report Λ in the state every cycle (else only computed when a
+    /// Cartesian impedance is commanded; ≈ 15 % of a cycle).
+    pub cartesian_inertia: bool,
 }
 
 /// Default start seed: elbow bent, flange pointing down in front of the base.
@@ -155,6 +158,7 @@ impl Default for LwrParams {
             torque_noise: 0.0,
             seed: 1,
             duration_s: 20.0,
+            cartesian_inertia: true,
         }
     }
 }
@@ -322,6 +326,12 @@ const LWR_DOCS: &[ParamDoc] = &[
         default: "20.0",
         doc: "execution duration, s (read by `taskframe run`)",
     },
+    ParamDoc {
+        name: "cartesian_inertia",
+        ty: "bool",
+        default: "true",
+        doc: "report Λ in the state every cycle (false: only when a Cartesian impedance is commanded)",
+    },
 ];
 
 type Jac = SMatrix<f64, 6, 7>;
@@ -361,6 +371,7 @@ pub struct SimLwr {
     cur: Eval,
     jac_t: TaskJacobian,
     lambda: Matrix6<f64>,
+    lambda_valid: bool,
     noise: Noise,
     events: EventQueue,
     started: bool,
@@ -463,6 +474,7 @@ impl SimLwr {
             },
             jac_t: TaskJacobian::zeros(),
             lambda: Matrix6::identity(),
+            lambda_valid: false,
             noise: Noise::new(p.seed),
             events: EventQueue::default(),
             started: false,
@@ -789,7 +801,18 @@ impl SimLwr {
         jt.fixed_rows_mut::<3>(3)
             .copy_from(&(r_tb * jb.fixed_rows::<3>(3)));
         self.jac_t = jt;
-        self.lambda = cartesian_inertia_fast(&self.cur.m, &jt);
+        self.lambda_valid = false;
+        if self.p.cartesian_inertia {
+            self.ensure_lambda();
+        }
+    }
+
+    /// Computes Λ at the current evaluation if not done yet.
+    fn ensure_lambda(&mut self) {
+        if !self.lambda_valid {
+            self.lambda = cartesian_inertia_fast(&self.cur.m, &self.jac_t);
+            self.lambda_valid = true;
+        }
     }
 
     fn fill(&mut self, s: &mut RobotState) {
@@ -822,8 +845,8 @@ impl SimLwr {
             | StateFlags::EXTERNAL_TORQUE
             | StateFlags::WRENCH
             | StateFlags::MODEL
-            | StateFlags::CARTESIAN_INERTIA
             | StateFlags::COMMANDING;
+        f.set(StateFlags::CARTESIAN_INERTIA, self.lambda_valid);
         f.set(StateFlags::GRAVITY_COMPENSATED, self.p.gravity_compensation);
         f.set(StateFlags::HOLDING, self.holding);
         f.set(StateFlags::AT_LIMIT, self.at_limit.iter().any(|&b| b));
@@ -898,6 +921,9 @@ impl RobotBackend for SimLwr {
             self.events.push(self.time, RobotEventKind::CommandRefused);
         }
         self.holding = hold;
+        if command.flags.contains(CommandFlags::CARTESIAN_IMPEDANCE) {
+            self.ensure_lambda();
+        }
         let n = self.p.substeps;
         let h = self.p.period_s / n as f64;
         for k in 0..n {
