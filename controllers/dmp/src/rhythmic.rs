@@ -15,7 +15,31 @@ use std::f64::consts::TAU as TWO_PI;
 use serde::{Deserialize, Serialize};
 use taskframe_core::primitive::{check_dims, PrimitiveRunner, StepError};
 
-use crate::basis::{Basis, Window};
+use crate::basis::Basis;
+
+/// Size of a rhythmic runner's forcing table (phases per period).
+///
+/// **Choice:** the runner does not evaluate the von Mises basis each step
+/// (≈ 15 `exp` at K = 50); it tabulates `Σψw/Σψ` once on 2048 phases and
+/// interpolates with 4-point cubic Lagrange. The basis is band-limited
+/// (Gaussian-like of width `1/√h`), so the interpolation error is below
+/// 1e-6 of the forcing amplitude for the defaults (tested).
+pub const TABLE: usize = 2048;
+
+/// The forcing table of a rhythmic state (see [`TABLE`]).
+pub fn forcing_table(st: &RhythmicState) -> Vec<f64> {
+    let d = st.dims;
+    let k = st.basis.count();
+    let mut win = st.basis.window();
+    let mut t = vec![0.0; TABLE * d];
+    for m in 0..TABLE {
+        st.basis.eval(TWO_PI * m as f64 / TABLE as f64, &mut win);
+        for i in 0..d {
+            t[m * d + i] = win.normalised(&st.weights[i * k..(i + 1) * k]);
+        }
+    }
+    t
+}
 
 /// The fitted, serialisable state of a rhythmic DMP.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -95,18 +119,14 @@ impl RhythmicState {
 #[derive(Debug, Clone)]
 pub struct RhythmicRunner {
     st: RhythmicState,
-    win: Window,
+    /// `Σ ψ_i w_i / Σ ψ_i` per dimension on `TABLE` phases `2π m/TABLE`,
+    /// row-major `TABLE × D`.
+    table: Vec<f64>,
     tau: f64,
     scale: f64,
     inv_tau2: f64,
     t: f64,
     phi: f64,
-    /// `(sin φ, cos φ)`, rotated step by step.
-    sc: (f64, f64),
-    /// `(dφ, sin dφ, cos dφ)` of the last step.
-    rot: (f64, f64, f64),
-    /// Steps since `sc` was last computed exactly.
-    since_exact: u32,
     anchor: Vec<f64>,
     y: Vec<f64>,
     v: Vec<f64>,
@@ -120,15 +140,12 @@ impl RhythmicRunner {
         state.validate()?;
         let d = state.dims;
         let mut r = RhythmicRunner {
-            win: state.basis.window(),
+            table: Vec::new(),
             tau: state.period / TWO_PI,
             inv_tau2: (TWO_PI / state.period).powi(2),
             scale: 1.0,
             t: 0.0,
             phi: 0.0,
-            sc: (0.0, 1.0),
-            rot: (0.0, 0.0, 1.0),
-            since_exact: 0,
             anchor: state.anchor.clone(),
             y: state.start.clone(),
             v: vec![0.0; d],
@@ -136,6 +153,7 @@ impl RhythmicRunner {
             f_next: vec![0.0; d],
             st: state.clone(),
         };
+        r.table = forcing_table(state);
         r.forcing_at(0.0, true);
         Ok(r)
     }
@@ -145,18 +163,30 @@ impl RhythmicRunner {
         &self.st
     }
 
+    /// The normalised forcing at φ by periodic 4-point (cubic Lagrange)
+    /// interpolation of the table.
     fn forcing_at(&mut self, phi: f64, now: bool) {
-        self.st
-            .basis
-            .eval_sin_cos(phi, self.sc.0, self.sc.1, &mut self.win);
-        let k = self.st.basis.count();
+        let d = self.st.dims;
+        let u = phi.rem_euclid(TWO_PI) * (TABLE as f64 / TWO_PI);
+        let i = (u.floor() as usize).min(TABLE - 1);
+        let t = u - i as f64;
+        let w = [
+            -t * (t - 1.0) * (t - 2.0) / 6.0,
+            (t + 1.0) * (t - 1.0) * (t - 2.0) / 2.0,
+            -(t + 1.0) * t * (t - 2.0) / 2.0,
+            (t + 1.0) * t * (t - 1.0) / 6.0,
+        ];
+        let rows = [(i + TABLE - 1) % TABLE, i, (i + 1) % TABLE, (i + 2) % TABLE];
         let out = if now {
             &mut self.f_now
         } else {
             &mut self.f_next
         };
-        for (i, o) in out.iter_mut().enumerate() {
-            *o = self.win.normalised(&self.st.weights[i * k..(i + 1) * k]);
+        for (k, o) in out.iter_mut().enumerate() {
+            *o = w[0] * self.table[rows[0] * d + k]
+                + w[1] * self.table[rows[1] * d + k]
+                + w[2] * self.table[rows[2] * d + k]
+                + w[3] * self.table[rows[3] * d + k];
         }
     }
 
@@ -185,8 +215,6 @@ impl PrimitiveRunner for RhythmicRunner {
         self.v.iter_mut().for_each(|v| *v = 0.0);
         self.t = 0.0;
         self.phi = 0.0;
-        self.sc = (0.0, 1.0);
-        self.since_exact = 0;
         self.forcing_at(0.0, true);
         Ok(())
     }
@@ -221,8 +249,8 @@ impl PrimitiveRunner for RhythmicRunner {
         Ok(())
     }
 
-    /// RK4 on `(y, ẏ)` with the forcing at the step's ends and its midpoint
-    /// value interpolated linearly (one basis evaluation per step).
+    /// RK4 on `(y, ẏ)` with the forcing at the step's ends (from the table,
+    /// see [`TABLE`]) and its midpoint value interpolated linearly.
     fn step(
         &mut self,
         dt: f64,
@@ -239,20 +267,6 @@ impl PrimitiveRunner for RhythmicRunner {
         }
         let dphi = dt / self.tau;
         let phi_new = (self.phi + dphi).rem_euclid(TWO_PI);
-        // sin/cos of the new phase: rotate by dφ (cached), exact every 256 steps.
-        self.since_exact += 1;
-        if self.since_exact >= 256 {
-            self.since_exact = 0;
-            self.sc = phi_new.sin_cos();
-        } else {
-            if dphi != self.rot.0 {
-                let (s, c) = dphi.sin_cos();
-                self.rot = (dphi, s, c);
-            }
-            let (s0, c0) = self.sc;
-            let (_, sd, cd) = self.rot;
-            self.sc = (s0 * cd + c0 * sd, c0 * cd - s0 * sd);
-        }
         self.forcing_at(phi_new, false);
         let h2 = 0.5 * dt;
         for i in 0..d {
@@ -286,5 +300,44 @@ impl PrimitiveRunner for RhythmicRunner {
 
     fn time(&self) -> f64 {
         self.t
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_interpolation_matches_direct_basis() {
+        let k = 50;
+        let basis = Basis::von_mises(k, 0.5);
+        // Rough weights (a sawtooth plus noise-like terms): a hard case.
+        let weights: Vec<f64> = (0..2 * k)
+            .map(|i| (i % k) as f64 / k as f64 + 0.3 * ((i * 7919) % 13) as f64 / 13.0)
+            .collect();
+        let st = RhythmicState {
+            dims: 2,
+            period: 1.0,
+            alpha: 25.0,
+            beta: 6.25,
+            basis: basis.clone(),
+            weights: weights.clone(),
+            anchor: vec![0.0; 2],
+            amplitude: vec![1.0; 2],
+            start: vec![0.0; 2],
+        };
+        let mut r = RhythmicRunner::new(&st).unwrap();
+        let mut win = basis.window();
+        let mut worst: f64 = 0.0;
+        for j in 0..5000 {
+            let phi = j as f64 * 0.001_313 * TWO_PI;
+            r.forcing_at(phi, true);
+            basis.eval(phi, &mut win);
+            for d in 0..2 {
+                let want = win.normalised(&weights[d * k..(d + 1) * k]);
+                worst = worst.max((r.f_now[d] - want).abs());
+            }
+        }
+        assert!(worst < 1e-6, "{worst}");
     }
 }
