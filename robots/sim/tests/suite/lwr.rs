@@ -360,3 +360,26 @@ fn task_start_poses_for_the_three_tools_are_reachable() {
         }
     }
 }
+
+#[test]
+fn cartesian_inertia_can_be_left_out_of_the_state() {
+    let mut r = lwr("[robot]\ncartesian_inertia = false\n[environment]\nplugin = \"free\"\n");
+    let mut s = RobotState::default();
+    r.start(&mut s).unwrap();
+    assert!(!s.flags.contains(StateFlags::CARTESIAN_INERTIA));
+    let wrench = RobotCommand {
+        flags: CommandFlags::WRENCH,
+        ..Default::default()
+    };
+    r.cycle(&wrench, &mut s).unwrap();
+    assert!(!s.flags.contains(StateFlags::CARTESIAN_INERTIA));
+    // An impedance command needs Λ for its damping: computed on demand.
+    let imp = press(&s, 0.0);
+    r.cycle(&imp, &mut s).unwrap();
+    r.cycle(&imp, &mut s).unwrap();
+    let mut full = lwr("[robot]\n[environment]\nplugin = \"free\"\n");
+    let mut s2 = RobotState::default();
+    full.start(&mut s2).unwrap();
+    assert!(s2.flags.contains(StateFlags::CARTESIAN_INERTIA));
+    assert!(s2.cartesian_inertia.trace() > 0.0);
+}
