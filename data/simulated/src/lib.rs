@@ -53,8 +53,38 @@ pub struct Simulated {
 
 impl DataSource for Simulated {
     fn load(&self) -> Result<Vec<Trial>> {
-        Ok(simulate(&self.params))
+        let trials = simulate(&self.params);
+        for t in &trials {
+            check_finite(t)?;
+        }
+        Ok(trials)
     }
+}
+
+/// A simulation whose parameters make the 1 kHz integration unstable (a
+/// contact far stiffer than the moving mass allows at Δt = 1 ms) would give
+/// non-finite numbers; that is an error naming the trial, never NaN output.
+pub fn check_finite(t: &Trial) -> Result<()> {
+    let mut streams = vec![("motion", &t.motion), ("force", &t.force)];
+    if let Some(e) = &t.emg {
+        streams.push(("emg", &e.stream));
+    }
+    for (what, s) in streams {
+        for (name, c) in s.names.iter().zip(&s.columns) {
+            if let Some(k) = c.iter().position(|v| !v.is_finite()) {
+                return Err(taskframe_core::Error::stage(
+                    "data",
+                    format!(
+                        "simulated trial `{}`: {what} column `{name}` is not finite at t = {} s; the \
+                         integration (1 kHz) is unstable for these parameters — lower the contact \
+                         stiffness or raise the masses (stable while √(k/M)·0.001 s ≪ 2)",
+                        t.name, s.t[k]
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 fn build(

@@ -659,6 +659,25 @@ impl SimParams {
             "a quality factor",
         );
 
+        // Keep a trial's length bounded (memory and time): at most 4 hours.
+        let rep_s = match self.task {
+            Task::Wiping => self.wiping().period_s,
+            Task::Sawing => self.sawing().period_s,
+            Task::Drilling => {
+                let d = self.drilling();
+                d.push_s + d.hold_s + d.release_s + d.rest_s
+            }
+        };
+        let length = self.repetitions as f64 * rep_s + self.lead_in_s + self.tail_s;
+        if length.is_finite() && length > 4.0 * 3600.0 {
+            c.errors.push(params.error(
+                "repetitions",
+                format!(
+                    "{} repetitions of about {rep_s} s make a {length:.0} s trial; at most 4 hours (14400 s) per trial",
+                    self.repetitions
+                ),
+            ));
+        }
         let given = |t: Task| match t {
             Task::Wiping => self.wiping.is_some(),
             Task::Sawing => self.sawing.is_some(),

@@ -354,3 +354,27 @@ fn every_parameter_is_documented() {
         assert!(same, "{}: documented {} but is {actual}", d.name, d.default);
     }
 }
+
+/// Parameters that make the integration unstable give an error, not NaN.
+#[test]
+fn unstable_parameters_are_an_error_not_nan() {
+    use taskframe_core::plugin::{BuildContext, DataSource};
+    use taskframe_core::registry::Registry;
+    use taskframe_data_simulated as _;
+    // Arm stiffness on a tiny mass: √(K/M)·Δt = √(20000/0.002)·0.001 ≈ 3.2 > 2.
+    let text = "[data]\nplugin = \"simulated\"\ntask = \"wiping\"\nrepetitions = 2\n\
+                [data.human]\narm_mass_kg = 0.001\nstiffness_n_per_m = 20000.0\n\
+                [data.wiping]\ntool_mass_kg = 0.001\n";
+    let reg = Registry::<dyn DataSource>::get();
+    let src = reg
+        .build("simulated", &recipe_params(text), &BuildContext::default())
+        .unwrap();
+    let e = match src.load() {
+        Ok(_) => panic!("an unstable simulation must be an error"),
+        Err(e) => e.to_string(),
+    };
+    assert!(e.contains("not finite") && e.contains("unstable"), "{e}");
+    // Too long a trial is refused before anything is simulated.
+    let e = error("[data]\nplugin = \"simulated\"\nrepetitions = 90000\n");
+    assert!(e.contains("4 hours") && e.contains("r.toml:3"), "{e}");
+}
