@@ -1,0 +1,107 @@
+//! The wiping example executed with `robot.plugin = "kuka-fri"` against the
+//! FRI controller emulator (built from the same recipe: `[robot.emulator]`,
+//! `[environment]`), compared with the same recipe on `sim-lwr`.
+
+use std::net::UdpSocket;
+
+use taskframe_core::params::RecipeSource;
+use taskframe_core::pipeline;
+use taskframe_core::{Axis, Recipe};
+use taskframe_exec::{execute, Execution, ExecutionStages};
+use taskframe_plugins as _;
+use taskframe_robot_kuka_fri::emulator::{emulator_from_recipe, Emulator};
+
+const RUN: &str = r#"
+[run]
+duration_s = 6.0
+time_scale = 1.5
+schedule = [{ at_s = 0.0, force = -16.2 }]
+
+[controller]
+plugin = "hybrid-force-impedance"
+friction_coulomb = [0.5, 0.5, 0.3, 0.3, 0.2, 0.1, 0.1]
+friction_viscous = [0.5, 0.5, 0.3, 0.3, 0.2, 0.1, 0.1]
+
+[environment]
+plugin = "plane"
+mu = 0.2
+"#;
+
+fn recipe(text: &str) -> Recipe {
+    let path = format!("{}/../../examples/wiping.toml", env!("CARGO_MANIFEST_DIR"));
+    Recipe::parse(RecipeSource::new(path, text)).unwrap()
+}
+
+fn example_text(robot: &str) -> String {
+    let path = format!("{}/../../examples/wiping.toml", env!("CARGO_MANIFEST_DIR"));
+    std::fs::read_to_string(path).unwrap() + "\n" + RUN + "\n" + robot
+}
+
+fn run(r: &Recipe) -> (pipeline::Analysis, Execution) {
+    let analysis = pipeline::analyze(r).unwrap();
+    let mut stages = ExecutionStages::build(r).unwrap();
+    let e = execute(&analysis, &mut stages, &mut |_| {}).unwrap();
+    (analysis, e)
+}
+
+#[test]
+fn wiping_on_kuka_fri_matches_sim_lwr() {
+    let (_, sim) = run(&recipe(&example_text("[robot]\nplugin = \"sim-lwr\"\n")));
+
+    let port = UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let fri_robot = format!(
+        r#"[robot]
+plugin = "kuka-fri"
+bind = "127.0.0.1"
+port = {port}
+receive_timeout_ms = 500
+connection_timeout_ms = 5000
+connect_timeout_s = 20.0
+
+[robot.emulator]
+client = "127.0.0.1:{port}"
+bind = "127.0.0.1:0"
+pacing = "lockstep"
+answer_timeout_ms = 200
+"#
+    );
+    let text = example_text(&fri_robot);
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("wiping-fri.toml");
+    std::fs::write(&file, &text).unwrap();
+    let (ep, simlwr) = emulator_from_recipe(&file).unwrap();
+    let emu = Emulator::spawn(ep, simlwr).unwrap();
+    let (_, fri) = run(&recipe(&text));
+    let report = emu.stop();
+    assert!(report.error.is_none(), "{:?}", report.error);
+    assert_eq!(report.drops_to_monitoring, 0, "{report:?}");
+    // The execution really ran over FRI: the emulator commanded its
+    // simulation for the whole run (approach + ramp + 6 s).
+    let steps = fri.samples.len() as u64;
+    assert!(
+        report.commanding_cycles + 5 >= steps && steps > 6000,
+        "{} cycles commanded, {steps} samples",
+        report.commanding_cycles
+    );
+    assert!(fri.stable, "events: {:?}", fri.events);
+    for axis in [Axis::X, Axis::Y] {
+        let (a, b) = (
+            fri.axes[&axis].position_rmse.unwrap(),
+            sim.axes[&axis].position_rmse.unwrap(),
+        );
+        assert!(a < 5e-3, "{axis} RMSE {a} m on kuka-fri (sim-lwr {b})");
+        assert!((a - b).abs() < 1.5e-3, "{axis} RMSE {a} vs {b}");
+    }
+    let (a, b) = (
+        fri.axes[&Axis::Z].force_max_error.unwrap(),
+        sim.axes[&Axis::Z].force_max_error.unwrap(),
+    );
+    assert!(a < 1.5, "fz max error {a} N on kuka-fri (sim-lwr {b})");
+    println!("kuka-fri vs sim-lwr: x rmse {:.6} / {:.6} m, y rmse {:.6} / {:.6} m, fz max err {a:.5} / {b:.5} N",
+        fri.axes[&Axis::X].position_rmse.unwrap(), sim.axes[&Axis::X].position_rmse.unwrap(),
+        fri.axes[&Axis::Y].position_rmse.unwrap(), sim.axes[&Axis::Y].position_rmse.unwrap());
+}
