@@ -139,7 +139,9 @@ pub fn analysis_json(a: &Analysis) -> Value {
     })
 }
 
-fn fmt_num(v: f64) -> String {
+/// A number for people: `inf`, 3 decimals, or 3 significant digits in
+/// exponent form for very large or small magnitudes.
+pub fn fmt_num(v: f64) -> String {
     if v.is_infinite() {
         if v > 0.0 {
             "inf".into()

@@ -407,6 +407,22 @@ fn restart(runner: &mut dyn PrimitiveRunner, start: f64, duration: f64) -> Resul
         .map_err(|e| Error::stage("primitive", e.to_string()))
 }
 
+/// Restarts every pattern primitive at its start value.
+fn restart_all(refs: &mut [(Axis, AxisRef)]) -> Result<()> {
+    for (_, r) in refs.iter_mut() {
+        if let AxisRef::Pattern {
+            runner,
+            start,
+            duration,
+            ..
+        } = r
+        {
+            restart(runner.as_mut(), *start, *duration)?;
+        }
+    }
+    Ok(())
+}
+
 fn min_jerk(s: f64) -> f64 {
     let s = s.clamp(0.0, 1.0);
     s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
@@ -666,17 +682,7 @@ pub fn execute(
                         RunPhase::Contact
                     };
                     phase_start = k_step;
-                    for (_, r) in refs.iter_mut() {
-                        if let AxisRef::Pattern {
-                            runner,
-                            start,
-                            duration,
-                            ..
-                        } = r
-                        {
-                            restart(runner.as_mut(), *start, *duration)?;
-                        }
-                    }
+                    restart_all(&mut refs)?;
                     continue;
                 }
                 if k_step >= timeout_steps {
@@ -697,17 +703,7 @@ pub fn execute(
                 if k_step - phase_start >= ramp_steps {
                     phase = RunPhase::Execute;
                     phase_start = k_step;
-                    for (_, r) in refs.iter_mut() {
-                        if let AxisRef::Pattern {
-                            runner,
-                            start,
-                            duration,
-                            ..
-                        } = r
-                        {
-                            restart(runner.as_mut(), *start, *duration)?;
-                        }
-                    }
+                    restart_all(&mut refs)?;
                     continue;
                 }
             }

@@ -608,16 +608,4 @@ pub fn html_report(
     Ok(h)
 }
 
-fn fmt(v: f64) -> String {
-    if v.is_infinite() {
-        if v > 0.0 {
-            "inf".into()
-        } else {
-            "-inf".into()
-        }
-    } else if v != 0.0 && (v.abs() >= 1e4 || v.abs() < 1e-3) {
-        format!("{v:.3e}")
-    } else {
-        format!("{v:.3}")
-    }
-}
+use taskframe_core::report::fmt_num as fmt;
