@@ -123,12 +123,16 @@ fn sawing_strokes_with_zero_lateral_force_and_a_cutting_force() {
     assert!(e.axes[&Axis::X].motion_range > 0.1);
 }
 
+/// A horizontal drill in front of the robot (the arm's elbow limit makes the
+/// default downward start unreachable for a horizontal bit).
+const DRILL_POSE: &str = "start_xyz = [0.2, 0.0, 0.02]\nstart_rpy = [0.0, 1.5708, 0.0]\nik_seed = [0.0, -0.8, 0.0, 1.76, 0.0, 0.98, 0.0]\n";
+
 #[test]
 fn drilling_follows_the_force_pattern_and_the_bit_advances() {
     let recipe = example(
         "drilling",
         &format!(
-            "[run]\nduration_s = 8.0\n\n[robot]\nplugin = \"sim-lwr\"\ntool = \"drill\"\n\n[environment]\nplugin = \"material\"\n{FRICTION_COMPENSATION}"
+            "[run]\nduration_s = 8.0\n\n[robot]\nplugin = \"sim-lwr\"\ntool = \"drill\"\n{DRILL_POSE}\n[environment]\nplugin = \"material\"\nentry = [0.21, 0.0, 0.02]\ndirection = [1.0, 0.0, 0.0]\n{FRICTION_COMPENSATION}"
         ),
     );
     let (a, e) = run(&recipe);
