@@ -48,6 +48,19 @@ pub enum Align {
     Linear,
 }
 
+/// What of the motion channels is matched.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Motion {
+    /// Positions as recorded (default).
+    #[default]
+    Position,
+    /// Velocities (central differences over ±50 ms): insensitive to a
+    /// position offset or drift between repetitions, e.g. a drill that
+    /// advances and does not return.
+    Velocity,
+}
+
 /// Whose statistics z-normalise the channels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -96,6 +109,11 @@ pub struct DtwParams {
     pub std_floor: f64,
     /// `trial` (default) or `template` statistics for z-normalisation.
     pub normalize: Normalize,
+    /// Match motion `position` (default) or `velocity`.
+    pub motion: Motion,
+    /// Drop still (rest) stretches at the template's ends before matching
+    /// ([`rest_trim`]), so that rests are never part of a repetition.
+    pub trim_rest: bool,
 }
 
 impl Default for DtwParams {
@@ -112,6 +130,8 @@ impl Default for DtwParams {
             max_length: 2.0,
             std_floor: 0.5,
             normalize: Normalize::Trial,
+            trim_rest: true,
+            motion: Motion::Position,
         }
     }
 }
@@ -177,6 +197,18 @@ pub const PARAMS: &[ParamDoc] = &[
         ty: "float",
         default: "0.5",
         doc: "floor of a channel's standard deviation, fraction of the largest among channels of the same kind (0: plain z-normalisation)",
+    },
+    ParamDoc {
+        name: "motion",
+        ty: "string",
+        default: "\"position\"",
+        doc: "match motion channels as \"position\" or \"velocity\" (central differences over ±50 ms; insensitive to offsets and drift between repetitions)",
+    },
+    ParamDoc {
+        name: "trim_rest",
+        ty: "bool",
+        default: "true",
+        doc: "drop rest (still) stretches of at least 15 % of the template at its ends before matching, so found repetitions exclude rests",
     },
     ParamDoc {
         name: "normalize",
@@ -329,11 +361,29 @@ impl DtwSegmenter {
                 format!("template [{ts}, {te}] has only {m} samples at rate_hz = {rate}; it needs at least 4"),
             ));
         }
-        let tclock: Vec<f64> = (0..m).map(|k| (ts + k as f64 * h).min(te)).collect();
-        let raw_tpl = resample(tt, &channels, &tclock, h);
+        // Velocity mode: motion channels become smoothed central
+        // differences over ±kv samples; the template is resampled with a
+        // margin of kv samples on each side so that its ends are true
+        // differences too.
+        let kv = match p.motion {
+            Motion::Position => 0,
+            Motion::Velocity => ((0.05 * rate).round() as usize).max(1),
+        };
+        let is_motion: Vec<bool> = channels
+            .iter()
+            .map(|c| MOTION.contains(&c.as_str()))
+            .collect();
+        let tclock: Vec<f64> = (0..m + 2 * kv)
+            .map(|k| (ts + (k as f64 - kv as f64) * h).clamp(s0, s1))
+            .collect();
+        let mut raw_tpl = resample(tt, &channels, &tclock, h);
+        differentiate(&mut raw_tpl, &is_motion, kv, h);
+        let raw_tpl_full = raw_tpl;
+        let mut raw_tpl = raw_tpl_full[kv * channels.len()..(kv + m) * channels.len()].to_vec();
+        let mut m = m;
         // Statistics, kept channels, floor.
         let d0 = channels.len();
-        let (tmean, tsd) = stats(&raw_tpl, d0);
+        let (mut tmean, mut tsd) = stats(&raw_tpl, d0);
         let mut keep = Vec::new();
         for c in 0..d0 {
             let flat = tsd[c] <= 1e-12 * (1.0 + tmean[c].abs());
@@ -373,6 +423,30 @@ impl DtwSegmenter {
             }
             scale
         };
+        if p.trim_rest {
+            // Trim on the template normalised as for matching (floored
+            // scales, dropped channels zero), so noise-only channels do not
+            // hide a rest.
+            let sc = floored(&tmean, &tsd);
+            let z: Vec<f64> = raw_tpl
+                .chunks_exact(d0)
+                .flat_map(|row| {
+                    (0..d0).map(|c| {
+                        if keep.contains(&c) {
+                            (row[c] - tmean[c]) / sc[c]
+                        } else {
+                            0.0
+                        }
+                    })
+                })
+                .collect();
+            let (i0, i1) = rest_trim(&z, d0);
+            if i1 + 1 - i0 < m {
+                raw_tpl = raw_tpl[i0 * d0..(i1 + 1) * d0].to_vec();
+                m = i1 + 1 - i0;
+                (tmean, tsd) = stats(&raw_tpl, d0);
+            }
+        }
         // Every trial on the common clock.
         let clocks: Vec<Vec<f64>> = trials
             .iter()
@@ -385,7 +459,11 @@ impl DtwSegmenter {
         let raws: Vec<Vec<f64>> = trials
             .iter()
             .zip(&clocks)
-            .map(|(t, c)| resample(t, &channels, c, h))
+            .map(|(t, c)| {
+                let mut r = resample(t, &channels, c, h);
+                differentiate(&mut r, &is_motion, kv, h);
+                r
+            })
             .collect();
         let znorm = |raw: &[f64], (mean, scale): &(Vec<f64>, Vec<f64>)| -> Vec<f64> {
             let n = raw.len() / d0;
@@ -621,6 +699,77 @@ fn level_matched(seg: &[f64], (tm, ts): &(Vec<f64>, Vec<f64>), d: usize) -> Vec<
         }
     }
     out
+}
+
+/// The active part `[i0, i1]` of a template (row-major m × d): leading and
+/// trailing stretches where the template stays still are dropped.
+///
+/// The input is the template normalised as for matching; each channel is
+/// smoothed by a centred moving average of `w = max(1, m/20)` samples
+/// (`ȳ`). The leading
+/// rest is the run of samples from the start with
+/// `‖ȳ_i − ȳ_0‖ < 0.05 · max_k ‖ȳ_k − ȳ_0‖`, the trailing rest likewise
+/// against `ȳ_{m−1}`; a run is dropped only when it covers at least 15 % of
+/// the template (shorter flat stretches are part of the motion, e.g. a
+/// periodic signal starting at a peak) and at least 4 samples remain.
+pub fn rest_trim(raw: &[f64], d: usize) -> (usize, usize) {
+    let m = raw.len() / d;
+    if m < 8 {
+        return (0, m.saturating_sub(1));
+    }
+    let w = (m / 20).max(1);
+    let half = w / 2;
+    let smooth: Vec<f64> = (0..m)
+        .flat_map(|i| {
+            let a = i.saturating_sub(half);
+            let b = (i + half).min(m - 1);
+            (0..d).map(move |c| (a..=b).map(|k| raw[k * d + c]).sum::<f64>() / (b - a + 1) as f64)
+        })
+        .collect();
+    let dist = |i: usize, j: usize| -> f64 {
+        (0..d)
+            .map(|c| (smooth[i * d + c] - smooth[j * d + c]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    let run = |edge: usize, order: &mut dyn Iterator<Item = usize>| -> usize {
+        let idx: Vec<usize> = order.collect();
+        let top = idx.iter().map(|&i| dist(i, edge)).fold(0.0, f64::max);
+        let tol = 0.05 * top;
+        idx.iter().take_while(|&&i| dist(i, edge) < tol).count()
+    };
+    let min_run = (0.15 * m as f64).ceil() as usize;
+    let lead = run(0, &mut (0..m));
+    let trail = run(m - 1, &mut (0..m).rev());
+    let i0 = if lead >= min_run { lead } else { 0 };
+    let i1 = if trail >= min_run {
+        m - 1 - trail
+    } else {
+        m - 1
+    };
+    if i1 < i0 + 3 {
+        return (0, m - 1);
+    }
+    (i0, i1)
+}
+
+/// Replaces the flagged channels of a row-major n × d block by central
+/// differences over ±k samples, `(v_{i+k} − v_{i−k}) / (t_{i+k} − t_{i−k})`
+/// with indices clamped at the ends (one-sided there); `k = 0`: unchanged.
+fn differentiate(raw: &mut [f64], flags: &[bool], k: usize, h: f64) {
+    let d = flags.len();
+    let n = raw.len() / d;
+    if k == 0 || n < 2 {
+        return;
+    }
+    for (c, _) in flags.iter().enumerate().filter(|(_, f)| **f) {
+        let col: Vec<f64> = (0..n).map(|i| raw[i * d + c]).collect();
+        for i in 0..n {
+            let a = i.saturating_sub(k);
+            let b = (i + k).min(n - 1);
+            raw[i * d + c] = (col[b] - col[a]) / ((b - a) as f64 * h);
+        }
+    }
 }
 
 /// Per-channel mean and population standard deviation of a row-major

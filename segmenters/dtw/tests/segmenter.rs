@@ -290,3 +290,72 @@ fn trial_normalisation_handles_a_different_force_level_and_sensor_bias() {
         }
     }
 }
+
+#[test]
+fn a_template_with_rest_at_its_ends_is_trimmed_to_the_action() {
+    let (ts, truth) = trials(2);
+    let t = truth[0][0];
+    // Template with 0.6 s of rest before and 0.5 s after the repetition.
+    let p = DtwParams {
+        template: Some([t[0] - 0.6, t[3] + 0.5]),
+        ..Default::default()
+    };
+    for (trim, ok) in [(true, true), (false, false)] {
+        let s = DtwSegmenter::new(DtwParams {
+            trim_rest: trim,
+            ..p.clone()
+        })
+        .unwrap();
+        let found = s.find(&ts).unwrap();
+        let mut all_close = true;
+        for (f, tr) in found.iter().zip(&truth) {
+            all_close &= f.len() == tr.len();
+            for (x, t) in f.iter().zip(tr) {
+                let dur = t[3] - t[0];
+                all_close &= (x.segment.start - t[0]).abs() <= 0.03 * dur
+                    && (x.segment.end - t[3]).abs() <= 0.03 * dur;
+            }
+        }
+        assert_eq!(all_close, ok, "trim_rest = {trim}");
+    }
+}
+
+#[test]
+fn velocity_matching_sees_through_a_drifting_position() {
+    let (mut ts, truth) = trials(1);
+    // The tool does not return: z drifts down 5 mm per repetition.
+    let bounds = truth[0].clone();
+    let motion = &mut ts[0].motion;
+    for (t, z) in motion.t.iter().zip(&mut motion.columns[2]) {
+        let done = bounds.iter().filter(|b| b[3] <= *t).count() as f64;
+        *z -= 0.005 * done;
+    }
+    let pos = DtwSegmenter::new(DtwParams::default()).unwrap().find(&ts);
+    let pos_found = pos.map_or(0, |f| f[0].len());
+    assert!(
+        pos_found < truth[0].len(),
+        "position matching misses drifted repetitions"
+    );
+    let vel = DtwSegmenter::new(DtwParams {
+        motion: taskframe_segmenter_dtw::segmenter::Motion::Velocity,
+        ..Default::default()
+    })
+    .unwrap()
+    .find(&ts)
+    .unwrap();
+    assert_eq!(vel[0].len(), truth[0].len());
+    // Differentiation over ±50 ms blurs the onsets: 4 % here, not 2 %.
+    for (x, t) in vel[0].iter().zip(&truth[0]) {
+        let dur = t[3] - t[0];
+        assert!(
+            (x.segment.start - t[0]).abs() <= 0.04 * dur,
+            "{:?} {t:?}",
+            x.segment.start
+        );
+        assert!(
+            (x.segment.end - t[3]).abs() <= 0.04 * dur,
+            "{:?} {t:?}",
+            x.segment.end
+        );
+    }
+}
