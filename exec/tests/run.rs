@@ -9,9 +9,9 @@ use taskframe_core::{Axis, Recipe};
 use taskframe_exec::{execute, Execution, ExecutionStages, RunPhase};
 use taskframe_plugins as _;
 
-fn example(name: &str, extra: &str) -> Recipe {
+fn example(name: &str) -> Recipe {
     let path = format!("{}/../examples/{name}.toml", env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(&path).unwrap() + "\n" + extra;
+    let text = std::fs::read_to_string(&path).unwrap();
     Recipe::parse(RecipeSource::new(path, text)).unwrap()
 }
 
@@ -24,28 +24,7 @@ fn run(recipe: &Recipe) -> (pipeline::Analysis, Execution) {
 
 #[test]
 fn wiping_tracks_the_ellipse_holds_the_force_and_steps_the_stiffness() {
-    let recipe = example(
-        "wiping",
-        r#"
-[run]
-duration_s = 12.0
-time_scale = 1.5
-schedule = [{ at_s = 0.0, force = -16.2 }, { at_s = 6.0, force = -28.0 }]
-
-[robot]
-plugin = "sim-lwr"
-
-[controller]
-plugin = "hybrid-force-impedance"
-# The simulated arm's joint friction, identified: compensated.
-friction_coulomb = [0.5, 0.5, 0.3, 0.3, 0.2, 0.1, 0.1]
-friction_viscous = [0.5, 0.5, 0.3, 0.3, 0.2, 0.1, 0.1]
-
-[environment]
-plugin = "plane"
-mu = 0.2
-"#,
-    );
+    let recipe = example("wiping");
     let (a, e) = run(&recipe);
     assert_eq!(
         a.strategy.axes[&Axis::X].controller,
@@ -85,21 +64,9 @@ mu = 0.2
     assert!((before.f_ref[2] + 16.2).abs() < 1e-12 && (after.f_ref[2] + 28.0).abs() < 1e-12);
 }
 
-const FRICTION_COMPENSATION: &str = r#"
-[controller]
-plugin = "hybrid-force-impedance"
-friction_coulomb = [0.5, 0.5, 0.3, 0.3, 0.2, 0.1, 0.1]
-friction_viscous = [0.5, 0.5, 0.3, 0.3, 0.2, 0.1, 0.1]
-"#;
-
 #[test]
 fn sawing_strokes_with_zero_lateral_force_and_a_cutting_force() {
-    let recipe = example(
-        "sawing",
-        &format!(
-            "[run]\nduration_s = 8.0\n\n[robot]\nplugin = \"sim-lwr\"\ntool = \"saw\"\n\n[environment]\nplugin = \"beam\"\n{FRICTION_COMPENSATION}"
-        ),
-    );
+    let recipe = example("sawing");
     let (a, e) = run(&recipe);
     assert_eq!(
         a.strategy.axes[&Axis::X].controller,
@@ -123,18 +90,9 @@ fn sawing_strokes_with_zero_lateral_force_and_a_cutting_force() {
     assert!(e.axes[&Axis::X].motion_range > 0.1);
 }
 
-/// A horizontal drill in front of the robot (the arm's elbow limit makes the
-/// default downward start unreachable for a horizontal bit).
-const DRILL_POSE: &str = "start_xyz = [0.2, 0.0, 0.02]\nstart_rpy = [0.0, 1.5708, 0.0]\nik_seed = [0.0, -0.8, 0.0, 1.76, 0.0, 0.98, 0.0]\n";
-
 #[test]
 fn drilling_follows_the_force_pattern_and_the_bit_advances() {
-    let recipe = example(
-        "drilling",
-        &format!(
-            "[run]\nduration_s = 8.0\n\n[robot]\nplugin = \"sim-lwr\"\ntool = \"drill\"\n{DRILL_POSE}\n[environment]\nplugin = \"material\"\nentry = [0.21, 0.0, 0.02]\ndirection = [1.0, 0.0, 0.0]\n{FRICTION_COMPENSATION}"
-        ),
-    );
+    let recipe = example("drilling");
     let (a, e) = run(&recipe);
     assert_eq!(a.strategy.axes[&Axis::X].controller, ControllerKind::Force);
     assert!(e.stable, "events: {:?}", e.events);
@@ -157,10 +115,16 @@ fn drilling_follows_the_force_pattern_and_the_bit_advances() {
 
 #[test]
 fn a_run_without_contact_fails_with_a_clear_error() {
-    let recipe = example(
-        "wiping",
-        "[run]\nduration_s = 1.0\ncontact_timeout_s = 0.5\n\n[environment]\nplugin = \"free\"\n",
-    );
+    let path = format!("{}/../examples/wiping.toml", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("plugin = \"plane\"", "plugin = \"free\"")
+        .replace("mu = 0.2\n", "")
+        .replace(
+            "duration_s = 12.0",
+            "duration_s = 1.0\ncontact_timeout_s = 0.5",
+        );
+    let recipe = Recipe::parse(RecipeSource::new(path, text)).unwrap();
     let analysis = pipeline::analyze(&recipe).unwrap();
     let mut stages = ExecutionStages::build(&recipe).unwrap();
     let err = execute(&analysis, &mut stages, &mut |_| {})
@@ -172,7 +136,9 @@ fn a_run_without_contact_fails_with_a_clear_error() {
 #[test]
 fn bad_run_parameters_are_recipe_errors_with_lines() {
     let path = format!("{}/../examples/wiping.toml", env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(&path).unwrap();
+    let full_text = std::fs::read_to_string(&path).unwrap();
+    // The analysis part of the example, without its execution tables.
+    let text = &full_text[..full_text.find("# ---- execution").unwrap()];
     for (extra, key) in [
         ("[run]\nduration_s = -1.0\n", "duration_s"),
         ("[run]\nspeed = 2.0\n", "speed"),

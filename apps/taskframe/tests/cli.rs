@@ -156,9 +156,12 @@ fn plugin_reference_page_is_generated_from_the_registry() {
     let o = run(&["plugins".as_ref(), "--markdown".as_ref()]);
     assert!(o.status.success(), "{}", stderr(&o));
     let generated = String::from_utf8(o.stdout).unwrap();
-    let committed = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/plugins.md"))
-        .unwrap()
-        .replace("\r\n", "\n");
+    let committed = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../docs/plugins.md"
+    ))
+    .unwrap()
+    .replace("\r\n", "\n");
     assert!(
         generated == committed,
         "docs/plugins.md is out of date: regenerate it with `cargo run -p taskframe -- plugins --markdown > docs/plugins.md`"
@@ -172,13 +175,28 @@ fn examples_dir() -> PathBuf {
 #[test]
 fn analyze_json_has_every_contract_field_for_the_examples() {
     for (task, expect) in [
-        ("wiping", [("x", "position", "condition3"), ("y", "position", "condition3"), ("z", "force_offset", "condition1")]),
-        ("sawing", [("x", "position", "condition3"), ("y", "force", "condition2"), ("z", "force_offset", "condition1")]),
+        (
+            "wiping",
+            [
+                ("x", "position", "condition3"),
+                ("y", "position", "condition3"),
+                ("z", "force_offset", "condition1"),
+            ],
+        ),
+        (
+            "sawing",
+            [
+                ("x", "position", "condition3"),
+                ("y", "force", "condition2"),
+                ("z", "force_offset", "condition1"),
+            ],
+        ),
     ] {
         let recipe = examples_dir().join(format!("{task}.toml"));
         let o = run(&["analyze".as_ref(), recipe.as_os_str(), "--json".as_ref()]);
         assert!(o.status.success(), "{task}: {}", stderr(&o));
-        let doc: serde_json::Value = serde_json::from_slice(&o.stdout).expect("exactly one JSON document");
+        let doc: serde_json::Value =
+            serde_json::from_slice(&o.stdout).expect("exactly one JSON document");
         let segs = doc["segments"].as_object().unwrap();
         assert_eq!(segs.len(), 2, "{task}: {segs:?}");
         for (_, s) in segs {
@@ -194,11 +212,18 @@ fn analyze_json_has_every_contract_field_for_the_examples() {
             for m in ["f1", "f2", "w_pos", "w_force", "q_k", "q_b", "q_m"] {
                 let v = &ax[m];
                 assert!(v.is_number() || v == "inf", "{task} {axis} {m} = {v}");
-                assert!(ax["margins"][m].is_number() || ax["margins"][m] == "inf" || ax["margins"][m] == "-inf");
+                assert!(
+                    ax["margins"][m].is_number()
+                        || ax["margins"][m] == "inf"
+                        || ax["margins"][m] == "-inf"
+                );
             }
         }
         let z = &doc["axes"]["z"]["reference"];
-        assert!(z["offset"].as_f64().unwrap() < 0.0, "pushing down: negative fz");
+        assert!(
+            z["offset"].as_f64().unwrap() < 0.0,
+            "pushing down: negative fz"
+        );
         assert_eq!(z["per_trial"].as_array().unwrap().len(), 2);
         let st = &doc["stiffness"];
         assert_eq!(st["coupled"], true, "{task}: {st}");
@@ -216,30 +241,47 @@ fn analyze_plot_writes_figures_and_a_report_that_references_them() {
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("figs");
     let recipe = examples_dir().join("drilling.toml");
-    let o = run(&["analyze".as_ref(), recipe.as_os_str(), "--plot".as_ref(), out.as_os_str()]);
+    let o = run(&[
+        "analyze".as_ref(),
+        recipe.as_os_str(),
+        "--plot".as_ref(),
+        out.as_os_str(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     for a in ["x", "y", "z"] {
         let png = out.join(format!("axis_{a}.png"));
         let bytes = std::fs::read(&png).unwrap();
         assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{}", png.display());
-        assert!(std::fs::read_to_string(out.join(format!("axis_{a}.svg"))).unwrap().contains("<svg"));
+        assert!(std::fs::read_to_string(out.join(format!("axis_{a}.svg")))
+            .unwrap()
+            .contains("<svg"));
         assert!(html.contains(&format!("href=\"axis_{a}.png\"")));
     }
-    let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
     assert_eq!(doc["axes"]["x"]["controller"], "force");
 }
 
 #[test]
 fn run_writes_the_report_time_series_and_execution_figure() {
     let d = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string(examples_dir().join("wiping.toml")).unwrap()
+    // The example's analysis, executed briefly on the point-mass robot.
+    let full = std::fs::read_to_string(examples_dir().join("wiping.toml")).unwrap();
+    let text = full[..full.find("# ---- execution").unwrap()].to_string()
         + "\n[run]\nduration_s = 2.0\napproach_s = 1.0\n\n[robot]\nplugin = \"sim-point-mass\"\nstart_xyz = [0.0, 0.0, 0.01]\n";
     let recipe = write(d.path(), "wiping.toml", &text);
     let out = d.path().join("run");
-    let o = run(&["run".as_ref(), recipe.as_os_str(), "--out".as_ref(), out.as_os_str(), "--quiet".as_ref()]);
+    let o = run(&[
+        "run".as_ref(),
+        recipe.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "--quiet".as_ref(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
     let ex = &doc["execution"];
     assert_eq!(ex["robot"], "sim-point-mass");
     assert!(ex["axes"]["x"]["position_rmse_m"].is_number(), "{ex}");
@@ -247,8 +289,14 @@ fn run_writes_the_report_time_series_and_execution_figure() {
     assert!(ex["stable"].is_boolean());
     assert!(doc["primitives"]["axes"]["x"].is_object());
     let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
-    assert!(csv.starts_with("t,phase,x,x_ref,fx,fx_ref,k_x,cmd_fx"), "{}", &csv[..80]);
+    assert!(
+        csv.starts_with("t,phase,x,x_ref,fx,fx_ref,k_x,cmd_fx"),
+        "{}",
+        &csv[..80]
+    );
     assert!(csv.lines().count() > 2000);
     assert!(out.join("execution.png").exists() && out.join("execution.svg").exists());
-    assert!(std::fs::read_to_string(out.join("report.html")).unwrap().contains("href=\"execution.png\""));
+    assert!(std::fs::read_to_string(out.join("report.html"))
+        .unwrap()
+        .contains("href=\"execution.png\""));
 }
