@@ -814,13 +814,8 @@ pub fn execute(
         };
         let input = control_input(&state, t);
         ctl.step(&input, &sp, &mut out);
-        if out.event.is_some() && out.event != last_event {
-            push_event(
-                &mut events,
-                &mut dropped_events,
-                t,
-                safety_name(out.event.expect("checked")),
-            );
+        if let Some(ev) = out.event.filter(|_| out.event != last_event) {
+            push_event(&mut events, &mut dropped_events, t, safety_name(ev));
         }
         last_event = out.event;
         if out.safe_stop {
@@ -910,7 +905,7 @@ pub fn execute(
             push_event(&mut events, &mut dropped_events, ev.time, what);
         }
         k_step += 1;
-        if k_step % 100 == 0 {
+        if k_step.is_multiple_of(100) {
             progress((k_step as f64 / total_steps_estimate as f64).min(1.0));
         }
     }

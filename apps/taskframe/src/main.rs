@@ -357,6 +357,10 @@ fn run_recipe(path: &Path, out: Option<PathBuf>, quiet: bool) -> Result<(), Erro
     Ok(())
 }
 
+/// One execution panel: caption, y label, reference, measured, and the
+/// measured series' name.
+type ExecPanel = (String, String, Vec<f64>, Vec<f64>, &'static str);
+
 fn execution_figure(
     dir: &Path,
     name: &str,
@@ -365,7 +369,7 @@ fn execution_figure(
 ) -> Result<taskframe_figures::FigureFiles, Error> {
     use taskframe_core::strategy::ControllerKind;
     let t: Vec<f64> = e.samples.iter().map(|s| s.t).collect();
-    let mut cols: Vec<(String, String, Vec<f64>, Vec<f64>, &'static str)> = Vec::new();
+    let mut cols: Vec<ExecPanel> = Vec::new();
     let mut k_axes = Vec::new();
     for (a, d) in &analysis.strategy.axes {
         let i = a.index();
