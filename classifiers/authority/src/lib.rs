@@ -58,6 +58,22 @@ pub enum UnresolvedConflict {
     Force,
 }
 
+/// Which force-controlled axes may carry the stiffness coupling of eq. (11)
+/// (recipe key `coupling_axes`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CouplingAxes {
+    /// Every force-controlled axis, force offset or force pattern
+    /// (method.md §4; default).
+    #[default]
+    Force,
+    /// Force-offset axes only: a zero-mean force pattern (sawing's lateral
+    /// y) has `|mean μ_v| ≈ 0` in both trials, so its s is a ratio of two
+    /// noise-sized numbers and can win the "closest to 1" choice by chance
+    /// (see docs/derivation.md, "Coupling candidates").
+    Offset,
+}
+
 /// Parameters of `peternel2017` (recipe table `[derivation]`), with the
 /// paper's values as defaults (Sec. III of Peternel 2017).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -78,6 +94,8 @@ pub struct Peternel2017Params {
     /// Dynamics-model plugins for condition 3 (default
     /// `["mass-spring-damper"]`).
     pub dynamics: Vec<String>,
+    /// Axes that may carry the stiffness coupling (default `force`).
+    pub coupling_axes: CouplingAxes,
 }
 
 impl Default for Peternel2017Params {
@@ -90,6 +108,7 @@ impl Default for Peternel2017Params {
             s_th: 2.0,
             unresolved_conflict: UnresolvedConflict::Free,
             dynamics: vec!["mass-spring-damper".into()],
+            coupling_axes: CouplingAxes::Force,
         }
     }
 }
@@ -337,7 +356,13 @@ impl Derivation for Peternel2017 {
         for axis in axes {
             decisions.insert(axis, decide::decide(self, phase, axis)?);
         }
-        let law = stiffness::law(phase, &decisions, stiffness, self.params.s_th)?;
+        let law = stiffness::law(
+            phase,
+            &decisions,
+            stiffness,
+            self.params.s_th,
+            self.params.coupling_axes,
+        )?;
         Ok(Strategy {
             axes: decisions,
             stiffness: law,
@@ -362,6 +387,7 @@ taskframe_core::inventory::submit! {
             ParamDoc { name: "w_th", ty: "float", default: "5.0", doc: "condition 2, eq. (6): a variable is consistent if w = range(mu) / mean sigma > w_th" },
             ParamDoc { name: "q_th", ty: "float", default: "0.3", doc: "condition 3, eqs. (8)-(10): a dynamics residual q < q_th explains the force by the motion" },
             ParamDoc { name: "s_th", ty: "float", default: "2.0", doc: "stiffness, eq. (11): coupled to a force axis if 1/s_th <= s <= s_th (>= 1)" },
+            ParamDoc { name: "coupling_axes", ty: "string", default: "\"force\"", doc: "axes that may carry the stiffness coupling: \"force\" (every force-controlled axis, method.md) | \"offset\" (force-offset axes only)" },
             ParamDoc { name: "unresolved_conflict", ty: "string", default: "\"free\"", doc: "what a conflict no dynamics model explains becomes: \"free\" | \"position\" | \"force\"" },
             ParamDoc { name: "dynamics", ty: "[string]", default: "[\"mass-spring-damper\"]", doc: "dynamics-model plugins asked in condition 3 (stage table `dynamics`)" },
         ],

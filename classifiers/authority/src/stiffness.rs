@@ -31,6 +31,7 @@ pub(crate) fn law(
     decisions: &BTreeMap<Axis, AxisDecision>,
     k: &StiffnessParams,
     s_th: f64,
+    coupling: crate::CouplingAxes,
 ) -> Result<StiffnessLaw> {
     for (key, arr) in [("k_const", &k.k_const), ("k_k", &k.k_k)] {
         if let Some(v) = arr.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
@@ -47,11 +48,12 @@ pub(crate) fn law(
         .collect();
     let force_axes: Vec<Axis> = decisions
         .iter()
-        .filter(|(_, d)| {
-            matches!(
+        .filter(|(_, d)| match coupling {
+            crate::CouplingAxes::Force => matches!(
                 d.controller,
                 ControllerKind::ForceOffset | ControllerKind::Force
-            )
+            ),
+            crate::CouplingAxes::Offset => d.controller == ControllerKind::ForceOffset,
         })
         .map(|(a, _)| *a)
         .collect();

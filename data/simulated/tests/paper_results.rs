@@ -295,3 +295,41 @@ fn small_recordings_match_their_generator() {
         }
     }
 }
+
+/// `coupling_axes = "offset"` (an option of `peternel2017`, see
+/// docs/derivation.md): over 20 seeds of the sawing example the contract's
+/// default couples the stiffness to the zero-mean lateral force y in some
+/// seeds (its s is a ratio of two near-zero means), the option always to
+/// the cutting force z, as in the paper.
+#[test]
+fn sawing_couples_to_the_cutting_force_with_offset_coupling() {
+    let base_recipe = recipe("sawing");
+    let text = base_recipe
+        .source
+        .text
+        .replace("plugin = \"peternel2017\"", "plugin = \"peternel2017\"\ncoupling_axes = \"offset\"");
+    let r = Recipe::parse(taskframe_core::params::RecipeSource::new(
+        base_recipe.source.path.clone(),
+        text,
+    ))
+    .unwrap();
+    let default_stages = AnalysisStages::build(&base_recipe).unwrap();
+    let stages = AnalysisStages::build(&r).unwrap();
+    let base = SimParams::from_recipe(&r.data.params).unwrap();
+    let (mut default_y, mut option_z) = (0, 0);
+    for seed in 1..=20 {
+        let trials = simulate(&SimParams { seed, ..base.clone() });
+        let d = analyze_trials(&base_recipe, &default_stages, trials.clone()).unwrap();
+        if d.strategy.stiffness.variable == Some(Axis::Y) {
+            default_y += 1;
+        }
+        let o = analyze_trials(&r, &stages, trials).unwrap();
+        if o.strategy.stiffness.variable == Some(Axis::Z) {
+            option_z += 1;
+            let s = o.strategy.stiffness.s.unwrap();
+            assert!((s - 0.90).abs() < 0.2, "seed {seed}: s = {s}");
+        }
+    }
+    eprintln!("default coupled to y in {default_y}/20 seeds; offset coupled to z in {option_z}/20");
+    assert_eq!(option_z, 20);
+}
