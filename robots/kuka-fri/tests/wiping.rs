@@ -32,9 +32,29 @@ fn recipe(text: &str) -> Recipe {
     Recipe::parse(RecipeSource::new(path, text)).unwrap()
 }
 
+/// The example with its `[run]`, `[controller]`, `[robot]` and
+/// `[environment]` tables (if any) replaced by ours.
 fn example_text(robot: &str) -> String {
     let path = format!("{}/../../examples/wiping.toml", env!("CARGO_MANIFEST_DIR"));
-    std::fs::read_to_string(path).unwrap() + "\n" + RUN + "\n" + robot
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut keep = String::new();
+    let mut skip = false;
+    for line in text.lines() {
+        let l = line.trim();
+        if l.starts_with('[') {
+            let name = l
+                .trim_matches(|c| c == '[' || c == ']')
+                .split('.')
+                .next()
+                .unwrap_or("");
+            skip = matches!(name.trim(), "run" | "controller" | "robot" | "environment");
+        }
+        if !skip {
+            keep.push_str(line);
+            keep.push('\n');
+        }
+    }
+    keep + "\n" + RUN + "\n" + robot
 }
 
 fn run(r: &Recipe) -> (pipeline::Analysis, Execution) {
@@ -44,10 +64,7 @@ fn run(r: &Recipe) -> (pipeline::Analysis, Execution) {
     (analysis, e)
 }
 
-#[test]
-fn wiping_on_kuka_fri_matches_sim_lwr() {
-    let (_, sim) = run(&recipe(&example_text("[robot]\nplugin = \"sim-lwr\"\n")));
-
+fn fri_recipe(faults: &str) -> (String, tempfile::TempDir, std::path::PathBuf) {
     let port = UdpSocket::bind("127.0.0.1:0")
         .unwrap()
         .local_addr()
@@ -67,12 +84,20 @@ client = "127.0.0.1:{port}"
 bind = "127.0.0.1:0"
 pacing = "lockstep"
 answer_timeout_ms = 200
+{faults}
 "#
     );
     let text = example_text(&fri_robot);
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("wiping-fri.toml");
     std::fs::write(&file, &text).unwrap();
+    (text, dir, file)
+}
+
+#[test]
+fn wiping_on_kuka_fri_matches_sim_lwr() {
+    let (_, sim) = run(&recipe(&example_text("[robot]\nplugin = \"sim-lwr\"\n")));
+    let (text, _dir, file) = fri_recipe("");
     let (ep, simlwr) = emulator_from_recipe(&file).unwrap();
     let emu = Emulator::spawn(ep, simlwr).unwrap();
     let (_, fri) = run(&recipe(&text));
@@ -104,4 +129,28 @@ answer_timeout_ms = 200
     println!("kuka-fri vs sim-lwr: x rmse {:.6} / {:.6} m, y rmse {:.6} / {:.6} m, fz max err {a:.5} / {b:.5} N",
         fri.axes[&Axis::X].position_rmse.unwrap(), sim.axes[&Axis::X].position_rmse.unwrap(),
         fri.axes[&Axis::Y].position_rmse.unwrap(), sim.axes[&Axis::Y].position_rmse.unwrap());
+}
+
+#[test]
+fn wiping_on_kuka_fri_completes_with_five_percent_loss() {
+    let (text, _dir, file) = fri_recipe("[robot.emulator.faults]\nloss = 0.05\nseed = 9\n");
+    let (ep, simlwr) = emulator_from_recipe(&file).unwrap();
+    assert_eq!(ep.faults.loss, 0.05);
+    let emu = Emulator::spawn(ep, simlwr).unwrap();
+    let (_, fri) = run(&recipe(&text));
+    let report = emu.stop();
+    assert!(report.injected_losses > 200, "{report:?}");
+    assert_eq!(report.drops_to_monitoring, 0, "{report:?}");
+    assert!(fri.stable, "events: {:?}", fri.events);
+    for axis in [Axis::X, Axis::Y] {
+        let a = fri.axes[&axis].position_rmse.unwrap();
+        assert!(a < 5e-3, "{axis} RMSE {a} m with 5 % loss");
+    }
+    let a = fri.axes[&Axis::Z].force_max_error.unwrap();
+    assert!(a < 2.0, "fz max error {a} N with 5 % loss");
+    println!(
+        "kuka-fri with 5 % loss: x rmse {:.6} m, y rmse {:.6} m, fz max err {a:.4} N",
+        fri.axes[&Axis::X].position_rmse.unwrap(),
+        fri.axes[&Axis::Y].position_rmse.unwrap()
+    );
 }

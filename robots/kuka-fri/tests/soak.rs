@@ -1,0 +1,94 @@
+//! Soak (ignored by default; 60 s of wall time): the client against the
+//! emulator at 1 kHz with realtime pacing on loopback. Reports the client's
+//! handling time per cycle (datagram received → reply sent, including the
+//! command computation) p50 / p99 / max, and checks that no answer was late
+//! for the controller.
+//!
+//!   cargo test -p taskframe-robot-kuka-fri --release --test soak -- --ignored --nocapture
+//!
+//! `FRI_SOAK_S` sets the duration (default 60 s).
+
+use nalgebra::{Vector3, Vector6};
+use taskframe_core::plugin::BuildContext;
+use taskframe_core::robot::{CommandFlags, RobotBackend, RobotCommand, RobotState};
+use taskframe_robot_kuka_fri::emulator::Pacing;
+use taskframe_robot_kuka_fri::{Emulator, EmulatorParams, FriClient, FriParams};
+use taskframe_robot_sim::env::Free;
+use taskframe_robot_sim::lwr::{LwrParams, SimLwr};
+
+#[test]
+#[ignore = "60 s wall-clock soak; run with --ignored"]
+fn soak_one_khz_realtime() {
+    let secs: f64 = std::env::var("FRI_SOAK_S")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(60.0);
+    let mut c = FriClient::new(FriParams {
+        bind: "127.0.0.1".into(),
+        port: 0,
+        connect_timeout_s: 20.0,
+        ..FriParams::default()
+    })
+    .unwrap();
+    let addr = c.bind().unwrap();
+    let sim = SimLwr::new(
+        LwrParams::default(),
+        Box::new(Free),
+        &BuildContext::default(),
+    )
+    .unwrap();
+    let emu = Emulator::spawn(
+        EmulatorParams {
+            client: addr.to_string(),
+            bind: "127.0.0.1:0".into(),
+            pacing: Pacing::Realtime,
+            ..EmulatorParams::default()
+        },
+        sim,
+    )
+    .unwrap();
+    let mut s = RobotState::default();
+    c.start(&mut s).unwrap();
+    let p0 = s.pose;
+    let n = (secs * 1000.0) as usize;
+    let start_sent = c.counters().sent;
+    let mut cmd = RobotCommand {
+        flags: CommandFlags::CARTESIAN_IMPEDANCE | CommandFlags::WRENCH,
+        stiffness: Vector6::new(1000.0, 1000.0, 1000.0, 100.0, 100.0, 100.0),
+        damping_ratio: Vector6::from_element(1.0),
+        ..RobotCommand::default()
+    };
+    let mut errors = 0;
+    for k in 0..n {
+        let t = k as f64 * 1e-3;
+        cmd.pose = p0;
+        cmd.pose.translation.vector +=
+            Vector3::new(0.01 * (std::f64::consts::PI * t).sin(), 0.0, 0.0);
+        if let Err(e) = c.cycle(&cmd, &mut s) {
+            errors += 1;
+            println!("cycle {k}: {e}");
+            break;
+        }
+    }
+    let h = c.handling().clone();
+    let cnt = c.counters();
+    let r = emu.stop();
+    println!(
+        "soak {secs} s: {} cycles, handling p50 {:.1} us, p99 {:.1} us, max {:.1} us; client missed {}, controller: {} answers, {} in time, {} drops to monitoring",
+        h.count(),
+        h.quantile_us(0.5),
+        h.quantile_us(0.99),
+        h.max_us(),
+        cnt.missed,
+        r.answers,
+        r.in_time,
+        r.drops_to_monitoring
+    );
+    assert_eq!(errors, 0, "{r:?}");
+    assert!(cnt.sent - start_sent >= n as u64);
+    // Wall-clock figures on a shared machine include preemption: the
+    // processing target (p99 < 50 µs) is checked by the bench; here the
+    // median.
+    assert!(h.quantile_us(0.5) < 50.0);
+    assert_eq!(r.drops_to_monitoring, 0);
+}
