@@ -300,3 +300,166 @@ fn run_writes_the_report_time_series_and_execution_figure() {
         .unwrap()
         .contains("href=\"execution.png\""));
 }
+
+/// A valid trial directory; `edit` may break one file.
+fn trial_dir(
+    root: &Path,
+    name: &str,
+    edit: &dyn Fn(&mut std::collections::BTreeMap<&'static str, String>),
+) -> PathBuf {
+    let mut files = std::collections::BTreeMap::new();
+    let mut motion = String::from("t,x,y,z\n");
+    let mut force = String::from("t,fx,fy,fz\n");
+    for k in 0..=300 {
+        let t = k as f64 * 0.01;
+        let w = 2.0 * std::f64::consts::PI * t;
+        motion.push_str(&format!("{t},{},{},0\n", 0.1 * w.sin(), 0.05 * w.cos()));
+        force.push_str(&format!(
+            "{t},{},0,{}\n",
+            -2.0 * w.sin(),
+            -16.0 + 0.01 * (k % 7) as f64
+        ));
+    }
+    files.insert("motion.csv", motion);
+    files.insert("force.csv", force);
+    files.insert(
+        "trial.toml",
+        "name = \"ok\"\n[segments]\nbounds = [[0.0, 1.0], [1.0, 2.0], [2.0, 3.0]]\n".to_string(),
+    );
+    edit(&mut files);
+    let dir = root.join(name);
+    std::fs::create_dir_all(&dir).unwrap();
+    for (f, text) in files {
+        std::fs::write(dir.join(f), text).unwrap();
+    }
+    dir
+}
+
+#[test]
+fn bad_recordings_fail_cleanly_naming_file_and_line() {
+    type Edit = Box<dyn Fn(&mut std::collections::BTreeMap<&'static str, String>)>;
+    let cases: Vec<(&str, Edit, &str, &str)> = vec![
+        (
+            "missing file",
+            Box::new(|f| {
+                f.remove("force.csv");
+            }),
+            "force.csv",
+            "",
+        ),
+        (
+            "missing column",
+            Box::new(|f| {
+                let m = f["motion.csv"].replacen("t,x,y,z", "t,x,y,q", 1);
+                f.insert("motion.csv", m);
+            }),
+            "motion.csv",
+            ":1",
+        ),
+        (
+            "not a number",
+            Box::new(|f| {
+                let mut lines: Vec<String> = f["force.csv"].lines().map(String::from).collect();
+                lines[6] = "0.06,nan,0,-16".into();
+                f.insert("force.csv", lines.join("\n") + "\n");
+            }),
+            "force.csv",
+            ":7 (`fx`): `nan` is not a finite number",
+        ),
+        (
+            "empty cell",
+            Box::new(|f| {
+                let mut lines: Vec<String> = f["force.csv"].lines().map(String::from).collect();
+                lines[6] = "0.06,,0,-16".into();
+                f.insert("force.csv", lines.join("\n") + "\n");
+            }),
+            "force.csv",
+            ":7 (`fx`): empty cell",
+        ),
+        (
+            "time not increasing",
+            Box::new(|f| {
+                let m = f["motion.csv"].replacen("\n0.02,", "\n0.005,", 1);
+                f.insert("motion.csv", m);
+            }),
+            "motion.csv",
+            ":4",
+        ),
+        (
+            "too few cells",
+            Box::new(|f| {
+                let m = f["motion.csv"].replacen("\n0.03,", "\n0.03\n0.031,", 1);
+                f.insert("motion.csv", m);
+            }),
+            "motion.csv",
+            ":5",
+        ),
+        (
+            "bound outside",
+            Box::new(|f| {
+                f.insert(
+                    "trial.toml",
+                    "[segments]\nbounds = [[0.0, 1.0], [2.5, 9.0]]\n".into(),
+                );
+            }),
+            "trial.toml",
+            "",
+        ),
+        (
+            "emg without mvc",
+            Box::new(|f| {
+                f.insert("emg.csv", "t,BB\n0,0.1\n1,0.2\n3,0.1\n".into());
+                f.insert("trial.toml", "[emg]\nkind = \"raw\"\nmvc = {}\n[segments]\nbounds = [[0.0, 1.0], [1.0, 2.0]]\n".into());
+            }),
+            "",
+            "BB",
+        ),
+        (
+            "unknown kind",
+            Box::new(|f| {
+                f.insert("emg.csv", "t,BB\n0,0.1\n1,0.2\n3,0.1\n".into());
+                f.insert("trial.toml", "[emg]\nkind = \"rms\"\nmvc = { BB = 1.0 }\n[segments]\nbounds = [[0.0, 1.0], [1.0, 2.0]]\n".into());
+            }),
+            "trial.toml",
+            ":2",
+        ),
+    ];
+    for (what, edit, file, needle) in cases {
+        let d = tempfile::tempdir().unwrap();
+        trial_dir(d.path(), "good", &|_| {});
+        trial_dir(d.path(), "bad", &*edit);
+        let recipe = write(
+            d.path(),
+            "r.toml",
+            "[data]\nplugin = \"recorded\"\ntrials = [\"good\", \"bad\"]\n",
+        );
+        let out = d.path().join("figures");
+        let o = run(&[
+            "analyze".as_ref(),
+            recipe.as_os_str(),
+            "--plot".as_ref(),
+            out.as_os_str(),
+        ]);
+        let err = assert_clean_failure(&o);
+        assert!(
+            err.contains(&format!("bad/{file}")) || (file.is_empty() && err.contains("bad")),
+            "{what}: {err}"
+        );
+        assert!(
+            err.contains(needle),
+            "{what}: expected `{needle}` in: {err}"
+        );
+        assert!(!out.exists(), "{what}: output written");
+    }
+    // And the good trials alone analyse fine (the cases fail for their own reason).
+    let d = tempfile::tempdir().unwrap();
+    trial_dir(d.path(), "a", &|_| {});
+    trial_dir(d.path(), "b", &|_| {});
+    let recipe = write(
+        d.path(),
+        "r.toml",
+        "[data]\nplugin = \"recorded\"\ntrials = [\"a\", \"b\"]\n",
+    );
+    let o = run(&["analyze".as_ref(), recipe.as_os_str(), "--json".as_ref()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}

@@ -21,7 +21,9 @@ fn friction_trial(seed: u64) -> Trial {
     let mut force = Stream::with_names(&["fx", "fy", "fz"]);
     let mut state = seed;
     let mut noise = || {
-        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((state >> 11) as f64 / (1u64 << 53) as f64) - 0.5
     };
     for k in 0..=1000 {
@@ -30,7 +32,14 @@ fn friction_trial(seed: u64) -> Trial {
         let x = 0.05 * w.sin();
         let v = w.cos().signum();
         motion.push(t, &[x + 1e-4 * noise(), 0.001 * noise(), 0.0]);
-        force.push(t, &[0.4 * 20.0 * v + 0.2 * noise(), 0.2 * noise(), -20.0 + 0.2 * noise()]);
+        force.push(
+            t,
+            &[
+                0.4 * 20.0 * v + 0.2 * noise(),
+                0.2 * noise(),
+                -20.0 + 0.2 * noise(),
+            ],
+        );
     }
     Trial {
         name: format!("t{seed}"),
@@ -53,23 +62,38 @@ fn coulomb_friction_is_registered() {
 fn q_c_is_small_for_friction_and_large_for_a_spring_force() {
     let n = 100;
     let duration = 1.0;
-    let x: Vec<f64> = (0..n).map(|j| {
-        let ph = j as f64 / (n - 1) as f64;
-        if ph < 0.5 { ph } else { 1.0 - ph }
-    }).collect();
+    let x: Vec<f64> = (0..n)
+        .map(|j| {
+            let ph = j as f64 / (n - 1) as f64;
+            if ph < 0.5 {
+                ph
+            } else {
+                1.0 - ph
+            }
+        })
+        .collect();
     let (xd, xdd) = taskframe_dynamics::velocity_acceleration(&x, duration);
     let friction: Vec<f64> = xd.iter().map(|v| 8.0 * v.signum()).collect();
     let m = CoulombFriction::new(CoulombParams::default());
-    let s = DynamicsSignals { x: &x, xd: &xd, xdd: &xdd, force: &friction, duration };
+    let s = DynamicsSignals {
+        x: &x,
+        xd: &xd,
+        xdd: &xdd,
+        force: &friction,
+        duration,
+    };
     assert!(m.q(&s) < 0.1, "q_c = {}", m.q(&s));
     let spring: Vec<f64> = x.iter().map(|v| 500.0 * v).collect();
-    let s = DynamicsSignals { force: &spring, ..s };
+    let s = DynamicsSignals {
+        force: &spring,
+        ..s
+    };
     assert!(m.q(&s) > 0.3, "q_c = {}", m.q(&s));
 }
 
 #[test]
 fn a_recipe_selects_the_example_model_and_it_decides_the_axis() {
-    let recipe_text = "[data]\nplugin = \"recorded\"\ntrials = []\n\n[derivation]\nplugin = \"peternel2017\"\ndynamics = [\"mass-spring-damper\", \"coulomb-friction\"]\n";
+    let recipe_text = "[data]\nplugin = \"recorded\"\ntrials = [\"unused\"]\n\n[derivation]\nplugin = \"peternel2017\"\ndynamics = [\"mass-spring-damper\", \"coulomb-friction\"]\n";
     let recipe = Recipe::parse(RecipeSource::new("mem/r.toml", recipe_text)).unwrap();
     let stages = AnalysisStages::build(&recipe).unwrap();
     let trials = vec![friction_trial(1), friction_trial(2)];
@@ -80,7 +104,11 @@ fn a_recipe_selects_the_example_model_and_it_decides_the_axis() {
     assert_eq!(x.decided_by, Condition::Condition3);
     assert_eq!(x.explained_by.as_deref(), Some("q_c"));
     // Without the example model the conflict stays unresolved: free.
-    let recipe = Recipe::parse(RecipeSource::new("mem/r.toml", "[data]\nplugin = \"recorded\"\ntrials = []\n")).unwrap();
+    let recipe = Recipe::parse(RecipeSource::new(
+        "mem/r.toml",
+        "[data]\nplugin = \"recorded\"\ntrials = [\"unused\"]\n",
+    ))
+    .unwrap();
     let stages = AnalysisStages::build(&recipe).unwrap();
     let a = analyze_trials(&recipe, &stages, trials).unwrap();
     let x = &a.strategy.axes[&Axis::X];
