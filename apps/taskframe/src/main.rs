@@ -27,6 +27,9 @@ struct Cli {
     /// More log output on stderr (-v info, -vv debug); RUST_LOG overrides.
     #[arg(short, long, action = clap::ArgAction::Count, global = true)]
     verbose: u8,
+    /// No progress bars or spinners.
+    #[arg(short, long, global = true)]
+    quiet: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -55,9 +58,6 @@ enum Command {
         /// `out/<recipe name>` next to the recipe); replaced atomically.
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
-        /// No progress bar.
-        #[arg(long, short)]
-        quiet: bool,
     },
     /// Write the recipe's trials in the recording format (one directory per trial).
     Simulate {
@@ -110,9 +110,15 @@ fn init_logging(verbose: u8) {
 fn analyze_logged(
     recipe: &Recipe,
     stages: &pipeline::AnalysisStages,
+    quiet: bool,
 ) -> Result<pipeline::Analysis, Error> {
     let t = std::time::Instant::now();
-    let trials = stages.data.load()?;
+    let sp = spinner(quiet, &format!("loading data (`{}`)", recipe.data.plugin));
+    let trials = stages.data.load();
+    if let Some(sp) = sp {
+        sp.finish_and_clear();
+    }
+    let trials = trials?;
     let samples: usize = trials
         .iter()
         .map(|t| t.motion.len() + t.force.len() + t.emg.as_ref().map_or(0, |e| e.stream.len()))
@@ -136,12 +142,26 @@ fn analyze_logged(
     Ok(analysis)
 }
 
+/// A spinner on stderr while `what` runs, when stderr is a terminal and not
+/// `--quiet`.
+fn spinner(quiet: bool, what: &str) -> Option<indicatif::ProgressBar> {
+    use std::io::IsTerminal as _;
+    if quiet || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let b = indicatif::ProgressBar::new_spinner();
+    b.set_message(what.to_string());
+    b.enable_steady_tick(std::time::Duration::from_millis(120));
+    Some(b)
+}
+
 fn run(cli: Cli) -> Result<(), Error> {
+    let quiet = cli.quiet;
     match cli.command {
         Command::Analyze { recipe, json, plot } => {
             let recipe = Recipe::load(&recipe)?;
             let stages = pipeline::AnalysisStages::build(&recipe)?;
-            let analysis = analyze_logged(&recipe, &stages)?;
+            let analysis = analyze_logged(&recipe, &stages, quiet)?;
             if let Some(dir) = &plot {
                 write_dir_atomically(dir, |tmp| {
                     let figs = taskframe_figures::analysis_figures(&analysis, tmp)?;
@@ -170,11 +190,16 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             Ok(())
         }
-        Command::Run { recipe, out, quiet } => run_recipe(&recipe, out, quiet),
+        Command::Run { recipe, out } => run_recipe(&recipe, out, quiet),
         Command::Simulate { recipe, out } => {
             let recipe = Recipe::load(&recipe)?;
             let data = recipe.data.build::<dyn DataSource>(&recipe.context)?;
-            let trials = data.load()?;
+            let sp = spinner(quiet, &format!("simulating (`{}`)", recipe.data.plugin));
+            let trials = data.load();
+            if let Some(sp) = sp {
+                sp.finish_and_clear();
+            }
+            let trials = trials?;
             write_dir_atomically(&out, |tmp| {
                 for t in &trials {
                     recording::write_trial(&tmp.join(&t.name), t)?;
@@ -287,7 +312,7 @@ fn run_recipe(path: &Path, out: Option<PathBuf>, quiet: bool) -> Result<(), Erro
             ));
         }
     };
-    let analysis = analyze_logged(&recipe, &analysis_stages)?;
+    let analysis = analyze_logged(&recipe, &analysis_stages, quiet)?;
     let duration = exec_stages.params.duration_s.unwrap_or(20.0);
     let show = !quiet && std::io::stderr().is_terminal() && duration > 2.0;
     let bar = if show {
