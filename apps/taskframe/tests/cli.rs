@@ -236,31 +236,58 @@ fn analyze_json_has_every_contract_field_for_the_examples() {
     }
 }
 
+/// Width and height from a PNG's IHDR chunk.
+fn png_size(bytes: &[u8]) -> (u32, u32) {
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "not a PNG");
+    assert_eq!(&bytes[12..16], b"IHDR");
+    let w = u32::from_be_bytes(bytes[16..20].try_into().unwrap());
+    let h = u32::from_be_bytes(bytes[20..24].try_into().unwrap());
+    (w, h)
+}
+
 #[test]
-fn analyze_plot_writes_figures_and_a_report_that_references_them() {
-    let d = tempfile::tempdir().unwrap();
-    let out = d.path().join("figs");
-    let recipe = examples_dir().join("drilling.toml");
-    let o = run(&[
-        "analyze".as_ref(),
-        recipe.as_os_str(),
-        "--plot".as_ref(),
-        out.as_os_str(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
-    for a in ["x", "y", "z"] {
-        let png = out.join(format!("axis_{a}.png"));
-        let bytes = std::fs::read(&png).unwrap();
-        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{}", png.display());
-        assert!(std::fs::read_to_string(out.join(format!("axis_{a}.svg")))
-            .unwrap()
-            .contains("<svg"));
-        assert!(html.contains(&format!("href=\"axis_{a}.png\"")));
+fn analyze_plot_writes_figures_for_every_example_and_a_report_that_references_them() {
+    for (task, first_axis) in [
+        ("wiping", "position"),
+        ("sawing", "position"),
+        ("drilling", "force"),
+    ] {
+        let d = tempfile::tempdir().unwrap();
+        let out = d.path().join("figs");
+        let recipe = examples_dir().join(format!("{task}.toml"));
+        let o = run(&[
+            "analyze".as_ref(),
+            recipe.as_os_str(),
+            "--plot".as_ref(),
+            out.as_os_str(),
+        ]);
+        assert!(o.status.success(), "{task}: {}", stderr(&o));
+        let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+        for a in ["x", "y", "z"] {
+            let png = std::fs::read(out.join(format!("axis_{a}.png"))).unwrap();
+            assert_eq!(
+                png_size(&png),
+                taskframe_figures::ANALYSIS_SIZE,
+                "{task} {a}"
+            );
+            let svg = std::fs::read_to_string(out.join(format!("axis_{a}.svg"))).unwrap();
+            assert!(svg.contains("<svg"));
+            for caption in taskframe_figures::ANALYSIS_PANELS {
+                assert_eq!(
+                    svg.matches(caption).count(),
+                    1,
+                    "{task} {a}: panel `{caption}`"
+                );
+            }
+            assert!(svg.contains("decided by condition"), "{task} {a}: title");
+            assert!(html.contains(&format!("href=\"axis_{a}.png\"")));
+        }
+        assert_eq!(html.matches("<svg").count(), 3, "{task}: figures inlined");
+        let doc: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap())
+                .unwrap();
+        assert_eq!(doc["axes"]["x"]["controller"], first_axis, "{task}");
     }
-    let doc: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
-    assert_eq!(doc["axes"]["x"]["controller"], "force");
 }
 
 #[test]
