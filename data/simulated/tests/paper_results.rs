@@ -304,10 +304,10 @@ fn small_recordings_match_their_generator() {
 #[test]
 fn sawing_couples_to_the_cutting_force_with_offset_coupling() {
     let base_recipe = recipe("sawing");
-    let text = base_recipe
-        .source
-        .text
-        .replace("plugin = \"peternel2017\"", "plugin = \"peternel2017\"\ncoupling_axes = \"offset\"");
+    let text = base_recipe.source.text.replace(
+        "plugin = \"peternel2017\"",
+        "plugin = \"peternel2017\"\ncoupling_axes = \"offset\"",
+    );
     let r = Recipe::parse(taskframe_core::params::RecipeSource::new(
         base_recipe.source.path.clone(),
         text,
@@ -318,7 +318,10 @@ fn sawing_couples_to_the_cutting_force_with_offset_coupling() {
     let base = SimParams::from_recipe(&r.data.params).unwrap();
     let (mut default_y, mut option_z) = (0, 0);
     for seed in 1..=20 {
-        let trials = simulate(&SimParams { seed, ..base.clone() });
+        let trials = simulate(&SimParams {
+            seed,
+            ..base.clone()
+        });
         let d = analyze_trials(&base_recipe, &default_stages, trials.clone()).unwrap();
         if d.strategy.stiffness.variable == Some(Axis::Y) {
             default_y += 1;
