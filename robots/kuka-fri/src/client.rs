@@ -291,6 +291,13 @@ impl Handling {
         }
         Self::BINS as f64
     }
+    /// Number of recorded times of at least `us` µs (1 µs resolution).
+    pub fn count_at_least_us(&self, us: usize) -> u64 {
+        self.bins[us.min(Self::BINS - 1)..]
+            .iter()
+            .map(|&n| n as u64)
+            .sum()
+    }
     /// The longest recorded handling time, µs.
     pub fn max_us(&self) -> f64 {
         self.max_ns as f64 * 1e-3

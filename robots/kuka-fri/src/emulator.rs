@@ -727,37 +727,56 @@ impl Emulator {
 
     /// Receives answers until `deadline`, or (lockstep) until the answer to
     /// `want` came.
+    ///
+    /// Socket receive timeouts are jiffy-granular on Linux (4 ms at
+    /// HZ = 250), far too coarse for a 1 ms grid: realtime pacing (and the
+    /// final poll) use non-blocking receives with short sleeps (≤ 50 µs,
+    /// hrtimer-precise) until the deadline; lockstep waits blocking for the
+    /// awaited answer (the timeout only bounds the wait).
     fn collect(&mut self, deadline: Instant, want: Option<u32>) {
-        loop {
-            let now = Instant::now();
-            let wait = if now >= deadline {
-                // One non-blocking poll for answers already queued.
-                Duration::from_micros(1)
-            } else {
-                deadline - now
-            };
-            if self.socket.set_read_timeout(Some(wait)).is_err() {
-                return;
-            }
-            match self.socket.recv_from(&mut self.rx) {
-                Ok((n, _from)) => {
-                    let got = self.handle_answer(n);
-                    if want.is_some() && got == want {
-                        return;
-                    }
+        if want.is_some() {
+            loop {
+                let now = Instant::now();
+                if now >= deadline {
+                    break;
                 }
-                Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => {
-                    if Instant::now() >= deadline {
-                        return;
+                if self.socket.set_read_timeout(Some(deadline - now)).is_err() {
+                    break;
+                }
+                match self.socket.recv_from(&mut self.rx) {
+                    Ok((n, _)) => {
+                        if self.handle_answer(n) == want {
+                            return;
+                        }
                     }
+                    Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => {}
+                    Err(_) => {}
+                }
+            }
+        }
+        if self.socket.set_nonblocking(true).is_err() {
+            return;
+        }
+        loop {
+            match self.socket.recv_from(&mut self.rx) {
+                Ok((n, _)) => {
+                    self.handle_answer(n);
+                }
+                Err(e) if e.kind() == ErrorKind::WouldBlock => {
+                    let now = Instant::now();
+                    if now >= deadline {
+                        break;
+                    }
+                    std::thread::sleep((deadline - now).min(Duration::from_micros(50)));
                 }
                 Err(_) => {
                     if Instant::now() >= deadline {
-                        return;
+                        break;
                     }
                 }
             }
         }
+        let _ = self.socket.set_nonblocking(false);
     }
 
     /// Handles one answer datagram; returns the reflected sequence counter

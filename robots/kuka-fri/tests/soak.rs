@@ -74,11 +74,12 @@ fn soak_one_khz_realtime() {
     let cnt = c.counters();
     let r = emu.stop();
     println!(
-        "soak {secs} s: {} cycles, handling p50 {:.1} us, p99 {:.1} us, max {:.1} us; client missed {}, controller: {} answers, {} in time, {} drops to monitoring",
+        "soak {secs} s: {} cycles, handling p50 {:.1} us, p99 {:.1} us, max {:.1} us, {} cycles handled in 1 ms or more; client missed {}, controller: {} answers, {} in time, {} drops to monitoring",
         h.count(),
         h.quantile_us(0.5),
         h.quantile_us(0.99),
         h.max_us(),
+        h.count_at_least_us(1000),
         cnt.missed,
         r.answers,
         r.in_time,
