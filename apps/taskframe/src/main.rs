@@ -67,6 +67,15 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Emulate a KUKA FRI controller (Sunrise FRI) with the simulated LWR of
+    /// the recipe's [robot]/[environment], for a `kuka-fri` client.
+    FriEmulator {
+        /// The recipe (TOML); its `[robot]` table configures the emulator.
+        recipe: PathBuf,
+        /// Stop after this much robot time, s (default: until interrupted).
+        #[arg(long, value_name = "SECONDS")]
+        duration_s: Option<f64>,
+    },
     /// List every registered plugin, by stage.
     Plugins {
         /// Print the plugin reference page in Markdown.
@@ -215,6 +224,14 @@ fn run(cli: Cli) -> Result<(), Error> {
                 std::fs::write(&p, recipe_text).map_err(|e| Error::io(&p, e))
             })?;
             eprintln!("wrote {} trial(s) to {}", trials.len(), out.display());
+            Ok(())
+        }
+        Command::FriEmulator { recipe, duration_s } => {
+            let r = taskframe_robot_kuka_fri::emulator::run_emulator(&recipe, duration_s)?;
+            println!(
+                "emulator: {} cycles, {} monitoring messages sent ({} lost by injection), {} answers ({} in time, {} bad), {} cycles commanding, {} drops to monitoring",
+                r.cycles, r.sent, r.injected_losses, r.answers, r.in_time, r.bad_answers, r.commanding_cycles, r.drops_to_monitoring
+            );
             Ok(())
         }
         Command::Plugins { markdown } => {

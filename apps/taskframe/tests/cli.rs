@@ -490,3 +490,25 @@ fn bad_recordings_fail_cleanly_naming_file_and_line() {
     let o = run(&["analyze".as_ref(), recipe.as_os_str(), "--json".as_ref()]);
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+#[test]
+fn fri_emulator_runs_for_a_bounded_time_and_rejects_bad_durations() {
+    let recipe = examples_dir().join("wiping.toml");
+    let o = run(&[
+        "fri-emulator".as_ref(),
+        recipe.as_os_str(),
+        "--duration-s".as_ref(),
+        "0.2".as_ref(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(text.contains("emulator: 200 cycles"), "{text}");
+    let o = run(&[
+        "fri-emulator".as_ref(),
+        recipe.as_os_str(),
+        "--duration-s".as_ref(),
+        "-1".as_ref(),
+    ]);
+    let err = assert_clean_failure(&o);
+    assert!(err.contains("fri-emulator"), "{err}");
+}
