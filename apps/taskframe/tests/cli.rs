@@ -506,8 +506,7 @@ fn fri_emulator_runs_for_a_bounded_time_and_rejects_bad_durations() {
     let o = run(&[
         "fri-emulator".as_ref(),
         recipe.as_os_str(),
-        "--duration-s".as_ref(),
-        "-1".as_ref(),
+        "--duration-s=-1".as_ref(),
     ]);
     let err = assert_clean_failure(&o);
     assert!(err.contains("fri-emulator"), "{err}");
