@@ -15,7 +15,6 @@
 //! `Message::merge`) keeps every vector's capacity, so the steady state
 //! allocates nothing: after recycling, a sub-message that is `Some` with no
 //! values means "absent".
-#![allow(missing_docs)] // the fields are the protocol's own, documented per struct
 
 /// Message identifier of `FRIMonitoringMessage` (controller → client).
 pub const MONITORING_ID: u32 = 0x0024_5142;
@@ -28,10 +27,15 @@ pub const MAX_DATAGRAM: usize = 1500;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, prost::Enumeration)]
 #[repr(i32)]
 pub enum SessionState {
+    /// `IDLE` = 0.
     Idle = 0,
+    /// `MONITORING_WAIT` = 1.
     MonitoringWait = 1,
+    /// `MONITORING_READY` = 2.
     MonitoringReady = 2,
+    /// `COMMANDING_WAIT` = 3.
     CommandingWait = 3,
+    /// `COMMANDING_ACTIVE` = 4.
     CommandingActive = 4,
 }
 
@@ -40,9 +44,13 @@ pub enum SessionState {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, prost::Enumeration)]
 #[repr(i32)]
 pub enum ConnectionQuality {
+    /// `POOR` = 0.
     Poor = 0,
+    /// `FAIR` = 1.
     Fair = 1,
+    /// `GOOD` = 2.
     Good = 2,
+    /// `EXCELLENT` = 3.
     Excellent = 3,
 }
 
@@ -50,9 +58,13 @@ pub enum ConnectionQuality {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, prost::Enumeration)]
 #[repr(i32)]
 pub enum SafetyState {
+    /// `NORMAL_OPERATION` = 0.
     NormalOperation = 0,
+    /// `SAFETY_STOP_LEVEL0` = 1.
     SafetyStopLevel0 = 1,
+    /// `SAFETY_STOP_LEVEL1` = 2.
     SafetyStopLevel1 = 2,
+    /// `SAFETY_STOP_LEVEL2` = 3.
     SafetyStopLevel2 = 3,
 }
 
@@ -60,8 +72,11 @@ pub enum SafetyState {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, prost::Enumeration)]
 #[repr(i32)]
 pub enum DriveState {
+    /// `OFF` = 0.
     Off = 0,
+    /// `TRANSITIONING` = 1.
     Transitioning = 1,
+    /// `ACTIVE` = 2.
     Active = 2,
 }
 
@@ -69,8 +84,11 @@ pub enum DriveState {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, prost::Enumeration)]
 #[repr(i32)]
 pub enum OperationMode {
+    /// `TEST_MODE1` = 0.
     TestMode1 = 0,
+    /// `TEST_MODE2` = 1.
     TestMode2 = 1,
+    /// `AUTOMATIC_MODE` = 2.
     AutomaticMode = 2,
 }
 
@@ -78,9 +96,13 @@ pub enum OperationMode {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, prost::Enumeration)]
 #[repr(i32)]
 pub enum ControlMode {
+    /// `POSITION` = 0.
     Position = 0,
+    /// `CARTESIAN_IMPEDANCE` = 1.
     CartesianImpedance = 1,
+    /// `JOINT_IMPEDANCE` = 2.
     JointImpedance = 2,
+    /// `NO_CONTROLMODE` = 3.
     NoControlmode = 3,
 }
 
@@ -89,10 +111,15 @@ pub enum ControlMode {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, prost::Enumeration)]
 #[repr(i32)]
 pub enum ClientCommandMode {
+    /// `NO_COMMAND_MODE` = 0.
     NoCommandMode = 0,
+    /// `POSITION` = 1.
     Position = 1,
+    /// `WRENCH` = 2.
     Wrench = 2,
+    /// `TORQUE` = 3.
     Torque = 3,
+    /// `CARTESIAN_POSE` = 4.
     CartesianPose = 4,
 }
 
@@ -100,8 +127,11 @@ pub enum ClientCommandMode {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, prost::Enumeration)]
 #[repr(i32)]
 pub enum OverlayType {
+    /// `NO_OVERLAY` = 0.
     NoOverlay = 0,
+    /// `JOINT` = 1.
     Joint = 1,
+    /// `CARTESIAN` = 2.
     Cartesian = 2,
 }
 
@@ -109,8 +139,11 @@ pub enum OverlayType {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, prost::Enumeration)]
 #[repr(i32)]
 pub enum FriIoType {
+    /// `BOOLEAN` = 0.
     Boolean = 0,
+    /// `DIGITAL` = 1.
     Digital = 1,
+    /// `ANALOG` = 2.
     Analog = 2,
 }
 
@@ -118,7 +151,9 @@ pub enum FriIoType {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, prost::Enumeration)]
 #[repr(i32)]
 pub enum FriIoDirection {
+    /// `INPUT` = 0.
     Input = 0,
+    /// `OUTPUT` = 1.
     Output = 1,
 }
 
@@ -126,7 +161,9 @@ pub enum FriIoDirection {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, prost::Enumeration)]
 #[repr(i32)]
 pub enum RedundancyStrategy {
+    /// `E1` = 0.
     E1 = 0,
+    /// `NONE` = 4.
     None = 4,
 }
 
@@ -134,10 +171,13 @@ pub enum RedundancyStrategy {
 /// counter (all required).
 #[derive(Clone, PartialEq, prost::Message)]
 pub struct MessageHeader {
+    /// Field 1, `messageIdentifier`.
     #[prost(uint32, required, tag = "1")]
     pub message_identifier: u32,
+    /// Field 2, `sequenceCounter`.
     #[prost(uint32, required, tag = "2")]
     pub sequence_counter: u32,
+    /// Field 3, `reflectedSequenceCounter`.
     #[prost(uint32, required, tag = "3")]
     pub reflected_sequence_counter: u32,
 }
@@ -146,12 +186,16 @@ pub struct MessageHeader {
 /// (ms), 4 receive multiplier.
 #[derive(Clone, PartialEq, prost::Message)]
 pub struct ConnectionInfo {
+    /// Field 1, `sessionState`.
     #[prost(enumeration = "SessionState", required, tag = "1")]
     pub session_state: i32,
+    /// Field 2, `quality`.
     #[prost(enumeration = "ConnectionQuality", required, tag = "2")]
     pub quality: i32,
+    /// Field 3, `sendPeriod`.
     #[prost(uint32, optional, tag = "3")]
     pub send_period: Option<u32>,
+    /// Field 4, `receiveMultiplier`.
     #[prost(uint32, optional, tag = "4")]
     pub receive_multiplier: Option<u32>,
 }
@@ -160,14 +204,19 @@ pub struct ConnectionInfo {
 /// 6 operation mode, 7 control mode.
 #[derive(Clone, PartialEq, prost::Message)]
 pub struct RobotInfo {
+    /// Field 1, `numberOfJoints`.
     #[prost(int32, optional, tag = "1")]
     pub number_of_joints: Option<i32>,
+    /// Field 2, `safetyState`.
     #[prost(enumeration = "SafetyState", optional, tag = "2")]
     pub safety_state: Option<i32>,
+    /// Field 5, `driveState`.
     #[prost(enumeration = "DriveState", repeated, packed = "false", tag = "5")]
     pub drive_state: Vec<i32>,
+    /// Field 6, `operationMode`.
     #[prost(enumeration = "OperationMode", optional, tag = "6")]
     pub operation_mode: Option<i32>,
+    /// Field 7, `controlMode`.
     #[prost(enumeration = "ControlMode", optional, tag = "7")]
     pub control_mode: Option<i32>,
 }
@@ -175,6 +224,7 @@ pub struct RobotInfo {
 /// `JointValues`: 1 value (repeated double).
 #[derive(Clone, PartialEq, prost::Message)]
 pub struct JointValues {
+    /// Field 1, `value`.
     #[prost(double, repeated, packed = "false", tag = "1")]
     pub value: Vec<f64>,
 }
@@ -182,6 +232,7 @@ pub struct JointValues {
 /// `CartesianVector`: 1 element (repeated double, 6).
 #[derive(Clone, PartialEq, prost::Message)]
 pub struct CartesianVector {
+    /// Field 1, `element`.
     #[prost(double, repeated, packed = "false", tag = "1")]
     pub element: Vec<f64>,
 }
@@ -189,8 +240,10 @@ pub struct CartesianVector {
 /// `TimeStamp`: 1 sec, 2 nanosec (required).
 #[derive(Clone, Copy, PartialEq, prost::Message)]
 pub struct TimeStamp {
+    /// Field 1, `sec`.
     #[prost(uint32, required, tag = "1")]
     pub sec: u32,
+    /// Field 2, `nanosec`.
     #[prost(uint32, required, tag = "2")]
     pub nanosec: u32,
 }
@@ -200,10 +253,13 @@ pub struct TimeStamp {
 /// qz), 3 timestamp.
 #[derive(Clone, PartialEq, prost::Message)]
 pub struct Transformation {
+    /// Field 1, `name`.
     #[prost(string, required, tag = "1")]
     pub name: String,
+    /// Field 2, `matrix`.
     #[prost(double, repeated, packed = "false", tag = "2")]
     pub matrix: Vec<f64>,
+    /// Field 3, `timestamp`.
     #[prost(message, optional, tag = "3")]
     pub timestamp: Option<TimeStamp>,
 }
@@ -212,14 +268,19 @@ pub struct Transformation {
 /// 5 analog value.
 #[derive(Clone, PartialEq, prost::Message)]
 pub struct FriIoValue {
+    /// Field 1, `name`.
     #[prost(string, required, tag = "1")]
     pub name: String,
+    /// Field 2, `type`.
     #[prost(enumeration = "FriIoType", required, tag = "2")]
     pub r#type: i32,
+    /// Field 3, `direction`.
     #[prost(enumeration = "FriIoDirection", required, tag = "3")]
     pub direction: i32,
+    /// Field 4, `digitalValue`.
     #[prost(uint64, optional, tag = "4")]
     pub digital_value: Option<u64>,
+    /// Field 5, `analogValue`.
     #[prost(double, optional, tag = "5")]
     pub analog_value: Option<f64>,
 }
@@ -227,8 +288,10 @@ pub struct FriIoValue {
 /// `RedundancyInformation` (SDK 2.5+): 1 strategy, 2 value.
 #[derive(Clone, Copy, PartialEq, prost::Message)]
 pub struct RedundancyInformation {
+    /// Field 1, `strategy`.
     #[prost(enumeration = "RedundancyStrategy", required, tag = "1")]
     pub strategy: i32,
+    /// Field 2, `value`.
     #[prost(double, required, tag = "2")]
     pub value: f64,
 }
@@ -239,24 +302,34 @@ pub struct RedundancyInformation {
 /// pose (2.5+), 10 measured redundancy (2.5+), 15 timestamp.
 #[derive(Clone, PartialEq, prost::Message)]
 pub struct MessageMonitorData {
+    /// Field 1, `measuredJointPosition`.
     #[prost(message, optional, tag = "1")]
     pub measured_joint_position: Option<JointValues>,
+    /// Field 2, `measuredTorque`.
     #[prost(message, optional, tag = "2")]
     pub measured_torque: Option<JointValues>,
+    /// Field 3, `commandedJointPosition`.
     #[prost(message, optional, tag = "3")]
     pub commanded_joint_position: Option<JointValues>,
+    /// Field 4, `commandedTorque`.
     #[prost(message, optional, tag = "4")]
     pub commanded_torque: Option<JointValues>,
+    /// Field 5, `externalTorque`.
     #[prost(message, optional, tag = "5")]
     pub external_torque: Option<JointValues>,
+    /// Field 6, `externalForce`.
     #[prost(message, optional, tag = "6")]
     pub external_force: Option<CartesianVector>,
+    /// Field 8, `readIoRequest`.
     #[prost(message, repeated, tag = "8")]
     pub read_io_request: Vec<FriIoValue>,
+    /// Field 9, `measuredCartesianPose`.
     #[prost(message, optional, tag = "9")]
     pub measured_cartesian_pose: Option<Transformation>,
+    /// Field 10, `measuredRedundancyInformation`.
     #[prost(message, optional, tag = "10")]
     pub measured_redundancy_information: Option<RedundancyInformation>,
+    /// Field 15, `timestamp`.
     #[prost(message, optional, tag = "15")]
     pub timestamp: Option<TimeStamp>,
 }
@@ -266,16 +339,22 @@ pub struct MessageMonitorData {
 /// 12 tracking performance.
 #[derive(Clone, PartialEq, prost::Message)]
 pub struct MessageIpoData {
+    /// Field 1, `jointPosition`.
     #[prost(message, optional, tag = "1")]
     pub joint_position: Option<JointValues>,
+    /// Field 2, `cartesianPose`.
     #[prost(message, optional, tag = "2")]
     pub cartesian_pose: Option<Transformation>,
+    /// Field 3, `redundancyInformation`.
     #[prost(message, optional, tag = "3")]
     pub redundancy_information: Option<RedundancyInformation>,
+    /// Field 10, `clientCommandMode`.
     #[prost(enumeration = "ClientCommandMode", optional, tag = "10")]
     pub client_command_mode: Option<i32>,
+    /// Field 11, `overlayType`.
     #[prost(enumeration = "OverlayType", optional, tag = "11")]
     pub overlay_type: Option<i32>,
+    /// Field 12, `trackingPerformance`.
     #[prost(double, optional, tag = "12")]
     pub tracking_performance: Option<f64>,
 }
@@ -285,18 +364,25 @@ pub struct MessageIpoData {
 /// 6 Cartesian pose (2.5+), 7 redundancy (2.5+).
 #[derive(Clone, PartialEq, prost::Message)]
 pub struct MessageCommandData {
+    /// Field 1, `jointPosition`.
     #[prost(message, optional, tag = "1")]
     pub joint_position: Option<JointValues>,
+    /// Field 2, `cartesianWrenchFeedForward`.
     #[prost(message, optional, tag = "2")]
     pub cartesian_wrench_feed_forward: Option<CartesianVector>,
+    /// Field 3, `jointTorque`.
     #[prost(message, optional, tag = "3")]
     pub joint_torque: Option<JointValues>,
+    /// Field 4, `commandedTransformations`.
     #[prost(message, repeated, tag = "4")]
     pub commanded_transformations: Vec<Transformation>,
+    /// Field 5, `writeIoRequest`.
     #[prost(message, repeated, tag = "5")]
     pub write_io_request: Vec<FriIoValue>,
+    /// Field 6, `cartesianPose`.
     #[prost(message, optional, tag = "6")]
     pub cartesian_pose: Option<Transformation>,
+    /// Field 7, `redundancyInformation`.
     #[prost(message, optional, tag = "7")]
     pub redundancy_information: Option<RedundancyInformation>,
 }
@@ -304,6 +390,7 @@ pub struct MessageCommandData {
 /// `Checksum`: 1 crc32.
 #[derive(Clone, Copy, PartialEq, prost::Message)]
 pub struct Checksum {
+    /// Field 1, `crc32`.
     #[prost(int32, optional, tag = "1")]
     pub crc32: Option<i32>,
 }
@@ -311,8 +398,10 @@ pub struct Checksum {
 /// `MessageEndOf` (SDK 1.x): 1 message length, 2 checksum.
 #[derive(Clone, Copy, PartialEq, prost::Message)]
 pub struct MessageEndOf {
+    /// Field 1, `messageLength`.
     #[prost(int32, optional, tag = "1")]
     pub message_length: Option<i32>,
+    /// Field 2, `messageChecksum`.
     #[prost(message, optional, tag = "2")]
     pub message_checksum: Option<Checksum>,
 }
@@ -322,18 +411,25 @@ pub struct MessageEndOf {
 /// 15 end of message (1.x).
 #[derive(Clone, PartialEq, prost::Message)]
 pub struct FriMonitoringMessage {
+    /// Field 1, `header`.
     #[prost(message, required, tag = "1")]
     pub header: MessageHeader,
+    /// Field 2, `robotInfo`.
     #[prost(message, optional, tag = "2")]
     pub robot_info: Option<RobotInfo>,
+    /// Field 3, `monitorData`.
     #[prost(message, optional, tag = "3")]
     pub monitor_data: Option<MessageMonitorData>,
+    /// Field 4, `connectionInfo`.
     #[prost(message, optional, tag = "4")]
     pub connection_info: Option<ConnectionInfo>,
+    /// Field 5, `ipoData`.
     #[prost(message, optional, tag = "5")]
     pub ipo_data: Option<MessageIpoData>,
+    /// Field 6, `requestedTransformations`.
     #[prost(message, repeated, tag = "6")]
     pub requested_transformations: Vec<Transformation>,
+    /// Field 15, `endOfMessageData`.
     #[prost(message, optional, tag = "15")]
     pub end_of_message_data: Option<MessageEndOf>,
 }
@@ -342,10 +438,13 @@ pub struct FriMonitoringMessage {
 /// message (1.x).
 #[derive(Clone, PartialEq, prost::Message)]
 pub struct FriCommandMessage {
+    /// Field 1, `header`.
     #[prost(message, required, tag = "1")]
     pub header: MessageHeader,
+    /// Field 2, `commandData`.
     #[prost(message, optional, tag = "2")]
     pub command_data: Option<MessageCommandData>,
+    /// Field 15, `endOfMessageData`.
     #[prost(message, optional, tag = "15")]
     pub end_of_message_data: Option<MessageEndOf>,
 }
