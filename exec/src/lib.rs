@@ -546,7 +546,14 @@ pub fn execute(
     let timeout_steps = ((params.approach_s + params.contact_timeout_s) / dt).ceil() as usize;
     let ramp_steps = (params.ramp_s / dt).ceil() as usize;
     let exec_steps = (duration / dt).round() as usize;
-    let mut samples: Vec<Sample> = Vec::with_capacity(timeout_steps + ramp_steps + exec_steps + 1);
+    // Cycles are paced by the robot: its clock (`state.time`) drives the
+    // phases and the primitives, so a lossy link (a cycle spanning several
+    // periods) does not slow the task down. Records are preallocated with
+    // a margin; a run that would exceed them stops recording (counted).
+    let capacity = (timeout_steps + ramp_steps + exec_steps) * 11 / 10 + 1000;
+    let max_cycles = 4 * capacity;
+    let mut samples: Vec<Sample> = Vec::with_capacity(capacity);
+    let mut unrecorded = 0usize;
     let mut events: Vec<RunEvent> = Vec::with_capacity(256);
     // Preallocated: recording an event never allocates; past the capacity
     // further events are counted only.
@@ -649,16 +656,36 @@ pub fn execute(
     let mut contact_at: Option<f64> = None;
     let mut contact_level = [0.0f64; 6];
     let mut phase = RunPhase::Approach;
-    let mut phase_start = 0usize;
+    let time0 = state.time;
+    // Robot time at the last cycle (one period before the first state).
+    let mut prev_time = state.time - dt;
+    let mut phase_t0 = 0.0f64;
     let mut k_step = 0usize;
     let mut safe_stop = false;
     let mut fault = false;
     let mut last_event: Option<SafetyEvent> = None;
     let total_steps_estimate = (approach_steps + ramp_steps + exec_steps).max(1);
     let mut approach_x = x_start; // moving targets of force axes during approach
+                                  // Half a period of tolerance on every phase boundary.
+    let eps = 0.5 * dt;
     loop {
-        let t = k_step as f64 * dt;
-        let local = (k_step - phase_start) as f64 * dt;
+        let t = state.time - time0;
+        let local = t - phase_t0;
+        // The robot time this cycle spans (one period in simulation).
+        let step_dt = if state.time > prev_time {
+            state.time - prev_time
+        } else {
+            dt
+        };
+        if k_step >= max_cycles {
+            let _ = stages.robot.stop();
+            return Err(Error::stage(
+                "run",
+                format!(
+                    "the robot's clock did not advance: {k_step} cycles for {t:.3} s of robot time"
+                ),
+            ));
+        }
         // Phase transitions.
         match phase {
             RunPhase::Approach => {
@@ -667,7 +694,7 @@ pub fn execute(
                         let i = a.index();
                         state.wrench[i] * push_dir[i] >= params.contact_force
                     });
-                if k_step >= approach_steps && contact {
+                if t + eps >= params.approach_s && contact {
                     if !force_axes.is_empty() {
                         contact_at = Some(t);
                         push_event(&mut events, &mut dropped_events, t, "contact");
@@ -681,11 +708,11 @@ pub fn execute(
                     } else {
                         RunPhase::Contact
                     };
-                    phase_start = k_step;
+                    phase_t0 = t;
                     restart_all(&mut refs)?;
                     continue;
                 }
-                if k_step >= timeout_steps {
+                if t + eps >= params.approach_s + params.contact_timeout_s {
                     let _ = stages.robot.stop();
                     let axes: Vec<&str> = force_axes.iter().map(|a| a.name()).collect();
                     return Err(Error::stage(
@@ -700,15 +727,15 @@ pub fn execute(
                 }
             }
             RunPhase::Contact => {
-                if k_step - phase_start >= ramp_steps {
+                if local + eps >= params.ramp_s {
                     phase = RunPhase::Execute;
-                    phase_start = k_step;
+                    phase_t0 = t;
                     restart_all(&mut refs)?;
                     continue;
                 }
             }
             RunPhase::Execute => {
-                if k_step - phase_start >= exec_steps {
+                if local + eps >= duration {
                     break;
                 }
             }
@@ -733,7 +760,7 @@ pub fn execute(
                     if force_axes.contains(axis) {
                         // Advance toward contact until the force is there.
                         if state.wrench[i] * push_dir[i] < params.contact_force {
-                            approach_x[i] += push_dir[i] * params.approach_speed * dt;
+                            approach_x[i] += push_dir[i] * params.approach_speed * step_dt;
                         }
                         x_target[i] = approach_x[i];
                         xd_target[i] = 0.0;
@@ -758,7 +785,7 @@ pub fn execute(
                                     restart(runner.as_mut(), *start, *duration)?;
                                 }
                                 runner
-                                    .step(dt, &mut y, &mut yd, &mut ydd)
+                                    .step(step_dt, &mut y, &mut yd, &mut ydd)
                                     .map_err(|e| Error::stage("primitive", e.to_string()))?;
                             } else {
                                 y[0] = *start;
@@ -828,17 +855,21 @@ pub fn execute(
                 .all(|p| te < *p || te >= p + params.settling_s);
         let mut f = [0.0; 6];
         f.copy_from_slice(state.wrench.as_slice());
-        samples.push(Sample {
-            t,
-            phase,
-            x: x_now,
-            x_ref: x_target,
-            f,
-            f_ref: f_target,
-            k: stiffness.into(),
-            cmd: out.wrench.into(),
-            settled,
-        });
+        if samples.len() == samples.capacity() {
+            unrecorded += 1;
+        } else {
+            samples.push(Sample {
+                t,
+                phase,
+                x: x_now,
+                x_ref: x_target,
+                f,
+                f_ref: f_target,
+                k: stiffness.into(),
+                cmd: out.wrench.into(),
+                settled,
+            });
+        }
         cmd.tau = out.tau;
         cmd.wrench = out.wrench;
         if out.safe_stop {
@@ -851,6 +882,7 @@ pub fn execute(
         } else {
             cmd.q = state.q;
         }
+        prev_time = state.time;
         if let Err(e) = stages.robot.cycle(&cmd, &mut state) {
             fault = true;
             events.push(RunEvent {
@@ -978,6 +1010,13 @@ pub fn execute(
             t: samples.last().map_or(0.0, |s| s.t),
             what: "tracking error grew during execution",
             detail: None,
+        });
+    }
+    if unrecorded > 0 {
+        events.push(RunEvent {
+            t: samples.last().map_or(0.0, |s| s.t),
+            what: "cycles beyond the preallocated records were not recorded",
+            detail: Some(format!("{unrecorded} cycles")),
         });
     }
     if dropped_events > 0 {
