@@ -181,9 +181,10 @@ impl Basis {
             });
         } else if let Some(m) = &mut win.march {
             if !m.frozen {
-                for i in m.lo..=m.hi {
-                    win.val[i] *= win.u[i];
-                    win.u[i] *= m.v;
+                let v = m.v;
+                for (p, u) in win.val[m.lo..=m.hi].iter_mut().zip(&mut win.u[m.lo..=m.hi]) {
+                    *p *= *u;
+                    *u *= v;
                 }
                 while m.hi + 1 < k && (m.hi + 1) as f64 * d - s < r {
                     m.hi += 1;
@@ -420,6 +421,45 @@ impl Window {
             }
         }
         ((acc[0] + acc[1]) + (acc[2] + acc[3])) * self.inv_sum
+    }
+
+    /// `out[d] = scale Σ ψ_i w_{i,d} / Σ ψ_i` for every dimension at once
+    /// (the basis values are shared by all dimensions); `wt` holds the
+    /// weights transposed, `K × D` row-major with `D = out.len()`.
+    #[inline]
+    pub fn normalised_all(&self, wt: &[f64], scale: f64, out: &mut [f64]) {
+        match out.len() {
+            1 => self.sums::<1>(wt, out),
+            2 => self.sums::<2>(wt, out),
+            3 => self.sums::<3>(wt, out),
+            4 => self.sums::<4>(wt, out),
+            6 => self.sums::<6>(wt, out),
+            d => {
+                out.iter_mut().for_each(|o| *o = 0.0);
+                for &(a, b) in &self.ranges {
+                    for (v, row) in self.val[a..b].iter().zip(wt[a * d..b * d].chunks_exact(d)) {
+                        for (o, w) in out.iter_mut().zip(row) {
+                            *o += v * w;
+                        }
+                    }
+                }
+            }
+        }
+        let c = scale * self.inv_sum;
+        out.iter_mut().for_each(|o| *o *= c);
+    }
+
+    #[inline]
+    fn sums<const D: usize>(&self, wt: &[f64], out: &mut [f64]) {
+        let mut acc = [0.0; D];
+        for &(a, b) in &self.ranges {
+            for (v, row) in self.val[a..b].iter().zip(wt[a * D..b * D].chunks_exact(D)) {
+                for q in 0..D {
+                    acc[q] += v * row[q];
+                }
+            }
+        }
+        out.copy_from_slice(&acc);
     }
 
     /// `(index, ψ_i)` of the active basis functions (unnormalised).

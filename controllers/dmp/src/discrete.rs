@@ -108,6 +108,9 @@ impl DiscreteState {
 pub struct DiscreteRunner {
     st: DiscreteState,
     win: Window,
+    /// The weights transposed, `K × D` row-major (all dimensions of one
+    /// basis function together, for [`Window::normalised_all`]).
+    wt: Vec<f64>,
     tau: f64,
     inv_tau2: f64,
     scale: f64,
@@ -133,8 +136,16 @@ impl DiscreteRunner {
     pub fn new(state: &DiscreteState) -> Result<DiscreteRunner, String> {
         state.validate()?;
         let d = state.dims;
+        let k = state.basis.count();
+        let mut wt = vec![0.0; k * d];
+        for i in 0..d {
+            for j in 0..k {
+                wt[j * d + i] = state.weights[i * k + j];
+            }
+        }
         let mut r = DiscreteRunner {
             win: state.basis.window(),
+            wt,
             tau: state.tau,
             inv_tau2: 1.0 / (state.tau * state.tau),
             scale: 1.0,
@@ -188,15 +199,12 @@ impl DiscreteRunner {
 
     /// `x Σψw/Σψ` per dimension from the current window.
     fn weighted(&mut self, x: f64, which: Which) {
-        let k = self.st.basis.count();
         let out = match which {
             Which::Now => &mut self.f_now,
             Which::Next => &mut self.f_next,
             Which::Mid => &mut self.f_mid,
         };
-        for (i, o) in out.iter_mut().enumerate() {
-            *o = x * self.win.normalised(&self.st.weights[i * k..(i + 1) * k]);
-        }
+        self.win.normalised_all(&self.wt, x, out);
     }
 
     /// Acceleration of the transformation system, `ÿ = (α(β(g − y) − τ ẏ) + f)/τ²`.

@@ -24,11 +24,12 @@ pub fn column(values: &[f64], dims: usize, d: usize) -> Vec<f64> {
 pub fn gradient2(y: &[f64], h: f64) -> Vec<f64> {
     let n = y.len();
     let mut g = vec![0.0; n];
-    for j in 1..n - 1 {
-        g[j] = (y[j + 1] - y[j - 1]) / (2.0 * h);
+    let c = 0.5 / h;
+    for (gj, w) in g[1..n - 1].iter_mut().zip(y.windows(3)) {
+        *gj = (w[2] - w[0]) * c;
     }
-    g[0] = (-3.0 * y[0] + 4.0 * y[1] - y[2]) / (2.0 * h);
-    g[n - 1] = (3.0 * y[n - 1] - 4.0 * y[n - 2] + y[n - 3]) / (2.0 * h);
+    g[0] = (-3.0 * y[0] + 4.0 * y[1] - y[2]) * c;
+    g[n - 1] = (3.0 * y[n - 1] - 4.0 * y[n - 2] + y[n - 3]) * c;
     g
 }
 
@@ -37,8 +38,9 @@ pub fn gradient2(y: &[f64], h: f64) -> Vec<f64> {
 pub fn gradient1(y: &[f64], h: f64) -> Vec<f64> {
     let n = y.len();
     let mut g = vec![0.0; n];
-    for j in 1..n - 1 {
-        g[j] = (y[j + 1] - y[j - 1]) / (2.0 * h);
+    let c = 0.5 / h;
+    for (gj, w) in g[1..n - 1].iter_mut().zip(y.windows(3)) {
+        *gj = (w[2] - w[0]) * c;
     }
     g[0] = (y[1] - y[0]) / h;
     g[n - 1] = (y[n - 1] - y[n - 2]) / h;
@@ -332,59 +334,134 @@ fn lwr_time_gaussian(
     weights: &mut [f64],
 ) {
     let delta = 1.0 / (n as f64 - 1.0);
-    let dc = 1.0 / (k as f64 - 1.0);
-    // x_j by the exact ratio exp(−α_x δ); x² and x f per sample.
+    // Rows `[x_j², x_j f_j0, …, x_j f_j(D−1)]`, x_j by the exact ratio
+    // exp(−α_x δ).
+    let w = dims + 1;
     let step = (-alpha_x * delta).exp();
-    let mut xx = vec![0.0; n];
-    let mut xf = vec![0.0; n * dims];
+    let mut rows = vec![0.0; n * w];
     let mut x = 1.0;
-    for j in 0..n {
-        xx[j] = x * x;
-        for d in 0..dims {
-            xf[j * dims + d] = x * f[j * dims + d];
+    for (row, fj) in rows.chunks_exact_mut(w).zip(f.chunks_exact(dims)) {
+        row[0] = x * x;
+        for (r, fv) in row[1..].iter_mut().zip(fj) {
+            *r = x * fv;
         }
         x *= step;
     }
+    match w {
+        2 => lwr_sums::<2>(&rows, n, k, h, lambda, weights),
+        3 => lwr_sums::<3>(&rows, n, k, h, lambda, weights),
+        4 => lwr_sums::<4>(&rows, n, k, h, lambda, weights),
+        5 => lwr_sums::<5>(&rows, n, k, h, lambda, weights),
+        7 => lwr_sums::<7>(&rows, n, k, h, lambda, weights),
+        _ => lwr_sums_dyn(&rows, w, n, k, h, lambda, weights),
+    }
+}
+
+/// The sums of [`lwr_time_gaussian`] for rows of `W = D + 1` values.
+fn lwr_sums<const W: usize>(
+    rows: &[f64],
+    n: usize,
+    k: usize,
+    h: f64,
+    lambda: f64,
+    weights: &mut [f64],
+) {
+    let delta = 1.0 / (n as f64 - 1.0);
+    let dc = 1.0 / (k as f64 - 1.0);
     let q = (-2.0 * h * delta * delta).exp();
     let floor = (-30.0f64).exp();
-    let mut num = vec![0.0; dims];
+    let rows: Vec<[f64; W]> = rows
+        .chunks_exact(W)
+        .map(|r| std::array::from_fn(|q| r[q]))
+        .collect();
     for i in 0..k {
         let c = i as f64 * dc;
         let j0 = ((c / delta).round() as usize).min(n - 1);
         let e = j0 as f64 * delta - c;
         let p0 = (-h * e * e).exp();
         let a0 = (-h * (2.0 * e * delta + delta * delta)).exp();
-        let mut den = p0 * xx[j0];
-        num.iter_mut()
-            .enumerate()
-            .for_each(|(d, v)| *v = p0 * xf[j0 * dims + d]);
+        let mut acc = [0.0; W];
+        for (v, r) in acc.iter_mut().zip(&rows[j0]) {
+            *v = p0 * r;
+        }
         let (mut p, mut a) = (p0, a0);
-        for j in j0 + 1..n {
+        for r in &rows[j0 + 1..] {
             p *= a;
             if p < floor {
                 break;
             }
             a *= q;
-            den += p * xx[j];
-            for (d, v) in num.iter_mut().enumerate() {
-                *v += p * xf[j * dims + d];
+            for t in 0..W {
+                acc[t] += p * r[t];
             }
         }
         let (mut p, mut b) = (p0, q / a0);
-        for j in (0..j0).rev() {
+        for r in rows[..j0].iter().rev() {
             p *= b;
             if p < floor {
                 break;
             }
             b *= q;
-            den += p * xx[j];
-            for (d, v) in num.iter_mut().enumerate() {
-                *v += p * xf[j * dims + d];
+            for t in 0..W {
+                acc[t] += p * r[t];
             }
         }
-        let qd = den + lambda;
-        for d in 0..dims {
-            weights[d * k + i] = if qd > 0.0 { num[d] / qd } else { 0.0 };
+        let qd = acc[0] + lambda;
+        for d in 0..W - 1 {
+            weights[d * k + i] = if qd > 0.0 { acc[d + 1] / qd } else { 0.0 };
+        }
+    }
+}
+
+/// [`lwr_sums`] for any row width `w`.
+fn lwr_sums_dyn(
+    rows: &[f64],
+    w: usize,
+    n: usize,
+    k: usize,
+    h: f64,
+    lambda: f64,
+    weights: &mut [f64],
+) {
+    let delta = 1.0 / (n as f64 - 1.0);
+    let dc = 1.0 / (k as f64 - 1.0);
+    let q = (-2.0 * h * delta * delta).exp();
+    let floor = (-30.0f64).exp();
+    let mut acc = vec![0.0; w];
+    for i in 0..k {
+        let c = i as f64 * dc;
+        let j0 = ((c / delta).round() as usize).min(n - 1);
+        let e = j0 as f64 * delta - c;
+        let p0 = (-h * e * e).exp();
+        let a0 = (-h * (2.0 * e * delta + delta * delta)).exp();
+        for (v, r) in acc.iter_mut().zip(&rows[j0 * w..(j0 + 1) * w]) {
+            *v = p0 * r;
+        }
+        let (mut p, mut a) = (p0, a0);
+        for r in rows[(j0 + 1) * w..].chunks_exact(w) {
+            p *= a;
+            if p < floor {
+                break;
+            }
+            a *= q;
+            for (v, x) in acc.iter_mut().zip(r) {
+                *v += p * x;
+            }
+        }
+        let (mut p, mut b) = (p0, q / a0);
+        for r in rows[..j0 * w].chunks_exact(w).rev() {
+            p *= b;
+            if p < floor {
+                break;
+            }
+            b *= q;
+            for (v, x) in acc.iter_mut().zip(r) {
+                *v += p * x;
+            }
+        }
+        let qd = acc[0] + lambda;
+        for d in 0..w - 1 {
+            weights[d * k + i] = if qd > 0.0 { acc[d + 1] / qd } else { 0.0 };
         }
     }
 }
