@@ -137,17 +137,16 @@ impl Basis {
     /// stays below 1e-13). Other bases: same as [`Basis::eval`].
     /// Allocation-free.
     pub fn advance(&self, s_new: f64, ds: f64, win: &mut Window) {
-        let (Basis::TimeGaussian { count, h }, Plan::Time { d, .. }) = (self, &win.plan) else {
+        let (Basis::TimeGaussian { count, h }, Plan::Time { d, r, .. }) = (self, &win.plan) else {
             self.eval(s_new, win);
             return;
         };
-        let (k, h, d) = (*count, *h, *d);
+        let (k, h, d, r) = (*count, *h, *d, *r);
         let s = if s_new.is_nan() {
             0.0
         } else {
             s_new.clamp(0.0, 1.0)
         };
-        let r = (CUTOFF / h).sqrt();
         let exact_one = |i: usize, s: f64, val: &mut [f64], u: &mut [f64]| {
             let e = s - i as f64 * d;
             val[i] = (-h * e * e).exp();
@@ -214,6 +213,7 @@ impl Basis {
                 Plan::Time {
                     d,
                     q: (-2.0 * h * d * d).exp(),
+                    r: (CUTOFF / h).sqrt(),
                 }
             }
             Basis::PhaseGaussian { .. } => Plan::Direct,
@@ -263,7 +263,7 @@ impl Basis {
         let val = &mut win.val;
         let mut sum = 0.0;
         match (self, &win.plan) {
-            (Basis::TimeGaussian { count, h }, Plan::Time { d, q }) => {
+            (Basis::TimeGaussian { count, h }, Plan::Time { d, q, .. }) => {
                 let k_max = count - 1;
                 let s = if arg.is_nan() {
                     0.0
@@ -365,6 +365,8 @@ enum Plan {
     Time {
         d: f64,
         q: f64,
+        /// Window half-width `sqrt(CUTOFF/h)` of [`Basis::advance`].
+        r: f64,
     },
     Direct,
     VonMises {

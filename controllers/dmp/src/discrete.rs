@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 use taskframe_core::primitive::{check_dims, PrimitiveRunner, StepError};
 
 use crate::basis::{Basis, Window};
+use crate::rk4::Rk4Map;
 use crate::{Convention, Scaling};
 
 /// The fitted, serialisable state of a discrete DMP.
@@ -113,6 +114,9 @@ pub struct DiscreteRunner {
     wt: Vec<f64>,
     tau: f64,
     inv_tau2: f64,
+    inv_tau: f64,
+    /// The RK4 step as an affine map (see `rk4.rs`).
+    rk: Rk4Map,
     scale: f64,
     t: f64,
     s: f64,
@@ -148,6 +152,8 @@ impl DiscreteRunner {
             wt,
             tau: state.tau,
             inv_tau2: 1.0 / (state.tau * state.tau),
+            inv_tau: 1.0 / state.tau,
+            rk: Rk4Map::new(),
             scale: 1.0,
             t: 0.0,
             s: 0.0,
@@ -207,13 +213,6 @@ impl DiscreteRunner {
         self.win.normalised_all(&self.wt, x, out);
     }
 
-    /// Acceleration of the transformation system, `ÿ = (α(β(g − y) − τ ẏ) + f)/τ²`.
-    #[inline]
-    fn acc(&self, i: usize, y: f64, v: f64, f: f64) -> f64 {
-        let (a, b, tau) = (self.st.alpha, self.st.beta, self.tau);
-        (a * (b * (self.goal[i] - y) - tau * v) + self.sigma[i] * f) * self.inv_tau2
-    }
-
     /// Current position.
     pub fn position(&self) -> &[f64] {
         &self.y
@@ -268,6 +267,7 @@ impl PrimitiveRunner for DiscreteRunner {
         }
         self.tau = duration_s;
         self.inv_tau2 = 1.0 / (duration_s * duration_s);
+        self.inv_tau = 1.0 / duration_s;
         Ok(())
     }
 
@@ -299,7 +299,7 @@ impl PrimitiveRunner for DiscreteRunner {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(StepError::InvalidValue("dt (must be finite and > 0)"));
         }
-        let ds = dt / self.tau;
+        let ds = dt * self.inv_tau;
         let s_new = self.s + ds;
         let mp = self.st.convention == Convention::MovementPrimitives;
         if mp {
@@ -318,30 +318,32 @@ impl PrimitiveRunner for DiscreteRunner {
                 self.f_mid[i] = 0.5 * (self.f_now[i] + self.f_next[i]);
             }
         }
-        let h2 = 0.5 * dt;
+        // ÿ = −A y − B ẏ + u, u = (α β g + σ f)/τ² (the RK4 step as an
+        // affine map, rk4.rs).
+        let (a, b) = (self.st.alpha, self.st.beta);
+        let (ca, cb) = (a * b * self.inv_tau2, a * self.inv_tau);
+        self.rk.update(dt, ca, cb);
         for i in 0..d {
-            let (y0, v0) = (self.y[i], self.v[i]);
-            let (f0, fm, f1) = (self.f_now[i], self.f_mid[i], self.f_next[i]);
-            let k0 = self.acc(i, y0, v0, f0);
-            let c1 = v0 + h2 * k0;
-            let k1 = self.acc(i, y0 + h2 * v0, c1, fm);
-            let c2 = v0 + h2 * k1;
-            let k2 = self.acc(i, y0 + h2 * c1, c2, fm);
-            let c3 = v0 + dt * k2;
-            let k3 = self.acc(i, y0 + dt * c2, c3, f1);
-            self.y[i] = y0 + dt * (v0 + dt / 6.0 * (k0 + k1 + k2));
-            self.v[i] = v0 + dt / 6.0 * (k0 + 2.0 * k1 + 2.0 * k2 + k3);
+            let g = ca * self.goal[i];
+            let fs = self.sigma[i] * self.inv_tau2;
+            let (u0, um, u1) = (
+                g + fs * self.f_now[i],
+                g + fs * self.f_mid[i],
+                g + fs * self.f_next[i],
+            );
+            let (yn, vn) = self.rk.apply(self.y[i], self.v[i], u0, um, u1);
+            self.y[i] = yn;
+            self.v[i] = vn;
+            y[i] = yn;
+            yd[i] = vn;
+            // The acceleration at t_new: f_next (taskframe), f_now (mp).
+            ydd[i] = -ca * yn - cb * vn + if mp { u0 } else { u1 };
         }
         self.t += dt;
         self.s = s_new;
         // f_now now holds f(t_new) in both conventions (mp evaluated it first).
         if !mp {
             std::mem::swap(&mut self.f_now, &mut self.f_next);
-        }
-        for i in 0..d {
-            y[i] = self.y[i];
-            yd[i] = self.v[i];
-            ydd[i] = self.acc(i, self.y[i], self.v[i], self.f_now[i]);
         }
         Ok(())
     }

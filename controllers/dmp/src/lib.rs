@@ -22,6 +22,7 @@ pub mod basis;
 pub mod discrete;
 pub mod fit;
 pub mod rhythmic;
+mod rk4;
 
 use serde::{Deserialize, Serialize};
 use taskframe_core::error::{Error, Result};
