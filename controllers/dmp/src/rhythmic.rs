@@ -17,26 +17,98 @@ use taskframe_core::primitive::{check_dims, PrimitiveRunner, StepError};
 
 use crate::basis::Basis;
 
-/// Size of a rhythmic runner's forcing table (phases per period).
+/// Minimum size of a rhythmic runner's forcing table (phases per period).
 ///
 /// **Choice:** the runner does not evaluate the von Mises basis each step
-/// (≈ 15 `exp` at K = 50); it tabulates `Σψw/Σψ` once on 2048 phases and
-/// interpolates with 4-point cubic Lagrange. The basis is band-limited
-/// (Gaussian-like of width `1/√h`), so the interpolation error is below
-/// 1e-6 of the forcing amplitude for the defaults (tested).
-pub const TABLE: usize = 2048;
+/// (≈ 15 `exp` at K = 50); it tabulates `Σψw/Σψ` once on `K·⌈TABLE/K⌉`
+/// phases (1050 for K = 50) and interpolates with 4-point cubic Lagrange.
+/// The basis is band-limited (Gaussian-like of width `1/√h`), so the
+/// interpolation error is below 1e-6 of the forcing amplitude for the
+/// defaults (tested).
+pub const TABLE: usize = 1024;
 
-/// The forcing table of a rhythmic state (see [`TABLE`]).
+/// Below this value a von Mises term is left out of the table (as the
+/// basis evaluation leaves out terms below `exp(−30)` of the nearest).
+const TABLE_FLOOR: f64 = 9.357_622_968_840_175e-14; // exp(−30)
+
+/// The forcing table of a rhythmic state (see [`TABLE`]): row-major
+/// `n × D` with `n = K·⌈TABLE/K⌉` phases `φ_j = 2π j/n`.
+///
+/// With `m = n/K` table steps between centres, `φ_j − c_i = (j − i m) δ`
+/// (`δ = 2π/n`), so every `ψ_i(φ_j) = E[(j − i m) mod n]` with
+/// `E[o] = exp(−2h sin²(o δ/2))` (= `exp(h (cos(oδ) − 1))`): about
+/// 2·(window)·m `exp` for the whole table instead of one per entry and
+/// basis function; `Σ_i ψ_i(φ_j)` depends on `j mod m` only.
 pub fn forcing_table(st: &RhythmicState) -> Vec<f64> {
     let d = st.dims;
     let k = st.basis.count();
-    let mut win = st.basis.window();
-    let mut t = vec![0.0; TABLE * d];
-    for m in 0..TABLE {
-        st.basis.eval(TWO_PI * m as f64 / TABLE as f64, &mut win);
-        for i in 0..d {
-            t[m * d + i] = win.normalised(&st.weights[i * k..(i + 1) * k]);
+    let Basis::VonMises { h, .. } = st.basis else {
+        return vec![0.0; TABLE * d];
+    };
+    let m = TABLE.div_ceil(k);
+    let n = k * m;
+    let delta = TWO_PI / n as f64;
+    // E[o] for o = 0..=n/2 until it falls below the floor.
+    let mut e: Vec<f64> = Vec::with_capacity(n / 2 + 1);
+    for o in 0..=n / 2 {
+        let sh = (0.5 * delta * o as f64).sin();
+        let v = (-2.0 * h * sh * sh).exp();
+        if v < TABLE_FLOOR && o > 0 {
+            break;
         }
+        e.push(v);
+    }
+    let o_max = e.len() - 1;
+    let kern = |o: usize| -> f64 {
+        let o = o % n;
+        let o = o.min(n - o);
+        if o <= o_max {
+            e[o]
+        } else {
+            0.0
+        }
+    };
+    // Centres within o_max of φ_j: i m ∈ [j − o_max, j + o_max].
+    let span = (2 * o_max) / m + 2;
+    let (full, span) = if span >= k { (true, k) } else { (false, span) };
+    let mut wt = vec![0.0; k * d];
+    for i in 0..d {
+        for c in 0..k {
+            wt[c * d + i] = st.weights[i * k + c];
+        }
+    }
+    // 1/Σψ per residue j mod m.
+    let first = |j: usize| -> usize {
+        if full {
+            0
+        } else {
+            // Lowest centre index whose offset may be ≤ o_max.
+            ((j + n - o_max.min(n - 1)) / m) % k
+        }
+    };
+    let inv: Vec<f64> = (0..m)
+        .map(|j| {
+            let i0 = first(j);
+            let s: f64 = (0..span).map(|t| kern(j + n - ((i0 + t) % k) * m)).sum();
+            if s > 0.0 && s.is_finite() {
+                1.0 / s
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let mut t = vec![0.0; n * d];
+    for (j, row) in t.chunks_exact_mut(d).enumerate() {
+        let i0 = first(j);
+        for step in 0..span {
+            let c = (i0 + step) % k;
+            let p = kern(j + n - c * m);
+            for (o, w) in row.iter_mut().zip(&wt[c * d..(c + 1) * d]) {
+                *o += p * w;
+            }
+        }
+        let c = inv[j % m];
+        row.iter_mut().for_each(|o| *o *= c);
     }
     t
 }
@@ -119,9 +191,10 @@ impl RhythmicState {
 #[derive(Debug, Clone)]
 pub struct RhythmicRunner {
     st: RhythmicState,
-    /// `Σ ψ_i w_i / Σ ψ_i` per dimension on `TABLE` phases `2π m/TABLE`,
-    /// row-major `TABLE × D`.
+    /// `Σ ψ_i w_i / Σ ψ_i` per dimension on `n_table` phases
+    /// `2π j/n_table`, row-major `n_table × D` (see [`forcing_table`]).
     table: Vec<f64>,
+    n_table: usize,
     tau: f64,
     scale: f64,
     inv_tau2: f64,
@@ -141,6 +214,7 @@ impl RhythmicRunner {
         let d = state.dims;
         let mut r = RhythmicRunner {
             table: Vec::new(),
+            n_table: 0,
             tau: state.period / TWO_PI,
             inv_tau2: (TWO_PI / state.period).powi(2),
             scale: 1.0,
@@ -154,6 +228,7 @@ impl RhythmicRunner {
             st: state.clone(),
         };
         r.table = forcing_table(state);
+        r.n_table = r.table.len() / d;
         r.forcing_at(0.0, true);
         Ok(r)
     }
@@ -167,8 +242,9 @@ impl RhythmicRunner {
     /// interpolation of the table.
     fn forcing_at(&mut self, phi: f64, now: bool) {
         let d = self.st.dims;
-        let u = phi.rem_euclid(TWO_PI) * (TABLE as f64 / TWO_PI);
-        let i = (u.floor() as usize).min(TABLE - 1);
+        let nt = self.n_table;
+        let u = phi.rem_euclid(TWO_PI) * (nt as f64 / TWO_PI);
+        let i = (u.floor() as usize).min(nt - 1);
         let t = u - i as f64;
         let w = [
             -t * (t - 1.0) * (t - 2.0) / 6.0,
@@ -176,7 +252,7 @@ impl RhythmicRunner {
             -(t + 1.0) * t * (t - 2.0) / 2.0,
             (t + 1.0) * t * (t - 1.0) / 6.0,
         ];
-        let rows = [(i + TABLE - 1) % TABLE, i, (i + 1) % TABLE, (i + 2) % TABLE];
+        let rows = [(i + nt - 1) % nt, i, (i + 1) % nt, (i + 2) % nt];
         let out = if now {
             &mut self.f_now
         } else {
@@ -308,6 +384,49 @@ mod tests {
     use super::*;
 
     #[test]
+    fn table_nodes_match_direct_basis() {
+        // Any K (dividing TABLE or not), narrow and wide functions.
+        for (k, ov, dims) in [
+            (50, 0.5, 3),
+            (8, 0.5, 1),
+            (7, 0.95, 2),
+            (200, 0.9, 2),
+            (3, 0.3, 1),
+        ] {
+            let basis = Basis::von_mises(k, ov);
+            let weights: Vec<f64> = (0..dims * k)
+                .map(|i| ((i * 7919) % 13) as f64 / 13.0 - 0.4)
+                .collect();
+            let st = RhythmicState {
+                dims,
+                period: 1.0,
+                alpha: 25.0,
+                beta: 6.25,
+                basis: basis.clone(),
+                weights: weights.clone(),
+                anchor: vec![0.0; dims],
+                amplitude: vec![1.0; dims],
+                start: vec![0.0; dims],
+            };
+            let t = forcing_table(&st);
+            let n = t.len() / dims;
+            assert_eq!(n, k * TABLE.div_ceil(k));
+            let mut win = basis.window();
+            for j in 0..n {
+                basis.eval(TWO_PI * j as f64 / n as f64, &mut win);
+                for d in 0..dims {
+                    let want = win.normalised(&weights[d * k..(d + 1) * k]);
+                    let got = t[j * dims + d];
+                    assert!(
+                        (got - want).abs() < 1e-12,
+                        "K {k} node {j}: {got} vs {want}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
     fn table_interpolation_matches_direct_basis() {
         let k = 50;
         let basis = Basis::von_mises(k, 0.5);
@@ -338,6 +457,7 @@ mod tests {
                 worst = worst.max((r.f_now[d] - want).abs());
             }
         }
+        eprintln!("table interpolation worst error {worst:e}");
         assert!(worst < 1e-6, "{worst}");
     }
 }
