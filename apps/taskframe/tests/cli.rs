@@ -511,3 +511,25 @@ fn fri_emulator_runs_for_a_bounded_time_and_rejects_bad_durations() {
     let err = assert_clean_failure(&o);
     assert!(err.contains("fri-emulator"), "{err}");
 }
+
+fn labels(recipe: &Path) -> Vec<(String, String)> {
+    let o = run(&["analyze".as_ref(), recipe.as_os_str(), "--json".as_ref()]);
+    assert!(o.status.success(), "{}: {}", recipe.display(), stderr(&o));
+    let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    doc["axes"]
+        .as_object()
+        .unwrap()
+        .iter()
+        .map(|(a, d)| (a.clone(), d["controller"].as_str().unwrap().to_string()))
+        .collect()
+}
+
+#[test]
+fn automatic_segmentation_examples_give_the_manual_labels() {
+    // AFO on the periodic wiping, DTW (SPRING) on the non-periodic drilling.
+    for (auto, manual) in [("wiping-afo", "wiping"), ("drilling-dtw", "drilling")] {
+        let a = labels(&examples_dir().join(format!("{auto}.toml")));
+        let m = labels(&examples_dir().join(format!("{manual}.toml")));
+        assert_eq!(a, m, "{auto} vs {manual}");
+    }
+}
