@@ -64,6 +64,42 @@ impl Biquad {
         }
     }
 
+    /// Filters `x` in place, backward in time (last sample first), starting
+    /// from the steady state for the last sample: the same as reversing,
+    /// [`Biquad::run`] and reversing again, without the two copies.
+    pub fn run_backward(&self, x: &mut [f64]) {
+        let Some(&xn) = x.last() else { return };
+        let [b0, b1, b2] = self.b;
+        let [a1, a2] = self.a;
+        let yn = self.dc_gain() * xn;
+        let mut z2 = b2 * xn - a2 * yn;
+        let mut z1 = yn - b0 * xn;
+        for v in x.iter_mut().rev() {
+            let xi = *v;
+            let y = b0 * xi + z1;
+            z1 = b1 * xi - a1 * y + z2;
+            z2 = b2 * xi - a2 * y;
+            *v = y;
+        }
+    }
+
+    /// Writes `x` with an odd extension of `pad` samples at each end into
+    /// `ext` (`2 x[0] − x[pad..1]`, `x`, `2 x[n−1] − x[n−2..]`), as
+    /// `scipy.signal.filtfilt` pads; `f` maps every sample as it is copied.
+    fn odd_extension(x: &[f64], pad: usize, f: impl Fn(f64) -> f64, ext: &mut Vec<f64>) {
+        let n = x.len();
+        ext.clear();
+        ext.reserve(n + 2 * pad);
+        let (first, last) = (f(x[0]), f(x[n - 1]));
+        for i in (1..=pad).rev() {
+            ext.push(2.0 * first - f(x[i]));
+        }
+        ext.extend(x.iter().map(|v| f(*v)));
+        for i in 1..=pad {
+            ext.push(2.0 * last - f(x[n - 1 - i]));
+        }
+    }
+
     /// Zero-phase filtering (forward then backward) with odd extension of
     /// `3 * 3 = 9` samples at each end, as `scipy.signal.filtfilt` does by
     /// default for one biquad.
@@ -73,19 +109,10 @@ impl Biquad {
             return;
         }
         let pad = 9.min(n - 1);
-        let mut ext = Vec::with_capacity(n + 2 * pad);
-        let (first, last) = (x[0], x[n - 1]);
-        for i in (1..=pad).rev() {
-            ext.push(2.0 * first - x[i]);
-        }
-        ext.extend_from_slice(x);
-        for i in 1..=pad {
-            ext.push(2.0 * last - x[n - 1 - i]);
-        }
+        let mut ext = Vec::new();
+        Self::odd_extension(x, pad, |v| v, &mut ext);
         self.run(&mut ext);
-        ext.reverse();
-        self.run(&mut ext);
-        ext.reverse();
+        self.run_backward(&mut ext);
         x.clear();
         x.extend_from_slice(&ext[pad..pad + n]);
     }
@@ -127,21 +154,30 @@ pub fn median_rate(t: &[f64]) -> f64 {
 ///
 /// A cut-off at or above the Nyquist frequency skips that filter.
 pub fn emg_activation(raw: &[f64], fs: f64, mvc: f64, params: &EmgParams) -> Vec<f64> {
-    let mut v = raw.to_vec();
+    let n = raw.len();
+    if n < 2 {
+        return raw.iter().map(|v| v.abs() / mvc).collect();
+    }
     let nyq = fs / 2.0;
+    let pad = 9.min(n - 1);
+    // High-pass (forward, backward) on the padded signal.
+    let mut ext = Vec::new();
+    Biquad::odd_extension(raw, pad, |v| v, &mut ext);
     if params.highpass_hz > 0.0 && params.highpass_hz < nyq {
-        Biquad::butter_highpass(params.highpass_hz, fs).filtfilt(&mut v);
+        let hp = Biquad::butter_highpass(params.highpass_hz, fs);
+        hp.run(&mut ext);
+        hp.run_backward(&mut ext);
     }
-    for s in v.iter_mut() {
-        *s = s.abs();
-    }
+    // Rectify while padding again for the low-pass (filtfilt pads its own
+    // input), then filter forward and backward.
+    let mut env = Vec::new();
+    Biquad::odd_extension(&ext[pad..pad + n], pad, f64::abs, &mut env);
     if params.lowpass_hz > 0.0 && params.lowpass_hz < nyq {
-        Biquad::butter_lowpass(params.lowpass_hz, fs).filtfilt(&mut v);
+        let lp = Biquad::butter_lowpass(params.lowpass_hz, fs);
+        lp.run(&mut env);
+        lp.run_backward(&mut env);
     }
-    for s in v.iter_mut() {
-        *s /= mvc;
-    }
-    v
+    env[pad..pad + n].iter().map(|v| v / mvc).collect()
 }
 
 #[cfg(test)]
@@ -195,6 +231,28 @@ mod tests {
         let expect = 2.0 * 0.5 / std::f64::consts::PI / 2.0;
         for v in &a[1000..4000] {
             assert!((v - expect).abs() < 0.01 * expect, "{v} vs {expect}");
+        }
+    }
+
+    #[test]
+    fn activation_is_filtfilt_rectify_filtfilt() {
+        // The single-pass activation equals the textbook composition.
+        let fs = 1000.0;
+        let raw: Vec<f64> = (0..3000)
+            .map(|k| {
+                let t = k as f64 / fs;
+                0.2 + (0.3 + 0.2 * (3.0 * t).sin()) * (2.0 * std::f64::consts::PI * 90.0 * t).sin()
+                    + 0.05 * (2.0 * std::f64::consts::PI * 230.0 * t).cos()
+            })
+            .collect();
+        let p = EmgParams::default();
+        let mut v = raw.clone();
+        Biquad::butter_highpass(p.highpass_hz, fs).filtfilt(&mut v);
+        v.iter_mut().for_each(|x| *x = x.abs());
+        Biquad::butter_lowpass(p.lowpass_hz, fs).filtfilt(&mut v);
+        let a = emg_activation(&raw, fs, 0.5, &p);
+        for (x, y) in a.iter().zip(&v) {
+            assert!((x - y / 0.5).abs() < 1e-12, "{x} vs {}", y / 0.5);
         }
     }
 
