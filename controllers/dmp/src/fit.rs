@@ -244,23 +244,42 @@ pub fn fit_rhythmic(
     }
     // Joint least squares on the normalised features (see the doc comment),
     // normal equations accumulated over each sample's active window.
-    let mut a = DMatrix::<f64>::zeros(k, k);
-    let mut b = DMatrix::<f64>::zeros(k, dims);
+    // Only the pairs (p ≤ q) of each window are accumulated (into
+    // a[i k + l] for the p-th and q-th active functions i, l); the full
+    // matrix is M + Mᵀ off the diagonal.
+    let mut a = vec![0.0; k * k];
+    let mut b = vec![0.0; k * dims];
     let mut act: Vec<(usize, f64)> = Vec::with_capacity(k);
     for j in 0..n {
         let phi = std::f64::consts::TAU * j as f64 / n as f64;
         basis.eval(phi, &mut win);
+        let inv = win.inv_sum();
         act.clear();
-        act.extend(win.active().map(|(i, v)| (i, v * win.inv_sum())));
-        for &(i, vi) in &act {
-            for &(l, vl) in &act {
-                a[(i, l)] += vi * vl;
+        act.extend(win.active().map(|(i, v)| (i, v * inv)));
+        let fj = &f[j * dims..(j + 1) * dims];
+        for (p, &(i, vi)) in act.iter().enumerate() {
+            let row = &mut a[i * k..(i + 1) * k];
+            row[i] += vi * vi;
+            for &(l, vl) in &act[p + 1..] {
+                row[l] += vi * vl;
             }
-            for d in 0..dims {
-                b[(i, d)] += vi * f[j * dims + d];
+            for (bd, fd) in b[i * dims..(i + 1) * dims].iter_mut().zip(fj) {
+                *bd += vi * fd;
             }
         }
     }
+    let mut am = DMatrix::<f64>::zeros(k, k);
+    for i in 0..k {
+        for l in 0..k {
+            am[(i, l)] = if i == l {
+                a[i * k + i]
+            } else {
+                a[i * k + l] + a[l * k + i]
+            };
+        }
+    }
+    let b = DMatrix::from_row_slice(k, dims, &b);
+    let a = am;
     let w = solve_spd(a, b, p.regularization)?;
     let mut weights = vec![0.0; dims * k];
     for d in 0..dims {

@@ -16,6 +16,7 @@ use serde::{Deserialize, Serialize};
 use taskframe_core::primitive::{check_dims, PrimitiveRunner, StepError};
 
 use crate::basis::Basis;
+use crate::rk4::Rk4Map;
 
 /// Minimum size of a rhythmic runner's forcing table (phases per period).
 ///
@@ -59,8 +60,9 @@ pub fn forcing_table(st: &RhythmicState) -> Vec<f64> {
         e.push(v);
     }
     let o_max = e.len() - 1;
+    // E at offset `o` ∈ [0, 2n) (modulo n, symmetric), no division.
     let kern = |o: usize| -> f64 {
-        let o = o % n;
+        let o = if o >= n { o - n } else { o };
         let o = o.min(n - o);
         if o <= o_max {
             e[o]
@@ -89,7 +91,12 @@ pub fn forcing_table(st: &RhythmicState) -> Vec<f64> {
     let inv: Vec<f64> = (0..m)
         .map(|j| {
             let i0 = first(j);
-            let s: f64 = (0..span).map(|t| kern(j + n - ((i0 + t) % k) * m)).sum();
+            let mut s = 0.0;
+            let mut c = i0;
+            for _ in 0..span {
+                s += kern(j + n - c * m);
+                c = if c + 1 == k { 0 } else { c + 1 };
+            }
             if s > 0.0 && s.is_finite() {
                 1.0 / s
             } else {
@@ -100,12 +107,13 @@ pub fn forcing_table(st: &RhythmicState) -> Vec<f64> {
     let mut t = vec![0.0; n * d];
     for (j, row) in t.chunks_exact_mut(d).enumerate() {
         let i0 = first(j);
-        for step in 0..span {
-            let c = (i0 + step) % k;
+        let mut c = i0;
+        for _ in 0..span {
             let p = kern(j + n - c * m);
             for (o, w) in row.iter_mut().zip(&wt[c * d..(c + 1) * d]) {
                 *o += p * w;
             }
+            c = if c + 1 == k { 0 } else { c + 1 };
         }
         let c = inv[j % m];
         row.iter_mut().for_each(|o| *o *= c);
@@ -198,6 +206,8 @@ pub struct RhythmicRunner {
     tau: f64,
     scale: f64,
     inv_tau2: f64,
+    /// The RK4 step as an affine map (see `rk4.rs`).
+    rk: Rk4Map,
     t: f64,
     phi: f64,
     anchor: Vec<f64>,
@@ -217,6 +227,7 @@ impl RhythmicRunner {
             n_table: 0,
             tau: state.period / TWO_PI,
             inv_tau2: (TWO_PI / state.period).powi(2),
+            rk: Rk4Map::new(),
             scale: 1.0,
             t: 0.0,
             phi: 0.0,
@@ -264,12 +275,6 @@ impl RhythmicRunner {
                 + w[2] * self.table[rows[2] * d + k]
                 + w[3] * self.table[rows[3] * d + k];
         }
-    }
-
-    #[inline]
-    fn acc(&self, i: usize, y: f64, v: f64, f: f64) -> f64 {
-        let (a, b, tau) = (self.st.alpha, self.st.beta, self.tau);
-        (a * (b * (self.anchor[i] - y) - tau * v) + self.scale * f) * self.inv_tau2
     }
 }
 
@@ -344,29 +349,28 @@ impl PrimitiveRunner for RhythmicRunner {
         let dphi = dt / self.tau;
         let phi_new = (self.phi + dphi).rem_euclid(TWO_PI);
         self.forcing_at(phi_new, false);
-        let h2 = 0.5 * dt;
+        // ÿ = −A y − B ẏ + u, u = (α β g + r f)/τ² (the RK4 step as an
+        // affine map, rk4.rs); the forcing at the midpoint is the mean of
+        // its ends.
+        let (a, b) = (self.st.alpha, self.st.beta);
+        let (ca, cb) = (a * b * self.inv_tau2, a / self.tau);
+        self.rk.update(dt, ca, cb);
+        let fs = self.scale * self.inv_tau2;
         for i in 0..d {
-            let (y0, v0) = (self.y[i], self.v[i]);
+            let g = ca * self.anchor[i];
             let (f0, f1) = (self.f_now[i], self.f_next[i]);
-            let fm = 0.5 * (f0 + f1);
-            let k0 = self.acc(i, y0, v0, f0);
-            let c1 = v0 + h2 * k0;
-            let k1 = self.acc(i, y0 + h2 * v0, c1, fm);
-            let c2 = v0 + h2 * k1;
-            let k2 = self.acc(i, y0 + h2 * c1, c2, fm);
-            let c3 = v0 + dt * k2;
-            let k3 = self.acc(i, y0 + dt * c2, c3, f1);
-            self.y[i] = y0 + dt * (v0 + dt / 6.0 * (k0 + k1 + k2));
-            self.v[i] = v0 + dt / 6.0 * (k0 + 2.0 * k1 + 2.0 * k2 + k3);
+            let (u0, u1) = (g + fs * f0, g + fs * f1);
+            let um = g + fs * (0.5 * (f0 + f1));
+            let (yn, vn) = self.rk.apply(self.y[i], self.v[i], u0, um, u1);
+            self.y[i] = yn;
+            self.v[i] = vn;
+            y[i] = yn;
+            yd[i] = vn;
+            ydd[i] = -ca * yn - cb * vn + u1;
         }
         self.t += dt;
         self.phi = phi_new;
         std::mem::swap(&mut self.f_now, &mut self.f_next);
-        for i in 0..d {
-            y[i] = self.y[i];
-            yd[i] = self.v[i];
-            ydd[i] = self.acc(i, self.y[i], self.v[i], self.f_now[i]);
-        }
         Ok(())
     }
 
