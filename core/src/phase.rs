@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::signal::{emg_activation, median_rate, EmgParams};
+use crate::signal::{emg_activations, median_rate, EmgParams};
 use crate::trial::{EmgKind, Stream, Trial};
 
 /// One repetition of the action in a trial's clock.
@@ -312,39 +312,51 @@ impl PhaseSet {
 /// EMG activation of every trial (method.md §4), the channels of all
 /// trials filtered in parallel on the available cores.
 fn activations(trials: &[Trial], emg: &EmgParams) -> Vec<Option<Stream>> {
-    let jobs: Vec<(usize, usize)> = trials
+    // One job per trial and group of up to four channels (filtered
+    // interleaved, see `signal::emg_activations`).
+    let jobs: Vec<(usize, std::ops::Range<usize>)> = trials
         .iter()
         .enumerate()
         .flat_map(|(ti, t)| {
             let n = t.emg.as_ref().map_or(0, |e| e.stream.columns.len());
-            (0..n).map(move |c| (ti, c))
+            (0..n.div_ceil(4)).map(move |g| (ti, g * 4..(g * 4 + 4).min(n)))
         })
         .collect();
     let rates: Vec<f64> = trials
         .iter()
         .map(|t| t.emg.as_ref().map_or(0.0, |e| median_rate(&e.stream.t)))
         .collect();
-    let one = |&(ti, c): &(usize, usize)| -> Vec<f64> {
-        let e = trials[ti].emg.as_ref().expect("job of a trial with EMG");
-        let (col, mvc) = (&e.stream.columns[c], e.mvc[c]);
+    let one = |(ti, cols): &(usize, std::ops::Range<usize>)| -> Vec<Vec<f64>> {
+        let e = trials[*ti].emg.as_ref().expect("job of a trial with EMG");
+        let mvc = &e.mvc[cols.clone()];
         match e.kind {
-            EmgKind::Raw => emg_activation(col, rates[ti], mvc, emg),
-            EmgKind::Envelope => col.iter().map(|v| v / mvc).collect(),
+            EmgKind::Raw => {
+                let raw: Vec<&[f64]> = e.stream.columns[cols.clone()]
+                    .iter()
+                    .map(Vec::as_slice)
+                    .collect();
+                emg_activations(&raw, rates[*ti], mvc, emg)
+            }
+            EmgKind::Envelope => e.stream.columns[cols.clone()]
+                .iter()
+                .zip(mvc)
+                .map(|(col, m)| col.iter().map(|v| v / m).collect())
+                .collect(),
         }
     };
     let threads = std::thread::available_parallelism()
         .map_or(1, |n| n.get())
         .min(jobs.len())
         .max(1);
-    let mut results: Vec<Vec<f64>> = Vec::with_capacity(jobs.len());
+    let mut results: Vec<Vec<f64>> = Vec::new();
     if threads == 1 {
-        results.extend(jobs.iter().map(one));
+        results.extend(jobs.iter().flat_map(one));
     } else {
         let chunk = jobs.len().div_ceil(threads);
         std::thread::scope(|scope| {
             let handles: Vec<_> = jobs
                 .chunks(chunk)
-                .map(|part| scope.spawn(move || part.iter().map(one).collect::<Vec<_>>()))
+                .map(|part| scope.spawn(move || part.iter().flat_map(one).collect::<Vec<_>>()))
                 .collect();
             for h in handles {
                 results.extend(h.join().expect("EMG filtering does not panic"));
@@ -359,7 +371,7 @@ fn activations(trials: &[Trial], emg: &EmgParams) -> Vec<Option<Stream>> {
                 t: e.stream.t.clone(),
                 names: e.stream.names.clone(),
                 columns: (0..e.stream.columns.len())
-                    .map(|_| results.next().expect("one result per job"))
+                    .map(|_| results.next().expect("one result per channel"))
                     .collect(),
             })
         })

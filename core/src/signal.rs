@@ -180,6 +180,102 @@ pub fn emg_activation(raw: &[f64], fs: f64, mvc: f64, params: &EmgParams) -> Vec
     env[pad..pad + n].iter().map(|v| v / mvc).collect()
 }
 
+/// [`emg_activation`] of several channels sampled at the same rate: the
+/// channels are filtered four at a time, interleaved, so that the four
+/// independent recursions of a biquad overlap in the processor (a single
+/// recursion is latency-bound). Same result as calling [`emg_activation`]
+/// on each channel, bit for bit.
+pub fn emg_activations(raw: &[&[f64]], fs: f64, mvc: &[f64], params: &EmgParams) -> Vec<Vec<f64>> {
+    let mut out = Vec::with_capacity(raw.len());
+    let mut c = 0;
+    while c < raw.len() {
+        let n = raw[c].len();
+        let group = raw[c..].iter().take(4).take_while(|r| r.len() == n).count();
+        if group < 4 || n < 2 {
+            out.push(emg_activation(raw[c], fs, mvc[c], params));
+            c += 1;
+            continue;
+        }
+        let chans: [&[f64]; 4] = [raw[c], raw[c + 1], raw[c + 2], raw[c + 3]];
+        out.extend(activation4(
+            chans,
+            fs,
+            [mvc[c], mvc[c + 1], mvc[c + 2], mvc[c + 3]],
+            params,
+        ));
+        c += 4;
+    }
+    out
+}
+
+/// Four equally long channels through [`emg_activation`], interleaved.
+fn activation4(raw: [&[f64]; 4], fs: f64, mvc: [f64; 4], params: &EmgParams) -> Vec<Vec<f64>> {
+    let n = raw[0].len();
+    let nyq = fs / 2.0;
+    let pad = 9.min(n - 1);
+    let mut ext: [Vec<f64>; 4] = Default::default();
+    for k in 0..4 {
+        Biquad::odd_extension(raw[k], pad, |v| v, &mut ext[k]);
+    }
+    if params.highpass_hz > 0.0 && params.highpass_hz < nyq {
+        let hp = Biquad::butter_highpass(params.highpass_hz, fs);
+        hp.run4(&mut ext, false);
+        hp.run4(&mut ext, true);
+    }
+    let mut env: [Vec<f64>; 4] = Default::default();
+    for k in 0..4 {
+        Biquad::odd_extension(&ext[k][pad..pad + n], pad, f64::abs, &mut env[k]);
+    }
+    if params.lowpass_hz > 0.0 && params.lowpass_hz < nyq {
+        let lp = Biquad::butter_lowpass(params.lowpass_hz, fs);
+        lp.run4(&mut env, false);
+        lp.run4(&mut env, true);
+    }
+    (0..4)
+        .map(|k| env[k][pad..pad + n].iter().map(|v| v / mvc[k]).collect())
+        .collect()
+}
+
+impl Biquad {
+    /// [`Biquad::run`] (or [`Biquad::run_backward`]) on four equally long
+    /// signals at once; the same arithmetic in the same order per signal.
+    fn run4(&self, x: &mut [Vec<f64>; 4], backward: bool) {
+        let n = x[0].len();
+        if n == 0 {
+            return;
+        }
+        let [b0, b1, b2] = self.b;
+        let [a1, a2] = self.a;
+        let g = self.dc_gain();
+        let mut z1 = [0.0; 4];
+        let mut z2 = [0.0; 4];
+        let start = if backward { n - 1 } else { 0 };
+        for k in 0..4 {
+            let x0 = x[k][start];
+            let y0 = g * x0;
+            z2[k] = b2 * x0 - a2 * y0;
+            z1[k] = y0 - b0 * x0;
+        }
+        let [s0, s1, s2, s3] = x;
+        let (s0, s1, s2, s3) = (&mut s0[..n], &mut s1[..n], &mut s2[..n], &mut s3[..n]);
+        for j in 0..n {
+            let i = if backward { n - 1 - j } else { j };
+            let xs = [s0[i], s1[i], s2[i], s3[i]];
+            let mut ys = [0.0; 4];
+            for k in 0..4 {
+                let y = b0 * xs[k] + z1[k];
+                z1[k] = b1 * xs[k] - a1 * y + z2[k];
+                z2[k] = b2 * xs[k] - a2 * y;
+                ys[k] = y;
+            }
+            s0[i] = ys[0];
+            s1[i] = ys[1];
+            s2[i] = ys[2];
+            s3[i] = ys[3];
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -253,6 +349,29 @@ mod tests {
         let a = emg_activation(&raw, fs, 0.5, &p);
         for (x, y) in a.iter().zip(&v) {
             assert!((x - y / 0.5).abs() < 1e-12, "{x} vs {}", y / 0.5);
+        }
+    }
+
+    #[test]
+    fn four_channels_at_once_equal_one_at_a_time() {
+        let fs = 1000.0;
+        let chans: Vec<Vec<f64>> = (0..6)
+            .map(|c| {
+                (0..2000)
+                    .map(|k| ((k * (c + 3)) as f64 * 0.37).sin() + 0.1 * c as f64)
+                    .collect()
+            })
+            .collect();
+        let refs: Vec<&[f64]> = chans.iter().map(Vec::as_slice).collect();
+        let mvc = [0.5, 1.0, 2.0, 0.7, 0.9, 1.1];
+        let p = EmgParams::default();
+        let many = emg_activations(&refs, fs, &mvc, &p);
+        for c in 0..6 {
+            assert_eq!(
+                many[c],
+                emg_activation(&chans[c], fs, mvc[c], &p),
+                "channel {c}"
+            );
         }
     }
 
