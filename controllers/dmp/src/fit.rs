@@ -403,32 +403,55 @@ fn lwr_sums<const W: usize>(
         for (v, r) in acc.iter_mut().zip(&rows[j0]) {
             *v = p0 * r;
         }
-        let (mut p, mut a) = (p0, a0);
-        for r in &rows[j0 + 1..] {
-            p *= a;
-            if p < floor {
-                break;
-            }
-            a *= q;
-            for t in 0..W {
-                acc[t] += p * r[t];
-            }
-        }
-        let (mut p, mut b) = (p0, q / a0);
-        for r in rows[..j0].iter().rev() {
-            p *= b;
-            if p < floor {
-                break;
-            }
-            b *= q;
-            for t in 0..W {
-                acc[t] += p * r[t];
-            }
-        }
+        walk(rows[j0 + 1..].iter(), p0, a0, q, floor, &mut acc);
+        walk(rows[..j0].iter().rev(), p0, q / a0, q, floor, &mut acc);
         let qd = acc[0] + lambda;
         for d in 0..W - 1 {
             weights[d * k + i] = if qd > 0.0 { acc[d + 1] / qd } else { 0.0 };
         }
+    }
+}
+
+/// One side of an LWR sum: samples 1, 2, … away from the nearest one
+/// (value `p0`, first ratio `r0`, ratios growing by `q`), until ψ falls
+/// below `floor`. Two independent product chains (odd and even samples,
+/// `ψ_{j+2} = ψ_j r_j r_{j+1}`, `r_{j+2} r_{j+3} = r_j r_{j+1} q⁴`) so the
+/// multiplications overlap.
+#[inline]
+fn walk<'a, const W: usize>(
+    mut it: impl Iterator<Item = &'a [f64; W]>,
+    p0: f64,
+    r0: f64,
+    q: f64,
+    floor: f64,
+    acc: &mut [f64; W],
+) {
+    let q2 = q * q;
+    let q4 = q2 * q2;
+    let (mut po, mut ro) = (p0 * r0, r0 * r0 * q * q2);
+    let (mut pe, mut re) = (po * (r0 * q), ro * q2);
+    let mut acc2 = [0.0; W];
+    while let Some(r) = it.next() {
+        if po < floor {
+            break;
+        }
+        for t in 0..W {
+            acc[t] += po * r[t];
+        }
+        let Some(r) = it.next() else { break };
+        if pe < floor {
+            break;
+        }
+        for t in 0..W {
+            acc2[t] += pe * r[t];
+        }
+        po *= ro;
+        ro *= q4;
+        pe *= re;
+        re *= q4;
+    }
+    for t in 0..W {
+        acc[t] += acc2[t];
     }
 }
 
@@ -481,6 +504,63 @@ fn lwr_sums_dyn(
         let qd = acc[0] + lambda;
         for d in 0..w - 1 {
             weights[d * k + i] = if qd > 0.0 { acc[d + 1] / qd } else { 0.0 };
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The recurrences of `lwr_time_gaussian` against the LWR sums written
+    /// out over every sample with one `exp` each (fixed-width and any-width
+    /// paths).
+    #[test]
+    fn lwr_matches_direct_sums() {
+        for (dims, k, n, lambda) in [(1, 20, 500, 0.0), (3, 50, 1000, 1e-3), (8, 13, 301, 0.0)] {
+            let values: Vec<f64> = (0..n * dims)
+                .map(|q| {
+                    let (j, d) = (q / dims, q % dims);
+                    let p = j as f64 / (n - 1) as f64;
+                    (d as f64 + 1.0) * (3.0 * p + d as f64).sin() + 0.2 * p * p
+                })
+                .collect();
+            let p = DmpParams {
+                basis: k,
+                regularization: lambda,
+                ..DmpParams::default()
+            };
+            let st = fit_discrete(&values, dims, 1.3, &p).unwrap();
+            let Basis::TimeGaussian { h, .. } = st.basis else {
+                unreachable!()
+            };
+            let (tau, alpha, beta) = (1.3, p.alpha, p.beta());
+            let dt = tau / (n as f64 - 1.0);
+            for d in 0..dims {
+                let y = column(&values, dims, d);
+                let yd = gradient2(&y, dt);
+                let ydd = gradient2(&yd, dt);
+                let g = y[n - 1];
+                let ws = &st.weights[d * k..(d + 1) * k];
+                let scale = ws.iter().fold(0.0f64, |m, w| m.max(w.abs()));
+                for (i, w) in ws.iter().enumerate() {
+                    let c = i as f64 / (k as f64 - 1.0);
+                    let (mut num, mut den) = (0.0, 0.0);
+                    for j in 0..n {
+                        let s = j as f64 / (n as f64 - 1.0);
+                        let x = (-p.alpha_x * s).exp();
+                        let psi = (-h * (s - c) * (s - c)).exp();
+                        let f = tau * tau * ydd[j] - alpha * (beta * (g - y[j]) - tau * yd[j]);
+                        num += psi * x * f;
+                        den += psi * x * x;
+                    }
+                    let want = num / (den + lambda);
+                    assert!(
+                        (w - want).abs() <= 1e-9 * scale,
+                        "dims {dims} d {d} i {i}: {w} vs {want}"
+                    );
+                }
+            }
         }
     }
 }
