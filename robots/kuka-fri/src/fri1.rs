@@ -3,8 +3,8 @@
 //! bytes, id 0x2006; command datagram 376 bytes, id 0x1005. Packets of the
 //! wrong size (or id, or `packetSize` field) are rejected.
 //!
-//! Only the codec is implemented (encode, checked decode); the client mode
-//! and the emulator side of FRI 1.x are not (see docs/fri.md).
+//! The codec (encode, checked decode); the client mode is
+//! [`crate::fri1_client`], the emulator side [`crate::fri1_emulator`].
 //!
 //! Offsets (bytes): header 0 (u16 sendSeqCount, reflSeqCount, packetSize,
 //! datagramId); KRL data 8 (f32 real[16], i32 int[16], u16 bool, u16

@@ -8,8 +8,11 @@
 //! - [`wire`]: the datagram framing of SDK 1.15 and SDK 2.7 (length +
 //!   CRC-32) and the checked decoders;
 //! - [`client`]: the `kuka-fri` [`taskframe_core::robot::RobotBackend`];
-//! - [`fri1`]: the LWR 4+ FRI 1.x fixed-struct codec (916/376 bytes; codec
-//!   only — no client mode or emulator side yet);
+//! - [`fri1`]: the LWR 4+ FRI 1.x fixed-struct codec (916/376 bytes);
+//! - [`fri1_client`]: the FRI 1.x client ([`fri1_client::Fri1Client`],
+//!   Cartesian impedance / joint modes);
+//! - [`fri1_emulator`]: the FRI 1.x controller emulator
+//!   ([`fri1_emulator::Fri1Emulator::spawn`]);
 //! - [`model`]: the client-side LWR model (pose, twist, J, M, Λ);
 //! - [`emulator`]: the controller emulator ([`emulator::Emulator::spawn`],
 //!   [`emulator::run_emulator`] for `taskframe fri-emulator RECIPE`).
@@ -20,6 +23,8 @@
 pub mod client;
 pub mod emulator;
 pub mod fri1;
+pub mod fri1_client;
+pub mod fri1_emulator;
 pub mod model;
 pub mod proto;
 pub mod wire;

@@ -1,0 +1,578 @@
+//! Emulator of the LWR 4+ / KRC2lr FRI 1.x controller side (protocol facts
+//! §B): the simulated LWR (`sim-lwr`) behind the FRI 1.x interface state
+//! machine, over UDP with the fixed structs of [`crate::fri1`].
+//!
+//! Every cycle the emulator sends a 916-byte measurement to the remote
+//! (default `127.0.0.1:49938`), collects the 376-byte answers, computes
+//! the quality, steps the state machine and advances the simulation by one
+//! period:
+//!
+//! - quality over the last `quality_window` measurements: answer rate r of
+//!   answers in time (the answer reflecting the measurement's
+//!   sendSeqCount; realtime: within the period; lockstep: within
+//!   `answer_timeout_ms`), PERFECT r ≥ 0.98, OK r ≥ 0.85, BAD r ≥ 0.6,
+//!   else UNACCEPTABLE (a window less than half filled is UNACCEPTABLE) —
+//!   the thresholds of the Sunrise emulator;
+//! - MON → CMD after `command_after` consecutive cycles at OK or better
+//!   (the KRL program's `friStart` after the remote answered in time for a
+//!   while);
+//! - CMD → MON when quality drops below BAD (commanding is allowed from BAD
+//!   up, facts §B) or on an invalid command (the fields the control
+//!   strategy needs missing, or not finite);
+//! - the control strategy (`control`: cart-imp, jnt-imp, position) is
+//!   fixed for the run (it changes only in monitor mode).
+//!
+//! In CMD the simulation gets the last valid command: Cartesian impedance
+//! (cartPos required; cartStiffness, cartDamping or the defaults 2000 N/m,
+//! 200 N·m/rad, ratio 0.7; addTcpFT as `WRENCH`) as `sim-lwr`'s
+//! `CARTESIAN_IMPEDANCE`, with a zero desired twist (FRI 1.x carries none);
+//! joint impedance: jntPos as `JOINT_POSITION` (stiffness and damping are
+//! `sim-lwr`'s `joint_stiffness` / `joint_damping`; jntStiffness and
+//! jntDamping are not applied) plus addJntTrq as `JOINT_TORQUE`; position:
+//! jntPos. In MON the simulation holds (`HOLD`).
+//!
+//! Measurement contents: msrJntPos = q; msrCartPos = the TCP pose in the
+//! task frame (the KRL `$BASE` of the emulated robot); cmdJntPos = the last
+//! commanded (or, in MON, measured) joint positions, offsets zero;
+//! cmdCartPos = the last commanded pose (MON: the measured one); msrJntTrq
+//! = the commanded additional torques; estExtJntTrq = τ_ext; estExtTcpFT =
+//! the wrench the tool exerts on the environment (Fx, Fy, Fz, Tz, Ty, Tx);
+//! jacobian = the task-frame Jacobian (rows v, ω); massMatrix = M(q);
+//! gravity zero (compensated). Answers of the wrong size, `packetSize` or
+//! id are dropped and counted.
+
+use std::io::ErrorKind;
+use std::net::{SocketAddr, UdpSocket};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use nalgebra::{Isometry3, Vector6};
+use taskframe_core::robot::{CommandFlags, JointVector, RobotBackend, RobotCommand, RobotState};
+use taskframe_robot_sim::lwr::SimLwr;
+
+use crate::emulator::Pacing;
+use crate::fri1::{
+    Command, Header, Measurement, FLAG_CARTDAMP, FLAG_CARTPOS, FLAG_CARTSTIFF, FLAG_JNTPOS,
+    FLAG_JNTTRQ, FLAG_TCPFT, MSR_ID, MSR_SIZE,
+};
+use crate::fri1_client::{
+    array_to_frame, wrench_from_fri1, wrench_to_fri1, CONTROL_CART_IMP, CONTROL_JNT_IMP,
+    CONTROL_POSITION, STATE_CMD, STATE_MON,
+};
+
+/// Quality: UNACCEPTABLE.
+pub const QUALITY_UNACCEPTABLE: u16 = 0;
+/// Quality: BAD.
+pub const QUALITY_BAD: u16 = 1;
+/// Quality: OK.
+pub const QUALITY_OK: u16 = 2;
+/// Quality: PERFECT.
+pub const QUALITY_PERFECT: u16 = 3;
+
+/// Control strategy of the emulated KRL program.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Fri1Control {
+    /// Cartesian impedance (control 2).
+    #[default]
+    CartImp,
+    /// Joint impedance (control 3).
+    JntImp,
+    /// Joint position (control 1).
+    Position,
+}
+
+impl Fri1Control {
+    fn code(self) -> u16 {
+        match self {
+            Fri1Control::CartImp => CONTROL_CART_IMP,
+            Fri1Control::JntImp => CONTROL_JNT_IMP,
+            Fri1Control::Position => CONTROL_POSITION,
+        }
+    }
+}
+
+/// Parameters of the FRI 1.x emulator.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fri1EmulatorParams {
+    /// The remote's address (facts §B: port 49938).
+    pub client: String,
+    /// Local address to bind (port 0: ephemeral).
+    pub bind: String,
+    /// Cycle time, ms (1–100, `friOpen`); the simulation's period must
+    /// equal it.
+    pub period_ms: u32,
+    /// Control strategy.
+    pub control: Fri1Control,
+    /// `realtime` or `lockstep`.
+    pub pacing: Pacing,
+    /// Lockstep: longest wait for an answer, ms.
+    pub answer_timeout_ms: u32,
+    /// Measurements in the quality window.
+    pub quality_window: u32,
+    /// Consecutive cycles at OK or better before command mode.
+    pub command_after: u32,
+    /// Stop after this many cycles (none: until stopped).
+    pub max_cycles: Option<u64>,
+}
+
+impl Default for Fri1EmulatorParams {
+    fn default() -> Self {
+        Fri1EmulatorParams {
+            client: "127.0.0.1:49938".into(),
+            bind: "0.0.0.0:0".into(),
+            period_ms: 1,
+            control: Fri1Control::CartImp,
+            pacing: Pacing::Realtime,
+            answer_timeout_ms: 50,
+            quality_window: 100,
+            command_after: 50,
+            max_cycles: None,
+        }
+    }
+}
+
+/// What the FRI 1.x emulator did.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Fri1EmulatorReport {
+    /// Cycles run.
+    pub cycles: u64,
+    /// Measurements sent.
+    pub sent: u64,
+    /// Answers accepted (valid size and id).
+    pub answers: u64,
+    /// Answers reflecting the current measurement in time.
+    pub in_time: u64,
+    /// Answers dropped: wrong size, `packetSize` or id.
+    pub bad_answers: u64,
+    /// Invalid commands in CMD (→ MON).
+    pub invalid_commands: u64,
+    /// Cycles in CMD.
+    pub command_cycles: u64,
+    /// Drops from CMD to MON.
+    pub drops_to_monitor: u64,
+    /// Interface state transitions `(cycle, new state)`.
+    pub transitions: Vec<(u64, u16)>,
+    /// The simulation's last state.
+    pub final_state: Option<RobotState>,
+    /// Error that ended the emulation, if any.
+    pub error: Option<String>,
+}
+
+/// The FRI 1.x controller emulator.
+pub struct Fri1Emulator {
+    p: Fri1EmulatorParams,
+    sim: SimLwr,
+    socket: UdpSocket,
+    client: SocketAddr,
+    state: RobotState,
+    iface: u16,
+    quality: u16,
+    seq: u16,
+    last_refl: u16,
+    window: Vec<bool>,
+    w_next: usize,
+    w_filled: usize,
+    good_run: u32,
+    sent_at: Instant,
+    latency: f32,
+    answered: bool,
+    rx_cmd: Option<Command>,
+    last_cmd: Option<RobotCommand>,
+    cmd_q: JointVector,
+    cmd_pose: Isometry3<f64>,
+    cmd_tau: JointVector,
+    report: Fri1EmulatorReport,
+    rx: [u8; 2048],
+}
+
+/// A running FRI 1.x emulator.
+pub struct Fri1EmulatorHandle {
+    addr: SocketAddr,
+    stop: Arc<AtomicBool>,
+    join: Option<JoinHandle<Fri1EmulatorReport>>,
+}
+
+impl Fri1EmulatorHandle {
+    /// The emulator's UDP address.
+    pub fn local_addr(&self) -> SocketAddr {
+        self.addr
+    }
+    /// Stops the emulator and returns its report.
+    pub fn stop(mut self) -> Fri1EmulatorReport {
+        self.stop.store(true, Ordering::SeqCst);
+        match self.join.take().map(|j| j.join()) {
+            Some(Ok(r)) => r,
+            _ => Fri1EmulatorReport {
+                error: Some("the emulator thread panicked".into()),
+                ..Default::default()
+            },
+        }
+    }
+}
+
+impl Drop for Fri1EmulatorHandle {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::SeqCst);
+        if let Some(j) = self.join.take() {
+            let _ = j.join();
+        }
+    }
+}
+
+fn finite(a: &[f32]) -> bool {
+    a.iter().all(|x| x.is_finite())
+}
+
+impl Fri1Emulator {
+    /// An emulator with `p` around `sim`; binds the socket.
+    pub fn new(p: Fri1EmulatorParams, sim: SimLwr) -> Result<Fri1Emulator, String> {
+        if p.period_ms == 0 || p.period_ms > 100 {
+            return Err("`period_ms` must be 1 to 100".into());
+        }
+        if p.quality_window < 2 {
+            return Err("`quality_window` must be at least 2".into());
+        }
+        if (sim.params().period_s - p.period_ms as f64 * 1e-3).abs() > 1e-12 {
+            return Err(format!(
+                "the simulation's period_s ({} s) differs from period_ms ({} ms)",
+                sim.params().period_s,
+                p.period_ms
+            ));
+        }
+        let client: SocketAddr = p.client.parse().map_err(|_| {
+            format!(
+                "`client` must be an address such as \"127.0.0.1:49938\", not \"{}\"",
+                p.client
+            )
+        })?;
+        let socket =
+            UdpSocket::bind(p.bind.as_str()).map_err(|e| format!("bind {}: {e}", p.bind))?;
+        Ok(Fri1Emulator {
+            window: vec![false; p.quality_window as usize],
+            w_next: 0,
+            w_filled: 0,
+            socket,
+            client,
+            state: RobotState::default(),
+            iface: STATE_MON,
+            quality: QUALITY_UNACCEPTABLE,
+            seq: 0,
+            last_refl: 0,
+            good_run: 0,
+            sent_at: Instant::now(),
+            latency: 0.0,
+            answered: false,
+            rx_cmd: None,
+            last_cmd: None,
+            cmd_q: sim.start_q(),
+            cmd_pose: Isometry3::identity(),
+            cmd_tau: JointVector::zeros(),
+            report: Fri1EmulatorReport::default(),
+            rx: [0; 2048],
+            sim,
+            p,
+        })
+    }
+
+    /// Builds and starts the emulator on its own thread.
+    pub fn spawn(p: Fri1EmulatorParams, sim: SimLwr) -> Result<Fri1EmulatorHandle, String> {
+        let mut e = Fri1Emulator::new(p, sim)?;
+        let addr = e.socket.local_addr().map_err(|x| x.to_string())?;
+        let stop = Arc::new(AtomicBool::new(false));
+        let s2 = stop.clone();
+        let join = std::thread::Builder::new()
+            .name("fri1-emulator".into())
+            .spawn(move || e.run(&s2))
+            .map_err(|x| x.to_string())?;
+        Ok(Fri1EmulatorHandle {
+            addr,
+            stop,
+            join: Some(join),
+        })
+    }
+
+    /// Runs until `stop` is set or `max_cycles` is reached.
+    pub fn run(&mut self, stop: &AtomicBool) -> Fri1EmulatorReport {
+        if let Err(e) = self.sim.start(&mut self.state) {
+            self.report.error = Some(e.to_string());
+            return std::mem::take(&mut self.report);
+        }
+        self.cmd_q = self.state.q;
+        self.cmd_pose = self.state.pose;
+        let period = Duration::from_micros(self.p.period_ms as u64 * 1000);
+        let t0 = Instant::now();
+        let mut k: u64 = 0;
+        while !stop.load(Ordering::Relaxed) && self.p.max_cycles.is_none_or(|m| k < m) {
+            self.send_measurement(k);
+            self.answered = false;
+            self.rx_cmd = None;
+            let deadline = match self.p.pacing {
+                Pacing::Realtime => t0 + period * (k as u32 + 1),
+                Pacing::Lockstep => {
+                    Instant::now() + Duration::from_millis(self.p.answer_timeout_ms as u64)
+                }
+            };
+            self.collect(deadline);
+            self.push_quality(self.answered);
+            if let Err(e) = self.step(k) {
+                self.report.error = Some(e);
+                break;
+            }
+            k += 1;
+        }
+        self.report.cycles = k;
+        self.report.final_state = Some(self.state);
+        std::mem::take(&mut self.report)
+    }
+
+    fn push_quality(&mut self, ok: bool) {
+        let n = self.window.len();
+        self.window[self.w_next] = ok;
+        self.w_next = (self.w_next + 1) % n;
+        self.w_filled = (self.w_filled + 1).min(n);
+        let good = self
+            .window
+            .iter()
+            .take(self.w_filled.max(1))
+            .filter(|x| **x)
+            .count();
+        // The window is circular; while filling, only the first w_filled
+        // slots are written.
+        self.quality = if self.w_filled * 2 < n {
+            QUALITY_UNACCEPTABLE
+        } else {
+            let r = good as f64 / self.w_filled as f64;
+            if r >= 0.98 {
+                QUALITY_PERFECT
+            } else if r >= 0.85 {
+                QUALITY_OK
+            } else if r >= 0.6 {
+                QUALITY_BAD
+            } else {
+                QUALITY_UNACCEPTABLE
+            }
+        };
+    }
+
+    fn transition(&mut self, k: u64, s: u16) {
+        if s != self.iface {
+            if self.iface == STATE_CMD {
+                self.report.drops_to_monitor += 1;
+            }
+            self.iface = s;
+            self.good_run = 0;
+            self.report.transitions.push((k, s));
+        }
+    }
+
+    /// The simulation command of answer `c` in the control strategy, or
+    /// `None` when it is invalid.
+    fn to_robot_command(&self, c: &Command) -> Option<RobotCommand> {
+        let f = c.cmd_flags;
+        let mut r = RobotCommand::default();
+        match self.p.control {
+            Fri1Control::CartImp => {
+                if f & FLAG_CARTPOS == 0 || !finite(&c.cart_pos) {
+                    return None;
+                }
+                r.flags = CommandFlags::CARTESIAN_IMPEDANCE;
+                r.pose = array_to_frame(&c.cart_pos);
+                r.twist = Vector6::zeros();
+                r.stiffness = if f & FLAG_CARTSTIFF != 0 {
+                    if !finite(&c.cart_stiffness) {
+                        return None;
+                    }
+                    Vector6::from_fn(|i, _| c.cart_stiffness[i] as f64)
+                } else {
+                    Vector6::new(2000.0, 2000.0, 2000.0, 200.0, 200.0, 200.0)
+                };
+                r.damping_ratio = if f & FLAG_CARTDAMP != 0 {
+                    if !finite(&c.cart_damping) {
+                        return None;
+                    }
+                    Vector6::from_fn(|i, _| c.cart_damping[i] as f64)
+                } else {
+                    Vector6::from_element(0.7)
+                };
+                if f & FLAG_TCPFT != 0 {
+                    if !finite(&c.add_tcp_ft) {
+                        return None;
+                    }
+                    r.flags = r.flags | CommandFlags::WRENCH;
+                    r.wrench = wrench_from_fri1(&c.add_tcp_ft);
+                }
+            }
+            Fri1Control::JntImp | Fri1Control::Position => {
+                if f & FLAG_JNTPOS == 0 || !finite(&c.jnt_pos) {
+                    return None;
+                }
+                r.flags = CommandFlags::JOINT_POSITION;
+                r.q = JointVector::from_fn(|i, _| c.jnt_pos[i] as f64);
+                if f & FLAG_JNTTRQ != 0 {
+                    if self.p.control != Fri1Control::JntImp || !finite(&c.add_jnt_trq) {
+                        return None;
+                    }
+                    r.flags = r.flags | CommandFlags::JOINT_TORQUE;
+                    r.tau = JointVector::from_fn(|i, _| c.add_jnt_trq[i] as f64);
+                }
+            }
+        }
+        Some(r)
+    }
+
+    fn step(&mut self, k: u64) -> Result<(), String> {
+        // State machine on this cycle's quality and answer.
+        if self.iface == STATE_CMD {
+            if let Some(c) = self.rx_cmd {
+                match self.to_robot_command(&c) {
+                    Some(r) => self.last_cmd = Some(r),
+                    None => {
+                        self.report.invalid_commands += 1;
+                        self.transition(k, STATE_MON);
+                    }
+                }
+            }
+            if self.quality < QUALITY_BAD {
+                self.transition(k, STATE_MON);
+            }
+        }
+        let cmd = match (self.iface, self.last_cmd) {
+            (STATE_CMD, Some(c)) => {
+                self.report.command_cycles += 1;
+                c
+            }
+            _ => RobotCommand {
+                flags: CommandFlags::HOLD,
+                ..RobotCommand::default()
+            },
+        };
+        self.cmd_tau = if cmd.flags.contains(CommandFlags::JOINT_TORQUE) {
+            cmd.tau
+        } else {
+            JointVector::zeros()
+        };
+        if cmd.flags.contains(CommandFlags::JOINT_POSITION) {
+            self.cmd_q = cmd.q;
+        }
+        if cmd.flags.contains(CommandFlags::CARTESIAN_IMPEDANCE) {
+            self.cmd_pose = cmd.pose;
+        }
+        self.sim
+            .cycle(&cmd, &mut self.state)
+            .map_err(|e| e.to_string())?;
+        while self.sim.poll_event().is_some() {}
+        if self.iface != STATE_CMD {
+            self.cmd_q = self.state.q;
+            self.cmd_pose = self.state.pose;
+            self.last_cmd = None;
+            if self.quality >= QUALITY_OK {
+                self.good_run += 1;
+                if self.good_run >= self.p.command_after {
+                    self.transition(k, STATE_CMD);
+                }
+            } else {
+                self.good_run = 0;
+            }
+        }
+        Ok(())
+    }
+
+    fn fill(&self, m: &mut Measurement) {
+        let s = &self.state;
+        let period = self.p.period_ms as f32 * 1e-3;
+        m.header = Header {
+            send_seq_count: self.seq,
+            refl_seq_count: self.last_refl,
+            packet_size: MSR_SIZE as u16,
+            datagram_id: MSR_ID,
+        };
+        m.timestamp = s.time as f32;
+        m.state = self.iface;
+        m.quality = self.quality;
+        m.desired_msr_sample_time = period;
+        m.desired_cmd_sample_time = period;
+        let n = self.w_filled.max(1);
+        let rate = self.window.iter().take(n).filter(|x| **x).count() as f32 / n as f32;
+        m.stats = [rate, self.latency, 0.0, 1.0 - rate];
+        m.miss_counter = (self.report.sent - self.report.in_time.min(self.report.sent)) as u32;
+        m.robot_state = [0x7f, self.p.control.code(), 0, 0];
+        m.temperature = [30.0; 7];
+        for i in 0..7 {
+            m.msr_jnt_pos[i] = s.q[i] as f32;
+            m.cmd_jnt_pos[i] = self.cmd_q[i] as f32;
+            m.msr_jnt_trq[i] = self.cmd_tau[i] as f32;
+            m.est_ext_jnt_trq[i] = s.tau_external[i] as f32;
+            for r in 0..6 {
+                m.jacobian[7 * r + i] = s.jacobian[(r, i)] as f32;
+            }
+            for j in 0..7 {
+                m.mass_matrix[7 * i + j] = s.mass_matrix[(i, j)] as f32;
+            }
+        }
+        m.msr_cart_pos = frame(&s.pose);
+        m.cmd_cart_pos = frame(&self.cmd_pose);
+        m.est_ext_tcp_ft = wrench_to_fri1(&s.wrench);
+    }
+
+    fn send_measurement(&mut self, _k: u64) {
+        let mut m = Measurement::default();
+        self.fill(&mut m);
+        let mut out = [0u8; MSR_SIZE];
+        m.encode(&mut out);
+        self.sent_at = Instant::now();
+        if self.socket.send_to(&out, self.client).is_ok() {
+            self.report.sent += 1;
+        }
+        self.seq = self.seq.wrapping_add(1);
+    }
+
+    /// Receives answers until `deadline` or the answer to the current
+    /// measurement (lockstep); realtime waits out the period.
+    fn collect(&mut self, deadline: Instant) {
+        let want = self.seq.wrapping_sub(1);
+        loop {
+            let now = Instant::now();
+            if now >= deadline {
+                break;
+            }
+            if self.socket.set_read_timeout(Some(deadline - now)).is_err() {
+                break;
+            }
+            match self.socket.recv_from(&mut self.rx) {
+                Ok((n, _)) => match Command::decode(&self.rx[..n]) {
+                    Ok(c) => {
+                        self.report.answers += 1;
+                        self.last_refl = c.header.send_seq_count;
+                        if c.header.refl_seq_count == want && !self.answered {
+                            self.answered = true;
+                            self.report.in_time += 1;
+                            self.latency = self.sent_at.elapsed().as_secs_f32();
+                            self.rx_cmd = Some(c);
+                            if self.p.pacing == Pacing::Lockstep {
+                                return;
+                            }
+                        }
+                    }
+                    Err(_) => self.report.bad_answers += 1,
+                },
+                Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => {}
+                Err(_) => {}
+            }
+        }
+    }
+}
+
+fn frame(p: &Isometry3<f64>) -> [f32; 12] {
+    let r = p.rotation.to_rotation_matrix();
+    let t = p.translation.vector;
+    let mut a = [0f32; 12];
+    for i in 0..3 {
+        for j in 0..3 {
+            a[4 * i + j] = r[(i, j)] as f32;
+        }
+        a[4 * i + 3] = t[i] as f32;
+    }
+    a
+}
