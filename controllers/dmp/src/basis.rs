@@ -137,9 +137,60 @@ impl Basis {
     /// stays below 1e-13). Other bases: same as [`Basis::eval`].
     /// Allocation-free.
     pub fn advance(&self, s_new: f64, ds: f64, win: &mut Window) {
+        if self.march(s_new, ds, win) {
+            let (a, b) = win.ranges[0];
+            let sum: f64 = win.val[a..b].iter().sum();
+            win.set_sum(sum);
+        }
+    }
+
+    /// [`Basis::advance`] followed by [`Window::normalised_all`], the sum
+    /// `Σ ψ_i` taken in the same pass over the window as the weighted sums.
+    /// Allocation-free.
+    pub fn advance_normalised_all(
+        &self,
+        s_new: f64,
+        ds: f64,
+        win: &mut Window,
+        wt: &[f64],
+        scale: f64,
+        out: &mut [f64],
+    ) {
+        if !self.march(s_new, ds, win) {
+            win.normalised_all(wt, scale, out);
+            return;
+        }
+        let (a, b) = win.ranges[0];
+        let val = &win.val[a..b];
+        let d = out.len();
+        let sum = match d {
+            1 => fused::<1>(val, &wt[a..b], out),
+            2 => fused::<2>(val, &wt[2 * a..2 * b], out),
+            3 => fused::<3>(val, &wt[3 * a..3 * b], out),
+            4 => fused::<4>(val, &wt[4 * a..4 * b], out),
+            _ => {
+                out.iter_mut().for_each(|o| *o = 0.0);
+                let mut sum = 0.0;
+                for (v, row) in val.iter().zip(wt[a * d..b * d].chunks_exact(d)) {
+                    sum += v;
+                    for (o, w) in out.iter_mut().zip(row) {
+                        *o += v * w;
+                    }
+                }
+                sum
+            }
+        };
+        win.set_sum(sum);
+        let c = scale * win.inv_sum;
+        out.iter_mut().for_each(|o| *o *= c);
+    }
+
+    /// The marching part of [`Basis::advance`]: updates `win.val` and the
+    /// window range; `false` (after a plain [`Basis::eval`]) for other bases.
+    fn march(&self, s_new: f64, ds: f64, win: &mut Window) -> bool {
         let (Basis::TimeGaussian { count, h }, Plan::Time { d, r, .. }) = (self, &win.plan) else {
             self.eval(s_new, win);
-            return;
+            return false;
         };
         let (k, h, d, r) = (*count, *h, *d, *r);
         let s = if s_new.is_nan() {
@@ -197,13 +248,8 @@ impl Basis {
             }
         }
         let m = win.march.as_ref().map(|m| (m.lo, m.hi)).unwrap_or((0, 0));
-        let sum: f64 = win.val[m.0..=m.1].iter().sum();
         win.ranges = [(m.0, m.1 + 1), (0, 0)];
-        win.inv_sum = if sum > 0.0 && sum.is_finite() {
-            1.0 / sum
-        } else {
-            0.0
-        };
+        true
     }
 
     fn plan(&self) -> Plan {
@@ -360,6 +406,21 @@ impl Basis {
     }
 }
 
+/// `out = Σ ψ_i w_i` (rows of `D` weights) and the returned `Σ ψ_i`, one pass.
+#[inline]
+fn fused<const D: usize>(val: &[f64], wt: &[f64], out: &mut [f64]) -> f64 {
+    let mut acc = [0.0; D];
+    let mut sum = 0.0;
+    for (v, row) in val.iter().zip(wt.chunks_exact(D)) {
+        sum += v;
+        for q in 0..D {
+            acc[q] += v * row[q];
+        }
+    }
+    out.copy_from_slice(&acc);
+    sum
+}
+
 #[derive(Debug, Clone)]
 enum Plan {
     Time {
@@ -464,6 +525,14 @@ impl Window {
         out.copy_from_slice(&acc);
     }
 
+    fn set_sum(&mut self, sum: f64) {
+        self.inv_sum = if sum > 0.0 && sum.is_finite() {
+            1.0 / sum
+        } else {
+            0.0
+        };
+    }
+
     /// `(index, ψ_i)` of the active basis functions (unnormalised).
     pub fn active(&self) -> impl Iterator<Item = (usize, f64)> + '_ {
         self.ranges
@@ -537,16 +606,22 @@ mod tests {
         for (k, ov) in [(50, 0.5), (5, 0.9), (200, 0.3)] {
             let b = Basis::time_gaussian(k, ov);
             let mut w = b.window();
+            let mut w2 = b.window();
             let weights: Vec<f64> = (0..k).map(|i| (i as f64 * 0.7).sin()).collect();
             let mut s = 0.0;
             let mut ds = 0.0007;
             b.eval(0.0, &mut w);
+            b.eval(0.0, &mut w2);
             for step in 0..5000 {
                 if step == 700 {
                     ds = 0.0003; // duration change
                 }
                 s += ds;
                 b.advance(s, ds, &mut w);
+                // The fused path on its own window (weights of 2 dims, K × D).
+                let wt: Vec<f64> = weights.iter().flat_map(|v| [*v, -2.0 * v]).collect();
+                let mut out = [0.0; 2];
+                b.advance_normalised_all(s, ds, &mut w2, &wt, 0.5, &mut out);
                 let d = direct(&b, s);
                 let sum: f64 = d.iter().sum();
                 let want: f64 = d.iter().zip(&weights).map(|(p, w)| p * w).sum::<f64>() / sum;
@@ -555,6 +630,8 @@ mod tests {
                     (got - want).abs() < 1e-11,
                     "K {k} step {step}: {got} vs {want}"
                 );
+                assert!((out[0] - 0.5 * want).abs() < 1e-11, "{out:?} {want}");
+                assert!((out[1] + want).abs() < 1e-11, "{out:?} {want}");
             }
         }
     }

@@ -311,8 +311,14 @@ impl PrimitiveRunner for DiscreteRunner {
                 self.decay = (ds, (-self.st.alpha_x * ds).exp());
             }
             let x_new = self.x * self.decay.1;
-            self.st.basis.advance(s_new, ds, &mut self.win);
-            self.weighted(x_new, Which::Next);
+            self.st.basis.advance_normalised_all(
+                s_new,
+                ds,
+                &mut self.win,
+                &self.wt,
+                x_new,
+                &mut self.f_next,
+            );
             self.x = x_new;
             for i in 0..d {
                 self.f_mid[i] = 0.5 * (self.f_now[i] + self.f_next[i]);
