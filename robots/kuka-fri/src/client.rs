@@ -151,7 +151,7 @@ impl Default for FriParams {
 pub const FRI_DOCS: &[ParamDoc] = &[
     ParamDoc { name: "bind", ty: "string", default: "\"0.0.0.0\"", doc: "local address to bind" },
     ParamDoc { name: "port", ty: "integer", default: "30200", doc: "local UDP port; the controller sends to it, the client answers to the sender" },
-    ParamDoc { name: "sdk", ty: "string", default: "\"1.15\"", doc: "wire format: \"1.15\" (one message per datagram) or \"2.7\" (length + message + CRC-32)" },
+    ParamDoc { name: "sdk", ty: "string", default: "\"1.15\"", doc: "wire format: \"1.15\" (one message per datagram), \"2.7\" (length + message + CRC-32) or \"fri1\" (LWR 4+ FRI 1.x fixed structs, docs/fri.md)" },
     ParamDoc { name: "overlay", ty: "string", default: "\"torque\"", doc: "overlay on joint impedance: \"torque\" (τ + Jᵀ W) or \"wrench\" (W at the TCP)" },
     ParamDoc { name: "send_period_ms", ty: "integer", default: "1", doc: "expected controller send period, ms (1–100; checked on connect)" },
     ParamDoc { name: "receive_multiplier", ty: "integer", default: "1", doc: "answer every n-th monitoring message (checked on connect)" },
@@ -1041,6 +1041,12 @@ impl RobotBackend for FriClient {
 }
 
 fn build(params: &PluginParams, _: &BuildContext) -> Result<Box<dyn RobotBackend>, RecipeError> {
+    // Hook: `sdk = "fri1"` selects the LWR 4+ FRI 1.x client.
+    if params.parse::<FriParams>()?.sdk == "fri1" {
+        return Ok(Box::new(crate::fri1_client::Fri1Client::from_params(
+            params,
+        )?));
+    }
     Ok(Box::new(FriClient::from_params(params)?))
 }
 

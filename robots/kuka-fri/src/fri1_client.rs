@@ -44,6 +44,10 @@ use taskframe_core::robot::{
     StateFlags,
 };
 
+use taskframe_core::params::PluginParams;
+use taskframe_core::RecipeError;
+
+use crate::client::FriParams;
 use crate::fri1::{
     Command, Measurement, CMD_SIZE, FLAG_CARTDAMP, FLAG_CARTPOS, FLAG_CARTSTIFF, FLAG_JNTPOS,
     FLAG_JNTTRQ, FLAG_TCPFT,
@@ -86,7 +90,7 @@ pub struct Fri1Params {
 
 impl Default for Fri1Params {
     fn default() -> Self {
-        let s = crate::client::FriParams::default();
+        let s = FriParams::default();
         Fri1Params {
             bind: "0.0.0.0".into(),
             port: 49938,
@@ -130,7 +134,9 @@ pub struct Fri1Client {
     buf: [u8; 2048],
 }
 
-fn frame_to_array(p: &Isometry3<f64>) -> [f32; 12] {
+/// A pose as the 3×4 row-major f32 frame of FRI 1.x (translation at 3,
+/// 7, 11).
+pub fn frame_to_array(p: &Isometry3<f64>) -> [f32; 12] {
     let r = p.rotation.to_rotation_matrix();
     let t = p.translation.vector;
     let mut a = [0f32; 12];
@@ -199,6 +205,60 @@ impl Fri1Client {
             counters: Fri1Counters::default(),
             buf: [0; 2048],
         })
+    }
+
+    /// The FRI 1.x client of a `kuka-fri` `[robot]` table with
+    /// `sdk = "fri1"` (the hook in the plugin's build): `bind`, `port`
+    /// (set 49938 for a KRC2lr), `receive_timeout_ms`, `connect_timeout_s`,
+    /// `tool`, `task_frame_xyz`, `task_frame_rpy`, `max_force_n`,
+    /// `max_moment_nm` are used; the Sunrise-only keys (`overlay`,
+    /// `send_period_ms`, `receive_multiplier`, `connection_timeout_ms`,
+    /// `max_missed`, `on_outage`, `recover_cycles`) are accepted and ignored.
+    pub fn from_params(params: &PluginParams) -> Result<Fri1Client, RecipeError> {
+        let p: FriParams = params.parse()?;
+        if p.bind.parse::<std::net::IpAddr>().is_err() {
+            return Err(params.error("bind", "`bind` must be an IP address such as \"0.0.0.0\""));
+        }
+        if p.receive_timeout_ms == 0 {
+            return Err(params.error(
+                "receive_timeout_ms",
+                "`receive_timeout_ms` must be at least 1",
+            ));
+        }
+        if !(p.connect_timeout_s.is_finite() && p.connect_timeout_s > 0.0) {
+            return Err(params.error(
+                "connect_timeout_s",
+                "`connect_timeout_s` must be a positive number of seconds",
+            ));
+        }
+        for (k, v) in [
+            ("task_frame_xyz", p.task_frame_xyz),
+            ("task_frame_rpy", p.task_frame_rpy),
+        ] {
+            if v.iter().any(|x| !x.is_finite()) {
+                return Err(params.error(k, format!("`{k}` must be finite numbers")));
+            }
+        }
+        for (k, v) in [
+            ("max_force_n", p.max_force_n),
+            ("max_moment_nm", p.max_moment_nm),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(params.error(k, format!("`{k}` must be a positive number")));
+            }
+        }
+        Fri1Client::new(Fri1Params {
+            bind: p.bind,
+            port: p.port,
+            receive_timeout_ms: p.receive_timeout_ms as u64,
+            connect_timeout_s: p.connect_timeout_s,
+            tool: p.tool,
+            task_frame_xyz: p.task_frame_xyz,
+            task_frame_rpy: p.task_frame_rpy,
+            max_force_n: p.max_force_n,
+            max_moment_nm: p.max_moment_nm,
+        })
+        .map_err(|e| params.error("tool", e))
     }
 
     /// Binds the UDP socket (once) and returns its address.

@@ -58,8 +58,8 @@ use crate::fri1::{
     FLAG_JNTTRQ, FLAG_TCPFT, MSR_ID, MSR_SIZE,
 };
 use crate::fri1_client::{
-    array_to_frame, wrench_from_fri1, wrench_to_fri1, CONTROL_CART_IMP, CONTROL_JNT_IMP,
-    CONTROL_POSITION, STATE_CMD, STATE_MON,
+    array_to_frame, frame_to_array, wrench_from_fri1, wrench_to_fri1, CONTROL_CART_IMP,
+    CONTROL_JNT_IMP, CONTROL_POSITION, STATE_CMD, STATE_MON,
 };
 
 /// Quality: UNACCEPTABLE.
@@ -511,8 +511,8 @@ impl Fri1Emulator {
                 m.mass_matrix[7 * i + j] = s.mass_matrix[(i, j)] as f32;
             }
         }
-        m.msr_cart_pos = frame(&s.pose);
-        m.cmd_cart_pos = frame(&self.cmd_pose);
+        m.msr_cart_pos = frame_to_array(&s.pose);
+        m.cmd_cart_pos = frame_to_array(&self.cmd_pose);
         m.est_ext_tcp_ft = wrench_to_fri1(&s.wrench);
     }
 
@@ -562,17 +562,4 @@ impl Fri1Emulator {
             }
         }
     }
-}
-
-fn frame(p: &Isometry3<f64>) -> [f32; 12] {
-    let r = p.rotation.to_rotation_matrix();
-    let t = p.translation.vector;
-    let mut a = [0f32; 12];
-    for i in 0..3 {
-        for j in 0..3 {
-            a[4 * i + j] = r[(i, j)] as f32;
-        }
-        a[4 * i + 3] = t[i] as f32;
-    }
-    a
 }

@@ -285,3 +285,70 @@ fn fri1_frames_and_wrenches_convert_both_ways() {
     assert_eq!(wrench_to_fri1(&w), [1.0, 2.0, 3.0, 6.0, 5.0, 4.0]);
     assert_eq!(wrench_from_fri1(&wrench_to_fri1(&w)), w);
 }
+
+fn params(text: &str) -> taskframe_core::params::PluginParams {
+    taskframe_core::params::PluginParams {
+        table_path: vec!["robot".into()],
+        source: Some(taskframe_core::params::RecipeSource::new("r.toml", text)),
+        table: toml::Table::new(),
+    }
+}
+
+#[test]
+fn fri1_is_selected_by_sdk_fri1_in_the_recipe() {
+    use taskframe_core::registry::Registry;
+    // A free port for the client (the boxed backend does not tell its own).
+    let port = UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let text = format!(
+        "[robot]\nplugin = \"kuka-fri\"\nsdk = \"fri1\"\nbind = \"127.0.0.1\"\nport = {port}\n"
+    );
+    let mut robot = Registry::<dyn RobotBackend>::get()
+        .build("kuka-fri", &params(&text), &BuildContext::default())
+        .unwrap();
+    let emu = Fri1Emulator::spawn(
+        Fri1EmulatorParams {
+            client: format!("127.0.0.1:{port}"),
+            bind: "127.0.0.1:0".into(),
+            pacing: Pacing::Lockstep,
+            answer_timeout_ms: 200,
+            ..Fri1EmulatorParams::default()
+        },
+        sim(LwrParams::default()),
+    )
+    .unwrap();
+    let mut s = RobotState::default();
+    robot.start(&mut s).unwrap();
+    assert!(s.flags.contains(StateFlags::COMMANDING));
+    let p0 = s.pose;
+    let cmd = impedance(p0, 1000.0, Vector6::new(0.0, 0.0, 5.0, 0.0, 0.0, 0.0));
+    for _ in 0..1500 {
+        robot.cycle(&cmd, &mut s).unwrap();
+    }
+    let dz = s.pose.translation.z - p0.translation.z;
+    assert!((dz - 0.005).abs() < 0.0005, "z offset {dz} m");
+    robot.stop().unwrap();
+    let r = emu.stop();
+    assert!(r.error.is_none(), "{:?}", r.error);
+    assert_eq!(r.drops_to_monitor, 0);
+    // Parameter errors name the file, line and key.
+    let e = Fri1Client::from_params(&params(
+        "[robot]\nplugin = \"kuka-fri\"\nsdk = \"fri1\"\ntool = \"hammer\"\n",
+    ))
+    .err()
+    .unwrap();
+    assert_eq!(e.problems[0].location.line, Some(4), "{e}");
+    assert!(
+        e.to_string().contains("r.toml") && e.to_string().contains("tool"),
+        "{e}"
+    );
+    let e = Fri1Client::from_params(&params(
+        "[robot]\nplugin = \"kuka-fri\"\nsdk = \"fri1\"\nmax_force_n = -1\n",
+    ))
+    .err()
+    .unwrap();
+    assert!(e.to_string().contains("max_force_n"), "{e}");
+}
