@@ -6,7 +6,9 @@
 //! measurement datagram with exactly one command datagram to its sender
 //! (sendSeqCount = own counter + 1, reflSeqCount = the measurement's
 //! sendSeqCount). Datagrams of the wrong size, `packetSize` or id are
-//! dropped and counted ([`Fri1Counters::bad_datagrams`]).
+//! dropped and counted ([`Fri1Counters::bad_datagrams`]). Measurements
+//! queued behind a newer one (the client paused) are skipped: the newest
+//! is answered ([`Fri1Counters::stale`]).
 //!
 //! - Monitor mode (state MON, or a `HOLD` / refused command): the answer
 //!   mirrors the controller, jntPos = cmdJntPos + cmdJntPosFriOffset and
@@ -114,6 +116,8 @@ pub struct Fri1Counters {
     pub bad_datagrams: u64,
     /// Commands sent.
     pub sent: u64,
+    /// Measurements skipped unanswered because a newer one was queued.
+    pub stale: u64,
     /// Commands answered with the mirror although commanding was asked
     /// (monitor mode, refused command).
     pub mirrored: u64,
@@ -307,6 +311,7 @@ impl Fri1Client {
                         self.have_msr = true;
                         self.peer = Some(from);
                         self.counters.received += 1;
+                        self.take_newest();
                         return Ok(());
                     }
                     Err(_) => self.counters.bad_datagrams += 1,
@@ -315,6 +320,30 @@ impl Fri1Client {
                 Err(e) => return Err(RobotError::Connection(e.to_string())),
             }
         }
+    }
+
+    /// Skips measurements queued behind the one just received (after a
+    /// pause of the client): the newest is answered, the older ones are
+    /// counted as `stale`.
+    fn take_newest(&mut self) {
+        let Some(sock) = self.sock.as_ref() else {
+            return;
+        };
+        if sock.set_nonblocking(true).is_err() {
+            return;
+        }
+        while let Ok((n, from)) = sock.recv_from(&mut self.buf) {
+            match Measurement::decode(&self.buf[..n]) {
+                Ok(m) => {
+                    self.msr = m;
+                    self.peer = Some(from);
+                    self.counters.received += 1;
+                    self.counters.stale += 1;
+                }
+                Err(_) => self.counters.bad_datagrams += 1,
+            }
+        }
+        let _ = sock.set_nonblocking(false);
     }
 
     fn mirror(&self, c: &mut Command) {

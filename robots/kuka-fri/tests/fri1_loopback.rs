@@ -352,3 +352,60 @@ fn fri1_is_selected_by_sdk_fri1_in_the_recipe() {
     .unwrap();
     assert!(e.to_string().contains("max_force_n"), "{e}");
 }
+
+#[test]
+fn fri1_emulator_drops_to_monitor_on_silence_and_recommands() {
+    let mut client = Fri1Client::new(Fri1Params {
+        bind: "127.0.0.1".into(),
+        port: 0,
+        ..Fri1Params::default()
+    })
+    .unwrap();
+    let addr = client.bind().unwrap();
+    let emu = Fri1Emulator::spawn(
+        Fri1EmulatorParams {
+            client: addr.to_string(),
+            bind: "127.0.0.1:0".into(),
+            pacing: Pacing::Lockstep,
+            answer_timeout_ms: 20,
+            ..Fri1EmulatorParams::default()
+        },
+        sim(LwrParams::default()),
+    )
+    .unwrap();
+    let mut s = RobotState::default();
+    client.start(&mut s).unwrap();
+    let p0 = s.pose;
+    let cmd = impedance(p0, 2000.0, Vector6::zeros());
+    for _ in 0..200 {
+        client.cycle(&cmd, &mut s).unwrap();
+    }
+    // Silence: ~75 unanswered measurements (20 ms each); the answer rate
+    // over the 100-measurement window falls below 0.6 → MON.
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let (mut saw_monitor, mut back_at) = (false, None);
+    for k in 0..1000 {
+        client.cycle(&cmd, &mut s).unwrap();
+        if s.flags.contains(StateFlags::HOLDING) {
+            saw_monitor = true;
+        } else if saw_monitor && back_at.is_none() {
+            back_at = Some(k);
+        }
+    }
+    assert!(saw_monitor);
+    assert!(back_at.is_some(), "never back in command mode");
+    assert!(s.flags.contains(StateFlags::COMMANDING));
+    assert!(client.counters().stale > 0);
+    assert!((s.pose.translation.vector - p0.translation.vector).norm() < 1e-3);
+    let r = emu.stop();
+    assert!(r.error.is_none(), "{:?}", r.error);
+    assert_eq!(r.drops_to_monitor, 1);
+    let states: Vec<u16> = r.transitions.iter().map(|t| t.1).collect();
+    assert_eq!(states, vec![STATE_CMD, 1, STATE_CMD]);
+    eprintln!(
+        "FRI 1.x silence: back in CMD after {} cycles, stale skipped {}, transitions {:?}",
+        back_at.unwrap(),
+        client.counters().stale,
+        r.transitions
+    );
+}
