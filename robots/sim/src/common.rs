@@ -5,7 +5,9 @@ use nalgebra::{Isometry3, Matrix6, Translation3, UnitQuaternion, Vector6};
 use taskframe_core::params::PluginParams;
 use taskframe_core::plugin::BuildContext;
 use taskframe_core::registry::Registry;
-use taskframe_core::robot::{CommandFlags, ContactEnvironment, RobotCommand};
+use taskframe_core::robot::{
+    CommandFlags, ContactEnvironment, EventQueue, RobotCommand, RobotError, RobotEventKind,
+};
 use taskframe_core::RecipeError;
 
 /// A seeded Gaussian noise source: SplitMix64 (Steele, Lea & Flood, OOPSLA
@@ -171,4 +173,32 @@ pub fn hold_wrench(
         w[i] = k * e[i] - d * twist[i];
     }
     w
+}
+
+/// Records a change of contact (`now` against the last known `state`) as a
+/// `ContactMade` / `ContactLost` event at `time`, and updates `state`.
+pub fn note_contact(events: &mut EventQueue, time: f64, state: &mut bool, now: bool) {
+    if now != *state {
+        events.push(
+            time,
+            if now {
+                RobotEventKind::ContactMade
+            } else {
+                RobotEventKind::ContactLost
+            },
+        );
+        *state = now;
+    }
+}
+
+/// The result of a cycle: a refused command is reported after the cycle's
+/// state was read (the robot held instead).
+pub fn cycle_result(refused: bool) -> Result<(), RobotError> {
+    if refused {
+        Err(RobotError::InvalidCommand(
+            "non-finite or negative number in the command",
+        ))
+    } else {
+        Ok(())
+    }
 }

@@ -441,23 +441,8 @@ impl RobotBackend for PointMass {
         }
         self.contact = -self.env.wrench(&self.pose, &self.twist);
         let c = self.env.in_contact(&self.pose);
-        if c != self.in_contact {
-            self.events.push(
-                self.time,
-                if c {
-                    RobotEventKind::ContactMade
-                } else {
-                    RobotEventKind::ContactLost
-                },
-            );
-            self.in_contact = c;
-        }
-        if refused {
-            return Err(RobotError::InvalidCommand(
-                "non-finite or negative number in the command",
-            ));
-        }
-        Ok(())
+        common::note_contact(&mut self.events, self.time, &mut self.in_contact, c);
+        common::cycle_result(refused)
     }
 
     fn stop(&mut self) -> Result<(), RobotError> {
