@@ -6,14 +6,17 @@
 //! measurement datagram with exactly one command datagram to its sender
 //! (sendSeqCount = own counter + 1, reflSeqCount = the measurement's
 //! sendSeqCount). Datagrams of the wrong size, `packetSize` or id are
-//! dropped and counted ([`Fri1Counters::bad_datagrams`]). Measurements
-//! queued behind a newer one (the client paused) are skipped: the newest
-//! is answered ([`Fri1Counters::stale`]).
+//! dropped and counted ([`Fri1Counters::bad_datagrams`]), so are
+//! measurements with a non-finite or out-of-range value
+//! ([`Fri1Counters::bad_content`]) and measurements whose sendSeqCount is
+//! not newer than the last accepted one (duplicate, reordered:
+//! [`Fri1Counters::reordered`]). Measurements queued behind a newer one
+//! (the client paused) are skipped: the newest is answered
+//! ([`Fri1Counters::stale`]).
 //!
-//! - Monitor mode (state MON, or a `HOLD` / refused command): the answer
-//!   mirrors the controller, jntPos = cmdJntPos + cmdJntPosFriOffset and
-//!   cartPos = msrCartPos (facts §B), so switching to command mode is
-//!   bumpless.
+//! - Monitor mode (state MON): the answer mirrors the controller, jntPos =
+//!   cmdJntPos + cmdJntPosFriOffset and cartPos = msrCartPos (facts §B), so
+//!   switching to command mode is bumpless.
 //! - Command mode, control strategy CART_IMP (2): a `CARTESIAN_IMPEDANCE`
 //!   command is sent as cartPos = x_d (3×4 row-major, translation at 3, 7,
 //!   11), cartStiffness = K, cartDamping = the damping ratios, and with
@@ -25,16 +28,37 @@
 //! - Command mode, JNT_IMP (3) or POSITION (1): `JOINT_POSITION` → jntPos,
 //!   `JOINT_TORQUE` (JNT_IMP only) → addJntTrq (clamped to the model's
 //!   torque limits).
-//! - A command that does not fit the controller's strategy or is not
-//!   finite is answered with the mirror (the robot holds) and refused with
-//!   [`RobotError::InvalidCommand`]; NaN is never sent.
+//!
+//! Safe hold (as the Sunrise client, [`crate::client`]): missed cycles are
+//! counted from gaps in the measurements' sendSeqCount (lost, or skipped
+//! because late) and, while waiting, from the time since the last
+//! measurement (each `receive_timeout_ms` without one counts the periods
+//! elapsed). After `max_missed` consecutive missed cycles, or when the
+//! interface leaves CMD, the client holds: in CMD it sends the joint
+//! positions and the Cartesian frame measured when the hold engaged
+//! (re-anchored when CMD is entered again), the hold impedance
+//! [`HOLD_STIFFNESS`] / [`HOLD_DAMPING`] and a zero additional force /
+//! torque; in MON the mirror. It raises `MissedCycles`, `CommandingStopped`,
+//! `HoldEngaged`. `on_outage = "recover"` resumes after `recover_cycles`
+//! good cycles in CMD (`CommandingStarted`); `"stop"` keeps holding and
+//! raises `Fault` (state flag `FAULT`). No valid measurement for
+//! `connection_timeout_ms`: the cycle fails with [`RobotError::Connection`].
+//! A `HOLD` command holds the same way; a command that does not fit the
+//! controller's strategy or is not finite is refused
+//! ([`RobotError::InvalidCommand`], `CommandRefused`) and that cycle holds.
+//! Every value is checked finite before encoding: NaN is never sent.
 //!
 //! The state is computed in f64 from the measured joint positions with the
-//! client model ([`ClientModel`], like the Sunrise client); the joint
-//! velocity is the backward difference of msrJntPos over the measurement
-//! sample time; the wrench is estExtTcpFT (reordered to `[F; M]`).
-//! Frames are those of the controller's KRL `$BASE`/`$TOOL`, which must be
-//! the recipe's task frame and TCP (the emulator uses the task frame).
+//! client model ([`ClientModel`], like the Sunrise client); time and the
+//! joint velocity (backward difference of msrJntPos) use the controller's
+//! cycles counted from sendSeqCount × the sample time, so a lost
+//! measurement makes the next state two periods later; the wrench is
+//! estExtTcpFT (reordered to `[F; M]`). Frames are those of the
+//! controller's KRL `$BASE`/`$TOOL`, which must be the recipe's task frame
+//! and TCP (the emulator uses the task frame).
+//!
+//! The cycle path (receive, [`Fri1Client::handle_datagram`], the state,
+//! [`Fri1Client::encode_reply`], send) allocates nothing.
 
 use std::io::ErrorKind;
 use std::net::{SocketAddr, UdpSocket};
@@ -42,19 +66,20 @@ use std::time::{Duration, Instant};
 
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector6};
 use taskframe_core::robot::{
-    CommandFlags, JointVector, RobotBackend, RobotCommand, RobotError, RobotInfo, RobotState,
-    StateFlags,
+    CommandFlags, EventQueue, JointVector, RobotBackend, RobotCommand, RobotError, RobotEvent,
+    RobotEventKind, RobotInfo, RobotState, StateFlags,
 };
 
 use taskframe_core::params::PluginParams;
 use taskframe_core::RecipeError;
 
-use crate::client::FriParams;
+use crate::client::{FriParams, Handling, OutagePolicy};
 use crate::fri1::{
     Command, Measurement, CMD_SIZE, FLAG_CARTDAMP, FLAG_CARTPOS, FLAG_CARTSTIFF, FLAG_JNTPOS,
     FLAG_JNTTRQ, FLAG_TCPFT,
 };
 use crate::model::{isometry, ClientModel};
+use crate::wire::FrameError;
 
 /// FRI 1.x interface state: command mode.
 pub const STATE_CMD: u16 = 2;
@@ -67,17 +92,39 @@ pub const CONTROL_CART_IMP: u16 = 2;
 /// Control strategy: joint impedance.
 pub const CONTROL_JNT_IMP: u16 = 3;
 
-/// Parameters of the FRI 1.x client.
+/// Cartesian stiffness of the safe hold in Cartesian impedance mode
+/// (translation N/m, rotation N·m/rad): every axis stiff, also those the
+/// task left force-controlled (K = 0 there); the values the emulator
+/// assumes when cartStiffness is absent.
+pub const HOLD_STIFFNESS: [f32; 6] = [2000.0, 2000.0, 2000.0, 200.0, 200.0, 200.0];
+/// Damping ratio of the safe hold on every Cartesian axis.
+pub const HOLD_DAMPING: f32 = 0.7;
+
+/// Parameters of the FRI 1.x client (the `kuka-fri` keys it uses, same
+/// names, meanings and defaults as [`FriParams`] except the port).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Fri1Params {
     /// Local address to bind.
     pub bind: String,
     /// Local UDP port (facts §B: 49938; 0 = ephemeral).
     pub port: u16,
-    /// Longest wait for a measurement, ms (then the cycle fails).
+    /// Expected cycle time of the controller (`friOpen`), ms; checked
+    /// against desiredMsrSampleTime on connect.
+    pub send_period_ms: u32,
+    /// Wait per slice for the next measurement before counting missed
+    /// cycles (the periods elapsed since the last measurement), ms.
     pub receive_timeout_ms: u64,
+    /// Longest time without any valid measurement before the cycle fails,
+    /// ms.
+    pub connection_timeout_ms: u64,
     /// Longest wait in `start` for command mode, s.
     pub connect_timeout_s: f64,
+    /// Consecutive missed cycles that engage the safe hold (≥ 1).
+    pub max_missed: u32,
+    /// After an outage: `Recover` or `Stop`.
+    pub on_outage: OutagePolicy,
+    /// Good cycles in CMD before resuming after an outage.
+    pub recover_cycles: u32,
     /// Tool on the flange (model): `sponge`, `saw`, `drill` or `none`.
     pub tool: String,
     /// Task frame in the robot base frame: translation, m.
@@ -96,8 +143,13 @@ impl Default for Fri1Params {
         Fri1Params {
             bind: "0.0.0.0".into(),
             port: 49938,
-            receive_timeout_ms: 500,
-            connect_timeout_s: 20.0,
+            send_period_ms: s.send_period_ms,
+            receive_timeout_ms: s.receive_timeout_ms as u64,
+            connection_timeout_ms: s.connection_timeout_ms as u64,
+            connect_timeout_s: s.connect_timeout_s,
+            max_missed: s.max_missed,
+            on_outage: s.on_outage,
+            recover_cycles: s.recover_cycles,
             tool: s.tool,
             task_frame_xyz: s.task_frame_xyz,
             task_frame_rpy: s.task_frame_rpy,
@@ -110,17 +162,38 @@ impl Default for Fri1Params {
 /// What the FRI 1.x client counted.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Fri1Counters {
-    /// Valid measurements received.
+    /// Valid measurements received (answered or skipped as stale).
     pub received: u64,
     /// Datagrams dropped: wrong size, `packetSize` or id.
     pub bad_datagrams: u64,
+    /// Measurements dropped: a non-finite or out-of-range value (|q| >
+    /// 10 rad, unknown interface state, a sample time other than
+    /// `send_period_ms`).
+    pub bad_content: u64,
+    /// Measurements dropped: sendSeqCount not newer than the last accepted
+    /// one (duplicate, reordered).
+    pub reordered: u64,
     /// Commands sent.
     pub sent: u64,
     /// Measurements skipped unanswered because a newer one was queued.
     pub stale: u64,
-    /// Commands answered with the mirror although commanding was asked
-    /// (monitor mode, refused command).
+    /// Answers that were the mirror or the hold although a motion was
+    /// commanded (monitor mode, hold, refused command).
     pub mirrored: u64,
+    /// Cycles missed or late (sequence gaps, including skipped stale
+    /// measurements, and periods without a measurement).
+    pub missed: u64,
+    /// Safe holds engaged.
+    pub holds: u64,
+    /// Commands refused (non-finite, or not fitting the strategy).
+    pub refused: u64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum HoldReason {
+    None,
+    Outage,
+    Command,
 }
 
 /// The FRI 1.x client backend.
@@ -130,12 +203,35 @@ pub struct Fri1Client {
     sock: Option<UdpSocket>,
     peer: Option<SocketAddr>,
     msr: Measurement,
+    /// A measurement is waiting for its answer.
     have_msr: bool,
     seq: u16,
+    /// sendSeqCount of the newest accepted measurement.
+    newest_seq: Option<u16>,
+    /// sendSeqCount of the last measurement that completed a cycle.
+    last_seq: Option<u16>,
+    resync: bool,
+    stale_run: u32,
+    ticks: u64,
     last_q: JointVector,
-    cycle: u64,
+    iface: u16,
+    quality: u16,
+    started: bool,
+    events: EventQueue,
     counters: Fri1Counters,
-    buf: [u8; 2048],
+    state: RobotState,
+    consecutive_missed: u32,
+    timed_missed: u32,
+    last_rx: Option<Instant>,
+    hold: HoldReason,
+    anchor_q: [f32; 7],
+    anchor_cart: [f32; 12],
+    good_cycles: u32,
+    faulted: bool,
+    rx_at: Option<Instant>,
+    handling: Handling,
+    rx: [u8; 2048],
+    tx: [u8; CMD_SIZE],
 }
 
 /// A pose as the 3×4 row-major f32 frame of FRI 1.x (translation at 3,
@@ -192,9 +288,33 @@ pub fn wrench_from_fri1(a: &[f32; 6]) -> Vector6<f64> {
     )
 }
 
+fn finite(a: &[f32]) -> bool {
+    a.iter().all(|x| x.is_finite())
+}
+
+/// Every float of the command is finite (the flags say nothing about
+/// validity of the others, but nothing non-finite is ever put on the wire).
+fn command_finite(c: &Command) -> bool {
+    finite(&c.krl.real)
+        && finite(&c.jnt_pos)
+        && finite(&c.cart_pos)
+        && finite(&c.add_jnt_trq)
+        && finite(&c.add_tcp_ft)
+        && finite(&c.jnt_stiffness)
+        && finite(&c.jnt_damping)
+        && finite(&c.cart_stiffness)
+        && finite(&c.cart_damping)
+}
+
 impl Fri1Client {
     /// A client with parameters `p` (not bound yet).
     pub fn new(p: Fri1Params) -> Result<Fri1Client, String> {
+        if p.max_missed == 0 {
+            return Err("`max_missed` must be at least 1".into());
+        }
+        if p.send_period_ms == 0 || p.send_period_ms > 100 {
+            return Err("`send_period_ms` must be 1 to 100".into());
+        }
         let model = ClientModel::new(&p.tool, isometry(p.task_frame_xyz, p.task_frame_rpy))?;
         Ok(Fri1Client {
             p,
@@ -204,24 +324,70 @@ impl Fri1Client {
             msr: Measurement::default(),
             have_msr: false,
             seq: 0,
+            newest_seq: None,
+            last_seq: None,
+            resync: false,
+            stale_run: 0,
+            ticks: 0,
             last_q: JointVector::zeros(),
-            cycle: 0,
+            iface: 0,
+            quality: 0,
+            started: false,
+            events: EventQueue::default(),
             counters: Fri1Counters::default(),
-            buf: [0; 2048],
+            state: RobotState::default(),
+            consecutive_missed: 0,
+            timed_missed: 0,
+            last_rx: None,
+            hold: HoldReason::None,
+            anchor_q: [0.0; 7],
+            anchor_cart: [0.0; 12],
+            good_cycles: 0,
+            faulted: false,
+            rx_at: None,
+            handling: Handling::default(),
+            rx: [0; 2048],
+            tx: [0; CMD_SIZE],
         })
     }
 
     /// The FRI 1.x client of a `kuka-fri` `[robot]` table with
-    /// `sdk = "fri1"` (the hook in the plugin's build): `bind`, `port`
-    /// (set 49938 for a KRC2lr), `receive_timeout_ms`, `connect_timeout_s`,
-    /// `tool`, `task_frame_xyz`, `task_frame_rpy`, `max_force_n`,
-    /// `max_moment_nm` are used; the Sunrise-only keys (`overlay`,
-    /// `send_period_ms`, `receive_multiplier`, `connection_timeout_ms`,
-    /// `max_missed`, `on_outage`, `recover_cycles`) are accepted and ignored.
+    /// `sdk = "fri1"` (the hook in the plugin's build). Used keys, with the
+    /// Sunrise client's meanings and checks: `bind`, `port` (set 49938 for
+    /// a KRC2lr), `send_period_ms`, `receive_timeout_ms`,
+    /// `connection_timeout_ms`, `connect_timeout_s`, `max_missed`,
+    /// `on_outage`, `recover_cycles`, `tool`, `task_frame_xyz`,
+    /// `task_frame_rpy`, `max_force_n`, `max_moment_nm`.
+    /// `receive_multiplier` must be 1 (FRI 1.x answers every measurement);
+    /// `overlay` is ignored (the overlay is the controller's strategy).
     pub fn from_params(params: &PluginParams) -> Result<Fri1Client, RecipeError> {
+        // Name the key of a bad `on_outage` (serde's message names only the
+        // variant).
+        #[derive(serde::Deserialize, Default)]
+        #[serde(default)]
+        struct Outage {
+            on_outage: Option<String>,
+        }
+        if let Ok(Outage { on_outage: Some(v) }) = params.parse::<Outage>() {
+            if v != "recover" && v != "stop" {
+                return Err(params.error(
+                    "on_outage",
+                    format!("`on_outage` must be \"recover\" or \"stop\", not \"{v}\""),
+                ));
+            }
+        }
         let p: FriParams = params.parse()?;
         if p.bind.parse::<std::net::IpAddr>().is_err() {
             return Err(params.error("bind", "`bind` must be an IP address such as \"0.0.0.0\""));
+        }
+        if p.send_period_ms == 0 || p.send_period_ms > 100 {
+            return Err(params.error("send_period_ms", "`send_period_ms` must be 1 to 100"));
+        }
+        if p.receive_multiplier != 1 {
+            return Err(params.error(
+                "receive_multiplier",
+                "FRI 1.x (`sdk = \"fri1\"`) answers every measurement: `receive_multiplier` must be 1",
+            ));
         }
         if p.receive_timeout_ms == 0 {
             return Err(params.error(
@@ -229,11 +395,20 @@ impl Fri1Client {
                 "`receive_timeout_ms` must be at least 1",
             ));
         }
+        if p.connection_timeout_ms < p.receive_timeout_ms {
+            return Err(params.error(
+                "connection_timeout_ms",
+                "`connection_timeout_ms` must be at least `receive_timeout_ms`",
+            ));
+        }
         if !(p.connect_timeout_s.is_finite() && p.connect_timeout_s > 0.0) {
             return Err(params.error(
                 "connect_timeout_s",
                 "`connect_timeout_s` must be a positive number of seconds",
             ));
+        }
+        if p.max_missed == 0 {
+            return Err(params.error("max_missed", "`max_missed` must be at least 1"));
         }
         for (k, v) in [
             ("task_frame_xyz", p.task_frame_xyz),
@@ -246,6 +421,7 @@ impl Fri1Client {
         for (k, v) in [
             ("max_force_n", p.max_force_n),
             ("max_moment_nm", p.max_moment_nm),
+            ("duration_s", p.duration_s),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(params.error(k, format!("`{k}` must be a positive number")));
@@ -254,8 +430,13 @@ impl Fri1Client {
         Fri1Client::new(Fri1Params {
             bind: p.bind,
             port: p.port,
+            send_period_ms: p.send_period_ms,
             receive_timeout_ms: p.receive_timeout_ms as u64,
+            connection_timeout_ms: p.connection_timeout_ms as u64,
             connect_timeout_s: p.connect_timeout_s,
+            max_missed: p.max_missed,
+            on_outage: p.on_outage,
+            recover_cycles: p.recover_cycles,
             tool: p.tool,
             task_frame_xyz: p.task_frame_xyz,
             task_frame_rpy: p.task_frame_rpy,
@@ -265,13 +446,15 @@ impl Fri1Client {
         .map_err(|e| params.error("tool", e))
     }
 
+    /// The parameters.
+    pub fn params(&self) -> &Fri1Params {
+        &self.p
+    }
+
     /// Binds the UDP socket (once) and returns its address.
     pub fn bind(&mut self) -> std::io::Result<SocketAddr> {
         if self.sock.is_none() {
             let s = UdpSocket::bind((self.p.bind.as_str(), self.p.port))?;
-            s.set_read_timeout(Some(Duration::from_millis(
-                self.p.receive_timeout_ms.max(1),
-            )))?;
             self.sock = Some(s);
         }
         self.sock.as_ref().map_or_else(
@@ -285,46 +468,280 @@ impl Fri1Client {
         self.counters
     }
 
-    /// The last measurement received.
+    /// The last measurement accepted.
     pub fn measurement(&self) -> &Measurement {
         &self.msr
     }
 
-    /// Receives the next valid measurement before `deadline`, dropping and
-    /// counting bad datagrams.
-    fn receive(&mut self, deadline: Instant) -> Result<(), RobotError> {
-        let Some(sock) = self.sock.as_ref() else {
-            return Err(RobotError::NotStarted("kuka-fri"));
-        };
-        loop {
-            let now = Instant::now();
-            if now >= deadline {
-                return Err(RobotError::Connection(
-                    "no FRI 1.x measurement in time".into(),
-                ));
+    /// The state of the last measurement that completed a cycle.
+    pub fn state(&self) -> &RobotState {
+        &self.state
+    }
+
+    /// Handling time per answered cycle (measurement received → command
+    /// sent, including the caller's control step), fixed 1 µs histogram up
+    /// to 10 ms.
+    pub fn handling(&self) -> &Handling {
+        &self.handling
+    }
+
+    /// `true` while the safe hold is engaged (outage, `HOLD` or a refused
+    /// command).
+    pub fn holding(&self) -> bool {
+        self.hold != HoldReason::None
+    }
+
+    fn period_s(&self) -> f64 {
+        self.p.send_period_ms as f64 * 1e-3
+    }
+
+    /// Checks, decodes and validates one datagram (sans I/O); a valid,
+    /// newer measurement becomes the pending one. `false`: dropped
+    /// (counted).
+    fn accept(&mut self, decoded: Result<Measurement, FrameError>, from: SocketAddr) -> bool {
+        let m = match decoded {
+            Ok(m) => m,
+            Err(_) => {
+                self.counters.bad_datagrams += 1;
+                return false;
             }
-            let _ = sock.set_read_timeout(Some((deadline - now).max(Duration::from_micros(100))));
-            match sock.recv_from(&mut self.buf) {
-                Ok((n, from)) => match Measurement::decode(&self.buf[..n]) {
-                    Ok(m) => {
-                        self.msr = m;
-                        self.have_msr = true;
-                        self.peer = Some(from);
-                        self.counters.received += 1;
+        };
+        let dt = self.period_s() as f32;
+        let content_ok = m.state <= STATE_CMD
+            && m.msr_jnt_pos
+                .iter()
+                .all(|q| q.is_finite() && q.abs() <= 10.0)
+            && finite(&m.msr_cart_pos)
+            && finite(&m.cmd_jnt_pos)
+            && finite(&m.cmd_jnt_pos_fri_offset)
+            && finite(&m.msr_jnt_trq)
+            && finite(&m.est_ext_jnt_trq)
+            && finite(&m.est_ext_tcp_ft)
+            && (!self.started || (m.desired_msr_sample_time - dt).abs() <= 1e-3 * dt);
+        if !content_ok {
+            self.counters.bad_content += 1;
+            return false;
+        }
+        let seq = m.header.send_seq_count;
+        self.resync = false;
+        if let Some(last) = self.newest_seq {
+            let d = seq.wrapping_sub(last) as i16;
+            if d <= 0 {
+                // Duplicate or reordered; a long run of them (or a jump far
+                // back) is a restarted counter: resynchronise.
+                if d > -1000 && self.stale_run < self.p.max_missed {
+                    self.stale_run += 1;
+                    self.counters.reordered += 1;
+                    return false;
+                }
+                self.resync = true;
+            }
+        }
+        self.stale_run = 0;
+        if self.have_msr {
+            // A newer one replaces the pending, unanswered measurement.
+            self.counters.stale += 1;
+        }
+        self.newest_seq = Some(seq);
+        self.msr = m;
+        self.have_msr = true;
+        self.peer = Some(from);
+        self.counters.received += 1;
+        true
+    }
+
+    /// Handles one received datagram (sans I/O; the client's receive calls
+    /// it for each datagram): checks it, and for a valid newer measurement
+    /// updates the missed-cycle accounting, the hold and the state.
+    /// `true` when a measurement now waits for its answer
+    /// ([`Fri1Client::encode_reply`]).
+    pub fn handle_datagram(&mut self, datagram: &[u8], from: SocketAddr) -> bool {
+        if !self.accept(Measurement::decode(datagram), from) {
+            return false;
+        }
+        self.finish();
+        true
+    }
+
+    /// Completes the cycle of the pending measurement: sequence gap,
+    /// interface transitions, hold and recovery, the state.
+    fn finish(&mut self) {
+        let seq = self.msr.header.send_seq_count;
+        let gap = match self.last_seq {
+            Some(l) if !self.resync => u32::from(seq.wrapping_sub(l).wrapping_sub(1)),
+            _ => 0,
+        };
+        let first = self.last_seq.is_none();
+        if !first {
+            self.ticks += u64::from(gap) + 1;
+        }
+        self.fill_state(first, gap + 1);
+        let time = self.state.time;
+        // Missed cycles: the gap, less what the timeouts already counted.
+        let newly = gap.saturating_sub(self.timed_missed);
+        if newly > 0 {
+            self.note_missed(newly);
+        }
+        let in_time = gap == 0 && self.timed_missed == 0;
+        if in_time {
+            self.consecutive_missed = 0;
+        }
+        self.timed_missed = 0;
+        self.last_rx = self.rx_at.or(self.last_rx).or_else(|| Some(Instant::now()));
+        self.last_seq = Some(seq);
+        // Interface transitions.
+        let state = self.msr.state;
+        if state != self.iface {
+            if state == STATE_CMD {
+                self.events.push(time, RobotEventKind::CommandingStarted);
+                if self.hold != HoldReason::None {
+                    // Bumpless: hold where the robot is now.
+                    self.set_anchor();
+                }
+            } else if self.iface == STATE_CMD {
+                self.events.push(time, RobotEventKind::CommandingStopped);
+                if self.started {
+                    self.engage_hold(HoldReason::Outage);
+                }
+            }
+            self.iface = state;
+        }
+        if self.msr.quality != self.quality {
+            self.quality = self.msr.quality;
+            self.events.push(
+                time,
+                RobotEventKind::Quality {
+                    level: self.quality.min(3) as u8,
+                },
+            );
+        }
+        // Recovery after an outage.
+        if state == STATE_CMD && in_time {
+            self.good_cycles = self.good_cycles.saturating_add(1);
+            if self.hold == HoldReason::Outage
+                && self.p.on_outage == OutagePolicy::Recover
+                && self.good_cycles >= self.p.recover_cycles
+            {
+                self.hold = HoldReason::None;
+                self.consecutive_missed = 0;
+                self.events.push(time, RobotEventKind::CommandingStarted);
+            }
+        } else if state != STATE_CMD {
+            self.good_cycles = 0;
+        }
+        self.set_flags();
+    }
+
+    fn set_flags(&mut self) {
+        let cmd = self.iface == STATE_CMD;
+        let f = &mut self.state.flags;
+        f.set(StateFlags::COMMANDING, cmd && self.hold == HoldReason::None);
+        f.set(StateFlags::HOLDING, !cmd || self.hold != HoldReason::None);
+        f.set(StateFlags::FAULT, self.faulted);
+    }
+
+    /// While waiting: counts the periods elapsed since the last
+    /// measurement that were not counted yet.
+    fn note_timeout(&mut self) {
+        let Some(t) = self.last_rx else {
+            return;
+        };
+        let expected = (t.elapsed().as_secs_f64() / self.period_s()).floor();
+        let expected = expected.min(u32::MAX as f64) as u32;
+        let newly = expected.saturating_sub(self.timed_missed);
+        if newly > 0 {
+            self.timed_missed += newly;
+            self.note_missed(newly);
+            self.set_flags();
+        }
+    }
+
+    fn note_missed(&mut self, n: u32) {
+        self.counters.missed += u64::from(n);
+        self.consecutive_missed = self.consecutive_missed.saturating_add(n);
+        self.good_cycles = 0;
+        if self.started && self.consecutive_missed >= self.p.max_missed {
+            self.events.push(
+                self.state.time,
+                RobotEventKind::MissedCycles {
+                    count: self.consecutive_missed,
+                },
+            );
+            self.engage_hold(HoldReason::Outage);
+        }
+    }
+
+    fn set_anchor(&mut self) {
+        self.anchor_q = self.msr.msr_jnt_pos;
+        self.anchor_cart = self.msr.msr_cart_pos;
+    }
+
+    fn engage_hold(&mut self, reason: HoldReason) {
+        if self.hold == HoldReason::None {
+            self.set_anchor();
+            self.counters.holds += 1;
+            self.events
+                .push(self.state.time, RobotEventKind::HoldEngaged);
+        }
+        if reason == HoldReason::Outage || self.hold == HoldReason::None {
+            self.hold = reason;
+        }
+        if reason == HoldReason::Outage && self.p.on_outage == OutagePolicy::Stop && !self.faulted {
+            self.faulted = true;
+            self.events.push(self.state.time, RobotEventKind::Fault);
+        }
+    }
+
+    /// Receives until a valid newer measurement is pending (skipping the
+    /// ones queued behind a newer one), counting missed cycles while
+    /// waiting; fails after `connection_timeout_ms` without one.
+    fn receive(&mut self, give_up: Instant) -> Result<(), RobotError> {
+        let slice = Duration::from_millis(self.p.receive_timeout_ms.max(1));
+        loop {
+            let Some(sock) = self.sock.as_ref() else {
+                return Err(RobotError::NotStarted("kuka-fri"));
+            };
+            let now = Instant::now();
+            if now >= give_up {
+                return Err(RobotError::Connection(format!(
+                    "no valid FRI 1.x measurement for {} ms (connection_timeout_ms)",
+                    self.p.connection_timeout_ms
+                )));
+            }
+            let wait = slice.min(give_up - now).max(Duration::from_micros(100));
+            sock.set_read_timeout(Some(wait))
+                .map_err(|e| RobotError::Connection(e.to_string()))?;
+            match sock.recv_from(&mut self.rx) {
+                Ok((n, from)) => {
+                    let at = Instant::now();
+                    let decoded = Measurement::decode(&self.rx[..n.min(self.rx.len())]);
+                    if self.accept(decoded, from) {
+                        self.rx_at = Some(at);
                         self.take_newest();
+                        self.finish();
                         return Ok(());
                     }
-                    Err(_) => self.counters.bad_datagrams += 1,
-                },
-                Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => {}
+                }
+                Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => {
+                    if self.started {
+                        self.note_timeout();
+                    }
+                }
+                // Interrupted, or the ICMP port unreachable of an earlier
+                // send (the controller is not there yet).
+                Err(e)
+                    if matches!(
+                        e.kind(),
+                        ErrorKind::Interrupted | ErrorKind::ConnectionRefused
+                    ) => {}
                 Err(e) => return Err(RobotError::Connection(e.to_string())),
             }
         }
     }
 
-    /// Skips measurements queued behind the one just received (after a
+    /// Skips measurements queued behind the one just accepted (after a
     /// pause of the client): the newest is answered, the older ones are
-    /// counted as `stale`.
+    /// counted as `stale` (and as missed cycles by the sequence gap).
     fn take_newest(&mut self) {
         let Some(sock) = self.sock.as_ref() else {
             return;
@@ -332,18 +749,21 @@ impl Fri1Client {
         if sock.set_nonblocking(true).is_err() {
             return;
         }
-        while let Ok((n, from)) = sock.recv_from(&mut self.buf) {
-            match Measurement::decode(&self.buf[..n]) {
-                Ok(m) => {
-                    self.msr = m;
-                    self.peer = Some(from);
-                    self.counters.received += 1;
-                    self.counters.stale += 1;
+        while let Some(sock) = self.sock.as_ref() {
+            match sock.recv_from(&mut self.rx) {
+                Ok((n, from)) => {
+                    let decoded = Measurement::decode(&self.rx[..n.min(self.rx.len())]);
+                    if self.accept(decoded, from) {
+                        self.rx_at = Some(Instant::now());
+                    }
                 }
-                Err(_) => self.counters.bad_datagrams += 1,
+                Err(e) if e.kind() == ErrorKind::Interrupted => {}
+                Err(_) => break,
             }
         }
-        let _ = sock.set_nonblocking(false);
+        if let Some(sock) = self.sock.as_ref() {
+            let _ = sock.set_nonblocking(false);
+        }
     }
 
     fn mirror(&self, c: &mut Command) {
@@ -355,21 +775,36 @@ impl Fri1Client {
         c.cart_pos = m.msr_cart_pos;
     }
 
-    /// Fills the answer `c` for `command`; `Err` = mirrored and refused.
-    fn fill_command(&self, command: &RobotCommand, c: &mut Command) -> Result<(), &'static str> {
-        if self.msr.state != STATE_CMD || command.flags.contains(CommandFlags::HOLD) {
-            self.mirror(c);
-            return Ok(());
+    /// The safe hold in command mode: the anchor (joint positions and
+    /// frame measured when the hold engaged), no additional force/torque,
+    /// the hold impedance in Cartesian impedance mode.
+    fn hold_command(&self, c: &mut Command) {
+        c.jnt_pos = self.anchor_q;
+        c.cart_pos = self.anchor_cart;
+        match self.msr.robot_state[1] {
+            CONTROL_CART_IMP => {
+                c.cmd_flags =
+                    FLAG_JNTPOS | FLAG_CARTPOS | FLAG_CARTSTIFF | FLAG_CARTDAMP | FLAG_TCPFT;
+                c.cart_stiffness = HOLD_STIFFNESS;
+                c.cart_damping = [HOLD_DAMPING; 6];
+                c.add_tcp_ft = [0.0; 6];
+            }
+            CONTROL_JNT_IMP => {
+                c.cmd_flags = FLAG_JNTPOS | FLAG_JNTTRQ;
+                c.add_jnt_trq = [0.0; 7];
+            }
+            CONTROL_POSITION => c.cmd_flags = FLAG_JNTPOS,
+            _ => c.cmd_flags = FLAG_JNTPOS | FLAG_CARTPOS,
         }
-        if !command.is_finite() {
-            self.mirror(c);
-            return Err("non-finite FRI 1.x command");
-        }
+    }
+
+    /// Maps `command` onto the controller's strategy; `Err` = it does not
+    /// fit (refused).
+    fn commanded(&self, command: &RobotCommand, c: &mut Command) -> Result<(), &'static str> {
         let f = command.flags;
         match self.msr.robot_state[1] {
             CONTROL_CART_IMP => {
                 if !f.contains(CommandFlags::CARTESIAN_IMPEDANCE) {
-                    self.mirror(c);
                     return Err(
                         "FRI 1.x Cartesian impedance mode needs a CARTESIAN_IMPEDANCE command",
                     );
@@ -394,7 +829,6 @@ impl Fri1Client {
             }
             mode @ (CONTROL_JNT_IMP | CONTROL_POSITION) => {
                 if !f.contains(CommandFlags::JOINT_POSITION) {
-                    self.mirror(c);
                     return Err("FRI 1.x joint modes need a JOINT_POSITION command");
                 }
                 c.cmd_flags = FLAG_JNTPOS;
@@ -403,7 +837,6 @@ impl Fri1Client {
                 }
                 if f.contains(CommandFlags::JOINT_TORQUE) {
                     if mode != CONTROL_JNT_IMP {
-                        self.mirror(c);
                         return Err("FRI 1.x joint torques need joint impedance mode");
                     }
                     c.cmd_flags |= FLAG_JNTTRQ;
@@ -414,68 +847,128 @@ impl Fri1Client {
                 }
                 Ok(())
             }
-            _ => {
-                self.mirror(c);
-                Err("FRI 1.x control strategy not commandable")
-            }
+            _ => Err("FRI 1.x control strategy not commandable"),
         }
     }
 
-    fn send(&mut self, c: &mut Command) -> Result<(), RobotError> {
+    /// Builds the answer to the pending measurement for `command` into the
+    /// send buffer; `Some(reason)` when the command was refused (the
+    /// answer is then the hold).
+    fn build_reply(&mut self, command: &RobotCommand) -> Option<&'static str> {
+        let mut refused = if command.is_finite() {
+            None
+        } else {
+            Some("non-finite FRI 1.x command")
+        };
+        let hold_cmd = command.flags.contains(CommandFlags::HOLD);
+        let cmd_mode = self.msr.state == STATE_CMD;
+        let mut c = Command::default();
+        let mut forwarded = false;
+        if cmd_mode && refused.is_none() && !hold_cmd {
+            match self.commanded(command, &mut c) {
+                Ok(()) => {
+                    if self.hold == HoldReason::Command {
+                        self.hold = HoldReason::None;
+                    }
+                    forwarded = self.hold == HoldReason::None;
+                }
+                Err(e) => refused = Some(e),
+            }
+        }
+        if refused.is_some() || hold_cmd {
+            self.engage_hold(HoldReason::Command);
+        }
+        if forwarded && !command_finite(&c) {
+            // Never NaN on the wire (cannot happen for a finite command;
+            // kept as the last guard).
+            self.engage_hold(HoldReason::Command);
+            forwarded = false;
+        }
+        if !forwarded {
+            c = Command::default();
+            if cmd_mode {
+                self.hold_command(&mut c);
+            } else {
+                self.mirror(&mut c);
+            }
+            if !hold_cmd {
+                self.counters.mirrored += 1;
+            }
+        }
+        if refused.is_some() {
+            self.counters.refused += 1;
+            self.events
+                .push(self.state.time, RobotEventKind::CommandRefused);
+        }
+        c.header = Command::answer_header(self.seq, &self.msr);
+        c.encode(&mut self.tx);
+        self.set_flags();
+        refused
+    }
+
+    /// Builds the answer to the last accepted measurement for `command`
+    /// (sans I/O: encoded into the client's buffer, not sent; the sequence
+    /// counter is not advanced). For benches and tests.
+    pub fn encode_reply(&mut self, command: &RobotCommand) -> &[u8; CMD_SIZE] {
+        self.build_reply(command);
+        &self.tx
+    }
+
+    fn send(&mut self) -> Result<(), RobotError> {
         let (Some(sock), Some(peer)) = (self.sock.as_ref(), self.peer) else {
             return Err(RobotError::NotStarted("kuka-fri"));
         };
-        c.header = Command::answer_header(self.seq, &self.msr);
+        match sock.send_to(&self.tx, peer) {
+            Ok(_) => {}
+            // A lost datagram is a missed cycle for the controller, not an
+            // error of the run.
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    ErrorKind::WouldBlock | ErrorKind::ConnectionRefused | ErrorKind::Interrupted
+                ) => {}
+            Err(e) => return Err(RobotError::Connection(e.to_string())),
+        }
         self.seq = self.seq.wrapping_add(1);
-        let mut out = [0u8; CMD_SIZE];
-        c.encode(&mut out);
-        sock.send_to(&out, peer)
-            .map_err(|e| RobotError::Connection(e.to_string()))?;
         self.counters.sent += 1;
+        if let Some(t) = self.rx_at.take() {
+            self.handling.record(t.elapsed());
+        }
+        self.have_msr = false;
         Ok(())
     }
 
-    fn fill_state(&mut self, s: &mut RobotState, first: bool) {
+    fn fill_state(&mut self, first: bool, steps: u32) {
         let m = &self.msr;
-        let dt = if m.desired_msr_sample_time > 0.0 {
-            m.desired_msr_sample_time as f64
-        } else {
-            1e-3
-        };
+        let dt = self.period_s();
         let q = JointVector::from_fn(|i, _| m.msr_jnt_pos[i] as f64);
+        let s = &mut self.state;
         s.n_joints = 7;
         s.period = dt;
         s.qd = if first {
             JointVector::zeros()
         } else {
-            (q - self.last_q) / dt
+            (q - self.last_q) / (dt * steps.max(1) as f64)
         };
         s.q = q;
         self.last_q = q;
         s.tau_measured = JointVector::from_fn(|i, _| m.msr_jnt_trq[i] as f64);
         s.tau_external = JointVector::from_fn(|i, _| m.est_ext_jnt_trq[i] as f64);
         s.wrench = wrench_from_fri1(&m.est_ext_tcp_ft);
-        s.cycle = self.cycle;
-        s.time = self.cycle as f64 * dt;
+        s.cycle = self.ticks;
+        s.time = self.ticks as f64 * dt;
         self.model.fill(s);
-        let mut fl = StateFlags::JOINTS
+        s.flags = StateFlags::JOINTS
             | StateFlags::JOINT_TORQUE
             | StateFlags::EXTERNAL_TORQUE
             | StateFlags::WRENCH
             | StateFlags::MODEL
             | StateFlags::CARTESIAN_INERTIA
             | StateFlags::GRAVITY_COMPENSATED;
-        fl = fl
-            | if m.state == STATE_CMD {
-                StateFlags::COMMANDING
-            } else {
-                StateFlags::HOLDING
-            };
-        s.flags = fl;
-    }
-
-    fn deadline(&self) -> Instant {
-        Instant::now() + Duration::from_millis(self.p.receive_timeout_ms.max(1))
+        s.flags.set(
+            StateFlags::AT_LIMIT,
+            (0..7).any(|i| q[i] <= self.model.q_min[i] || q[i] >= self.model.q_max[i]),
+        );
     }
 }
 
@@ -484,11 +977,7 @@ impl RobotBackend for Fri1Client {
         RobotInfo {
             name: "kuka-fri",
             n_joints: 7,
-            period: if self.msr.desired_msr_sample_time > 0.0 {
-                self.msr.desired_msr_sample_time as f64
-            } else {
-                1e-3
-            },
+            period: self.period_s(),
             simulated: false,
             q_min: self.model.q_min,
             q_max: self.model.q_max,
@@ -498,63 +987,102 @@ impl RobotBackend for Fri1Client {
     }
 
     /// Binds, then answers with the mirror until the controller is in
-    /// command mode; the first state is that measurement's.
+    /// command mode; the first state is that measurement's. Fails when the
+    /// controller's sample time is not `send_period_ms`.
     fn start(&mut self, state: &mut RobotState) -> Result<(), RobotError> {
         self.bind().map_err(|e| {
             RobotError::Connection(format!("bind {}:{}: {e}", self.p.bind, self.p.port))
         })?;
-        self.cycle = 0;
+        self.started = false;
         self.have_msr = false;
+        self.newest_seq = None;
+        self.last_seq = None;
+        self.ticks = 0;
+        self.iface = 0;
         let end = Instant::now() + Duration::from_secs_f64(self.p.connect_timeout_s.max(0.0));
         loop {
-            self.receive(end.min(self.deadline()).max(Instant::now()))
-                .or_else(|e| if Instant::now() < end { Ok(()) } else { Err(e) })?;
-            if !self.have_msr {
-                continue;
+            let now = Instant::now();
+            if now >= end {
+                return Err(RobotError::Connection(format!(
+                    "the FRI 1.x controller did not enter command mode within {} s (state {})",
+                    self.p.connect_timeout_s, self.msr.state
+                )));
+            }
+            match self.receive(end) {
+                Ok(()) => {}
+                Err(RobotError::Connection(_)) => continue,
+                Err(e) => return Err(e),
+            }
+            let dt = self.period_s() as f32;
+            let sample = self.msr.desired_msr_sample_time;
+            if (sample - dt).abs() > 1e-3 * dt {
+                return Err(RobotError::Connection(format!(
+                    "the controller's sample time is {} ms, `send_period_ms` is {}",
+                    sample * 1e3,
+                    self.p.send_period_ms
+                )));
             }
             if self.msr.state == STATE_CMD {
-                self.fill_state(state, true);
-                return Ok(());
+                break;
             }
             let mut c = Command::default();
             self.mirror(&mut c);
-            self.send(&mut c)?;
-            self.have_msr = false;
+            c.header = Command::answer_header(self.seq, &self.msr);
+            c.encode(&mut self.tx);
+            self.send()?;
         }
+        self.consecutive_missed = 0;
+        self.timed_missed = 0;
+        self.good_cycles = 0;
+        self.hold = HoldReason::None;
+        self.faulted = false;
+        self.events.clear();
+        self.events
+            .push(self.state.time, RobotEventKind::CommandingStarted);
+        self.started = true;
+        self.set_flags();
+        *state = self.state;
+        Ok(())
     }
 
     fn read_state(&mut self, state: &mut RobotState) -> Result<(), RobotError> {
-        let d = self.deadline();
-        self.receive(d)?;
-        self.cycle += 1;
-        self.fill_state(state, false);
+        if !self.started {
+            return Err(RobotError::NotStarted("kuka-fri"));
+        }
+        let give_up = Instant::now() + Duration::from_millis(self.p.connection_timeout_ms);
+        self.receive(give_up)?;
+        *state = self.state;
         Ok(())
     }
 
     fn write_command(&mut self, command: &RobotCommand) -> Result<(), RobotError> {
-        if !self.have_msr {
+        if !self.started || !self.have_msr {
             return Err(RobotError::NotStarted("kuka-fri"));
         }
-        let mut c = Command::default();
-        let r = self.fill_command(command, &mut c);
-        if r.is_err()
-            || (self.msr.state != STATE_CMD && !command.flags.contains(CommandFlags::HOLD))
-        {
-            self.counters.mirrored += 1;
+        let r = self.build_reply(command);
+        self.send()?;
+        match r {
+            Some(e) => Err(RobotError::InvalidCommand(e)),
+            None => Ok(()),
         }
-        self.send(&mut c)?;
-        self.have_msr = false;
-        r.map_err(RobotError::InvalidCommand)
     }
 
-    /// Answers the pending measurement with the mirror (hold).
+    /// Answers the pending measurement with the hold (command mode) or the
+    /// mirror, and ends the session.
     fn stop(&mut self) -> Result<(), RobotError> {
-        if self.have_msr {
-            let mut c = Command::default();
-            self.mirror(&mut c);
-            self.send(&mut c)?;
-            self.have_msr = false;
+        if self.started && self.have_msr {
+            let hold = RobotCommand {
+                flags: CommandFlags::HOLD,
+                ..RobotCommand::default()
+            };
+            self.build_reply(&hold);
+            let _ = self.send();
         }
+        self.started = false;
         Ok(())
+    }
+
+    fn poll_event(&mut self) -> Option<RobotEvent> {
+        self.events.pop()
     }
 }

@@ -216,10 +216,20 @@ fn fri1_refuses_a_command_the_strategy_cannot_take_and_holds() {
             other => panic!("{other:?}"),
         }
     }
-    // Mirrored (cartPos = msrCartPos): the robot stays, the session too.
+    // Refused: the client holds (the pose measured at the first refusal),
+    // the robot stays, the session stays in CMD.
     assert!((s.pose.translation.vector - p0.translation.vector).norm() < 1e-3);
-    assert!(s.flags.contains(StateFlags::COMMANDING));
+    assert!(s.flags.contains(StateFlags::HOLDING));
+    assert!(!s.flags.contains(StateFlags::COMMANDING));
+    assert_eq!(c.measurement().state, STATE_CMD);
     assert_eq!(c.counters().mirrored, 300);
+    assert_eq!(c.counters().refused, 300);
+    assert_eq!(c.counters().holds, 1);
+    // A fitting command releases the hold.
+    let ok = impedance(p0, 2000.0, Vector6::zeros());
+    c.cycle(&ok, &mut s).unwrap();
+    c.cycle(&ok, &mut s).unwrap();
+    assert!(s.flags.contains(StateFlags::COMMANDING));
     let r = emu.stop();
     assert_eq!(r.invalid_commands, 0);
     assert_eq!(r.drops_to_monitor, 0);
@@ -407,5 +417,476 @@ fn fri1_emulator_drops_to_monitor_on_silence_and_recommands() {
         back_at.unwrap(),
         client.counters().stale,
         r.transitions
+    );
+}
+
+// ---------------------------------------------------------------------
+// Safe hold. A hand-written FRI 1.x "controller": a UDP socket that sends
+// valid measurements (the `fri1` codec) in command mode, waits for each
+// answer (lockstep) and can pause, skip sequence numbers, or go silent.
+
+mod krc {
+    use std::net::{SocketAddr, UdpSocket};
+    use std::time::Duration;
+
+    use taskframe_robot_kuka_fri::fri1::{Command, Header, Measurement, MSR_ID, MSR_SIZE};
+    use taskframe_robot_kuka_fri::fri1_client::{CONTROL_CART_IMP, STATE_CMD};
+
+    /// Joint positions of the hand-written controller (a pose away from
+    /// singularities).
+    pub const Q: [f32; 7] = [0.1, -0.5, 0.2, 1.4, -0.1, -1.0, 0.3];
+
+    /// The measurement with sendSeqCount `seq`: command mode, quality
+    /// PERFECT, Cartesian impedance, 1 ms; msrCartPos x = 0.5 + 1e-5·seq
+    /// (so an anchor tells which measurement it came from).
+    pub fn measurement(seq: u16, refl: u16) -> Measurement {
+        let mut m = Measurement {
+            header: Header {
+                send_seq_count: seq,
+                refl_seq_count: refl,
+                packet_size: MSR_SIZE as u16,
+                datagram_id: MSR_ID,
+            },
+            timestamp: seq as f32 * 1e-3,
+            state: STATE_CMD,
+            quality: 3,
+            desired_msr_sample_time: 1e-3,
+            desired_cmd_sample_time: 1e-3,
+            robot_state: [0x7f, CONTROL_CART_IMP, 0, 0],
+            msr_jnt_pos: Q,
+            cmd_jnt_pos: Q,
+            ..Measurement::default()
+        };
+        m.msr_cart_pos = [
+            1.0,
+            0.0,
+            0.0,
+            0.5 + 1e-5 * seq as f32,
+            0.0,
+            1.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            1.0,
+            0.3,
+        ];
+        m
+    }
+
+    pub fn datagram(seq: u16) -> [u8; MSR_SIZE] {
+        let mut out = [0u8; MSR_SIZE];
+        measurement(seq, 0).encode(&mut out);
+        out
+    }
+
+    /// What the controller does in one step.
+    #[derive(Clone, Copy)]
+    pub enum Step {
+        /// Send the measurement with this sendSeqCount and wait (≤ 200 ms)
+        /// for its answer.
+        Send(u16),
+        /// Send nothing for this long.
+        Pause(Duration),
+    }
+
+    /// Runs `steps` against the client at `client`; returns every answer
+    /// (with the sendSeqCount of the measurement it answered).
+    pub fn spawn(client: SocketAddr, steps: Vec<Step>) -> std::thread::JoinHandle<Vec<Command>> {
+        let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
+        sock.set_read_timeout(Some(Duration::from_millis(200)))
+            .unwrap();
+        std::thread::spawn(move || {
+            let mut answers = Vec::new();
+            let mut refl = 0u16;
+            let mut buf = [0u8; 2048];
+            for st in steps {
+                match st {
+                    Step::Pause(d) => std::thread::sleep(d),
+                    Step::Send(seq) => {
+                        let mut out = [0u8; MSR_SIZE];
+                        measurement(seq, refl).encode(&mut out);
+                        sock.send_to(&out, client).unwrap();
+                        while let Ok((n, _)) = sock.recv_from(&mut buf) {
+                            if let Ok(c) = Command::decode(&buf[..n]) {
+                                refl = c.header.send_seq_count;
+                                let done = c.header.refl_seq_count == seq;
+                                answers.push(c);
+                                if done {
+                                    break;
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            answers
+        })
+    }
+
+    /// `before` measurements, a pause of `pause_cycles` ms in which that
+    /// many measurements are not sent, then `after` measurements.
+    pub fn with_outage(before: u16, pause_cycles: u16, after: u16) -> Vec<Step> {
+        let mut v: Vec<Step> = (0..before).map(Step::Send).collect();
+        v.push(Step::Pause(Duration::from_millis(pause_cycles as u64)));
+        v.extend((before + pause_cycles..before + pause_cycles + after).map(Step::Send));
+        v
+    }
+}
+
+use taskframe_core::robot::RobotEventKind;
+use taskframe_robot_kuka_fri::client::OutagePolicy;
+use taskframe_robot_kuka_fri::fri1::{FLAG_CARTPOS, FLAG_CARTSTIFF, FLAG_TCPFT};
+use taskframe_robot_kuka_fri::fri1_client::{HOLD_DAMPING, HOLD_STIFFNESS};
+
+fn hand_client(policy: OutagePolicy) -> Fri1Client {
+    let mut c = Fri1Client::new(Fri1Params {
+        bind: "127.0.0.1".into(),
+        port: 0,
+        receive_timeout_ms: 20,
+        connection_timeout_ms: 2000,
+        connect_timeout_s: 5.0,
+        max_missed: 10,
+        on_outage: policy,
+        recover_cycles: 50,
+        ..Fri1Params::default()
+    })
+    .unwrap();
+    c.bind().unwrap();
+    c
+}
+
+struct OutageRun {
+    flags: Vec<StateFlags>,
+    events: Vec<RobotEventKind>,
+    answers: Vec<Command>,
+    counters: taskframe_robot_kuka_fri::fri1_client::Fri1Counters,
+}
+
+/// 300 measurements, a 100 ms pause (100 measurements not sent), 300 more;
+/// the client commands a pose 1 cm away with a 5 N push.
+fn hand_outage(policy: OutagePolicy) -> OutageRun {
+    let mut c = hand_client(policy);
+    let krc = krc::spawn(c.bind().unwrap(), krc::with_outage(300, 100, 300));
+    let mut s = RobotState::default();
+    c.start(&mut s).unwrap();
+    let mut pd = s.pose;
+    pd.translation.vector.x += 0.01;
+    let cmd = impedance(pd, 1000.0, Vector6::new(0.0, 0.0, 5.0, 0.0, 0.0, 0.0));
+    let (mut flags, mut events) = (Vec::new(), Vec::new());
+    for _ in 0..599 {
+        c.cycle(&cmd, &mut s).unwrap();
+        flags.push(s.flags);
+        while let Some(e) = c.poll_event() {
+            events.push(e.kind);
+        }
+        assert!(s.time.is_finite());
+    }
+    let counters = c.counters();
+    c.stop().unwrap();
+    OutageRun {
+        flags,
+        events,
+        answers: krc.join().unwrap(),
+        counters,
+    }
+}
+
+fn is_hold_of(a: &Command, seq: u16) -> bool {
+    let anchor = krc::measurement(seq, 0);
+    a.cmd_flags & (FLAG_CARTPOS | FLAG_CARTSTIFF | FLAG_TCPFT)
+        == FLAG_CARTPOS | FLAG_CARTSTIFF | FLAG_TCPFT
+        && a.cart_pos == anchor.msr_cart_pos
+        && a.jnt_pos == anchor.msr_jnt_pos
+        && a.add_tcp_ft == [0.0; 6]
+        && a.cart_stiffness == HOLD_STIFFNESS
+        && a.cart_damping == [HOLD_DAMPING; 6]
+}
+
+#[test]
+fn fri1_outage_of_100_ms_holds_then_recovers() {
+    let r = hand_outage(OutagePolicy::Recover);
+    // flags[i] is the state of measurement i + 1 (start read measurement
+    // 0); the outage is between measurement 299 and 400.
+    assert!(r.flags[..299]
+        .iter()
+        .all(|f| f.contains(StateFlags::COMMANDING)));
+    // The first state after the outage holds.
+    assert!(
+        r.flags[299].contains(StateFlags::HOLDING),
+        "{:?}",
+        r.flags[299]
+    );
+    assert!(!r.flags[299].contains(StateFlags::COMMANDING));
+    assert!(r.events.contains(&RobotEventKind::HoldEngaged));
+    assert!(r
+        .events
+        .iter()
+        .any(|e| matches!(e, RobotEventKind::MissedCycles { count } if *count >= 10)));
+    // 100 measurements missing: counted once (the periods elapsed while
+    // waiting, reconciled with the sequence gap; more if the pause
+    // overran on a loaded machine — those cycles were late too).
+    assert!(
+        r.counters.missed >= 100 && r.counters.missed < 1000,
+        "{:?}",
+        r.counters
+    );
+    assert_eq!(r.counters.holds, 1);
+    // Recovers after recover_cycles = 50 good cycles in CMD (400 came
+    // after a gap, 401–450 are good).
+    let resumed = r.flags[299..]
+        .iter()
+        .position(|f| f.contains(StateFlags::COMMANDING))
+        .expect("commanding resumes");
+    assert_eq!(resumed, 50, "resumed {resumed} cycles after the outage");
+    assert!(r.flags[349..]
+        .iter()
+        .all(|f| f.contains(StateFlags::COMMANDING)));
+    assert_eq!(
+        r.events
+            .iter()
+            .filter(|e| **e == RobotEventKind::CommandingStarted)
+            .count(),
+        2,
+        "{:?}",
+        r.events
+    );
+    assert!(!r.flags.iter().any(|f| f.contains(StateFlags::FAULT)));
+    // The answers: commanded before (the 1 cm set point, 5 N), the hold
+    // of the last measurement before the outage (299) with zero force
+    // after it, commanded again after the recovery.
+    let a = &r.answers;
+    let i_after = a
+        .iter()
+        .position(|c| c.header.refl_seq_count == 400)
+        .unwrap();
+    assert_eq!(a[i_after - 1].header.refl_seq_count, 299);
+    assert_eq!(a[i_after - 1].add_tcp_ft[2], 5.0);
+    for c in &a[i_after..i_after + 50] {
+        assert!(is_hold_of(c, 299), "{c:?}");
+    }
+    assert_eq!(a[i_after + 50].header.refl_seq_count, 450);
+    assert_eq!(a[i_after + 50].add_tcp_ft[2], 5.0);
+    assert!(a.iter().all(|c| command_is_finite(c)));
+}
+
+#[test]
+fn fri1_outage_of_100_ms_holds_and_stops_with_a_fault() {
+    let r = hand_outage(OutagePolicy::Stop);
+    assert!(r.flags[..299]
+        .iter()
+        .all(|f| !f.contains(StateFlags::HOLDING)));
+    assert!(r.flags[299..]
+        .iter()
+        .all(|f| f.contains(StateFlags::HOLDING)
+            && f.contains(StateFlags::FAULT)
+            && !f.contains(StateFlags::COMMANDING)));
+    assert!(r.events.contains(&RobotEventKind::Fault));
+    assert_eq!(r.counters.holds, 1);
+    let i_after = r
+        .answers
+        .iter()
+        .position(|c| c.header.refl_seq_count == 400)
+        .unwrap();
+    for c in &r.answers[i_after..] {
+        assert!(is_hold_of(c, 299), "{c:?}");
+    }
+}
+
+#[test]
+fn fri1_short_gaps_below_max_missed_do_not_hold() {
+    // 9 lost measurements at once (max_missed 10), then every 10th lost.
+    let mut c = hand_client(OutagePolicy::Stop);
+    let mut steps: Vec<krc::Step> = (0..100).map(krc::Step::Send).collect();
+    steps.extend((109..200).map(krc::Step::Send));
+    steps.extend((200..600).filter(|k| k % 10 != 0).map(krc::Step::Send));
+    let n = steps.len();
+    let krc = krc::spawn(c.bind().unwrap(), steps);
+    let mut s = RobotState::default();
+    c.start(&mut s).unwrap();
+    let cmd = impedance(s.pose, 1000.0, Vector6::zeros());
+    for _ in 0..n - 1 {
+        c.cycle(&cmd, &mut s).unwrap();
+        assert!(
+            s.flags.contains(StateFlags::COMMANDING),
+            "{:?}",
+            c.counters()
+        );
+    }
+    let k = c.counters();
+    c.stop().unwrap();
+    krc.join().unwrap();
+    assert_eq!(k.holds, 0);
+    assert_eq!(k.missed, 9 + 40, "{k:?}");
+    // Time counts the controller's cycles: measurement 599 is 599 ms in.
+    assert!((s.time - 0.599).abs() < 1e-9, "{}", s.time);
+}
+
+#[test]
+fn fri1_a_dead_link_is_an_error() {
+    let mut c = Fri1Client::new(Fri1Params {
+        bind: "127.0.0.1".into(),
+        port: 0,
+        receive_timeout_ms: 20,
+        connection_timeout_ms: 300,
+        connect_timeout_s: 5.0,
+        ..Fri1Params::default()
+    })
+    .unwrap();
+    let krc = krc::spawn(c.bind().unwrap(), (0..50).map(krc::Step::Send).collect());
+    let mut s = RobotState::default();
+    c.start(&mut s).unwrap();
+    let cmd = impedance(s.pose, 1000.0, Vector6::zeros());
+    let mut err = None;
+    for _ in 0..100 {
+        if let Err(e) = c.cycle(&cmd, &mut s) {
+            err = Some(e);
+            break;
+        }
+    }
+    krc.join().unwrap();
+    match err {
+        Some(RobotError::Connection(m)) => assert!(m.contains("connection_timeout_ms"), "{m}"),
+        other => panic!("{other:?}"),
+    }
+    // Before failing it held (max_missed 10 at 1 ms).
+    assert_eq!(c.counters().holds, 1);
+}
+
+fn command_is_finite(c: &Command) -> bool {
+    let f = |a: &[f32]| a.iter().all(|x| x.is_finite());
+    f(&c.jnt_pos)
+        && f(&c.cart_pos)
+        && f(&c.add_jnt_trq)
+        && f(&c.add_tcp_ft)
+        && f(&c.jnt_stiffness)
+        && f(&c.jnt_damping)
+        && f(&c.cart_stiffness)
+        && f(&c.cart_damping)
+}
+
+#[test]
+fn fri1_cycle_allocates_nothing_and_never_sends_nan() {
+    use std::net::SocketAddr;
+    let from: SocketAddr = "127.0.0.1:1".parse().unwrap();
+    let mut c = Fri1Client::new(Fri1Params::default()).unwrap();
+    // 1200 measurements with two gaps of 20 (holds, then recoveries) and
+    // a non-finite command every 100th cycle.
+    let seqs: Vec<u16> = (0..1300u16)
+        .filter(|k| !(400..420).contains(k) && !(800..820).contains(k))
+        .collect();
+    let grams: Vec<_> = seqs.iter().map(|&k| krc::datagram(k)).collect();
+    let mut nan = impedance(Isometry3::identity(), 1000.0, Vector6::zeros());
+    nan.wrench[2] = f64::NAN;
+    for g in &grams[..200] {
+        assert!(c.handle_datagram(g, from));
+        let cmd = impedance(
+            c.state().pose,
+            1000.0,
+            Vector6::new(0.0, 0.0, 5.0, 0.0, 0.0, 0.0),
+        );
+        c.encode_reply(&cmd);
+    }
+    let mut all_finite = true;
+    let info = allocation_counter::measure(|| {
+        for (i, g) in grams[200..].iter().enumerate() {
+            assert!(c.handle_datagram(g, from));
+            let cmd = if i % 100 == 7 {
+                nan
+            } else {
+                impedance(
+                    c.state().pose,
+                    1000.0,
+                    Vector6::new(0.0, 0.0, 5.0, 0.0, 0.0, 0.0),
+                )
+            };
+            let out = c.encode_reply(&cmd);
+            let back = Command::decode(out).unwrap();
+            all_finite &= command_is_finite(&back);
+            while c.poll_event().is_some() {}
+        }
+    });
+    assert_eq!(info.count_total, 0);
+    assert!(all_finite);
+    let k = c.counters();
+    // Both gaps held (the outage hold and the refusals' holds), 40 missed.
+    assert_eq!(k.missed, 40, "{k:?}");
+    assert!(k.holds >= 2, "{k:?}");
+    assert_eq!(k.refused, 11, "{k:?}");
+}
+
+#[test]
+fn fri1_bad_measurements_are_dropped_and_counted() {
+    use std::net::SocketAddr;
+    let from: SocketAddr = "127.0.0.1:1".parse().unwrap();
+    let mut c = Fri1Client::new(Fri1Params::default()).unwrap();
+    assert!(c.handle_datagram(&krc::datagram(1), from));
+    assert!(c.handle_datagram(&krc::datagram(2), from));
+    // Duplicate and reordered: not newer than the last accepted.
+    assert!(!c.handle_datagram(&krc::datagram(2), from));
+    assert!(c.handle_datagram(&krc::datagram(4), from));
+    assert!(!c.handle_datagram(&krc::datagram(3), from));
+    // NaN / infinite / out of range values, unknown state.
+    let mut out = [0u8; MSR_SIZE];
+    for k in 0..4 {
+        let mut m = krc::measurement(5, 0);
+        match k {
+            0 => m.msr_jnt_pos[3] = f32::NAN,
+            1 => m.msr_cart_pos[3] = f32::INFINITY,
+            2 => m.msr_jnt_pos[0] = 11.0,
+            _ => m.state = 7,
+        }
+        m.encode(&mut out);
+        assert!(!c.handle_datagram(&out, from));
+    }
+    assert!(c.handle_datagram(&krc::datagram(5), from));
+    let k = c.counters();
+    assert_eq!((k.reordered, k.bad_content, k.received), (2, 4, 4), "{k:?}");
+    // The gap 2 → 4 is one missed cycle; no hold below max_missed.
+    assert_eq!((k.missed, k.holds), (1, 0), "{k:?}");
+    // A counter that restarts far back is followed (resynchronised).
+    assert!(c.handle_datagram(&krc::datagram(60000), from));
+    assert!(c.handle_datagram(&krc::datagram(3), from));
+    assert!(c.handle_datagram(&krc::datagram(4), from));
+    assert!(c.state().q.iter().all(|v| v.is_finite()));
+}
+
+#[test]
+fn fri1_hold_parameters_are_checked_with_file_line_and_key() {
+    let cases = [
+        ("max_missed = 0\n", "max_missed"),
+        ("on_outage = \"panic\"\n", "on_outage"),
+        ("receive_multiplier = 2\n", "receive_multiplier"),
+        ("receive_timeout_ms = 0\n", "receive_timeout_ms"),
+        (
+            "receive_timeout_ms = 50\nconnection_timeout_ms = 10\n",
+            "connection_timeout_ms",
+        ),
+        ("send_period_ms = 0\n", "send_period_ms"),
+    ];
+    for (keys, word) in cases {
+        let text = format!("[robot]\nplugin = \"kuka-fri\"\nsdk = \"fri1\"\n{keys}");
+        let e = Fri1Client::from_params(&params(&text)).err().expect(keys);
+        let line = 4 + keys.lines().position(|l| l.starts_with(word)).unwrap();
+        assert_eq!(e.problems[0].location.line, Some(line), "{keys}: {e}");
+        let msg = e.to_string();
+        assert!(
+            msg.contains("r.toml") && msg.contains(word),
+            "{keys}: {msg}"
+        );
+    }
+    let ok = Fri1Client::from_params(&params(
+        "[robot]\nplugin = \"kuka-fri\"\nsdk = \"fri1\"\nmax_missed = 3\non_outage = \"stop\"\nrecover_cycles = 7\nconnection_timeout_ms = 900\n",
+    ))
+    .unwrap();
+    let p = ok.params();
+    assert_eq!(
+        (
+            p.max_missed,
+            p.on_outage,
+            p.recover_cycles,
+            p.connection_timeout_ms
+        ),
+        (3, OutagePolicy::Stop, 7, 900)
     );
 }
