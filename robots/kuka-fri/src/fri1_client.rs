@@ -25,9 +25,16 @@
 //!   the facts. K is clamped to [0, 5000] N/m and [0, 300] N·m/rad, the
 //!   damping ratios to [0, 1], forces and moments to `max_force_n` /
 //!   `max_moment_nm`.
-//! - Command mode, JNT_IMP (3) or POSITION (1): `JOINT_POSITION` → jntPos,
-//!   `JOINT_TORQUE` (JNT_IMP only) → addJntTrq (clamped to the model's
-//!   torque limits).
+//! - Command mode, JNT_IMP (3), as the Sunrise torque overlay: jntPos =
+//!   the command's q with `JOINT_POSITION`, else the measured q (no spring
+//!   force of the joint impedance), addJntTrq = τ_cmd + Jᵀ (W + W_imp)
+//!   (`JOINT_TORQUE`, `WRENCH`, `CARTESIAN_IMPEDANCE` computed by the
+//!   client with its model, W clamped per axis, τ clamped at the model's
+//!   torque limits, `TorqueSaturated` events). This is the mode for
+//!   `taskframe run`, which commands joint torques; the KRL program's
+//!   joint stiffness and damping should be zero (else they add to the
+//!   task's law). POSITION (1): `JOINT_POSITION` → jntPos only.
+//!   Cartesian impedance refuses a non-zero joint torque.
 //!
 //! Safe hold (as the Sunrise client, [`crate::client`]): missed cycles are
 //! counted from gaps in the measurements' sendSeqCount (lost, or skipped
@@ -228,6 +235,7 @@ pub struct Fri1Client {
     anchor_cart: [f32; 12],
     good_cycles: u32,
     faulted: bool,
+    saturated: [bool; 7],
     rx_at: Option<Instant>,
     handling: Handling,
     rx: [u8; 2048],
@@ -344,6 +352,7 @@ impl Fri1Client {
             anchor_cart: [0.0; 12],
             good_cycles: 0,
             faulted: false,
+            saturated: [false; 7],
             rx_at: None,
             handling: Handling::default(),
             rx: [0; 2048],
@@ -800,14 +809,18 @@ impl Fri1Client {
 
     /// Maps `command` onto the controller's strategy; `Err` = it does not
     /// fit (refused).
-    fn commanded(&self, command: &RobotCommand, c: &mut Command) -> Result<(), &'static str> {
+    fn commanded(&mut self, command: &RobotCommand, c: &mut Command) -> Result<(), &'static str> {
         let f = command.flags;
+        let torque = f.contains(CommandFlags::JOINT_TORQUE);
         match self.msr.robot_state[1] {
             CONTROL_CART_IMP => {
                 if !f.contains(CommandFlags::CARTESIAN_IMPEDANCE) {
                     return Err(
-                        "FRI 1.x Cartesian impedance mode needs a CARTESIAN_IMPEDANCE command",
+                        "FRI 1.x Cartesian impedance mode needs a CARTESIAN_IMPEDANCE command (joint torques: run joint impedance, control 3)",
                     );
+                }
+                if torque && command.tau.iter().any(|t| *t != 0.0) {
+                    return Err("FRI 1.x joint torques need joint impedance mode (control 3)");
                 }
                 c.cmd_flags = FLAG_CARTPOS | FLAG_CARTSTIFF | FLAG_CARTDAMP;
                 c.cart_pos = frame_to_array(&command.pose);
@@ -827,22 +840,67 @@ impl Fri1Client {
                 }
                 Ok(())
             }
-            mode @ (CONTROL_JNT_IMP | CONTROL_POSITION) => {
+            CONTROL_POSITION => {
                 if !f.contains(CommandFlags::JOINT_POSITION) {
-                    return Err("FRI 1.x joint modes need a JOINT_POSITION command");
+                    return Err("FRI 1.x position mode needs a JOINT_POSITION command");
+                }
+                if torque
+                    || f.contains(CommandFlags::WRENCH)
+                    || f.contains(CommandFlags::CARTESIAN_IMPEDANCE)
+                {
+                    return Err(
+                        "FRI 1.x position mode takes joint positions only (torques, wrenches and Cartesian impedance need joint impedance, control 3)",
+                    );
                 }
                 c.cmd_flags = FLAG_JNTPOS;
                 for i in 0..7 {
                     c.jnt_pos[i] = command.q[i] as f32;
                 }
-                if f.contains(CommandFlags::JOINT_TORQUE) {
-                    if mode != CONTROL_JNT_IMP {
-                        return Err("FRI 1.x joint torques need joint impedance mode");
-                    }
-                    c.cmd_flags |= FLAG_JNTTRQ;
-                    for i in 0..7 {
-                        let l = self.model.tau_max[i];
-                        c.add_jnt_trq[i] = command.tau[i].clamp(-l, l) as f32;
+                Ok(())
+            }
+            CONTROL_JNT_IMP => {
+                // As the Sunrise torque overlay: the set point is the
+                // command's q with JOINT_POSITION, else the measured q (no
+                // spring force of the joint impedance); addJntTrq =
+                // τ_cmd + Jᵀ (W + W_imp), W clamped per axis, τ clamped at
+                // the model's torque limits.
+                c.cmd_flags = FLAG_JNTPOS | FLAG_JNTTRQ;
+                let q = if f.contains(CommandFlags::JOINT_POSITION) {
+                    command.q
+                } else {
+                    self.state.q
+                };
+                let mut w = taskframe_robot_sim::common::command_wrench(
+                    command,
+                    &self.state.pose,
+                    &self.state.twist,
+                    &self.state.cartesian_inertia,
+                );
+                for i in 0..6 {
+                    let l = if i < 3 {
+                        self.p.max_force_n
+                    } else {
+                        self.p.max_moment_nm
+                    };
+                    w[i] = w[i].clamp(-l, l);
+                }
+                let mut tau = self.state.jacobian.tr_mul(&w);
+                if torque {
+                    tau += command.tau;
+                }
+                for i in 0..7 {
+                    c.jnt_pos[i] = q[i] as f32;
+                    let l = self.model.tau_max[i];
+                    let sat = tau[i].abs() > l;
+                    c.add_jnt_trq[i] = tau[i].clamp(-l, l) as f32;
+                    if sat != self.saturated[i] {
+                        self.saturated[i] = sat;
+                        if sat {
+                            self.events.push(
+                                self.state.time,
+                                RobotEventKind::TorqueSaturated { joint: i as u8 },
+                            );
+                        }
                     }
                 }
                 Ok(())

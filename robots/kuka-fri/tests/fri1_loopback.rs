@@ -268,6 +268,40 @@ fn fri1_joint_impedance_moves_a_joint() {
 }
 
 #[test]
+fn fri1_joint_impedance_carries_a_cartesian_law_as_torque_overlay() {
+    // Joint impedance mode (zero joint stiffness in sim-lwr): the client
+    // sends jntPos = measured q and addJntTrq = Jᵀ (W + W_imp), as the
+    // Sunrise torque overlay. 5 N against K = 1000 N/m: 5 mm.
+    let (mut c, emu) = setup(Fri1Control::JntImp);
+    let mut s = RobotState::default();
+    c.start(&mut s).unwrap();
+    let p0 = s.pose;
+    let cmd = impedance(p0, 1000.0, Vector6::new(0.0, 0.0, 5.0, 0.0, 0.0, 0.0));
+    for _ in 0..1500 {
+        c.cycle(&cmd, &mut s).unwrap();
+    }
+    let d = s.pose.translation.vector - p0.translation.vector;
+    assert!((d.z - 0.005).abs() < 0.0005, "z offset {} m", d.z);
+    assert!(d.x.abs() < 0.0005 && d.y.abs() < 0.0005, "{d:?}");
+    let r = emu.stop();
+    assert!(r.error.is_none(), "{:?}", r.error);
+    assert_eq!((r.drops_to_monitor, r.invalid_commands), (0, 0));
+    // A torque command in Cartesian impedance mode is refused (held).
+    let (mut c, emu) = setup(Fri1Control::CartImp);
+    c.start(&mut s).unwrap();
+    let mut t = RobotCommand {
+        flags: CommandFlags::JOINT_TORQUE,
+        ..RobotCommand::default()
+    };
+    t.tau[1] = 2.0;
+    assert!(
+        matches!(c.cycle(&t, &mut s), Err(RobotError::InvalidCommand(m)) if m.contains("joint impedance"))
+    );
+    assert!(s.flags.contains(StateFlags::HOLDING));
+    drop(emu);
+}
+
+#[test]
 fn fri1_frames_and_wrenches_convert_both_ways() {
     use nalgebra::{Translation3, UnitQuaternion};
     use taskframe_robot_kuka_fri::fri1_client::{array_to_frame, wrench_from_fri1, wrench_to_fri1};

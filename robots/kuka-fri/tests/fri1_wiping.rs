@@ -1,0 +1,194 @@
+//! The wiping example executed with `robot.plugin = "kuka-fri"`,
+//! `sdk = "fri1"` (LWR 4+ FRI 1.x, Cartesian impedance with addTcpFT)
+//! against the FRI 1.x controller emulator built from the same recipe
+//! (`[robot.emulator.sim]`, `[environment]`), compared with the same recipe
+//! on `sim-lwr` (as `tests/wiping.rs` does for Sunrise).
+
+use std::net::UdpSocket;
+use std::path::Path;
+
+use taskframe_core::params::{PluginParams, RecipeSource};
+use taskframe_core::pipeline;
+use taskframe_core::plugin::BuildContext;
+use taskframe_core::{Axis, Recipe};
+use taskframe_exec::{execute, Execution, ExecutionStages};
+use taskframe_plugins as _;
+use taskframe_robot_kuka_fri::emulator::Pacing;
+use taskframe_robot_kuka_fri::fri1_emulator::{Fri1Control, Fri1Emulator, Fri1EmulatorParams};
+use taskframe_robot_sim::lwr::{LwrParams, SimLwr};
+
+const RUN: &str = r#"
+[run]
+duration_s = 6.0
+time_scale = 1.5
+schedule = [{ at_s = 0.0, force = -16.2 }]
+
+[controller]
+plugin = "hybrid-force-impedance"
+friction_coulomb = [0.5, 0.5, 0.3, 0.3, 0.2, 0.1, 0.1]
+friction_viscous = [0.5, 0.5, 0.3, 0.3, 0.2, 0.1, 0.1]
+
+[environment]
+plugin = "plane"
+mu = 0.2
+"#;
+
+fn recipe(text: &str) -> Recipe {
+    let path = format!("{}/../../examples/wiping.toml", env!("CARGO_MANIFEST_DIR"));
+    Recipe::parse(RecipeSource::new(path, text)).unwrap()
+}
+
+/// The example with its `[run]`, `[controller]`, `[robot]` and
+/// `[environment]` tables replaced by ours.
+fn example_text(robot: &str) -> String {
+    let path = format!("{}/../../examples/wiping.toml", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut keep = String::new();
+    let mut skip = false;
+    for line in text.lines() {
+        let l = line.trim();
+        if l.starts_with('[') {
+            let name = l
+                .trim_matches(|c| c == '[' || c == ']')
+                .split('.')
+                .next()
+                .unwrap_or("");
+            skip = matches!(name.trim(), "run" | "controller" | "robot" | "environment");
+        }
+        if !skip {
+            keep.push_str(line);
+            keep.push('\n');
+        }
+    }
+    keep + "\n" + RUN + "\n" + robot
+}
+
+fn run(r: &Recipe) -> (pipeline::Analysis, Execution) {
+    let analysis = pipeline::analyze(r).unwrap();
+    let mut stages = ExecutionStages::build(r).unwrap();
+    let e = execute(&analysis, &mut stages, &mut |_| {}).unwrap();
+    (analysis, e)
+}
+
+/// The recipe text with a `kuka-fri` FRI 1.x `[robot]` on a free port,
+/// written to a temporary file.
+fn fri1_recipe(extra: &str) -> (String, tempfile::TempDir, std::path::PathBuf, u16) {
+    let port = UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let fri_robot = format!(
+        r#"[robot]
+plugin = "kuka-fri"
+sdk = "fri1"
+bind = "127.0.0.1"
+port = {port}
+receive_timeout_ms = 500
+connection_timeout_ms = 5000
+connect_timeout_s = 20.0
+max_missed = 10
+
+[robot.emulator]
+client = "127.0.0.1:{port}"
+bind = "127.0.0.1:0"
+pacing = "lockstep"
+answer_timeout_ms = 200
+{extra}
+"#
+    );
+    let text = example_text(&fri_robot);
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("wiping-fri1.toml");
+    std::fs::write(&file, &text).unwrap();
+    (text, dir, file, port)
+}
+
+/// The FRI 1.x emulator of the recipe: the simulation of
+/// `[robot.emulator.sim]` (`sim-lwr` parameters) with the recipe's
+/// `[environment]`, lockstep, answering the client's port.
+fn fri1_emulator(file: &Path, port: u16) -> (Fri1EmulatorParams, SimLwr) {
+    let text = std::fs::read_to_string(file).unwrap();
+    let source = RecipeSource::new(file, text.as_str());
+    let sim_params = PluginParams {
+        table_path: vec!["robot".into(), "emulator".into(), "sim".into()],
+        source: Some(source),
+        table: toml::Table::new(),
+    };
+    let ctx = BuildContext {
+        recipe_dir: file.parent().unwrap().to_path_buf(),
+        recipe_file: file.to_path_buf(),
+    };
+    let sp: LwrParams = sim_params.parse().unwrap();
+    let env = taskframe_robot_sim::common::environment_from_recipe(&sim_params, &ctx).unwrap();
+    let sim = SimLwr::new(sp, env, &ctx).unwrap();
+    let ep = Fri1EmulatorParams {
+        client: format!("127.0.0.1:{port}"),
+        bind: "127.0.0.1:0".into(),
+        pacing: Pacing::Lockstep,
+        answer_timeout_ms: 200,
+        control: Fri1Control::JntImp,
+        ..Fri1EmulatorParams::default()
+    };
+    (ep, sim)
+}
+
+/// Largest sample-wise differences of position (m) and force (N) between
+/// two executions, over the samples both have.
+fn deviation(a: &Execution, b: &Execution) -> (f64, f64) {
+    let (mut dx, mut df): (f64, f64) = (0.0, 0.0);
+    for (p, q) in a.samples.iter().zip(&b.samples) {
+        for i in 0..3 {
+            dx = dx.max((p.x[i] - q.x[i]).abs());
+            df = df.max((p.f[i] - q.f[i]).abs());
+        }
+    }
+    (dx, df)
+}
+
+#[test]
+fn wiping_on_fri1_matches_sim_lwr() {
+    let (_, sim) = run(&recipe(&example_text("[robot]\nplugin = \"sim-lwr\"\n")));
+    let (text, _dir, file, port) = fri1_recipe("");
+    let (ep, simlwr) = fri1_emulator(&file, port);
+    let emu = Fri1Emulator::spawn(ep, simlwr).unwrap();
+    let (_, fri) = run(&recipe(&text));
+    let report = emu.stop();
+    assert!(report.error.is_none(), "{:?}", report.error);
+    assert_eq!(report.drops_to_monitor, 0, "{report:?}");
+    assert_eq!(report.invalid_commands, 0, "{report:?}");
+    // The execution really ran over FRI 1.x: the emulator commanded its
+    // simulation for the whole run (approach + ramp + 6 s).
+    let steps = fri.samples.len() as u64;
+    assert!(
+        report.command_cycles + 5 >= steps && steps > 6000,
+        "{} cycles commanded, {steps} samples",
+        report.command_cycles
+    );
+    assert!(fri.stable, "events: {:?}", fri.events);
+    assert!(
+        !fri.events
+            .iter()
+            .any(|e| e.what.contains("hold") || e.what.contains("fault")),
+        "{:?}",
+        fri.events
+    );
+    assert_eq!(fri.samples.len(), sim.samples.len());
+    let (dx, df) = deviation(&fri, &sim);
+    let m = |e: &Execution, a: Axis| e.axes[&a].position_rmse.unwrap();
+    let fz = |e: &Execution| e.axes[&Axis::Z].force_max_error.unwrap();
+    println!(
+        "fri1 vs sim-lwr: x rmse {:.6} / {:.6} m, y rmse {:.6} / {:.6} m, fz max err {:.5} / {:.5} N; sample-wise max |Δx| {dx:.3e} m, |Δf| {df:.3e} N",
+        m(&fri, Axis::X), m(&sim, Axis::X), m(&fri, Axis::Y), m(&sim, Axis::Y), fz(&fri), fz(&sim)
+    );
+    // Tolerance: the f32 quantisation of FRI 1.x (joint positions and
+    // torques, ~1e-7 relative) is all that separates the runs (measured:
+    // 1.0e-7 m, 3.6e-3 N sample-wise): metrics within 10 µm and 0.01 N,
+    // every sample within 10 µm and 0.05 N.
+    for a in [Axis::X, Axis::Y] {
+        assert!((m(&fri, a) - m(&sim, a)).abs() < 1e-5, "{a}");
+    }
+    assert!((fz(&fri) - fz(&sim)).abs() < 0.01);
+    assert!(dx < 1e-5, "max position deviation {dx} m");
+    assert!(df < 0.05, "max force deviation {df} N");
+}
