@@ -57,9 +57,10 @@ use taskframe_core::robot::{
     CommandFlags, GroundTruth, JointVector, RobotBackend, RobotCommand, RobotState,
 };
 use taskframe_core::Error;
-use taskframe_robot_sim::common::Noise;
 use taskframe_robot_sim::lwr::{LwrParams, SimLwr};
 
+use crate::faults::FaultInjector;
+pub use crate::faults::FaultParams;
 use crate::proto::{
     self, ClientCommandMode, ConnectionInfo, ConnectionQuality, ControlMode, DriveState,
     FriCommandMessage, FriMonitoringMessage, MessageHeader, MessageIpoData, MessageMonitorData,
@@ -77,49 +78,6 @@ pub enum Pacing {
     Realtime,
     /// Next message after the answer (or `answer_timeout_ms`).
     Lockstep,
-}
-
-/// Fault injection (seeded).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct FaultParams {
-    /// Probability that a monitoring message is dropped.
-    pub loss: f64,
-    /// Probability that an answer is dropped on receipt.
-    pub answer_loss: f64,
-    /// Probability that a monitoring message is delayed by `delay_cycles`.
-    pub delay: f64,
-    /// Delay of a delayed message, cycles.
-    pub delay_cycles: u32,
-    /// Probability that a message is sent twice.
-    pub duplicate: f64,
-    /// Probability that a message is sent after the next one.
-    pub reorder: f64,
-    /// Probability that one bit of a message is flipped.
-    pub corrupt: f64,
-    /// First cycle of an outage (no monitoring messages), if any.
-    pub outage_start_cycle: Option<u64>,
-    /// Length of the outage, cycles.
-    pub outage_cycles: u64,
-    /// Seed of the fault generator.
-    pub seed: u64,
-}
-
-impl Default for FaultParams {
-    fn default() -> Self {
-        FaultParams {
-            loss: 0.0,
-            answer_loss: 0.0,
-            delay: 0.0,
-            delay_cycles: 3,
-            duplicate: 0.0,
-            reorder: 0.0,
-            corrupt: 0.0,
-            outage_start_cycle: None,
-            outage_cycles: 0,
-            seed: 1,
-        }
-    }
 }
 
 /// The emulated robot application's command mode.
@@ -216,7 +174,7 @@ pub const EMULATOR_DOCS: &[ParamDoc] = &[
     ParamDoc { name: "auto_command", ty: "bool", default: "true", doc: "the emulated application starts commanding" },
     ParamDoc { name: "recommand", ty: "bool", default: "true", doc: "it starts again after a drop to monitoring" },
     ParamDoc { name: "max_cycles", ty: "integer", default: "none", doc: "stop after this many cycles" },
-    ParamDoc { name: "faults", ty: "table", default: "none", doc: "loss, answer_loss, delay, delay_cycles, duplicate, reorder, corrupt, outage_start_cycle, outage_cycles, seed" },
+    ParamDoc { name: "faults", ty: "table", default: "none", doc: "loss, answer_loss, delay, delay_cycles, duplicate, reorder, corrupt, corrupt_range, outage_start_cycle, outage_cycles, seed" },
     ParamDoc { name: "sim", ty: "table", default: "sim-lwr defaults", doc: "sim-lwr parameters of the emulated robot" },
 ];
 
@@ -303,7 +261,7 @@ pub struct Emulator {
     sim: SimLwr,
     socket: UdpSocket,
     client: SocketAddr,
-    rng: Noise,
+    faults: FaultInjector,
     session: SessionState,
     quality: ConnectionQuality,
     seq: u32,
@@ -311,7 +269,6 @@ pub struct Emulator {
     window: Window,
     send_times: Vec<Option<Instant>>,
     answered: Vec<bool>,
-    delayed: Vec<(u64, Vec<u8>)>,
     mon: FriMonitoringMessage,
     rx_msg: FriCommandMessage,
     tx: Vec<u8>,
@@ -369,10 +326,6 @@ impl Drop for EmulatorHandle {
     }
 }
 
-fn check_prob(v: f64) -> bool {
-    v.is_finite() && (0.0..=1.0).contains(&v)
-}
-
 impl Emulator {
     /// An emulator with `p` around `sim` (its period must equal the send
     /// period); binds the socket.
@@ -388,19 +341,7 @@ impl Emulator {
         if p.quality_window < 2 {
             return Err("`quality_window` must be at least 2".into());
         }
-        let f = &p.faults;
-        for (k, v) in [
-            ("loss", f.loss),
-            ("answer_loss", f.answer_loss),
-            ("delay", f.delay),
-            ("duplicate", f.duplicate),
-            ("reorder", f.reorder),
-            ("corrupt", f.corrupt),
-        ] {
-            if !check_prob(v) {
-                return Err(format!("`faults.{k}` must be a probability in [0, 1]"));
-            }
-        }
+        p.faults.check().map_err(|(_, m)| m)?;
         let period = p.send_period_ms as f64 * 1e-3;
         if (sim.params().period_s - period).abs() > 1e-12 {
             return Err(format!(
@@ -422,7 +363,7 @@ impl Emulator {
             format,
             socket,
             client,
-            rng: Noise::new(p.faults.seed),
+            faults: FaultInjector::new(p.faults.clone()),
             session: SessionState::Idle,
             quality: ConnectionQuality::Poor,
             seq: 0,
@@ -434,7 +375,6 @@ impl Emulator {
             },
             send_times: vec![None; 4096],
             answered: vec![false; 4096],
-            delayed: Vec::new(),
             mon: FriMonitoringMessage::default(),
             rx_msg: FriCommandMessage::default(),
             tx: Vec::with_capacity(MAX_DATAGRAM),
@@ -675,54 +615,12 @@ impl Emulator {
         if wire::frame(self.format, &self.mon, &mut self.tx).is_err() {
             return false;
         }
-        let f = self.p.faults.clone();
-        let in_outage = f
-            .outage_start_cycle
-            .is_some_and(|s| k >= s && k < s + f.outage_cycles);
-        let mut sent = false;
-        // Delayed messages due now go first.
-        let mut j = 0;
-        while j < self.delayed.len() {
-            if self.delayed[j].0 <= k {
-                let (_, bytes) = self.delayed.swap_remove(j);
-                let _ = self.socket.send_to(&bytes, self.client);
-                self.report.sent += 1;
-            } else {
-                j += 1;
-            }
-        }
-        if in_outage || (f.loss > 0.0 && self.rng.uniform() < f.loss) {
+        let out = self.faults.send(k, &self.tx, &self.socket, self.client);
+        self.report.sent += out.datagrams;
+        if out.lost {
             self.report.injected_losses += 1;
-            return false;
         }
-        let mut bytes = self.tx.clone();
-        let mut corrupted = false;
-        if f.corrupt > 0.0 && self.rng.uniform() < f.corrupt && !bytes.is_empty() {
-            let pos = (self.rng.next_u64() % bytes.len() as u64) as usize;
-            let bit = (self.rng.next_u64() % 8) as u8;
-            bytes[pos] ^= 1 << bit;
-            corrupted = true;
-        }
-        if f.delay > 0.0 && self.rng.uniform() < f.delay {
-            self.delayed.push((k + f.delay_cycles.max(1) as u64, bytes));
-            return false;
-        }
-        if f.reorder > 0.0 && self.rng.uniform() < f.reorder {
-            self.delayed.push((k + 1, bytes));
-            return false;
-        }
-        // A corrupted message counts as not sent: lockstep does not wait
-        // for its answer (a client may still answer it if the flipped bit
-        // went unnoticed, as with SDK 1.15).
-        if self.socket.send_to(&bytes, self.client).is_ok() && !corrupted {
-            sent = true;
-        }
-        self.report.sent += 1;
-        if f.duplicate > 0.0 && self.rng.uniform() < f.duplicate {
-            let _ = self.socket.send_to(&bytes, self.client);
-            self.report.sent += 1;
-        }
-        sent
+        out.delivered
     }
 
     /// Receives answers until `deadline`, or (lockstep) until the answer to
@@ -786,8 +684,7 @@ impl Emulator {
             self.report.bad_answers += 1;
             return None;
         }
-        let f = self.p.faults.answer_loss;
-        if f > 0.0 && self.rng.uniform() < f {
+        if self.faults.drop_answer() {
             return None;
         }
         if let Err(e) = wire::decode_command(self.format, &self.rx[..n], &mut self.rx_msg) {

@@ -26,10 +26,24 @@
 //! (cartPos required; cartStiffness, cartDamping or the defaults 2000 N/m,
 //! 200 N·m/rad, ratio 0.7; addTcpFT as `WRENCH`) as `sim-lwr`'s
 //! `CARTESIAN_IMPEDANCE`, with a zero desired twist (FRI 1.x carries none);
-//! joint impedance: jntPos as `JOINT_POSITION` (stiffness and damping are
-//! `sim-lwr`'s `joint_stiffness` / `joint_damping`; jntStiffness and
-//! jntDamping are not applied) plus addJntTrq as `JOINT_TORQUE`; position:
-//! jntPos. In MON the simulation holds (`HOLD`).
+//! joint impedance (see [`JointImpedance::torque`]): with jntStiffness or
+//! jntDamping commanded (flags JNTSTIFF / JNTDAMP), the emulator computes
+//! the KUKA joint impedance law τ = K_j (q_FRI − q) − D_j q̇ + τ_FRI itself
+//! and gives it to the (gravity-compensated) simulation as `JOINT_TORQUE`;
+//! without them, jntPos goes to `sim-lwr` as `JOINT_POSITION` (its
+//! `joint_stiffness` / `joint_damping` are the KRL program's joint
+//! impedance) plus addJntTrq as `JOINT_TORQUE`; position: jntPos. In MON
+//! the simulation holds (`HOLD`).
+//!
+//! Faults ([`crate::faults`], the same parameters and semantics as the
+//! Sunrise emulator): loss, answer loss, delay, duplicate, reorder,
+//! corrupt, outage. FRI 1.x has no checksum: a flipped bit keeps the
+//! datagram's 916 bytes; the remote can only detect it in the header
+//! (`packetSize` bytes 4–5, `datagramId` bytes 6–7: dropped as bad
+//! datagrams) — in a sequence counter it shows as a wrong reflection
+//! (the answer does not count as in time), and in any other field (state,
+//! quality, every `f32`) it goes unnoticed: a wrong value, possibly ±inf or
+//! NaN in a float (an exponent bit), that the remote must tolerate.
 //!
 //! Measurement contents: msrJntPos = q; msrCartPos = the TCP pose in the
 //! task frame (the KRL `$BASE` of the emulated robot); cmdJntPos = the last
@@ -49,13 +63,18 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use nalgebra::{Isometry3, Vector6};
-use taskframe_core::robot::{CommandFlags, JointVector, RobotBackend, RobotCommand, RobotState};
+use serde::Deserialize;
+use taskframe_core::registry::ParamDoc;
+use taskframe_core::robot::{
+    CommandFlags, GroundTruth, JointMatrix, JointVector, RobotBackend, RobotCommand, RobotState,
+};
 use taskframe_robot_sim::lwr::SimLwr;
 
 use crate::emulator::Pacing;
+use crate::faults::{FaultCounters, FaultInjector, FaultParams};
 use crate::fri1::{
-    Command, Header, Measurement, FLAG_CARTDAMP, FLAG_CARTPOS, FLAG_CARTSTIFF, FLAG_JNTPOS,
-    FLAG_JNTTRQ, FLAG_TCPFT, MSR_ID, MSR_SIZE,
+    Command, Header, Measurement, FLAG_CARTDAMP, FLAG_CARTPOS, FLAG_CARTSTIFF, FLAG_JNTDAMP,
+    FLAG_JNTPOS, FLAG_JNTSTIFF, FLAG_JNTTRQ, FLAG_TCPFT, MSR_ID, MSR_SIZE,
 };
 use crate::fri1_client::{
     array_to_frame, frame_to_array, wrench_from_fri1, wrench_to_fri1, CONTROL_CART_IMP,
@@ -71,8 +90,10 @@ pub const QUALITY_OK: u16 = 2;
 /// Quality: PERFECT.
 pub const QUALITY_PERFECT: u16 = 3;
 
-/// Control strategy of the emulated KRL program.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// Control strategy of the emulated KRL program (`control = "cart-imp"`,
+/// `"jnt-imp"` or `"position"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Fri1Control {
     /// Cartesian impedance (control 2).
     #[default]
@@ -93,8 +114,10 @@ impl Fri1Control {
     }
 }
 
-/// Parameters of the FRI 1.x emulator.
-#[derive(Debug, Clone, PartialEq)]
+/// Parameters of the FRI 1.x emulator (`[robot.emulator]` of a `kuka-fri`
+/// recipe with `sdk = "fri1"`, or built in code).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct Fri1EmulatorParams {
     /// The remote's address (facts §B: port 49938).
     pub client: String,
@@ -115,6 +138,10 @@ pub struct Fri1EmulatorParams {
     pub command_after: u32,
     /// Stop after this many cycles (none: until stopped).
     pub max_cycles: Option<u64>,
+    /// Fault injection (`[robot.emulator.faults]`).
+    pub faults: FaultParams,
+    /// `sim-lwr` parameters (`[robot.emulator.sim]`; read separately).
+    pub sim: Option<toml::Table>,
 }
 
 impl Default for Fri1EmulatorParams {
@@ -129,17 +156,38 @@ impl Default for Fri1EmulatorParams {
             quality_window: 100,
             command_after: 50,
             max_cycles: None,
+            faults: FaultParams::default(),
+            sim: None,
         }
     }
 }
+
+/// Parameter documentation of `[robot.emulator]` with `sdk = "fri1"`.
+pub const FRI1_EMULATOR_DOCS: &[ParamDoc] = &[
+    ParamDoc { name: "client", ty: "string", default: "\"127.0.0.1:<[robot] port>\"", doc: "the remote's address (a KRC2lr remote binds 49938)" },
+    ParamDoc { name: "bind", ty: "string", default: "\"0.0.0.0:0\"", doc: "local address of the emulator" },
+    ParamDoc { name: "period_ms", ty: "integer", default: "1", doc: "cycle time, ms (1–100); the simulation's period is set to it" },
+    ParamDoc { name: "control", ty: "string", default: "\"cart-imp\"", doc: "control strategy: cart-imp, jnt-imp or position" },
+    ParamDoc { name: "pacing", ty: "string", default: "\"realtime\"", doc: "realtime (wall-clock grid) or lockstep (next measurement after the answer)" },
+    ParamDoc { name: "answer_timeout_ms", ty: "integer", default: "50", doc: "lockstep: longest wait for an answer, ms" },
+    ParamDoc { name: "quality_window", ty: "integer", default: "100", doc: "measurements in the quality window" },
+    ParamDoc { name: "command_after", ty: "integer", default: "50", doc: "cycles at OK or better before command mode" },
+    ParamDoc { name: "max_cycles", ty: "integer", default: "none", doc: "stop after this many cycles" },
+    ParamDoc { name: "faults", ty: "table", default: "none", doc: "loss, answer_loss, delay, delay_cycles, duplicate, reorder, corrupt, corrupt_range, outage_start_cycle, outage_cycles, seed" },
+    ParamDoc { name: "sim", ty: "table", default: "sim-lwr defaults", doc: "sim-lwr parameters of the emulated robot" },
+];
 
 /// What the FRI 1.x emulator did.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Fri1EmulatorReport {
     /// Cycles run.
     pub cycles: u64,
-    /// Measurements sent.
+    /// Measurement datagrams sent (duplicates and delayed ones included).
     pub sent: u64,
+    /// Measurements dropped by fault injection (loss and outage).
+    pub injected_losses: u64,
+    /// What the fault injector did, by kind.
+    pub injected: FaultCounters,
     /// Answers accepted (valid size and id).
     pub answers: u64,
     /// Answers reflecting the current measurement in time.
@@ -156,8 +204,54 @@ pub struct Fri1EmulatorReport {
     pub transitions: Vec<(u64, u16)>,
     /// The simulation's last state.
     pub final_state: Option<RobotState>,
+    /// The simulation's ground truth at the end.
+    pub truth: GroundTruth,
     /// Error that ended the emulation, if any.
     pub error: Option<String>,
+}
+
+/// Joint impedance of the emulated KRC in JNT_IMP with jntStiffness /
+/// jntDamping commanded.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointImpedance {
+    /// Joint stiffness K_j, N·m/rad (jntStiffness, else `sim-lwr`'s
+    /// `joint_stiffness`).
+    pub k: JointVector,
+    /// Normalised damping ratios ζ_j ∈ [0, 1] (jntDamping), or `None`.
+    pub zeta: Option<JointVector>,
+    /// Absolute joint damping, N·m·s/rad, used without ratios (`sim-lwr`'s
+    /// `joint_damping`).
+    pub d_abs: JointVector,
+}
+
+impl JointImpedance {
+    /// The KUKA FRI 1.x joint impedance law (Schreiber, Stemmer, Bischoff
+    /// 2010, "The Fast Research Interface for the KUKA Lightweight Robot",
+    /// joint impedance control: τ_cmd = k_j (q_FRI − q_msr) + D(d_j) +
+    /// f_dynamics(q, q̇, q̈) + τ_FRI), with the dynamics term left to the
+    /// simulation's gravity compensation:
+    ///
+    /// τ_j = K_j (q_cmd,j − q_j) − D_j q̇_j + τ_add,j,
+    ///
+    /// D_j = 2 ζ_j √(K_j M_jj(q)) for a normalised damping ratio ζ_j (a
+    /// per-joint damping ratio on the diagonal of the joint inertia — the
+    /// emulator's reading of "normalised damping"), else `d_abs`.
+    pub fn torque(
+        &self,
+        q_cmd: &JointVector,
+        q: &JointVector,
+        qd: &JointVector,
+        m: &JointMatrix,
+        tau_add: &JointVector,
+    ) -> JointVector {
+        JointVector::from_fn(|j, _| {
+            let d = match &self.zeta {
+                Some(z) => 2.0 * z[j] * (self.k[j].max(0.0) * m[(j, j)].max(0.0)).sqrt(),
+                None => self.d_abs[j],
+            };
+            self.k[j] * (q_cmd[j] - q[j]) - d * qd[j] + tau_add[j]
+        })
+    }
 }
 
 /// The FRI 1.x controller emulator.
@@ -166,6 +260,7 @@ pub struct Fri1Emulator {
     sim: SimLwr,
     socket: UdpSocket,
     client: SocketAddr,
+    faults: FaultInjector,
     state: RobotState,
     iface: u16,
     quality: u16,
@@ -180,6 +275,8 @@ pub struct Fri1Emulator {
     answered: bool,
     rx_cmd: Option<Command>,
     last_cmd: Option<RobotCommand>,
+    last_jimp: Option<JointImpedance>,
+    misses: u64,
     cmd_q: JointVector,
     cmd_pose: Isometry3<f64>,
     cmd_tau: JointVector,
@@ -202,6 +299,13 @@ impl Fri1EmulatorHandle {
     /// Stops the emulator and returns its report.
     pub fn stop(mut self) -> Fri1EmulatorReport {
         self.stop.store(true, Ordering::SeqCst);
+        self.join_inner()
+    }
+    /// Waits until the emulator ends (`max_cycles`) and returns its report.
+    pub fn join(mut self) -> Fri1EmulatorReport {
+        self.join_inner()
+    }
+    fn join_inner(&mut self) -> Fri1EmulatorReport {
         match self.join.take().map(|j| j.join()) {
             Some(Ok(r)) => r,
             _ => Fri1EmulatorReport {
@@ -234,6 +338,7 @@ impl Fri1Emulator {
         if p.quality_window < 2 {
             return Err("`quality_window` must be at least 2".into());
         }
+        p.faults.check().map_err(|(_, m)| m)?;
         if (sim.params().period_s - p.period_ms as f64 * 1e-3).abs() > 1e-12 {
             return Err(format!(
                 "the simulation's period_s ({} s) differs from period_ms ({} ms)",
@@ -255,6 +360,7 @@ impl Fri1Emulator {
             w_filled: 0,
             socket,
             client,
+            faults: FaultInjector::new(p.faults.clone()),
             state: RobotState::default(),
             iface: STATE_MON,
             quality: QUALITY_UNACCEPTABLE,
@@ -266,6 +372,8 @@ impl Fri1Emulator {
             answered: false,
             rx_cmd: None,
             last_cmd: None,
+            last_jimp: None,
+            misses: 0,
             cmd_q: sim.start_q(),
             cmd_pose: Isometry3::identity(),
             cmd_tau: JointVector::zeros(),
@@ -305,16 +413,21 @@ impl Fri1Emulator {
         let t0 = Instant::now();
         let mut k: u64 = 0;
         while !stop.load(Ordering::Relaxed) && self.p.max_cycles.is_none_or(|m| k < m) {
-            self.send_measurement(k);
             self.answered = false;
             self.rx_cmd = None;
-            let deadline = match self.p.pacing {
-                Pacing::Realtime => t0 + period * (k as u32 + 1),
+            let delivered = self.send_measurement(k);
+            match self.p.pacing {
+                Pacing::Realtime => self.collect(None, t0 + period * (k as u32 + 1)),
                 Pacing::Lockstep => {
-                    Instant::now() + Duration::from_millis(self.p.answer_timeout_ms as u64)
+                    let wait = delivered.then(|| {
+                        Instant::now() + Duration::from_millis(self.p.answer_timeout_ms as u64)
+                    });
+                    self.collect(wait, Instant::now());
                 }
-            };
-            self.collect(deadline);
+            }
+            if !self.answered {
+                self.misses += 1;
+            }
             self.push_quality(self.answered);
             if let Err(e) = self.step(k) {
                 self.report.error = Some(e);
@@ -324,6 +437,8 @@ impl Fri1Emulator {
         }
         self.report.cycles = k;
         self.report.final_state = Some(self.state);
+        self.report.injected = self.faults.counters();
+        self.sim.ground_truth(&mut self.report.truth);
         std::mem::take(&mut self.report)
     }
 
@@ -367,9 +482,10 @@ impl Fri1Emulator {
         }
     }
 
-    /// The simulation command of answer `c` in the control strategy, or
+    /// The simulation command of answer `c` in the control strategy (and
+    /// the commanded joint impedance, JNT_IMP with JNTSTIFF / JNTDAMP), or
     /// `None` when it is invalid.
-    fn to_robot_command(&self, c: &Command) -> Option<RobotCommand> {
+    fn to_robot_command(&self, c: &Command) -> Option<(RobotCommand, Option<JointImpedance>)> {
         let f = c.cmd_flags;
         let mut r = RobotCommand::default();
         match self.p.control {
@@ -417,9 +533,55 @@ impl Fri1Emulator {
                     r.flags = r.flags | CommandFlags::JOINT_TORQUE;
                     r.tau = JointVector::from_fn(|i, _| c.add_jnt_trq[i] as f64);
                 }
+                if self.p.control == Fri1Control::JntImp && f & (FLAG_JNTSTIFF | FLAG_JNTDAMP) != 0
+                {
+                    let sp = self.sim.params();
+                    let k = if f & FLAG_JNTSTIFF != 0 {
+                        if !c.jnt_stiffness.iter().all(|v| v.is_finite() && *v >= 0.0) {
+                            return None;
+                        }
+                        JointVector::from_fn(|i, _| c.jnt_stiffness[i] as f64)
+                    } else {
+                        JointVector::from_column_slice(&sp.joint_stiffness)
+                    };
+                    let zeta = if f & FLAG_JNTDAMP != 0 {
+                        if !c
+                            .jnt_damping
+                            .iter()
+                            .all(|v| v.is_finite() && (0.0..=1.0).contains(v))
+                        {
+                            return None;
+                        }
+                        Some(JointVector::from_fn(|i, _| c.jnt_damping[i] as f64))
+                    } else {
+                        None
+                    };
+                    let d_abs = JointVector::from_column_slice(&sp.joint_damping);
+                    return Some((r, Some(JointImpedance { k, zeta, d_abs })));
+                }
             }
         }
-        Some(r)
+        Some((r, None))
+    }
+
+    /// The command given to the simulation: the emulated joint impedance
+    /// law turns `cmd` (joint set point + additional torques) into a pure
+    /// `JOINT_TORQUE` command.
+    fn sim_command(&self, cmd: &RobotCommand, jimp: Option<&JointImpedance>) -> RobotCommand {
+        let Some(ji) = jimp else {
+            return *cmd;
+        };
+        let s = &self.state;
+        let tau_add = if cmd.flags.contains(CommandFlags::JOINT_TORQUE) {
+            cmd.tau
+        } else {
+            JointVector::zeros()
+        };
+        RobotCommand {
+            flags: CommandFlags::JOINT_TORQUE,
+            tau: ji.torque(&cmd.q, &s.q, &s.qd, &s.mass_matrix, &tau_add),
+            ..RobotCommand::default()
+        }
     }
 
     fn step(&mut self, k: u64) -> Result<(), String> {
@@ -427,7 +589,10 @@ impl Fri1Emulator {
         if self.iface == STATE_CMD {
             if let Some(c) = self.rx_cmd {
                 match self.to_robot_command(&c) {
-                    Some(r) => self.last_cmd = Some(r),
+                    Some((r, ji)) => {
+                        self.last_cmd = Some(r);
+                        self.last_jimp = ji;
+                    }
                     None => {
                         self.report.invalid_commands += 1;
                         self.transition(k, STATE_MON);
@@ -459,14 +624,21 @@ impl Fri1Emulator {
         if cmd.flags.contains(CommandFlags::CARTESIAN_IMPEDANCE) {
             self.cmd_pose = cmd.pose;
         }
+        let jimp = if self.iface == STATE_CMD {
+            self.last_jimp
+        } else {
+            None
+        };
+        let sim_cmd = self.sim_command(&cmd, jimp.as_ref());
         self.sim
-            .cycle(&cmd, &mut self.state)
+            .cycle(&sim_cmd, &mut self.state)
             .map_err(|e| e.to_string())?;
         while self.sim.poll_event().is_some() {}
         if self.iface != STATE_CMD {
             self.cmd_q = self.state.q;
             self.cmd_pose = self.state.pose;
             self.last_cmd = None;
+            self.last_jimp = None;
             if self.quality >= QUALITY_OK {
                 self.good_run += 1;
                 if self.good_run >= self.p.command_after {
@@ -496,7 +668,7 @@ impl Fri1Emulator {
         let n = self.w_filled.max(1);
         let rate = self.window.iter().take(n).filter(|x| **x).count() as f32 / n as f32;
         m.stats = [rate, self.latency, 0.0, 1.0 - rate];
-        m.miss_counter = (self.report.sent - self.report.in_time.min(self.report.sent)) as u32;
+        m.miss_counter = self.misses as u32;
         m.robot_state = [0x7f, self.p.control.code(), 0, 0];
         m.temperature = [30.0; 7];
         for i in 0..7 {
@@ -516,50 +688,86 @@ impl Fri1Emulator {
         m.est_ext_tcp_ft = wrench_to_fri1(&s.wrench);
     }
 
-    fn send_measurement(&mut self, _k: u64) {
+    /// Sends measurement k through the fault injector; `true` when it went
+    /// out now and intact (an answer to it is expected).
+    fn send_measurement(&mut self, k: u64) -> bool {
         let mut m = Measurement::default();
         self.fill(&mut m);
         let mut out = [0u8; MSR_SIZE];
         m.encode(&mut out);
         self.sent_at = Instant::now();
-        if self.socket.send_to(&out, self.client).is_ok() {
-            self.report.sent += 1;
-        }
         self.seq = self.seq.wrapping_add(1);
+        let o = self.faults.send(k, &out, &self.socket, self.client);
+        self.report.sent += o.datagrams;
+        if o.lost {
+            self.report.injected_losses += 1;
+        }
+        o.delivered
     }
 
-    /// Receives answers until `deadline` or the answer to the current
-    /// measurement (lockstep); realtime waits out the period.
-    fn collect(&mut self, deadline: Instant) {
-        let want = self.seq.wrapping_sub(1);
-        loop {
-            let now = Instant::now();
-            if now >= deadline {
-                break;
-            }
-            if self.socket.set_read_timeout(Some(deadline - now)).is_err() {
-                break;
-            }
-            match self.socket.recv_from(&mut self.rx) {
-                Ok((n, _)) => match Command::decode(&self.rx[..n]) {
-                    Ok(c) => {
-                        self.report.answers += 1;
-                        self.last_refl = c.header.send_seq_count;
-                        if c.header.refl_seq_count == want && !self.answered {
-                            self.answered = true;
-                            self.report.in_time += 1;
-                            self.latency = self.sent_at.elapsed().as_secs_f32();
-                            self.rx_cmd = Some(c);
-                            if self.p.pacing == Pacing::Lockstep {
-                                return;
-                            }
-                        }
+    /// Receives answers: blocking until `wait` for the answer to the
+    /// current measurement (lockstep), then non-blocking until `poll_end`
+    /// with ≤ 50 µs sleeps (realtime: the end of the period; socket
+    /// receive timeouts are jiffy-granular, 4 ms at HZ = 250, too coarse
+    /// for a 1 ms grid).
+    fn collect(&mut self, wait: Option<Instant>, poll_end: Instant) {
+        if let Some(deadline) = wait {
+            loop {
+                let now = Instant::now();
+                if now >= deadline {
+                    break;
+                }
+                if self.socket.set_read_timeout(Some(deadline - now)).is_err() {
+                    break;
+                }
+                if let Ok((n, _)) = self.socket.recv_from(&mut self.rx) {
+                    self.handle_answer(n);
+                    if self.answered {
+                        return;
                     }
-                    Err(_) => self.report.bad_answers += 1,
-                },
-                Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => {}
-                Err(_) => {}
+                }
             }
+        }
+        if self.socket.set_nonblocking(true).is_err() {
+            return;
+        }
+        loop {
+            match self.socket.recv_from(&mut self.rx) {
+                Ok((n, _)) => self.handle_answer(n),
+                Err(e) if e.kind() == ErrorKind::WouldBlock => {
+                    let now = Instant::now();
+                    if now >= poll_end {
+                        break;
+                    }
+                    std::thread::sleep((poll_end - now).min(Duration::from_micros(50)));
+                }
+                Err(_) => {
+                    if Instant::now() >= poll_end {
+                        break;
+                    }
+                }
+            }
+        }
+        let _ = self.socket.set_nonblocking(false);
+    }
+
+    /// Handles one answer datagram of `n` bytes.
+    fn handle_answer(&mut self, n: usize) {
+        if self.faults.drop_answer() {
+            return;
+        }
+        match Command::decode(&self.rx[..n]) {
+            Ok(c) => {
+                self.report.answers += 1;
+                self.last_refl = c.header.send_seq_count;
+                if c.header.refl_seq_count == self.seq.wrapping_sub(1) && !self.answered {
+                    self.answered = true;
+                    self.report.in_time += 1;
+                    self.latency = self.sent_at.elapsed().as_secs_f32();
+                    self.rx_cmd = Some(c);
+                }
+            }
+            Err(_) => self.report.bad_answers += 1,
         }
     }
 }

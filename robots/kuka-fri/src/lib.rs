@@ -22,6 +22,7 @@
 
 pub mod client;
 pub mod emulator;
+pub mod faults;
 pub mod fri1;
 pub mod fri1_client;
 pub mod fri1_emulator;
