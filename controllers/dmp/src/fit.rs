@@ -4,7 +4,7 @@ use nalgebra::DMatrix;
 
 use crate::basis::Basis;
 use crate::discrete::DiscreteState;
-use crate::rhythmic::RhythmicState;
+use crate::rhythmic::{dot, GridKernel, RhythmicState};
 use crate::{Convention, DmpParams, Scaling};
 
 /// `−ln 0.01`: movement_primitives' canonical decay (x(τ) = 0.01).
@@ -193,6 +193,65 @@ pub fn fit_discrete(
     })
 }
 
+/// The rhythmic forcing target of a one-period demonstration (see
+/// [`fit_rhythmic`]) with the anchor, amplitude and start per dimension.
+pub(crate) struct RhythmicTarget {
+    /// `f_t` on the `n` samples, column-major (`D` runs of `n`).
+    pub(crate) f: Vec<f64>,
+    pub(crate) anchor: Vec<f64>,
+    pub(crate) amplitude: Vec<f64>,
+    pub(crate) start: Vec<f64>,
+}
+
+/// Drift removal, anchor and `f_t = τ² ÿ − α (β (g − y) − τ ẏ)` by periodic
+/// central differences (see [`fit_rhythmic`]).
+pub(crate) fn rhythmic_target(
+    values: &[f64],
+    dims: usize,
+    period: f64,
+    p: &DmpParams,
+) -> RhythmicTarget {
+    let n = values.len() / dims - 1;
+    let h = period / n as f64;
+    let (inv_2h, inv_h2) = (0.5 / h, 1.0 / (h * h));
+    let tau = period / std::f64::consts::TAU;
+    let (alpha, beta) = (p.alpha, p.beta());
+    let mut anchor = vec![0.0; dims];
+    let mut amplitude = vec![0.0; dims];
+    let mut start = vec![0.0; dims];
+    let mut f = vec![0.0; n * dims];
+    // y with its periodic neighbours: yp[j + 1] = y_j, yp[0] = y_{n−1},
+    // yp[n + 1] = y_0.
+    let mut yp = vec![0.0; n + 2];
+    let (c2, c1, c0) = (tau * tau * inv_h2, alpha * tau * inv_2h, alpha * beta);
+    for d in 0..dims {
+        let drift_step = (values[n * dims + d] - values[d]) / n as f64;
+        let mut ramp = 0.0;
+        for (o, row) in yp[1..=n].iter_mut().zip(values.chunks_exact(dims)) {
+            *o = row[d] - ramp;
+            ramp += drift_step;
+        }
+        let (sum, lo, hi) = sum_min_max(&yp[1..=n]);
+        yp[0] = yp[n];
+        yp[n + 1] = yp[1];
+        let g = sum / n as f64;
+        anchor[d] = g;
+        amplitude[d] = 0.5 * (hi - lo);
+        start[d] = yp[1];
+        // f = τ² ÿ − α (β (g − y) − τ ẏ), central differences.
+        for (o, w) in f[d * n..(d + 1) * n].iter_mut().zip(yp.windows(3)) {
+            let (a, y, b) = (w[0], w[1], w[2]);
+            *o = c2 * (b - 2.0 * y + a) + c1 * (b - a) + c0 * (y - g);
+        }
+    }
+    RhythmicTarget {
+        f,
+        anchor,
+        amplitude,
+        start,
+    }
+}
+
 /// Fits a rhythmic DMP to one period: `samples × dims` values over
 /// `[0, period]`, both ends included.
 ///
@@ -207,86 +266,103 @@ pub fn fit_discrete(
 /// then averaged again by the normalised basis) attenuates a harmonic `n` by
 /// about `n²/h` — 1.1 % for the fundamental with K = 50, overlap 0.5, which
 /// shows 1:1 in the amplitude. Least squares has no such bias.
+///
+/// **Choice (speed):** the least squares runs on the grid of
+/// `n_g = K·⌈n/K⌉` phases `2π j/n_g` (the target resampled there by
+/// periodic 4-point cubic Lagrange interpolation when `n_g ≠ n`; sums scaled
+/// by `n/n_g`). There the normalised features are shifts of one kernel
+/// (`GridKernel`), so `X Xᵀ` is circulant (one row of `K` correlations) and
+/// `X F` is `K` dot products: about 150 `exp` instead of one per sample
+/// and active basis function (≈ 14 000 for n = 1000, K = 50), and no
+/// `O(n · window²)` Gram accumulation. On the sample grid itself the two
+/// are the same problem (equal to 1e-14); the resampling changes the
+/// fitted forcing by 1e-8 of its range at n = 999, K = 50, and up to 2e-5
+/// on coarse grids (tested against the direct sample-grid fit).
 pub fn fit_rhythmic(
     values: &[f64],
     dims: usize,
     period: f64,
     p: &DmpParams,
 ) -> Result<RhythmicState, String> {
-    let n_all = values.len() / dims;
-    let n = n_all - 1;
+    let n = values.len() / dims - 1;
     let k = p.basis;
-    let h = period / n as f64;
-    let tau = period / std::f64::consts::TAU;
     let (alpha, beta) = (p.alpha, p.beta());
     let basis = Basis::von_mises(k, p.overlap);
-    let mut win = basis.window();
-    let mut anchor = vec![0.0; dims];
-    let mut amplitude = vec![0.0; dims];
-    let mut start = vec![0.0; dims];
-    let mut f = vec![0.0; n * dims];
-    for d in 0..dims {
-        let raw = column(values, dims, d);
-        let drift = raw[n] - raw[0];
-        let y: Vec<f64> = (0..n)
-            .map(|j| raw[j] - drift * j as f64 / n as f64)
-            .collect();
-        let g = y.iter().sum::<f64>() / n as f64;
-        anchor[d] = g;
-        amplitude[d] = 0.5 * range(&y);
-        start[d] = y[0];
-        for j in 0..n {
-            let (a, b) = (y[(j + n - 1) % n], y[(j + 1) % n]);
-            let yd = (b - a) / (2.0 * h);
-            let ydd = (b - 2.0 * y[j] + a) / (h * h);
-            f[j * dims + d] = tau * tau * ydd - alpha * (beta * (g - y[j]) - tau * yd);
-        }
-    }
-    // Joint least squares on the normalised features (see the doc comment),
-    // normal equations accumulated over each sample's active window.
-    // Only the pairs (p ≤ q) of each window are accumulated (into
-    // a[i k + l] for the p-th and q-th active functions i, l); the full
-    // matrix is M + Mᵀ off the diagonal.
-    let mut a = vec![0.0; k * k];
-    let mut b = vec![0.0; k * dims];
-    let mut act: Vec<(usize, f64)> = Vec::with_capacity(k);
-    for j in 0..n {
-        let phi = std::f64::consts::TAU * j as f64 / n as f64;
-        basis.eval(phi, &mut win);
-        let inv = win.inv_sum();
-        act.clear();
-        act.extend(win.active().map(|(i, v)| (i, v * inv)));
-        let fj = &f[j * dims..(j + 1) * dims];
-        for (p, &(i, vi)) in act.iter().enumerate() {
-            let row = &mut a[i * k..(i + 1) * k];
-            row[i] += vi * vi;
-            for &(l, vl) in &act[p + 1..] {
-                row[l] += vi * vl;
-            }
-            for (bd, fd) in b[i * dims..(i + 1) * dims].iter_mut().zip(fj) {
-                *bd += vi * fd;
+    let RhythmicTarget {
+        f,
+        anchor,
+        amplitude,
+        start,
+    } = rhythmic_target(values, dims, period, p);
+    // Joint least squares on the normalised features (see the doc comment)
+    // on the grid of n_g = K m phases, where the features are shifts of one
+    // kernel (`GridKernel`): X Xᵀ is circulant and X F a correlation.
+    let m = n.div_ceil(k);
+    let Basis::VonMises { h: conc, .. } = basis else {
+        unreachable!("von_mises basis")
+    };
+    let kern = GridKernel::new(conc, k, m);
+    let (ng, l) = (kern.n, kern.len());
+    // Sums over n_g grid phases scaled to n samples, so that λ keeps its
+    // weight relative to the data.
+    let scale = n as f64 / ng as f64;
+    let c: Vec<f64> = kern.gram_row().iter().map(|v| v * scale).collect();
+    // X F per dimension, `D` runs of `K`.
+    let mut b = vec![0.0; dims * k];
+    // The target on the grid (periodic 4-point cubic Lagrange when n_g ≠ n),
+    // periodically padded: fp[t] = f at grid index (t − lo) mod n_g.
+    let mut fc = vec![0.0; n + 3];
+    let mut fg = vec![0.0; ng];
+    let mut fp = vec![0.0; ng + l];
+    // Resampling nodes and weights (shared by the dimensions).
+    let nodes: Vec<(usize, [f64; 4])> = if ng == n {
+        Vec::new()
+    } else {
+        // Grid point j sits at sample u = j n/n_g = i + t; i and the
+        // numerator of t = (j n mod n_g)/n_g stepped without division.
+        let mut out = Vec::with_capacity(ng);
+        let (mut i, mut num) = (0usize, 0usize);
+        let inv = 1.0 / ng as f64;
+        for _ in 0..ng {
+            out.push((i, lagrange4(num as f64 * inv)));
+            num += n;
+            while num >= ng {
+                num -= ng;
+                i += 1;
             }
         }
-    }
-    let mut am = DMatrix::<f64>::zeros(k, k);
-    for i in 0..k {
-        for l in 0..k {
-            am[(i, l)] = if i == l {
-                a[i * k + i]
-            } else {
-                a[i * k + l] + a[l * k + i]
-            };
-        }
-    }
-    let b = DMatrix::from_row_slice(k, dims, &b);
-    let a = am;
-    let w = solve_spd(a, b, p.regularization)?;
-    let mut weights = vec![0.0; dims * k];
+        out
+    };
     for d in 0..dims {
+        if ng == n {
+            fg.copy_from_slice(&f[d * n..(d + 1) * n]);
+        } else {
+            // fc[o] = f at sample (o − 1) mod n, o = 0..n+3.
+            let fd = &f[d * n..(d + 1) * n];
+            fc[1..=n].copy_from_slice(fd);
+            fc[0] = fd[n - 1];
+            fc[n + 1] = fd[0];
+            fc[n + 2] = fd[1 % n];
+            for (v, (i, w)) in fg.iter_mut().zip(&nodes) {
+                let c = &fc[*i..*i + 4];
+                *v = w[0] * c[0] + w[1] * c[1] + w[2] * c[2] + w[3] * c[3];
+            }
+        }
+        // fp[t] = fg[(t − lo) mod n_g]: copies of contiguous runs.
+        let mut t = 0;
+        let mut src = ng - kern.lo;
+        while t < fp.len() {
+            let run = (ng - src).min(fp.len() - t);
+            fp[t..t + run].copy_from_slice(&fg[src..src + run]);
+            t += run;
+            src = 0;
+        }
+        // (X F)_i = Σ_j g(j − i m) f_j = Σ_t g[t] fp[i m + t].
         for i in 0..k {
-            weights[d * k + i] = w[(i, d)];
+            b[d * k + i] = scale * dot(&kern.g, &fp[i * m..i * m + l]);
         }
     }
+    let weights = solve_circulant(&c, &b, p.regularization);
     if weights.iter().any(|w| !w.is_finite()) {
         return Err("the fit produced non-finite weights (check the demonstration)".into());
     }
@@ -301,6 +377,96 @@ pub fn fit_rhythmic(
         amplitude,
         start,
     })
+}
+
+/// Solves `(C + λ I) W = B` for the symmetric circulant `C` of first row
+/// `c` (`C_il = c[(l − i) mod K]`) and `B` given as `D` runs of `K`, by its
+/// eigen-decomposition: `C = F⁻¹ diag(μ) F` with the real eigenvalues
+/// `μ_q = Σ_p c_p cos(2π p q/K)`, so `(C + λ I)⁻¹` is the circulant of first
+/// row `r_p = (1/K) Σ_q cos(2π p q/K)/(μ_q + λ)`. Eigenvalues with
+/// `μ_q + λ ≤ 1e-15 max` are dropped, as `numpy.linalg.pinv` would
+/// (Gray 2006, "Toeplitz and circulant matrices: a review", §3.1).
+/// `O(K² D)` instead of a Cholesky factorisation.
+pub(crate) fn solve_circulant(c: &[f64], b: &[f64], lambda: f64) -> Vec<f64> {
+    let k = c.len();
+    let dims = b.len() / k;
+    let cs: Vec<f64> = (0..k)
+        .map(|p| (std::f64::consts::TAU * p as f64 / k as f64).cos())
+        .collect();
+    // The K × K cosine matrix cos(2π p q/K), the index p q mod K stepped.
+    let mut cm = vec![0.0; k * k];
+    for (q, row) in cm.chunks_exact_mut(k).enumerate() {
+        let mut idx = 0;
+        for v in row.iter_mut() {
+            *v = cs[idx];
+            idx += q;
+            if idx >= k {
+                idx -= k;
+            }
+        }
+    }
+    let cosine_sums =
+        |x: &[f64]| -> Vec<f64> { cm.chunks_exact(k).map(|row| dot(row, x)).collect() };
+    let mu: Vec<f64> = cosine_sums(c).iter().map(|v| v + lambda).collect();
+    let top = mu.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let inv: Vec<f64> = mu
+        .iter()
+        .map(|&v| {
+            if v > 1e-15 * top {
+                1.0 / (v * k as f64)
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let r = cosine_sums(&inv);
+    let mut w = vec![0.0; dims * k];
+    for d in 0..dims {
+        let bd = &b[d * k..(d + 1) * k];
+        for (i, wi) in w[d * k..(d + 1) * k].iter_mut().enumerate() {
+            // Σ_l r[(l − i) mod K] b_l.
+            let (head, tail) = r.split_at(k - i);
+            *wi = dot(tail, &bd[..i]) + dot(head, &bd[i..]);
+        }
+    }
+    w
+}
+
+/// `(Σ y, min y, max y)` in four interleaved lanes (independent chains).
+fn sum_min_max(y: &[f64]) -> (f64, f64, f64) {
+    let (mut s, mut lo, mut hi) = ([0.0; 4], [f64::INFINITY; 4], [f64::NEG_INFINITY; 4]);
+    let chunks = y.chunks_exact(4);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for i in 0..4 {
+            s[i] += c[i];
+            lo[i] = if c[i] < lo[i] { c[i] } else { lo[i] };
+            hi[i] = if c[i] > hi[i] { c[i] } else { hi[i] };
+        }
+    }
+    for &v in rest {
+        s[0] += v;
+        lo[0] = if v < lo[0] { v } else { lo[0] };
+        hi[0] = if v > hi[0] { v } else { hi[0] };
+    }
+    (
+        (s[0] + s[1]) + (s[2] + s[3]),
+        lo[0].min(lo[1]).min(lo[2].min(lo[3])),
+        hi[0].max(hi[1]).max(hi[2].max(hi[3])),
+    )
+}
+
+/// Weights of periodic 4-point cubic Lagrange interpolation at fraction
+/// `t ∈ [0, 1)` between the 2nd and 3rd of four equally spaced nodes.
+pub(crate) fn lagrange4(t: f64) -> [f64; 4] {
+    const SIXTH: f64 = 1.0 / 6.0;
+    let (a, b, c, d) = (t + 1.0, t, t - 1.0, t - 2.0);
+    [
+        -b * c * d * SIXTH,
+        0.5 * a * c * d,
+        -0.5 * a * b * d,
+        a * b * c * SIXTH,
+    ]
 }
 
 /// Ridge regression as movement_primitives' `ridge_regression`:
@@ -511,6 +677,91 @@ fn lwr_sums_dyn(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Joint least squares on the sample grid written out directly (one
+    /// basis evaluation per sample, dense `X Xᵀ`): the reference of the
+    /// circulant grid fit in `fit_rhythmic`.
+    fn rhythmic_weights_direct(
+        values: &[f64],
+        dims: usize,
+        period: f64,
+        p: &DmpParams,
+    ) -> Vec<f64> {
+        let t = rhythmic_target(values, dims, period, p);
+        let n = values.len() / dims - 1;
+        let k = p.basis;
+        let basis = Basis::von_mises(k, p.overlap);
+        let mut win = basis.window();
+        let mut x = DMatrix::<f64>::zeros(k, n);
+        for j in 0..n {
+            basis.eval(std::f64::consts::TAU * j as f64 / n as f64, &mut win);
+            let inv = win.inv_sum();
+            for (i, v) in win.active() {
+                x[(i, j)] = v * inv;
+            }
+        }
+        let f = DMatrix::from_column_slice(n, dims, &t.f);
+        let w = solve_spd(&x * x.transpose(), &x * f, p.regularization).unwrap();
+        let mut out = vec![0.0; dims * k];
+        for d in 0..dims {
+            for i in 0..k {
+                out[d * k + i] = w[(i, d)];
+            }
+        }
+        out
+    }
+
+    /// The grid fit equals the direct least squares when the sample count
+    /// is a multiple of K (the same problem); when the target is resampled
+    /// the forcing differs by 1e-8 of its range at n = 999, K = 50 and
+    /// 2e-5 on coarse grids (n = 137 with a 9th harmonic; measured).
+    #[test]
+    fn rhythmic_grid_fit_matches_direct_least_squares() {
+        // (n, K, overlap, λ, tolerance relative to the forcing's range):
+        // 1e-9 where n is a multiple of K, else the resampling's error.
+        for (n, k, ov, lambda, tol) in [
+            (1000, 50, 0.5, 1e-10, 1e-9),
+            (999, 50, 0.5, 1e-10, 5e-8),
+            (100, 50, 0.5, 1e-8, 1e-9),
+            (137, 20, 0.7, 1e-8, 5e-5),
+            (240, 8, 0.5, 0.0, 1e-9),
+            (64, 3, 0.3, 0.0, 2e-5),
+        ] {
+            let dims = 2;
+            let mut v = Vec::with_capacity((n + 1) * dims);
+            for j in 0..=n {
+                let p = std::f64::consts::TAU * j as f64 / n as f64;
+                v.push(0.4 + 0.1 * p.cos() + 0.015 * (2.0 * p + 0.3).cos());
+                v.push(-0.2 + 0.05 * p.sin() + 0.01 * (3.0 * p).sin().powi(3));
+            }
+            let p = DmpParams {
+                basis: k,
+                overlap: ov,
+                regularization: lambda,
+                ..DmpParams::default()
+            };
+            let st = fit_rhythmic(&v, dims, 1.3, &p).unwrap();
+            let want = rhythmic_weights_direct(&v, dims, 1.3, &p);
+            let basis = Basis::von_mises(k, ov);
+            let mut win = basis.window();
+            let target = rhythmic_target(&v, dims, 1.3, &p).f;
+            for d in 0..dims {
+                let col = &target[d * n..(d + 1) * n];
+                let range = col.iter().cloned().fold(f64::MIN, f64::max)
+                    - col.iter().cloned().fold(f64::MAX, f64::min);
+                let (ws, wd) = (&st.weights[d * k..(d + 1) * k], &want[d * k..(d + 1) * k]);
+                let mut worst: f64 = 0.0;
+                for j in 0..4 * n {
+                    basis.eval(std::f64::consts::TAU * j as f64 / (4 * n) as f64, &mut win);
+                    worst = worst.max((win.normalised(ws) - win.normalised(wd)).abs());
+                }
+                assert!(
+                    worst < tol * range,
+                    "n {n} K {k} dim {d}: forcing differs by {worst:e} of range {range:e}"
+                );
+            }
+        }
+    }
 
     /// The recurrences of `lwr_time_gaussian` against the LWR sums written
     /// out over every sample with one `exp` each (fixed-width and any-width

@@ -32,14 +32,134 @@ pub const TABLE: usize = 1024;
 /// basis evaluation leaves out terms below `exp(−30)` of the nearest).
 const TABLE_FLOOR: f64 = 9.357_622_968_840_175e-14; // exp(−30)
 
-/// The forcing table of a rhythmic state (see [`TABLE`]): row-major
-/// `n × D` with `n = K·⌈TABLE/K⌉` phases `φ_j = 2π j/n`.
+/// The normalised von Mises basis on a uniform periodic grid of `n = K·m`
+/// phases `φ_j = 2π j/n`, `m` grid steps between neighbouring centres.
 ///
-/// With `m = n/K` table steps between centres, `φ_j − c_i = (j − i m) δ`
-/// (`δ = 2π/n`), so every `ψ_i(φ_j) = E[(j − i m) mod n]` with
-/// `E[o] = exp(−2h sin²(o δ/2))` (= `exp(h (cos(oδ) − 1))`): about
-/// 2·(window)·m `exp` for the whole table instead of one per entry and
-/// basis function; `Σ_i ψ_i(φ_j)` depends on `j mod m` only.
+/// With `δ = 2π/n`, `φ_j − c_i = (j − i m) δ`, so the normalised feature
+/// `X_ij = ψ_i(φ_j)/Σ_k ψ_k(φ_j)` is one kernel shifted by `i m`:
+/// `X_ij = g(j − i m)`, `g(o) = E(o)/S(o mod m)`, with
+/// `E(o) = exp(−2h sin²(o δ/2))` (= `exp(h (cos(oδ) − 1))`) and
+/// `S(r) = Σ_i E(r − i m)` (the basis sum depends on `j mod m` only).
+/// Building it costs one `exp` per offset within the basis window instead
+/// of one per sample and basis function. Terms below `exp(−30)` are left
+/// out, as in [`Basis::eval`](crate::basis::Basis::eval).
+#[derive(Debug, Clone)]
+pub(crate) struct GridKernel {
+    /// Grid size `n = K m`.
+    pub(crate) n: usize,
+    /// Grid steps between centres.
+    pub(crate) m: usize,
+    /// Lowest offset is `−lo`; the highest `len − 1 − lo`.
+    pub(crate) lo: usize,
+    /// `g(o)` at index `o + lo`: each cyclic offset once, zero-free ends.
+    pub(crate) g: Vec<f64>,
+}
+
+impl GridKernel {
+    /// The kernel of `K` von Mises functions of concentration `h` on a grid
+    /// with `m` steps between centres.
+    pub(crate) fn new(h: f64, k: usize, m: usize) -> GridKernel {
+        let n = k * m;
+        let delta = TWO_PI / n as f64;
+        let mut e: Vec<f64> = Vec::with_capacity(n / 2 + 1);
+        for o in 0..=n / 2 {
+            let sh = (0.5 * delta * o as f64).sin();
+            let v = (-2.0 * h * sh * sh).exp();
+            if v < TABLE_FLOOR && o > 0 {
+                break;
+            }
+            e.push(v);
+        }
+        let o_max = e.len() - 1;
+        // Every cyclic offset once: −lo ..= hi covers at most n offsets.
+        let lo = o_max.min((n - 1) / 2);
+        let hi = o_max.min(n / 2);
+        // Residue of offset o = t − lo modulo m, stepped without division.
+        let r0 = (m - lo % m) % m;
+        let mut s = vec![0.0; m];
+        let mut r = r0;
+        for t in 0..=lo + hi {
+            s[r] += e[t.abs_diff(lo)];
+            r = if r + 1 == m { 0 } else { r + 1 };
+        }
+        let mut r = r0;
+        let g = (0..=lo + hi)
+            .map(|t| {
+                let sum = s[r];
+                r = if r + 1 == m { 0 } else { r + 1 };
+                if sum > 0.0 && sum.is_finite() {
+                    e[t.abs_diff(lo)] / sum
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        GridKernel { n, m, lo, g }
+    }
+
+    /// Number of stored offsets `L`.
+    pub(crate) fn len(&self) -> usize {
+        self.g.len()
+    }
+
+    /// `c(q) = Σ_j g(j) g(j − q m)` (cyclic) for `q = 0..K`: the first row of
+    /// the circulant Gram matrix `X Xᵀ` (`(X Xᵀ)_il = c((l − i) mod K)`).
+    pub(crate) fn gram_row(&self) -> Vec<f64> {
+        let (n, m, l) = (self.n, self.m, self.len());
+        let k = n / m;
+        // g cyclic and padded: gp[u] = g at cyclic offset (u mod n).
+        let mut gp = vec![0.0; n + l];
+        let mut u = n - self.lo;
+        for &v in &self.g {
+            gp[u] = v;
+            u = if u + 1 == n { 0 } else { u + 1 };
+        }
+        let (cyc, pad) = gp.split_at_mut(n);
+        for (p, c) in pad.iter_mut().zip(cyc.iter().cycle()) {
+            *p = *c;
+        }
+        (0..k)
+            .map(|q| {
+                let shift = q * m;
+                if shift.min(n - shift) > l - 1 {
+                    return 0.0;
+                }
+                // Σ_t g[t] · g(t − lo − q m), the second factor at cyclic
+                // offset (t − lo − q m) mod n = s + t.
+                let s = (2 * n - self.lo - shift) % n;
+                dot(&self.g, &gp[s..s + l])
+            })
+            .collect()
+    }
+}
+
+/// `Σ a_i b_i` (over the shorter slice) with eight independent
+/// accumulators, so that the sum vectorises; the summation order differs
+/// from a left-to-right loop (rounding only).
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0f64; 8];
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        let x: &[f64; 8] = x.try_into().expect("chunk of 8");
+        let y: &[f64; 8] = y.try_into().expect("chunk of 8");
+        for i in 0..8 {
+            acc[i] += x[i] * y[i];
+        }
+    }
+    let mut s = ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]));
+    for (x, y) in ra.iter().zip(rb) {
+        s += x * y;
+    }
+    s
+}
+
+/// The forcing table of a rhythmic state (see [`TABLE`]): row-major
+/// `n × D` with `n = K·⌈TABLE/K⌉` phases `φ_j = 2π j/n`:
+/// `T_j = Σ_i g(j − i m) w_i` with the [`GridKernel`] `g`, accumulated
+/// per centre over its window (a contiguous multiply-add).
 pub fn forcing_table(st: &RhythmicState) -> Vec<f64> {
     let d = st.dims;
     let k = st.basis.count();
@@ -47,76 +167,24 @@ pub fn forcing_table(st: &RhythmicState) -> Vec<f64> {
         return vec![0.0; TABLE * d];
     };
     let m = TABLE.div_ceil(k);
-    let n = k * m;
-    let delta = TWO_PI / n as f64;
-    // E[o] for o = 0..=n/2 until it falls below the floor.
-    let mut e: Vec<f64> = Vec::with_capacity(n / 2 + 1);
-    for o in 0..=n / 2 {
-        let sh = (0.5 * delta * o as f64).sin();
-        let v = (-2.0 * h * sh * sh).exp();
-        if v < TABLE_FLOOR && o > 0 {
-            break;
-        }
-        e.push(v);
-    }
-    let o_max = e.len() - 1;
-    // E at offset `o` ∈ [0, 2n) (modulo n, symmetric), no division.
-    let kern = |o: usize| -> f64 {
-        let o = if o >= n { o - n } else { o };
-        let o = o.min(n - o);
-        if o <= o_max {
-            e[o]
-        } else {
-            0.0
-        }
-    };
-    // Centres within o_max of φ_j: i m ∈ [j − o_max, j + o_max].
-    let span = (2 * o_max) / m + 2;
-    let (full, span) = if span >= k { (true, k) } else { (false, span) };
-    let mut wt = vec![0.0; k * d];
-    for i in 0..d {
-        for c in 0..k {
-            wt[c * d + i] = st.weights[i * k + c];
-        }
-    }
-    // 1/Σψ per residue j mod m.
-    let first = |j: usize| -> usize {
-        if full {
-            0
-        } else {
-            // Lowest centre index whose offset may be ≤ o_max.
-            ((j + n - o_max.min(n - 1)) / m) % k
-        }
-    };
-    let inv: Vec<f64> = (0..m)
-        .map(|j| {
-            let i0 = first(j);
-            let mut s = 0.0;
-            let mut c = i0;
-            for _ in 0..span {
-                s += kern(j + n - c * m);
-                c = if c + 1 == k { 0 } else { c + 1 };
-            }
-            if s > 0.0 && s.is_finite() {
-                1.0 / s
-            } else {
-                0.0
-            }
-        })
-        .collect();
+    let kern = GridKernel::new(h, k, m);
+    let (n, l) = (kern.n, kern.len());
     let mut t = vec![0.0; n * d];
-    for (j, row) in t.chunks_exact_mut(d).enumerate() {
-        let i0 = first(j);
-        let mut c = i0;
-        for _ in 0..span {
-            let p = kern(j + n - c * m);
-            for (o, w) in row.iter_mut().zip(&wt[c * d..(c + 1) * d]) {
-                *o += p * w;
+    let mut acc = vec![0.0; n + l];
+    for i in 0..d {
+        acc.iter_mut().for_each(|v| *v = 0.0);
+        // acc[i m + t] holds row (i m + t − lo) mod n.
+        for (c, &w) in st.weights[i * k..(i + 1) * k].iter().enumerate() {
+            for (a, g) in acc[c * m..c * m + l].iter_mut().zip(&kern.g) {
+                *a += g * w;
             }
-            c = if c + 1 == k { 0 } else { c + 1 };
         }
-        let c = inv[j % m];
-        row.iter_mut().for_each(|o| *o *= c);
+        // Fold the padding: acc[u] is row (u − lo) mod n.
+        let mut row = n - kern.lo;
+        for &v in &acc {
+            t[row * d + i] += v;
+            row = if row + 1 == n { 0 } else { row + 1 };
+        }
     }
     t
 }
@@ -204,6 +272,10 @@ pub struct RhythmicRunner {
     table: Vec<f64>,
     n_table: usize,
     tau: f64,
+    /// `1/τ`.
+    inv_tau: f64,
+    /// Table rows per radian, `n_table/(2π)`.
+    rows_per_rad: f64,
     scale: f64,
     inv_tau2: f64,
     /// The RK4 step as an affine map (see `rk4.rs`).
@@ -226,6 +298,8 @@ impl RhythmicRunner {
             table: Vec::new(),
             n_table: 0,
             tau: state.period / TWO_PI,
+            inv_tau: TWO_PI / state.period,
+            rows_per_rad: 0.0,
             inv_tau2: (TWO_PI / state.period).powi(2),
             rk: Rk4Map::new(),
             scale: 1.0,
@@ -240,6 +314,7 @@ impl RhythmicRunner {
         };
         r.table = forcing_table(state);
         r.n_table = r.table.len() / d;
+        r.rows_per_rad = r.n_table as f64 / TWO_PI;
         r.forcing_at(0.0, true);
         Ok(r)
     }
@@ -254,26 +329,31 @@ impl RhythmicRunner {
     fn forcing_at(&mut self, phi: f64, now: bool) {
         let d = self.st.dims;
         let nt = self.n_table;
-        let u = phi.rem_euclid(TWO_PI) * (nt as f64 / TWO_PI);
-        let i = (u.floor() as usize).min(nt - 1);
-        let t = u - i as f64;
-        let w = [
-            -t * (t - 1.0) * (t - 2.0) / 6.0,
-            (t + 1.0) * (t - 1.0) * (t - 2.0) / 2.0,
-            -(t + 1.0) * t * (t - 2.0) / 2.0,
-            (t + 1.0) * t * (t - 1.0) / 6.0,
-        ];
-        let rows = [(i + nt - 1) % nt, i, (i + 1) % nt, (i + 2) % nt];
+        // φ is kept in [0, 2π) by the caller; wrap again only if not.
+        let phi = if (0.0..TWO_PI).contains(&phi) {
+            phi
+        } else {
+            phi.rem_euclid(TWO_PI)
+        };
+        let u = phi * self.rows_per_rad;
+        let i = (u as usize).min(nt - 1);
+        let w = crate::fit::lagrange4(u - i as f64);
+        // Rows i − 1, i, i + 1, i + 2 (periodic), without division.
+        let prev = if i == 0 { nt - 1 } else { i - 1 };
+        let next = if i + 1 >= nt { i + 1 - nt } else { i + 1 };
+        let next2 = if i + 2 >= nt { i + 2 - nt } else { i + 2 };
+        let rows = [prev * d, i * d, next * d, next2 * d];
         let out = if now {
             &mut self.f_now
         } else {
             &mut self.f_next
         };
+        let t = &self.table;
         for (k, o) in out.iter_mut().enumerate() {
-            *o = w[0] * self.table[rows[0] * d + k]
-                + w[1] * self.table[rows[1] * d + k]
-                + w[2] * self.table[rows[2] * d + k]
-                + w[3] * self.table[rows[3] * d + k];
+            *o = w[0] * t[rows[0] + k]
+                + w[1] * t[rows[1] + k]
+                + w[2] * t[rows[2] + k]
+                + w[3] * t[rows[3] + k];
         }
     }
 }
@@ -316,7 +396,8 @@ impl PrimitiveRunner for RhythmicRunner {
             return Err(StepError::InvalidValue("period (must be finite and > 0)"));
         }
         self.tau = duration_s / TWO_PI;
-        self.inv_tau2 = 1.0 / (self.tau * self.tau);
+        self.inv_tau = 1.0 / self.tau;
+        self.inv_tau2 = self.inv_tau * self.inv_tau;
         Ok(())
     }
 
@@ -346,27 +427,38 @@ impl PrimitiveRunner for RhythmicRunner {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(StepError::InvalidValue("dt (must be finite and > 0)"));
         }
-        let dphi = dt / self.tau;
-        let phi_new = (self.phi + dphi).rem_euclid(TWO_PI);
+        let dphi = dt * self.inv_tau;
+        // φ in [0, 2π): one subtraction for a step below a period.
+        let mut phi_new = self.phi + dphi;
+        if phi_new >= TWO_PI {
+            phi_new -= TWO_PI;
+            if phi_new >= TWO_PI {
+                phi_new = phi_new.rem_euclid(TWO_PI);
+            }
+        }
         self.forcing_at(phi_new, false);
         // ÿ = −A y − B ẏ + u, u = (α β g + r f)/τ² (the RK4 step as an
         // affine map, rk4.rs); the forcing at the midpoint is the mean of
         // its ends.
         let (a, b) = (self.st.alpha, self.st.beta);
-        let (ca, cb) = (a * b * self.inv_tau2, a / self.tau);
+        let (ca, cb) = (a * b * self.inv_tau2, a * self.inv_tau);
         self.rk.update(dt, ca, cb);
         let fs = self.scale * self.inv_tau2;
-        for i in 0..d {
-            let g = ca * self.anchor[i];
-            let (f0, f1) = (self.f_now[i], self.f_next[i]);
+        let rk = &self.rk;
+        let state = self.y.iter_mut().zip(self.v.iter_mut());
+        let inputs = self.anchor.iter().zip(self.f_now.iter().zip(&self.f_next));
+        let outputs = y.iter_mut().zip(yd.iter_mut().zip(ydd.iter_mut()));
+        for (((ys, vs), (anchor, (&f0, &f1))), (yo, (ydo, yddo))) in state.zip(inputs).zip(outputs)
+        {
+            let g = ca * anchor;
             let (u0, u1) = (g + fs * f0, g + fs * f1);
             let um = g + fs * (0.5 * (f0 + f1));
-            let (yn, vn) = self.rk.apply(self.y[i], self.v[i], u0, um, u1);
-            self.y[i] = yn;
-            self.v[i] = vn;
-            y[i] = yn;
-            yd[i] = vn;
-            ydd[i] = -ca * yn - cb * vn + u1;
+            let (yn, vn) = rk.apply(*ys, *vs, u0, um, u1);
+            *ys = yn;
+            *vs = vn;
+            *yo = yn;
+            *ydo = vn;
+            *yddo = -ca * yn - cb * vn + u1;
         }
         self.t += dt;
         self.phi = phi_new;
