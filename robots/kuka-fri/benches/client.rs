@@ -3,6 +3,12 @@
 //! estimate), run the client's Cartesian impedance law and the limits, and
 //! encode the torque-overlay reply. Target: p99 < 50 µs.
 //!
+//! FRI 1.x (LWR 4+): decode a 916-byte measurement, validate it, map it
+//! into the state (the same model), build the command and encode the
+//! 376-byte answer; in joint impedance mode (the Cartesian law and the
+//! wrench as torque overlay, the `taskframe run` path) and in Cartesian
+//! impedance mode (cartPos/cartStiffness/cartDamping/addTcpFT).
+//!
 //!   cargo bench -p taskframe-robot-kuka-fri --bench client
 
 use std::hint::black_box;
@@ -12,6 +18,10 @@ use std::time::{Duration, Instant};
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::Vector6;
 use taskframe_core::robot::{CommandFlags, RobotCommand};
+use taskframe_robot_kuka_fri::fri1::{Header, Measurement, MSR_ID, MSR_SIZE};
+use taskframe_robot_kuka_fri::fri1_client::{
+    frame_to_array, Fri1Client, Fri1Params, CONTROL_CART_IMP, CONTROL_JNT_IMP, STATE_CMD,
+};
 use taskframe_robot_kuka_fri::proto::*;
 use taskframe_robot_kuka_fri::wire::{self, WireFormat};
 use taskframe_robot_kuka_fri::{FriClient, FriParams};
@@ -131,9 +141,101 @@ fn bench(cr: &mut Criterion) {
     }
 }
 
+/// A full FRI 1.x measurement (every field filled) with sendSeqCount
+/// `seq`, in command mode with control strategy `control`.
+fn fri1_datagram(seq: u16, control: u16) -> [u8; MSR_SIZE] {
+    let t = seq as f64 * 1e-3;
+    let q = Q.map(|q| (q + 1e-4 * (t * 3.0).sin()) as f32);
+    let mut m = Measurement {
+        header: Header {
+            send_seq_count: seq,
+            refl_seq_count: seq,
+            packet_size: MSR_SIZE as u16,
+            datagram_id: MSR_ID,
+        },
+        timestamp: t as f32,
+        state: STATE_CMD,
+        quality: 3,
+        desired_msr_sample_time: 1e-3,
+        desired_cmd_sample_time: 1e-3,
+        stats: [1.0, 2e-4, 1e-5, 0.0],
+        robot_state: [0x7f, control, 0, 0],
+        temperature: [30.0; 7],
+        msr_jnt_pos: q,
+        cmd_jnt_pos: Q.map(|q| q as f32),
+        msr_jnt_trq: [1.0; 7],
+        est_ext_jnt_trq: [0.5, -0.2, 0.1, 0.3, 0.0, 0.1, 0.0],
+        est_ext_tcp_ft: [0.0, 0.0, 10.0, 0.0, 0.0, 0.0],
+        jacobian: [0.1; 42],
+        mass_matrix: [0.2; 49],
+        ..Measurement::default()
+    };
+    m.msr_cart_pos = frame_to_array(&nalgebra::Isometry3::translation(0.5, 0.0, 0.3));
+    m.cmd_cart_pos = m.msr_cart_pos;
+    let mut out = [0u8; MSR_SIZE];
+    m.encode(&mut out);
+    out
+}
+
+fn bench_fri1(cr: &mut Criterion) {
+    let from: SocketAddr = "127.0.0.1:49939".parse().unwrap();
+    for (name, control) in [("jnt-imp", CONTROL_JNT_IMP), ("cart-imp", CONTROL_CART_IMP)] {
+        let mut c = Fri1Client::new(Fri1Params::default()).unwrap();
+        assert!(c.handle_datagram(&fri1_datagram(0, control), from));
+        let mut cmd = RobotCommand {
+            flags: CommandFlags::WRENCH | CommandFlags::CARTESIAN_IMPEDANCE,
+            pose: c.state().pose,
+            stiffness: Vector6::new(800.0, 800.0, 0.0, 100.0, 100.0, 100.0),
+            damping_ratio: Vector6::from_element(0.7),
+            wrench: Vector6::new(0.0, 0.0, 10.0, 0.0, 0.0, 0.0),
+            ..RobotCommand::default()
+        };
+        if control == CONTROL_JNT_IMP {
+            cmd.flags = cmd.flags | CommandFlags::JOINT_TORQUE;
+            cmd.tau = nalgebra::SVector::<f64, 7>::from_element(0.1);
+        }
+        let mut seq = 1u16;
+        cr.bench_function(&format!("fri1 client cycle {name}"), |b| {
+            b.iter_custom(|iters| {
+                let grams: Vec<[u8; MSR_SIZE]> = (0..iters)
+                    .map(|i| fri1_datagram(seq.wrapping_add(i as u16), control))
+                    .collect();
+                seq = seq.wrapping_add(iters as u16);
+                let t = Instant::now();
+                for g in &grams {
+                    assert!(c.handle_datagram(black_box(g), from));
+                    black_box(c.encode_reply(&cmd));
+                }
+                t.elapsed()
+            })
+        });
+        // Distribution per cycle (p50 / p99 / max) over 50 000 cycles.
+        let n = 50_000u32;
+        let grams: Vec<[u8; MSR_SIZE]> = (0..n)
+            .map(|i| fri1_datagram(seq.wrapping_add(i as u16), control))
+            .collect();
+        let mut times: Vec<Duration> = Vec::with_capacity(n as usize);
+        for g in &grams {
+            let t = Instant::now();
+            assert!(c.handle_datagram(black_box(g), from));
+            black_box(c.encode_reply(&cmd));
+            times.push(t.elapsed());
+        }
+        assert_eq!(c.counters().holds, 0);
+        times.sort();
+        let us = |d: Duration| d.as_secs_f64() * 1e6;
+        println!(
+            "fri1 client cycle {name}: p50 {:.2} us, p99 {:.2} us, max {:.2} us over {n} cycles",
+            us(times[times.len() / 2]),
+            us(times[times.len() * 99 / 100]),
+            us(*times.last().unwrap())
+        );
+    }
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(20).measurement_time(Duration::from_secs(3)).warm_up_time(Duration::from_secs(1));
-    targets = bench
+    targets = bench, bench_fri1
 }
 criterion_main!(benches);

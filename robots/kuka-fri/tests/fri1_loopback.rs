@@ -701,7 +701,7 @@ fn fri1_outage_of_100_ms_holds_then_recovers() {
     }
     assert_eq!(a[i_after + 50].header.refl_seq_count, 450);
     assert_eq!(a[i_after + 50].add_tcp_ft[2], 5.0);
-    assert!(a.iter().all(|c| command_is_finite(c)));
+    assert!(a.iter().all(command_is_finite));
 }
 
 #[test]
@@ -923,4 +923,206 @@ fn fri1_hold_parameters_are_checked_with_file_line_and_key() {
         ),
         (3, OutagePolicy::Stop, 7, 900)
     );
+}
+
+// ---------------------------------------------------------------------
+// Safe hold against the FRI 1.x emulator with injected faults (lockstep:
+// a lost measurement costs no time, the simulation still advances one
+// period).
+
+use taskframe_robot_kuka_fri::faults::FaultParams;
+
+fn setup_faults(faults: FaultParams, policy: OutagePolicy) -> (Fri1Client, Fri1EmulatorHandle) {
+    let mut client = Fri1Client::new(Fri1Params {
+        bind: "127.0.0.1".into(),
+        port: 0,
+        receive_timeout_ms: 500,
+        connection_timeout_ms: 5000,
+        connect_timeout_s: 20.0,
+        max_missed: 10,
+        on_outage: policy,
+        recover_cycles: 50,
+        ..Fri1Params::default()
+    })
+    .unwrap();
+    let addr = client.bind().unwrap();
+    let emu = Fri1Emulator::spawn(
+        Fri1EmulatorParams {
+            client: addr.to_string(),
+            bind: "127.0.0.1:0".into(),
+            pacing: Pacing::Lockstep,
+            answer_timeout_ms: 200,
+            faults,
+            ..Fri1EmulatorParams::default()
+        },
+        sim(LwrParams::default()),
+    )
+    .unwrap();
+    (client, emu)
+}
+
+struct EmuOutage {
+    states: Vec<RobotState>,
+    events: Vec<RobotEventKind>,
+    p0: Isometry3<f64>,
+    counters: taskframe_robot_kuka_fri::fri1_client::Fri1Counters,
+    report: taskframe_robot_kuka_fri::fri1_emulator::Fri1EmulatorReport,
+}
+
+/// A 5 N push against K = 1000 N/m (5 mm), then 100 measurements lost
+/// (100 ms) from emulator cycle 700.
+fn emulated_outage(policy: OutagePolicy) -> EmuOutage {
+    let faults = FaultParams {
+        outage_start_cycle: Some(700),
+        outage_cycles: 100,
+        ..FaultParams::default()
+    };
+    let (mut c, emu) = setup_faults(faults, policy);
+    let mut s = RobotState::default();
+    c.start(&mut s).unwrap();
+    let p0 = s.pose;
+    let cmd = impedance(p0, 1000.0, Vector6::new(0.0, 0.0, 5.0, 0.0, 0.0, 0.0));
+    let (mut states, mut events) = (Vec::new(), Vec::new());
+    for _ in 0..1800 {
+        c.cycle(&cmd, &mut s).unwrap();
+        states.push(s);
+        while let Some(e) = c.poll_event() {
+            events.push(e.kind);
+        }
+    }
+    let counters = c.counters();
+    c.stop().unwrap();
+    let report = emu.stop();
+    assert!(report.error.is_none(), "{:?}", report.error);
+    assert_eq!(report.injected_losses, 100, "{report:?}");
+    EmuOutage {
+        states,
+        events,
+        p0,
+        counters,
+        report,
+    }
+}
+
+/// Index of the first holding state and the largest distance of the pose
+/// from the pose there over `range` (indices from the first hold).
+fn hold_excursion(r: &EmuOutage, len: Option<usize>) -> (usize, f64) {
+    let i = r
+        .states
+        .iter()
+        .position(|s| s.flags.contains(StateFlags::HOLDING))
+        .expect("the outage engages the hold");
+    let end = len.map_or(r.states.len(), |n| i + n);
+    let a = r.states[i].pose.translation.vector;
+    let d = r.states[i..end]
+        .iter()
+        .map(|s| (s.pose.translation.vector - a).norm())
+        .fold(0.0, f64::max);
+    (i, d)
+}
+
+#[test]
+fn fri1_emulated_outage_holds_then_recovers() {
+    let r = emulated_outage(OutagePolicy::Recover);
+    let (i, _) = hold_excursion(&r, None);
+    // Before: commanding, pushed 5 mm.
+    assert!(r.states[..i]
+        .iter()
+        .all(|s| s.flags.contains(StateFlags::COMMANDING)));
+    let dz = r.states[i - 1].pose.translation.z - r.p0.translation.z;
+    assert!((dz - 0.005).abs() < 0.0005, "{dz}");
+    let resumed = r.states[i..]
+        .iter()
+        .position(|s| s.flags.contains(StateFlags::COMMANDING))
+        .expect("commanding resumes");
+    // During the hold (the controller in MON, then CMD again with the
+    // client holding for recover_cycles) the pose stays within 1 mm,
+    // although the 5 N push is gone.
+    let (_, d) = hold_excursion(&r, Some(resumed));
+    eprintln!(
+        "FRI 1.x emulated outage: hold at state {i}, {resumed} held cycles, excursion {:.3} mm, transitions {:?}",
+        d * 1e3,
+        r.report.transitions
+    );
+    assert!(d < 1e-3, "moved {d} m during the hold");
+    assert!(resumed > 50);
+    assert!(r
+        .events
+        .iter()
+        .any(|e| matches!(e, RobotEventKind::MissedCycles { count } if *count >= 100)));
+    for e in [
+        RobotEventKind::HoldEngaged,
+        RobotEventKind::CommandingStopped,
+        RobotEventKind::CommandingStarted,
+    ] {
+        assert!(r.events.contains(&e), "{e:?} in {:?}", r.events);
+    }
+    assert!(!r.states.iter().any(|s| s.flags.contains(StateFlags::FAULT)));
+    assert_eq!(r.counters.holds, 1);
+    assert_eq!(r.counters.missed, 100);
+    assert_eq!(r.report.drops_to_monitor, 1);
+    // After the recovery the push acts again: 5 mm.
+    let dz = r.states.last().unwrap().pose.translation.z - r.p0.translation.z;
+    assert!((dz - 0.005).abs() < 0.0005, "{dz}");
+}
+
+#[test]
+fn fri1_emulated_outage_holds_and_stops() {
+    let r = emulated_outage(OutagePolicy::Stop);
+    let (i, d) = hold_excursion(&r, None);
+    eprintln!(
+        "FRI 1.x emulated outage, stop: hold at state {i}, excursion over the remaining {} cycles {:.3} mm",
+        r.states.len() - i,
+        d * 1e3
+    );
+    assert!(r.states[i..]
+        .iter()
+        .all(|s| s.flags.contains(StateFlags::HOLDING)
+            && s.flags.contains(StateFlags::FAULT)
+            && !s.flags.contains(StateFlags::COMMANDING)));
+    assert!(r.events.contains(&RobotEventKind::Fault));
+    assert!(d < 1e-3, "moved {d} m while held");
+    assert_eq!(r.counters.holds, 1);
+    // The controller went back to CMD, the client kept holding.
+    assert_eq!(r.report.transitions.last().unwrap().1, STATE_CMD);
+}
+
+#[test]
+fn fri1_five_percent_loss_completes_without_holds() {
+    let faults = FaultParams {
+        loss: 0.05,
+        seed: 11,
+        ..FaultParams::default()
+    };
+    let (mut c, emu) = setup_faults(faults, OutagePolicy::Stop);
+    let mut s = RobotState::default();
+    c.start(&mut s).unwrap();
+    let p0 = s.pose;
+    let c0 = c.counters();
+    let cmd = impedance(p0, 1000.0, Vector6::new(0.0, 0.0, 5.0, 0.0, 0.0, 0.0));
+    for _ in 0..3000 {
+        c.cycle(&cmd, &mut s).unwrap();
+        assert!(
+            s.flags.contains(StateFlags::COMMANDING),
+            "{:?}",
+            c.counters()
+        );
+    }
+    let dz = s.pose.translation.z - p0.translation.z;
+    assert!((dz - 0.005).abs() < 0.0005, "{dz}");
+    let k = c.counters();
+    let r = emu.stop();
+    assert!(r.error.is_none(), "{:?}", r.error);
+    eprintln!(
+        "FRI 1.x 5 % loss: {} missed of {} cycles, {} injected losses",
+        k.missed - c0.missed,
+        r.cycles,
+        r.injected_losses
+    );
+    assert_eq!(k.holds, 0);
+    assert!(!s.flags.contains(StateFlags::FAULT));
+    assert_eq!(r.drops_to_monitor, 0, "{r:?}");
+    let m = k.missed - c0.missed;
+    assert!(m > 75 && m < 250, "{m} missed");
+    assert!(r.injected_losses >= m);
 }

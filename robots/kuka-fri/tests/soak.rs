@@ -99,3 +99,99 @@ fn soak_one_khz_realtime() {
     // reported above, not asserted.)
     assert_eq!(h.count_at_least_us(1000), 0);
 }
+
+/// FRI 1.x (LWR 4+): the FRI 1.x client against the FRI 1.x emulator at
+/// 1 kHz, realtime pacing, joint impedance mode with the Cartesian law as
+/// torque overlay (the `taskframe run` path), 60 s (`FRI_SOAK_S`).
+#[test]
+#[ignore = "60 s wall-clock soak; run with --ignored"]
+fn soak_fri1_one_khz_realtime() {
+    use taskframe_robot_kuka_fri::fri1_client::{Fri1Client, Fri1Params};
+    use taskframe_robot_kuka_fri::fri1_emulator::{Fri1Control, Fri1Emulator, Fri1EmulatorParams};
+    let secs: f64 = std::env::var("FRI_SOAK_S")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(60.0);
+    let mut c = Fri1Client::new(Fri1Params {
+        bind: "127.0.0.1".into(),
+        port: 0,
+        connect_timeout_s: 20.0,
+        ..Fri1Params::default()
+    })
+    .unwrap();
+    let addr = c.bind().unwrap();
+    let sim = SimLwr::new(
+        LwrParams::default(),
+        Box::new(Free),
+        &BuildContext::default(),
+    )
+    .unwrap();
+    let emu = Fri1Emulator::spawn(
+        Fri1EmulatorParams {
+            client: addr.to_string(),
+            bind: "127.0.0.1:0".into(),
+            pacing: Pacing::Realtime,
+            control: Fri1Control::JntImp,
+            ..Fri1EmulatorParams::default()
+        },
+        sim,
+    )
+    .unwrap();
+    let mut s = RobotState::default();
+    c.start(&mut s).unwrap();
+    let p0 = s.pose;
+    let n = (secs * 1000.0) as usize;
+    // Counted from here (start answers the queued monitor-mode
+    // measurements, skipping the ones queued before it ran).
+    let c0 = c.counters();
+    let start_sent = c0.sent;
+    let mut cmd = RobotCommand {
+        flags: CommandFlags::CARTESIAN_IMPEDANCE | CommandFlags::WRENCH,
+        stiffness: Vector6::new(1000.0, 1000.0, 1000.0, 100.0, 100.0, 100.0),
+        damping_ratio: Vector6::from_element(1.0),
+        ..RobotCommand::default()
+    };
+    let mut errors = 0;
+    let mut holding_cycles: u64 = 0;
+    for k in 0..n {
+        let t = k as f64 * 1e-3;
+        cmd.pose = p0;
+        cmd.pose.translation.vector +=
+            Vector3::new(0.01 * (std::f64::consts::PI * t).sin(), 0.0, 0.0);
+        if let Err(e) = c.cycle(&cmd, &mut s) {
+            errors += 1;
+            println!("cycle {k}: {e}");
+            break;
+        }
+        if s.flags.contains(taskframe_core::robot::StateFlags::HOLDING) {
+            holding_cycles += 1;
+        }
+    }
+    let h = c.handling().clone();
+    let cnt = c.counters();
+    let r = emu.stop();
+    let d = |x: u64, y: u64| x - y;
+    println!(
+        "fri1 soak {secs} s: controller {} cycles, {} answers, {} in time, {} drops to monitor; client handled {} cycles, handling p50 {:.1} us, p99 {:.1} us, max {:.1} us, {} handled in 1 ms or more; after start: missed {}, stale (skipped, queued behind a newer one) {}, holds {}, holding cycles {}",
+        r.cycles,
+        r.answers,
+        r.in_time,
+        r.drops_to_monitor,
+        h.count(),
+        h.quantile_us(0.5),
+        h.quantile_us(0.99),
+        h.max_us(),
+        h.count_at_least_us(1000),
+        d(cnt.missed, c0.missed),
+        d(cnt.stale, c0.stale),
+        d(cnt.holds, c0.holds),
+        holding_cycles,
+    );
+    assert_eq!(errors, 0, "{r:?}");
+    assert!(r.error.is_none(), "{:?}", r.error);
+    assert!(cnt.sent - start_sent >= n as u64);
+    assert!(h.quantile_us(0.5) < 50.0);
+    // No cycle missed by the client's processing: every answer left
+    // within one period of its measurement's arrival.
+    assert_eq!(h.count_at_least_us(1000), 0);
+}
