@@ -13,8 +13,7 @@ use taskframe_core::plugin::BuildContext;
 use taskframe_core::{Axis, Recipe};
 use taskframe_exec::{execute, Execution, ExecutionStages};
 use taskframe_plugins as _;
-use taskframe_robot_kuka_fri::emulator::Pacing;
-use taskframe_robot_kuka_fri::fri1_emulator::{Fri1Control, Fri1Emulator, Fri1EmulatorParams};
+use taskframe_robot_kuka_fri::fri1_emulator::{Fri1Emulator, Fri1EmulatorParams};
 use taskframe_robot_sim::lwr::{LwrParams, SimLwr};
 
 const RUN: &str = r#"
@@ -72,7 +71,7 @@ fn run(r: &Recipe) -> (pipeline::Analysis, Execution) {
 
 /// The recipe text with a `kuka-fri` FRI 1.x `[robot]` on a free port,
 /// written to a temporary file.
-fn fri1_recipe(extra: &str) -> (String, tempfile::TempDir, std::path::PathBuf, u16) {
+fn fri1_recipe(extra: &str) -> (String, tempfile::TempDir, std::path::PathBuf) {
     let port = UdpSocket::bind("127.0.0.1:0")
         .unwrap()
         .local_addr()
@@ -94,6 +93,7 @@ client = "127.0.0.1:{port}"
 bind = "127.0.0.1:0"
 pacing = "lockstep"
 answer_timeout_ms = 200
+control = "jnt-imp"
 {extra}
 "#
     );
@@ -101,35 +101,31 @@ answer_timeout_ms = 200
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("wiping-fri1.toml");
     std::fs::write(&file, &text).unwrap();
-    (text, dir, file, port)
+    (text, dir, file)
 }
 
-/// The FRI 1.x emulator of the recipe: the simulation of
-/// `[robot.emulator.sim]` (`sim-lwr` parameters) with the recipe's
-/// `[environment]`, lockstep, answering the client's port.
-fn fri1_emulator(file: &Path, port: u16) -> (Fri1EmulatorParams, SimLwr) {
+/// The FRI 1.x emulator of the recipe: `[robot.emulator]` as
+/// [`Fri1EmulatorParams`], the simulation of `[robot.emulator.sim]`
+/// (`sim-lwr` parameters, period = `period_ms`) with the recipe's
+/// `[environment]`.
+fn fri1_emulator(file: &Path) -> (Fri1EmulatorParams, SimLwr) {
     let text = std::fs::read_to_string(file).unwrap();
     let source = RecipeSource::new(file, text.as_str());
-    let sim_params = PluginParams {
-        table_path: vec!["robot".into(), "emulator".into(), "sim".into()],
-        source: Some(source),
+    let at = |path: &[&str]| PluginParams {
+        table_path: path.iter().map(|s| s.to_string()).collect(),
+        source: Some(source.clone()),
         table: toml::Table::new(),
     };
+    let ep: Fri1EmulatorParams = at(&["robot", "emulator"]).parse().unwrap();
+    let sim_params = at(&["robot", "emulator", "sim"]);
     let ctx = BuildContext {
         recipe_dir: file.parent().unwrap().to_path_buf(),
         recipe_file: file.to_path_buf(),
     };
-    let sp: LwrParams = sim_params.parse().unwrap();
+    let mut sp: LwrParams = sim_params.parse().unwrap();
+    sp.period_s = ep.period_ms as f64 * 1e-3;
     let env = taskframe_robot_sim::common::environment_from_recipe(&sim_params, &ctx).unwrap();
     let sim = SimLwr::new(sp, env, &ctx).unwrap();
-    let ep = Fri1EmulatorParams {
-        client: format!("127.0.0.1:{port}"),
-        bind: "127.0.0.1:0".into(),
-        pacing: Pacing::Lockstep,
-        answer_timeout_ms: 200,
-        control: Fri1Control::JntImp,
-        ..Fri1EmulatorParams::default()
-    };
     (ep, sim)
 }
 
@@ -149,8 +145,8 @@ fn deviation(a: &Execution, b: &Execution) -> (f64, f64) {
 #[test]
 fn wiping_on_fri1_matches_sim_lwr() {
     let (_, sim) = run(&recipe(&example_text("[robot]\nplugin = \"sim-lwr\"\n")));
-    let (text, _dir, file, port) = fri1_recipe("");
-    let (ep, simlwr) = fri1_emulator(&file, port);
+    let (text, _dir, file) = fri1_recipe("");
+    let (ep, simlwr) = fri1_emulator(&file);
     let emu = Fri1Emulator::spawn(ep, simlwr).unwrap();
     let (_, fri) = run(&recipe(&text));
     let report = emu.stop();
@@ -191,4 +187,36 @@ fn wiping_on_fri1_matches_sim_lwr() {
     assert!((fz(&fri) - fz(&sim)).abs() < 0.01);
     assert!(dx < 1e-5, "max position deviation {dx} m");
     assert!(df < 0.05, "max force deviation {df} N");
+}
+
+#[test]
+fn wiping_on_fri1_completes_with_five_percent_loss() {
+    let (text, _dir, file) = fri1_recipe("[robot.emulator.faults]\nloss = 0.05\nseed = 9\n");
+    let (ep, simlwr) = fri1_emulator(&file);
+    assert_eq!(ep.faults.loss, 0.05);
+    let emu = Fri1Emulator::spawn(ep, simlwr).unwrap();
+    let (_, fri) = run(&recipe(&text));
+    let report = emu.stop();
+    assert!(report.error.is_none(), "{:?}", report.error);
+    assert!(report.injected_losses > 200, "{report:?}");
+    assert_eq!(report.drops_to_monitor, 0, "{report:?}");
+    assert!(fri.stable, "events: {:?}", fri.events);
+    assert!(
+        !fri.events
+            .iter()
+            .any(|e| e.what.contains("hold") || e.what.contains("fault")),
+        "{:?}",
+        fri.events
+    );
+    let m = |a: Axis| fri.axes[&a].position_rmse.unwrap();
+    let fz = fri.axes[&Axis::Z].force_max_error.unwrap();
+    println!(
+        "fri1 with 5 % loss ({} lost): x rmse {:.6} m, y rmse {:.6} m, fz max err {fz:.4} N",
+        report.injected_losses,
+        m(Axis::X),
+        m(Axis::Y)
+    );
+    // The same bounds as the Sunrise test with 5 % loss.
+    assert!(m(Axis::X) < 5e-3 && m(Axis::Y) < 5e-3);
+    assert!(fz < 2.0, "fz max error {fz} N with 5 % loss");
 }
