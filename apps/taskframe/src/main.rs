@@ -67,10 +67,12 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
-    /// Emulate a KUKA FRI controller (Sunrise FRI) with the simulated LWR of
-    /// the recipe's [robot]/[environment], for a `kuka-fri` client.
+    /// Emulate a KUKA FRI controller (Sunrise FRI, or LWR 4+ FRI 1.x with
+    /// `sdk = "fri1"`) with the simulated LWR of the recipe's
+    /// [robot]/[environment], for a `kuka-fri` client.
     FriEmulator {
-        /// The recipe (TOML); its `[robot]` table configures the emulator.
+        /// The recipe (TOML); its `[robot]` table (`[robot.emulator]`,
+        /// `.faults`, `.sim`) configures the emulator.
         recipe: PathBuf,
         /// Stop after this much robot time, s (default: until interrupted).
         #[arg(long, value_name = "SECONDS")]
@@ -227,11 +229,8 @@ fn run(cli: Cli) -> Result<(), Error> {
             Ok(())
         }
         Command::FriEmulator { recipe, duration_s } => {
-            let r = taskframe_robot_kuka_fri::emulator::run_emulator(&recipe, duration_s)?;
-            println!(
-                "emulator: {} cycles, {} monitoring messages sent ({} lost by injection), {} answers ({} in time, {} bad), {} cycles commanding, {} drops to monitoring",
-                r.cycles, r.sent, r.injected_losses, r.answers, r.in_time, r.bad_answers, r.commanding_cycles, r.drops_to_monitoring
-            );
+            let r = taskframe_robot_kuka_fri::emulator::run_recipe_emulator(&recipe, duration_s)?;
+            println!("{}", r.summary());
             Ok(())
         }
         Command::Plugins { markdown } => {

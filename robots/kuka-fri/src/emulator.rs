@@ -61,6 +61,7 @@ use taskframe_robot_sim::lwr::{LwrParams, SimLwr};
 
 use crate::faults::FaultInjector;
 pub use crate::faults::FaultParams;
+use crate::fri1_emulator::{Fri1Emulator, Fri1EmulatorParams, Fri1EmulatorReport};
 use crate::proto::{
     self, ClientCommandMode, ConnectionInfo, ConnectionQuality, ControlMode, DriveState,
     FriCommandMessage, FriMonitoringMessage, MessageHeader, MessageIpoData, MessageMonitorData,
@@ -767,50 +768,122 @@ impl Emulator {
     }
 }
 
-/// Reads the emulator's configuration from a recipe: with `[robot] plugin =
-/// "kuka-fri"`, `[robot.emulator]` ([`EmulatorParams`]) and
+/// A recipe read for the emulator: its text, table and build context.
+struct RecipeFile {
+    source: RecipeSource,
+    table: toml::Table,
+    ctx: BuildContext,
+}
+
+impl RecipeFile {
+    fn read(recipe_path: &Path) -> Result<RecipeFile, Error> {
+        let text = std::fs::read_to_string(recipe_path).map_err(|e| Error::io(recipe_path, e))?;
+        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+            Error::Recipe(RecipeSource::new(recipe_path, text.as_str()).toml_error("", &e))
+        })?;
+        Ok(RecipeFile {
+            source: RecipeSource::new(recipe_path, text.as_str()),
+            table,
+            ctx: BuildContext {
+                recipe_dir: recipe_path
+                    .parent()
+                    .map(Path::to_path_buf)
+                    .unwrap_or_default(),
+                recipe_file: recipe_path.to_path_buf(),
+            },
+        })
+    }
+
+    fn params_at(&self, path: &[&str]) -> PluginParams {
+        PluginParams {
+            table_path: path.iter().map(|s| s.to_string()).collect(),
+            source: Some(self.source.clone()),
+            table: toml::Table::new(),
+        }
+    }
+
+    fn robot_str(&self, key: &str) -> Option<&str> {
+        self.table
+            .get("robot")
+            .and_then(|r| r.get(key))
+            .and_then(|p| p.as_str())
+    }
+
+    /// `[robot] plugin = "kuka-fri"` with `sdk = "fri1"`.
+    fn is_fri1(&self) -> bool {
+        self.robot_str("plugin") == Some("kuka-fri") && self.robot_str("sdk") == Some("fri1")
+    }
+
+    /// The simulation of `sim_params` with its period set to `period_ms`
+    /// and the recipe's `[environment]`.
+    fn sim(
+        &self,
+        sim_params: &PluginParams,
+        mut sp: LwrParams,
+        period_ms: u32,
+    ) -> Result<SimLwr, Error> {
+        sp.period_s = period_ms as f64 * 1e-3;
+        let env = taskframe_robot_sim::common::environment_from_recipe(sim_params, &self.ctx)?;
+        SimLwr::new(sp, env, &self.ctx).map_err(|(k, m)| Error::Recipe(sim_params.error(k, m)))
+    }
+}
+
+/// The emulator a recipe selects, with its parameters and simulation.
+pub enum RecipeEmulator {
+    /// Sunrise FRI (`sdk = "1.15"` / `"2.7"`, or a `sim-lwr` recipe).
+    Sunrise(EmulatorParams, SimLwr),
+    /// LWR 4+ FRI 1.x (`[robot] plugin = "kuka-fri"`, `sdk = "fri1"`).
+    Fri1(Fri1EmulatorParams, SimLwr),
+}
+
+/// Reads the emulator a recipe selects: FRI 1.x when `[robot] plugin =
+/// "kuka-fri"` has `sdk = "fri1"` ([`fri1_emulator_from_recipe`]), else
+/// the Sunrise emulator ([`emulator_from_recipe`]).
+pub fn recipe_emulator(recipe_path: &Path) -> Result<RecipeEmulator, Error> {
+    let rf = RecipeFile::read(recipe_path)?;
+    if rf.is_fri1() {
+        let (p, s) = fri1_from(&rf)?;
+        Ok(RecipeEmulator::Fri1(p, s))
+    } else {
+        let (p, s) = sunrise_from(&rf)?;
+        Ok(RecipeEmulator::Sunrise(p, s))
+    }
+}
+
+/// Reads the Sunrise emulator's configuration from a recipe: with `[robot]
+/// plugin = "kuka-fri"`, `[robot.emulator]` ([`EmulatorParams`]) and
 /// `[robot.emulator.sim]` (`sim-lwr` parameters); with `plugin = "sim-lwr"`
 /// (or no `[robot]`), the `[robot]` table is the simulation and the
 /// emulator uses its defaults. The contact environment is the recipe's
-/// `[environment]`. The send period is the simulation's `period_s`.
+/// `[environment]`. The send period is the simulation's `period_s`. A
+/// recipe with `sdk = "fri1"` is an error here (see [`recipe_emulator`]).
 pub fn emulator_from_recipe(recipe_path: &Path) -> Result<(EmulatorParams, SimLwr), Error> {
-    let text = std::fs::read_to_string(recipe_path).map_err(|e| Error::io(recipe_path, e))?;
-    let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
-        Error::Recipe(RecipeSource::new(recipe_path, text.as_str()).toml_error("", &e))
-    })?;
-    let source = RecipeSource::new(recipe_path, text.as_str());
-    let ctx = BuildContext {
-        recipe_dir: recipe_path
-            .parent()
-            .map(Path::to_path_buf)
-            .unwrap_or_default(),
-        recipe_file: recipe_path.to_path_buf(),
-    };
-    let plugin = table
-        .get("robot")
-        .and_then(|r| r.get("plugin"))
-        .and_then(|p| p.as_str())
-        .unwrap_or("sim-lwr")
-        .to_string();
-    let params_at = |path: &[&str]| PluginParams {
-        table_path: path.iter().map(|s| s.to_string()).collect(),
-        source: Some(source.clone()),
-        table: toml::Table::new(),
-    };
+    let rf = RecipeFile::read(recipe_path)?;
+    if rf.is_fri1() {
+        return Err(Error::Recipe(rf.params_at(&["robot"]).error(
+            "sdk",
+            "this recipe selects the FRI 1.x emulator (sdk = \"fri1\"): use `recipe_emulator` / `run_recipe_emulator`",
+        )));
+    }
+    sunrise_from(&rf)
+}
+
+fn sunrise_from(rf: &RecipeFile) -> Result<(EmulatorParams, SimLwr), Error> {
+    let plugin = rf.robot_str("plugin").unwrap_or("sim-lwr").to_string();
     let (mut ep, sim_params) = match plugin.as_str() {
         "kuka-fri" => {
-            let ep: EmulatorParams = params_at(&["robot", "emulator"]).parse()?;
-            (ep, params_at(&["robot", "emulator", "sim"]))
+            let ep: EmulatorParams = rf.params_at(&["robot", "emulator"]).parse()?;
+            (ep, rf.params_at(&["robot", "emulator", "sim"]))
         }
-        "sim-lwr" => (EmulatorParams::default(), params_at(&["robot"])),
+        "sim-lwr" => (EmulatorParams::default(), rf.params_at(&["robot"])),
         other => {
-            return Err(Error::Recipe(params_at(&["robot"]).error(
+            return Err(Error::Recipe(rf.params_at(&["robot"]).error(
                 "plugin",
                 format!("the FRI emulator runs `kuka-fri` or `sim-lwr` recipes, not `{other}`"),
             )))
         }
     };
-    let mut sp: LwrParams = sim_params.parse()?;
+    let sp: LwrParams = sim_params.parse()?;
     if plugin == "sim-lwr" {
         let ms = (sp.period_s * 1e3).round();
         if (ms * 1e-3 - sp.period_s).abs() > 1e-9 || !(1.0..=100.0).contains(&ms) {
@@ -821,26 +894,160 @@ pub fn emulator_from_recipe(recipe_path: &Path) -> Result<(EmulatorParams, SimLw
         }
         ep.send_period_ms = ms as u32;
     }
-    sp.period_s = ep.send_period_ms as f64 * 1e-3;
-    let env = taskframe_robot_sim::common::environment_from_recipe(&sim_params, &ctx)?;
-    let sim = SimLwr::new(sp, env, &ctx).map_err(|(k, m)| Error::Recipe(sim_params.error(k, m)))?;
+    let sim = rf.sim(&sim_params, sp, ep.send_period_ms)?;
     Ok((ep, sim))
 }
 
-/// Runs the emulator of `recipe_path` (see [`emulator_from_recipe`]) in
-/// this thread, for `duration_s` seconds of robot time if given (else until
-/// the process ends or `max_cycles`), and returns its report. This is what
-/// `taskframe fri-emulator RECIPE` calls.
-pub fn run_emulator(recipe_path: &Path, duration_s: Option<f64>) -> Result<EmulatorReport, Error> {
-    let (mut ep, sim) = emulator_from_recipe(recipe_path)?;
-    if let Some(d) = duration_s {
-        if !(d.is_finite() && d > 0.0) {
-            return Err(Error::stage(
-                "fri-emulator",
-                "the duration must be a positive number of seconds",
-            ));
+/// Reads the FRI 1.x emulator's configuration from a recipe with `[robot]
+/// plugin = "kuka-fri"`, `sdk = "fri1"`: `[robot.emulator]`
+/// ([`Fri1EmulatorParams`]: `client`, `bind`, `period_ms`, `control`,
+/// `pacing`, `answer_timeout_ms`, `quality_window`, `command_after`,
+/// `max_cycles`), `[robot.emulator.faults]` ([`FaultParams`]) and
+/// `[robot.emulator.sim]` (`sim-lwr` parameters; `period_s` is set to
+/// `period_ms`). Without `client` the emulator sends to
+/// `127.0.0.1:<[robot] port>` (the client of the same recipe; default
+/// 30200). The contact environment is the recipe's `[environment]`.
+/// Unknown keys and bad values are errors naming the file, line and key.
+pub fn fri1_emulator_from_recipe(
+    recipe_path: &Path,
+) -> Result<(Fri1EmulatorParams, SimLwr), Error> {
+    let rf = RecipeFile::read(recipe_path)?;
+    if !rf.is_fri1() {
+        return Err(Error::Recipe(rf.params_at(&["robot"]).error(
+            "sdk",
+            "the FRI 1.x emulator needs `plugin = \"kuka-fri\"` with `sdk = \"fri1\"`",
+        )));
+    }
+    fri1_from(&rf)
+}
+
+fn fri1_from(rf: &RecipeFile) -> Result<(Fri1EmulatorParams, SimLwr), Error> {
+    let at = ["robot", "emulator"];
+    let pp = rf.params_at(&at);
+    let mut ep: Fri1EmulatorParams = pp.parse()?;
+    let bad = |k: &str, m: String| Error::Recipe(pp.error(k, m));
+    ep.faults.check().map_err(|(k, m)| {
+        Error::Recipe(rf.params_at(&["robot", "emulator", "faults"]).error(k, m))
+    })?;
+    if !(1..=100).contains(&ep.period_ms) {
+        return Err(bad("period_ms", "`period_ms` must be 1 to 100".into()));
+    }
+    if ep.quality_window < 2 {
+        return Err(bad(
+            "quality_window",
+            "`quality_window` must be at least 2".into(),
+        ));
+    }
+    let has_client = rf
+        .table
+        .get("robot")
+        .and_then(|r| r.get("emulator"))
+        .and_then(|e| e.get("client"))
+        .is_some();
+    if !has_client {
+        let port = rf
+            .table
+            .get("robot")
+            .and_then(|r| r.get("port"))
+            .and_then(|p| p.as_integer())
+            .unwrap_or(crate::client::FriParams::default().port as i64);
+        ep.client = format!("127.0.0.1:{port}");
+    }
+    if ep.client.parse::<SocketAddr>().is_err() {
+        return Err(bad(
+            "client",
+            format!(
+                "`client` must be an address such as \"127.0.0.1:49938\", not \"{}\"",
+                ep.client
+            ),
+        ));
+    }
+    let sim_params = rf.params_at(&["robot", "emulator", "sim"]);
+    let sp: LwrParams = sim_params.parse()?;
+    let sim = rf.sim(&sim_params, sp, ep.period_ms)?;
+    Ok((ep, sim))
+}
+
+/// What an emulator run of [`run_recipe_emulator`] reports.
+#[derive(Debug, Clone, PartialEq)]
+pub enum EmulatorRun {
+    /// The Sunrise emulator's report.
+    Sunrise(EmulatorReport),
+    /// The FRI 1.x emulator's report.
+    Fri1(Fri1EmulatorReport),
+}
+
+impl EmulatorRun {
+    /// One line for `taskframe fri-emulator`.
+    pub fn summary(&self) -> String {
+        match self {
+            EmulatorRun::Sunrise(r) => format!(
+                "emulator: {} cycles, {} monitoring messages sent ({} lost by injection), {} answers ({} in time, {} bad), {} cycles commanding, {} drops to monitoring",
+                r.cycles, r.sent, r.injected_losses, r.answers, r.in_time, r.bad_answers, r.commanding_cycles, r.drops_to_monitoring
+            ),
+            EmulatorRun::Fri1(r) => format!(
+                "FRI 1.x emulator: {} cycles, {} measurements sent ({} lost by injection), {} answers ({} in time, {} bad), {} cycles in command mode, {} drops to monitor mode",
+                r.cycles, r.sent, r.injected_losses, r.answers, r.in_time, r.bad_answers, r.command_cycles, r.drops_to_monitor
+            ),
         }
-        ep.max_cycles = Some((d / (ep.send_period_ms as f64 * 1e-3)).round() as u64);
+    }
+}
+
+fn max_cycles(duration_s: Option<f64>, period_ms: u32) -> Result<Option<u64>, Error> {
+    match duration_s {
+        None => Ok(None),
+        Some(d) if d.is_finite() && d > 0.0 => {
+            Ok(Some((d / (period_ms as f64 * 1e-3)).round() as u64))
+        }
+        Some(_) => Err(Error::stage(
+            "fri-emulator",
+            "the duration must be a positive number of seconds",
+        )),
+    }
+}
+
+/// Runs the emulator a recipe selects ([`recipe_emulator`]: Sunrise or
+/// FRI 1.x) in this thread, for `duration_s` seconds of robot time if
+/// given (else until the process ends or `max_cycles`), and returns its
+/// report. This is what `taskframe fri-emulator RECIPE` calls.
+pub fn run_recipe_emulator(
+    recipe_path: &Path,
+    duration_s: Option<f64>,
+) -> Result<EmulatorRun, Error> {
+    match recipe_emulator(recipe_path)? {
+        RecipeEmulator::Sunrise(ep, sim) => {
+            run_sunrise(ep, sim, duration_s).map(EmulatorRun::Sunrise)
+        }
+        RecipeEmulator::Fri1(mut ep, sim) => {
+            if let Some(m) = max_cycles(duration_s, ep.period_ms)? {
+                ep.max_cycles = Some(m);
+            }
+            let mut e = Fri1Emulator::new(ep, sim).map_err(|m| Error::stage("fri-emulator", m))?;
+            let r = e.run(&AtomicBool::new(false));
+            match &r.error {
+                Some(m) => Err(Error::stage("fri-emulator", m.clone())),
+                None => Ok(EmulatorRun::Fri1(r)),
+            }
+        }
+    }
+}
+
+/// Runs the Sunrise emulator of `recipe_path` (see [`emulator_from_recipe`];
+/// a `sdk = "fri1"` recipe is an error here, [`run_recipe_emulator`] runs
+/// both) in this thread, for `duration_s` seconds of robot time if given
+/// (else until the process ends or `max_cycles`), and returns its report.
+pub fn run_emulator(recipe_path: &Path, duration_s: Option<f64>) -> Result<EmulatorReport, Error> {
+    let (ep, sim) = emulator_from_recipe(recipe_path)?;
+    run_sunrise(ep, sim, duration_s)
+}
+
+fn run_sunrise(
+    mut ep: EmulatorParams,
+    sim: SimLwr,
+    duration_s: Option<f64>,
+) -> Result<EmulatorReport, Error> {
+    if let Some(m) = max_cycles(duration_s, ep.send_period_ms)? {
+        ep.max_cycles = Some(m);
     }
     let mut e = Emulator::new(ep, sim).map_err(|m| Error::stage("fri-emulator", m))?;
     let stop = AtomicBool::new(false);

@@ -470,3 +470,85 @@ fn bad_fault_parameters_are_refused() {
         assert!(e.contains("faults."), "{e}");
     }
 }
+
+fn write(text: &str) -> (tempfile::TempDir, std::path::PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("r.toml");
+    std::fs::write(&f, text).unwrap();
+    (dir, f)
+}
+
+#[test]
+fn a_fri1_recipe_selects_the_fri1_emulator() {
+    use taskframe_robot_kuka_fri::emulator::{
+        emulator_from_recipe, fri1_emulator_from_recipe, recipe_emulator, run_recipe_emulator,
+        EmulatorRun, RecipeEmulator,
+    };
+    let text = "[robot]\nplugin = \"kuka-fri\"\nsdk = \"fri1\"\nport = 30251\n\
+        [robot.emulator]\nperiod_ms = 2\ncontrol = \"jnt-imp\"\npacing = \"lockstep\"\nanswer_timeout_ms = 1\n\
+        [robot.emulator.faults]\nloss = 0.1\nseed = 4\n\
+        [robot.emulator.sim]\ntool = \"drill\"\n";
+    let (_d, f) = write(text);
+    let (ep, sim) = fri1_emulator_from_recipe(&f).unwrap();
+    // No `client`: the client of the same recipe ([robot] port).
+    assert_eq!(ep.client, "127.0.0.1:30251");
+    assert_eq!(ep.period_ms, 2);
+    assert_eq!(ep.control, Fri1Control::JntImp);
+    assert_eq!(ep.pacing, Pacing::Lockstep);
+    assert_eq!(ep.faults.loss, 0.1);
+    assert_eq!(sim.params().tool, "drill");
+    assert!((sim.params().period_s - 0.002).abs() < 1e-12);
+    assert!(matches!(
+        recipe_emulator(&f).unwrap(),
+        RecipeEmulator::Fri1(..)
+    ));
+    // The Sunrise reader refuses it, naming the key.
+    let e = emulator_from_recipe(&f).err().unwrap().to_string();
+    assert!(e.contains("sdk") && e.contains("fri1"), "{e}");
+    // 0.1 s at 2 ms: 50 cycles, nobody answers: monitor mode throughout.
+    match run_recipe_emulator(&f, Some(0.1)).unwrap() {
+        EmulatorRun::Fri1(r) => {
+            assert_eq!(r.cycles, 50);
+            assert_eq!(r.sent + r.injected_losses, 50);
+            assert!(r.injected_losses > 0);
+            assert_eq!(r.answers, 0);
+            assert!(r.transitions.is_empty());
+        }
+        other => panic!("{other:?}"),
+    }
+    // A Sunrise recipe still runs the Sunrise emulator.
+    let (_d2, f2) = write("[robot]\nplugin = \"sim-lwr\"\nperiod_s = 0.002\n");
+    assert!(matches!(
+        run_recipe_emulator(&f2, Some(0.02)).unwrap(),
+        EmulatorRun::Sunrise(r) if r.cycles == 10
+    ));
+}
+
+#[test]
+fn bad_fri1_recipes_name_the_file_line_and_key() {
+    use taskframe_robot_kuka_fri::emulator::run_recipe_emulator;
+    let head = "[robot]\nplugin = \"kuka-fri\"\nsdk = \"fri1\"\n";
+    let cases = [
+        ("[robot.emulator]\nperod_ms = 2\n", "perod_ms", 5),
+        ("[robot.emulator]\nperiod_ms = 0\n", "period_ms", 5),
+        ("[robot.emulator]\ncontrol = \"force\"\n", "force", 5),
+        ("[robot.emulator]\nclient = \"nowhere\"\n", "client", 5),
+        ("[robot.emulator.faults]\nloss = 1.5\n", "loss", 5),
+        ("[robot.emulator.faults]\nlos = 0.1\n", "los", 5),
+        (
+            "[robot.emulator.faults]\ncorrupt_range = [8, 4]\n",
+            "corrupt_range",
+            5,
+        ),
+        ("[robot.emulator.sim]\ntool = \"hammer\"\n", "tool", 5),
+    ];
+    for (tail, key, line) in cases {
+        let text = format!("{head}{tail}");
+        let (_d, f) = write(&text);
+        let e = run_recipe_emulator(&f, Some(0.01))
+            .expect_err(&text)
+            .to_string();
+        assert!(e.contains(key), "{text}: {e}");
+        assert!(e.contains(&format!("r.toml:{line}")), "{text}: {e}");
+    }
+}
