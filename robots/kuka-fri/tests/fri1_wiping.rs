@@ -1,20 +1,19 @@
 //! The wiping example executed with `robot.plugin = "kuka-fri"`,
 //! `sdk = "fri1"` (LWR 4+ FRI 1.x, Cartesian impedance with addTcpFT)
 //! against the FRI 1.x controller emulator built from the same recipe
-//! (`[robot.emulator.sim]`, `[environment]`), compared with the same recipe
+//! (`fri1_emulator_from_recipe`: `[robot.emulator]`,
+//! `[robot.emulator.faults]`, `[robot.emulator.sim]`, `[environment]`), compared with the same recipe
 //! on `sim-lwr` (as `tests/wiping.rs` does for Sunrise).
 
 use std::net::UdpSocket;
-use std::path::Path;
 
-use taskframe_core::params::{PluginParams, RecipeSource};
+use taskframe_core::params::RecipeSource;
 use taskframe_core::pipeline;
-use taskframe_core::plugin::BuildContext;
 use taskframe_core::{Axis, Recipe};
 use taskframe_exec::{execute, Execution, ExecutionStages};
 use taskframe_plugins as _;
-use taskframe_robot_kuka_fri::fri1_emulator::{Fri1Emulator, Fri1EmulatorParams};
-use taskframe_robot_sim::lwr::{LwrParams, SimLwr};
+use taskframe_robot_kuka_fri::emulator::fri1_emulator_from_recipe;
+use taskframe_robot_kuka_fri::fri1_emulator::Fri1Emulator;
 
 const RUN: &str = r#"
 [run]
@@ -104,31 +103,6 @@ control = "jnt-imp"
     (text, dir, file)
 }
 
-/// The FRI 1.x emulator of the recipe: `[robot.emulator]` as
-/// [`Fri1EmulatorParams`], the simulation of `[robot.emulator.sim]`
-/// (`sim-lwr` parameters, period = `period_ms`) with the recipe's
-/// `[environment]`.
-fn fri1_emulator(file: &Path) -> (Fri1EmulatorParams, SimLwr) {
-    let text = std::fs::read_to_string(file).unwrap();
-    let source = RecipeSource::new(file, text.as_str());
-    let at = |path: &[&str]| PluginParams {
-        table_path: path.iter().map(|s| s.to_string()).collect(),
-        source: Some(source.clone()),
-        table: toml::Table::new(),
-    };
-    let ep: Fri1EmulatorParams = at(&["robot", "emulator"]).parse().unwrap();
-    let sim_params = at(&["robot", "emulator", "sim"]);
-    let ctx = BuildContext {
-        recipe_dir: file.parent().unwrap().to_path_buf(),
-        recipe_file: file.to_path_buf(),
-    };
-    let mut sp: LwrParams = sim_params.parse().unwrap();
-    sp.period_s = ep.period_ms as f64 * 1e-3;
-    let env = taskframe_robot_sim::common::environment_from_recipe(&sim_params, &ctx).unwrap();
-    let sim = SimLwr::new(sp, env, &ctx).unwrap();
-    (ep, sim)
-}
-
 /// Largest sample-wise differences of position (m) and force (N) between
 /// two executions, over the samples both have.
 fn deviation(a: &Execution, b: &Execution) -> (f64, f64) {
@@ -146,7 +120,7 @@ fn deviation(a: &Execution, b: &Execution) -> (f64, f64) {
 fn wiping_on_fri1_matches_sim_lwr() {
     let (_, sim) = run(&recipe(&example_text("[robot]\nplugin = \"sim-lwr\"\n")));
     let (text, _dir, file) = fri1_recipe("");
-    let (ep, simlwr) = fri1_emulator(&file);
+    let (ep, simlwr) = fri1_emulator_from_recipe(&file).unwrap();
     let emu = Fri1Emulator::spawn(ep, simlwr).unwrap();
     let (_, fri) = run(&recipe(&text));
     let report = emu.stop();
@@ -192,7 +166,7 @@ fn wiping_on_fri1_matches_sim_lwr() {
 #[test]
 fn wiping_on_fri1_completes_with_five_percent_loss() {
     let (text, _dir, file) = fri1_recipe("[robot.emulator.faults]\nloss = 0.05\nseed = 9\n");
-    let (ep, simlwr) = fri1_emulator(&file);
+    let (ep, simlwr) = fri1_emulator_from_recipe(&file).unwrap();
     assert_eq!(ep.faults.loss, 0.05);
     let emu = Fri1Emulator::spawn(ep, simlwr).unwrap();
     let (_, fri) = run(&recipe(&text));
