@@ -312,8 +312,8 @@ pub fn fit_rhythmic(
     // The target on the grid (periodic 4-point cubic Lagrange when n_g ≠ n),
     // periodically padded: fp[t] = f at grid index (t − lo) mod n_g.
     let mut fc = vec![0.0; n + 3];
-    let mut fg = vec![0.0; ng];
     let mut fp = vec![0.0; ng + l];
+    let lo = kern.lo;
     // Resampling nodes and weights (shared by the dimensions).
     let nodes: Vec<(usize, [f64; 4])> = if ng == n {
         Vec::new()
@@ -334,28 +334,29 @@ pub fn fit_rhythmic(
         out
     };
     for d in 0..dims {
+        let fd = &f[d * n..(d + 1) * n];
+        // The grid values go to fp[lo..lo + n_g] (grid index j at lo + j).
+        let main = &mut fp[lo..lo + ng];
         if ng == n {
-            fg.copy_from_slice(&f[d * n..(d + 1) * n]);
+            main.copy_from_slice(fd);
         } else {
             // fc[o] = f at sample (o − 1) mod n, o = 0..n+3.
-            let fd = &f[d * n..(d + 1) * n];
             fc[1..=n].copy_from_slice(fd);
             fc[0] = fd[n - 1];
             fc[n + 1] = fd[0];
             fc[n + 2] = fd[1 % n];
-            for (v, (i, w)) in fg.iter_mut().zip(&nodes) {
+            for (v, (i, w)) in main.iter_mut().zip(&nodes) {
                 let c = &fc[*i..*i + 4];
                 *v = w[0] * c[0] + w[1] * c[1] + w[2] * c[2] + w[3] * c[3];
             }
         }
-        // fp[t] = fg[(t − lo) mod n_g]: copies of contiguous runs.
-        let mut t = 0;
-        let mut src = ng - kern.lo;
-        while t < fp.len() {
-            let run = (ng - src).min(fp.len() - t);
-            fp[t..t + run].copy_from_slice(&fg[src..src + run]);
-            t += run;
-            src = 0;
+        // Periodic padding: fp[t] = grid value (t − lo) mod n_g.
+        let (head, rest) = fp.split_at_mut(lo);
+        head.copy_from_slice(&rest[ng - lo..ng]);
+        let tail_len = l - lo;
+        let (body, tail) = rest.split_at_mut(ng);
+        for (t, s) in tail[..tail_len].iter_mut().zip(body.iter().cycle()) {
+            *t = *s;
         }
         // (X F)_i = Σ_j g(j − i m) f_j = Σ_t g[t] fp[i m + t].
         for i in 0..k {

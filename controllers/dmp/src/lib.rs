@@ -252,6 +252,32 @@ impl Primitive for Dmp {
     }
 }
 
+/// The state read with the `kind` tag dispatched by hand: the variant's
+/// struct is deserialised straight from the JSON object's other entries
+/// (serde's internally tagged enums first copy the whole value into a
+/// buffer). `None` on any problem; [`state_of`] then reports the derived
+/// deserialiser's error, so messages are those of the derived format.
+fn state_by_tag(v: &serde_json::Value) -> Option<DmpState> {
+    use serde::de::value::MapDeserializer;
+    let obj = v.as_object()?;
+    let rest = || {
+        MapDeserializer::<_, serde_json::Error>::new(
+            obj.iter()
+                .filter(|(k, _)| k.as_str() != "kind")
+                .map(|(k, v)| (k.as_str(), v)),
+        )
+    };
+    match obj.get("kind")?.as_str()? {
+        "discrete" => DiscreteState::deserialize(rest())
+            .ok()
+            .map(DmpState::Discrete),
+        "rhythmic" => RhythmicState::deserialize(rest())
+            .ok()
+            .map(DmpState::Rhythmic),
+        _ => None,
+    }
+}
+
 /// The typed state of a fitted primitive of this plugin.
 pub fn state_of(fitted: &FittedPrimitive) -> Result<DmpState> {
     if fitted.plugin != NAME {
@@ -259,6 +285,9 @@ pub fn state_of(fitted: &FittedPrimitive) -> Result<DmpState> {
             "primitive of `{}` fitted by plugin `{}`, not `dmp`",
             fitted.variable, fitted.plugin
         )));
+    }
+    if let Some(st) = state_by_tag(&fitted.state) {
+        return Ok(st);
     }
     DmpState::deserialize(&fitted.state).map_err(|e| {
         stage_err(format!(
@@ -328,5 +357,58 @@ taskframe_core::inventory::submit! {
             ParamDoc { name: "periodic_slope_tol", ty: "float", default: "0.5", doc: "and |dy/dφ(end) − dy/dφ(start)| ≤ tol · range (slope per unit phase)" },
         ],
         build,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The hand-dispatched reader equals the derived deserialiser on the
+    /// states the plugin writes, and declines (leaving the error to the
+    /// derived one) on a bad key, a bad value and an unknown kind.
+    #[test]
+    fn tag_dispatch_equals_derived_deserialiser() {
+        let n = 200;
+        for (kind, periodic) in [(Kind::Discrete, false), (Kind::Rhythmic, true)] {
+            let values: Vec<f64> = (0..n)
+                .flat_map(|j| {
+                    let p = std::f64::consts::TAU * j as f64 / (n - 1) as f64;
+                    if periodic {
+                        [p.cos(), 0.5 * p.sin()]
+                    } else {
+                        [j as f64 / n as f64, (j as f64 / n as f64).powi(2)]
+                    }
+                })
+                .collect();
+            let dmp = Dmp::new(DmpParams {
+                kind,
+                ..DmpParams::default()
+            })
+            .unwrap();
+            let demo = Demonstration {
+                variable: "xy",
+                values: &values,
+                dims: 2,
+                duration_s: 1.0,
+            };
+            let fitted = dmp.fit(&demo).unwrap();
+            let derived = DmpState::deserialize(&fitted.state).unwrap();
+            assert_eq!(state_by_tag(&fitted.state), Some(derived.clone()));
+            assert_eq!(state_of(&fitted).unwrap(), derived);
+            let mut bad = fitted.state.clone();
+            bad["extra"] = serde_json::json!(1);
+            assert_eq!(state_by_tag(&bad), None);
+            let mut bad = fitted.state.clone();
+            bad["dims"] = serde_json::json!("two");
+            assert_eq!(state_by_tag(&bad), None);
+            let mut bad = fitted.state.clone();
+            bad["kind"] = serde_json::json!("spline");
+            assert_eq!(state_by_tag(&bad), None);
+            let mut f = fitted.clone();
+            f.state = bad;
+            let e = state_of(&f).unwrap_err().to_string();
+            assert!(e.contains("bad dmp state") && e.contains("spline"), "{e}");
+        }
     }
 }
