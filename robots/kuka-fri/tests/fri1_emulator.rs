@@ -225,6 +225,13 @@ fn duplicated_delayed_and_reordered_measurements_are_skipped_as_stale() {
         let late = r.injected.reordered + r.injected.delayed;
         assert!(r.cycles - r.in_time >= late, "{name}");
         assert!(r.cycles - r.in_time <= late + 2, "{name}");
+        // The client's counters: every extra or late copy was skipped as
+        // stale (queued behind a newer one) or dropped as not newer.
+        let skipped = n.stale + n.reordered;
+        assert!(
+            skipped <= injected && skipped + 2 >= injected,
+            "{name}: {n:?}"
+        );
         assert_eq!(n.bad_datagrams, 0);
         assert_eq!(commanding, 1500, "{name}");
         assert_eq!(r.drops_to_monitor, 0, "{name}");
