@@ -559,3 +559,69 @@ fn bad_fri1_recipes_name_the_file_line_and_key() {
         assert!(e.contains(&format!("r.toml:{line}")), "{text}: {e}");
     }
 }
+
+/// Step of `step` rad on joint `j` in joint impedance with stiffness `k`
+/// and damping ratio `zeta` on every joint (no joint friction): the
+/// overshoot of joint j, as a fraction of the step.
+fn step_overshoot(j: usize, k: f32, zeta: f32, step: f32) -> f64 {
+    let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
+    sock.set_read_timeout(Some(Duration::from_secs(2))).unwrap();
+    let lp = LwrParams {
+        viscous_friction: [0.0; 7],
+        coulomb_friction: [0.0; 7],
+        ..LwrParams::default()
+    };
+    let emu = emulator(
+        sock.local_addr().unwrap().to_string(),
+        Fri1Control::JntImp,
+        FaultParams::default(),
+        200,
+        lp,
+    );
+    let mut q_cmd: Option<[f32; 7]> = None;
+    let mut peak: f64 = 0.0;
+    let mut kstiff = [500.0f32; 7];
+    kstiff[j] = k;
+    raw_remote(&sock, 2600, |m| {
+        let mut c = Command {
+            cmd_flags: FLAG_JNTPOS,
+            jnt_pos: m.cmd_jnt_pos,
+            ..Command::default()
+        };
+        if m.state != STATE_CMD {
+            return c;
+        }
+        let q0 = *q_cmd.get_or_insert(m.msr_jnt_pos);
+        let mut qc = q0;
+        qc[j] += step;
+        peak = peak.max((m.msr_jnt_pos[j] - q0[j]) as f64);
+        c.cmd_flags = FLAG_JNTPOS | FLAG_JNTSTIFF | FLAG_JNTDAMP;
+        c.jnt_pos = qc;
+        c.jnt_stiffness = kstiff;
+        c.jnt_damping = [1.0; 7];
+        c.jnt_damping[j] = zeta;
+        c
+    });
+    let r = emu.stop();
+    assert_eq!(r.drops_to_monitor, 0);
+    peak / step as f64 - 1.0
+}
+
+#[test]
+fn commanded_joint_damping_ratio_sets_the_overshoot() {
+    // Second-order step response: overshoot exp(−π ζ / √(1 − ζ²)) (37.2 %
+    // at ζ = 0.3, 4.6 % at 0.7, none at 1).
+    // Joint 7 (index 6) with K = 1 N·m/rad: M_66 ≈ 4·10⁻⁴ kg·m² (sponge),
+    // ω ≈ 50 rad/s, ω h = 0.05 at 1 ms; the other joints stiff (500
+    // N·m/rad, ζ = 1). The 1 ms zero-order hold of the law leaves a small
+    // difference (measured 0.369 and 0.041; with K = 20, ω h = 0.22:
+    // 0.358 and 0.024).
+    for (zeta, want, tol) in [(0.3f32, 0.372, 0.01), (0.7, 0.046, 0.01), (1.0, 0.0, 1e-3)] {
+        let os = step_overshoot(6, 1.0, zeta, 0.05);
+        eprintln!("FRI 1.x joint damping ζ = {zeta}: overshoot {os:.4} (analytic {want})");
+        assert!(
+            (os - want).abs() < tol,
+            "ζ = {zeta}: overshoot {os}, analytic {want}"
+        );
+    }
+}
