@@ -59,8 +59,8 @@ use taskframe_core::robot::{
 use taskframe_core::Error;
 use taskframe_robot_sim::lwr::{LwrParams, SimLwr};
 
-use crate::faults::FaultInjector;
 pub use crate::faults::FaultParams;
+use crate::faults::{FaultCounters, FaultInjector};
 use crate::fri1_emulator::{Fri1Emulator, Fri1EmulatorParams, Fri1EmulatorReport};
 use crate::proto::{
     self, ClientCommandMode, ConnectionInfo, ConnectionQuality, ControlMode, DriveState,
@@ -188,6 +188,8 @@ pub struct EmulatorReport {
     pub sent: u64,
     /// Monitoring messages dropped by fault injection (loss and outage).
     pub injected_losses: u64,
+    /// What the fault injector did, by kind.
+    pub injected: FaultCounters,
     /// Answers accepted.
     pub answers: u64,
     /// Answers in time.
@@ -465,6 +467,7 @@ impl Emulator {
         }
         self.report.cycles = k;
         self.report.final_state = Some(self.state);
+        self.report.injected = self.faults.counters();
         self.sim.ground_truth(&mut self.report.truth);
         std::mem::take(&mut self.report)
     }
@@ -634,48 +637,15 @@ impl Emulator {
     /// awaited answer (the timeout only bounds the wait).
     fn collect(&mut self, deadline: Instant, want: Option<u32>) {
         if want.is_some() {
-            loop {
-                let now = Instant::now();
-                if now >= deadline {
-                    break;
-                }
-                if self.socket.set_read_timeout(Some(deadline - now)).is_err() {
-                    break;
-                }
-                match self.socket.recv_from(&mut self.rx) {
-                    Ok((n, _)) => {
-                        if self.handle_answer(n) == want {
-                            return;
-                        }
-                    }
-                    Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => {}
-                    Err(_) => {}
+            while let Some(n) = recv_before(&self.socket, &mut self.rx, deadline, true) {
+                if self.handle_answer(n) == want {
+                    return;
                 }
             }
         }
-        if self.socket.set_nonblocking(true).is_err() {
-            return;
+        while let Some(n) = recv_before(&self.socket, &mut self.rx, deadline, false) {
+            self.handle_answer(n);
         }
-        loop {
-            match self.socket.recv_from(&mut self.rx) {
-                Ok((n, _)) => {
-                    self.handle_answer(n);
-                }
-                Err(e) if e.kind() == ErrorKind::WouldBlock => {
-                    let now = Instant::now();
-                    if now >= deadline {
-                        break;
-                    }
-                    std::thread::sleep((deadline - now).min(Duration::from_micros(50)));
-                }
-                Err(_) => {
-                    if Instant::now() >= deadline {
-                        break;
-                    }
-                }
-            }
-        }
-        let _ = self.socket.set_nonblocking(false);
     }
 
     /// Handles one answer datagram; returns the reflected sequence counter
@@ -766,6 +736,54 @@ impl Emulator {
         }
         Some(r)
     }
+}
+
+/// The next datagram on `socket` into `buf` before `deadline` (its
+/// length), or `None` at the deadline; shared by both emulators.
+///
+/// `wait`: a blocking receive, its timeout bounding the wait. Else
+/// non-blocking polls with ≤ 50 µs sleeps until the deadline: socket
+/// receive timeouts are jiffy-granular on Linux (4 ms at HZ = 250), far
+/// too coarse for a 1 ms grid, while sleeps are hrtimer-precise. With a
+/// deadline already passed it returns what is queued, then `None`.
+pub(crate) fn recv_before(
+    socket: &UdpSocket,
+    buf: &mut [u8],
+    deadline: Instant,
+    wait: bool,
+) -> Option<usize> {
+    if wait {
+        loop {
+            let now = Instant::now();
+            if now >= deadline {
+                return None;
+            }
+            socket.set_read_timeout(Some(deadline - now)).ok()?;
+            if let Ok((n, _)) = socket.recv_from(buf) {
+                return Some(n);
+            }
+        }
+    }
+    socket.set_nonblocking(true).ok()?;
+    let got = loop {
+        match socket.recv_from(buf) {
+            Ok((n, _)) => break Some(n),
+            Err(e) if e.kind() == ErrorKind::WouldBlock => {
+                let now = Instant::now();
+                if now >= deadline {
+                    break None;
+                }
+                std::thread::sleep((deadline - now).min(Duration::from_micros(50)));
+            }
+            Err(_) => {
+                if Instant::now() >= deadline {
+                    break None;
+                }
+            }
+        }
+    };
+    let _ = socket.set_nonblocking(false);
+    got
 }
 
 /// A recipe read for the emulator: its text, table and build context.

@@ -55,7 +55,6 @@
 //! gravity zero (compensated). Answers of the wrong size, `packetSize` or
 //! id are dropped and counted.
 
-use std::io::ErrorKind;
 use std::net::{SocketAddr, UdpSocket};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -70,7 +69,7 @@ use taskframe_core::robot::{
 };
 use taskframe_robot_sim::lwr::SimLwr;
 
-use crate::emulator::Pacing;
+use crate::emulator::{recv_before, Pacing};
 use crate::faults::{FaultCounters, FaultInjector, FaultParams};
 use crate::fri1::{
     Command, Header, Measurement, FLAG_CARTDAMP, FLAG_CARTPOS, FLAG_CARTSTIFF, FLAG_JNTDAMP,
@@ -707,48 +706,19 @@ impl Fri1Emulator {
 
     /// Receives answers: blocking until `wait` for the answer to the
     /// current measurement (lockstep), then non-blocking until `poll_end`
-    /// with ≤ 50 µs sleeps (realtime: the end of the period; socket
-    /// receive timeouts are jiffy-granular, 4 ms at HZ = 250, too coarse
-    /// for a 1 ms grid).
+    /// (realtime: the end of the period; see [`recv_before`]).
     fn collect(&mut self, wait: Option<Instant>, poll_end: Instant) {
         if let Some(deadline) = wait {
-            loop {
-                let now = Instant::now();
-                if now >= deadline {
-                    break;
-                }
-                if self.socket.set_read_timeout(Some(deadline - now)).is_err() {
-                    break;
-                }
-                if let Ok((n, _)) = self.socket.recv_from(&mut self.rx) {
-                    self.handle_answer(n);
-                    if self.answered {
-                        return;
-                    }
+            while let Some(n) = recv_before(&self.socket, &mut self.rx, deadline, true) {
+                self.handle_answer(n);
+                if self.answered {
+                    return;
                 }
             }
         }
-        if self.socket.set_nonblocking(true).is_err() {
-            return;
+        while let Some(n) = recv_before(&self.socket, &mut self.rx, poll_end, false) {
+            self.handle_answer(n);
         }
-        loop {
-            match self.socket.recv_from(&mut self.rx) {
-                Ok((n, _)) => self.handle_answer(n),
-                Err(e) if e.kind() == ErrorKind::WouldBlock => {
-                    let now = Instant::now();
-                    if now >= poll_end {
-                        break;
-                    }
-                    std::thread::sleep((poll_end - now).min(Duration::from_micros(50)));
-                }
-                Err(_) => {
-                    if Instant::now() >= poll_end {
-                        break;
-                    }
-                }
-            }
-        }
-        let _ = self.socket.set_nonblocking(false);
     }
 
     /// Handles one answer datagram of `n` bytes.
