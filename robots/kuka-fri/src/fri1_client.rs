@@ -10,7 +10,13 @@
 //! measurements with a non-finite or out-of-range value
 //! ([`Fri1Counters::bad_content`]) and measurements whose sendSeqCount is
 //! not newer than the last accepted one (duplicate, reordered:
-//! [`Fri1Counters::reordered`]). Measurements queued behind a newer one
+//! [`Fri1Counters::reordered`]). FRI 1.x has no checksum, so a measurement
+//! is also checked against the last accepted one (`bad_content` when it
+//! fails, accepted when the next one fails too): a sequence jump of more
+//! than `max_missed` that the f32 timestamp does not show (where it
+//! resolves it), a joint jump faster than 1.5 × the velocity limit
+//! (+ 1 mrad); a change of the interface state or control strategy is
+//! taken only when two consecutive measurements show it. Measurements queued behind a newer one
 //! (the client paused) are skipped: the newest is answered
 //! ([`Fri1Counters::stale`]).
 //!
@@ -42,7 +48,8 @@
 //! measurement (each `receive_timeout_ms` without one counts the periods
 //! elapsed). After `max_missed` consecutive missed cycles, or when the
 //! interface leaves CMD, the client holds: in CMD it sends the joint
-//! positions and the Cartesian frame measured when the hold engaged
+//! positions measured when the hold engaged and the frame of the client
+//! model for them
 //! (re-anchored when CMD is entered again), the hold impedance
 //! [`HOLD_STIFFNESS`] / [`HOLD_DAMPING`] and a zero additional force /
 //! torque; in MON the mirror. It raises `MissedCycles`, `CommandingStopped`,
@@ -219,6 +226,8 @@ pub struct Fri1Client {
     last_seq: Option<u16>,
     resync: bool,
     stale_run: u32,
+    rejected: Option<Measurement>,
+    pending_change: Option<(u16, u16)>,
     ticks: u64,
     last_q: JointVector,
     iface: u16,
@@ -336,6 +345,8 @@ impl Fri1Client {
             last_seq: None,
             resync: false,
             stale_run: 0,
+            rejected: None,
+            pending_change: None,
             ticks: 0,
             last_q: JointVector::zeros(),
             iface: 0,
@@ -508,7 +519,7 @@ impl Fri1Client {
     /// newer measurement becomes the pending one. `false`: dropped
     /// (counted).
     fn accept(&mut self, decoded: Result<Measurement, FrameError>, from: SocketAddr) -> bool {
-        let m = match decoded {
+        let mut m = match decoded {
             Ok(m) => m,
             Err(_) => {
                 self.counters.bad_datagrams += 1;
@@ -547,6 +558,39 @@ impl Fri1Client {
             }
         }
         self.stale_run = 0;
+        // FRI 1.x has no checksum: plausibility against the last accepted
+        // measurement. One that fails is dropped (bad_content) unless it is
+        // plausible against the one dropped just before (then the reference
+        // is what was wrong, e.g. a controller whose clock does not move).
+        if self.newest_seq.is_some() && !self.resync && self.implausible(&m, &self.msr) {
+            let confirmed = self
+                .rejected
+                .as_ref()
+                .is_some_and(|r| !self.implausible(&m, r));
+            if !confirmed {
+                self.rejected = Some(m);
+                self.counters.bad_content += 1;
+                return false;
+            }
+        }
+        self.rejected = None;
+        // A change of the interface state or the control strategy is taken
+        // when two consecutive measurements show it (one flipped bit must
+        // not leave command mode); until then the old values stand.
+        if self.newest_seq.is_some() && !self.resync {
+            let new = (m.state, m.robot_state[1]);
+            if new != (self.msr.state, self.msr.robot_state[1]) {
+                if self.pending_change == Some(new) {
+                    self.pending_change = None;
+                } else {
+                    self.pending_change = Some(new);
+                    m.state = self.msr.state;
+                    m.robot_state[1] = self.msr.robot_state[1];
+                }
+            } else {
+                self.pending_change = None;
+            }
+        }
         if self.have_msr {
             // A newer one replaces the pending, unanswered measurement.
             self.counters.stale += 1;
@@ -557,6 +601,29 @@ impl Fri1Client {
         self.peer = Some(from);
         self.counters.received += 1;
         true
+    }
+
+    /// `m` is implausible after `prev`: a sequence jump of more than
+    /// `max_missed` that the controller's f32 timestamp does not show
+    /// (where it resolves it: a flipped bit in sendSeqCount), or a joint
+    /// position jump faster than 1.5 × the velocity limit (+ 1 mrad).
+    fn implausible(&self, m: &Measurement, prev: &Measurement) -> bool {
+        let d = m
+            .header
+            .send_seq_count
+            .wrapping_sub(prev.header.send_seq_count) as i16;
+        if d <= 0 {
+            return true;
+        }
+        let claimed = d as f64 * self.period_s();
+        let ulp = m.timestamp.abs().max(prev.timestamp.abs()) as f64 * f32::EPSILON as f64;
+        let dts = m.timestamp as f64 - prev.timestamp as f64;
+        let seq_jump = d as u32 > self.p.max_missed && ulp < 0.25 * claimed && dts < 0.5 * claimed;
+        seq_jump
+            || (0..7).any(|i| {
+                let lim = 1.5 * self.model.qd_max[i] * claimed + 1e-3;
+                (m.msr_jnt_pos[i] as f64 - prev.msr_jnt_pos[i] as f64).abs() > lim
+            })
     }
 
     /// Handles one received datagram (sans I/O; the client's receive calls
@@ -680,9 +747,12 @@ impl Fri1Client {
         }
     }
 
+    /// The hold anchor: the measured joint positions and the pose the
+    /// client model computes from them (task frame = the KRL `$BASE`, as
+    /// the commanded poses), not msrCartPos (unchecked without a checksum).
     fn set_anchor(&mut self) {
         self.anchor_q = self.msr.msr_jnt_pos;
-        self.anchor_cart = self.msr.msr_cart_pos;
+        self.anchor_cart = frame_to_array(&self.state.pose);
     }
 
     fn engage_hold(&mut self, reason: HoldReason) {
@@ -1054,6 +1124,8 @@ impl RobotBackend for Fri1Client {
         self.started = false;
         self.have_msr = false;
         self.newest_seq = None;
+        self.rejected = None;
+        self.pending_change = None;
         self.last_seq = None;
         self.ticks = 0;
         self.iface = 0;

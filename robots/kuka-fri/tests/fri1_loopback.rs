@@ -470,9 +470,9 @@ mod krc {
     /// singularities).
     pub const Q: [f32; 7] = [0.1, -0.5, 0.2, 1.4, -0.1, -1.0, 0.3];
 
-    /// The measurement with sendSeqCount `seq`: command mode, quality
-    /// PERFECT, Cartesian impedance, 1 ms; msrCartPos x = 0.5 + 1e-5·seq
-    /// (so an anchor tells which measurement it came from).
+    /// The measurement with sendSeqCount `seq` (timestamp seq ms): command
+    /// mode, quality PERFECT, Cartesian impedance, 1 ms; msrCartPos x =
+    /// 0.5 + 1e-5·seq.
     pub fn measurement(seq: u16, refl: u16) -> Measurement {
         let mut m = Measurement {
             header: Header {
@@ -491,6 +491,9 @@ mod krc {
             cmd_jnt_pos: Q,
             ..Measurement::default()
         };
+        // Joint 1 creeps by 1e-5 rad per measurement (an anchor tells
+        // which measurement it came from).
+        m.msr_jnt_pos[0] += 1e-5 * seq as f32;
         m.msr_cart_pos = [
             1.0,
             0.0,
@@ -626,11 +629,16 @@ fn hand_outage(policy: OutagePolicy) -> OutageRun {
     }
 }
 
+/// `a` is the hold anchored at measurement `seq`: its joint positions, the
+/// client model's frame for them, zero force, the hold impedance.
 fn is_hold_of(a: &Command, seq: u16) -> bool {
     let anchor = krc::measurement(seq, 0);
+    let mut model = Fri1Client::new(Fri1Params::default()).unwrap();
+    assert!(model.handle_datagram(&krc::datagram(seq), "127.0.0.1:1".parse().unwrap()));
+    let frame = taskframe_robot_kuka_fri::fri1_client::frame_to_array(&model.state().pose);
     a.cmd_flags & (FLAG_CARTPOS | FLAG_CARTSTIFF | FLAG_TCPFT)
         == FLAG_CARTPOS | FLAG_CARTSTIFF | FLAG_TCPFT
-        && a.cart_pos == anchor.msr_cart_pos
+        && a.cart_pos == frame
         && a.jnt_pos == anchor.msr_jnt_pos
         && a.add_tcp_ft == [0.0; 6]
         && a.cart_stiffness == HOLD_STIFFNESS
@@ -879,10 +887,81 @@ fn fri1_bad_measurements_are_dropped_and_counted() {
     // The gap 2 → 4 is one missed cycle; no hold below max_missed.
     assert_eq!((k.missed, k.holds), (1, 0), "{k:?}");
     // A counter that restarts far back is followed (resynchronised).
-    assert!(c.handle_datagram(&krc::datagram(60000), from));
-    assert!(c.handle_datagram(&krc::datagram(3), from));
-    assert!(c.handle_datagram(&krc::datagram(4), from));
+    assert!(c.handle_datagram(&krc::datagram(40000), from));
+    assert!(c.handle_datagram(&krc::datagram(40001), from));
     assert!(c.state().q.iter().all(|v| v.is_finite()));
+}
+
+#[test]
+fn fri1_implausible_measurements_are_dropped_without_a_checksum() {
+    use std::net::SocketAddr;
+    let from: SocketAddr = "127.0.0.1:1".parse().unwrap();
+    let mut c = Fri1Client::new(Fri1Params::default()).unwrap();
+    // The hold needs a started client: go through `start` with the
+    // hand-written controller, then feed datagrams directly.
+    let krc = krc::spawn(c.bind().unwrap(), vec![krc::Step::Send(0)]);
+    let mut s = RobotState::default();
+    c.start(&mut s).unwrap();
+    krc.join().unwrap();
+    let mut out = [0u8; MSR_SIZE];
+    for k in 1..=5 {
+        assert!(c.handle_datagram(&krc::datagram(k), from));
+    }
+    let base = c.counters();
+    // A flipped bit in sendSeqCount: 6 + 512, timestamp of 6.
+    let mut m = krc::measurement(6, 0);
+    m.header.send_seq_count = 6 + 512;
+    m.encode(&mut out);
+    assert!(!c.handle_datagram(&out, from));
+    assert!(c.handle_datagram(&krc::datagram(6), from));
+    // A flipped exponent bit in a joint position (1.4 → 2.8 rad), twice
+    // in a row (each dropped: not plausible against the other either).
+    let mut m = krc::measurement(7, 0);
+    m.msr_jnt_pos[3] *= 2.0;
+    m.encode(&mut out);
+    assert!(!c.handle_datagram(&out, from));
+    let mut m = krc::measurement(8, 0);
+    m.msr_jnt_pos[3] *= 0.5;
+    m.encode(&mut out);
+    assert!(!c.handle_datagram(&out, from));
+    let mut m = krc::measurement(9, 0);
+    m.msr_jnt_pos[3] *= 2.0;
+    m.encode(&mut out);
+    assert!(!c.handle_datagram(&out, from));
+    assert!(c.handle_datagram(&krc::datagram(10), from));
+    // A flipped bit in the state (CMD → OFF) once: still commanding.
+    let mut m = krc::measurement(11, 0);
+    m.state = 0;
+    m.encode(&mut out);
+    assert!(c.handle_datagram(&out, from));
+    assert!(c.state().flags.contains(StateFlags::COMMANDING));
+    for k in 12..20 {
+        assert!(c.handle_datagram(&krc::datagram(k), from));
+    }
+    let k = c.counters();
+    assert_eq!(k.bad_content - base.bad_content, 4, "{k:?}");
+    // 7, 8, 9 dropped: 3 missed, below max_missed.
+    assert_eq!((k.missed - base.missed, k.holds), (3, 0), "{k:?}");
+    assert!(c.state().flags.contains(StateFlags::COMMANDING));
+    // Two consecutive measurements in MON: the interface left CMD, hold.
+    for k in 20..22 {
+        let mut m = krc::measurement(k, 0);
+        m.state = 1;
+        m.encode(&mut out);
+        assert!(c.handle_datagram(&out, from));
+    }
+    assert!(c.holding());
+    assert_eq!(c.counters().holds, 1);
+    // A controller whose timestamp does not advance: a real gap of 20 is
+    // dropped once, then accepted (and counted).
+    let mut c = Fri1Client::new(Fri1Params::default()).unwrap();
+    for k in [1u16, 2, 23, 24] {
+        let mut m = krc::measurement(k, 0);
+        m.timestamp = 0.0;
+        m.encode(&mut out);
+        assert_eq!(c.handle_datagram(&out, from), k != 23, "{k}");
+    }
+    assert_eq!(c.counters().missed, 21);
 }
 
 #[test]
@@ -1125,4 +1204,42 @@ fn fri1_five_percent_loss_completes_without_holds() {
     let m = k.missed - c0.missed;
     assert!(m > 75 && m < 250, "{m} missed");
     assert!(r.injected_losses >= m);
+}
+
+#[test]
+fn fri1_five_percent_corrupt_measurements_do_not_stop_the_run() {
+    // One flipped bit in 5 % of the measurements (anywhere in the 916
+    // bytes; FRI 1.x has no checksum), `on_outage = "stop"`: the client
+    // drops what it can detect and never leaves commanding.
+    let faults = FaultParams {
+        corrupt: 0.05,
+        seed: 5,
+        ..FaultParams::default()
+    };
+    let (mut c, emu) = setup_faults(faults, OutagePolicy::Stop);
+    let mut s = RobotState::default();
+    c.start(&mut s).unwrap();
+    let p0 = s.pose;
+    let cmd = impedance(p0, 1000.0, Vector6::new(0.0, 0.0, 5.0, 0.0, 0.0, 0.0));
+    let mut held = 0;
+    for _ in 0..3000 {
+        match c.cycle(&cmd, &mut s) {
+            Ok(()) => {}
+            Err(e) => panic!("{e} {:?}", c.counters()),
+        }
+        if !s.flags.contains(StateFlags::COMMANDING) {
+            held += 1;
+        }
+    }
+    let k = c.counters();
+    let r = emu.stop();
+    eprintln!(
+        "FRI 1.x 5 % corrupt: {:?} injected, client {k:?}, held cycles {held}, drops {}",
+        r.injected, r.drops_to_monitor
+    );
+    assert!(r.error.is_none(), "{:?}", r.error);
+    assert_eq!(k.holds, 0, "{k:?}");
+    assert_eq!(held, 0);
+    let dz = s.pose.translation.z - p0.translation.z;
+    assert!((dz - 0.005).abs() < 0.0005, "{dz}");
 }
