@@ -625,3 +625,40 @@ fn commanded_joint_damping_ratio_sets_the_overshoot() {
         );
     }
 }
+
+#[test]
+fn a_flipped_bit_anywhere_is_only_partly_detected() {
+    // FRI 1.x has no checksum: the remote sees a flip only in the header
+    // (packetSize, datagramId: dropped) or where it makes a value invalid
+    // (its content checks); a flip in most float bits is a plausible
+    // wrong value.
+    let faults = FaultParams {
+        corrupt: 0.2,
+        seed: 13,
+        ..FaultParams::default()
+    };
+    let (mut c, emu) = setup(faults, 50);
+    let mut s = RobotState::default();
+    c.start(&mut s).unwrap();
+    let cmd = hold(s.pose);
+    let mut errors = 0;
+    for _ in 0..1500 {
+        if c.cycle(&cmd, &mut s).is_err() {
+            errors += 1;
+        }
+    }
+    let r = emu.stop();
+    let n = c.counters();
+    let detected = n.bad_datagrams + n.bad_content;
+    eprintln!(
+        "FRI 1.x corrupt anywhere: {} corrupted, {} detected ({} framing, {} content), client errors {errors}, drops {}",
+        r.injected.corrupted, detected, n.bad_datagrams, n.bad_content, r.drops_to_monitor
+    );
+    assert!(r.error.is_none(), "{:?}", r.error);
+    assert!(r.injected.corrupted > 250, "{:?}", r.injected);
+    // Only header flips (4 of 916 bytes: ~0.4 %) and the few that make a
+    // value invalid are caught; nearly every corrupted measurement passes
+    // every check (measured: 3 of 593).
+    assert!(detected < r.injected.corrupted / 20, "{detected}");
+    assert_eq!(errors, 0);
+}
