@@ -1243,3 +1243,31 @@ fn fri1_five_percent_corrupt_measurements_do_not_stop_the_run() {
     let dz = s.pose.translation.z - p0.translation.z;
     assert!((dz - 0.005).abs() < 0.0005, "{dz}");
 }
+
+#[test]
+fn fri1_network_cycle_allocates_nothing_through_an_outage() {
+    // The whole `cycle` over UDP (receive with timeouts, skipping, state,
+    // hold, encode, send) against the hand-written controller, through a
+    // 100 ms pause: the counting allocator (per thread) sees nothing.
+    let mut c = hand_client(OutagePolicy::Recover);
+    let krc = krc::spawn(c.bind().unwrap(), krc::with_outage(300, 100, 300));
+    let mut s = RobotState::default();
+    c.start(&mut s).unwrap();
+    let cmd = impedance(s.pose, 1000.0, Vector6::new(0.0, 0.0, 5.0, 0.0, 0.0, 0.0));
+    for _ in 0..100 {
+        c.cycle(&cmd, &mut s).unwrap();
+    }
+    let mut ok = true;
+    let info = allocation_counter::measure(|| {
+        for _ in 0..499 {
+            ok &= c.cycle(&cmd, &mut s).is_ok();
+            while c.poll_event().is_some() {}
+        }
+    });
+    assert!(ok);
+    assert_eq!(info.count_total, 0);
+    assert_eq!(c.counters().holds, 1);
+    assert!(s.flags.contains(StateFlags::COMMANDING));
+    c.stop().unwrap();
+    krc.join().unwrap();
+}
