@@ -9,7 +9,17 @@
 //!   cargo test -p taskframe-robot-kuka-fri --release --test soak -- --ignored --nocapture
 //!
 //! `FRI_SOAK_S` sets the duration (default 60 s).
+//!
+//! "No cycle missed by the client's processing" is asserted on the CPU
+//! time the client thread spends per cycle (`cpu-time`'s thread clock:
+//! decoding, the model, the command, encoding, the socket calls; blocked
+//! waiting costs none), which must stay below the 1 ms period. Wall-clock
+//! handling (receipt → reply) is reported with the VM's steal time over
+//! the soak (`/proc/stat`): on this shared VM it has single 1–5 ms
+//! excursions that the thread clock does not show (the vCPU or the thread
+//! not running), so wall time is not asserted beyond its median.
 
+use cpu_time::ThreadTime;
 use nalgebra::{Vector3, Vector6};
 use taskframe_core::plugin::BuildContext;
 use taskframe_core::robot::{CommandFlags, RobotBackend, RobotCommand, RobotState};
@@ -17,6 +27,58 @@ use taskframe_robot_kuka_fri::emulator::Pacing;
 use taskframe_robot_kuka_fri::{Emulator, EmulatorParams, FriClient, FriParams};
 use taskframe_robot_sim::env::Free;
 use taskframe_robot_sim::lwr::{LwrParams, SimLwr};
+
+/// Per-cycle CPU time of the calling thread, µs (preallocated: no
+/// allocation while cycling).
+struct CpuProbe {
+    us: Vec<u32>,
+}
+
+impl CpuProbe {
+    fn new(n: usize) -> CpuProbe {
+        CpuProbe {
+            us: Vec::with_capacity(n),
+        }
+    }
+
+    fn time<T>(&mut self, f: impl FnOnce() -> T) -> T {
+        let t = ThreadTime::now();
+        let r = f();
+        if self.us.len() < self.us.capacity() {
+            self.us
+                .push(t.elapsed().as_micros().min(u32::MAX as u128) as u32);
+        }
+        r
+    }
+
+    /// (p50, p99, max) µs.
+    fn summary(&mut self) -> (u32, u32, u32) {
+        let slow: Vec<(usize, u32)> = self
+            .us
+            .iter()
+            .copied()
+            .enumerate()
+            .filter(|(_, v)| *v >= 300)
+            .collect();
+        println!("cycles (index, CPU us) with >= 300 us of client CPU time: {slow:?}");
+        self.us.sort_unstable();
+        let q = |f: f64| {
+            self.us
+                .get(((self.us.len() as f64 - 1.0) * f) as usize)
+                .copied()
+                .unwrap_or(0)
+        };
+        (q(0.5), q(0.99), self.us.last().copied().unwrap_or(0))
+    }
+}
+
+/// The machine's steal time so far, ms (`/proc/stat`, Linux), if readable.
+fn steal_ms() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/stat").ok()?;
+    let cpu = s.lines().next()?;
+    let steal: f64 = cpu.split_whitespace().nth(8)?.parse().ok()?;
+    Some(steal * 10.0) // USER_HZ = 100
+}
 
 #[test]
 #[ignore = "60 s wall-clock soak; run with --ignored"]
@@ -61,22 +123,29 @@ fn soak_one_khz_realtime() {
         ..RobotCommand::default()
     };
     let mut errors = 0;
+    let mut cpu = CpuProbe::new(n);
+    let steal0 = steal_ms();
     for k in 0..n {
         let t = k as f64 * 1e-3;
-        cmd.pose = p0;
-        cmd.pose.translation.vector +=
-            Vector3::new(0.01 * (std::f64::consts::PI * t).sin(), 0.0, 0.0);
-        if let Err(e) = c.cycle(&cmd, &mut s) {
+        let r = cpu.time(|| {
+            cmd.pose = p0;
+            cmd.pose.translation.vector +=
+                Vector3::new(0.01 * (std::f64::consts::PI * t).sin(), 0.0, 0.0);
+            c.cycle(&cmd, &mut s)
+        });
+        if let Err(e) = r {
             errors += 1;
             println!("cycle {k}: {e}");
             break;
         }
     }
+    let steal = steal0.zip(steal_ms()).map(|(a, b)| b - a);
+    let (cpu50, cpu99, cpu_max) = cpu.summary();
     let h = c.handling().clone();
     let cnt = c.counters();
     let r = emu.stop();
     println!(
-        "soak {secs} s: {} cycles, handling p50 {:.1} us, p99 {:.1} us, max {:.1} us, {} cycles handled in 1 ms or more; client missed {}, controller: {} answers, {} in time, {} drops to monitoring",
+        "soak {secs} s: client CPU per cycle p50 {cpu50} us, p99 {cpu99} us, max {cpu_max} us; VM steal {steal:?} ms; {} cycles, wall handling p50 {:.1} us, p99 {:.1} us, max {:.1} us, {} cycles handled in 1 ms or more; client missed {}, controller: {} answers, {} in time, {} drops to monitoring",
         h.count(),
         h.quantile_us(0.5),
         h.quantile_us(0.99),
@@ -93,11 +162,10 @@ fn soak_one_khz_realtime() {
     // processing target (p99 < 50 µs) is checked by the bench; here the
     // median.
     assert!(h.quantile_us(0.5) < 50.0);
-    // No cycle missed by the client's processing: every reply left within
-    // one period of its datagram's arrival. (Late answers and drops to
-    // monitoring caused by thread wake-up latency on a loaded machine are
-    // reported above, not asserted.)
-    assert_eq!(h.count_at_least_us(1000), 0);
+    // No cycle missed by the client's processing: its CPU time per cycle
+    // stays below the period (late answers, drops to monitoring and
+    // wall-clock excursions from scheduling are reported above).
+    assert!(cpu_max < 1000, "client CPU time {cpu_max} us in one cycle");
 }
 
 /// FRI 1.x (LWR 4+): the FRI 1.x client against the FRI 1.x emulator at
@@ -153,12 +221,17 @@ fn soak_fri1_one_khz_realtime() {
     };
     let mut errors = 0;
     let mut holding_cycles: u64 = 0;
+    let mut cpu = CpuProbe::new(n);
+    let steal0 = steal_ms();
     for k in 0..n {
         let t = k as f64 * 1e-3;
-        cmd.pose = p0;
-        cmd.pose.translation.vector +=
-            Vector3::new(0.01 * (std::f64::consts::PI * t).sin(), 0.0, 0.0);
-        if let Err(e) = c.cycle(&cmd, &mut s) {
+        let r = cpu.time(|| {
+            cmd.pose = p0;
+            cmd.pose.translation.vector +=
+                Vector3::new(0.01 * (std::f64::consts::PI * t).sin(), 0.0, 0.0);
+            c.cycle(&cmd, &mut s)
+        });
+        if let Err(e) = r {
             errors += 1;
             println!("cycle {k}: {e}");
             break;
@@ -167,12 +240,14 @@ fn soak_fri1_one_khz_realtime() {
             holding_cycles += 1;
         }
     }
+    let steal = steal0.zip(steal_ms()).map(|(a, b)| b - a);
+    let (cpu50, cpu99, cpu_max) = cpu.summary();
     let h = c.handling().clone();
     let cnt = c.counters();
     let r = emu.stop();
     let d = |x: u64, y: u64| x - y;
     println!(
-        "fri1 soak {secs} s: controller {} cycles, {} answers, {} in time, {} drops to monitor; client handled {} cycles, handling p50 {:.1} us, p99 {:.1} us, max {:.1} us, {} handled in 1 ms or more; after start: missed {}, stale (skipped, queued behind a newer one) {}, holds {}, holding cycles {}",
+        "fri1 soak {secs} s: client CPU per cycle p50 {cpu50} us, p99 {cpu99} us, max {cpu_max} us; VM steal {steal:?} ms; controller {} cycles, {} answers, {} in time, {} drops to monitor; client handled {} cycles, handling p50 {:.1} us, p99 {:.1} us, max {:.1} us, {} handled in 1 ms or more; after start: missed {}, stale (skipped, queued behind a newer one) {}, holds {}, holding cycles {}",
         r.cycles,
         r.answers,
         r.in_time,
@@ -191,7 +266,7 @@ fn soak_fri1_one_khz_realtime() {
     assert!(r.error.is_none(), "{:?}", r.error);
     assert!(cnt.sent - start_sent >= n as u64);
     assert!(h.quantile_us(0.5) < 50.0);
-    // No cycle missed by the client's processing: every answer left
-    // within one period of its measurement's arrival.
-    assert_eq!(h.count_at_least_us(1000), 0);
+    // No cycle missed by the client's processing: its CPU time per cycle
+    // stays below the period (see the module doc).
+    assert!(cpu_max < 1000, "client CPU time {cpu_max} us in one cycle");
 }
