@@ -150,11 +150,11 @@ impl Default for FriParams {
 /// Parameter documentation of `kuka-fri`.
 pub const FRI_DOCS: &[ParamDoc] = &[
     ParamDoc { name: "bind", ty: "string", default: "\"0.0.0.0\"", doc: "local address to bind" },
-    ParamDoc { name: "port", ty: "integer", default: "30200", doc: "local UDP port; the controller sends to it, the client answers to the sender" },
+    ParamDoc { name: "port", ty: "integer", default: "30200", doc: "local UDP port; the controller sends to it, the client answers to the sender (49938 for sdk = \"fri1\", a KRC2lr)" },
     ParamDoc { name: "sdk", ty: "string", default: "\"1.15\"", doc: "wire format: \"1.15\" (one message per datagram), \"2.7\" (length + message + CRC-32) or \"fri1\" (LWR 4+ FRI 1.x fixed structs, docs/fri.md)" },
     ParamDoc { name: "overlay", ty: "string", default: "\"torque\"", doc: "overlay on joint impedance: \"torque\" (τ + Jᵀ W) or \"wrench\" (W at the TCP)" },
     ParamDoc { name: "send_period_ms", ty: "integer", default: "1", doc: "expected controller send period, ms (1–100; checked on connect)" },
-    ParamDoc { name: "receive_multiplier", ty: "integer", default: "1", doc: "answer every n-th monitoring message (checked on connect)" },
+    ParamDoc { name: "receive_multiplier", ty: "integer", default: "1", doc: "answer every n-th monitoring message (checked on connect; must be 1 with sdk = \"fri1\")" },
     ParamDoc { name: "receive_timeout_ms", ty: "integer", default: "20", doc: "wait per slice for the next message before counting missed cycles, ms" },
     ParamDoc { name: "connection_timeout_ms", ty: "integer", default: "2000", doc: "time without any valid message before the run fails, ms" },
     ParamDoc { name: "connect_timeout_s", ty: "float", default: "30.0", doc: "longest wait in start for COMMANDING_ACTIVE, s" },
@@ -233,6 +233,9 @@ pub struct FriClient {
     t0: Option<f64>,
     mirror: JointVector,
     consecutive_missed: u32,
+    /// Cycles counted as missed by receive timeouts since the last accepted
+    /// message (the next sequence gap counts only what exceeds them).
+    timeout_missed: u32,
     hold: HoldReason,
     anchor: JointVector,
     good_cycles: u32,
@@ -356,6 +359,7 @@ impl FriClient {
             t0: None,
             mirror: JointVector::zeros(),
             consecutive_missed: 0,
+            timeout_missed: 0,
             hold: HoldReason::None,
             anchor: JointVector::zeros(),
             good_cycles: 0,
@@ -478,6 +482,7 @@ impl FriClient {
                 Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => {
                     if self.last_ctrl_seq.is_some() {
                         self.note_missed(slice_cycles);
+                        self.timeout_missed = self.timeout_missed.saturating_add(slice_cycles);
                     }
                     continue;
                 }
@@ -533,13 +538,17 @@ impl FriClient {
             return Ok(false);
         }
         if let Some(last) = self.last_ctrl_seq {
+            // Missed: the sequence gap, less what the receive timeouts
+            // already counted while waiting for this message.
             let gap = seq.wrapping_sub(last).wrapping_sub(1);
-            if gap > 0 {
-                self.note_missed(gap);
-            } else {
+            let extra = gap.saturating_sub(self.timeout_missed);
+            if gap == 0 {
                 self.consecutive_missed = 0;
+            } else if extra > 0 {
+                self.note_missed(extra);
             }
         }
+        self.timeout_missed = 0;
         self.last_ctrl_seq = Some(seq);
         self.counters.received += 1;
         self.rx_count += 1;

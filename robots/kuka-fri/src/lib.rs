@@ -15,7 +15,10 @@
 //!   ([`fri1_emulator::Fri1Emulator::spawn`]);
 //! - [`model`]: the client-side LWR model (pose, twist, J, M, Λ);
 //! - [`emulator`]: the controller emulator ([`emulator::Emulator::spawn`],
-//!   [`emulator::run_emulator`] for `taskframe fri-emulator RECIPE`).
+//!   [`emulator::run_recipe_emulator`] for `taskframe fri-emulator RECIPE`,
+//!   either wire format);
+//! - [`faults`]: fault injection (loss, delay, duplicate, reorder, corrupt,
+//!   outage) shared by both emulators.
 //!
 //! Protocol, parameters, fault injection and fuzzing: `docs/fri.md`.
 #![forbid(unsafe_code)]

@@ -203,3 +203,60 @@ fn outage_holds_then_stops() {
     assert!(flags.last().unwrap().contains(StateFlags::FAULT));
     assert!(events.contains(&RobotEventKind::Fault));
 }
+
+/// A 100-cycle outage at realtime pacing with 20 ms receive slices: the
+/// timeouts count the cycles while the client waits, and the sequence gap
+/// of the first message after the outage adds only what they did not
+/// count — the outage is counted once (≈ 100), not twice (≈ 200).
+#[test]
+fn outage_missed_cycles_counted_once() {
+    let mut c = FriClient::new(FriParams {
+        bind: "127.0.0.1".into(),
+        port: 0,
+        receive_timeout_ms: 20,
+        connection_timeout_ms: 5000,
+        connect_timeout_s: 20.0,
+        ..FriParams::default()
+    })
+    .unwrap();
+    let addr = c.bind().unwrap();
+    let sim = SimLwr::new(
+        LwrParams::default(),
+        Box::new(Free),
+        &BuildContext::default(),
+    )
+    .unwrap();
+    let emu = Emulator::spawn(
+        EmulatorParams {
+            client: addr.to_string(),
+            bind: "127.0.0.1:0".into(),
+            pacing: Pacing::Realtime,
+            faults: FaultParams {
+                outage_start_cycle: Some(300),
+                outage_cycles: 100,
+                ..FaultParams::default()
+            },
+            ..EmulatorParams::default()
+        },
+        sim,
+    )
+    .unwrap();
+    let mut s = RobotState::default();
+    c.start(&mut s).unwrap();
+    let cmd = impedance(s.pose, 1000.0, Vector6::zeros());
+    let before = c.counters().missed;
+    let mut timeouts_seen = false;
+    for _ in 0..400 {
+        c.cycle(&cmd, &mut s).unwrap();
+        timeouts_seen |= s.flags.contains(StateFlags::HOLDING);
+    }
+    let missed = c.counters().missed - before;
+    let r = emu.stop();
+    assert!(timeouts_seen, "the outage engaged the hold");
+    // 100 outage cycles, plus a few late wake-ups on a loaded machine.
+    assert!(
+        (100..160).contains(&missed),
+        "missed {missed}; injected {:?}",
+        r.injected
+    );
+}
