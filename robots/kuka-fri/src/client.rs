@@ -307,6 +307,73 @@ impl Handling {
     }
 }
 
+/// The checks of a `kuka-fri` `[robot]` table shared by the Sunrise and
+/// FRI 1.x clients (`fri1`: `receive_multiplier` must be 1): each bad value
+/// is an error naming its key and line.
+pub(crate) fn check_params(
+    p: &FriParams,
+    params: &PluginParams,
+    fri1: bool,
+) -> Result<(), RecipeError> {
+    if p.bind.parse::<std::net::IpAddr>().is_err() {
+        return Err(params.error("bind", "`bind` must be an IP address such as \"0.0.0.0\""));
+    }
+    if p.send_period_ms == 0 || p.send_period_ms > 100 {
+        return Err(params.error("send_period_ms", "`send_period_ms` must be 1 to 100"));
+    }
+    if fri1 && p.receive_multiplier != 1 {
+        return Err(params.error(
+            "receive_multiplier",
+            "FRI 1.x (`sdk = \"fri1\"`) answers every measurement: `receive_multiplier` must be 1",
+        ));
+    }
+    if p.receive_multiplier == 0 || p.receive_multiplier > 100 {
+        return Err(params.error(
+            "receive_multiplier",
+            "`receive_multiplier` must be 1 to 100",
+        ));
+    }
+    if p.receive_timeout_ms == 0 {
+        return Err(params.error(
+            "receive_timeout_ms",
+            "`receive_timeout_ms` must be at least 1",
+        ));
+    }
+    if p.connection_timeout_ms < p.receive_timeout_ms {
+        return Err(params.error(
+            "connection_timeout_ms",
+            "`connection_timeout_ms` must be at least `receive_timeout_ms`",
+        ));
+    }
+    if !(p.connect_timeout_s.is_finite() && p.connect_timeout_s > 0.0) {
+        return Err(params.error(
+            "connect_timeout_s",
+            "`connect_timeout_s` must be a positive number of seconds",
+        ));
+    }
+    if p.max_missed == 0 {
+        return Err(params.error("max_missed", "`max_missed` must be at least 1"));
+    }
+    for (k, v) in [
+        ("task_frame_xyz", p.task_frame_xyz),
+        ("task_frame_rpy", p.task_frame_rpy),
+    ] {
+        if v.iter().any(|x| !x.is_finite()) {
+            return Err(params.error(k, format!("`{k}` must be finite numbers")));
+        }
+    }
+    for (k, v) in [
+        ("max_force_n", p.max_force_n),
+        ("max_moment_nm", p.max_moment_nm),
+        ("duration_s", p.duration_s),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(params.error(k, format!("`{k}` must be a positive number")));
+        }
+    }
+    Ok(())
+}
+
 impl FriClient {
     /// A client with `p` (not yet bound).
     pub fn new(p: FriParams) -> Result<Self, (&'static str, String)> {
@@ -374,56 +441,7 @@ impl FriClient {
     /// Checks the recipe's parameters and builds.
     pub fn from_params(params: &PluginParams) -> Result<Self, RecipeError> {
         let p: FriParams = params.parse()?;
-        if p.bind.parse::<std::net::IpAddr>().is_err() {
-            return Err(params.error("bind", "`bind` must be an IP address such as \"0.0.0.0\""));
-        }
-        if p.send_period_ms == 0 || p.send_period_ms > 100 {
-            return Err(params.error("send_period_ms", "`send_period_ms` must be 1 to 100"));
-        }
-        if p.receive_multiplier == 0 || p.receive_multiplier > 100 {
-            return Err(params.error(
-                "receive_multiplier",
-                "`receive_multiplier` must be 1 to 100",
-            ));
-        }
-        if p.receive_timeout_ms == 0 {
-            return Err(params.error(
-                "receive_timeout_ms",
-                "`receive_timeout_ms` must be at least 1",
-            ));
-        }
-        if p.connection_timeout_ms < p.receive_timeout_ms {
-            return Err(params.error(
-                "connection_timeout_ms",
-                "`connection_timeout_ms` must be at least `receive_timeout_ms`",
-            ));
-        }
-        if !(p.connect_timeout_s.is_finite() && p.connect_timeout_s > 0.0) {
-            return Err(params.error(
-                "connect_timeout_s",
-                "`connect_timeout_s` must be a positive number of seconds",
-            ));
-        }
-        if p.max_missed == 0 {
-            return Err(params.error("max_missed", "`max_missed` must be at least 1"));
-        }
-        for (k, v) in [
-            ("task_frame_xyz", p.task_frame_xyz),
-            ("task_frame_rpy", p.task_frame_rpy),
-        ] {
-            if v.iter().any(|x| !x.is_finite()) {
-                return Err(params.error(k, format!("`{k}` must be finite numbers")));
-            }
-        }
-        for (k, v) in [
-            ("max_force_n", p.max_force_n),
-            ("max_moment_nm", p.max_moment_nm),
-            ("duration_s", p.duration_s),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(params.error(k, format!("`{k}` must be a positive number")));
-            }
-        }
+        check_params(&p, params, false)?;
         FriClient::new(p).map_err(|(k, m)| params.error(k, m))
     }
 
