@@ -15,9 +15,12 @@
 //! decoding, the model, the command, encoding, the socket calls; blocked
 //! waiting costs none), which must stay below the 1 ms period. Wall-clock
 //! handling (receipt → reply) is reported with the VM's steal time over
-//! the soak (`/proc/stat`): on this shared VM it has single 1–5 ms
-//! excursions that the thread clock does not show (the vCPU or the thread
-//! not running), so wall time is not asserted beyond its median.
+//! the soak (`/proc/stat`), and its median asserted. On the project's
+//! 2-vCPU VM both clocks show 2–3 isolated 0.4–8 ms excursions per minute,
+//! which `examples/stall_probe.rs` reproduces without any FRI code (steal
+//! charged to the running thread), so this soak fails there: run the
+//! probe first to see whether a machine can hold 1 kHz
+//! (docs/perf/kuka-fri.md).
 
 use cpu_time::ThreadTime;
 use nalgebra::{Vector3, Vector6};
