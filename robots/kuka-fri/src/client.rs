@@ -150,7 +150,7 @@ impl Default for FriParams {
 /// Parameter documentation of `kuka-fri`.
 pub const FRI_DOCS: &[ParamDoc] = &[
     ParamDoc { name: "bind", ty: "string", default: "\"0.0.0.0\"", doc: "local address to bind" },
-    ParamDoc { name: "port", ty: "integer", default: "30200", doc: "local UDP port; the controller sends to it, the client answers to the sender (49938 for sdk = \"fri1\", a KRC2lr)" },
+    ParamDoc { name: "port", ty: "integer", default: "30200", doc: "local UDP port; the controller sends to it, the client answers to the sender (default 49938 with sdk = \"fri1\", the KRC2lr remote's port)" },
     ParamDoc { name: "sdk", ty: "string", default: "\"1.15\"", doc: "wire format: \"1.15\" (one message per datagram), \"2.7\" (length + message + CRC-32) or \"fri1\" (LWR 4+ FRI 1.x fixed structs, docs/fri.md)" },
     ParamDoc { name: "overlay", ty: "string", default: "\"torque\"", doc: "overlay on joint impedance: \"torque\" (τ + Jᵀ W) or \"wrench\" (W at the TCP)" },
     ParamDoc { name: "send_period_ms", ty: "integer", default: "1", doc: "expected controller send period, ms (1–100; checked on connect)" },
@@ -307,6 +307,16 @@ impl Handling {
     }
 }
 
+/// `now + s` seconds; a negative, non-finite or overflowing `s` (the
+/// library API does not run [`check_params`]) gives a day, never a panic.
+pub(crate) fn deadline_after(s: f64) -> Instant {
+    let now = Instant::now();
+    Duration::try_from_secs_f64(s)
+        .ok()
+        .and_then(|d| now.checked_add(d))
+        .unwrap_or_else(|| now + Duration::from_secs(86_400))
+}
+
 /// The checks of a `kuka-fri` `[robot]` table shared by the Sunrise and
 /// FRI 1.x clients (`fri1`: `receive_multiplier` must be 1): each bad value
 /// is an error naming its key and line.
@@ -333,10 +343,10 @@ pub(crate) fn check_params(
             "`receive_multiplier` must be 1 to 100",
         ));
     }
-    if p.receive_timeout_ms == 0 {
+    if p.receive_timeout_ms < p.send_period_ms {
         return Err(params.error(
             "receive_timeout_ms",
-            "`receive_timeout_ms` must be at least 1",
+            "`receive_timeout_ms` must be at least `send_period_ms` (a timeout counts the periods it spans as missed)",
         ));
     }
     if p.connection_timeout_ms < p.receive_timeout_ms {
@@ -345,10 +355,13 @@ pub(crate) fn check_params(
             "`connection_timeout_ms` must be at least `receive_timeout_ms`",
         ));
     }
-    if !(p.connect_timeout_s.is_finite() && p.connect_timeout_s > 0.0) {
+    if !(p.connect_timeout_s.is_finite()
+        && p.connect_timeout_s > 0.0
+        && p.connect_timeout_s <= 86_400.0)
+    {
         return Err(params.error(
             "connect_timeout_s",
-            "`connect_timeout_s` must be a positive number of seconds",
+            "`connect_timeout_s` must be a positive number of seconds, at most 86400",
         ));
     }
     if p.max_missed == 0 {
@@ -984,7 +997,7 @@ impl RobotBackend for FriClient {
         self.hold = HoldReason::None;
         self.faulted = false;
         self.events.clear();
-        let deadline = Instant::now() + Duration::from_secs_f64(self.p.connect_timeout_s);
+        let deadline = crate::client::deadline_after(self.p.connect_timeout_s);
         let idle = RobotCommand::default();
         loop {
             if Instant::now() >= deadline {

@@ -968,7 +968,7 @@ fn fri1_from(rf: &RecipeFile) -> Result<(Fri1EmulatorParams, SimLwr), Error> {
             .get("robot")
             .and_then(|r| r.get("port"))
             .and_then(|p| p.as_integer())
-            .unwrap_or(crate::client::FriParams::default().port as i64);
+            .unwrap_or(crate::fri1_client::FRI1_PORT as i64);
         ep.client = format!("127.0.0.1:{port}");
     }
     if ep.client.parse::<SocketAddr>().is_err() {

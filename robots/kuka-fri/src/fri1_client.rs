@@ -89,8 +89,8 @@ use taskframe_core::RecipeError;
 
 use crate::client::{FriParams, Handling, OutagePolicy};
 use crate::fri1::{
-    Command, Measurement, CMD_SIZE, FLAG_CARTDAMP, FLAG_CARTPOS, FLAG_CARTSTIFF, FLAG_JNTPOS,
-    FLAG_JNTTRQ, FLAG_TCPFT,
+    Command, Measurement, CMD_SIZE, FLAG_CARTDAMP, FLAG_CARTPOS, FLAG_CARTSTIFF, FLAG_JNTDAMP,
+    FLAG_JNTPOS, FLAG_JNTSTIFF, FLAG_JNTTRQ, FLAG_TCPFT,
 };
 use crate::model::{isometry, ClientModel};
 use crate::wire::FrameError;
@@ -105,14 +105,24 @@ pub const CONTROL_POSITION: u16 = 1;
 pub const CONTROL_CART_IMP: u16 = 2;
 /// Control strategy: joint impedance.
 pub const CONTROL_JNT_IMP: u16 = 3;
+/// The UDP port of an FRI 1.x remote (facts §B: the remote binds 49938).
+pub const FRI1_PORT: u16 = 49938;
+/// Drive power bits with all seven drives on (robot state `power`).
+pub const POWER_ALL_ON: u16 = 0x7F;
 
 /// Cartesian stiffness of the safe hold in Cartesian impedance mode
 /// (translation N/m, rotation N·m/rad): every axis stiff, also those the
 /// task left force-controlled (K = 0 there); the values the emulator
 /// assumes when cartStiffness is absent.
 pub const HOLD_STIFFNESS: [f32; 6] = [2000.0, 2000.0, 2000.0, 200.0, 200.0, 200.0];
-/// Damping ratio of the safe hold on every Cartesian axis.
+/// Damping ratio of the safe hold on every Cartesian axis (and, in joint
+/// impedance mode, every joint).
 pub const HOLD_DAMPING: f32 = 0.7;
+/// Joint stiffness of the safe hold in joint impedance mode, N·m/rad,
+/// commanded with JNTSTIFF/JNTDAMP: the task runs joint impedance with zero
+/// KRL joint stiffness (the Cartesian law is the torque overlay), so a hold
+/// must command its own stiffness or the gravity-compensated arm is limp.
+pub const HOLD_JNT_STIFFNESS: [f32; 7] = [1000.0, 1000.0, 1000.0, 1000.0, 300.0, 300.0, 300.0];
 
 /// Parameters of the FRI 1.x client (the `kuka-fri` keys it uses, same
 /// names, meanings and defaults as [`FriParams`] except the port).
@@ -156,7 +166,7 @@ impl Default for Fri1Params {
         let s = FriParams::default();
         Fri1Params {
             bind: "0.0.0.0".into(),
-            port: 49938,
+            port: FRI1_PORT,
             send_period_ms: s.send_period_ms,
             receive_timeout_ms: s.receive_timeout_ms as u64,
             connection_timeout_ms: s.connection_timeout_ms as u64,
@@ -373,8 +383,8 @@ impl Fri1Client {
 
     /// The FRI 1.x client of a `kuka-fri` `[robot]` table with
     /// `sdk = "fri1"` (the hook in the plugin's build). Used keys, with the
-    /// Sunrise client's meanings and checks: `bind`, `port` (set 49938 for
-    /// a KRC2lr), `send_period_ms`, `receive_timeout_ms`,
+    /// Sunrise client's meanings and checks: `bind`, `port` (default
+    /// [`FRI1_PORT`] = 49938, the KRC2lr remote's port), `send_period_ms`, `receive_timeout_ms`,
     /// `connection_timeout_ms`, `connect_timeout_s`, `max_missed`,
     /// `on_outage`, `recover_cycles`, `tool`, `task_frame_xyz`,
     /// `task_frame_rpy`, `max_force_n`, `max_moment_nm`.
@@ -396,11 +406,22 @@ impl Fri1Client {
                 ));
             }
         }
+        // `port` given in the recipe, else the FRI 1.x port (not Sunrise's).
+        #[derive(serde::Deserialize, Default)]
+        #[serde(default)]
+        struct Port {
+            port: Option<u16>,
+        }
+        let port = params
+            .parse::<Port>()
+            .ok()
+            .and_then(|p| p.port)
+            .unwrap_or(FRI1_PORT);
         let p: FriParams = params.parse()?;
         crate::client::check_params(&p, params, true)?;
         Fri1Client::new(Fri1Params {
             bind: p.bind,
-            port: p.port,
+            port,
             send_period_ms: p.send_period_ms,
             receive_timeout_ms: p.receive_timeout_ms as u64,
             connection_timeout_ms: p.connection_timeout_ms as u64,
@@ -498,11 +519,22 @@ impl Fri1Client {
         if let Some(last) = self.newest_seq {
             let d = seq.wrapping_sub(last) as i16;
             if d <= 0 {
-                // Duplicate or reordered; a long run of them (or a jump far
-                // back) is a restarted counter: resynchronise.
+                // Duplicate or reordered: dropped. A long run of them, or a
+                // jump far back, may be a restarted counter — or one flipped
+                // bit: it is taken (resynchronised) only when the next
+                // measurement continues from it, else dropped.
                 if d > -1000 && self.stale_run < self.p.max_missed {
                     self.stale_run += 1;
                     self.counters.reordered += 1;
+                    return false;
+                }
+                let continues = self.rejected.as_ref().is_some_and(|r| {
+                    let dr = seq.wrapping_sub(r.header.send_seq_count) as i16;
+                    dr > 0 && dr < 1000 && !self.implausible(&m, r)
+                });
+                if !continues {
+                    self.rejected = Some(m);
+                    self.counters.bad_content += 1;
                     return false;
                 }
                 self.resync = true;
@@ -796,11 +828,16 @@ impl Fri1Client {
         }
     }
 
+    /// The mirror (facts §B: monitor mode or drives off): jntPos =
+    /// cmdJntPos + cmdJntPosFriOffset, cartPos = msrCartPos; where the sum
+    /// overflows f32 (two huge finite values) the measured joint position
+    /// is sent instead, so nothing non-finite goes on the wire.
     fn mirror(&self, c: &mut Command) {
         let m = &self.msr;
         c.cmd_flags = FLAG_JNTPOS | FLAG_CARTPOS;
         for i in 0..7 {
-            c.jnt_pos[i] = m.cmd_jnt_pos[i] + m.cmd_jnt_pos_fri_offset[i];
+            let q = m.cmd_jnt_pos[i] + m.cmd_jnt_pos_fri_offset[i];
+            c.jnt_pos[i] = if q.is_finite() { q } else { m.msr_jnt_pos[i] };
         }
         c.cart_pos = m.msr_cart_pos;
     }
@@ -820,8 +857,10 @@ impl Fri1Client {
                 c.add_tcp_ft = [0.0; 6];
             }
             CONTROL_JNT_IMP => {
-                c.cmd_flags = FLAG_JNTPOS | FLAG_JNTTRQ;
+                c.cmd_flags = FLAG_JNTPOS | FLAG_JNTTRQ | FLAG_JNTSTIFF | FLAG_JNTDAMP;
                 c.add_jnt_trq = [0.0; 7];
+                c.jnt_stiffness = HOLD_JNT_STIFFNESS;
+                c.jnt_damping = [HOLD_DAMPING; 7];
             }
             CONTROL_POSITION => c.cmd_flags = FLAG_JNTPOS,
             _ => c.cmd_flags = FLAG_JNTPOS | FLAG_CARTPOS,
@@ -940,7 +979,8 @@ impl Fri1Client {
             Some("non-finite FRI 1.x command")
         };
         let hold_cmd = command.flags.contains(CommandFlags::HOLD);
-        let cmd_mode = self.msr.state == STATE_CMD;
+        // Facts §B: the remote mirrors in monitor mode or with drives off.
+        let cmd_mode = self.msr.state == STATE_CMD && self.msr.robot_state[0] == POWER_ALL_ON;
         let mut c = Command::default();
         let mut forwarded = false;
         if cmd_mode && refused.is_none() && !hold_cmd {
@@ -1080,7 +1120,7 @@ impl RobotBackend for Fri1Client {
         self.last_seq = None;
         self.ticks = 0;
         self.iface = 0;
-        let end = Instant::now() + Duration::from_secs_f64(self.p.connect_timeout_s.max(0.0));
+        let end = crate::client::deadline_after(self.p.connect_timeout_s);
         loop {
             let now = Instant::now();
             if now >= end {

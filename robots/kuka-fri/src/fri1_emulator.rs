@@ -324,6 +324,19 @@ impl Drop for Fri1EmulatorHandle {
     }
 }
 
+/// The rotation of a commanded 3×4 frame (row-major, translation at 3, 7,
+/// 11) is orthonormal within 1e-3 (`‖RᵀR − I‖_max`, f32 quantisation is
+/// ~1e-7): a controller refuses a frame that is not a pose.
+fn rotation_ok(a: &[f32; 12]) -> bool {
+    let r = |i: usize, j: usize| a[4 * i + j] as f64;
+    (0..3).all(|p| {
+        (0..3).all(|q| {
+            let d: f64 = (0..3).map(|i| r(i, p) * r(i, q)).sum();
+            (d - if p == q { 1.0 } else { 0.0 }).abs() <= 1e-3
+        })
+    })
+}
+
 fn finite(a: &[f32]) -> bool {
     a.iter().all(|x| x.is_finite())
 }
@@ -489,14 +502,14 @@ impl Fri1Emulator {
         let mut r = RobotCommand::default();
         match self.p.control {
             Fri1Control::CartImp => {
-                if f & FLAG_CARTPOS == 0 || !finite(&c.cart_pos) {
+                if f & FLAG_CARTPOS == 0 || !finite(&c.cart_pos) || !rotation_ok(&c.cart_pos) {
                     return None;
                 }
                 r.flags = CommandFlags::CARTESIAN_IMPEDANCE;
                 r.pose = array_to_frame(&c.cart_pos);
                 r.twist = Vector6::zeros();
                 r.stiffness = if f & FLAG_CARTSTIFF != 0 {
-                    if !finite(&c.cart_stiffness) {
+                    if !finite(&c.cart_stiffness) || c.cart_stiffness.iter().any(|k| *k < 0.0) {
                         return None;
                     }
                     Vector6::from_fn(|i, _| c.cart_stiffness[i] as f64)
@@ -504,7 +517,9 @@ impl Fri1Emulator {
                     Vector6::new(2000.0, 2000.0, 2000.0, 200.0, 200.0, 200.0)
                 };
                 r.damping_ratio = if f & FLAG_CARTDAMP != 0 {
-                    if !finite(&c.cart_damping) {
+                    if !finite(&c.cart_damping)
+                        || c.cart_damping.iter().any(|d| !(0.0..=1.0).contains(d))
+                    {
                         return None;
                     }
                     Vector6::from_fn(|i, _| c.cart_damping[i] as f64)

@@ -302,6 +302,45 @@ fn fri1_joint_impedance_carries_a_cartesian_law_as_torque_overlay() {
 }
 
 #[test]
+fn fri1_joint_impedance_hold_commands_its_own_stiffness() {
+    // The `taskframe run` path: joint impedance with zero joint stiffness,
+    // the Cartesian law as torque overlay. A push sets the arm moving; a
+    // HOLD then commands the anchor with the hold joint stiffness and
+    // damping (JNTSTIFF/JNTDAMP): the arm comes back to where the hold
+    // began and stays there. (Without them it would coast on, limp.)
+    let (mut c, emu) = setup(Fri1Control::JntImp);
+    let mut s = RobotState::default();
+    c.start(&mut s).unwrap();
+    let p0 = s.pose;
+    let push = impedance(p0, 500.0, Vector6::new(0.0, 0.0, 10.0, 0.0, 0.0, 0.0));
+    for _ in 0..80 {
+        c.cycle(&push, &mut s).unwrap();
+    }
+    let moving = s.qd.norm();
+    assert!(
+        moving > 0.05,
+        "the push moves the arm: |q̇| = {moving} rad/s"
+    );
+    let hold = RobotCommand {
+        flags: CommandFlags::HOLD,
+        ..RobotCommand::default()
+    };
+    c.cycle(&hold, &mut s).unwrap();
+    let q_hold = s.q;
+    for _ in 0..1500 {
+        c.cycle(&hold, &mut s).unwrap();
+    }
+    assert!(s.flags.contains(StateFlags::HOLDING));
+    let err = (s.q - q_hold).amax();
+    // One cycle of motion between the hold's anchor and q_hold.
+    assert!(err < 2e-3, "held {err} rad from the hold's start");
+    assert!(s.qd.norm() < 1e-3, "at rest: |q̇| = {}", s.qd.norm());
+    let r = emu.stop();
+    assert!(r.error.is_none(), "{:?}", r.error);
+    assert_eq!((r.drops_to_monitor, r.invalid_commands), (0, 0), "{r:?}");
+}
+
+#[test]
 fn fri1_frames_and_wrenches_convert_both_ways() {
     use nalgebra::{Translation3, UnitQuaternion};
     use taskframe_robot_kuka_fri::fri1_client::{array_to_frame, wrench_from_fri1, wrench_to_fri1};
@@ -857,6 +896,51 @@ fn fri1_cycle_allocates_nothing_and_never_sends_nan() {
     assert_eq!(k.refused, 11, "{k:?}");
 }
 
+/// Facts §B: the remote mirrors with drives off, also in command mode;
+/// a mirror whose sum overflows f32 sends the measured q (never ±inf).
+#[test]
+fn fri1_drives_off_is_answered_with_the_mirror() {
+    use std::net::SocketAddr;
+    use taskframe_robot_kuka_fri::fri1::{FLAG_CARTPOS, FLAG_JNTPOS};
+    let from: SocketAddr = "127.0.0.1:1".parse().unwrap();
+    let mut c = Fri1Client::new(Fri1Params::default()).unwrap();
+    let mut out = [0u8; MSR_SIZE];
+    let cmd = impedance(Isometry3::identity(), 1000.0, Vector6::zeros());
+    let mut send = |c: &mut Fri1Client, seq: u16, power: u16, offset: f32| {
+        // Two consecutive measurements make a state change count.
+        for s in [seq, seq + 1] {
+            let mut m = krc::measurement(s, 0);
+            m.robot_state[0] = power;
+            m.cmd_jnt_pos_fri_offset = [offset; 7];
+            if offset != 0.0 {
+                m.cmd_jnt_pos = [3e38; 7];
+            }
+            m.encode(&mut out);
+            assert!(c.handle_datagram(&out, from));
+        }
+        Command::decode(c.encode_reply(&cmd)).unwrap()
+    };
+    let on = send(&mut c, 1, 0x7f, 0.0);
+    assert_ne!(
+        on.cmd_flags,
+        FLAG_JNTPOS | FLAG_CARTPOS,
+        "drives on: commanded"
+    );
+    let off = send(&mut c, 3, 0x00, 0.0);
+    assert_eq!(
+        off.cmd_flags,
+        FLAG_JNTPOS | FLAG_CARTPOS,
+        "drives off: mirror"
+    );
+    assert_eq!(off.jnt_pos, krc::Q);
+    let huge = send(&mut c, 5, 0x00, 3e38);
+    assert!(
+        huge.jnt_pos.iter().all(|q| q.is_finite()),
+        "{:?}",
+        huge.jnt_pos
+    );
+}
+
 #[test]
 fn fri1_bad_measurements_are_dropped_and_counted() {
     use std::net::SocketAddr;
@@ -886,10 +970,25 @@ fn fri1_bad_measurements_are_dropped_and_counted() {
     assert_eq!((k.reordered, k.bad_content, k.received), (2, 4, 4), "{k:?}");
     // The gap 2 → 4 is one missed cycle; no hold below max_missed.
     assert_eq!((k.missed, k.holds), (1, 0), "{k:?}");
-    // A counter that restarts far back is followed (resynchronised).
-    assert!(c.handle_datagram(&krc::datagram(40000), from));
+    // A counter that restarts far back is followed (resynchronised) once
+    // the next measurement continues from it; the first is held back.
+    assert!(!c.handle_datagram(&krc::datagram(40000), from));
     assert!(c.handle_datagram(&krc::datagram(40001), from));
+    assert!(c.handle_datagram(&krc::datagram(40002), from));
     assert!(c.state().q.iter().all(|v| v.is_finite()));
+    let before = c.counters();
+    let t_before = c.state().time;
+    // One flipped high bit makes the counter jump far back (40003 with
+    // bit 15 cleared = 7235): dropped, and the sequence goes on from 40004
+    // with one missed cycle, no resynchronisation, no hold.
+    assert!(!c.handle_datagram(&krc::datagram(40003 & !0x8000), from));
+    assert!(c.handle_datagram(&krc::datagram(40004), from));
+    let k = c.counters();
+    assert_eq!(k.bad_content - before.bad_content, 1, "{k:?}");
+    assert_eq!(k.missed - before.missed, 1, "{k:?}");
+    assert_eq!(k.holds, 0, "{k:?}");
+    let dt = c.state().time - t_before;
+    assert!((dt - 0.002).abs() < 1e-9, "time advanced {dt} s");
 }
 
 #[test]
@@ -976,6 +1075,12 @@ fn fri1_hold_parameters_are_checked_with_file_line_and_key() {
             "connection_timeout_ms",
         ),
         ("send_period_ms = 0\n", "send_period_ms"),
+        // Would panic in `start` (Duration overflow) if accepted.
+        ("connect_timeout_s = 1e20\n", "connect_timeout_s"),
+        (
+            "send_period_ms = 5\nreceive_timeout_ms = 2\n",
+            "receive_timeout_ms",
+        ),
     ];
     for (keys, word) in cases {
         let text = format!("[robot]\nplugin = \"kuka-fri\"\nsdk = \"fri1\"\n{keys}");
@@ -1002,6 +1107,14 @@ fn fri1_hold_parameters_are_checked_with_file_line_and_key() {
         ),
         (3, OutagePolicy::Stop, 7, 900)
     );
+    // Without `port` the FRI 1.x client uses the KRC2lr port (facts §B),
+    // with it the recipe's.
+    assert_eq!(p.port, 49938);
+    let ported = Fri1Client::from_params(&params(
+        "[robot]\nplugin = \"kuka-fri\"\nsdk = \"fri1\"\nport = 30211\n",
+    ))
+    .unwrap();
+    assert_eq!(ported.params().port, 30211);
 }
 
 // ---------------------------------------------------------------------
