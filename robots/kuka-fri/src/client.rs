@@ -574,7 +574,7 @@ impl FriClient {
             let gap = seq.wrapping_sub(last).wrapping_sub(1);
             let extra = gap.saturating_sub(self.timeout_missed);
             if gap == 0 {
-                self.consecutive_missed = 0;
+                self.end_missed_run();
             } else if extra > 0 {
                 self.note_missed(extra);
             }
@@ -607,10 +607,31 @@ impl FriClient {
         &self.handling
     }
 
+    /// Counts `n` missed cycles; crossing `max_missed` consecutive ones
+    /// raises one `MissedCycles` event and engages the hold (the run's
+    /// total is reported when it ends, [`Self::end_missed_run`]), so a long
+    /// outage does not flood the event queue.
     fn note_missed(&mut self, n: u32) {
-        self.counters.missed += n as u64;
+        let before = self.consecutive_missed;
+        self.counters.missed += u64::from(n);
         self.consecutive_missed = self.consecutive_missed.saturating_add(n);
         self.good_cycles = 0;
+        if self.consecutive_missed >= self.p.max_missed {
+            if before < self.p.max_missed {
+                self.events.push(
+                    self.state.time,
+                    RobotEventKind::MissedCycles {
+                        count: self.consecutive_missed,
+                    },
+                );
+            }
+            self.engage_hold(HoldReason::Outage);
+        }
+    }
+
+    /// An in-time message ends a run of missed cycles; a run that engaged
+    /// the hold is reported with its length (`MissedCycles`).
+    fn end_missed_run(&mut self) {
         if self.consecutive_missed >= self.p.max_missed {
             self.events.push(
                 self.state.time,
@@ -618,8 +639,8 @@ impl FriClient {
                     count: self.consecutive_missed,
                 },
             );
-            self.engage_hold(HoldReason::Outage);
         }
+        self.consecutive_missed = 0;
     }
 
     fn engage_hold(&mut self, reason: HoldReason) {

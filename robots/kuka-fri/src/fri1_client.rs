@@ -105,6 +105,20 @@ pub const CONTROL_POSITION: u16 = 1;
 pub const CONTROL_CART_IMP: u16 = 2;
 /// Control strategy: joint impedance.
 pub const CONTROL_JNT_IMP: u16 = 3;
+/// Largest plausible measured joint torque, N·m (the LWR 4+ joints are
+/// rated 176 N·m at most): beyond it a measurement is a flipped exponent
+/// bit (FRI 1.x has no checksum) and is dropped.
+pub const MAX_PLAUSIBLE_TORQUE: f32 = 1000.0;
+/// Largest plausible estimated TCP force, N (bound as for the torques).
+pub const MAX_PLAUSIBLE_FORCE: f32 = 10_000.0;
+/// Largest plausible estimated TCP moment, N·m.
+pub const MAX_PLAUSIBLE_MOMENT: f32 = 1000.0;
+
+/// Every value finite and within ±`limit`.
+fn within(a: &[f32], limit: f32) -> bool {
+    a.iter().all(|v| v.is_finite() && v.abs() <= limit)
+}
+
 /// The UDP port of an FRI 1.x remote (facts §B: the remote binds 49938).
 pub const FRI1_PORT: u16 = 49938;
 /// Drive power bits with all seven drives on (robot state `power`).
@@ -506,9 +520,10 @@ impl Fri1Client {
             && finite(&m.msr_cart_pos)
             && finite(&m.cmd_jnt_pos)
             && finite(&m.cmd_jnt_pos_fri_offset)
-            && finite(&m.msr_jnt_trq)
-            && finite(&m.est_ext_jnt_trq)
-            && finite(&m.est_ext_tcp_ft)
+            && within(&m.msr_jnt_trq, MAX_PLAUSIBLE_TORQUE)
+            && within(&m.est_ext_jnt_trq, MAX_PLAUSIBLE_TORQUE)
+            && within(&m.est_ext_tcp_ft[..3], MAX_PLAUSIBLE_FORCE)
+            && within(&m.est_ext_tcp_ft[3..], MAX_PLAUSIBLE_MOMENT)
             && (!self.started || (m.desired_msr_sample_time - dt).abs() <= 1e-3 * dt);
         if !content_ok {
             self.counters.bad_content += 1;
@@ -643,7 +658,7 @@ impl Fri1Client {
         }
         let in_time = gap == 0 && self.timed_missed == 0;
         if in_time {
-            self.consecutive_missed = 0;
+            self.end_missed_run();
         }
         self.timed_missed = 0;
         self.last_rx = self.rx_at.or(self.last_rx).or_else(|| Some(Instant::now()));
@@ -715,19 +730,40 @@ impl Fri1Client {
         }
     }
 
+    /// Counts `n` missed cycles; crossing `max_missed` consecutive ones
+    /// raises one `MissedCycles` event and engages the hold (the run's
+    /// total is reported when it ends, [`Self::end_missed_run`]), so a long
+    /// outage does not flood the event queue.
     fn note_missed(&mut self, n: u32) {
+        let before = self.consecutive_missed;
         self.counters.missed += u64::from(n);
         self.consecutive_missed = self.consecutive_missed.saturating_add(n);
         self.good_cycles = 0;
         if self.started && self.consecutive_missed >= self.p.max_missed {
+            if before < self.p.max_missed {
+                self.events.push(
+                    self.state.time,
+                    RobotEventKind::MissedCycles {
+                        count: self.consecutive_missed,
+                    },
+                );
+            }
+            self.engage_hold(HoldReason::Outage);
+        }
+    }
+
+    /// An in-time message ends a run of missed cycles; a run that engaged
+    /// the hold is reported with its length (`MissedCycles`).
+    fn end_missed_run(&mut self) {
+        if self.consecutive_missed >= self.p.max_missed {
             self.events.push(
                 self.state.time,
                 RobotEventKind::MissedCycles {
                     count: self.consecutive_missed,
                 },
             );
-            self.engage_hold(HoldReason::Outage);
         }
+        self.consecutive_missed = 0;
     }
 
     /// The hold anchor: the measured joint positions and the pose the

@@ -952,14 +952,16 @@ fn fri1_bad_measurements_are_dropped_and_counted() {
     assert!(!c.handle_datagram(&krc::datagram(2), from));
     assert!(c.handle_datagram(&krc::datagram(4), from));
     assert!(!c.handle_datagram(&krc::datagram(3), from));
-    // NaN / infinite / out of range values, unknown state.
+    // NaN / infinite / out of range values, unknown state, a force with a
+    // flipped exponent bit (5 N → 9.2e19 N).
     let mut out = [0u8; MSR_SIZE];
-    for k in 0..4 {
+    for k in 0..5 {
         let mut m = krc::measurement(5, 0);
         match k {
             0 => m.msr_jnt_pos[3] = f32::NAN,
             1 => m.msr_cart_pos[3] = f32::INFINITY,
             2 => m.msr_jnt_pos[0] = 11.0,
+            3 => m.est_ext_tcp_ft[2] = f32::from_bits(5.0f32.to_bits() ^ (1 << 29)),
             _ => m.state = 7,
         }
         m.encode(&mut out);
@@ -967,7 +969,7 @@ fn fri1_bad_measurements_are_dropped_and_counted() {
     }
     assert!(c.handle_datagram(&krc::datagram(5), from));
     let k = c.counters();
-    assert_eq!((k.reordered, k.bad_content, k.received), (2, 4, 4), "{k:?}");
+    assert_eq!((k.reordered, k.bad_content, k.received), (2, 5, 4), "{k:?}");
     // The gap 2 → 4 is one missed cycle; no hold below max_missed.
     assert_eq!((k.missed, k.holds), (1, 0), "{k:?}");
     // A counter that restarts far back is followed (resynchronised) once

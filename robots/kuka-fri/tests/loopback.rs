@@ -246,13 +246,23 @@ fn outage_missed_cycles_counted_once() {
     let cmd = impedance(s.pose, 1000.0, Vector6::zeros());
     let before = c.counters().missed;
     let mut timeouts_seen = false;
+    let mut missed_events = Vec::new();
     for _ in 0..400 {
         c.cycle(&cmd, &mut s).unwrap();
         timeouts_seen |= s.flags.contains(StateFlags::HOLDING);
+        while let Some(e) = c.poll_event() {
+            if let RobotEventKind::MissedCycles { count } = e.kind {
+                missed_events.push(count);
+            }
+        }
     }
     let missed = c.counters().missed - before;
     let r = emu.stop();
     assert!(timeouts_seen, "the outage engaged the hold");
+    // One event when the run of misses engages the hold, one with its
+    // length when it ends (not one per receive slice).
+    assert_eq!(missed_events.len(), 2, "{missed_events:?}");
+    assert!(missed_events[1] >= 100, "{missed_events:?}");
     // 100 outage cycles, plus a few late wake-ups on a loaded machine.
     assert!(
         (100..160).contains(&missed),
