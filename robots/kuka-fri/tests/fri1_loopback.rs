@@ -846,8 +846,18 @@ fn command_is_finite(c: &Command) -> bool {
         && f(&c.cart_damping)
 }
 
+/// In both command strategies: Cartesian impedance, and joint impedance
+/// (the `taskframe run` path: the torque overlay through the client model,
+/// and the hold with JNTSTIFF/JNTDAMP).
 #[test]
 fn fri1_cycle_allocates_nothing_and_never_sends_nan() {
+    use taskframe_robot_kuka_fri::fri1_client::{CONTROL_CART_IMP, CONTROL_JNT_IMP};
+    for control in [CONTROL_CART_IMP, CONTROL_JNT_IMP] {
+        cycle_allocates_nothing(control);
+    }
+}
+
+fn cycle_allocates_nothing(control: u16) {
     use std::net::SocketAddr;
     let from: SocketAddr = "127.0.0.1:1".parse().unwrap();
     let mut c = Fri1Client::new(Fri1Params::default()).unwrap();
@@ -856,7 +866,16 @@ fn fri1_cycle_allocates_nothing_and_never_sends_nan() {
     let seqs: Vec<u16> = (0..1300u16)
         .filter(|k| !(400..420).contains(k) && !(800..820).contains(k))
         .collect();
-    let grams: Vec<_> = seqs.iter().map(|&k| krc::datagram(k)).collect();
+    let grams: Vec<_> = seqs
+        .iter()
+        .map(|&k| {
+            let mut m = krc::measurement(k, 0);
+            m.robot_state[1] = control;
+            let mut out = [0u8; MSR_SIZE];
+            m.encode(&mut out);
+            out
+        })
+        .collect();
     let mut nan = impedance(Isometry3::identity(), 1000.0, Vector6::zeros());
     nan.wrench[2] = f64::NAN;
     for g in &grams[..200] {

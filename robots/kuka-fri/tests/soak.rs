@@ -10,12 +10,13 @@
 //!
 //! `FRI_SOAK_S` sets the duration (default 60 s).
 //!
-//! "No cycle missed by the client's processing" is asserted on the CPU
-//! time the client thread spends per cycle (`cpu-time`'s thread clock:
+//! "No cycle missed by the client's processing" is asserted twice: on the
+//! CPU time the client thread spends per cycle (`cpu-time`'s thread clock:
 //! decoding, the model, the command, encoding, the socket calls; blocked
-//! waiting costs none), which must stay below the 1 ms period. Wall-clock
-//! handling (receipt → reply) is reported with the VM's steal time over
-//! the soak (`/proc/stat`), and its median asserted. On the project's
+//! waiting costs none), and on the wall-clock handling (receipt → reply,
+//! which also catches a blocking call inside the cycle); both must stay
+//! below the 1 ms period. The VM's steal time over the soak
+//! (`/proc/stat`) is printed. On the project's
 //! 2-vCPU VM both clocks show 2–3 isolated 0.4–8 ms excursions per minute,
 //! which `examples/stall_probe.rs` reproduces without any FRI code (steal
 //! charged to the running thread), so this soak fails there: run the
@@ -169,6 +170,13 @@ fn soak_one_khz_realtime() {
     // stays below the period (late answers, drops to monitoring and
     // wall-clock excursions from scheduling are reported above).
     assert!(cpu_max < 1000, "client CPU time {cpu_max} us in one cycle");
+    // And on the wall clock (a blocking call in the cycle costs no CPU
+    // time but shows here): every reply within one period of its datagram.
+    assert_eq!(
+        h.count_at_least_us(1000),
+        0,
+        "wall-clock handlings of 1 ms or more"
+    );
 }
 
 /// FRI 1.x (LWR 4+): the FRI 1.x client against the FRI 1.x emulator at
@@ -272,4 +280,11 @@ fn soak_fri1_one_khz_realtime() {
     // No cycle missed by the client's processing: its CPU time per cycle
     // stays below the period (see the module doc).
     assert!(cpu_max < 1000, "client CPU time {cpu_max} us in one cycle");
+    // And on the wall clock (a blocking call in the cycle costs no CPU
+    // time but shows here): every reply within one period of its datagram.
+    assert_eq!(
+        h.count_at_least_us(1000),
+        0,
+        "wall-clock handlings of 1 ms or more"
+    );
 }
