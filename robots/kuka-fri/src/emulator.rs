@@ -341,8 +341,8 @@ impl Emulator {
         if p.receive_multiplier == 0 || p.receive_multiplier > 100 {
             return Err("`receive_multiplier` must be 1 to 100".into());
         }
-        if p.quality_window < 2 {
-            return Err("`quality_window` must be at least 2".into());
+        if !(2..=100_000).contains(&p.quality_window) {
+            return Err("`quality_window` must be 2 to 100000".into());
         }
         p.faults.check().map_err(|(_, m)| m)?;
         let period = p.send_period_ms as f64 * 1e-3;
@@ -950,10 +950,10 @@ fn fri1_from(rf: &RecipeFile) -> Result<(Fri1EmulatorParams, SimLwr), Error> {
     if !(1..=100).contains(&ep.period_ms) {
         return Err(bad("period_ms", "`period_ms` must be 1 to 100".into()));
     }
-    if ep.quality_window < 2 {
+    if !(2..=100_000).contains(&ep.quality_window) {
         return Err(bad(
             "quality_window",
-            "`quality_window` must be at least 2".into(),
+            "`quality_window` must be 2 to 100000".into(),
         ));
     }
     let has_client = rf

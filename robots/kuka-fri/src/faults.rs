@@ -88,10 +88,13 @@ impl FaultParams {
             }
         }
         if let Some([a, b]) = self.corrupt_range {
-            if a >= b {
+            if a >= b || b > crate::proto::MAX_DATAGRAM {
                 return Err((
                     "corrupt_range",
-                    "`faults.corrupt_range` must be [first, end) with first < end".into(),
+                    format!(
+                        "`faults.corrupt_range` must be [first, end) with first < end ≤ {} (the largest datagram); a range past a shorter datagram's end flips its last bytes",
+                        crate::proto::MAX_DATAGRAM
+                    ),
                 ));
             }
         }

@@ -347,8 +347,8 @@ impl Fri1Emulator {
         if p.period_ms == 0 || p.period_ms > 100 {
             return Err("`period_ms` must be 1 to 100".into());
         }
-        if p.quality_window < 2 {
-            return Err("`quality_window` must be at least 2".into());
+        if !(2..=100_000).contains(&p.quality_window) {
+            return Err("`quality_window` must be 2 to 100000".into());
         }
         p.faults.check().map_err(|(_, m)| m)?;
         if (sim.params().period_s - p.period_ms as f64 * 1e-3).abs() > 1e-12 {
