@@ -764,6 +764,41 @@ mod tests {
         }
     }
 
+    /// Fewer samples than basis functions (the grid is then finer than the
+    /// samples): a finite fit that still passes near the samples.
+    #[test]
+    fn rhythmic_grid_fit_with_fewer_samples_than_basis_functions() {
+        // (n, tolerance relative to the target's range): the grid fits the
+        // samples' periodic cubic interpolant, which the basis follows
+        // (measured worst: 4.5e-3, 1.0e-3, 4.3e-5; the direct sample-grid
+        // least squares would interpolate exactly).
+        for (n, tol) in [(3usize, 1e-2), (7, 2e-3), (20, 1e-4)] {
+            let v: Vec<f64> = (0..=n)
+                .map(|j| (std::f64::consts::TAU * j as f64 / n as f64).cos())
+                .collect();
+            let p = DmpParams {
+                regularization: 1e-8,
+                ..DmpParams::default()
+            };
+            let st = fit_rhythmic(&v, 1, 1.0, &p).unwrap();
+            assert!(st.weights.iter().all(|w| w.is_finite()), "n {n}");
+            // The fitted forcing reproduces the target at the samples.
+            let target = rhythmic_target(&v, 1, 1.0, &p).f;
+            let basis = Basis::von_mises(p.basis, p.overlap);
+            let mut win = basis.window();
+            let range = target.iter().cloned().fold(f64::MIN, f64::max)
+                - target.iter().cloned().fold(f64::MAX, f64::min);
+            for (j, want) in target.iter().enumerate() {
+                basis.eval(std::f64::consts::TAU * j as f64 / n as f64, &mut win);
+                let got = win.normalised(&st.weights);
+                assert!(
+                    (got - want).abs() < tol * range,
+                    "n {n} sample {j}: {got} vs {want}"
+                );
+            }
+        }
+    }
+
     /// The recurrences of `lwr_time_gaussian` against the LWR sums written
     /// out over every sample with one `exp` each (fixed-width and any-width
     /// paths).
