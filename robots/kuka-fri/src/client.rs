@@ -46,6 +46,7 @@ use taskframe_core::robot::{
 };
 use taskframe_core::RecipeError;
 
+use crate::hold::{HoldReason, SafeHold};
 use crate::model::{isometry, ClientModel};
 use crate::proto::{
     self, CartesianVector, FriCommandMessage, FriMonitoringMessage, JointValues,
@@ -198,13 +199,6 @@ pub struct ClientCounters {
     pub refused: u64,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum HoldReason {
-    None,
-    Outage,
-    Command,
-}
-
 /// The `kuka-fri` backend.
 pub struct FriClient {
     p: FriParams,
@@ -232,14 +226,12 @@ pub struct FriClient {
     t_prev: f64,
     t0: Option<f64>,
     mirror: JointVector,
-    consecutive_missed: u32,
+    /// The safe-hold state machine (shared with the FRI 1.x client).
+    guard: SafeHold,
     /// Cycles counted as missed by receive timeouts since the last accepted
     /// message (the next sequence gap counts only what exceeds them).
     timeout_missed: u32,
-    hold: HoldReason,
     anchor: JointVector,
-    good_cycles: u32,
-    faulted: bool,
     saturated: [bool; 7],
     rx_at: Option<Instant>,
     handling: Handling,
@@ -438,12 +430,9 @@ impl FriClient {
             t_prev: 0.0,
             t0: None,
             mirror: JointVector::zeros(),
-            consecutive_missed: 0,
+            guard: SafeHold::new(p.max_missed, p.on_outage, p.recover_cycles),
             timeout_missed: 0,
-            hold: HoldReason::None,
             anchor: JointVector::zeros(),
-            good_cycles: 0,
-            faulted: false,
             saturated: [false; 7],
             rx_at: None,
             handling: Handling::default(),
@@ -607,56 +596,32 @@ impl FriClient {
         &self.handling
     }
 
-    /// Counts `n` missed cycles; crossing `max_missed` consecutive ones
-    /// raises one `MissedCycles` event and engages the hold (the run's
-    /// total is reported when it ends, [`Self::end_missed_run`]), so a long
-    /// outage does not flood the event queue.
+    /// Counts `n` missed cycles (the hold logic: [`SafeHold::note_missed`]).
     fn note_missed(&mut self, n: u32) {
-        let before = self.consecutive_missed;
         self.counters.missed += u64::from(n);
-        self.consecutive_missed = self.consecutive_missed.saturating_add(n);
-        self.good_cycles = 0;
-        if self.consecutive_missed >= self.p.max_missed {
-            if before < self.p.max_missed {
-                self.events.push(
-                    self.state.time,
-                    RobotEventKind::MissedCycles {
-                        count: self.consecutive_missed,
-                    },
-                );
-            }
-            self.engage_hold(HoldReason::Outage);
+        if self
+            .guard
+            .note_missed(n, true, self.state.time, &mut self.events)
+        {
+            self.hold_began();
         }
     }
 
-    /// An in-time message ends a run of missed cycles; a run that engaged
-    /// the hold is reported with its length (`MissedCycles`).
+    /// An in-time message ends a run of missed cycles.
     fn end_missed_run(&mut self) {
-        if self.consecutive_missed >= self.p.max_missed {
-            self.events.push(
-                self.state.time,
-                RobotEventKind::MissedCycles {
-                    count: self.consecutive_missed,
-                },
-            );
-        }
-        self.consecutive_missed = 0;
+        self.guard.end_missed_run(self.state.time, &mut self.events);
     }
 
     fn engage_hold(&mut self, reason: HoldReason) {
-        if self.hold == HoldReason::None {
-            self.anchor = self.state.q;
-            self.counters.holds += 1;
-            self.events
-                .push(self.state.time, RobotEventKind::HoldEngaged);
+        if self.guard.engage(reason, self.state.time, &mut self.events) {
+            self.hold_began();
         }
-        if reason == HoldReason::Outage || self.hold == HoldReason::None {
-            self.hold = reason;
-        }
-        if reason == HoldReason::Outage && self.p.on_outage == OutagePolicy::Stop && !self.faulted {
-            self.faulted = true;
-            self.events.push(self.state.time, RobotEventKind::Fault);
-        }
+    }
+
+    /// A hold began: its anchor is the measured joint positions.
+    fn hold_began(&mut self) {
+        self.anchor = self.state.q;
+        self.counters.holds += 1;
     }
 
     /// Validates and maps the decoded message into the state; `false`
@@ -776,17 +741,9 @@ impl FriClient {
         }
         // Recovery after an outage.
         if session == SessionState::CommandingActive {
-            self.good_cycles = self.good_cycles.saturating_add(1);
-            if self.hold == HoldReason::Outage
-                && self.p.on_outage == OutagePolicy::Recover
-                && self.good_cycles >= self.p.recover_cycles
-            {
-                self.hold = HoldReason::None;
-                self.consecutive_missed = 0;
-                self.events.push(time, RobotEventKind::CommandingStarted);
-            }
+            self.guard.good_cycle(time, &mut self.events);
         } else {
-            self.good_cycles = 0;
+            self.guard.good_cycles = 0;
         }
         let s = &mut self.state;
         s.cycle = self.counters.received;
@@ -799,10 +756,10 @@ impl FriClient {
             | StateFlags::GRAVITY_COMPENSATED;
         f.set(
             StateFlags::COMMANDING,
-            session == SessionState::CommandingActive && self.hold == HoldReason::None,
+            session == SessionState::CommandingActive && self.guard.hold == HoldReason::None,
         );
-        f.set(StateFlags::HOLDING, self.hold != HoldReason::None);
-        f.set(StateFlags::FAULT, self.faulted);
+        f.set(StateFlags::HOLDING, self.guard.holding());
+        f.set(StateFlags::FAULT, self.guard.faulted);
         f.set(
             StateFlags::AT_LIMIT,
             (0..7).any(|i| qv[i] <= self.model.q_min[i] || qv[i] >= self.model.q_max[i]),
@@ -816,16 +773,16 @@ impl FriClient {
         let hold_cmd = refused || command.flags.contains(CommandFlags::HOLD);
         if hold_cmd {
             self.engage_hold(HoldReason::Command);
-        } else if self.hold == HoldReason::Command {
-            self.hold = HoldReason::None;
+        } else if self.guard.hold == HoldReason::Command {
+            self.guard.hold = HoldReason::None;
         }
         let active = self.session == SessionState::CommandingActive;
-        let overlay_on = active && self.hold == HoldReason::None;
+        let overlay_on = active && self.guard.hold == HoldReason::None;
         let torque_mode = self.p.overlay == OverlayMode::Torque;
         // Joint set point.
         let q_set = match self.session {
             SessionState::CommandingActive => {
-                if self.hold != HoldReason::None {
+                if self.guard.holding() {
                     self.anchor
                 } else if command.flags.contains(CommandFlags::JOINT_POSITION) {
                     command.q
@@ -959,7 +916,7 @@ impl FriClient {
         // Refresh the flags for the hold decided in this reply.
         self.state
             .flags
-            .set(StateFlags::HOLDING, self.hold != HoldReason::None);
+            .set(StateFlags::HOLDING, self.guard.holding());
         Ok(())
     }
 }
@@ -1015,8 +972,7 @@ impl RobotBackend for FriClient {
             RobotError::Connection(format!("bind {}:{}: {e}", self.p.bind, self.p.port))
         })?;
         self.started = false;
-        self.hold = HoldReason::None;
-        self.faulted = false;
+        self.guard.reset();
         self.events.clear();
         let deadline = crate::client::deadline_after(self.p.connect_timeout_s);
         let idle = RobotCommand::default();
@@ -1039,9 +995,7 @@ impl RobotBackend for FriClient {
                 self.reply(&idle, false)?;
             }
         }
-        self.consecutive_missed = 0;
-        self.hold = HoldReason::None;
-        self.faulted = false;
+        self.guard.reset();
         self.events.clear();
         self.events
             .push(self.state.time, RobotEventKind::CommandingStarted);

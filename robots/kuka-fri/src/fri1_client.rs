@@ -92,6 +92,7 @@ use crate::fri1::{
     Command, Measurement, CMD_SIZE, FLAG_CARTDAMP, FLAG_CARTPOS, FLAG_CARTSTIFF, FLAG_JNTDAMP,
     FLAG_JNTPOS, FLAG_JNTSTIFF, FLAG_JNTTRQ, FLAG_TCPFT,
 };
+use crate::hold::{HoldReason, SafeHold};
 use crate::model::{isometry, ClientModel};
 use crate::wire::FrameError;
 
@@ -227,13 +228,6 @@ pub struct Fri1Counters {
     pub refused: u64,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum HoldReason {
-    None,
-    Outage,
-    Command,
-}
-
 /// The FRI 1.x client backend.
 pub struct Fri1Client {
     p: Fri1Params,
@@ -260,14 +254,12 @@ pub struct Fri1Client {
     events: EventQueue,
     counters: Fri1Counters,
     state: RobotState,
-    consecutive_missed: u32,
+    /// The safe-hold state machine (shared with the Sunrise client).
+    guard: SafeHold,
     timed_missed: u32,
     last_rx: Option<Instant>,
-    hold: HoldReason,
     anchor_q: [f32; 7],
     anchor_cart: [f32; 12],
-    good_cycles: u32,
-    faulted: bool,
     saturated: [bool; 7],
     rx_at: Option<Instant>,
     handling: Handling,
@@ -350,6 +342,7 @@ fn command_finite(c: &Command) -> bool {
 impl Fri1Client {
     /// A client with parameters `p` (not bound yet).
     pub fn new(p: Fri1Params) -> Result<Fri1Client, String> {
+        let guard = SafeHold::new(p.max_missed, p.on_outage, p.recover_cycles);
         if p.max_missed == 0 {
             return Err("`max_missed` must be at least 1".into());
         }
@@ -379,14 +372,11 @@ impl Fri1Client {
             events: EventQueue::default(),
             counters: Fri1Counters::default(),
             state: RobotState::default(),
-            consecutive_missed: 0,
+            guard,
             timed_missed: 0,
             last_rx: None,
-            hold: HoldReason::None,
             anchor_q: [0.0; 7],
             anchor_cart: [0.0; 12],
-            good_cycles: 0,
-            faulted: false,
             saturated: [false; 7],
             rx_at: None,
             handling: Handling::default(),
@@ -494,7 +484,7 @@ impl Fri1Client {
     /// `true` while the safe hold is engaged (outage, `HOLD` or a refused
     /// command).
     pub fn holding(&self) -> bool {
-        self.hold != HoldReason::None
+        self.guard.holding()
     }
 
     fn period_s(&self) -> f64 {
@@ -668,7 +658,7 @@ impl Fri1Client {
         if state != self.iface {
             if state == STATE_CMD {
                 self.events.push(time, RobotEventKind::CommandingStarted);
-                if self.hold != HoldReason::None {
+                if self.guard.holding() {
                     // Bumpless: hold where the robot is now.
                     self.set_anchor();
                 }
@@ -691,17 +681,9 @@ impl Fri1Client {
         }
         // Recovery after an outage.
         if state == STATE_CMD && in_time {
-            self.good_cycles = self.good_cycles.saturating_add(1);
-            if self.hold == HoldReason::Outage
-                && self.p.on_outage == OutagePolicy::Recover
-                && self.good_cycles >= self.p.recover_cycles
-            {
-                self.hold = HoldReason::None;
-                self.consecutive_missed = 0;
-                self.events.push(time, RobotEventKind::CommandingStarted);
-            }
+            self.guard.good_cycle(time, &mut self.events);
         } else if state != STATE_CMD {
-            self.good_cycles = 0;
+            self.guard.good_cycles = 0;
         }
         self.set_flags();
     }
@@ -709,9 +691,12 @@ impl Fri1Client {
     fn set_flags(&mut self) {
         let cmd = self.iface == STATE_CMD;
         let f = &mut self.state.flags;
-        f.set(StateFlags::COMMANDING, cmd && self.hold == HoldReason::None);
-        f.set(StateFlags::HOLDING, !cmd || self.hold != HoldReason::None);
-        f.set(StateFlags::FAULT, self.faulted);
+        f.set(
+            StateFlags::COMMANDING,
+            cmd && self.guard.hold == HoldReason::None,
+        );
+        f.set(StateFlags::HOLDING, !cmd || self.guard.holding());
+        f.set(StateFlags::FAULT, self.guard.faulted);
     }
 
     /// While waiting: counts the periods elapsed since the last
@@ -730,40 +715,21 @@ impl Fri1Client {
         }
     }
 
-    /// Counts `n` missed cycles; crossing `max_missed` consecutive ones
-    /// raises one `MissedCycles` event and engages the hold (the run's
-    /// total is reported when it ends, [`Self::end_missed_run`]), so a long
-    /// outage does not flood the event queue.
+    /// Counts `n` missed cycles (the hold logic: [`SafeHold::note_missed`];
+    /// armed once the session has started).
     fn note_missed(&mut self, n: u32) {
-        let before = self.consecutive_missed;
         self.counters.missed += u64::from(n);
-        self.consecutive_missed = self.consecutive_missed.saturating_add(n);
-        self.good_cycles = 0;
-        if self.started && self.consecutive_missed >= self.p.max_missed {
-            if before < self.p.max_missed {
-                self.events.push(
-                    self.state.time,
-                    RobotEventKind::MissedCycles {
-                        count: self.consecutive_missed,
-                    },
-                );
-            }
-            self.engage_hold(HoldReason::Outage);
+        if self
+            .guard
+            .note_missed(n, self.started, self.state.time, &mut self.events)
+        {
+            self.hold_began();
         }
     }
 
-    /// An in-time message ends a run of missed cycles; a run that engaged
-    /// the hold is reported with its length (`MissedCycles`).
+    /// An in-time message ends a run of missed cycles.
     fn end_missed_run(&mut self) {
-        if self.consecutive_missed >= self.p.max_missed {
-            self.events.push(
-                self.state.time,
-                RobotEventKind::MissedCycles {
-                    count: self.consecutive_missed,
-                },
-            );
-        }
-        self.consecutive_missed = 0;
+        self.guard.end_missed_run(self.state.time, &mut self.events);
     }
 
     /// The hold anchor: the measured joint positions and the pose the
@@ -775,19 +741,15 @@ impl Fri1Client {
     }
 
     fn engage_hold(&mut self, reason: HoldReason) {
-        if self.hold == HoldReason::None {
-            self.set_anchor();
-            self.counters.holds += 1;
-            self.events
-                .push(self.state.time, RobotEventKind::HoldEngaged);
+        if self.guard.engage(reason, self.state.time, &mut self.events) {
+            self.hold_began();
         }
-        if reason == HoldReason::Outage || self.hold == HoldReason::None {
-            self.hold = reason;
-        }
-        if reason == HoldReason::Outage && self.p.on_outage == OutagePolicy::Stop && !self.faulted {
-            self.faulted = true;
-            self.events.push(self.state.time, RobotEventKind::Fault);
-        }
+    }
+
+    /// A hold began: anchor it and count it.
+    fn hold_began(&mut self) {
+        self.set_anchor();
+        self.counters.holds += 1;
     }
 
     /// Receives until a valid newer measurement is pending (skipping the
@@ -1022,10 +984,10 @@ impl Fri1Client {
         if cmd_mode && refused.is_none() && !hold_cmd {
             match self.commanded(command, &mut c) {
                 Ok(()) => {
-                    if self.hold == HoldReason::Command {
-                        self.hold = HoldReason::None;
+                    if self.guard.hold == HoldReason::Command {
+                        self.guard.hold = HoldReason::None;
                     }
-                    forwarded = self.hold == HoldReason::None;
+                    forwarded = self.guard.hold == HoldReason::None;
                 }
                 Err(e) => refused = Some(e),
             }
@@ -1188,11 +1150,8 @@ impl RobotBackend for Fri1Client {
             c.encode(&mut self.tx);
             self.send()?;
         }
-        self.consecutive_missed = 0;
+        self.guard.reset();
         self.timed_missed = 0;
-        self.good_cycles = 0;
-        self.hold = HoldReason::None;
-        self.faulted = false;
         self.events.clear();
         self.events
             .push(self.state.time, RobotEventKind::CommandingStarted);

@@ -29,6 +29,7 @@ pub mod faults;
 pub mod fri1;
 pub mod fri1_client;
 pub mod fri1_emulator;
+mod hold;
 pub mod model;
 pub mod proto;
 pub mod wire;
