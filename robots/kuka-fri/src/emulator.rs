@@ -438,7 +438,7 @@ impl Emulator {
             self.answer_this_cycle = false;
             match self.p.pacing {
                 Pacing::Realtime => {
-                    let deadline = t_start + period * (k as u32 + 1);
+                    let deadline = t_start + crate::faults::periods(period, k + 1);
                     self.collect(deadline, None);
                 }
                 Pacing::Lockstep => {

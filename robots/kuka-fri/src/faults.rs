@@ -20,6 +20,7 @@
 //! ([`FaultInjector::drop_answer`]).
 
 use std::net::{SocketAddr, UdpSocket};
+use std::time::Duration;
 
 use serde::Deserialize;
 use taskframe_robot_sim::common::Noise;
@@ -254,5 +255,27 @@ impl FaultInjector {
             self.counters.answers_lost += 1;
         }
         d
+    }
+}
+
+/// `n` send periods as a `Duration` (u64 nanoseconds: no wrap for
+/// centuries of 1 ms cycles; `Duration * u32` would wrap after 49.7 days).
+pub(crate) fn periods(period: Duration, n: u64) -> Duration {
+    Duration::from_nanos((period.as_nanos() as u64).saturating_mul(n))
+}
+
+#[cfg(test)]
+mod period_tests {
+    use super::*;
+
+    /// 60 days of 1 ms cycles (past u32 cycles, where `Duration * u32`
+    /// wraps) and an exact small case.
+    #[test]
+    fn periods_do_not_wrap() {
+        let ms = Duration::from_millis(1);
+        assert_eq!(periods(ms, 3), Duration::from_millis(3));
+        let n = 60 * 86_400 * 1000u64;
+        assert!(n > u32::MAX as u64);
+        assert_eq!(periods(ms, n), Duration::from_secs(60 * 86_400));
     }
 }

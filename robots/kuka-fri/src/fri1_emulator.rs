@@ -429,7 +429,7 @@ impl Fri1Emulator {
             self.rx_cmd = None;
             let delivered = self.send_measurement(k);
             match self.p.pacing {
-                Pacing::Realtime => self.collect(None, t0 + period * (k as u32 + 1)),
+                Pacing::Realtime => self.collect(None, t0 + crate::faults::periods(period, k + 1)),
                 Pacing::Lockstep => {
                     let wait = delivered.then(|| {
                         Instant::now() + Duration::from_millis(self.p.answer_timeout_ms as u64)
