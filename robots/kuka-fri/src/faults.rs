@@ -187,16 +187,17 @@ impl FaultInjector {
         to: SocketAddr,
     ) -> SendOutcome {
         let mut out = SendOutcome::default();
-        let mut j = 0;
-        while j < self.delayed.len() {
-            if self.delayed[j].0 <= k {
-                let (_, b) = self.delayed.swap_remove(j);
-                let _ = socket.send_to(&b, to);
+        // Due delayed/reordered datagrams first, in the order they were
+        // held back.
+        self.delayed.retain(|(due, b)| {
+            if *due <= k {
+                let _ = socket.send_to(b, to);
                 out.datagrams += 1;
+                false
             } else {
-                j += 1;
+                true
             }
-        }
+        });
         if self.p.in_outage(k) {
             self.counters.outage += 1;
             out.lost = true;
