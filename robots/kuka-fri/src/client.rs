@@ -643,7 +643,12 @@ impl FriClient {
         if q.len() != 7 || q.iter().any(|v| !v.is_finite() || v.abs() > 10.0) {
             return Ok(false);
         }
-        let opt7 = |v: &[f64]| v.len() == 7 && v.iter().all(|x| x.is_finite());
+        // Seven finite values within ±`limit` (joint positions in rad,
+        // torques in N·m: SDK 1.15 has no checksum, and a flipped exponent
+        // bit must not reach the state; the LBR joints are rated ≤ 320 N·m).
+        let opt7 = |v: &[f64], limit: f64| {
+            v.len() == 7 && v.iter().all(|x| x.is_finite() && x.abs() <= limit)
+        };
         let tau_m = proto::values(&md.measured_torque);
         let tau_e = proto::values(&md.external_torque);
         let cmd_q = proto::values(&md.commanded_joint_position);
@@ -653,8 +658,13 @@ impl FriClient {
             .as_ref()
             .map(|i| proto::values(&i.joint_position))
             .unwrap_or(&[]);
-        for v in [tau_m, tau_e, cmd_q, ipo_q] {
-            if !v.is_empty() && !opt7(v) {
+        for (v, limit) in [
+            (tau_m, 1000.0),
+            (tau_e, 1000.0),
+            (cmd_q, 10.0),
+            (ipo_q, 10.0),
+        ] {
+            if !v.is_empty() && !opt7(v, limit) {
                 return Ok(false);
             }
         }

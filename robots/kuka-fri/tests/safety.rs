@@ -259,8 +259,19 @@ fn bad_datagrams_are_counted_by_kind() {
     let mut nan = Vec::new();
     wire::frame(f, &m, &mut nan).unwrap();
     assert!(!c.handle_datagram(&nan, from).unwrap());
+    // An external torque with a flipped exponent bit (SDK 1.15 has no
+    // checksum): dropped as bad content, not put into the state.
+    let mut m = FriMonitoringMessage::default();
+    wire::decode_monitoring(f, &monitoring_datagram(f, 6, MONITORING_ID), &mut m).unwrap();
+    m.monitor_data.as_mut().unwrap().external_torque =
+        Some(taskframe_robot_kuka_fri::proto::JointValues {
+            value: vec![0.0, 0.0, 9.2e19, 0.0, 0.0, 0.0, 0.0],
+        });
+    let mut huge = Vec::new();
+    wire::frame(f, &m, &mut huge).unwrap();
+    assert!(!c.handle_datagram(&huge, from).unwrap());
     assert!(c
-        .handle_datagram(&monitoring_datagram(f, 6, MONITORING_ID), from)
+        .handle_datagram(&monitoring_datagram(f, 7, MONITORING_ID), from)
         .unwrap());
     let n = c.counters();
     assert_eq!(
@@ -272,11 +283,11 @@ fn bad_datagrams_are_counted_by_kind() {
             n.bad_content,
             n.received
         ),
-        (1, 1, 1, 1, 1, 2),
+        (1, 1, 1, 1, 2, 2),
         "{n:?}"
     );
-    // Gap 1 → 6 with messages 2–5 dropped: 4 missed cycles.
-    assert_eq!(n.missed, 4);
+    // Gap 1 → 7 with messages 2–6 dropped: 5 missed cycles.
+    assert_eq!(n.missed, 5);
 }
 
 #[test]
