@@ -329,21 +329,24 @@ impl PrimitiveRunner for DiscreteRunner {
         let (a, b) = (self.st.alpha, self.st.beta);
         let (ca, cb) = (a * b * self.inv_tau2, a * self.inv_tau);
         self.rk.update(dt, ca, cb);
-        for i in 0..d {
-            let g = ca * self.goal[i];
-            let fs = self.sigma[i] * self.inv_tau2;
-            let (u0, um, u1) = (
-                g + fs * self.f_now[i],
-                g + fs * self.f_mid[i],
-                g + fs * self.f_next[i],
-            );
-            let (yn, vn) = self.rk.apply(self.y[i], self.v[i], u0, um, u1);
-            self.y[i] = yn;
-            self.v[i] = vn;
-            y[i] = yn;
-            yd[i] = vn;
+        let (rk, inv_tau2) = (&self.rk, self.inv_tau2);
+        let state = self.y.iter_mut().zip(self.v.iter_mut());
+        let gains = self.goal.iter().zip(&self.sigma);
+        let forcing = self.f_now.iter().zip(self.f_mid.iter().zip(&self.f_next));
+        let outputs = y.iter_mut().zip(yd.iter_mut().zip(ydd.iter_mut()));
+        for ((((ys, vs), (goal, sigma)), (&f0, (&fm, &f1))), (yo, (ydo, yddo))) in
+            state.zip(gains).zip(forcing).zip(outputs)
+        {
+            let g = ca * goal;
+            let fs = sigma * inv_tau2;
+            let (u0, um, u1) = (g + fs * f0, g + fs * fm, g + fs * f1);
+            let (yn, vn) = rk.apply(*ys, *vs, u0, um, u1);
+            *ys = yn;
+            *vs = vn;
+            *yo = yn;
+            *ydo = vn;
             // The acceleration at t_new: f_next (taskframe), f_now (mp).
-            ydd[i] = -ca * yn - cb * vn + if mp { u0 } else { u1 };
+            *yddo = -ca * yn - cb * vn + if mp { u0 } else { u1 };
         }
         self.t += dt;
         self.s = s_new;
