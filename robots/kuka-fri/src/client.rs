@@ -557,6 +557,7 @@ impl FriClient {
             self.counters.bad_content += 1;
             return Ok(false);
         }
+        let mut in_time = self.timeout_missed == 0;
         if let Some(last) = self.last_ctrl_seq {
             // Missed: the sequence gap, less what the receive timeouts
             // already counted while waiting for this message.
@@ -564,11 +565,30 @@ impl FriClient {
             let extra = gap.saturating_sub(self.timeout_missed);
             if gap == 0 {
                 self.end_missed_run();
-            } else if extra > 0 {
-                self.note_missed(extra);
+            } else {
+                in_time = false;
+                if extra > 0 {
+                    self.note_missed(extra);
+                }
             }
         }
         self.timeout_missed = 0;
+        // Recovery after an outage: only messages in time count as good
+        // cycles (as in the FRI 1.x client).
+        if self.session == SessionState::CommandingActive {
+            if in_time {
+                self.guard.good_cycle(self.state.time, &mut self.events);
+            }
+        } else {
+            self.guard.good_cycles = 0;
+        }
+        // The hold flags after this message's misses and recovery.
+        let commanding = self.session == SessionState::CommandingActive && !self.guard.holding();
+        self.state.flags.set(StateFlags::COMMANDING, commanding);
+        self.state
+            .flags
+            .set(StateFlags::HOLDING, self.guard.holding());
+        self.state.flags.set(StateFlags::FAULT, self.guard.faulted);
         self.last_ctrl_seq = Some(seq);
         self.counters.received += 1;
         self.rx_count += 1;
@@ -748,12 +768,6 @@ impl FriClient {
                     level: quality.clamp(0, 3) as u8,
                 },
             );
-        }
-        // Recovery after an outage.
-        if session == SessionState::CommandingActive {
-            self.guard.good_cycle(time, &mut self.events);
-        } else {
-            self.guard.good_cycles = 0;
         }
         let s = &mut self.state;
         s.cycle = self.counters.received;

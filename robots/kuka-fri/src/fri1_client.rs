@@ -342,13 +342,13 @@ fn command_finite(c: &Command) -> bool {
 impl Fri1Client {
     /// A client with parameters `p` (not bound yet).
     pub fn new(p: Fri1Params) -> Result<Fri1Client, String> {
-        let guard = SafeHold::new(p.max_missed, p.on_outage, p.recover_cycles);
         if p.max_missed == 0 {
             return Err("`max_missed` must be at least 1".into());
         }
         if p.send_period_ms == 0 || p.send_period_ms > 100 {
             return Err("`send_period_ms` must be 1 to 100".into());
         }
+        let guard = SafeHold::new(p.max_missed, p.on_outage, p.recover_cycles);
         let model = ClientModel::new(&p.tool, isometry(p.task_frame_xyz, p.task_frame_rpy))?;
         Ok(Fri1Client {
             p,

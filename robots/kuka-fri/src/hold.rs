@@ -36,6 +36,8 @@ pub(crate) struct SafeHold {
     pub(crate) hold: HoldReason,
     /// `on_outage = "stop"` after an outage: held for the session.
     pub(crate) faulted: bool,
+    /// The current run of misses engaged the hold (and was reported).
+    run_engaged: bool,
 }
 
 impl SafeHold {
@@ -49,6 +51,7 @@ impl SafeHold {
             good_cycles: 0,
             hold: HoldReason::None,
             faulted: false,
+            run_engaged: false,
         }
     }
 
@@ -58,6 +61,7 @@ impl SafeHold {
         self.good_cycles = 0;
         self.hold = HoldReason::None;
         self.faulted = false;
+        self.run_engaged = false;
     }
 
     /// Counts `n` missed cycles. When the run reaches `max_missed` (and
@@ -72,13 +76,13 @@ impl SafeHold {
         time: f64,
         events: &mut EventQueue,
     ) -> bool {
-        let before = self.consecutive_missed;
         self.consecutive_missed = self.consecutive_missed.saturating_add(n);
         self.good_cycles = 0;
         if !armed || self.consecutive_missed < self.max_missed {
             return false;
         }
-        if before < self.max_missed {
+        if !self.run_engaged {
+            self.run_engaged = true;
             events.push(
                 time,
                 RobotEventKind::MissedCycles {
@@ -92,7 +96,8 @@ impl SafeHold {
     /// An in-time message ends a run of missed cycles; a run that engaged
     /// the hold is reported with its length (`MissedCycles`).
     pub(crate) fn end_missed_run(&mut self, time: f64, events: &mut EventQueue) {
-        if self.consecutive_missed >= self.max_missed {
+        if self.run_engaged {
+            self.run_engaged = false;
             events.push(
                 time,
                 RobotEventKind::MissedCycles {
@@ -136,8 +141,9 @@ impl SafeHold {
             && self.on_outage == OutagePolicy::Recover
             && self.good_cycles >= self.recover_cycles
         {
+            // The run of misses itself ends (and is reported) with the
+            // next in-time message (`end_missed_run`).
             self.hold = HoldReason::None;
-            self.consecutive_missed = 0;
             events.push(time, RobotEventKind::CommandingStarted);
         }
     }

@@ -371,3 +371,44 @@ fn bad_parameters_are_clear_errors() {
     let ok = FriClient::from_params(&params("[robot]\nplugin = \"kuka-fri\"\nsdk = \"2.7\"\nport = 30201\n[robot.emulator]\npacing = \"lockstep\"\n")).unwrap();
     assert_eq!(ok.params().port, 30201);
 }
+
+/// After an outage (sequence 1 → 102) only messages in time count towards
+/// `recover_cycles`: with 1, the hold is released by 103, not by 102 (the
+/// first after the gap); the run is reported when it engages the hold and
+/// with its length when it ends; the state of 102 already shows HOLDING.
+#[test]
+fn recovery_counts_only_messages_in_time() {
+    use taskframe_core::robot::{RobotEventKind, StateFlags};
+    let from: SocketAddr = "127.0.0.1:1".parse().unwrap();
+    let f = WireFormat::Sdk115;
+    let mut c = FriClient::new(FriParams {
+        recover_cycles: 1,
+        ..FriParams::default()
+    })
+    .unwrap();
+    assert!(c
+        .handle_datagram(&monitoring_datagram(f, 1, MONITORING_ID), from)
+        .unwrap());
+    while c.poll_event().is_some() {}
+    assert!(c
+        .handle_datagram(&monitoring_datagram(f, 102, MONITORING_ID), from)
+        .unwrap());
+    assert!(c.state().flags.contains(StateFlags::HOLDING));
+    assert!(!c.state().flags.contains(StateFlags::COMMANDING));
+    assert!(c
+        .handle_datagram(&monitoring_datagram(f, 103, MONITORING_ID), from)
+        .unwrap());
+    assert!(!c.state().flags.contains(StateFlags::HOLDING));
+    assert!(c.state().flags.contains(StateFlags::COMMANDING));
+    let kinds: Vec<RobotEventKind> =
+        std::iter::from_fn(|| c.poll_event().map(|e| e.kind)).collect();
+    assert_eq!(
+        kinds,
+        [
+            RobotEventKind::MissedCycles { count: 100 },
+            RobotEventKind::HoldEngaged,
+            RobotEventKind::MissedCycles { count: 100 },
+            RobotEventKind::CommandingStarted,
+        ]
+    );
+}
