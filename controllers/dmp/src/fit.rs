@@ -204,17 +204,10 @@ pub(crate) struct RhythmicTarget {
 }
 
 /// Drift removal, anchor and `f_t = τ² ÿ − α (β (g − y) − τ ẏ)` by periodic
-/// central differences (see [`fit_rhythmic`]).
-pub(crate) fn rhythmic_target(
-    values: &[f64],
-    dims: usize,
-    period: f64,
-    p: &DmpParams,
-) -> RhythmicTarget {
+/// central differences (see [`fit_rhythmic`]). With `τ = T/(2π)` and the
+/// sample step `T/n` the period cancels: `f_t` depends on the samples only.
+pub(crate) fn rhythmic_target(values: &[f64], dims: usize, p: &DmpParams) -> RhythmicTarget {
     let n = values.len() / dims - 1;
-    let h = period / n as f64;
-    let (inv_2h, inv_h2) = (0.5 / h, 1.0 / (h * h));
-    let tau = period / std::f64::consts::TAU;
     let (alpha, beta) = (p.alpha, p.beta());
     let mut anchor = vec![0.0; dims];
     let mut amplitude = vec![0.0; dims];
@@ -223,7 +216,14 @@ pub(crate) fn rhythmic_target(
     // y with its periodic neighbours: yp[j + 1] = y_j, yp[0] = y_{n−1},
     // yp[n + 1] = y_0.
     let mut yp = vec![0.0; n + 2];
-    let (c2, c1, c0) = (tau * tau * inv_h2, alpha * tau * inv_2h, alpha * beta);
+    // τ²/h² = (n/2π)² and α τ/(2h) = α n/(4π): independent of the period
+    // (no overflow for extreme periods).
+    let nf = n as f64;
+    let (c2, c1, c0) = (
+        (nf / std::f64::consts::TAU).powi(2),
+        alpha * nf / (2.0 * std::f64::consts::TAU),
+        alpha * beta,
+    );
     for d in 0..dims {
         let drift_step = (values[n * dims + d] - values[d]) / n as f64;
         let mut ramp = 0.0;
@@ -293,11 +293,19 @@ pub fn fit_rhythmic(
         anchor,
         amplitude,
         start,
-    } = rhythmic_target(values, dims, period, p);
+    } = rhythmic_target(values, dims, p);
     // Joint least squares on the normalised features (see the doc comment)
     // on the grid of n_g = K m phases, where the features are shifts of one
     // kernel (`GridKernel`): X Xᵀ is circulant and X F a correlation.
     let m = n.div_ceil(k);
+    if !n.is_multiple_of(k) && n < 2 * k {
+        // Fewer than two samples per basis function: resampling onto the
+        // grid would be coarse; the direct least squares is cheap here.
+        let weights = weights_direct(&f, n, dims, &basis, p.regularization)?;
+        return finish_rhythmic(
+            weights, dims, period, alpha, beta, basis, anchor, amplitude, start,
+        );
+    }
     let Basis::VonMises { h: conc, .. } = basis else {
         unreachable!("von_mises basis")
     };
@@ -364,6 +372,24 @@ pub fn fit_rhythmic(
         }
     }
     let weights = solve_circulant(&c, &b, p.regularization);
+    finish_rhythmic(
+        weights, dims, period, alpha, beta, basis, anchor, amplitude, start,
+    )
+}
+
+/// The fitted state, or an error if a weight is not finite.
+#[allow(clippy::too_many_arguments)]
+fn finish_rhythmic(
+    weights: Vec<f64>,
+    dims: usize,
+    period: f64,
+    alpha: f64,
+    beta: f64,
+    basis: Basis,
+    anchor: Vec<f64>,
+    amplitude: Vec<f64>,
+    start: Vec<f64>,
+) -> Result<RhythmicState, String> {
     if weights.iter().any(|w| !w.is_finite()) {
         return Err("the fit produced non-finite weights (check the demonstration)".into());
     }
@@ -380,6 +406,40 @@ pub fn fit_rhythmic(
     })
 }
 
+/// Joint ridge least squares on the sample grid written out directly: one
+/// basis evaluation per sample, dense `X` (`K × n`), `(X Xᵀ + λ I)⁻¹ X F`
+/// by Cholesky (pseudo-inverse if singular). `f` is `D` runs of `n`; the
+/// weights are `D` runs of `K`. Used where the grid fit's resampling would
+/// be coarse (n < 2K, n not a multiple of K), and as the grid fit's
+/// reference in the tests.
+pub(crate) fn weights_direct(
+    f: &[f64],
+    n: usize,
+    dims: usize,
+    basis: &Basis,
+    lambda: f64,
+) -> Result<Vec<f64>, String> {
+    let k = basis.count();
+    let mut win = basis.window();
+    let mut x = DMatrix::<f64>::zeros(k, n);
+    for j in 0..n {
+        basis.eval(std::f64::consts::TAU * j as f64 / n as f64, &mut win);
+        let inv = win.inv_sum();
+        for (i, v) in win.active() {
+            x[(i, j)] = v * inv;
+        }
+    }
+    let fm = DMatrix::from_column_slice(n, dims, f);
+    let w = solve_spd(&x * x.transpose(), &x * fm, lambda)?;
+    let mut out = vec![0.0; dims * k];
+    for d in 0..dims {
+        for i in 0..k {
+            out[d * k + i] = w[(i, d)];
+        }
+    }
+    Ok(out)
+}
+
 /// Solves `(C + λ I) W = B` for the symmetric circulant `C` of first row
 /// `c` (`C_il = c[(l − i) mod K]`) and `B` given as `D` runs of `K`, by its
 /// eigen-decomposition: `C = F⁻¹ diag(μ) F` with the real eigenvalues
@@ -394,8 +454,11 @@ pub(crate) fn solve_circulant(c: &[f64], b: &[f64], lambda: f64) -> Vec<f64> {
     let cs: Vec<f64> = (0..k)
         .map(|p| (std::f64::consts::TAU * p as f64 / k as f64).cos())
         .collect();
-    // The K × K cosine matrix cos(2π p q/K), the index p q mod K stepped.
-    let mut cm = vec![0.0; k * k];
+    // Σ_p x_p cos(2π p q/K) for every q: through the K × K cosine matrix
+    // (vectorised dot products) up to K = 1024 (8 MB), else with the index
+    // p q mod K stepped (O(K) memory).
+    let dense = k <= 1024;
+    let mut cm = vec![0.0; if dense { k * k } else { 0 }];
     for (q, row) in cm.chunks_exact_mut(k).enumerate() {
         let mut idx = 0;
         for v in row.iter_mut() {
@@ -406,8 +469,24 @@ pub(crate) fn solve_circulant(c: &[f64], b: &[f64], lambda: f64) -> Vec<f64> {
             }
         }
     }
-    let cosine_sums =
-        |x: &[f64]| -> Vec<f64> { cm.chunks_exact(k).map(|row| dot(row, x)).collect() };
+    let cosine_sums = |x: &[f64]| -> Vec<f64> {
+        if dense {
+            return cm.chunks_exact(k).map(|row| dot(row, x)).collect();
+        }
+        (0..k)
+            .map(|q| {
+                let (mut s, mut idx) = (0.0, 0);
+                for v in x {
+                    s += v * cs[idx];
+                    idx += q;
+                    if idx >= k {
+                        idx -= k;
+                    }
+                }
+                s
+            })
+            .collect()
+    };
     let mu: Vec<f64> = cosine_sums(c).iter().map(|v| v + lambda).collect();
     let top = mu.iter().fold(0.0f64, |a, v| a.max(v.abs()));
     let inv: Vec<f64> = mu
@@ -679,39 +758,6 @@ fn lwr_sums_dyn(
 mod tests {
     use super::*;
 
-    /// Joint least squares on the sample grid written out directly (one
-    /// basis evaluation per sample, dense `X Xᵀ`): the reference of the
-    /// circulant grid fit in `fit_rhythmic`.
-    fn rhythmic_weights_direct(
-        values: &[f64],
-        dims: usize,
-        period: f64,
-        p: &DmpParams,
-    ) -> Vec<f64> {
-        let t = rhythmic_target(values, dims, period, p);
-        let n = values.len() / dims - 1;
-        let k = p.basis;
-        let basis = Basis::von_mises(k, p.overlap);
-        let mut win = basis.window();
-        let mut x = DMatrix::<f64>::zeros(k, n);
-        for j in 0..n {
-            basis.eval(std::f64::consts::TAU * j as f64 / n as f64, &mut win);
-            let inv = win.inv_sum();
-            for (i, v) in win.active() {
-                x[(i, j)] = v * inv;
-            }
-        }
-        let f = DMatrix::from_column_slice(n, dims, &t.f);
-        let w = solve_spd(&x * x.transpose(), &x * f, p.regularization).unwrap();
-        let mut out = vec![0.0; dims * k];
-        for d in 0..dims {
-            for i in 0..k {
-                out[d * k + i] = w[(i, d)];
-            }
-        }
-        out
-    }
-
     /// The grid fit equals the direct least squares when the sample count
     /// is a multiple of K (the same problem); when the target is resampled
     /// the forcing differs by 1e-8 of its range at n = 999, K = 50 and
@@ -742,10 +788,11 @@ mod tests {
                 ..DmpParams::default()
             };
             let st = fit_rhythmic(&v, dims, 1.3, &p).unwrap();
-            let want = rhythmic_weights_direct(&v, dims, 1.3, &p);
+            let target = rhythmic_target(&v, dims, &p).f;
+            let want = weights_direct(&target, n, dims, &Basis::von_mises(k, ov), lambda).unwrap();
             let basis = Basis::von_mises(k, ov);
             let mut win = basis.window();
-            let target = rhythmic_target(&v, dims, 1.3, &p).f;
+            let target = rhythmic_target(&v, dims, &p).f;
             for d in 0..dims {
                 let col = &target[d * n..(d + 1) * n];
                 let range = col.iter().cloned().fold(f64::MIN, f64::max)
@@ -764,26 +811,34 @@ mod tests {
         }
     }
 
-    /// Fewer samples than basis functions (the grid is then finer than the
-    /// samples): a finite fit that still passes near the samples.
+    /// Coarse demonstrations (fewer than two samples per basis function,
+    /// n not a multiple of K) take the direct sample-grid least squares,
+    /// which passes through the samples; the resampled grid fit was off by
+    /// up to 4.5e-3 of the range here (and 8e-2 for n = 3, K = 2).
     #[test]
-    fn rhythmic_grid_fit_with_fewer_samples_than_basis_functions() {
-        // (n, tolerance relative to the target's range): the grid fits the
-        // samples' periodic cubic interpolant, which the basis follows
-        // (measured worst: 4.5e-3, 1.0e-3, 4.3e-5; the direct sample-grid
-        // least squares would interpolate exactly).
-        for (n, tol) in [(3usize, 1e-2), (7, 2e-3), (20, 1e-4)] {
+    fn rhythmic_fit_with_fewer_samples_than_basis_functions() {
+        // (n, K, tolerance relative to the target's range): through the
+        // samples when K ≥ n (measured ≤ 2e-8); with K = 2 for 3 samples the
+        // least-squares residual itself (measured 3.7e-2).
+        for (n, k, tol) in [
+            (3usize, 50, 1e-6),
+            (7, 50, 1e-6),
+            (20, 50, 1e-6),
+            (11, 10, 1e-6),
+            (3, 2, 5e-2),
+        ] {
             let v: Vec<f64> = (0..=n)
                 .map(|j| (std::f64::consts::TAU * j as f64 / n as f64).cos())
                 .collect();
             let p = DmpParams {
                 regularization: 1e-8,
+                basis: k,
                 ..DmpParams::default()
             };
             let st = fit_rhythmic(&v, 1, 1.0, &p).unwrap();
             assert!(st.weights.iter().all(|w| w.is_finite()), "n {n}");
             // The fitted forcing reproduces the target at the samples.
-            let target = rhythmic_target(&v, 1, 1.0, &p).f;
+            let target = rhythmic_target(&v, 1, &p).f;
             let basis = Basis::von_mises(p.basis, p.overlap);
             let mut win = basis.window();
             let range = target.iter().cloned().fold(f64::MIN, f64::max)
@@ -793,7 +848,7 @@ mod tests {
                 let got = win.normalised(&st.weights);
                 assert!(
                     (got - want).abs() < tol * range,
-                    "n {n} sample {j}: {got} vs {want}"
+                    "n {n} K {k} sample {j}: {got} vs {want}"
                 );
             }
         }

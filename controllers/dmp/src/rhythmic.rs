@@ -18,6 +18,12 @@ use taskframe_core::primitive::{check_dims, PrimitiveRunner, StepError};
 use crate::basis::Basis;
 use crate::rk4::Rk4Map;
 
+/// Shortest period a rhythmic DMP accepts, s (beyond it `1/τ²` overflows
+/// towards infinity in the step).
+pub const MIN_PERIOD_S: f64 = 1e-6;
+/// Longest period a rhythmic DMP accepts, s.
+pub const MAX_PERIOD_S: f64 = 1e9;
+
 /// Minimum size of a rhythmic runner's forcing table (phases per period).
 ///
 /// **Choice:** the runner does not evaluate the von Mises basis each step
@@ -109,7 +115,7 @@ impl GridKernel {
         let k = n / m;
         // g cyclic and padded: gp[u] = g at cyclic offset (u mod n).
         let mut gp = vec![0.0; n + l];
-        let mut u = n - self.lo;
+        let mut u = (n - self.lo) % n;
         for &v in &self.g {
             gp[u] = v;
             u = if u + 1 == n { 0 } else { u + 1 };
@@ -180,7 +186,7 @@ pub fn forcing_table(st: &RhythmicState) -> Vec<f64> {
             }
         }
         // Fold the padding: acc[u] is row (u − lo) mod n.
-        let mut row = n - kern.lo;
+        let mut row = (n - kern.lo) % n;
         for &v in &acc {
             t[row * d + i] += v;
             row = if row + 1 == n { 0 } else { row + 1 };
@@ -257,6 +263,23 @@ impl RhythmicState {
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(format!("{name} = {v}; a finite value > 0 is needed"));
+            }
+        }
+        if !(MIN_PERIOD_S..=MAX_PERIOD_S).contains(&self.period) {
+            return Err(format!(
+                "period = {} s; allowed {MIN_PERIOD_S} to {MAX_PERIOD_S} s",
+                self.period
+            ));
+        }
+        if let Basis::VonMises { count, h } = self.basis {
+            // Halfway between two centres the nearest function must stay
+            // well above the exp(−30) cut-off, or the normalised basis has
+            // holes (`2h sin²(π/2K)` ≤ 25; any overlap ≥ 1e-6 gives ≤ 7).
+            let half = (std::f64::consts::PI / (2.0 * count as f64)).sin();
+            if 2.0 * h * half * half > 25.0 {
+                return Err(format!(
+                    "von_mises basis too narrow (h = {h} for {count} functions): halfway between centres it falls below exp(−25)"
+                ));
             }
         }
         Ok(())
@@ -392,8 +415,8 @@ impl PrimitiveRunner for RhythmicRunner {
 
     /// Frequency modulation: the new period T, `τ = T/(2π)`.
     fn set_duration(&mut self, duration_s: f64) -> Result<(), StepError> {
-        if !(duration_s.is_finite() && duration_s > 0.0) {
-            return Err(StepError::InvalidValue("period (must be finite and > 0)"));
+        if !(MIN_PERIOD_S..=MAX_PERIOD_S).contains(&duration_s) {
+            return Err(StepError::InvalidValue("period (must be 1e-6 to 1e9 s)"));
         }
         self.tau = duration_s / TWO_PI;
         self.inv_tau = 1.0 / self.tau;
@@ -520,6 +543,48 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Narrow functions: at K = 2000 the table has one step between
+    /// centres, and near the validation bound the kernel has no
+    /// neighbouring offset at all (lo = 0) — the table is still the direct
+    /// basis at its nodes; narrower states are refused, not a panic.
+    #[test]
+    fn narrow_basis_tables_and_the_width_bound() {
+        let k = 2000;
+        let half = (std::f64::consts::PI / (2.0 * k as f64)).sin();
+        let st = |h: f64| RhythmicState {
+            dims: 1,
+            period: 1.0,
+            alpha: 25.0,
+            beta: 6.25,
+            basis: Basis::VonMises { count: k, h },
+            weights: (0..k).map(|i| ((i * 7919) % 13) as f64 / 13.0).collect(),
+            anchor: vec![0.0],
+            amplitude: vec![1.0],
+            start: vec![0.0],
+        };
+        let ok = st(24.0 / (2.0 * half * half));
+        ok.validate().unwrap();
+        let t = forcing_table(&ok);
+        assert_eq!(t.len(), k);
+        let mut win = ok.basis.window();
+        for (j, got) in t.iter().enumerate() {
+            ok.basis.eval(TWO_PI * j as f64 / k as f64, &mut win);
+            let want = win.normalised(&ok.weights);
+            assert!((got - want).abs() < 1e-12, "node {j}: {got} vs {want}");
+        }
+        assert!(RhythmicRunner::new(&ok).is_ok());
+        for h in [26.0, 1e3, 1e6].map(|x| x / (2.0 * half * half)) {
+            let bad = st(h);
+            let e = bad.validate().unwrap_err();
+            assert!(e.contains("too narrow"), "{e}");
+            assert!(RhythmicRunner::new(&bad).is_err());
+        }
+        // The period bounds (1/τ² must stay finite in the step).
+        let mut short = st(100.0);
+        short.period = 1e-160;
+        assert!(short.validate().unwrap_err().contains("period"));
     }
 
     #[test]
