@@ -84,42 +84,36 @@ fn steal_ms() -> Option<f64> {
     Some(steal * 10.0) // USER_HZ = 100
 }
 
-#[test]
-#[ignore = "60 s wall-clock soak; run with --ignored"]
-fn soak_one_khz_realtime() {
-    let secs: f64 = std::env::var("FRI_SOAK_S")
+/// The soak's duration, s (`FRI_SOAK_S`, default 60).
+fn soak_secs() -> f64 {
+    std::env::var("FRI_SOAK_S")
         .ok()
         .and_then(|s| s.parse().ok())
-        .unwrap_or(60.0);
-    let mut c = FriClient::new(FriParams {
-        bind: "127.0.0.1".into(),
-        port: 0,
-        connect_timeout_s: 20.0,
-        ..FriParams::default()
-    })
-    .unwrap();
-    let addr = c.bind().unwrap();
-    let sim = SimLwr::new(
+        .unwrap_or(60.0)
+}
+
+/// The simulated LWR behind the emulator (free space).
+fn free_sim() -> SimLwr {
+    SimLwr::new(
         LwrParams::default(),
         Box::new(Free),
         &BuildContext::default(),
     )
-    .unwrap();
-    let emu = Emulator::spawn(
-        EmulatorParams {
-            client: addr.to_string(),
-            bind: "127.0.0.1:0".into(),
-            pacing: Pacing::Realtime,
-            ..EmulatorParams::default()
-        },
-        sim,
-    )
-    .unwrap();
-    let mut s = RobotState::default();
-    c.start(&mut s).unwrap();
+    .unwrap()
+}
+
+/// What `soak_cycles` measured.
+struct SoakRun {
+    errors: usize,
+    cpu: (u32, u32, u32),
+    steal_ms: Option<f64>,
+    holding_cycles: u64,
+}
+
+/// `n` cycles of a 1 cm, 0.5 Hz Cartesian motion around the start pose,
+/// each timed on the thread's CPU clock.
+fn soak_cycles(c: &mut dyn RobotBackend, s: &mut RobotState, n: usize) -> SoakRun {
     let p0 = s.pose;
-    let n = (secs * 1000.0) as usize;
-    let start_sent = c.counters().sent;
     let mut cmd = RobotCommand {
         flags: CommandFlags::CARTESIAN_IMPEDANCE | CommandFlags::WRENCH,
         stiffness: Vector6::new(1000.0, 1000.0, 1000.0, 100.0, 100.0, 100.0),
@@ -127,6 +121,7 @@ fn soak_one_khz_realtime() {
         ..RobotCommand::default()
     };
     let mut errors = 0;
+    let mut holding_cycles = 0;
     let mut cpu = CpuProbe::new(n);
     let steal0 = steal_ms();
     for k in 0..n {
@@ -135,16 +130,54 @@ fn soak_one_khz_realtime() {
             cmd.pose = p0;
             cmd.pose.translation.vector +=
                 Vector3::new(0.01 * (std::f64::consts::PI * t).sin(), 0.0, 0.0);
-            c.cycle(&cmd, &mut s)
+            c.cycle(&cmd, s)
         });
         if let Err(e) = r {
             errors += 1;
             println!("cycle {k}: {e}");
             break;
         }
+        if s.flags.contains(taskframe_core::robot::StateFlags::HOLDING) {
+            holding_cycles += 1;
+        }
     }
-    let steal = steal0.zip(steal_ms()).map(|(a, b)| b - a);
-    let (cpu50, cpu99, cpu_max) = cpu.summary();
+    SoakRun {
+        errors,
+        cpu: cpu.summary(),
+        steal_ms: steal0.zip(steal_ms()).map(|(a, b)| b - a),
+        holding_cycles,
+    }
+}
+
+#[test]
+#[ignore = "60 s wall-clock soak; run with --ignored"]
+fn soak_one_khz_realtime() {
+    let secs = soak_secs();
+    let mut c = FriClient::new(FriParams {
+        bind: "127.0.0.1".into(),
+        port: 0,
+        connect_timeout_s: 20.0,
+        ..FriParams::default()
+    })
+    .unwrap();
+    let addr = c.bind().unwrap();
+    let emu = Emulator::spawn(
+        EmulatorParams {
+            client: addr.to_string(),
+            bind: "127.0.0.1:0".into(),
+            pacing: Pacing::Realtime,
+            ..EmulatorParams::default()
+        },
+        free_sim(),
+    )
+    .unwrap();
+    let mut s = RobotState::default();
+    c.start(&mut s).unwrap();
+    let n = (secs * 1000.0) as usize;
+    let start_sent = c.counters().sent;
+    let run = soak_cycles(&mut c, &mut s, n);
+    let (errors, steal) = (run.errors, run.steal_ms);
+    let (cpu50, cpu99, cpu_max) = run.cpu;
     let h = c.handling().clone();
     let cnt = c.counters();
     let r = emu.stop();
@@ -187,10 +220,7 @@ fn soak_one_khz_realtime() {
 fn soak_fri1_one_khz_realtime() {
     use taskframe_robot_kuka_fri::fri1_client::{Fri1Client, Fri1Params};
     use taskframe_robot_kuka_fri::fri1_emulator::{Fri1Control, Fri1Emulator, Fri1EmulatorParams};
-    let secs: f64 = std::env::var("FRI_SOAK_S")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(60.0);
+    let secs = soak_secs();
     let mut c = Fri1Client::new(Fri1Params {
         bind: "127.0.0.1".into(),
         port: 0,
@@ -199,12 +229,6 @@ fn soak_fri1_one_khz_realtime() {
     })
     .unwrap();
     let addr = c.bind().unwrap();
-    let sim = SimLwr::new(
-        LwrParams::default(),
-        Box::new(Free),
-        &BuildContext::default(),
-    )
-    .unwrap();
     let emu = Fri1Emulator::spawn(
         Fri1EmulatorParams {
             client: addr.to_string(),
@@ -213,46 +237,19 @@ fn soak_fri1_one_khz_realtime() {
             control: Fri1Control::JntImp,
             ..Fri1EmulatorParams::default()
         },
-        sim,
+        free_sim(),
     )
     .unwrap();
     let mut s = RobotState::default();
     c.start(&mut s).unwrap();
-    let p0 = s.pose;
     let n = (secs * 1000.0) as usize;
     // Counted from here (start answers the queued monitor-mode
     // measurements, skipping the ones queued before it ran).
     let c0 = c.counters();
     let start_sent = c0.sent;
-    let mut cmd = RobotCommand {
-        flags: CommandFlags::CARTESIAN_IMPEDANCE | CommandFlags::WRENCH,
-        stiffness: Vector6::new(1000.0, 1000.0, 1000.0, 100.0, 100.0, 100.0),
-        damping_ratio: Vector6::from_element(1.0),
-        ..RobotCommand::default()
-    };
-    let mut errors = 0;
-    let mut holding_cycles: u64 = 0;
-    let mut cpu = CpuProbe::new(n);
-    let steal0 = steal_ms();
-    for k in 0..n {
-        let t = k as f64 * 1e-3;
-        let r = cpu.time(|| {
-            cmd.pose = p0;
-            cmd.pose.translation.vector +=
-                Vector3::new(0.01 * (std::f64::consts::PI * t).sin(), 0.0, 0.0);
-            c.cycle(&cmd, &mut s)
-        });
-        if let Err(e) = r {
-            errors += 1;
-            println!("cycle {k}: {e}");
-            break;
-        }
-        if s.flags.contains(taskframe_core::robot::StateFlags::HOLDING) {
-            holding_cycles += 1;
-        }
-    }
-    let steal = steal0.zip(steal_ms()).map(|(a, b)| b - a);
-    let (cpu50, cpu99, cpu_max) = cpu.summary();
+    let run = soak_cycles(&mut c, &mut s, n);
+    let (errors, steal, holding_cycles) = (run.errors, run.steal_ms, run.holding_cycles);
+    let (cpu50, cpu99, cpu_max) = run.cpu;
     let h = c.handling().clone();
     let cnt = c.counters();
     let r = emu.stop();
