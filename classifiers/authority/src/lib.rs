@@ -96,6 +96,11 @@ pub struct Peternel2017Params {
     pub dynamics: Vec<String>,
     /// Axes that may carry the stiffness coupling (default `force`).
     pub coupling_axes: CouplingAxes,
+    /// Parameters of the dynamics models, one table per listed model
+    /// (`[derivation.model.<name>]`, e.g. `[derivation.model.coulomb-friction]`);
+    /// a model without a table is built with its defaults.
+    #[serde(skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub model: std::collections::BTreeMap<String, toml::Table>,
 }
 
 impl Default for Peternel2017Params {
@@ -109,6 +114,7 @@ impl Default for Peternel2017Params {
             unresolved_conflict: UnresolvedConflict::Free,
             dynamics: vec!["mass-spring-damper".into()],
             coupling_axes: CouplingAxes::Force,
+            model: std::collections::BTreeMap::new(),
         }
     }
 }
@@ -228,14 +234,40 @@ impl Peternel2017 {
             .map(|(k, m)| params.error(k, m))
             .collect();
         let registry = Registry::<dyn DynamicsModel>::get();
+        // The model's own table `[derivation.model.<name>]`, parsed by its
+        // plugin (unknown keys and bad values name their line).
+        let model_params = |name: &str, with_source: bool| PluginParams {
+            table_path: params
+                .table_path
+                .iter()
+                .cloned()
+                .chain(["model".to_string(), name.to_string()])
+                .collect(),
+            source: if with_source {
+                params.source.clone()
+            } else {
+                None
+            },
+            table: p.model.get(name).cloned().unwrap_or_default(),
+        };
+        for name in p.model.keys() {
+            if !p.dynamics.contains(name) {
+                problems.push(model_params(name, true).error(
+                    "",
+                    format!(
+                        "parameters for dynamics model `{name}`, which is not in `dynamics` ({})",
+                        p.dynamics.join(", ")
+                    ),
+                ));
+            }
+        }
         let mut models = Vec::new();
         for name in &p.dynamics {
             let located = registry.entry(name, || {
                 params.error("dynamics", "").problems.remove(0).location
             });
-            let built = located.and_then(|_| {
-                registry.build(name, &PluginParams::empty(&["derivation", "dynamics"]), ctx)
-            });
+            let model_params = model_params(name, p.model.contains_key(name));
+            let built = located.and_then(|_| registry.build(name, &model_params, ctx));
             match built {
                 Ok(model) if !models.iter().any(|m: &NamedModel| &m.name == name) => {
                     models.push(NamedModel {
@@ -390,6 +422,7 @@ taskframe_core::inventory::submit! {
             ParamDoc { name: "coupling_axes", ty: "string", default: "\"force\"", doc: "axes that may carry the stiffness coupling: \"force\" (every force-controlled axis, method.md) | \"offset\" (force-offset axes only)" },
             ParamDoc { name: "unresolved_conflict", ty: "string", default: "\"free\"", doc: "what a conflict no dynamics model explains becomes: \"free\" | \"position\" | \"force\"" },
             ParamDoc { name: "dynamics", ty: "[string]", default: "[\"mass-spring-damper\"]", doc: "dynamics-model plugins asked in condition 3 (stage table `dynamics`)" },
+            ParamDoc { name: "model.<name>", ty: "table", default: "none", doc: "parameters of a listed dynamics model, `[derivation.model.<name>]` (its keys in the `dynamics` table below)" },
         ],
         build,
     }

@@ -36,8 +36,9 @@ use taskframe_core::RecipeError;
 /// Plugins this crate registers, as `(stage table, name)`.
 pub const PLUGINS: &[(&str, &str)] = &[("dynamics", "coulomb-friction")];
 
-/// Parameters of `coulomb-friction`. Dynamics models are listed by name in
-/// `[derivation] dynamics`, so they are built with these defaults.
+/// Parameters of `coulomb-friction`: the recipe table
+/// `[derivation.model.coulomb-friction]` (the model listed by name in
+/// `[derivation] dynamics`); without it, these defaults.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CoulombParams {

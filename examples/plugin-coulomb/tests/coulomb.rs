@@ -116,3 +116,54 @@ fn a_recipe_selects_the_example_model_and_it_decides_the_axis() {
     let _ = PhaseSet::build; // phase normalisation is exercised through analyze_trials
     let _ = (PhaseParams::default(), EmgParams::default());
 }
+
+/// `[derivation.model.coulomb-friction]` reaches the plugin: its
+/// parameter changes q_c (a wider regularisation rounds the sign off, so
+/// the friction force fits it less well); a misspelt key, a bad value and
+/// a table for a model that is not listed are errors naming file, line
+/// and key.
+#[test]
+fn a_recipe_sets_the_example_models_parameters() {
+    let base = "[data]\nplugin = \"recorded\"\ntrials = [\"unused\"]\n\n[derivation]\nplugin = \"peternel2017\"\ndynamics = [\"mass-spring-damper\", \"coulomb-friction\"]\n";
+    let trials = vec![friction_trial(1), friction_trial(2)];
+    let q_c = |extra: &str| {
+        let text = format!("{base}{extra}");
+        let recipe = Recipe::parse(RecipeSource::new("mem/r.toml", text.as_str())).unwrap();
+        let stages = AnalysisStages::build(&recipe).unwrap();
+        let a = analyze_trials(&recipe, &stages, trials.clone()).unwrap();
+        a.strategy.axes[&Axis::X].metrics["q_c"].value
+    };
+    let default = q_c("");
+    let same = q_c("\n[derivation.model.coulomb-friction]\nvelocity_fraction = 0.05\n");
+    let wide = q_c("\n[derivation.model.coulomb-friction]\nvelocity_fraction = 0.5\n");
+    assert_eq!(default, same, "the default is 0.05");
+    assert!(wide > default + 0.05, "q_c {default} -> {wide}");
+    for (extra, line, key) in [
+        (
+            "\n[derivation.model.coulomb-friction]\nvelocity_frac = 0.5\n",
+            10,
+            "velocity_frac",
+        ),
+        (
+            "\n[derivation.model.coulomb-friction]\nvelocity_fraction = -1.0\n",
+            10,
+            "velocity_fraction",
+        ),
+        (
+            "\n[derivation.model.viscous]\nb = 1.0\n",
+            9,
+            "model.viscous",
+        ),
+    ] {
+        let text = format!("{base}{extra}");
+        let recipe = Recipe::parse(RecipeSource::new("mem/r.toml", text.as_str())).unwrap();
+        let e = AnalysisStages::build(&recipe)
+            .err()
+            .expect(extra)
+            .to_string();
+        assert!(
+            e.contains(&format!("mem/r.toml:{line}")) && e.contains(key),
+            "{extra}: {e}"
+        );
+    }
+}
