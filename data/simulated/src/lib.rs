@@ -274,6 +274,18 @@ pub const PARAMS: &[ParamDoc] = &[
         doc: "EMG converter resolution (raw)",
     },
     ParamDoc {
+        name: "sensor.motion_jitter_s",
+        ty: "float",
+        default: "0.0",
+        doc: "motion sample timing jitter, Gaussian σ clipped to ±0.4 periods (0: even clock) (s)",
+    },
+    ParamDoc {
+        name: "sensor.force_jitter_s",
+        ty: "float",
+        default: "0.0",
+        doc: "force sample timing jitter, as for motion (s)",
+    },
+    ParamDoc {
         name: "muscles.rest",
         ty: "float",
         default: "0.02",

@@ -164,6 +164,13 @@ pub struct SensorParams {
     pub force_lsb_n: f64,
     /// Resolution of the EMG amplifier's converter, raw units (0.0001).
     pub emg_lsb: f64,
+    /// Timing jitter of the motion capture's samples, s (0: an even
+    /// clock): each sample is taken, and time-stamped, at its nominal time
+    /// plus a Gaussian offset of this standard deviation, clipped to
+    /// ±0.4 periods so the samples stay in order.
+    pub motion_jitter_s: f64,
+    /// Timing jitter of the force sensor's samples, s (0), as for motion.
+    pub force_jitter_s: f64,
 }
 
 impl Default for SensorParams {
@@ -175,6 +182,8 @@ impl Default for SensorParams {
             motion_lsb_m: 1e-5,
             force_lsb_n: 1e-3,
             emg_lsb: 1e-4,
+            motion_jitter_s: 0.0,
+            force_jitter_s: 0.0,
         }
     }
 }
@@ -626,6 +635,20 @@ impl SimParams {
             0.0,
             0.1,
             "a resolution in raw EMG units",
+        );
+        c.range(
+            "sensor.motion_jitter_s",
+            s.motion_jitter_s,
+            0.0,
+            0.25 / self.motion_rate_hz.max(1e-9),
+            "a time in s, at most a quarter of the motion sample period",
+        );
+        c.range(
+            "sensor.force_jitter_s",
+            s.force_jitter_s,
+            0.0,
+            0.25 / self.force_rate_hz.max(1e-9),
+            "a time in s, at most a quarter of the force sample period",
         );
         let m = &self.muscles;
         c.range("muscles.rest", m.rest, 0.0, 1.0, "an activation");

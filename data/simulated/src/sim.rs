@@ -23,6 +23,8 @@ mod streams {
     pub const MOTION_NOISE: u64 = 4;
     pub const FORCE_NOISE: u64 = 5;
     pub const EMG: u64 = 6;
+    pub const MOTION_JITTER: u64 = 7;
+    pub const FORCE_JITTER: u64 = 8;
 }
 
 /// Names of the trials: `low`/`high` for two, `low` for one, and `low`,
@@ -84,21 +86,48 @@ impl Tremor {
     }
 }
 
-/// Linear sampling of a stream at `rate` from the 1 kHz state.
+/// Linear sampling of a stream at `rate` from the 1 kHz state, with an
+/// optional Gaussian timing jitter of each sample (σ `jitter` s, clipped
+/// to ±0.4 periods, the first sample not before 0).
 struct Sampler {
     rate: f64,
     next: usize,
+    jitter: f64,
+    /// Timing offset of the pending sample, s.
+    offset: f64,
+    rng: Xoshiro256,
 }
 
 impl Sampler {
-    fn new(rate: f64) -> Sampler {
-        Sampler { rate, next: 0 }
+    fn new(rate: f64, jitter: f64, rng: Xoshiro256) -> Sampler {
+        let mut s = Sampler {
+            rate,
+            next: 0,
+            jitter,
+            offset: 0.0,
+            rng,
+        };
+        s.offset = s.draw().max(0.0);
+        s
+    }
+    /// A clipped offset; no draw (and so no change) without jitter.
+    fn draw(&mut self) -> f64 {
+        if self.jitter == 0.0 {
+            return 0.0;
+        }
+        let lim = 0.4 / self.rate;
+        (self.jitter * self.rng.normal()).clamp(-lim, lim)
     }
     /// The next sample time if it lies in `(t0, t1]` (or at 0 for the first).
     #[inline]
     fn due(&self, t1: f64) -> Option<f64> {
-        let t = self.next as f64 / self.rate;
+        let t = self.next as f64 / self.rate + self.offset;
         (t <= t1 + 1e-12).then_some(t)
+    }
+    /// The pending sample was taken.
+    fn advance(&mut self) {
+        self.next += 1;
+        self.offset = self.draw();
     }
 }
 
@@ -157,9 +186,21 @@ pub fn simulate_trial(sim: &SimParams, i: usize, name: &str) -> Trial {
         reserve(&mut emg, emg_n);
     }
     let (mut sm, mut sf, mut se) = (
-        Sampler::new(sim.motion_rate_hz),
-        Sampler::new(sim.force_rate_hz),
-        Sampler::new(sim.emg_rate_hz),
+        Sampler::new(
+            sim.motion_rate_hz,
+            sim.sensor.motion_jitter_s,
+            Xoshiro256::stream(seed, label(streams::MOTION_JITTER)),
+        ),
+        Sampler::new(
+            sim.force_rate_hz,
+            sim.sensor.force_jitter_s,
+            Xoshiro256::stream(seed, label(streams::FORCE_JITTER)),
+        ),
+        Sampler::new(
+            sim.emg_rate_hz,
+            0.0,
+            Xoshiro256::stream(seed, label(streams::EMG)),
+        ),
     );
     let mp = &sim.muscles;
     let mut carriers: Vec<BandNoise> = (0..8)
@@ -220,7 +261,7 @@ pub fn simulate_trial(sim: &SimParams, i: usize, name: &str) -> Trial {
                 qm.apply(lerp(prev_p[2], p[2], u) + mn * r_mnoise.normal()),
             ];
             motion.push(ts, &vals);
-            sm.next += 1;
+            sm.advance();
         }
         while let Some(ts) = sf.due(t) {
             let u = if step == 0 { 1.0 } else { (ts - t0) / DT };
@@ -230,7 +271,7 @@ pub fn simulate_trial(sim: &SimParams, i: usize, name: &str) -> Trial {
                 qf.apply(lerp(prev_f[2], f_sensor[2], u) + fn_ * r_fnoise.normal()),
             ];
             force.push(ts, &vals);
-            sf.next += 1;
+            sf.advance();
         }
         if sim.emg {
             while let Some(ts) = se.due(t) {
@@ -241,7 +282,7 @@ pub fn simulate_trial(sim: &SimParams, i: usize, name: &str) -> Trial {
                     row[m] = qe.apply(mp.gain[m] * (act[m] * c + en * r_emg.normal()));
                 }
                 emg.push(ts, &row);
-                se.next += 1;
+                se.advance();
             }
         }
         prev_p = p;

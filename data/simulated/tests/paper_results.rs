@@ -336,3 +336,27 @@ fn sawing_couples_to_the_cutting_force_with_offset_coupling() {
     eprintln!("default coupled to y in {default_y}/20 seeds; offset coupled to z in {option_z}/20");
     assert_eq!(option_z, 20);
 }
+
+/// Uneven device clocks (`[data.sensor] motion_jitter_s`, `force_jitter_s`
+/// at a fifth of their sample periods, 2 ms and 0.4 ms): every task still
+/// gives the paper's decisions.
+#[test]
+fn the_paper_results_hold_with_jittered_device_clocks() {
+    for task in ["wiping", "sawing", "drilling"] {
+        let r = recipe(task);
+        let stages = AnalysisStages::build(&r).unwrap();
+        let mut p = SimParams::from_recipe(&r.data.params).unwrap();
+        p.sensor.motion_jitter_s = 0.2 / p.motion_rate_hz;
+        p.sensor.force_jitter_s = 0.2 / p.force_rate_hz;
+        let trials = simulate(&p);
+        let uneven = trials[0]
+            .motion
+            .t
+            .windows(2)
+            .any(|w| ((w[1] - w[0]) * p.motion_rate_hz - 1.0).abs() > 0.05);
+        assert!(uneven, "{task}: the clock is jittered");
+        let a = analyze_trials(&r, &stages, trials).unwrap();
+        let bad = paper_checks(task, &a.strategy, true);
+        assert!(bad.is_empty(), "{task}: {bad:#?}");
+    }
+}

@@ -8,13 +8,18 @@ use taskframe_data_simulated::{simulate, SimParams, Task};
 #[test]
 fn write_then_read_back_bit_for_bit() {
     let dir = tempfile::tempdir().unwrap();
+    // The drilling case with jittered device clocks (uneven timestamps).
     for task in [Task::Wiping, Task::Sawing, Task::Drilling] {
-        let p = SimParams {
+        let mut p = SimParams {
             task,
             seed: 21,
             repetitions: 3,
             ..SimParams::default()
         };
+        if task == Task::Drilling {
+            p.sensor.motion_jitter_s = 0.001;
+            p.sensor.force_jitter_s = 0.0002;
+        }
         for t in simulate(&p) {
             let d = dir.path().join(task.name()).join(&t.name);
             write_trial(&d, &t).unwrap();

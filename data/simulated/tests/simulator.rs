@@ -378,3 +378,60 @@ fn unstable_parameters_are_an_error_not_nan() {
     let e = error("[data]\nplugin = \"simulated\"\nrepetitions = 90000\n");
     assert!(e.contains("4 hours") && e.contains("r.toml:3"), "{e}");
 }
+
+/// `motion_jitter_s` / `force_jitter_s`: each sample's time is its nominal
+/// time plus a Gaussian offset of that σ clipped to ±0.4 periods (here ±2σ:
+/// a normal clamped at ±2σ has a standard deviation of 0.959σ);
+/// times stay strictly increasing; the EMG clock stays even; other streams
+/// are drawn from their own generators (the force values of a motion-only
+/// jitter equal the unjittered run's bit for bit).
+#[test]
+fn jittered_device_clocks() {
+    let base = params(Task::Wiping, 3);
+    let mut p = base.clone();
+    p.sensor.motion_jitter_s = 0.002; // 100 Hz: clip at ±4 ms = 2σ
+    p.sensor.force_jitter_s = 0.0004; // 500 Hz: clip at ±0.8 ms = 2σ
+    let t = simulate(&p);
+    for (s, rate, sigma) in [
+        (&t[0].motion, p.motion_rate_hz, 0.002),
+        (&t[0].force, p.force_rate_hz, 0.0004),
+    ] {
+        assert!(s.t.windows(2).all(|w| w[1] > w[0]), "strictly increasing");
+        let off: Vec<f64> =
+            s.t.iter()
+                .enumerate()
+                .map(|(k, t)| t - k as f64 / rate)
+                .collect();
+        assert!(off.iter().all(|o| o.abs() <= 0.4 / rate + 1e-12));
+        assert!(off[0] >= 0.0, "the first sample not before 0");
+        let n = off.len() as f64;
+        let mean = off.iter().sum::<f64>() / n;
+        let sd = (off.iter().map(|o| (o - mean).powi(2)).sum::<f64>() / n).sqrt();
+        assert!(mean.abs() < 0.1 * sigma, "mean offset {mean}");
+        assert!((sd / sigma - 0.959).abs() < 0.05, "sd {sd} for σ {sigma}");
+    }
+    let e = &t[0].emg.as_ref().unwrap().stream;
+    check_stream(
+        e,
+        p.emg_rate_hz,
+        &e.names.iter().map(String::as_str).collect::<Vec<_>>(),
+    );
+    let mut only_motion = base.clone();
+    only_motion.sensor.motion_jitter_s = 0.002;
+    let a = simulate(&only_motion);
+    let b = simulate(&base);
+    assert_eq!(bits(&a[0].force), bits(&b[0].force));
+    assert_ne!(bits(&a[0].motion), bits(&b[0].motion));
+    // Out of range: more than a quarter period is refused, naming the key.
+    let text = "[data]\nplugin = \"simulated\"\n\n[data.sensor]\nmotion_jitter_s = 0.01\n";
+    let params = PluginParams {
+        table_path: vec!["data".into()],
+        source: Some(RecipeSource::new("r.toml", text)),
+        table: toml::Table::new(),
+    };
+    let err = SimParams::from_recipe(&params).unwrap_err().to_string();
+    assert!(
+        err.contains("motion_jitter_s") && err.contains("r.toml"),
+        "{err}"
+    );
+}
