@@ -778,12 +778,8 @@ impl FriClient {
             | StateFlags::MODEL
             | StateFlags::CARTESIAN_INERTIA
             | StateFlags::GRAVITY_COMPENSATED;
-        f.set(
-            StateFlags::COMMANDING,
-            session == SessionState::CommandingActive && self.guard.hold == HoldReason::None,
-        );
-        f.set(StateFlags::HOLDING, self.guard.holding());
-        f.set(StateFlags::FAULT, self.guard.faulted);
+        // COMMANDING / HOLDING / FAULT: set by `handle_datagram` once this
+        // message's misses and recovery are known.
         f.set(
             StateFlags::AT_LIMIT,
             (0..7).any(|i| qv[i] <= self.model.q_min[i] || qv[i] >= self.model.q_max[i]),
