@@ -299,6 +299,28 @@ impl Handling {
     }
 }
 
+/// Sends one answer datagram. A datagram the socket could not take now,
+/// or an ICMP "port unreachable" of an earlier one, is a missed cycle for
+/// the controller, not an error of the run; other errors are.
+pub(crate) fn send_datagram(
+    sock: &UdpSocket,
+    peer: SocketAddr,
+    bytes: &[u8],
+) -> Result<(), RobotError> {
+    match sock.send_to(bytes, peer) {
+        Ok(_) => Ok(()),
+        Err(e)
+            if matches!(
+                e.kind(),
+                ErrorKind::WouldBlock | ErrorKind::ConnectionRefused | ErrorKind::Interrupted
+            ) =>
+        {
+            Ok(())
+        }
+        Err(e) => Err(RobotError::Connection(e.to_string())),
+    }
+}
+
 /// `now + s` seconds; a negative, non-finite or overflowing `s` (the
 /// library API does not run [`check_params`]) gives a day, never a panic.
 pub(crate) fn deadline_after(s: f64) -> Instant {
@@ -916,17 +938,7 @@ impl FriClient {
         let (Some(sock), Some(peer)) = (&self.socket, self.peer) else {
             return Err(RobotError::NotStarted("kuka-fri"));
         };
-        match sock.send_to(&self.tx, peer) {
-            Ok(_) => {}
-            // A lost datagram is a missed cycle for the controller, not an
-            // error of the run.
-            Err(e)
-                if matches!(
-                    e.kind(),
-                    ErrorKind::WouldBlock | ErrorKind::ConnectionRefused | ErrorKind::Interrupted
-                ) => {}
-            Err(e) => return Err(RobotError::Connection(e.to_string())),
-        }
+        send_datagram(sock, peer, &self.tx)?;
         self.seq = self.seq.wrapping_add(1);
         self.counters.sent += 1;
         if let Some(t) = self.rx_at.take() {

@@ -1035,17 +1035,7 @@ impl Fri1Client {
         let (Some(sock), Some(peer)) = (self.sock.as_ref(), self.peer) else {
             return Err(RobotError::NotStarted("kuka-fri"));
         };
-        match sock.send_to(&self.tx, peer) {
-            Ok(_) => {}
-            // A lost datagram is a missed cycle for the controller, not an
-            // error of the run.
-            Err(e)
-                if matches!(
-                    e.kind(),
-                    ErrorKind::WouldBlock | ErrorKind::ConnectionRefused | ErrorKind::Interrupted
-                ) => {}
-            Err(e) => return Err(RobotError::Connection(e.to_string())),
-        }
+        crate::client::send_datagram(sock, peer, &self.tx)?;
         self.seq = self.seq.wrapping_add(1);
         self.counters.sent += 1;
         if let Some(t) = self.rx_at.take() {
