@@ -235,24 +235,21 @@ impl Peternel2017 {
             .collect();
         let registry = Registry::<dyn DynamicsModel>::get();
         // The model's own table `[derivation.model.<name>]`, parsed by its
-        // plugin (unknown keys and bad values name their line).
-        let model_params = |name: &str, with_source: bool| PluginParams {
+        // plugin (unknown keys and bad values name their line; without the
+        // table, its defaults).
+        let model_params = |name: &str| PluginParams {
             table_path: params
                 .table_path
                 .iter()
                 .cloned()
                 .chain(["model".to_string(), name.to_string()])
                 .collect(),
-            source: if with_source {
-                params.source.clone()
-            } else {
-                None
-            },
+            source: params.source.clone(),
             table: p.model.get(name).cloned().unwrap_or_default(),
         };
         for name in p.model.keys() {
             if !p.dynamics.contains(name) {
-                problems.push(model_params(name, true).error(
+                problems.push(model_params(name).error(
                     "",
                     format!(
                         "parameters for dynamics model `{name}`, which is not in `dynamics` ({})",
@@ -266,7 +263,7 @@ impl Peternel2017 {
             let located = registry.entry(name, || {
                 params.error("dynamics", "").problems.remove(0).location
             });
-            let model_params = model_params(name, p.model.contains_key(name));
+            let model_params = model_params(name);
             let built = located.and_then(|_| registry.build(name, &model_params, ctx));
             match built {
                 Ok(model) if !models.iter().any(|m: &NamedModel| &m.name == name) => {
