@@ -92,31 +92,30 @@ impl Tremor {
 struct Sampler {
     rate: f64,
     next: usize,
-    jitter: f64,
+    /// σ of the jitter, s, and its generator; `None`: an even clock.
+    jitter: Option<(f64, Xoshiro256)>,
     /// Timing offset of the pending sample, s.
     offset: f64,
-    rng: Xoshiro256,
 }
 
 impl Sampler {
-    fn new(rate: f64, jitter: f64, rng: Xoshiro256) -> Sampler {
+    fn new(rate: f64, jitter: Option<(f64, Xoshiro256)>) -> Sampler {
         let mut s = Sampler {
             rate,
             next: 0,
             jitter,
             offset: 0.0,
-            rng,
         };
         s.offset = s.draw().max(0.0);
         s
     }
-    /// A clipped offset; no draw (and so no change) without jitter.
+    /// A clipped offset; 0 (and no draw) for an even clock.
     fn draw(&mut self) -> f64 {
-        if self.jitter == 0.0 {
-            return 0.0;
-        }
         let lim = 0.4 / self.rate;
-        (self.jitter * self.rng.normal()).clamp(-lim, lim)
+        match &mut self.jitter {
+            Some((sigma, rng)) => (*sigma * rng.normal()).clamp(-lim, lim),
+            None => 0.0,
+        }
     }
     /// The next sample time if it lies in `(t0, t1]` (or at 0 for the first).
     #[inline]
@@ -185,22 +184,21 @@ pub fn simulate_trial(sim: &SimParams, i: usize, name: &str) -> Trial {
     if sim.emg {
         reserve(&mut emg, emg_n);
     }
+    // Jitter from its own generator, drawn only when enabled (so the other
+    // streams and an even clock stay bit for bit as without the option).
+    let jitter = |sigma: f64, stream: u64| {
+        (sigma > 0.0).then(|| (sigma, Xoshiro256::stream(seed, label(stream))))
+    };
     let (mut sm, mut sf, mut se) = (
         Sampler::new(
             sim.motion_rate_hz,
-            sim.sensor.motion_jitter_s,
-            Xoshiro256::stream(seed, label(streams::MOTION_JITTER)),
+            jitter(sim.sensor.motion_jitter_s, streams::MOTION_JITTER),
         ),
         Sampler::new(
             sim.force_rate_hz,
-            sim.sensor.force_jitter_s,
-            Xoshiro256::stream(seed, label(streams::FORCE_JITTER)),
+            jitter(sim.sensor.force_jitter_s, streams::FORCE_JITTER),
         ),
-        Sampler::new(
-            sim.emg_rate_hz,
-            0.0,
-            Xoshiro256::stream(seed, label(streams::EMG)),
-        ),
+        Sampler::new(sim.emg_rate_hz, None),
     );
     let mp = &sim.muscles;
     let mut carriers: Vec<BandNoise> = (0..8)
