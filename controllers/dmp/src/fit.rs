@@ -294,19 +294,38 @@ pub fn fit_rhythmic(
         amplitude,
         start,
     } = rhythmic_target(values, dims, p);
-    // Joint least squares on the normalised features (see the doc comment)
-    // on the grid of n_g = K m phases, where the features are shifts of one
-    // kernel (`GridKernel`): X Xᵀ is circulant and X F a correlation.
-    let m = n.div_ceil(k);
-    if !n.is_multiple_of(k) && n < 2 * k {
+    let weights = if !n.is_multiple_of(k) && n < 2 * k {
         // Fewer than two samples per basis function: resampling onto the
         // grid would be coarse; the direct least squares is cheap here.
-        let weights = weights_direct(&f, n, dims, &basis, p.regularization)?;
-        return finish_rhythmic(
-            weights, dims, period, alpha, beta, basis, anchor, amplitude, start,
-        );
+        weights_direct(&f, n, dims, &basis, p.regularization)?
+    } else {
+        weights_on_grid(&f, n, dims, &basis, p.regularization)
+    };
+    if weights.iter().any(|w| !w.is_finite()) {
+        return Err("the fit produced non-finite weights (check the demonstration)".into());
     }
-    let Basis::VonMises { h: conc, .. } = basis else {
+    Ok(RhythmicState {
+        dims,
+        period,
+        alpha,
+        beta,
+        basis,
+        weights,
+        anchor,
+        amplitude,
+        start,
+    })
+}
+
+/// Joint ridge least squares on the normalised features (see
+/// [`fit_rhythmic`]) on the grid of `n_g = K m` phases, `m = ⌈n/K⌉`, where
+/// the features are shifts of one kernel ([`GridKernel`]): `X Xᵀ` is
+/// circulant and `X F` a correlation. `f` is `D` runs of `n`; the weights
+/// are `D` runs of `K`.
+fn weights_on_grid(f: &[f64], n: usize, dims: usize, basis: &Basis, lambda: f64) -> Vec<f64> {
+    let k = basis.count();
+    let m = n.div_ceil(k);
+    let &Basis::VonMises { h: conc, .. } = basis else {
         unreachable!("von_mises basis")
     };
     let kern = GridKernel::new(conc, k, m);
@@ -371,39 +390,7 @@ pub fn fit_rhythmic(
             b[d * k + i] = scale * dot(&kern.g, &fp[i * m..i * m + l]);
         }
     }
-    let weights = solve_circulant(&c, &b, p.regularization);
-    finish_rhythmic(
-        weights, dims, period, alpha, beta, basis, anchor, amplitude, start,
-    )
-}
-
-/// The fitted state, or an error if a weight is not finite.
-#[allow(clippy::too_many_arguments)]
-fn finish_rhythmic(
-    weights: Vec<f64>,
-    dims: usize,
-    period: f64,
-    alpha: f64,
-    beta: f64,
-    basis: Basis,
-    anchor: Vec<f64>,
-    amplitude: Vec<f64>,
-    start: Vec<f64>,
-) -> Result<RhythmicState, String> {
-    if weights.iter().any(|w| !w.is_finite()) {
-        return Err("the fit produced non-finite weights (check the demonstration)".into());
-    }
-    Ok(RhythmicState {
-        dims,
-        period,
-        alpha,
-        beta,
-        basis,
-        weights,
-        anchor,
-        amplitude,
-        start,
-    })
+    solve_circulant(&c, &b, lambda)
 }
 
 /// Joint ridge least squares on the sample grid written out directly: one
