@@ -574,7 +574,17 @@ mod tests {
             let want = win.normalised(&ok.weights);
             assert!((got - want).abs() < 1e-12, "node {j}: {got} vs {want}");
         }
-        assert!(RhythmicRunner::new(&ok).is_ok());
+        let mut r = RhythmicRunner::new(&ok).unwrap();
+        // Frequency modulation outside 1e-6..1e9 s is refused with its
+        // message (1/τ² would overflow in the step), a period inside taken.
+        for bad in [1e-160, 1e12, 0.0, f64::NAN] {
+            assert_eq!(
+                r.set_duration(bad),
+                Err(StepError::InvalidValue("period (must be 1e-6 to 1e9 s)")),
+                "{bad}"
+            );
+        }
+        assert!(r.set_duration(2.0).is_ok());
         for h in [26.0, 1e3, 1e6].map(|x| x / (2.0 * half * half)) {
             let bad = st(h);
             let e = bad.validate().unwrap_err();
