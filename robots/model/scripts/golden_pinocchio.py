@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Golden data for taskframe-robot-model from pinocchio (`pip install pin example-robot-data`).
 
-Writes tests/data/golden_lwr4plus.json and tests/data/golden_panda.json: at N random
+Writes tests/data/golden_lwr4plus.json, tests/data/golden_panda.json and
+tests/data/golden_{iiwa7,iiwa14,med7,med14}.json (the bundled LBR URDFs): at N random
 configurations (q within the joint limits, qd and qdd uniform in [-2, 2]) the tip-frame
 pose, the tip-frame Jacobian in pin.LOCAL_WORLD_ALIGNED (6 x n, linear rows first, at
 the tip-frame origin, base axes), M(q) (pin.crba, symmetrised), RNEA tau (pin.rnea),
@@ -94,6 +95,11 @@ def main():
     golden("kuka_lwr4plus", lwr, "lwr_base_link", "lwr_flange",
            [f"lwr_link_{i}" for i in range(1, 8)] + ["lwr_flange"],
            out=os.path.join(DATA, "golden_lwr4plus.json"))
+    for name in ("iiwa7", "iiwa14", "med7", "med14"):
+        urdf = os.path.join(HERE, "..", "urdf", name + ".urdf")
+        golden("lbr_" + name, urdf, "lbr_link_0", "lbr_link_ee",
+               [f"lbr_link_{i}" for i in range(1, 8)] + ["lbr_link_ee"],
+               out=os.path.join(DATA, f"golden_{name}.json"))
     panda = os.path.join(DATA, "panda.urdf")
     golden("panda", panda, "panda_link0", "panda_hand_tcp",
            [f"panda_link{i}" for i in range(1, 9)] + ["panda_hand", "panda_leftfinger"],

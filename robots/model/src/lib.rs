@@ -3,8 +3,9 @@
 //! gravity and Coriolis torques, Cartesian inertia and damped-least-squares inverse
 //! kinematics, all in f64 on nalgebra. [`RobotModel`] is the general, allocating model
 //! (any DOF); [`Chain`] / [`Chain7`] is its allocation-free fixed-size twin for the
-//! 1 kHz control loop. The project's KUKA LWR 4+ URDF and tool table ship with it
-//! ([`lwr4plus`], [`tools`]).
+//! 1 kHz control loop. The project's KUKA LWR 4+ URDF, the LBR iiwa 7 / 14 and LBR Med
+//! 7 / 14 URDFs (selected by name: [`models`]) and the tool table ship with it
+//! ([`lwr4plus`], [`bundled`], [`tools`]).
 //!
 //! Conventions (see `docs/robot-model.md`): all poses, Jacobians and the gravity
 //! vector are in the base link frame; Jacobian rows are linear velocity first, angular
@@ -32,6 +33,7 @@ pub mod error;
 mod fixed;
 mod kernels;
 mod model;
+pub mod models;
 pub mod tools;
 
 pub use error::ModelError;
@@ -41,6 +43,7 @@ pub use model::{
     IkOptions, IkSolution, JointInfo, JointLimits, LambdaDamping, Payload, RobotModel,
     DEFAULT_GRAVITY,
 };
+pub use models::{bundled, BundledModel, Family, MODELS};
 
 /// The project's KUKA LWR 4+ URDF (`urdf/lwr4plus.urdf`).
 pub const LWR4PLUS_URDF: &str = include_str!("../urdf/lwr4plus.urdf");
