@@ -18,6 +18,7 @@
 pub mod axis;
 pub mod control;
 pub mod error;
+pub mod frame;
 pub mod output;
 pub mod params;
 pub mod phase;
@@ -29,9 +30,11 @@ pub mod recording;
 pub mod registry;
 pub mod report;
 pub mod robot;
+pub mod segmentation;
 pub mod signal;
 pub mod strategy;
 pub mod trial;
+pub mod warning;
 
 pub use axis::Axis;
 pub use error::{Error, Location, RecipeError, Result};

@@ -7,9 +7,12 @@
 use std::path::PathBuf;
 
 use crate::error::Result;
+use crate::frame::{Preprocessing, TaskFrameInfo};
 use crate::phase::{PhaseSet, Segment};
+use crate::segmentation::SegmentationReport;
 use crate::strategy::Strategy;
 use crate::trial::Trial;
+use crate::warning::Warning;
 
 /// Where a plugin is built: the recipe's folder, for relative paths.
 #[derive(Debug, Clone, Default)]
@@ -42,6 +45,39 @@ impl BuildContext {
 pub trait DataSource: Send + Sync {
     /// Loads (or synthesises) the trials.
     fn load(&self) -> Result<Vec<Trial>>;
+
+    /// Loads the trials with the record of what was done to each one's
+    /// data (frames, rotations, bias, transform), one per trial in the same
+    /// order. Default: [`DataSource::load`], every trial recorded as taken
+    /// as it came ([`Preprocessing::untouched`]).
+    fn load_with_record(&self) -> Result<(Vec<Trial>, Vec<Preprocessing>)> {
+        let trials = self.load()?;
+        let record = trials.iter().map(Preprocessing::untouched).collect();
+        Ok((trials, record))
+    }
+}
+
+/// What the task-frame stage did: one frame per trial, and its warnings.
+#[derive(Debug, Clone, Default)]
+pub struct TaskFrameOutcome {
+    /// One per trial, in trial order.
+    pub frames: Vec<TaskFrameInfo>,
+    /// For example low confidence of an estimated frame.
+    pub warnings: Vec<Warning>,
+}
+
+/// Expresses every trial in its task frame (recipe `[task_frame]`,
+/// docs/task-frame.md), between the data source and segmentation.
+///
+/// # Implementation
+/// Map each trial's motion (`x y z`, and `rx ry rz` where present) and
+/// force (`fx fy fz`, `tx ty tz`) in place into the task frame, keep every
+/// time stamp, and return one [`TaskFrameInfo`] per trial with the
+/// recording-to-task transform applied. A trial in which no frame can be
+/// found (no contact, no plane) is an [`crate::Error::Stage`] naming it.
+pub trait TaskFrame: Send + Sync {
+    /// Applies the task frame to every trial.
+    fn apply(&self, trials: &mut [Trial]) -> Result<TaskFrameOutcome>;
 }
 
 /// Cuts trials into repetitions.
@@ -53,6 +89,17 @@ pub trait DataSource: Send + Sync {
 pub trait Segmenter: Send + Sync {
     /// Finds the segments of every trial.
     fn segment(&self, trials: &[Trial]) -> Result<Vec<Vec<Segment>>>;
+
+    /// The segments with the report of how they were found (per trial: the
+    /// signal followed, active windows, period, quality per segment and the
+    /// rejected candidates with their reasons). The segments are those of
+    /// [`Segmenter::segment`]. Default: the segments only
+    /// ([`SegmentationReport::basic`], `method` left empty for the pipeline
+    /// to fill in).
+    fn segment_report(&self, trials: &[Trial]) -> Result<SegmentationReport> {
+        let s = self.segment(trials)?;
+        Ok(SegmentationReport::basic("", trials, &s))
+    }
 }
 
 /// Signals handed to a dynamics model for one axis (condition 3).

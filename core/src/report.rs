@@ -125,6 +125,7 @@ pub fn analysis_json(a: &Analysis) -> Value {
             "mean_duration_s": num(a.phase.mean_duration),
         },
         "axes": Value::Object(axes),
+        "segmentation": a.segmentation.to_json(),
         "stiffness": {
             "coupled": st.coupled,
             "variable": st.variable.map_or(Value::Null, |v| json!(v.name())),

@@ -93,7 +93,12 @@ fn analysis() -> Analysis {
                 per_trial: vec![],
                 reason: "one trial".into(),
             },
+            warnings: Vec::new(),
         },
+        task_frames: Vec::new(),
+        preprocessing: Vec::new(),
+        warnings: Vec::new(),
+        segmentation: Default::default(),
     }
 }
 
