@@ -36,7 +36,8 @@ pub mod manifest;
 mod read;
 
 pub use read::{
-    read_stream, read_trial, read_trial_with, read_trials, Bias, BiasSpec, ReadOptions,
+    assemble_streams, read_stream, read_trial, read_trial_with, read_trials, Bias, BiasSpec,
+    ReadOptions, SourceStreams,
 };
 
 /// Plugins this crate registers, as `(stage table, name)`; the

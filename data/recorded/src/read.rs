@@ -884,3 +884,65 @@ fn assemble(
     }
     Ok(trial)
 }
+
+/// Streams read from another container (a ROS 2 bag, …), before the
+/// manifest's extensions: what [`assemble_streams`] turns into a trial with
+/// exactly the steps a CSV trial goes through.
+#[derive(Debug, Clone, Default)]
+pub struct SourceStreams {
+    /// What the motion came from (named in messages).
+    pub motion_file: PathBuf,
+    /// Motion time stamps, s, strictly increasing.
+    pub motion_t: Vec<f64>,
+    /// Tool position `x, y, z`, m.
+    pub position: [Vec<f64>; 3],
+    /// Tool orientation as unit quaternions `qw, qx, qy, qz`, if any.
+    pub orientation: Option<[Vec<f64>; 4]>,
+    /// What the force came from.
+    pub force_file: PathBuf,
+    /// Force time stamps, s, strictly increasing.
+    pub force_t: Vec<f64>,
+    /// Force `fx, fy, fz`, N.
+    pub force: [Vec<f64>; 3],
+    /// Torque `tx, ty, tz`, N·m, if any.
+    pub torque: Option<[Vec<f64>; 3]>,
+    /// Raw EMG (or envelope) columns, named; needs the manifest's `[emg]`.
+    pub emg: Option<Stream>,
+}
+
+/// Builds trial `name` from streams read elsewhere and the manifest `m`
+/// of directory `dir`: the same bias, frame, transform, MVC and segment
+/// steps (and checks) as [`read_trial_with`] applies to CSV files.
+/// Orientation quaternions must be unit (checked by the caller, which can
+/// name the sample); `[frames] force = "sensor"` needs an orientation.
+pub fn assemble_streams(
+    m: &Manifest,
+    dir: &Path,
+    name: &str,
+    s: SourceStreams,
+    opts: &ReadOptions,
+) -> Result<Trial> {
+    check_static(m)?;
+    if m.force_frame() == ForceFrame::Sensor && s.orientation.is_none() {
+        return Err(Error::data(
+            Location::file(&m.path).key("frames.force"),
+            format!(
+                "[frames] force = \"sensor\" needs the tool orientation, but {} gives none",
+                s.motion_file.display()
+            ),
+        ));
+    }
+    let motion = RawMotion {
+        path: s.motion_file,
+        t: s.motion_t,
+        pos: s.position,
+        orient: s.orientation.map(OrientCols::Quat),
+    };
+    let force = RawForce {
+        path: s.force_file,
+        t: s.force_t,
+        f: s.force,
+        torque: s.torque,
+    };
+    assemble(m, dir, name, motion, force, s.emg, opts)
+}
