@@ -45,12 +45,8 @@ impl AnalysisStages {
                 derivation,
             }),
             (d, f, s, v) => Err(Error::Recipe(
-                merge_errors(
-                    [d.err(), f.err(), s.err(), v.err()]
-                        .into_iter()
-                        .flatten(),
-                )
-                .expect("at least one stage failed"),
+                merge_errors([d.err(), f.err(), s.err(), v.err()].into_iter().flatten())
+                    .expect("at least one stage failed"),
             )),
         }
     }
@@ -160,7 +156,12 @@ pub fn missing_variable_warnings(trials: &[Trial]) -> Vec<Warning> {
         v.extend(t.motion.names.iter().map(|n| (n.clone(), "motion column")));
         v.extend(t.force.names.iter().map(|n| (n.clone(), "force column")));
         if let Some(e) = &t.emg {
-            v.extend(e.stream.names.iter().map(|n| (format!("emg.{n}"), "EMG channel")));
+            v.extend(
+                e.stream
+                    .names
+                    .iter()
+                    .map(|n| (format!("emg.{n}"), "EMG channel")),
+            );
         }
         v
     };
@@ -200,7 +201,10 @@ pub fn missing_variable_warnings(trials: &[Trial]) -> Vec<Warning> {
                 out.push(
                     Warning::new(
                         MISSING_VARIABLE,
-                        format!("{what} `{}` is missing from this trial, {effect}", n.strip_prefix("emg.").unwrap_or(n)),
+                        format!(
+                            "{what} `{}` is missing from this trial, {effect}",
+                            n.strip_prefix("emg.").unwrap_or(n)
+                        ),
                     )
                     .trial(&t.name)
                     .axis(n.clone()),

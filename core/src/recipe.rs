@@ -66,6 +66,7 @@ pub struct OutputParams {
 struct RecipeFile {
     name: Option<String>,
     data: Option<StageTable>,
+    task_frame: Option<StageTable>,
     segmenter: Option<StageTable>,
     derivation: Option<StageTable>,
     primitive: Option<StageTable>,
@@ -122,6 +123,9 @@ pub struct Recipe {
     pub context: BuildContext,
     /// `[data]`.
     pub data: StageSpec,
+    /// `[task_frame]`, where written (absent: the data source's frame is
+    /// the task frame, exactly as the `given` plugin).
+    pub task_frame: Option<StageSpec>,
     /// `[segmenter]` (default `manual`).
     pub segmenter: StageSpec,
     /// `[derivation]` (default `peternel2017`).
@@ -214,6 +218,9 @@ impl Recipe {
             })
         };
         let data = spec(file.data, "data", None, &mut problems);
+        let task_frame = file
+            .task_frame
+            .and_then(|t| spec(Some(t), "task_frame", Some("given"), &mut problems));
         let segmenter = spec(file.segmenter, "segmenter", Some("manual"), &mut problems);
         let derivation = spec(
             file.derivation,
@@ -285,6 +292,7 @@ impl Recipe {
             name,
             context,
             data: data.expect("checked"),
+            task_frame,
             segmenter: segmenter.expect("checked"),
             derivation: derivation.expect("checked"),
             primitive,

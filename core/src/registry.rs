@@ -6,7 +6,7 @@ use std::sync::OnceLock;
 
 use crate::error::{Location, RecipeError};
 use crate::params::PluginParams;
-use crate::plugin::{BuildContext, DataSource, Derivation, DynamicsModel, Segmenter};
+use crate::plugin::{BuildContext, DataSource, Derivation, DynamicsModel, Segmenter, TaskFrame};
 
 /// Builds a configured plugin from its recipe table.
 pub type BuildFn<T> = fn(&PluginParams, &BuildContext) -> Result<Box<T>, RecipeError>;
@@ -197,6 +197,7 @@ macro_rules! declare_stage {
 }
 
 declare_stage!(dyn DataSource, "data", None);
+declare_stage!(dyn TaskFrame, "task_frame", Some("given"));
 declare_stage!(dyn Segmenter, "segmenter", Some("manual"));
 declare_stage!(dyn DynamicsModel, "dynamics", Some("mass-spring-damper"));
 declare_stage!(dyn Derivation, "derivation", Some("peternel2017"));

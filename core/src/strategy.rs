@@ -228,4 +228,8 @@ pub struct Strategy {
     pub axes: BTreeMap<Axis, AxisDecision>,
     /// The stiffness law.
     pub stiffness: StiffnessLaw,
+    /// Warnings of the derivation (see [`crate::warning`]); the report
+    /// lists them after the pipeline's.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<crate::warning::Warning>,
 }

@@ -395,6 +395,7 @@ impl Derivation for Peternel2017 {
         Ok(Strategy {
             axes: decisions,
             stiffness: law,
+            warnings: Vec::new(),
         })
     }
 }

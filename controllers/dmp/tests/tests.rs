@@ -351,6 +351,7 @@ fn strategy() -> Strategy {
             per_trial: vec![],
             reason: "test".into(),
         },
+        warnings: Vec::new(),
     }
 }
 
