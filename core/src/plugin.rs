@@ -55,6 +55,18 @@ pub trait DataSource: Send + Sync {
         let record = trials.iter().map(Preprocessing::untouched).collect();
         Ok((trials, record))
     }
+
+    /// The trials as a lab's files would hold them, each with the extra
+    /// `trial.toml` tables that say how to read it (`[frames]`, `[bias]`),
+    /// for `taskframe simulate --out`. Default: [`DataSource::load`], no
+    /// extra tables.
+    fn recordings(&self) -> Result<Vec<(Trial, String)>> {
+        Ok(self
+            .load()?
+            .into_iter()
+            .map(|t| (t, String::new()))
+            .collect())
+    }
 }
 
 /// What the task-frame stage did: one frame per trial, and its warnings.

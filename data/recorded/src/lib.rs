@@ -36,8 +36,8 @@ pub mod manifest;
 mod read;
 
 pub use read::{
-    assemble_streams, read_stream, read_trial, read_trial_with, read_trials, Bias, BiasSpec,
-    ReadOptions, SourceStreams,
+    assemble_streams, assemble_streams_record, read_stream, read_trial, read_trial_record,
+    read_trial_with, read_trials, read_trials_record, Bias, BiasSpec, ReadOptions, SourceStreams,
 };
 
 /// Plugins this crate registers, as `(stage table, name)`; the
@@ -77,6 +77,12 @@ pub struct Recorded {
 impl DataSource for Recorded {
     fn load(&self) -> Result<Vec<Trial>> {
         read_trials(&self.trials, &self.options)
+    }
+
+    fn load_with_record(&self) -> Result<(Vec<Trial>, Vec<taskframe_core::frame::Preprocessing>)> {
+        Ok(read_trials_record(&self.trials, &self.options)?
+            .into_iter()
+            .unzip())
     }
 }
 

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{UnitQuaternion, Vector3};
 use taskframe_core::error::{Error, Location, Result};
+use taskframe_core::frame::{BiasRecord, Preprocessing, Transform};
 use taskframe_core::trial::{Emg, Stream, Trial};
 
 use crate::csv::Csv;
@@ -53,13 +54,25 @@ pub fn read_trial(dir: &Path, name: &str) -> Result<Trial> {
 /// first error in list order (then file order: manifest, motion, force,
 /// EMG) is returned, so the outcome does not depend on scheduling.
 pub fn read_trials(list: &[(String, PathBuf)], opts: &ReadOptions) -> Result<Vec<Trial>> {
+    Ok(read_trials_record(list, opts)?
+        .into_iter()
+        .map(|(t, _)| t)
+        .collect())
+}
+
+/// [`read_trials`] with each trial's preprocessing record (frames,
+/// rotations, the bias actually subtracted, the transform).
+pub fn read_trials_record(
+    list: &[(String, PathBuf)],
+    opts: &ReadOptions,
+) -> Result<Vec<(Trial, Preprocessing)>> {
     if list.len() == 1 {
-        return Ok(vec![read_trial_with(&list[0].1, &list[0].0, opts)?]);
+        return Ok(vec![read_trial_record(&list[0].1, &list[0].0, opts)?]);
     }
     std::thread::scope(|s| {
         let handles: Vec<_> = list
             .iter()
-            .map(|(name, dir)| s.spawn(move || read_trial_with(dir, name, opts)))
+            .map(|(name, dir)| s.spawn(move || read_trial_record(dir, name, opts)))
             .collect();
         handles
             .into_iter()
@@ -427,6 +440,15 @@ fn load_merged(
 /// columns; forces rotated into the task frame (`[frames] force`); motion
 /// mapped by `[transform]`. Finally EMG MVCs and segment bounds are checked.
 pub fn read_trial_with(dir: &Path, name: &str, opts: &ReadOptions) -> Result<Trial> {
+    Ok(read_trial_record(dir, name, opts)?.0)
+}
+
+/// [`read_trial_with`] with the trial's preprocessing record.
+pub fn read_trial_record(
+    dir: &Path,
+    name: &str,
+    opts: &ReadOptions,
+) -> Result<(Trial, Preprocessing)> {
     let m = Manifest::read(dir)?;
     check_static(&m)?;
     let frame = m.force_frame();
@@ -624,7 +646,29 @@ fn assemble(
     mut force: RawForce,
     emg_stream: Option<Stream>,
     opts: &ReadOptions,
-) -> Result<Trial> {
+) -> Result<(Trial, Preprocessing)> {
+    let mut record = Preprocessing {
+        trial: name.to_string(),
+        source: dir.display().to_string(),
+        force_frame: match m.force_frame() {
+            ForceFrame::Task => "task",
+            ForceFrame::Recording => "recording",
+            ForceFrame::Sensor => "sensor",
+        }
+        .to_string(),
+        orientation: motion.orient.as_ref().map(|o| {
+            match o {
+                OrientCols::Rotvec(_) => "rotvec",
+                OrientCols::Quat(_) => "quaternion",
+            }
+            .to_string()
+        }),
+        rotations: Vec::new(),
+        bias: None,
+        transform: None,
+        task_frame: None,
+        dropped: Vec::new(),
+    };
     // 1. Bias, on the raw force columns.
     let bias = match &opts.bias {
         Some(b) => Some(b.clone()),
@@ -668,6 +712,19 @@ fn assemble(
                 out
             }
         };
+        record.bias = Some(BiasRecord {
+            method: match &spec.bias {
+                Bias::Window(_) => "window",
+                Bias::Offsets(_) => "offsets",
+            }
+            .to_string(),
+            window: match &spec.bias {
+                Bias::Window(w) => Some(*w),
+                Bias::Offsets(_) => None,
+            },
+            values: offsets.clone(),
+            at: spec.at.to_string(),
+        });
         for (c, o) in force.f.iter_mut().zip(&offsets) {
             c.iter_mut().for_each(|v| *v -= o);
         }
@@ -692,6 +749,27 @@ fn assemble(
         .and_then(|t| t.translation.as_ref())
         .map(|p| Vector3::new(p.get_ref()[0], p.get_ref()[1], p.get_ref()[2]));
     let q_ws = orientation_quats(&motion)?;
+    if r_tw.is_some() || p_tw.is_some() {
+        record.transform = Some(Transform::new(
+            &r_tw.unwrap_or_else(UnitQuaternion::identity),
+            &p_tw.unwrap_or_else(Vector3::zeros),
+        ));
+    }
+    let rots = &mut record.rotations;
+    match (m.force_frame(), r_tw.is_some()) {
+        (ForceFrame::Task, _) => {}
+        (ForceFrame::Recording, true) => {
+            rots.push("force: rotated by [transform] rotation R_TW".into())
+        }
+        (ForceFrame::Recording, false) => {}
+        (ForceFrame::Sensor, r) => rots.push(format!(
+            "force: rotated from the sensor frame by the recorded tool orientation R_WS(t) (slerp to each force sample){}",
+            if r { ", then by [transform] rotation R_TW" } else { "" }
+        )),
+    }
+    if r_tw.is_some() {
+        rots.push("motion: positions and orientation rotated by [transform] rotation R_TW".into());
+    }
     match m.force_frame() {
         ForceFrame::Task => {}
         ForceFrame::Recording => {
@@ -882,7 +960,7 @@ fn assemble(
         }
         trial.bounds = Some(bounds);
     }
-    Ok(trial)
+    Ok((trial, record))
 }
 
 /// Streams read from another container (a ROS 2 bag, …), before the
@@ -922,6 +1000,17 @@ pub fn assemble_streams(
     s: SourceStreams,
     opts: &ReadOptions,
 ) -> Result<Trial> {
+    Ok(assemble_streams_record(m, dir, name, s, opts)?.0)
+}
+
+/// [`assemble_streams`] with the trial's preprocessing record.
+pub fn assemble_streams_record(
+    m: &Manifest,
+    dir: &Path,
+    name: &str,
+    s: SourceStreams,
+    opts: &ReadOptions,
+) -> Result<(Trial, Preprocessing)> {
     check_static(m)?;
     if m.force_frame() == ForceFrame::Sensor && s.orientation.is_none() {
         return Err(Error::data(

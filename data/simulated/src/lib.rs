@@ -27,6 +27,7 @@
 
 pub mod human;
 pub mod params;
+pub mod realism;
 pub mod rng;
 pub mod sim;
 pub mod tasks;
@@ -53,11 +54,53 @@ pub struct Simulated {
 
 impl DataSource for Simulated {
     fn load(&self) -> Result<Vec<Trial>> {
+        Ok(self.load_with_record()?.0)
+    }
+
+    /// Without `[data.realism]`: the simulated trials, in the task frame.
+    /// With it: the raw recordings ([`realism::record`]) read back through
+    /// the `recorded` reader's own steps (bias over the rest window,
+    /// sensor-frame forces rotated by the recorded orientation), so the
+    /// trials and the record equal those of `taskframe simulate --out`
+    /// read by `recorded`.
+    fn load_with_record(&self) -> Result<(Vec<Trial>, Vec<taskframe_core::frame::Preprocessing>)> {
         let trials = simulate(&self.params);
         for t in &trials {
             check_finite(t)?;
         }
-        Ok(trials)
+        match &self.params.realism {
+            None => {
+                let record = trials
+                    .iter()
+                    .map(taskframe_core::frame::Preprocessing::untouched)
+                    .collect();
+                Ok((trials, record))
+            }
+            Some(r) => {
+                let mut out = Vec::with_capacity(trials.len());
+                let mut record = Vec::with_capacity(trials.len());
+                for t in trials {
+                    let (t, p) = realism::read_back(r, t)?;
+                    out.push(t);
+                    record.push(p);
+                }
+                Ok((out, record))
+            }
+        }
+    }
+
+    fn recordings(&self) -> Result<Vec<(Trial, String)>> {
+        let trials = simulate(&self.params);
+        for t in &trials {
+            check_finite(t)?;
+        }
+        let extra = self
+            .params
+            .realism
+            .as_ref()
+            .map(realism::manifest_tables)
+            .unwrap_or_default();
+        Ok(trials.into_iter().map(|t| (t, extra.clone())).collect())
     }
 }
 

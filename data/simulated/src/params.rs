@@ -66,6 +66,10 @@ pub struct SimParams {
     pub sawing: Option<SawingParams>,
     /// Drilling environment and pushes (`[data.drilling]`).
     pub drilling: Option<DrillingParams>,
+    /// How the trials are recorded: tilted surfaces, sensor-frame forces,
+    /// bias, tool weight, approach and retreat (`[data.realism]`,
+    /// [`crate::realism`]); absent: in the task frame, as simulated.
+    pub realism: Option<crate::realism::RealismParams>,
 }
 
 impl Default for SimParams {
@@ -87,6 +91,7 @@ impl Default for SimParams {
             wiping: None,
             sawing: None,
             drilling: None,
+            realism: None,
         }
     }
 }
@@ -897,6 +902,12 @@ impl SimParams {
                     200000.0,
                     "a stiffness in N/m",
                 );
+            }
+        }
+        if let Some(r) = &self.realism {
+            for (key, msg) in r.problems(self.trials) {
+                let e = c.error(&key, msg);
+                c.errors.push(e);
             }
         }
         match taskframe_core::recipe::merge_errors(c.errors) {

@@ -39,13 +39,21 @@ pub fn trial_names(n: usize) -> Vec<String> {
         .collect()
 }
 
-/// Simulates every trial of `sim` (in order, named by [`trial_names`]).
+/// Simulates every trial of `sim` (in order, named by [`trial_names`]),
+/// recorded as `[data.realism]` says where it is given
+/// ([`crate::realism::record`]: raw, as a lab's files hold it).
 pub fn simulate(sim: &SimParams) -> Vec<Trial> {
     let names = trial_names(sim.trials);
     names
         .iter()
         .enumerate()
-        .map(|(i, name)| simulate_trial(sim, i, name))
+        .map(|(i, name)| {
+            let t = simulate_trial(sim, i, name);
+            match &sim.realism {
+                Some(r) => crate::realism::record(sim, r, i, t),
+                None => t,
+            }
+        })
         .collect()
 }
 
