@@ -228,6 +228,7 @@ pub fn listing<T: ?Sized + Stage>() -> StageListing {
 pub fn all_listings() -> Vec<StageListing> {
     let mut v = vec![
         listing::<dyn DataSource>(),
+        listing::<dyn TaskFrame>(),
         listing::<dyn Segmenter>(),
         listing::<dyn Derivation>(),
         listing::<dyn DynamicsModel>(),

@@ -18,6 +18,7 @@ use taskframe_robot_sim as _;
 use taskframe_segmenter_afo as _;
 use taskframe_segmenter_dtw as _;
 use taskframe_segmenter_manual as _;
+use taskframe_task_frame as _;
 
 /// Every plugin the linked crates declare, as `(stage table, name)`; a test
 /// checks that each one is actually in the registry.
@@ -25,6 +26,7 @@ pub fn expected() -> Vec<(&'static str, &'static str)> {
     let mut v: Vec<(&'static str, &'static str)> = vec![("segmenter", "manual")];
     v.extend_from_slice(taskframe_data_recorded::PLUGINS);
     v.extend_from_slice(taskframe_data_simulated::PLUGINS);
+    v.extend_from_slice(taskframe_task_frame::PLUGINS);
     v.extend_from_slice(taskframe_authority::PLUGINS);
     v.extend_from_slice(taskframe_dynamics::PLUGINS);
     v.extend_from_slice(taskframe_segmenter_afo::PLUGINS);

@@ -242,11 +242,14 @@ fn smooth(u: f64) -> f64 {
 /// records it (module docs). The simulated samples are kept; the added
 /// spans' samples come from their own random streams.
 pub fn record(sim: &SimParams, r: &RealismParams, i: usize, trial: Trial) -> Trial {
+    let trial = trim_to_bounds(trial);
     let n = sim.trials;
     let r_wt = r.surface_rotation(i, n);
     let o_w = r.place(i);
     let lead = r.lead();
     let tail = r.retreat_s;
+    // Samples keep their clocks: shifted so that the first segmented stroke
+    // starts at `lead`.
     let label = |s: u64| s + 16 * i as u64;
     let mut r_m = Xoshiro256::stream(sim.seed, label(STREAM_MOTION));
     let mut r_f = Xoshiro256::stream(sim.seed, label(STREAM_FORCE));
@@ -393,6 +396,31 @@ pub fn record(sim: &SimParams, r: &RealismParams, i: usize, trial: Trial) -> Tri
             .map(|b| b.iter().map(|[a, e]| [a + lead, e + lead]).collect()),
         ..trial
     }
+}
+
+/// The trial from the start of its first to the end of its last segmented
+/// repetition, every clock shifted to start there (the warm-up strokes are
+/// not recorded, so contact begins at a stroke's start in every trial).
+fn trim_to_bounds(mut trial: Trial) -> Trial {
+    let Some(b) = trial.bounds.clone().filter(|b| !b.is_empty()) else {
+        return trial;
+    };
+    let (t0, t1) = (b[0][0], b[b.len() - 1][1]);
+    let trim = |s: &mut Stream| {
+        let a = s.t.partition_point(|&t| t < t0);
+        let e = s.t.partition_point(|&t| t <= t1);
+        s.t = s.t[a..e].iter().map(|t| t - t0).collect();
+        for c in &mut s.columns {
+            *c = c[a..e].to_vec();
+        }
+    };
+    trim(&mut trial.motion);
+    trim(&mut trial.force);
+    if let Some(e) = &mut trial.emg {
+        trim(&mut e.stream);
+    }
+    trial.bounds = Some(b.iter().map(|[a, e]| [a - t0, e - t0]).collect());
+    trial
 }
 
 /// Rotation vector (angle in [0, π]) of `q`.
