@@ -41,6 +41,9 @@ pub struct ControlInput {
     pub lambda: Matrix6<f64>,
     /// Task Jacobian at the tool.
     pub jacobian: Jacobian,
+    /// Joint-space inertia M(q) of the controller's (nominal) model, for
+    /// the generalised momentum p = M q̇ of a disturbance observer.
+    pub mass: JointMatrix,
     /// Inverse joint-space inertia M⁻¹ (for the null-space projector).
     pub mass_inv: JointMatrix,
     /// Joint positions, rad.
@@ -78,6 +81,9 @@ pub enum SafetyEvent {
     VelocityLimit,
     /// The tool left the workspace box: safe stop.
     WorkspaceLimit,
+    /// The measured wrench went far beyond the controller's limits (a
+    /// collision or a stuck tool): safe stop.
+    MeasuredForceLimit,
 }
 
 /// The command of one control period.
@@ -118,6 +124,12 @@ pub trait Controller: Send + Sync + dyn_clone::DynClone {
     fn configure(&mut self, strategy: &Strategy) -> crate::Result<()>;
     /// Resets internal state (integrators, safe stop) for a new execution.
     fn reset(&mut self);
+    /// True when `step` needs a valid Cartesian inertia Λ (and M⁻¹) in its
+    /// input: a run then refuses to start on a robot that reports neither Λ
+    /// nor the joint model (M, J) to compute it from. Default: false.
+    fn needs_cartesian_inertia(&self) -> bool {
+        false
+    }
     /// One control period.
     fn step(&mut self, input: &ControlInput, setpoint: &Setpoint, out: &mut ControlOutput);
 }

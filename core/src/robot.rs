@@ -591,6 +591,13 @@ pub trait ContactEnvironment: Send + Sync + dyn_clone::DynClone {
     fn progress(&self) -> f64 {
         0.0
     }
+
+    /// The largest contact stiffness the environment can present, N/m: an
+    /// integrator that is explicit in the contact spring picks its step (or
+    /// refuses the recipe) from √(k / m). Default: 0 (no spring).
+    fn max_stiffness(&self) -> f64 {
+        0.0
+    }
 }
 dyn_clone::clone_trait_object!(ContactEnvironment);
 

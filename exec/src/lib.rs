@@ -29,7 +29,9 @@ use std::collections::BTreeMap;
 use nalgebra::{Isometry3, Matrix6, Translation3, Vector6};
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
-use taskframe_core::control::{ControlInput, ControlOutput, Controller, SafetyEvent, Setpoint};
+use taskframe_core::control::{
+    ControlInput, ControlOutput, Controller, JointMatrix, SafetyEvent, Setpoint,
+};
 use taskframe_core::params::PluginParams;
 use taskframe_core::pipeline::Analysis;
 use taskframe_core::primitive::{AxisPrimitive, Primitive, PrimitiveRunner, PrimitiveSet};
@@ -194,12 +196,23 @@ pub struct Execution {
     pub events: Vec<RunEvent>,
     /// No safe stop, no robot fault, finite, errors not growing.
     pub stable: bool,
+    /// True when the controller entered its safe stop (the run's result is
+    /// then a failure: `taskframe run` exits non-zero).
+    pub safe_stop: bool,
+    /// Times contact was lost on a force axis during the task.
+    pub contact_losses: usize,
     /// The fitted primitives.
     pub primitives: PrimitiveSet,
     /// The parameters used.
     pub params: RunParams,
     /// Force-offset levels over time `(at_s, axis, value)`.
     pub schedule: Vec<(f64, Axis, f64)>,
+    /// Where each schedule value came from: `mean offset`, `trial <name>`
+    /// (a demonstrated level) or `number in the recipe` (typed in).
+    pub schedule_from: Vec<String>,
+    /// One recorded sample every this many control cycles (1 up to
+    /// [`MAX_RECORDS`] cycles).
+    pub record_every: usize,
 }
 
 /// The configured execution stages of a recipe.
@@ -246,7 +259,12 @@ impl ExecutionStages {
         let primitive = prim_spec.build::<dyn Primitive>(ctx);
         let controller = ctl_spec.build::<dyn Controller>(ctx);
         let robot = robot_spec.build::<dyn RobotBackend>(ctx);
-        let params = run_params(recipe, &robot_spec);
+        let mut params = run_params(recipe, &robot_spec);
+        if let (Ok(r), Ok(p)) = (&robot, &params) {
+            if let Err(e) = check_cycles(recipe, p, r.info().period) {
+                params = Err(e);
+            }
+        }
         match (primitive, controller, robot, params) {
             (Ok(primitive), Ok(controller), Ok(robot), Ok(params)) => Ok(ExecutionStages {
                 primitive,
@@ -262,6 +280,30 @@ impl ExecutionStages {
     }
 }
 
+/// Documented ranges of the `[run]` parameters: `(key, lower bound open,
+/// lower, upper)`.
+pub const RUN_RANGES: &[(&str, bool, f64, f64)] = &[
+    ("duration_s", true, 0.0, MAX_DURATION_S),
+    ("settling_s", false, 0.0, 3600.0),
+    ("approach_s", true, 0.0, 600.0),
+    ("approach_speed", true, 0.0, 0.5),
+    ("contact_force", true, 0.0, 1000.0),
+    ("contact_timeout_s", true, 0.0, 3600.0),
+    ("ramp_s", false, 0.0, 600.0),
+    ("time_scale", false, 0.01, 100.0),
+];
+
+/// Longest execution, s (one day).
+pub const MAX_DURATION_S: f64 = 86_400.0;
+
+/// Most control cycles of one run (approach, contact wait, ramp and
+/// execution at the robot's period): 10⁸, a day at 1 kHz.
+pub const MAX_CYCLES: f64 = 1e8;
+
+/// Most recorded samples (about 150 MB); a longer run records every k-th
+/// cycle, k = ⌈cycles / MAX_RECORDS⌉, and computes its metrics from those.
+pub const MAX_RECORDS: usize = 500_000;
+
 fn run_params(recipe: &Recipe, robot: &StageSpec) -> std::result::Result<RunParams, RecipeError> {
     let params = PluginParams {
         table_path: vec!["run".into()],
@@ -275,25 +317,23 @@ fn run_params(recipe: &Recipe, robot: &StageSpec) -> std::result::Result<RunPara
         }
     }
     let d = p.duration_s.unwrap_or(20.0);
-    let checks = [
-        ("duration_s", d, d > 0.0),
-        ("settling_s", p.settling_s, p.settling_s >= 0.0),
-        ("approach_s", p.approach_s, p.approach_s > 0.0),
-        ("approach_speed", p.approach_speed, p.approach_speed > 0.0),
-        ("contact_force", p.contact_force, p.contact_force > 0.0),
-        (
-            "contact_timeout_s",
-            p.contact_timeout_s,
-            p.contact_timeout_s > 0.0,
-        ),
-        ("ramp_s", p.ramp_s, p.ramp_s >= 0.0),
-        ("time_scale", p.time_scale, p.time_scale > 0.0),
-    ];
-    for (k, v, ok) in checks {
-        if !(ok && v.is_finite()) {
+    for &(k, lo_open, lo, hi) in RUN_RANGES {
+        let v = match k {
+            "duration_s" => d,
+            "settling_s" => p.settling_s,
+            "approach_s" => p.approach_s,
+            "approach_speed" => p.approach_speed,
+            "contact_force" => p.contact_force,
+            "contact_timeout_s" => p.contact_timeout_s,
+            "ramp_s" => p.ramp_s,
+            _ => p.time_scale,
+        };
+        let above = if lo_open { v > lo } else { v >= lo };
+        if !(v.is_finite() && above && v <= hi) {
+            let lo_b = if lo_open { "(" } else { "[" };
             return Err(params.error(
                 k,
-                format!("{k} = {v}: out of range (see docs/execution.md)"),
+                format!("{k} = {v}: expected a value in {lo_b}{lo}, {hi}] (docs/execution.md)"),
             ));
         }
     }
@@ -307,11 +347,26 @@ fn run_params(recipe: &Recipe, robot: &StageSpec) -> std::result::Result<RunPara
                 ),
             ));
         }
-        if !(e.at_s.is_finite() && e.at_s >= 0.0) {
+        if !(e.at_s.is_finite() && e.at_s >= 0.0 && e.at_s <= MAX_DURATION_S) {
             return Err(params.error(
                 "schedule",
-                format!("schedule entry {}: at_s must be ≥ 0", i + 1),
+                format!(
+                    "schedule entry {}: at_s = {} must be in [0, {MAX_DURATION_S}] s",
+                    i + 1,
+                    e.at_s
+                ),
             ));
+        }
+        if let Some(f) = e.force {
+            if !(f.is_finite() && f.abs() <= 1000.0) {
+                return Err(params.error(
+                    "schedule",
+                    format!(
+                        "schedule entry {}: force = {f}: expected a finite value within ±1000 N",
+                        i + 1
+                    ),
+                ));
+            }
         }
         if let Some(a) = &e.axis {
             if Axis::from_name(a).is_none() {
@@ -324,6 +379,31 @@ fn run_params(recipe: &Recipe, robot: &StageSpec) -> std::result::Result<RunPara
     }
     p.duration_s = Some(d);
     Ok(p)
+}
+
+/// The whole run must fit in [`MAX_CYCLES`] control cycles of the robot's
+/// period.
+fn check_cycles(
+    recipe: &Recipe,
+    p: &RunParams,
+    period: f64,
+) -> std::result::Result<(), RecipeError> {
+    let params = PluginParams {
+        table_path: vec!["run".into()],
+        source: Some(recipe.source.clone()),
+        table: recipe.run.clone().unwrap_or_default(),
+    };
+    let total = p.approach_s + p.contact_timeout_s + p.ramp_s + p.duration_s.unwrap_or(20.0);
+    let cycles = total / period;
+    if !(period.is_finite() && period > 0.0 && cycles <= MAX_CYCLES) {
+        return Err(params.error(
+            "duration_s",
+            format!(
+                "duration_s: the run (approach_s + contact_timeout_s + ramp_s + duration_s = {total} s) takes {cycles:.3e} control cycles at [robot] period_s = {period} s; at most {MAX_CYCLES:.0e} are allowed (shorten duration_s or lengthen period_s)"
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// How each axis gets its reference during execution.
@@ -339,12 +419,14 @@ enum AxisRef {
     None,
 }
 
-/// Resolves the schedule into `(at_s, axis, value)` steps, sorted by time.
+/// Resolves the schedule into `(at_s, axis, value)` steps, sorted by time,
+/// each with where its value came from (`mean offset`, `trial <name>` or
+/// `number in the recipe`).
 fn resolve_schedule(
     strategy: &Strategy,
     trials: &[String],
     params: &RunParams,
-) -> Result<Vec<(f64, Axis, f64)>> {
+) -> Result<Vec<(f64, Axis, f64, String)>> {
     let offsets: Vec<(Axis, f64, &Vec<f64>)> = strategy
         .axes
         .iter()
@@ -353,7 +435,10 @@ fn resolve_schedule(
             _ => None,
         })
         .collect();
-    let mut out: Vec<(f64, Axis, f64)> = offsets.iter().map(|(a, o, _)| (0.0, *a, *o)).collect();
+    let mut out: Vec<(f64, Axis, f64, String)> = offsets
+        .iter()
+        .map(|(a, o, _)| (0.0, *a, *o, "mean offset".to_string()))
+        .collect();
     let default_axis = strategy
         .stiffness
         .variable
@@ -387,12 +472,12 @@ fn resolve_schedule(
                         ),
                     )
                 })?;
-                per_trial[k]
+                (per_trial[k], format!("trial {t}"))
             }
-            (None, Some(f)) => f,
+            (None, Some(f)) => (f, "number in the recipe".to_string()),
             (None, None) => unreachable!("checked"),
         };
-        out.push((e.at_s, axis, value));
+        out.push((e.at_s, axis, value.0, value.1));
     }
     out.sort_by(|a, b| a.0.total_cmp(&b.0));
     Ok(out)
@@ -434,30 +519,110 @@ fn pose_coords(pose: &Isometry3<f64>, start: &Isometry3<f64>) -> [f64; 6] {
     [p.x, p.y, p.z, r.x, r.y, r.z]
 }
 
-fn control_input(state: &RobotState, t: f64) -> ControlInput {
-    let lambda = if state.flags.contains(StateFlags::CARTESIAN_INERTIA) {
-        state.cartesian_inertia
-    } else {
-        Matrix6::identity()
-    };
-    let mass_inv = if state.flags.contains(StateFlags::MODEL) {
-        state
-            .mass_matrix
-            .cholesky()
-            .map(|c| c.inverse())
-            .unwrap_or_else(taskframe_core::control::JointMatrix::identity)
-    } else {
-        taskframe_core::control::JointMatrix::identity()
-    };
+/// The controller's model quantities (Λ, M, M⁻¹) from the robot's state,
+/// with the last valid values held — and reported — when a cycle has none.
+///
+/// Λ is the robot's when it reports one (`CARTESIAN_INERTIA`), else
+/// computed from its joint model (`MODEL`: M and J, as a client computes it)
+/// as Λ = (J M⁻¹ Jᵀ)⁻¹ by Cholesky factorisations. A cycle whose M or
+/// J M⁻¹ Jᵀ is not positive definite (singular, or not finite) keeps the
+/// previous cycle's values and raises an event; there is no silent identity.
+struct ModelInput {
+    lambda: Matrix6<f64>,
+    mass: JointMatrix,
+    mass_inv: JointMatrix,
+    valid: bool,
+}
+
+/// What [`ModelInput::update`] found wrong in a cycle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum ModelIssue {
+    /// The robot reported neither Λ nor M, J.
+    Missing,
+    /// M (or J M⁻¹ Jᵀ) was not positive definite.
+    Factorisation,
+}
+
+impl ModelIssue {
+    fn text(self) -> &'static str {
+        match self {
+            ModelIssue::Missing => {
+                "model: the robot reported no Λ and no M, J this cycle; the last valid Λ, M held"
+            }
+            ModelIssue::Factorisation => {
+                "model: Cholesky factorisation of M or J M⁻¹ Jᵀ failed; the last valid Λ, M held"
+            }
+        }
+    }
+}
+
+impl ModelInput {
+    fn new() -> Self {
+        ModelInput {
+            lambda: Matrix6::identity(),
+            mass: JointMatrix::identity(),
+            mass_inv: JointMatrix::identity(),
+            valid: false,
+        }
+    }
+
+    /// True when `state` carries enough to give the controller Λ.
+    fn available(state: &RobotState) -> bool {
+        state.flags.contains(StateFlags::CARTESIAN_INERTIA)
+            || (state.flags.contains(StateFlags::MODEL) && state.n_joints > 0)
+    }
+
+    /// Takes the model quantities of this cycle (allocation-free).
+    fn update(&mut self, state: &RobotState) -> Option<ModelIssue> {
+        let has_lambda = state.flags.contains(StateFlags::CARTESIAN_INERTIA);
+        let has_model = state.flags.contains(StateFlags::MODEL) && state.n_joints > 0;
+        if !has_lambda && !has_model {
+            return Some(ModelIssue::Missing);
+        }
+        let mut issue = None;
+        let finite = |m: &[f64]| m.iter().all(|v| v.is_finite());
+        if has_model {
+            match state.mass_matrix.cholesky() {
+                Some(c) if finite(state.mass_matrix.as_slice()) => {
+                    let inv = c.inverse();
+                    if !has_lambda {
+                        let a = state.jacobian * inv * state.jacobian.transpose();
+                        match a.cholesky() {
+                            Some(ca) if finite(a.as_slice()) => self.lambda = ca.inverse(),
+                            _ => return Some(ModelIssue::Factorisation),
+                        }
+                    }
+                    self.mass = state.mass_matrix;
+                    self.mass_inv = inv;
+                }
+                _ => issue = Some(ModelIssue::Factorisation),
+            }
+        }
+        if has_lambda {
+            if finite(state.cartesian_inertia.as_slice()) {
+                self.lambda = state.cartesian_inertia;
+            } else {
+                issue = Some(ModelIssue::Factorisation);
+            }
+        }
+        if issue.is_none() {
+            self.valid = true;
+        }
+        issue
+    }
+}
+
+fn control_input(state: &RobotState, model: &ModelInput, t: f64) -> ControlInput {
     ControlInput {
         t,
         dt: state.period,
         pose: state.pose,
         twist: state.twist,
         wrench: state.wrench,
-        lambda,
+        lambda: model.lambda,
         jacobian: state.jacobian,
-        mass_inv,
+        mass: model.mass,
+        mass_inv: model.mass_inv,
         q: state.q,
         qd: state.qd,
     }
@@ -482,6 +647,9 @@ fn safety_name(e: SafetyEvent) -> &'static str {
         SafetyEvent::ForceLimit => "force limit: command clipped",
         SafetyEvent::VelocityLimit => "safe stop: velocity limit",
         SafetyEvent::WorkspaceLimit => "safe stop: workspace limit",
+        SafetyEvent::MeasuredForceLimit => {
+            "safe stop: measured force beyond the controller's limits"
+        }
     }
 }
 
@@ -496,7 +664,10 @@ pub fn execute(
     let params = stages.params.clone();
     let duration = params.duration_s.unwrap_or(20.0);
     let primitives = stages.primitive.fit_strategy(strategy)?;
-    let schedule = resolve_schedule(strategy, &analysis.phase.trials, &params)?;
+    let resolved = resolve_schedule(strategy, &analysis.phase.trials, &params)?;
+    let schedule: Vec<(f64, Axis, f64)> =
+        resolved.iter().map(|(t, a, v, _)| (*t, *a, *v)).collect();
+    let schedule_from: Vec<String> = resolved.into_iter().map(|r| r.3).collect();
 
     // Per-axis references.
     let mut refs: Vec<(Axis, AxisRef)> = Vec::new();
@@ -540,6 +711,29 @@ pub fn execute(
         .start(&mut state)
         .map_err(|e| Error::stage("robot", e.to_string()))?;
     let start_pose = state.pose;
+    // The controller's model: a controller that needs Λ does not start on a
+    // robot that reports neither Λ nor M, J, nor with a singular model.
+    let mut model = ModelInput::new();
+    let first_issue = model.update(&state);
+    if stages.controller.needs_cartesian_inertia() {
+        let why = if !ModelInput::available(&state) {
+            Some("reports neither the Cartesian inertia Λ nor its joint model (M, J)")
+        } else if first_issue.is_some() {
+            Some("reports a joint model whose M or J M⁻¹ Jᵀ is not positive definite at the start pose")
+        } else {
+            None
+        };
+        if let Some(why) = why {
+            let _ = stages.robot.stop();
+            return Err(Error::stage(
+                "run",
+                format!(
+                    "robot `{}` {why}; the controller needs Λ (double-diagonalisation damping, Λ ẍ_d feed-forward, null-space projector) and will not run with a substitute",
+                    info.name
+                ),
+            ));
+        }
+    }
     let x_start = pose_coords(&start_pose, &start_pose);
 
     let approach_steps = (params.approach_s / dt).ceil() as usize;
@@ -550,11 +744,22 @@ pub fn execute(
     // phases and the primitives, so a lossy link (a cycle spanning several
     // periods) does not slow the task down. Records are preallocated with
     // a margin; a run that would exceed them stops recording (counted).
-    let capacity = (timeout_steps + ramp_steps + exec_steps) * 11 / 10 + 1000;
-    let max_cycles = 4 * capacity;
+    let cycles_estimate = (timeout_steps + ramp_steps + exec_steps) * 11 / 10 + 1000;
+    let max_cycles = 4 * cycles_estimate;
+    let record_every = cycles_estimate.div_ceil(MAX_RECORDS).max(1);
+    let capacity = cycles_estimate / record_every + 1000;
     let mut samples: Vec<Sample> = Vec::with_capacity(capacity);
     let mut unrecorded = 0usize;
     let mut events: Vec<RunEvent> = Vec::with_capacity(256);
+    for ((at, axis, v), from) in schedule.iter().zip(&schedule_from) {
+        if from == "number in the recipe" {
+            events.push(RunEvent {
+                t: 0.0,
+                what: "schedule: a force number typed into the recipe, not a demonstrated trial's level",
+                detail: Some(format!("at_s = {at}: {v} N on {}", axis.name())),
+            });
+        }
+    }
     // Preallocated: recording an event never allocates; past the capacity
     // further events are counted only.
     let mut dropped_events = 0usize;
@@ -654,6 +859,8 @@ pub fn execute(
         push_dir[i] = if v < 0.0 { -1.0 } else { 1.0 };
     }
     let mut contact_at: Option<f64> = None;
+    let mut touching = [true; 6];
+    let mut contact_losses = 0usize;
     let mut contact_level = [0.0f64; 6];
     let mut phase = RunPhase::Approach;
     let time0 = state.time;
@@ -741,6 +948,36 @@ pub fn execute(
             }
         }
 
+        // Contact loss and recovery on force axes (while the reference
+        // pushes with at least twice the contact force).
+        if phase != RunPhase::Approach {
+            for a in &force_axes {
+                let i = a.index();
+                let pushed = f_target[i] * push_dir[i];
+                let measured = state.wrench[i] * push_dir[i];
+                if touching[i]
+                    && pushed >= 2.0 * params.contact_force
+                    && measured < 0.25 * params.contact_force
+                {
+                    touching[i] = false;
+                    contact_losses += 1;
+                    push_event(
+                        &mut events,
+                        &mut dropped_events,
+                        t,
+                        "contact lost on a force axis",
+                    );
+                } else if !touching[i] && measured >= params.contact_force {
+                    touching[i] = true;
+                    push_event(
+                        &mut events,
+                        &mut dropped_events,
+                        t,
+                        "contact regained on a force axis",
+                    );
+                }
+            }
+        }
         // References.
         let te = if phase == RunPhase::Execute {
             local
@@ -839,7 +1076,10 @@ pub fn execute(
             wrench: Vector6::from_row_slice(&f_target),
             stiffness,
         };
-        let input = control_input(&state, t);
+        if let Some(issue) = model.update(&state) {
+            push_event(&mut events, &mut dropped_events, t, issue.text());
+        }
+        let input = control_input(&state, &model, t);
         ctl.step(&input, &sp, &mut out);
         if let Some(ev) = out.event.filter(|_| out.event != last_event) {
             push_event(&mut events, &mut dropped_events, t, safety_name(ev));
@@ -855,7 +1095,9 @@ pub fn execute(
                 .all(|p| te < *p || te >= p + params.settling_s);
         let mut f = [0.0; 6];
         f.copy_from_slice(state.wrench.as_slice());
-        if samples.len() == samples.capacity() {
+        if !k_step.is_multiple_of(record_every) {
+            // decimated (runs longer than MAX_RECORDS cycles)
+        } else if samples.len() == samples.capacity() {
             unrecorded += 1;
         } else {
             samples.push(Sample {
@@ -949,23 +1191,32 @@ pub fn execute(
     let mut growing = false;
     for (axis, d) in &strategy.axes {
         let i = axis.index();
-        let settled: Vec<&Sample> = samples.iter().filter(|s| s.settled).collect();
-        let exec: Vec<&Sample> = samples
-            .iter()
-            .filter(|s| s.phase == RunPhase::Execute)
-            .collect();
+        // (Two passes over the records, no per-run-length allocation.)
         let err_stats = |f: &dyn Fn(&Sample) -> f64| -> Option<(f64, f64, f64, f64)> {
-            if settled.is_empty() {
+            let n = samples.iter().filter(|s| s.settled).count();
+            if n == 0 {
                 return None;
             }
-            let n = settled.len();
-            let e: Vec<f64> = settled.iter().map(|s| f(s)).collect();
-            let rmse = (e.iter().map(|v| v * v).sum::<f64>() / n as f64).sqrt();
-            let max = e.iter().fold(0.0f64, |a, v| a.max(v.abs()));
             let q = (n / 4).max(1);
-            let r1 = (e[..q].iter().map(|v| v * v).sum::<f64>() / q as f64).sqrt();
-            let r4 = (e[n - q..].iter().map(|v| v * v).sum::<f64>() / q as f64).sqrt();
-            Some((rmse, max, r1, r4))
+            let (mut sum, mut max, mut s1, mut s4) = (0.0, 0.0f64, 0.0, 0.0);
+            for (k, smp) in samples.iter().filter(|s| s.settled).enumerate() {
+                let e = f(smp);
+                sum += e * e;
+                max = max.max(e.abs());
+                if k < q {
+                    s1 += e * e;
+                }
+                if k >= n - q {
+                    s4 += e * e;
+                }
+            }
+            let qf = q as f64;
+            Some((
+                (sum / n as f64).sqrt(),
+                max,
+                (s1 / qf).sqrt(),
+                (s4 / qf).sqrt(),
+            ))
         };
         let (mut prmse, mut pmax, mut frmse, mut fmax) = (None, None, None, None);
         match d.controller {
@@ -985,8 +1236,9 @@ pub fn execute(
             }
             ControllerKind::Free => {}
         }
-        let (lo, hi) = exec
+        let (lo, hi) = samples
             .iter()
+            .filter(|s| s.phase == RunPhase::Execute)
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), s| {
                 (a.min(s.x[i]), b.max(s.x[i]))
             });
@@ -1035,12 +1287,36 @@ pub fn execute(
             .find(|s| s.phase == RunPhase::Execute)
             .map_or(0.0, |s| s.t),
         stable: !safe_stop && !fault && finite && !growing,
+        safe_stop,
+        contact_losses,
         samples,
         axes,
         events,
         primitives,
         params,
         schedule,
+        schedule_from,
+        record_every,
+    })
+}
+
+/// Why an execution counts as failed for the command line (a non-zero
+/// exit): the safe stop (with the events that caused it) or a robot fault.
+/// `None` for a run that ended normally.
+pub fn failure(e: &Execution) -> Option<String> {
+    if !e.safe_stop && !e.events.iter().any(|ev| ev.what == "robot: fault") {
+        return None;
+    }
+    let why: Vec<String> = e
+        .events
+        .iter()
+        .filter(|ev| ev.what.starts_with("safe stop") || ev.what == "robot: fault")
+        .map(|ev| format!("{} at t = {:.3} s", ev.what, ev.t))
+        .collect();
+    Some(if why.is_empty() {
+        "the run ended in a safe stop".to_string()
+    } else {
+        format!("the run ended in a safe stop: {}", why.join("; "))
     })
 }
 
@@ -1085,8 +1361,11 @@ pub fn execution_json(e: &Execution) -> Value {
         "contact_at_s": opt(e.contact_at_s),
         "execute_from_s": num(e.execute_from_s),
         "stable": e.stable,
+        "safe_stop": e.safe_stop,
+        "contact_losses": e.contact_losses,
         "axes": Value::Object(axes),
-        "schedule": e.schedule.iter().map(|(t, a, v)| json!({"at_s": num(*t), "axis": a.name(), "force": num(*v)})).collect::<Vec<_>>(),
+        "record_every": e.record_every,
+        "schedule": e.schedule.iter().zip(&e.schedule_from).map(|((t, a, v), from)| json!({"at_s": num(*t), "axis": a.name(), "force": num(*v), "from": from})).collect::<Vec<_>>(),
         "events": e.events.iter().map(|ev| json!({"t": num(ev.t), "what": ev.what, "detail": ev.detail})).collect::<Vec<_>>(),
     })
 }
@@ -1108,14 +1387,18 @@ pub fn execution_csv(e: &Execution) -> String {
         );
     }
     s.push('\n');
+    // Shortest round-trip numbers (`push_number`): values read back bit
+    // for bit, tiny ones in exponent form.
+    let num = taskframe_core::recording::push_number;
     for x in &e.samples {
-        let _ = write!(s, "{},{}", x.t, x.phase.as_str());
+        num(&mut s, x.t);
+        s.push(',');
+        s.push_str(x.phase.as_str());
         for i in 0..6 {
-            let _ = write!(
-                s,
-                ",{},{},{},{},{},{}",
-                x.x[i], x.x_ref[i], x.f[i], x.f_ref[i], x.k[i], x.cmd[i]
-            );
+            for v in [x.x[i], x.x_ref[i], x.f[i], x.f_ref[i], x.k[i], x.cmd[i]] {
+                s.push(',');
+                num(&mut s, v);
+            }
         }
         s.push('\n');
     }

@@ -4,7 +4,7 @@
 
 use taskframe_core::params::RecipeSource;
 use taskframe_core::pipeline;
-use taskframe_core::strategy::ControllerKind;
+use taskframe_core::strategy::{ControllerKind, Reference};
 use taskframe_core::{Axis, Recipe};
 use taskframe_exec::{execute, Execution, ExecutionStages, RunPhase};
 use taskframe_plugins as _;
@@ -45,7 +45,7 @@ fn wiping_tracks_the_ellipse_holds_the_force_and_steps_the_stiffness() {
         "fz max error {:?}",
         z.force_max_error
     );
-    // The stiffness steps from 1048 to 1520 N/m with the reference.
+    // The stiffness steps with the reference: K = 400 + 40 |F_ref|.
     let exec: Vec<_> = e
         .samples
         .iter()
@@ -54,14 +54,36 @@ fn wiping_tracks_the_ellipse_holds_the_force_and_steps_the_stiffness() {
     let t0 = exec[0].t;
     let before = exec.iter().find(|s| s.t - t0 > 5.0).unwrap();
     let after = exec.iter().find(|s| s.t - t0 > 6.5).unwrap();
-    assert!((before.k[0] - 1048.0).abs() < 1e-9, "{}", before.k[0]);
-    assert!((after.k[0] - 1520.0).abs() < 1e-9, "{}", after.k[0]);
-    assert!((after.k[1] - 1520.0).abs() < 1e-9);
+    let k_of = |f: f64| 400.0 + 40.0 * f.abs();
+    assert!(
+        (before.k[0] - k_of(before.f_ref[2])).abs() < 1e-9,
+        "{}",
+        before.k[0]
+    );
+    assert!(
+        (after.k[0] - k_of(after.f_ref[2])).abs() < 1e-9,
+        "{}",
+        after.k[0]
+    );
+    assert!((after.k[1] - k_of(after.f_ref[2])).abs() < 1e-9);
+    assert!(after.k[0] > before.k[0] + 400.0);
     assert!(
         (after.k[2] - 400.0).abs() < 1e-9,
         "z is force controlled: K_const"
     );
-    assert!((before.f_ref[2] + 16.2).abs() < 1e-12 && (after.f_ref[2] + 28.0).abs() < 1e-12);
+    // The references are the derived trials' levels, taken by name.
+    let Reference::Offset { per_trial, .. } = &a.strategy.axes[&Axis::Z].reference else {
+        panic!("z is force-offset controlled")
+    };
+    let low = per_trial[a.phase.trials.iter().position(|t| t == "low").unwrap()];
+    let high = per_trial[a.phase.trials.iter().position(|t| t == "high").unwrap()];
+    assert!(
+        (low + 16.2).abs() < 1.0 && (high + 28.0).abs() < 1.0,
+        "{low} {high}"
+    );
+    assert_eq!(before.f_ref[2], low);
+    assert_eq!(after.f_ref[2], high);
+    assert_eq!(e.schedule_from, ["mean offset", "trial low", "trial high"]);
 }
 
 #[test]

@@ -17,12 +17,22 @@
 //!   consistent pseudo-inverse `J̄ = M⁻¹ Jᵀ Λ` and a posture torque
 //!   `τ₀ = k_n (q₀ − q) − d_n q̇` for the redundant joint (gravity is
 //!   compensated by the robot), plus optional model-based joint friction
-//!   compensation `F̂_c tanh(q̇/v_f) + B̂ q̇`.
+//!   compensation `F̂_c tanh(q̇/v_f) + B̂ q̇`;
+//! - optionally (`momentum_observer`) a generalised-momentum disturbance
+//!   observer (De Luca & Mattone, ICRA 2003; Haddadin, De Luca &
+//!   Albu-Schäffer, IEEE T-RO 33(6) 2017, eq. 29) on the client's nominal
+//!   model: `r = K_O (p − p₀ − ∫ (τ + r) dt)`, `p = M q̇`, which follows
+//!   the total disturbance torque with the first-order lag `K_O/(s + K_O)`;
+//!   the part that the F/T sensor does not explain,
+//!   `τ̂_d = r − LP(Jᵀ W_env)`, is friction and model error and is
+//!   cancelled, `τ −= sat(τ̂_d)`. So the wiping tracks with a friction model
+//!   that is wrong or absent.
 //!
 //! Safety: force/torque limits clip the command; a non-finite input, a
-//! velocity above its limit or a pose outside the workspace box enter a safe
-//! stop (hold with damping) reported as an event. A step never allocates and
-//! never writes a non-finite value.
+//! velocity above its limit, a pose outside the workspace box or a measured
+//! wrench far beyond the limits (`max_measured_force`,
+//! `max_measured_torque`) enter a safe stop (hold with damping) reported as
+//! an event. A step never allocates and never writes a non-finite value.
 #![forbid(unsafe_code)]
 
 use nalgebra::{Matrix6, Vector3, Vector6};
@@ -100,6 +110,17 @@ pub struct HybridParams {
     /// (Frobenius norm) since the last decomposition (0.01); D is always
     /// recomputed when K changes.
     pub lambda_tolerance: f64,
+    /// Cancel friction and model errors estimated by the generalised
+    /// momentum observer (false).
+    pub momentum_observer: bool,
+    /// Observer gain K_O, 1/s (50: a 20 ms time constant).
+    pub observer_gain: f64,
+    /// Largest compensation torque of the observer per joint, N·m (10).
+    pub observer_limit: f64,
+    /// Measured force (any component, N) that triggers the safe stop (250).
+    pub max_measured_force: f64,
+    /// Measured moment (any component, N·m) that triggers the safe stop (80).
+    pub max_measured_torque: f64,
 }
 
 impl Default for HybridParams {
@@ -124,6 +145,11 @@ impl Default for HybridParams {
             friction_coulomb: [0.0; 7],
             friction_viscous: [0.0; 7],
             friction_velocity: 0.01,
+            momentum_observer: false,
+            observer_gain: 50.0,
+            observer_limit: 10.0,
+            max_measured_force: 250.0,
+            max_measured_torque: 80.0,
         }
     }
 }
@@ -168,10 +194,26 @@ impl HybridParams {
             ("max_force", self.max_force),
             ("max_torque", self.max_torque),
             ("max_velocity", self.max_velocity),
+            ("max_measured_force", self.max_measured_force),
+            ("max_measured_torque", self.max_measured_torque),
+            ("observer_limit", self.observer_limit),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(params.error(k, format!("{k} = {v}: expected a finite value > 0")));
             }
+        }
+        // K_O dt must stay below 1 at any sensible rate (1 kHz: K_O < 1000).
+        if !(self.observer_gain.is_finite()
+            && self.observer_gain > 0.0
+            && self.observer_gain <= 500.0)
+        {
+            return Err(params.error(
+                "observer_gain",
+                format!(
+                    "observer_gain = {}: expected 0 < K_O ≤ 500 1/s",
+                    self.observer_gain
+                ),
+            ));
         }
         for i in 0..3 {
             let (lo, hi) = (self.workspace_min[i], self.workspace_max[i]);
@@ -225,6 +267,44 @@ pub struct HybridController {
     last_lambda: Matrix6<f64>,
     posture: Option<JointVector>,
     safe_stop: bool,
+    observer: MomentumObserver,
+}
+
+/// Generalised-momentum observer state (De Luca & Mattone 2003).
+#[derive(Debug, Clone, Default)]
+struct MomentumObserver {
+    started: bool,
+    p0: JointVector,
+    integral: JointVector,
+    /// r: estimate of the total disturbance torque.
+    r: JointVector,
+    /// Jᵀ W_env through the same first-order lag.
+    contact: JointVector,
+    /// The torque commanded in the previous period.
+    tau_prev: JointVector,
+}
+
+impl MomentumObserver {
+    /// One update; returns r − LP(τ_contact), the disturbance the F/T sensor
+    /// does not explain.
+    fn update(&mut self, input: &ControlInput, gain: f64) -> JointVector {
+        let p = input.mass * input.qd;
+        // Environment on the tool = −(measured wrench, tool on environment).
+        let tau_c = -(input.jacobian.transpose() * input.wrench);
+        if !self.started {
+            self.started = true;
+            self.p0 = p;
+            self.integral = JointVector::zeros();
+            self.r = JointVector::zeros();
+            self.contact = tau_c;
+            return JointVector::zeros();
+        }
+        self.integral += (self.tau_prev + self.r) * input.dt;
+        self.r = (p - self.p0 - self.integral) * gain;
+        let a = (gain * input.dt).min(1.0);
+        self.contact += (tau_c - self.contact) * a;
+        self.r - self.contact
+    }
 }
 
 impl HybridController {
@@ -239,7 +319,14 @@ impl HybridController {
             last_lambda: Matrix6::zeros(),
             posture: None,
             safe_stop: false,
+            observer: MomentumObserver::default(),
         }
+    }
+
+    /// The observer's current estimate of the disturbance torque r (total,
+    /// contact included), N·m; zero while it is off.
+    pub fn observed_disturbance(&self) -> &JointVector {
+        &self.observer.r
     }
 
     /// Sets the axis modes directly.
@@ -310,6 +397,7 @@ impl HybridController {
         } else {
             JointVector::zeros()
         };
+        self.observer.started = false;
         out.safe_stop = true;
         out.event = event;
     }
@@ -351,7 +439,10 @@ impl Controller for HybridController {
             }
         }
         self.set_modes(modes);
-        self.reset();
+        // A new strategy mid-run (approach → task): the force integrators
+        // restart, the observer keeps its estimate.
+        self.integral = Vector6::zeros();
+        self.safe_stop = false;
         Ok(())
     }
 
@@ -359,6 +450,11 @@ impl Controller for HybridController {
         self.integral = Vector6::zeros();
         self.safe_stop = false;
         self.last_k = Vector6::repeat(f64::NAN);
+        self.observer = MomentumObserver::default();
+    }
+
+    fn needs_cartesian_inertia(&self) -> bool {
+        true
     }
 
     fn step(&mut self, input: &ControlInput, sp: &Setpoint, out: &mut ControlOutput) {
@@ -369,6 +465,13 @@ impl Controller for HybridController {
         }
         if !input_finite(input, sp) {
             self.stop(input, out, Some(SafetyEvent::NonFinite));
+            return;
+        }
+        let p = &self.params;
+        if (0..3).any(|i| input.wrench[i].abs() > p.max_measured_force)
+            || (3..6).any(|i| input.wrench[i].abs() > p.max_measured_torque)
+        {
+            self.stop(input, out, Some(SafetyEvent::MeasuredForceLimit));
             return;
         }
         let p = self.params.clone();
@@ -451,10 +554,17 @@ impl Controller for HybridController {
             tau[i] += p.friction_coulomb[i] * (qd / p.friction_velocity).tanh()
                 + p.friction_viscous[i] * qd;
         }
+        if p.momentum_observer {
+            let d = self.observer.update(input, p.observer_gain);
+            for i in 0..tau.len() {
+                tau[i] -= d[i].clamp(-p.observer_limit, p.observer_limit);
+            }
+        }
         if !(all_finite(f.iter().copied()) && all_finite(tau.iter().copied())) {
             self.stop(input, out, Some(SafetyEvent::NonFinite));
             return;
         }
+        self.observer.tau_prev = tau;
         out.wrench = f;
         out.tau = tau;
         out.safe_stop = false;
@@ -492,6 +602,11 @@ taskframe_core::inventory::submit! {
             ParamDoc { name: "friction_viscous", ty: "[float; 7]", default: "[0.0; 7]", doc: "identified joint viscous friction to compensate, N·m·s/rad" },
             ParamDoc { name: "friction_velocity", ty: "float", default: "0.01", doc: "smoothing velocity of the Coulomb compensation, rad/s" },
             ParamDoc { name: "lambda_tolerance", ty: "float", default: "0.01", doc: "relative change of Λ that triggers a new double diagonalisation" },
+            ParamDoc { name: "momentum_observer", ty: "bool", default: "false", doc: "cancel friction and model errors estimated by a generalised-momentum observer (minus the F/T sensor's contact torques)" },
+            ParamDoc { name: "observer_gain", ty: "float", default: "50.0", doc: "observer gain K_O, 1/s (0 < K_O ≤ 500)" },
+            ParamDoc { name: "observer_limit", ty: "float", default: "10.0", doc: "largest observer compensation per joint, N·m" },
+            ParamDoc { name: "max_measured_force", ty: "float", default: "250.0", doc: "measured force component that triggers the safe stop, N" },
+            ParamDoc { name: "max_measured_torque", ty: "float", default: "80.0", doc: "measured moment component that triggers the safe stop, N·m" },
         ],
         build,
     }

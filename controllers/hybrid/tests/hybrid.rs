@@ -18,6 +18,7 @@ fn input(mass: f64, x: Vector3<f64>, v: Vector3<f64>, wrench: Vector6<f64>) -> C
         wrench,
         lambda: Matrix6::identity() * mass,
         jacobian: Jacobian::zeros(),
+        mass: JointMatrix::identity(),
         mass_inv: JointMatrix::identity(),
         q: JointVector::zeros(),
         qd: JointVector::zeros(),

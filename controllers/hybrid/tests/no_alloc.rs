@@ -48,6 +48,7 @@ fn a_control_step_does_not_allocate() {
         wrench: Vector6::new(0.0, 0.0, -10.0, 0.0, 0.0, 0.0),
         lambda: Matrix6::identity() * 3.0,
         jacobian: Jacobian::from_fn(|i, j| if i == j { 1.0 } else { 0.1 }),
+        mass: JointMatrix::identity(),
         mass_inv: JointMatrix::identity(),
         q: JointVector::zeros(),
         qd: JointVector::zeros(),

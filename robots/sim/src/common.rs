@@ -69,6 +69,28 @@ pub fn finite(params: &PluginParams, key: &str, v: &[f64]) -> Result<(), RecipeE
     }
 }
 
+/// The documented ranges of a simulated robot's `period_s` (1e-5 to 0.1 s)
+/// and `duration_s` (at most a day), errors naming the key.
+pub fn period_and_duration(
+    params: &PluginParams,
+    period_s: f64,
+    duration_s: f64,
+) -> Result<(), RecipeError> {
+    if !(1e-5..=0.1).contains(&period_s) {
+        return Err(params.error(
+            "period_s",
+            format!("`period_s` = {period_s} s: expected 1e-5 to 0.1 s"),
+        ));
+    }
+    if duration_s > 86_400.0 {
+        return Err(params.error(
+            "duration_s",
+            format!("`duration_s` = {duration_s} s: expected at most 86400 s (a day)"),
+        ));
+    }
+    Ok(())
+}
+
 /// Checks `v ≥ 0` (or `> 0` when `!zero_ok`) for every entry.
 pub fn non_negative(
     params: &PluginParams,

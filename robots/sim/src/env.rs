@@ -85,6 +85,13 @@ pub struct PlaneParams {
     pub mu: f64,
     /// Friction regularisation velocity v_ε, m/s.
     pub v_eps: f64,
+    /// Tilt of the surface about task x, degrees (the surface rises along
+    /// +y by tan θ; normal (0, −sin θ, cos θ) when flat otherwise).
+    pub tilt_deg: f64,
+    /// Amplitude A of a sinusoidal waviness along task x, m.
+    pub waviness_amplitude: f64,
+    /// Wavelength λ of the waviness, m.
+    pub waviness_wavelength: f64,
 }
 
 impl Default for PlaneParams {
@@ -95,8 +102,22 @@ impl Default for PlaneParams {
             damping: 200.0,
             mu: 0.3,
             v_eps: 1.0e-3,
+            tilt_deg: 0.0,
+            waviness_amplitude: 0.0,
+            waviness_wavelength: 0.2,
         }
     }
+}
+
+/// Height and unit normal of an imperfect surface
+/// `z_s(x, y) = h + y tan θ + A sin(2π x / λ)`: `(z_s, n)` with
+/// `n = (−∂z_s/∂x, −∂z_s/∂y, 1) / ‖·‖`.
+fn wavy_surface(h: f64, tan_t: f64, a: f64, lambda: f64, x: f64, y: f64) -> (f64, Vector3<f64>) {
+    let k = 2.0 * std::f64::consts::PI / lambda;
+    let z = h + y * tan_t + a * (k * x).sin();
+    let dzdx = a * k * (k * x).cos();
+    let n = Vector3::new(-dzdx, -tan_t, 1.0).normalize();
+    (z, n)
 }
 
 /// `plane`: a rigid table with compliant contact and friction (wiping).
@@ -115,10 +136,52 @@ impl Plane {
     pub fn new(p: PlaneParams) -> Self {
         Plane { p }
     }
+
+    fn imperfect(&self) -> bool {
+        self.p.tilt_deg != 0.0 || self.p.waviness_amplitude != 0.0
+    }
+
+    /// Surface height under (x, y) and the normal there.
+    pub fn surface(&self, x: f64, y: f64) -> (f64, Vector3<f64>) {
+        wavy_surface(
+            self.p.height,
+            self.p.tilt_deg.to_radians().tan(),
+            self.p.waviness_amplitude,
+            self.p.waviness_wavelength,
+            x,
+            y,
+        )
+    }
+
+    /// Penetration along the normal, normal force, normal and tangential
+    /// velocity of an imperfect surface; `None` out of contact.
+    fn contact(
+        &self,
+        pose: &Isometry3<f64>,
+        twist: &Vector6<f64>,
+    ) -> Option<(f64, Vector3<f64>, Vector3<f64>)> {
+        let p = pose.translation.vector;
+        let (zs, n) = self.surface(p.x, p.y);
+        let delta = (zs - p.z) * n.z;
+        if delta <= 0.0 {
+            return None;
+        }
+        let v = Vector3::new(twist[0], twist[1], twist[2]);
+        let vn = v.dot(&n);
+        let fn_ = (self.p.stiffness * delta - self.p.damping * vn).max(0.0);
+        Some((fn_, n, v - n * vn))
+    }
 }
 
 impl ContactEnvironment for Plane {
     fn wrench(&self, pose: &Isometry3<f64>, twist: &Vector6<f64>) -> Vector6<f64> {
+        if self.imperfect() {
+            let Some((fn_, n, vt)) = self.contact(pose, twist) else {
+                return Vector6::zeros();
+            };
+            let ft = regularised_coulomb(self.p.mu, fn_, &vt, self.p.v_eps);
+            return wrench_from_force(n * fn_ + ft);
+        }
         let z = pose.translation.vector.z;
         let delta = self.p.height - z;
         if delta <= 0.0 {
@@ -131,11 +194,35 @@ impl ContactEnvironment for Plane {
     }
 
     fn in_contact(&self, pose: &Isometry3<f64>) -> bool {
+        if self.imperfect() {
+            let p = pose.translation.vector;
+            return p.z < self.surface(p.x, p.y).0;
+        }
         pose.translation.vector.z < self.p.height
+    }
+
+    fn max_stiffness(&self) -> f64 {
+        self.p.stiffness
     }
 
     fn damping(&self, pose: &Isometry3<f64>, twist: &Vector6<f64>) -> Matrix6<f64> {
         let mut d = Matrix6::zeros();
+        if self.imperfect() {
+            // b n nᵀ + μ F_n (P/s − v_t v_tᵀ/s³), P = I − n nᵀ.
+            let Some((fn_, n, vt)) = self.contact(pose, twist) else {
+                return d;
+            };
+            let nn = n * n.transpose();
+            let mut c = nn * self.p.damping;
+            if fn_ > 0.0 {
+                let s2 = vt.norm_squared() + self.p.v_eps * self.p.v_eps;
+                let s = s2.sqrt();
+                c += ((Matrix3::identity() - nn) / s - vt * vt.transpose() / (s2 * s))
+                    * (self.p.mu * fn_);
+            }
+            d.fixed_view_mut::<3, 3>(0, 0).copy_from(&c);
+            return d;
+        }
         let delta = self.p.height - pose.translation.vector.z;
         if delta <= 0.0 {
             return d;
@@ -156,9 +243,42 @@ impl ContactEnvironment for Plane {
     }
 
     fn potential_energy(&self, pose: &Isometry3<f64>) -> f64 {
+        if self.imperfect() {
+            let p = pose.translation.vector;
+            let (zs, n) = self.surface(p.x, p.y);
+            let d = ((zs - p.z) * n.z).max(0.0);
+            return 0.5 * self.p.stiffness * d * d;
+        }
         let d = (self.p.height - pose.translation.vector.z).max(0.0);
         0.5 * self.p.stiffness * d * d
     }
+}
+
+/// Checks the imperfection parameters shared by `plane` and `beam`.
+fn check_imperfections(
+    params: &PluginParams,
+    tilt_deg: f64,
+    amplitude: f64,
+    wavelength: f64,
+) -> Result<(), RecipeError> {
+    if !(tilt_deg.is_finite() && tilt_deg.abs() <= 45.0) {
+        return Err(params.error(
+            "tilt_deg",
+            format!("`tilt_deg` must be within ±45 degrees, got {tilt_deg}"),
+        ));
+    }
+    check_pos(params, "waviness_amplitude", amplitude, true)?;
+    check_pos(params, "waviness_wavelength", wavelength, false)?;
+    if amplitude > 0.0 && 2.0 * std::f64::consts::PI * amplitude / wavelength > 1.0 {
+        return Err(params.error(
+            "waviness_amplitude",
+            format!(
+                "waviness slope 2π A/λ = {:.3} above 1 (45°): the point contact would catch on the ridges",
+                2.0 * std::f64::consts::PI * amplitude / wavelength
+            ),
+        ));
+    }
+    Ok(())
 }
 
 fn build_plane(
@@ -171,6 +291,12 @@ fn build_plane(
     check_pos(params, "damping", p.damping, true)?;
     check_pos(params, "mu", p.mu, true)?;
     check_pos(params, "v_eps", p.v_eps, false)?;
+    check_imperfections(
+        params,
+        p.tilt_deg,
+        p.waviness_amplitude,
+        p.waviness_wavelength,
+    )?;
     Ok(Box::new(Plane::new(p)))
 }
 
@@ -184,6 +310,9 @@ taskframe_core::inventory::submit! {
             ParamDoc { name: "damping", ty: "float", default: "200.0", doc: "normal damping b, N·s/m" },
             ParamDoc { name: "mu", ty: "float", default: "0.3", doc: "Coulomb friction coefficient" },
             ParamDoc { name: "v_eps", ty: "float", default: "0.001", doc: "friction regularisation velocity, m/s" },
+            ParamDoc { name: "tilt_deg", ty: "float", default: "0.0", doc: "tilt of the surface about task x, degrees (rises along +y)" },
+            ParamDoc { name: "waviness_amplitude", ty: "float", default: "0.0", doc: "amplitude of a sinusoidal waviness along task x, m" },
+            ParamDoc { name: "waviness_wavelength", ty: "float", default: "0.2", doc: "wavelength of the waviness, m" },
         ],
         build: build_plane,
     }
@@ -218,6 +347,13 @@ pub struct BeamParams {
     pub cut_rate: f64,
     /// Initial kerf depth, m.
     pub initial_depth: f64,
+    /// Slope of the beam (top face and kerf bottom) along the cut (task x),
+    /// degrees: the heights rise by x tan θ.
+    pub tilt_deg: f64,
+    /// Amplitude A of a waviness of the kerf bottom along the cut, m.
+    pub waviness_amplitude: f64,
+    /// Wavelength λ of that waviness, m.
+    pub waviness_wavelength: f64,
 }
 
 impl Default for BeamParams {
@@ -234,6 +370,9 @@ impl Default for BeamParams {
             v_eps: 1.0e-3,
             cut_rate: 1.0e-5,
             initial_depth: 0.0,
+            tilt_deg: 0.0,
+            waviness_amplitude: 0.0,
+            waviness_wavelength: 0.2,
         }
     }
 }
@@ -263,8 +402,21 @@ impl Beam {
             p,
         }
     }
-    fn normal(&self, z: f64, zd: f64) -> f64 {
-        let delta = self.p.top - self.depth - z;
+    /// Height offset of the beam at x along the cut: x tan θ + A sin(2π x/λ)
+    /// for the kerf bottom, x tan θ for the top face (0 when perfect).
+    fn offsets(&self, x: f64) -> (f64, f64) {
+        if self.p.tilt_deg == 0.0 && self.p.waviness_amplitude == 0.0 {
+            return (0.0, 0.0);
+        }
+        let slope = x * self.p.tilt_deg.to_radians().tan();
+        let k = 2.0 * std::f64::consts::PI / self.p.waviness_wavelength;
+        (slope + self.p.waviness_amplitude * (k * x).sin(), slope)
+    }
+    fn top_at(&self, x: f64) -> f64 {
+        self.p.top + self.offsets(x).1
+    }
+    fn normal(&self, x: f64, z: f64, zd: f64) -> f64 {
+        let delta = self.p.top + self.offsets(x).0 - self.depth - z;
         if delta <= 0.0 {
             0.0
         } else {
@@ -276,10 +428,10 @@ impl Beam {
 impl ContactEnvironment for Beam {
     fn wrench(&self, pose: &Isometry3<f64>, twist: &Vector6<f64>) -> Vector6<f64> {
         let p = pose.translation.vector;
-        if p.z >= self.p.top {
+        if p.z >= self.top_at(p.x) {
             return Vector6::zeros();
         }
-        let fz = self.normal(p.z, twist[2]);
+        let fz = self.normal(p.x, p.z, twist[2]);
         let fy =
             -self.p.lateral_stiffness * (p.y - self.p.kerf_y) - self.p.lateral_damping * twist[1];
         let vx = twist[0];
@@ -290,8 +442,8 @@ impl ContactEnvironment for Beam {
 
     fn advance(&mut self, pose: &Isometry3<f64>, twist: &Vector6<f64>, dt: f64) {
         let p = pose.translation.vector;
-        if p.z < self.p.top {
-            let fz = self.normal(p.z, twist[2]);
+        if p.z < self.top_at(p.x) {
+            let fz = self.normal(p.x, p.z, twist[2]);
             self.depth += self.p.cut_rate * fz * twist[0].abs() * dt;
         }
     }
@@ -303,10 +455,10 @@ impl ContactEnvironment for Beam {
     fn damping(&self, pose: &Isometry3<f64>, twist: &Vector6<f64>) -> Matrix6<f64> {
         let mut d = Matrix6::zeros();
         let p = pose.translation.vector;
-        if p.z >= self.p.top {
+        if p.z >= self.top_at(p.x) {
             return d;
         }
-        let fz = self.normal(p.z, twist[2]);
+        let fz = self.normal(p.x, p.z, twist[2]);
         let vx = twist[0];
         let e2 = self.p.v_eps * self.p.v_eps;
         let s2 = vx * vx + e2;
@@ -319,15 +471,20 @@ impl ContactEnvironment for Beam {
     }
 
     fn in_contact(&self, pose: &Isometry3<f64>) -> bool {
-        pose.translation.vector.z < self.p.top
+        let p = pose.translation.vector;
+        p.z < self.top_at(p.x)
+    }
+
+    fn max_stiffness(&self) -> f64 {
+        self.p.stiffness.max(self.p.lateral_stiffness)
     }
 
     fn potential_energy(&self, pose: &Isometry3<f64>) -> f64 {
         let p = pose.translation.vector;
-        if p.z >= self.p.top {
+        if p.z >= self.top_at(p.x) {
             return 0.0;
         }
-        let d = (self.p.top - self.depth - p.z).max(0.0);
+        let d = (self.p.top + self.offsets(p.x).0 - self.depth - p.z).max(0.0);
         let y = p.y - self.p.kerf_y;
         0.5 * self.p.stiffness * d * d + 0.5 * self.p.lateral_stiffness * y * y
     }
@@ -353,6 +510,12 @@ fn build_beam(
     check_pos(params, "v_eps", p.v_eps, false)?;
     check_pos(params, "cut_rate", p.cut_rate, true)?;
     check_pos(params, "initial_depth", p.initial_depth, true)?;
+    check_imperfections(
+        params,
+        p.tilt_deg,
+        p.waviness_amplitude,
+        p.waviness_wavelength,
+    )?;
     Ok(Box::new(Beam::new(p)))
 }
 
@@ -372,6 +535,9 @@ taskframe_core::inventory::submit! {
             ParamDoc { name: "v_eps", ty: "float", default: "0.001", doc: "friction regularisation velocity, m/s" },
             ParamDoc { name: "cut_rate", ty: "float", default: "1e-5", doc: "kerf deepening per newton per metre of travel, m/(N·m)" },
             ParamDoc { name: "initial_depth", ty: "float", default: "0.0", doc: "kerf depth at the start, m" },
+            ParamDoc { name: "tilt_deg", ty: "float", default: "0.0", doc: "slope of the beam along the cut (task x), degrees" },
+            ParamDoc { name: "waviness_amplitude", ty: "float", default: "0.0", doc: "amplitude of a waviness of the kerf bottom along x, m" },
+            ParamDoc { name: "waviness_wavelength", ty: "float", default: "0.2", doc: "wavelength of that waviness, m" },
         ],
         build: build_beam,
     }
@@ -399,6 +565,11 @@ pub struct MaterialParams {
     pub lateral_stiffness: f64,
     /// Damping of the hole's wall, N·s/m.
     pub lateral_damping: f64,
+    /// Relative variation a of the yield threshold with depth (layers of
+    /// harder and softer material): F_th(d) = F_th (1 + a sin(2π d/λ)).
+    pub threshold_variation: f64,
+    /// Wavelength λ of that variation along the depth, m.
+    pub variation_wavelength: f64,
 }
 
 impl Default for MaterialParams {
@@ -412,6 +583,8 @@ impl Default for MaterialParams {
             yield_damping: 2.0e3,
             lateral_stiffness: 5.0e3,
             lateral_damping: 50.0,
+            threshold_variation: 0.0,
+            variation_wavelength: 0.01,
         }
     }
 }
@@ -449,6 +622,14 @@ impl Material {
             depth: 0.0,
         })
     }
+    /// Yield threshold at depth d.
+    pub fn threshold_at(&self, d: f64) -> f64 {
+        if self.p.threshold_variation == 0.0 {
+            return self.p.threshold;
+        }
+        let k = 2.0 * std::f64::consts::PI / self.p.variation_wavelength;
+        self.p.threshold * (1.0 + self.p.threshold_variation * (k * d).sin())
+    }
     fn normal(&self, s: f64, sd: f64) -> f64 {
         let delta = s - self.depth;
         if delta <= 0.0 {
@@ -483,8 +664,9 @@ impl ContactEnvironment for Material {
         }
         let sd = Vector3::new(twist[0], twist[1], twist[2]).dot(&self.n);
         let fn_ = self.normal(s, sd);
-        if fn_ > self.p.threshold {
-            self.depth += (fn_ - self.p.threshold) / self.p.yield_damping * dt;
+        let th = self.threshold_at(self.depth);
+        if fn_ > th {
+            self.depth += (fn_ - th) / self.p.yield_damping * dt;
         }
     }
 
@@ -512,6 +694,10 @@ impl ContactEnvironment for Material {
     fn in_contact(&self, pose: &Isometry3<f64>) -> bool {
         let s = (pose.translation.vector - self.e).dot(&self.n);
         s > self.depth
+    }
+
+    fn max_stiffness(&self) -> f64 {
+        self.p.stiffness.max(self.p.lateral_stiffness)
     }
 
     fn potential_energy(&self, pose: &Isometry3<f64>) -> f64 {
@@ -543,6 +729,21 @@ fn build_material(
     check_pos(params, "yield_damping", p.yield_damping, false)?;
     check_pos(params, "lateral_stiffness", p.lateral_stiffness, true)?;
     check_pos(params, "lateral_damping", p.lateral_damping, true)?;
+    if !(p.threshold_variation.is_finite() && (0.0..1.0).contains(&p.threshold_variation)) {
+        return Err(params.error(
+            "threshold_variation",
+            format!(
+                "`threshold_variation` must be in [0, 1), got {}",
+                p.threshold_variation
+            ),
+        ));
+    }
+    check_pos(
+        params,
+        "variation_wavelength",
+        p.variation_wavelength,
+        false,
+    )?;
     match Material::new(p) {
         Some(m) => Ok(Box::new(m)),
         None => Err(params.error(
@@ -565,6 +766,8 @@ taskframe_core::inventory::submit! {
             ParamDoc { name: "yield_damping", ty: "float", default: "2000.0", doc: "advance rate = (F − threshold) / yield_damping, N·s/m" },
             ParamDoc { name: "lateral_stiffness", ty: "float", default: "5000.0", doc: "stiffness of the hole wall across the axis, N/m" },
             ParamDoc { name: "lateral_damping", ty: "float", default: "50.0", doc: "damping of the hole wall, N·s/m" },
+            ParamDoc { name: "threshold_variation", ty: "float", default: "0.0", doc: "relative variation of the threshold with depth, F_th (1 + a sin(2π d/λ)), 0 ≤ a < 1" },
+            ParamDoc { name: "variation_wavelength", ty: "float", default: "0.01", doc: "wavelength of that variation along the depth, m" },
         ],
         build: build_material,
     }

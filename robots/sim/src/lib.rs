@@ -22,6 +22,7 @@ pub mod common;
 pub mod env;
 pub mod linalg;
 pub mod lwr;
+pub mod mismatch;
 pub mod point_mass;
 
 /// Plugins this crate registers, as `(stage table, name)`; the

@@ -65,7 +65,11 @@ pub enum Integrator {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LwrParams {
-    /// URDF file (relative to the recipe); `None`: the project's LWR 4+.
+    /// Bundled robot model by name (`lwr4+`, `iiwa7`, `iiwa14`, `med7`,
+    /// `med14`: `taskframe_robot_model::MODELS`); `None` with no `urdf`: the
+    /// LWR 4+. Excludes `urdf`.
+    pub model: Option<String>,
+    /// URDF file (relative to the recipe); `None`: the bundled `model`.
     pub urdf: Option<String>,
     /// Base link of the chain (with `urdf`).
     pub base_link: String,
@@ -123,6 +127,18 @@ pub struct LwrParams {
     /// Report Λ in the state every cycle (else only computed when a
     /// Cartesian impedance is commanded; ≈ 15 % of a cycle).
     pub cartesian_inertia: bool,
+    /// The physics' link masses (and inertia tensors) against the model the
+    /// controller is given (the state's M and Λ): 1.1 = 10 % heavier.
+    pub link_mass_scale: f64,
+    /// Offset of every link's centre of mass in the physics, in the link's
+    /// own frame, m.
+    pub link_com_offset: [f64; 3],
+    /// The robot's own joint torque control with joint torque sensing (as
+    /// in the LWR and the iiwa): friction seen at the link is divided by
+    /// 1 + `torque_feedback_gain`.
+    pub joint_torque_control: bool,
+    /// Gain K_T of that joint torque loop (dimensionless).
+    pub torque_feedback_gain: f64,
 }
 
 /// Default start seed: elbow bent, flange pointing down in front of the base.
@@ -131,6 +147,7 @@ pub const DEFAULT_IK_SEED: [f64; 7] = [0.0, -0.6, 0.0, 1.4, 0.0, -1.1, 0.0];
 impl Default for LwrParams {
     fn default() -> Self {
         LwrParams {
+            model: None,
             urdf: None,
             base_link: LWR4PLUS_BASE.into(),
             tip_link: LWR4PLUS_TIP.into(),
@@ -159,11 +176,21 @@ impl Default for LwrParams {
             seed: 1,
             duration_s: 20.0,
             cartesian_inertia: true,
+            link_mass_scale: 1.0,
+            link_com_offset: [0.0; 3],
+            joint_torque_control: true,
+            torque_feedback_gain: 3.0,
         }
     }
 }
 
 const LWR_DOCS: &[ParamDoc] = &[
+    ParamDoc {
+        name: "model",
+        ty: "string",
+        default: "\"lwr4+\"",
+        doc: "bundled robot model: lwr4+, iiwa7, iiwa14, med7 or med14 (not with urdf)",
+    },
     ParamDoc {
         name: "urdf",
         ty: "string",
@@ -332,6 +359,30 @@ const LWR_DOCS: &[ParamDoc] = &[
         default: "true",
         doc: "report Λ in the state every cycle (false: only when a Cartesian impedance is commanded)",
     },
+    ParamDoc {
+        name: "link_mass_scale",
+        ty: "float",
+        default: "1.0",
+        doc: "the physics' link masses and inertias against the controller's nominal model (0.5–2)",
+    },
+    ParamDoc {
+        name: "link_com_offset",
+        ty: "[float; 3]",
+        default: "[0.0, 0.0, 0.0]",
+        doc: "offset of every link's centre of mass in the physics, link frame, m (≤ 0.05)",
+    },
+    ParamDoc {
+        name: "joint_torque_control",
+        ty: "bool",
+        default: "true",
+        doc: "the robot's joint torque control (torque sensing): link-side friction / (1 + torque_feedback_gain)",
+    },
+    ParamDoc {
+        name: "torque_feedback_gain",
+        ty: "float",
+        default: "3.0",
+        doc: "gain K_T of the joint torque loop (0–20)",
+    },
 ];
 
 type Jac = SMatrix<f64, 6, 7>;
@@ -383,7 +434,21 @@ pub struct SimLwr {
     at_limit: [bool; 7],
     saturated: [bool; 7],
     in_contact: bool,
+    /// The controller's nominal chain when the physics differs from it.
+    nominal: Option<Chain7>,
+    /// M(q) of the nominal model at the current state.
+    m_nominal: JointMatrix,
+    /// 1/(1 + K_T) with the robot's joint torque control, else 1.
+    friction_factor: f64,
+    /// Substeps in use.
+    substeps: u32,
+    /// Link-side joint torque of the last substep (torque sensing), beyond
+    /// gravity.
+    tau_joint: JointVector,
 }
+
+/// Most physics substeps per control period.
+pub const MAX_SUBSTEPS: u32 = 1000;
 
 fn rot(iso: &Isometry3<f64>) -> Matrix3<f64> {
     *iso.rotation.to_rotation_matrix().matrix()
@@ -399,11 +464,20 @@ impl SimLwr {
         env: Box<dyn ContactEnvironment>,
         ctx: &BuildContext,
     ) -> Result<Self, (&'static str, String)> {
-        let mut model = match &p.urdf {
-            None => RobotModel::from_urdf_str(LWR4PLUS_URDF, LWR4PLUS_BASE, LWR4PLUS_TIP),
-            Some(f) => RobotModel::from_urdf_file(ctx.resolve(f), &p.base_link, &p.tip_link),
-        }
-        .map_err(|e| ("urdf", e.to_string()))?;
+        let mut model = match (&p.urdf, &p.model) {
+            (Some(_), Some(_)) => {
+                return Err(("model", "give `model` or `urdf`, not both".into()));
+            }
+            (None, None) => RobotModel::from_urdf_str(LWR4PLUS_URDF, LWR4PLUS_BASE, LWR4PLUS_TIP)
+                .map_err(|e| ("urdf", e.to_string()))?,
+            (None, Some(name)) => taskframe_robot_model::models::bundled_or_err(name)
+                .map_err(|m| ("model", m))?
+                .load(),
+            (Some(f), None) => {
+                RobotModel::from_urdf_file(ctx.resolve(f), &p.base_link, &p.tip_link)
+                    .map_err(|e| ("urdf", e.to_string()))?
+            }
+        };
         if model.dof() != 7 {
             return Err((
                 "urdf",
@@ -449,11 +523,29 @@ impl SimLwr {
         }
         let mut chain = model.fixed::<7>().map_err(|e| ("urdf", e.to_string()))?;
         let g = model.gravity_vector();
-        chain.set_gravity(if p.gravity && !p.gravity_compensation {
+        let g_sim = if p.gravity && !p.gravity_compensation {
             g
         } else {
             Vector3::zeros()
-        });
+        };
+        chain.set_gravity(g_sim);
+        // The physics apart from the controller's model: `chain` integrates
+        // the perturbed arm, `nominal` gives the state's M and Λ.
+        let nominal =
+            match crate::mismatch::physics_model(&p, ctx).map_err(|m| ("link_mass_scale", m))? {
+                None => None,
+                Some(mut phys) => {
+                    if p.tool != "none" {
+                        let tool = tools::tool(&p.tool).map_err(|e| ("tool", e.to_string()))?;
+                        phys.attach_payload(&tool.payload_in_flange())
+                            .map_err(|e| ("tool", e.to_string()))?;
+                        phys.set_tool(tool.tcp);
+                    }
+                    let mut pc = phys.fixed::<7>().map_err(|e| ("urdf", e.to_string()))?;
+                    pc.set_gravity(g_sim);
+                    Some(std::mem::replace(&mut chain, pc))
+                }
+            };
         let mut s = SimLwr {
             r_bt: rot(&t_bt),
             t_tb: t_bt.inverse(),
@@ -487,11 +579,69 @@ impl SimLwr {
             saturated: [false; 7],
             in_contact: false,
             chain,
+            nominal,
+            m_nominal: JointMatrix::identity(),
+            friction_factor: if p.joint_torque_control {
+                1.0 / (1.0 + p.torque_feedback_gain)
+            } else {
+                1.0
+            },
+            substeps: p.substeps,
+            tau_joint: JointVector::zeros(),
             env,
             p,
         };
         s.reset();
+        s.substeps = s.stable_substeps()?;
         Ok(s)
+    }
+
+    /// Smallest effective mass of the TCP at the start pose,
+    /// 1/λ_max(J_v M⁻¹ J_vᵀ), kg (the physics' M).
+    pub fn min_effective_mass(&self) -> f64 {
+        let Some(ch) = Chol::new(&self.cur.m) else {
+            return 0.0;
+        };
+        let jvt = self.cur.jac.fixed_rows::<3>(0).transpose();
+        let y = ch.forward_cols(&jvt);
+        let lmax = y.tr_mul(&y).symmetric_eigenvalues().max();
+        if lmax > 0.0 {
+            1.0 / lmax
+        } else {
+            0.0
+        }
+    }
+
+    /// Substeps for a contact spring the integrator treats explicitly: with
+    /// ω = √(k_max / (m_min / 2)) (half the start pose's smallest effective
+    /// mass, for other poses) every substep must keep h ω ≤ 0.5, a quarter
+    /// of the symplectic-Euler stability bound h ω < 2. Below 1000 substeps
+    /// the step is subdivided automatically; beyond, the recipe is refused.
+    fn stable_substeps(&self) -> Result<u32, (&'static str, String)> {
+        let k = self.env.max_stiffness();
+        let m = self.min_effective_mass();
+        if !(k > 0.0 && m > 0.0) {
+            return Ok(self.p.substeps);
+        }
+        let omega = (k / (0.5 * m)).sqrt();
+        let needed = (self.p.period_s * omega / 0.5).ceil();
+        if needed > MAX_SUBSTEPS as f64 {
+            let k_max = (0.5 * MAX_SUBSTEPS as f64 / self.p.period_s).powi(2) * 0.5 * m;
+            return Err((
+                "substeps",
+                format!(
+                    "the [environment] contact stiffness {k:e} N/m cannot be integrated: with the tool's effective mass {m:.3} kg its frequency √(k/m) needs {needed:e} substeps of period_s = {} s (at most {MAX_SUBSTEPS}); use a stiffness up to {k_max:.3e} N/m or a shorter period_s",
+                    self.p.period_s
+                ),
+            ));
+        }
+        Ok(self.p.substeps.max(needed as u32))
+    }
+
+    /// Physics substeps per control period in use (`substeps`, or more
+    /// where the contact stiffness needs them).
+    pub fn substeps(&self) -> u32 {
+        self.substeps
     }
 
     /// Checks parameters and builds, with the recipe's `[environment]`.
@@ -521,6 +671,35 @@ impl SimLwr {
         common::non_negative(params, "force_noise", &[p.force_noise], true)?;
         common::non_negative(params, "torque_noise", &[p.torque_noise], true)?;
         common::non_negative(params, "duration_s", &[p.duration_s], false)?;
+        common::period_and_duration(params, p.period_s, p.duration_s)?;
+        if !(p.link_mass_scale.is_finite() && (0.5..=2.0).contains(&p.link_mass_scale)) {
+            return Err(params.error(
+                "link_mass_scale",
+                format!(
+                    "`link_mass_scale` = {}: expected 0.5 to 2",
+                    p.link_mass_scale
+                ),
+            ));
+        }
+        if !p
+            .link_com_offset
+            .iter()
+            .all(|v| v.is_finite() && v.abs() <= 0.05)
+        {
+            return Err(params.error(
+                "link_com_offset",
+                "`link_com_offset`: expected three finite values within ±0.05 m",
+            ));
+        }
+        if !(p.torque_feedback_gain.is_finite() && (0.0..=20.0).contains(&p.torque_feedback_gain)) {
+            return Err(params.error(
+                "torque_feedback_gain",
+                format!(
+                    "`torque_feedback_gain` = {}: expected 0 to 20",
+                    p.torque_feedback_gain
+                ),
+            ));
+        }
         let env = common::environment_from_recipe(params, ctx)?;
         SimLwr::new(p, env, ctx).map_err(|(k, m)| params.error(k, m))
     }
@@ -616,6 +795,10 @@ impl SimLwr {
             let fc = self.p.coulomb_friction[i];
             f[i] = self.p.viscous_friction[i] * v + fc * v / s;
             b[i] = self.p.viscous_friction[i] + fc * e * e / (s * s * s);
+            if self.friction_factor != 1.0 {
+                f[i] *= self.friction_factor;
+                b[i] *= self.friction_factor;
+            }
         }
         (f, b)
     }
@@ -693,6 +876,9 @@ impl SimLwr {
         let ev = self.cur;
         let tau = self.command_torque(cmd, &ev, &q, &qd, first);
         let (f, b) = self.friction(&qd);
+        if self.p.joint_torque_control {
+            self.tau_joint = tau - f;
+        }
         let rhs = (tau + ev.jac.tr_mul(&self.to_base(&ev.env)) - ev.bias - f) * h;
         let mut a = ev.m;
         for i in 0..7 {
@@ -801,6 +987,10 @@ impl SimLwr {
         jt.fixed_rows_mut::<3>(3)
             .copy_from(&(r_tb * jb.fixed_rows::<3>(3)));
         self.jac_t = jt;
+        match &mut self.nominal {
+            Some(n) => n.mass_matrix(&self.q, &mut self.m_nominal),
+            None => self.m_nominal = self.cur.m,
+        }
         self.lambda_valid = false;
         if self.p.cartesian_inertia {
             self.ensure_lambda();
@@ -810,7 +1000,7 @@ impl SimLwr {
     /// Computes Λ at the current evaluation if not done yet.
     fn ensure_lambda(&mut self) {
         if !self.lambda_valid {
-            self.lambda = cartesian_inertia_fast(&self.cur.m, &self.jac_t);
+            self.lambda = cartesian_inertia_fast(&self.m_nominal, &self.jac_t);
             self.lambda_valid = true;
         }
     }
@@ -822,7 +1012,7 @@ impl SimLwr {
         s.n_joints = 7;
         s.q = self.q;
         s.qd = self.qd;
-        s.tau_measured = JointVector::zeros();
+        s.tau_measured = self.tau_joint;
         s.tau_external = self.cur.jac.tr_mul(&self.to_base(&self.cur.env));
         s.pose = self.cur.pose;
         s.twist = self.cur.twist;
@@ -839,7 +1029,7 @@ impl SimLwr {
         }
         s.wrench = w;
         s.jacobian = self.jac_t;
-        s.mass_matrix = self.cur.m;
+        s.mass_matrix = self.m_nominal;
         s.cartesian_inertia = self.lambda;
         let mut f = StateFlags::JOINTS
             | StateFlags::EXTERNAL_TORQUE
@@ -924,7 +1114,7 @@ impl RobotBackend for SimLwr {
         if command.flags.contains(CommandFlags::CARTESIAN_IMPEDANCE) {
             self.ensure_lambda();
         }
-        let n = self.p.substeps;
+        let n = self.substeps;
         let h = self.p.period_s / n as f64;
         for k in 0..n {
             match self.p.integrator {

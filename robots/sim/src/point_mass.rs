@@ -248,7 +248,27 @@ impl PointMass {
         common::non_negative(params, "hold_stiffness", &[p.hold_stiffness], true)?;
         common::non_negative(params, "hold_rot_stiffness", &[p.hold_rot_stiffness], true)?;
         common::non_negative(params, "duration_s", &[p.duration_s], false)?;
+        common::period_and_duration(params, p.period_s, p.duration_s)?;
         let env = common::environment_from_recipe(params, ctx)?;
+        // The contact spring is explicit within a substep: h √(k/m) ≤ 0.5
+        // (as sim-lwr); more substeps when needed, refused beyond 1000.
+        let mut p = p;
+        let k = env.max_stiffness();
+        if k > 0.0 {
+            let needed = (p.period_s * (k / p.mass).sqrt() / 0.5).ceil();
+            if needed > 1000.0 {
+                return Err(params.error(
+                    "substeps",
+                    format!(
+                        "the [environment] contact stiffness {k:e} N/m cannot be integrated: with mass {} kg it needs {needed:e} substeps of period_s = {} s (at most 1000); use a stiffness up to {:.3e} N/m",
+                        p.mass,
+                        p.period_s,
+                        (500.0 / p.period_s).powi(2) * p.mass
+                    ),
+                ));
+            }
+            p.substeps = p.substeps.max(needed as u32);
+        }
         Ok(PointMass::new(p, env))
     }
 
