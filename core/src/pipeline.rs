@@ -247,6 +247,7 @@ pub fn analyze_loaded(
     }
     let segments = segmentation.segments();
     let phase = PhaseSet::build(&trials, &segments, &recipe.phase, &recipe.emg)?;
+    warnings.extend(crate::warning::phase_warnings(&phase, recipe.phase.position));
     let strategy = stages.derivation.derive(&phase, &recipe.stiffness)?;
     Ok(Analysis {
         recipe_name: recipe.name.clone(),

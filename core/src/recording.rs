@@ -8,6 +8,26 @@ use std::path::Path;
 use crate::error::{Error, Result};
 use crate::trial::{EmgKind, Stream, Trial};
 
+/// Appends `x` in its shortest round-trip form: Rust's `{}` (the shortest
+/// digits that parse back to the same bits, in plain decimal) or `{:e}`
+/// (the same digits with an exponent), whichever is shorter (`{}` on a tie).
+/// So `2.41e-25` is not written as 27 zeros and digits, `1e-3` replaces
+/// `0.001`, and `str::parse::<f64>` gives back `x` bit for bit (tested).
+/// Every CSV taskframe writes uses it; JSON (serde_json, Ryū) is already
+/// shortest.
+pub fn push_number(s: &mut String, x: f64) {
+    let start = s.len();
+    let _ = write!(s, "{x}");
+    let mid = s.len();
+    let _ = write!(s, "{x:e}");
+    let (plain, exp) = (mid - start, s.len() - mid);
+    if exp < plain {
+        s.replace_range(start..mid, "");
+    } else {
+        s.truncate(mid);
+    }
+}
+
 /// CSV text of a stream: header `t,<names…>`, one line per sample.
 pub fn stream_csv(stream: &Stream) -> String {
     let mut s = String::with_capacity(stream.len() * (stream.names.len() + 1) * 12);
@@ -18,9 +38,10 @@ pub fn stream_csv(stream: &Stream) -> String {
     }
     s.push('\n');
     for k in 0..stream.len() {
-        let _ = write!(s, "{}", stream.t[k]);
+        push_number(&mut s, stream.t[k]);
         for c in &stream.columns {
-            let _ = write!(s, ",{}", c[k]);
+            s.push(',');
+            push_number(&mut s, c[k]);
         }
         s.push('\n');
     }

@@ -126,6 +126,19 @@ pub fn analysis_json(a: &Analysis) -> Value {
         },
         "axes": Value::Object(axes),
         "segmentation": a.segmentation.to_json(),
+        "task_frames": Value::Object(
+            a.task_frames
+                .iter()
+                .map(|f| (f.trial.clone(), f.to_json()))
+                .collect(),
+        ),
+        "preprocessing": Value::Object(
+            a.preprocessing
+                .iter()
+                .map(|p| (p.trial.clone(), p.to_json()))
+                .collect(),
+        ),
+        "warnings": crate::warning::warnings_json(&a.all_warnings()),
         "stiffness": {
             "coupled": st.coupled,
             "variable": st.variable.map_or(Value::Null, |v| json!(v.name())),
@@ -249,6 +262,92 @@ pub fn analysis_table(a: &Analysis) -> String {
             t.force_reference.map_or("-".into(), fmt_num),
             ks.join(" ")
         );
+    }
+    s.push_str(&frames_table(a));
+    s
+}
+
+/// The text lines of the task frames, the preprocessing and the warnings
+/// (empty where there is nothing to say: a recipe without `[task_frame]`,
+/// trials taken as they came, no warning).
+pub fn frames_table(a: &Analysis) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::new();
+    if !a.task_frames.is_empty() {
+        let _ = writeln!(s, "\ntask frames (recording → task, p_T = R p_W + t):");
+        for f in &a.task_frames {
+            let r = f.transform.rotation;
+            let p = f.transform.translation;
+            let _ = write!(
+                s,
+                "  {}: {} R = [{}, {}, {}, {}] ({:.2}°), t = [{}, {}, {}] m",
+                f.trial,
+                f.plugin,
+                fmt_num(r[0]),
+                fmt_num(r[1]),
+                fmt_num(r[2]),
+                fmt_num(r[3]),
+                f.transform.angle_deg(),
+                fmt_num(p[0]),
+                fmt_num(p[1]),
+                fmt_num(p[2]),
+            );
+            if let Some(c) = &f.confidence {
+                let _ = write!(
+                    s,
+                    "; force vs plane normal {:.2}°, {:.0} % in contact, planarity {}",
+                    c.normal_angle_deg,
+                    100.0 * c.contact_fraction,
+                    fmt_num(c.planarity)
+                );
+                if let Some(t) = c.tool_axis_angle_deg {
+                    let _ = write!(s, ", tool axis {t:.1}°");
+                }
+            }
+            let _ = writeln!(s);
+        }
+    }
+    let touched: Vec<&crate::frame::Preprocessing> = a
+        .preprocessing
+        .iter()
+        .filter(|p| {
+            p.force_frame != "task"
+                || p.bias.is_some()
+                || p.transform.is_some()
+                || !p.rotations.is_empty()
+                || !p.dropped.is_empty()
+        })
+        .collect();
+    if !touched.is_empty() {
+        let _ = writeln!(s, "\npreprocessing:");
+        for p in touched {
+            let _ = write!(s, "  {}: force in the {} frame", p.trial, p.force_frame);
+            if let Some(b) = &p.bias {
+                let v: Vec<String> = b.values.iter().map(|v| fmt_num(*v)).collect();
+                let _ = write!(s, "; bias [{}] subtracted ({}", v.join(", "), b.method);
+                if let Some([t0, t1]) = b.window {
+                    let _ = write!(s, " [{}, {}] s", fmt_num(t0), fmt_num(t1));
+                }
+                let _ = write!(s, ")");
+            }
+            if let Some(t) = &p.transform {
+                let _ = write!(s, "; [transform] {:.2}°", t.angle_deg());
+            }
+            for d in &p.dropped {
+                let _ = write!(s, "; {} {} samples unused ({})", d.samples, d.stream, d.reason);
+            }
+            let _ = writeln!(s);
+            for r in &p.rotations {
+                let _ = writeln!(s, "      {r}");
+            }
+        }
+    }
+    let w = a.all_warnings();
+    if !w.is_empty() {
+        let _ = writeln!(s, "\nwarnings:");
+        for x in &w {
+            let _ = writeln!(s, "  {}", x.line());
+        }
     }
     s
 }
