@@ -247,8 +247,21 @@ pub fn analyze_loaded(
     }
     let segments = segmentation.segments();
     let phase = PhaseSet::build(&trials, &segments, &recipe.phase, &recipe.emg)?;
-    warnings.extend(crate::warning::phase_warnings(&phase, recipe.phase.position));
     let strategy = stages.derivation.derive(&phase, &recipe.stiffness)?;
+    // The spread between trials matters where positions decide; an axis
+    // whose force offset holds (condition 1) does not depend on them.
+    warnings.extend(
+        crate::warning::phase_warnings(&phase, recipe.phase.position)
+            .into_iter()
+            .filter(|w| {
+                w.kind != crate::warning::kinds::TRIAL_SPREAD
+                    || w.axis
+                        .as_deref()
+                        .and_then(crate::axis::Axis::from_name)
+                        .and_then(|a| strategy.axes.get(&a))
+                        .is_none_or(|d| d.decided_by != crate::strategy::Condition::Condition1)
+            }),
+    );
     Ok(Analysis {
         recipe_name: recipe.name.clone(),
         trials,

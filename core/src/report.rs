@@ -315,7 +315,7 @@ pub fn frames_table(a: &Analysis) -> String {
                 || p.bias.is_some()
                 || p.transform.is_some()
                 || !p.rotations.is_empty()
-                || !p.dropped.is_empty()
+                || p.task_frame.is_some_and(|t| t != crate::frame::Transform::IDENTITY)
         })
         .collect();
     if !touched.is_empty() {
@@ -335,6 +335,9 @@ pub fn frames_table(a: &Analysis) -> String {
             }
             for d in &p.dropped {
                 let _ = write!(s, "; {} {} samples unused ({})", d.samples, d.stream, d.reason);
+            }
+            if p.dropped.is_empty() {
+                let _ = write!(s, "; no sample unused");
             }
             let _ = writeln!(s);
             for r in &p.rotations {

@@ -9,6 +9,7 @@
 
 use taskframe_authority as _;
 use taskframe_data_recorded as _;
+use taskframe_data_rosbag2 as _;
 use taskframe_data_simulated as _;
 use taskframe_dmp as _;
 use taskframe_dynamics as _;
@@ -26,6 +27,7 @@ pub fn expected() -> Vec<(&'static str, &'static str)> {
     let mut v: Vec<(&'static str, &'static str)> = vec![("segmenter", "manual")];
     v.extend_from_slice(taskframe_data_recorded::PLUGINS);
     v.extend_from_slice(taskframe_data_simulated::PLUGINS);
+    v.extend_from_slice(taskframe_data_rosbag2::PLUGINS);
     v.extend_from_slice(taskframe_task_frame::PLUGINS);
     v.extend_from_slice(taskframe_authority::PLUGINS);
     v.extend_from_slice(taskframe_dynamics::PLUGINS);
