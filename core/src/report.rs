@@ -315,7 +315,8 @@ pub fn frames_table(a: &Analysis) -> String {
                 || p.bias.is_some()
                 || p.transform.is_some()
                 || !p.rotations.is_empty()
-                || p.task_frame.is_some_and(|t| t != crate::frame::Transform::IDENTITY)
+                || p.task_frame
+                    .is_some_and(|t| t != crate::frame::Transform::IDENTITY)
         })
         .collect();
     if !touched.is_empty() {
@@ -334,7 +335,11 @@ pub fn frames_table(a: &Analysis) -> String {
                 let _ = write!(s, "; [transform] {:.2}°", t.angle_deg());
             }
             for d in &p.dropped {
-                let _ = write!(s, "; {} {} samples unused ({})", d.samples, d.stream, d.reason);
+                let _ = write!(
+                    s,
+                    "; {} {} samples unused ({})",
+                    d.samples, d.stream, d.reason
+                );
             }
             if p.dropped.is_empty() {
                 let _ = write!(s, "; no sample unused");

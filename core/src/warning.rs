@@ -102,9 +102,217 @@ pub fn warnings_json(w: &[Warning]) -> Value {
     Value::Array(w.iter().map(Warning::to_json).collect())
 }
 
+/// Share of an axis' variance that is spread between trials above which
+/// [`phase_warnings`] suggests relative positions.
+pub const TRIAL_SPREAD_SHARE: f64 = 0.5;
+/// Correlation with the other trials' mean pattern below which a trial
+/// moves the other way round ([`phase_warnings`]).
+pub const REVERSED_CORRELATION: f64 = -0.5;
+
+/// Warnings from the phase set, for the motion axes `x y z rx ry rz`:
+///
+/// - [`kinds::TRIAL_SPREAD`]: the pooled variance `mean_φ σ²` splits into
+///   the within-trial part and the between-trial part
+///   `mean_φ Σ_i (n_i/n) (μ^i − μ)²` (n_i segments of trial i); when the
+///   between-trial share exceeds [`TRIAL_SPREAD_SHARE`] and positions are
+///   absolute, the standard deviation on that axis measures where the
+///   trials were done rather than how consistent the motion is.
+/// - [`kinds::REVERSED_TRIAL`]: trial i's mean pattern `μ^i` correlates
+///   with the mean pattern of the other trials below
+///   [`REVERSED_CORRELATION`] (Pearson, over φ) while both move (range
+///   above the pooled mean σ).
+pub fn phase_warnings(
+    phase: &crate::phase::PhaseSet,
+    position: crate::phase::PositionMode,
+) -> Vec<Warning> {
+    let mut out = Vec::new();
+    let nt = phase.trials.len();
+    if nt < 2 {
+        return out;
+    }
+    let counts: Vec<f64> = phase.segments.iter().map(|s| s.len() as f64).collect();
+    let total: f64 = counts.iter().sum();
+    for axis in ["x", "y", "z", "rx", "ry", "rz"] {
+        let Some(v) = phase.var(axis) else { continue };
+        let n = v.mu.len().max(1) as f64;
+        let pooled = v.sigma.iter().map(|s| s * s).sum::<f64>() / n;
+        let between = (0..v.mu.len())
+            .map(|j| {
+                (0..nt)
+                    .filter(|&i| counts[i] > 0.0)
+                    .map(|i| counts[i] / total * (v.trial_mu[i][j] - v.mu[j]).powi(2))
+                    .sum::<f64>()
+            })
+            .sum::<f64>()
+            / n;
+        if position == crate::phase::PositionMode::Absolute
+            && pooled > 0.0
+            && between / pooled > TRIAL_SPREAD_SHARE
+        {
+            let means: Vec<String> = (0..nt)
+                .map(|i| {
+                    let m = v.trial_mu[i].iter().sum::<f64>() / n;
+                    format!("{} {}", phase.trials[i], crate::report::fmt_num(m))
+                })
+                .collect();
+            out.push(
+                Warning::new(
+                    kinds::TRIAL_SPREAD,
+                    format!(
+                        "{:.0} % of the variance on {axis} is spread between the trials (trial means: {}), so σ measures where the trials were done, not how consistently; if they were done at different places, set [phase] position = \"relative\"",
+                        100.0 * between / pooled,
+                        means.join(", ")
+                    ),
+                )
+                .axis(axis),
+            );
+        }
+        let mean_sigma = v.sigma.iter().sum::<f64>() / n;
+        let range = |x: &[f64]| {
+            x.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+                - x.iter().cloned().fold(f64::INFINITY, f64::min)
+        };
+        for i in 0..nt {
+            if counts[i] == 0.0 {
+                continue;
+            }
+            let others: Vec<f64> = (0..v.mu.len())
+                .map(|j| {
+                    let (mut s, mut w) = (0.0, 0.0);
+                    for k in (0..nt).filter(|&k| k != i && counts[k] > 0.0) {
+                        s += counts[k] * v.trial_mu[k][j];
+                        w += counts[k];
+                    }
+                    if w > 0.0 {
+                        s / w
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            let mine = &v.trial_mu[i];
+            if range(mine) <= mean_sigma || range(&others) <= mean_sigma {
+                continue;
+            }
+            let r = pearson(mine, &others);
+            if r < REVERSED_CORRELATION {
+                out.push(
+                    Warning::new(
+                        kinds::REVERSED_TRIAL,
+                        format!(
+                            "this trial moves the other way round from the rest on {axis}: its mean pattern correlates {r:.2} with the other trials' (below {REVERSED_CORRELATION}); pooled, the patterns cancel. Check the trial's direction or task frame ([task_frame] plugin = \"estimate\" chooses the frame's signs the same way in every trial)"
+                        ),
+                    )
+                    .trial(&phase.trials[i])
+                    .axis(axis),
+                );
+            }
+        }
+    }
+    out
+}
+
+/// Pearson correlation of two equally long series (0 when either is
+/// constant).
+fn pearson(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len()).max(1) as f64;
+    let ma = a.iter().sum::<f64>() / n;
+    let mb = b.iter().sum::<f64>() / n;
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for (x, y) in a.iter().zip(b) {
+        sab += (x - ma) * (y - mb);
+        saa += (x - ma) * (x - ma);
+        sbb += (y - mb) * (y - mb);
+    }
+    if saa > 0.0 && sbb > 0.0 {
+        sab / (saa * sbb).sqrt()
+    } else {
+        0.0
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::phase::{PhaseSet, PositionMode};
+
+    fn phase_of(trials: Vec<(&str, Vec<Vec<f64>>)>) -> PhaseSet {
+        use crate::phase::{mean_std, PhaseVariable, Segment};
+        let names: Vec<String> = trials.iter().map(|(n, _)| n.to_string()).collect();
+        let segments: Vec<Vec<Segment>> = trials
+            .iter()
+            .map(|(_, s)| s.iter().map(|_| Segment::linear(0.0, 1.0)).collect())
+            .collect();
+        let n = trials[0].1[0].len();
+        let samples: Vec<Vec<f64>> = trials.iter().flat_map(|(_, s)| s.clone()).collect();
+        let trial_mu = trials.iter().map(|(_, s)| mean_std(s, n).0).collect();
+        let (mu, sigma) = mean_std(&samples, n);
+        let mut variables = std::collections::BTreeMap::new();
+        variables.insert(
+            "x".to_string(),
+            PhaseVariable {
+                mu,
+                sigma,
+                trial_mu,
+                samples,
+            },
+        );
+        PhaseSet {
+            phase: (0..n).map(|j| j as f64 / (n - 1) as f64).collect(),
+            trials: names,
+            segments,
+            mean_duration: 1.0,
+            variables,
+            trial_activation: vec![None; trials.len()],
+        }
+    }
+
+    fn wave(amp: f64, off: f64, noise: f64) -> Vec<f64> {
+        (0..50)
+            .map(|j| off + amp * (j as f64 * 0.128).sin() + noise * ((j * 7 % 5) as f64 - 2.0))
+            .collect()
+    }
+
+    #[test]
+    fn spread_between_trials_is_a_warning_only_for_absolute_positions() {
+        let p = phase_of(vec![
+            ("a", vec![wave(0.1, 0.0, 0.001), wave(0.1, 0.0, -0.001)]),
+            ("b", vec![wave(0.1, 0.5, 0.001), wave(0.1, 0.5, -0.001)]),
+        ]);
+        let w = phase_warnings(&p, PositionMode::Absolute);
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert_eq!(w[0].kind, kinds::TRIAL_SPREAD);
+        assert_eq!(w[0].axis.as_deref(), Some("x"));
+        assert!(
+            w[0].message.contains("position = \"relative\""),
+            "{}",
+            w[0].message
+        );
+        assert!(phase_warnings(&p, PositionMode::Relative).is_empty());
+        // The same trials at one place: no warning.
+        let p = phase_of(vec![
+            ("a", vec![wave(0.1, 0.0, 0.001), wave(0.1, 0.0, -0.001)]),
+            ("b", vec![wave(0.1, 0.0, 0.002), wave(0.1, 0.0, -0.002)]),
+        ]);
+        assert!(phase_warnings(&p, PositionMode::Absolute).is_empty());
+    }
+
+    #[test]
+    fn a_trial_the_other_way_round_is_named() {
+        let p = phase_of(vec![
+            ("a", vec![wave(0.1, 0.0, 0.001), wave(0.1, 0.0, -0.001)]),
+            ("b", vec![wave(0.1, 0.0, 0.002), wave(0.1, 0.0, -0.002)]),
+            ("c", vec![wave(-0.1, 0.0, 0.001), wave(-0.1, 0.0, -0.001)]),
+        ]);
+        let w = phase_warnings(&p, PositionMode::Absolute);
+        let rev: Vec<&Warning> = w
+            .iter()
+            .filter(|w| w.kind == kinds::REVERSED_TRIAL)
+            .collect();
+        assert_eq!(rev.len(), 1, "{w:?}");
+        assert_eq!(rev[0].trial.as_deref(), Some("c"));
+        assert_eq!(rev[0].axis.as_deref(), Some("x"));
+    }
 
     #[test]
     fn warning_json_and_line() {

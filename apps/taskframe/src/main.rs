@@ -216,12 +216,15 @@ fn run(cli: Cli) -> Result<(), Error> {
                     recording::write_trial(&tmp.join(&t.name), t)?;
                 }
                 let list: Vec<String> = trials.iter().map(|t| format!("{:?}", t.name)).collect();
-                let recipe_text = format!(
+                let mut recipe_text = format!(
                     "# Trials written by `taskframe simulate` from {}\nname = {:?}\n\n[data]\nplugin = \"recorded\"\ntrials = [{}]\n\n[segmenter]\nplugin = \"manual\"\n",
                     display_name(&recipe.source.path),
                     recipe.name,
                     list.join(", ")
                 );
+                if let Some(tf) = &recipe.task_frame {
+                    recipe_text.push_str(&format!("\n[task_frame]\nplugin = {:?}\n", tf.plugin));
+                }
                 let p = tmp.join("recipe.toml");
                 std::fs::write(&p, recipe_text).map_err(|e| Error::io(&p, e))
             })?;
