@@ -78,6 +78,19 @@ enum Command {
         #[arg(long, value_name = "SECONDS")]
         duration_s: Option<f64>,
     },
+    /// Convert one trial between a ROS 2 bag and the CSV recording format
+    /// (docs/rosbag2.md): `--to csv` reads a trial whose trial.toml has a
+    /// [bag] table, `--to bag` a CSV trial directory.
+    Convert {
+        /// The input trial directory.
+        input: PathBuf,
+        /// `csv` (bag → recording format) or `bag` (recording format → rosbag2).
+        #[arg(long, value_parser = ["csv", "bag"])]
+        to: String,
+        /// Output trial directory (replaced atomically).
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// List every registered plugin, by stage.
     Plugins {
         /// Print the plugin reference page in Markdown.
@@ -231,6 +244,24 @@ fn run(cli: Cli) -> Result<(), Error> {
             eprintln!("wrote {} trial(s) to {}", trials.len(), out.display());
             Ok(())
         }
+        Command::Convert { input, to, out } => {
+            let name = input
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "trial".into());
+            if to == "csv" {
+                let opts = taskframe_data_recorded::ReadOptions::default();
+                let trial = taskframe_data_rosbag2::read_bag_trial(&input, &name, &opts)?;
+                write_dir_atomically(&out, |tmp| recording::write_trial(tmp, &trial))?;
+            } else {
+                let trial = taskframe_data_recorded::read_trial(&input, &name)?;
+                write_dir_atomically(&out, |tmp| {
+                    taskframe_data_rosbag2::write::write_bag_files(tmp, &trial, 0)
+                })?;
+            }
+            eprintln!("wrote {} ({})", out.display(), to);
+            Ok(())
+        }
         Command::FriEmulator { recipe, duration_s } => {
             let r = taskframe_robot_kuka_fri::emulator::run_recipe_emulator(&recipe, duration_s)?;
             println!("{}", r.summary());
@@ -372,6 +403,8 @@ fn run_recipe(path: &Path, out: Option<PathBuf>, quiet: bool) -> Result<(), Erro
         let p = tmp.join("timeseries.csv");
         std::fs::write(&p, taskframe_exec::execution_csv(&execution))
             .map_err(|e| Error::io(&p, e))?;
+        // The same samples for Foxglove / PlotJuggler (docs/user-guide.md).
+        taskframe_run_mcap::write_run_mcap(&tmp.join("run.mcap"), &execution)?;
         let mut figs = taskframe_figures::analysis_figures(&analysis, tmp)?;
         figs.push(execution_figure(tmp, &recipe.name, &execution, &analysis)?);
         let extra = execution_html(&execution);

@@ -56,7 +56,7 @@ pub fn write_bag_trial(dir: &Path, trial: &Trial, start_ns: i64) -> Result<()> {
         std::process::id()
     ));
     let _ = std::fs::remove_dir_all(&tmp);
-    let res = write_into(&tmp, trial, start_ns)
+    let res = write_bag_files(&tmp, trial, start_ns)
         .and_then(|()| std::fs::rename(&tmp, dir).map_err(|e| Error::io(dir, e)));
     if res.is_err() {
         let _ = std::fs::remove_dir_all(&tmp);
@@ -64,7 +64,10 @@ pub fn write_bag_trial(dir: &Path, trial: &Trial, start_ns: i64) -> Result<()> {
     res
 }
 
-fn write_into(dir: &Path, trial: &Trial, start_ns: i64) -> Result<()> {
+/// Writes `trial.toml` and `bag/` of `trial` into the existing directory
+/// `dir` (no atomicity: [`write_bag_trial`] or the caller's temporary
+/// directory provide it).
+pub fn write_bag_files(dir: &Path, trial: &Trial, start_ns: i64) -> Result<()> {
     let bag = dir.join("bag");
     std::fs::create_dir_all(&bag).map_err(|e| Error::io(&bag, e))?;
     let file = bag.join("bag_0.mcap");

@@ -1,0 +1,219 @@
+//! `taskframe run` writes run.mcap (read back with the `mcap` crate);
+//! `taskframe convert` both ways; a bad bag writes nothing.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_taskframe"))
+}
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+fn ok(o: &Output) {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn run_mcap_has_every_channel_one_message_per_cycle_equal_to_the_csv() {
+    let d = tempfile::tempdir().unwrap();
+    let full = std::fs::read_to_string(root().join("examples/wiping.toml")).unwrap();
+    let text = full[..full.find("# ---- execution").unwrap()].to_string()
+        + "\n[run]\nduration_s = 1.5\napproach_s = 0.5\n\n[robot]\nplugin = \"sim-point-mass\"\nstart_xyz = [0.0, 0.0, 0.01]\n";
+    let recipe = root()
+        .join("examples")
+        .join(format!(".run-mcap-test-{}.toml", std::process::id()));
+    std::fs::write(&recipe, text).unwrap();
+    let out = d.path().join("run");
+    let o = bin()
+        .args([
+            "run".as_ref(),
+            recipe.as_os_str(),
+            "--out".as_ref(),
+            out.as_os_str(),
+            "--quiet".as_ref(),
+        ])
+        .output()
+        .unwrap();
+    let _ = std::fs::remove_file(&recipe);
+    ok(&o);
+    let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert!(rows.len() > 1000);
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+
+    let bytes = std::fs::read(out.join("run.mcap")).unwrap();
+    let mut per_topic: std::collections::BTreeMap<String, Vec<(u64, serde_json::Value)>> =
+        Default::default();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        assert_eq!(m.channel.message_encoding, "json");
+        let schema = m.channel.schema.as_ref().unwrap();
+        assert_eq!(schema.encoding, "jsonschema");
+        let _: serde_json::Value = serde_json::from_slice(&schema.data).unwrap();
+        let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+        per_topic
+            .entry(m.channel.topic.clone())
+            .or_default()
+            .push((m.log_time, v));
+    }
+    for t in taskframe_run_mcap::TOPICS {
+        if t == "/events" {
+            continue; // present when the run has events
+        }
+        assert_eq!(per_topic[t].len(), rows.len(), "{t}: one message per cycle");
+    }
+    let f = |s: &str| s.parse::<f64>().unwrap();
+    for (k, row) in rows.iter().enumerate() {
+        let t = f(row[0]);
+        assert_eq!(per_topic["/pose"][k].0, (t * 1e9).round() as u64);
+        for (topic, prefix) in [
+            ("/pose", ""),
+            ("/pose_ref", ""),
+            ("/wrench", "f"),
+            ("/wrench_ref", "f"),
+            ("/stiffness", "k_"),
+            ("/cmd_wrench", "cmd_f"),
+        ] {
+            let v = &per_topic[topic][k].1;
+            for a in ["x", "y", "z"] {
+                let (key, csv_col) = match topic {
+                    "/pose" => (a.to_string(), a.to_string()),
+                    "/pose_ref" => (a.to_string(), format!("{a}_ref")),
+                    "/wrench" => (format!("f{a}"), format!("f{a}")),
+                    "/wrench_ref" => (format!("f{a}"), format!("f{a}_ref")),
+                    "/stiffness" => (format!("k_{a}"), format!("k_{a}")),
+                    _ => (format!("f{a}"), format!("cmd_f{a}")),
+                };
+                let _ = prefix;
+                let want = f(row[col(&csv_col)]);
+                assert_eq!(
+                    v[&key].as_f64().unwrap().to_bits(),
+                    want.to_bits(),
+                    "{topic} {key} row {k}"
+                );
+            }
+        }
+        assert_eq!(per_topic["/phase"][k].1["phase"], row[1]);
+        let tf = &per_topic["/tf"][k].1;
+        assert_eq!(tf["parent_frame_id"], "task");
+        assert_eq!(tf["translation"]["x"].as_f64().unwrap(), f(row[col("x")]));
+    }
+    // Shortest numbers: the file is much smaller than `{}` formatting.
+    let mut plain = 0usize;
+    for row in &rows {
+        plain += row[0].len() + row[1].len() + 2;
+        for c in &row[2..] {
+            plain += format!("{}", f(c)).len() + 1;
+        }
+    }
+    let now = csv.len() - header.join(",").len();
+    eprintln!("timeseries.csv: {now} bytes; with {{}} formatting {plain}");
+    assert!(now <= plain);
+}
+
+#[test]
+fn convert_csv_to_bag_and_back_is_the_same_trial() {
+    let d = tempfile::tempdir().unwrap();
+    let src = root().join("examples/data/wiping/low");
+    let bag = d.path().join("low-bag");
+    ok(&bin()
+        .args([
+            "convert".as_ref(),
+            src.as_os_str(),
+            "--to".as_ref(),
+            "bag".as_ref(),
+            "--out".as_ref(),
+            bag.as_os_str(),
+        ])
+        .output()
+        .unwrap());
+    assert!(bag.join("bag/metadata.yaml").is_file());
+    let back = d.path().join("low");
+    ok(&bin()
+        .args([
+            "convert".as_ref(),
+            bag.as_os_str(),
+            "--to".as_ref(),
+            "csv".as_ref(),
+            "--out".as_ref(),
+            back.as_os_str(),
+        ])
+        .output()
+        .unwrap());
+    let a = taskframe_data_recorded::read_trial(&src, "low").unwrap();
+    let b = taskframe_data_recorded::read_trial(&back, "low").unwrap();
+    assert_eq!(a.motion, b.motion);
+    assert_eq!(a.force, b.force);
+    assert_eq!(a.emg, b.emg);
+    assert_eq!(a.bounds, b.bounds);
+    // The shipped bag converts to the CSV recording it was made from.
+    let c = d.path().join("high");
+    ok(&bin()
+        .args([
+            "convert".as_ref(),
+            root().join("examples/data/wiping-bag/high").as_os_str(),
+            "--to".as_ref(),
+            "csv".as_ref(),
+            "--out".as_ref(),
+            c.as_os_str(),
+        ])
+        .output()
+        .unwrap());
+    let x = taskframe_data_recorded::read_trial(&c, "high").unwrap();
+    let y = taskframe_data_recorded::read_trial(&root().join("examples/data/wiping/high"), "high")
+        .unwrap();
+    assert_eq!(x.motion, y.motion);
+    assert_eq!(x.emg, y.emg);
+}
+
+#[test]
+fn a_bad_bag_fails_and_writes_nothing() {
+    let d = tempfile::tempdir().unwrap();
+    let trial = d.path().join("t");
+    std::fs::create_dir_all(&trial).unwrap();
+    let nan = root().join("data/rosbag2/tests/data/nan.mcap");
+    std::fs::write(
+        trial.join("trial.toml"),
+        format!(
+            "[bag]\npath = {:?}\npose = \"/tool/pose\"\nwrench = \"/ft/wrench\"\n",
+            nan.display().to_string()
+        ),
+    )
+    .unwrap();
+    let recipe = d.path().join("r.toml");
+    std::fs::write(&recipe, "name = \"bad\"\n[data]\nplugin = \"rosbag2\"\ntrials = [\"t\"]\n[segmenter]\nplugin = \"manual\"\n").unwrap();
+    let out = d.path().join("out");
+    let o = bin()
+        .args([
+            "analyze".as_ref(),
+            recipe.as_os_str(),
+            "--plot".as_ref(),
+            out.as_os_str(),
+        ])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("nan.mcap (`/ft/wrench`)") && err.contains("message 7"),
+        "{err}"
+    );
+    assert!(!out.exists());
+    let csv = d.path().join("csv");
+    let o = bin()
+        .args([
+            "convert".as_ref(),
+            trial.as_os_str(),
+            "--to".as_ref(),
+            "csv".as_ref(),
+            "--out".as_ref(),
+            csv.as_os_str(),
+        ])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(!csv.exists());
+}
