@@ -130,6 +130,46 @@ pub struct DynamicsSignals<'a> {
     pub force: &'a [f64],
     /// Mean segment duration, s.
     pub duration: f64,
+    /// The axis these signals belong to.
+    pub axis: crate::axis::Axis,
+    /// The other axes of the phase set that have both a motion and a force
+    /// variable, in order x … rz (empty when the caller has only one axis):
+    /// what a model needs that couples axes, e.g. Coulomb friction from the
+    /// normal force measured on the other axes.
+    pub others: &'a [AxisSignals<'a>],
+}
+
+/// One other axis' mean velocity and force, for models that couple axes
+/// ([`DynamicsSignals::others`]).
+#[derive(Debug, Clone, Copy)]
+pub struct AxisSignals<'a> {
+    /// The axis.
+    pub axis: crate::axis::Axis,
+    /// dμ_x/dt of that axis, on the same phase grid.
+    pub xd: &'a [f64],
+    /// μ_F of that axis.
+    pub force: &'a [f64],
+}
+
+/// A dynamics model's explanation of a force **offset** as a side effect of
+/// the motion (`[derivation] offset_check = "dynamics"`): a model
+/// `F̂ = c · g(motion, other forces)` with one coefficient `c` fitted by
+/// least squares and clamped to `[0, bound]`, and the relative residual
+/// `q = mean|F − F̂| / mean|F|` (0 when the force is 0).
+#[derive(Debug, Clone, PartialEq)]
+pub struct OffsetFit {
+    /// Name of the residual (`q_coulomb`); unique across the models and
+    /// their pattern residuals. `q < q_th` means "explained".
+    pub residual: String,
+    /// The residual, finite and ≥ 0.
+    pub q: f64,
+    /// Name of the fitted coefficient (`mu_coulomb`), also unique.
+    pub coefficient: String,
+    /// The least-squares coefficient before clamping (may be negative or
+    /// above `bound`: then the model does not explain the force).
+    pub value: f64,
+    /// Largest physically plausible coefficient (`+∞` for none).
+    pub bound: f64,
 }
 
 /// A dynamics model that may explain a force pattern as a side effect of a
@@ -143,6 +183,15 @@ pub struct DynamicsSignals<'a> {
 pub trait DynamicsModel: Send + Sync + dyn_clone::DynClone {
     /// The residuals of this model for one axis.
     fn residuals(&self, signals: &DynamicsSignals<'_>) -> Vec<(String, f64)>;
+
+    /// Fits of this model to a force **offset** (the optional offset check
+    /// of the derivation, `offset_check = "dynamics"`); default none (the
+    /// model explains patterns only). Residual and coefficient names must
+    /// be the same whatever the signals.
+    fn offset_fits(&self, signals: &DynamicsSignals<'_>) -> Vec<OffsetFit> {
+        let _ = signals;
+        Vec::new()
+    }
 }
 dyn_clone::clone_trait_object!(DynamicsModel);
 

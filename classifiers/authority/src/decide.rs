@@ -5,12 +5,41 @@ use std::collections::BTreeMap;
 
 use taskframe_core::error::Result;
 use taskframe_core::phase::PhaseVariable;
-use taskframe_core::plugin::DynamicsSignals;
+use taskframe_core::plugin::{AxisSignals, DynamicsSignals};
 use taskframe_core::strategy::{AxisDecision, Condition, ControllerKind, Metric, Reference};
+use taskframe_core::warning::Warning;
 use taskframe_core::{Axis, Error, PhaseSet};
 
 use crate::numeric::{derivative_into, mean, range, ratio, show};
-use crate::{Peternel2017, UnresolvedConflict};
+use crate::{OffsetCheck, Peternel2017, UnresolvedConflict};
+
+/// The kind of the warning raised where condition 1 wins on an axis whose
+/// motion is very consistent (`offset_warning_ratio`).
+pub const CONSISTENT_MOTION_OFFSET: &str = "consistent_motion_offset";
+
+/// One axis' mean velocity and acceleration, `ẋ = D μ_x`, `ẍ = D ẋ`.
+#[derive(Debug, Clone)]
+pub(crate) struct Motion {
+    axis: Axis,
+    xd: Vec<f64>,
+    xdd: Vec<f64>,
+}
+
+/// The time derivatives of μ_x of every axis (the phase set is checked).
+pub(crate) fn motion_derivatives(phase: &PhaseSet, axes: &[Axis]) -> Vec<Motion> {
+    axes.iter()
+        .filter_map(|&axis| {
+            let xv = phase.var(axis.motion())?;
+            let n = xv.mu.len();
+            let dt = phase.mean_duration / (n.max(2) - 1) as f64;
+            let mut xd = vec![0.0; n];
+            let mut xdd = vec![0.0; n];
+            derivative_into(&xv.mu, dt, &mut xd);
+            derivative_into(&xd, dt, &mut xdd);
+            Some(Motion { axis, xd, xdd })
+        })
+        .collect()
+}
 
 /// Largest magnitude accepted in the phase set: keeps every sum, square and
 /// range of the derivation finite (so ∞ − ∞ cannot make a NaN).
@@ -125,8 +154,14 @@ fn said(name: &str, m: &Metric) -> String {
     )
 }
 
-/// The decision for one axis; the phase set has been checked.
-pub(crate) fn decide(d: &Peternel2017, phase: &PhaseSet, axis: Axis) -> Result<AxisDecision> {
+/// The decision for one axis and its warning, if any; the phase set has
+/// been checked and `motion` holds the derivatives of every axis.
+pub(crate) fn decide(
+    d: &Peternel2017,
+    phase: &PhaseSet,
+    axis: Axis,
+    motion: &[Motion],
+) -> Result<(AxisDecision, Option<Warning>)> {
     let p = &d.params;
     let missing = |v: &str| {
         err(format!(
@@ -161,18 +196,29 @@ pub(crate) fn decide(d: &Peternel2017, phase: &PhaseSet, axis: Axis) -> Result<A
     metrics.insert("w_force".to_string(), m_wf);
 
     // Condition 3, eqs. (7)–(10): every model's residuals, for every axis.
-    let n = xv.mu.len();
-    let dt = phase.mean_duration / (n - 1) as f64;
-    let mut xd = vec![0.0; n];
-    let mut xdd = vec![0.0; n];
-    derivative_into(&xv.mu, dt, &mut xd);
-    derivative_into(&xd, dt, &mut xdd);
+    let own = motion
+        .iter()
+        .find(|m| m.axis == axis)
+        .ok_or_else(|| missing(axis.motion()))?;
+    let others: Vec<AxisSignals> = motion
+        .iter()
+        .filter(|m| m.axis != axis)
+        .filter_map(|m| {
+            Some(AxisSignals {
+                axis: m.axis,
+                xd: &m.xd,
+                force: &phase.var(m.axis.force())?.mu,
+            })
+        })
+        .collect();
     let signals = DynamicsSignals {
         x: &xv.mu,
-        xd: &xd,
-        xdd: &xdd,
+        xd: &own.xd,
+        xdd: &own.xdd,
         force: &fv.mu,
         duration: phase.mean_duration,
+        axis,
+        others: &others,
     };
     let mut residuals: Vec<(String, Metric)> = Vec::new();
     for m in &d.models {
@@ -193,6 +239,44 @@ pub(crate) fn decide(d: &Peternel2017, phase: &PhaseSet, axis: Axis) -> Result<A
             residuals.push((name, metric));
         }
     }
+    // The offset check: every model's offset fits (offset_check = "dynamics").
+    let mut fits: Vec<OffsetExplanation> = Vec::new();
+    if p.offset_check == OffsetCheck::Dynamics {
+        for m in &d.models {
+            for f in m.model.offset_fits(&signals) {
+                if !(f.q.is_finite() && f.q >= 0.0 && f.value.is_finite() && !f.bound.is_nan()) {
+                    return Err(err(format!(
+                        "dynamics model `{}` returned {} = {} ({} = {}, bound {}) on axis {axis}; offset residuals must be finite and ≥ 0, coefficients finite",
+                        m.name, f.residual, f.q, f.coefficient, f.value, f.bound
+                    )));
+                }
+                let metric = Metric::below(f.q, p.q_th);
+                for (name, v) in [
+                    (f.residual.clone(), metric),
+                    (f.coefficient.clone(), Metric::below(f.value, f.bound)),
+                ] {
+                    if metrics.insert(name.clone(), v).is_some() {
+                        return Err(err(format!(
+                            "dynamics model `{}` returned the metric name `{name}` twice (or one the derivation uses)",
+                            m.name
+                        )));
+                    }
+                }
+                fits.push(OffsetExplanation {
+                    model: m.name.clone(),
+                    residual: f.residual,
+                    metric,
+                    coefficient: f.coefficient,
+                    value: f.value,
+                });
+            }
+        }
+    }
+    // The absolute floor of condition 1 (f_min > 0 only: the paper has none).
+    let m_fmin = (p.f_min > 0.0).then(|| Metric::above(offset.abs(), p.f_min));
+    if let Some(m) = m_fmin {
+        metrics.insert("f_offset".to_string(), m);
+    }
 
     let position = || Reference::Pattern {
         variable: axis.motion().to_string(),
@@ -206,7 +290,7 @@ pub(crate) fn decide(d: &Peternel2017, phase: &PhaseSet, axis: Axis) -> Result<A
     };
     let u = unit(axis);
 
-    if m_f1.holds() && m_f2.holds() {
+    if m_f1.holds() && m_f2.holds() && m_fmin.is_none_or(|m| m.holds()) {
         let per_trial: Vec<f64> = fv.trial_mu.iter().map(|t| mean(t)).collect();
         let empty: Vec<&str> = phase
             .trials
@@ -229,22 +313,98 @@ pub(crate) fn decide(d: &Peternel2017, phase: &PhaseSet, axis: Axis) -> Result<A
                 empty.join(", ")
             ));
         }
+        let checked = p.offset_check == OffsetCheck::Dynamics && m_wx.holds();
+        let best = fits
+            .iter()
+            .filter(|f| checked && f.metric.holds())
+            .min_by(|a, b| a.metric.value.total_cmp(&b.metric.value));
+        if let Some(f) = best {
+            let reason = format!(
+                "condition 1 holds ({}, {}) but the motion is consistent ({}), and offset_check = \"dynamics\": model `{}` explains the offset {} {u} as a side effect of the motion ({}, fitted {} = {}), so the axis tracks the position pattern.",
+                said("f1", &m_f1),
+                said("f2", &m_f2),
+                said("w_pos", &m_wx),
+                f.model,
+                show(offset),
+                said(&f.residual, &f.metric),
+                f.coefficient,
+                show(f.value)
+            );
+            let decision = AxisDecision {
+                controller: ControllerKind::Position,
+                decided_by: Condition::Condition3,
+                metrics,
+                explained_by: Some(f.residual.clone()),
+                reference: position(),
+                reason,
+            };
+            return Ok((decision, None));
+        }
+        let smallest = fits
+            .iter()
+            .min_by(|a, b| a.metric.value.total_cmp(&b.metric.value))
+            .map(|f| {
+                format!(
+                    "smallest {} = {} of `{}`",
+                    f.residual,
+                    show(f.metric.value),
+                    f.model
+                )
+            })
+            .unwrap_or_default();
+        if checked {
+            reason.push_str(&format!(
+                "; offset_check: the motion is consistent ({}) but no dynamics model explains the offset ({smallest} ≥ {})",
+                said("w_pos", &m_wx),
+                show(p.q_th)
+            ));
+        }
         reason.push('.');
-        return Ok(AxisDecision {
+        let wide = p.offset_warning_ratio * p.w_th;
+        let warning = (w_x > wide).then(|| {
+            let advice = match p.offset_check {
+                OffsetCheck::None => "a one-way stroke (contour following, a single scrape or saw stroke, insertion) gives friction a consistent sign; if the force is friction or drag from the motion, set [derivation] offset_check = \"dynamics\" (with coulomb-friction or viscous-friction in `dynamics`) to test it".to_string(),
+                OffsetCheck::Dynamics => format!(
+                    "offset_check = \"dynamics\" found no dynamics model that explains it ({smallest} ≥ q_th = {}), so it is kept as a deliberate push",
+                    show(p.q_th)
+                ),
+            };
+            Warning::new(
+                CONSISTENT_MOTION_OFFSET,
+                format!(
+                    "condition 1 makes axis {axis} a force offset ({} {u}) although its motion is very consistent (w_pos = {} > offset_warning_ratio × w_th = {}); {advice}.",
+                    show(offset),
+                    show(w_x),
+                    show(wide)
+                ),
+            )
+            .axis(axis.name())
+        });
+        let decision = AxisDecision {
             controller: ControllerKind::ForceOffset,
             decided_by: Condition::Condition1,
             metrics,
             explained_by: None,
             reference: Reference::Offset { offset, per_trial },
             reason,
-        });
+        };
+        return Ok((decision, warning));
     }
 
-    let c1 = format!(
-        "condition 1 fails ({}, {})",
-        said("f1", &m_f1),
-        said("f2", &m_f2)
-    );
+    let c1 = match m_fmin {
+        Some(m) if m_f1.holds() && m_f2.holds() => format!(
+            "condition 1 fails ({}, {}, but the offset {} {u} is not above f_min: {})",
+            said("f1", &m_f1),
+            said("f2", &m_f2),
+            show(offset),
+            said("f_offset", &m)
+        ),
+        _ => format!(
+            "condition 1 fails ({}, {})",
+            said("f1", &m_f1),
+            said("f2", &m_f2)
+        ),
+    };
     let (controller, decided_by, explained_by, reference, reason) = match (m_wx.holds(), m_wf.holds())
     {
         (true, false) => (
@@ -335,14 +495,26 @@ pub(crate) fn decide(d: &Peternel2017, phase: &PhaseSet, axis: Axis) -> Result<A
             }
         }
     };
-    Ok(AxisDecision {
-        controller,
-        decided_by,
-        metrics,
-        explained_by,
-        reference,
-        reason,
-    })
+    Ok((
+        AxisDecision {
+            controller,
+            decided_by,
+            metrics,
+            explained_by,
+            reference,
+            reason,
+        },
+        None,
+    ))
+}
+
+/// One offset fit with the model that made it.
+struct OffsetExplanation {
+    model: String,
+    residual: String,
+    metric: Metric,
+    coefficient: String,
+    value: f64,
 }
 
 fn controller_word(u: UnresolvedConflict) -> &'static str {

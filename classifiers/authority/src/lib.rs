@@ -27,7 +27,7 @@ use serde::{Deserialize, Serialize};
 use taskframe_core::error::Result;
 use taskframe_core::params::PluginParams;
 use taskframe_core::plugin::{
-    BuildContext, Derivation, DynamicsModel, DynamicsSignals, StiffnessParams,
+    AxisSignals, BuildContext, Derivation, DynamicsModel, DynamicsSignals, StiffnessParams,
 };
 use taskframe_core::registry::{ParamDoc, PluginEntry, Registry};
 use taskframe_core::strategy::{AxisDecision, Strategy};
@@ -42,7 +42,7 @@ pub const PLUGINS: &[(&str, &str)] = &[("derivation", "peternel2017")];
 
 /// Metric names the derivation itself uses; dynamics residuals must not
 /// reuse them.
-pub const RESERVED_METRICS: [&str; 4] = ["f1", "f2", "w_pos", "w_force"];
+pub const RESERVED_METRICS: [&str; 5] = ["f1", "f2", "w_pos", "w_force", "f_offset"];
 
 /// What an unresolved conflict of condition 3 becomes (recipe key
 /// `unresolved_conflict`, method.md §3).
@@ -56,6 +56,23 @@ pub enum UnresolvedConflict {
     Position,
     /// Force control of the mean force pattern.
     Force,
+}
+
+/// Whether a force offset that passes condition 1 on an axis with a
+/// consistent motion is tested against the dynamics models (recipe key
+/// `offset_check`; docs/derivation.md, "Offset check").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OffsetCheck {
+    /// The paper: condition 1 decides (default).
+    #[default]
+    None,
+    /// When condition 1 holds and `w_pos > w_th`, the offset is fitted by
+    /// every listed model that fits offsets
+    /// ([`taskframe_core::plugin::DynamicsModel::offset_fits`]); the
+    /// smallest residual below `q_th` makes the axis position
+    /// (`decided_by = condition3`, `explained_by` = that residual).
+    Dynamics,
 }
 
 /// Which force-controlled axes may carry the stiffness coupling of eq. (11)
@@ -96,6 +113,15 @@ pub struct Peternel2017Params {
     pub dynamics: Vec<String>,
     /// Axes that may carry the stiffness coupling (default `force`).
     pub coupling_axes: CouplingAxes,
+    /// Test condition 1's offsets against the dynamics models where the
+    /// motion is consistent (default `none`, the paper).
+    pub offset_check: OffsetCheck,
+    /// Absolute floor of condition 1, N (N·m on rotational axes): an offset
+    /// `|mean μ_F| ≤ f_min` never passes (default 0, the paper; ≥ 0).
+    pub f_min: f64,
+    /// Warn where condition 1 wins although `w_pos > offset_warning_ratio ×
+    /// w_th` (default 3; ≥ 1, `inf` never warns).
+    pub offset_warning_ratio: f64,
     /// Parameters of the dynamics models, one table per listed model
     /// (`[derivation.model.<name>]`, e.g. `[derivation.model.coulomb-friction]`);
     /// a model without a table is built with its defaults.
@@ -114,6 +140,9 @@ impl Default for Peternel2017Params {
             unresolved_conflict: UnresolvedConflict::Free,
             dynamics: vec!["mass-spring-damper".into()],
             coupling_axes: CouplingAxes::Force,
+            offset_check: OffsetCheck::None,
+            f_min: 0.0,
+            offset_warning_ratio: 3.0,
             model: std::collections::BTreeMap::new(),
         }
     }
@@ -132,6 +161,24 @@ impl Peternel2017Params {
             if !(x.is_finite() && x >= 0.0) {
                 v.push((key, format!("{key} = {x}: expected a finite threshold ≥ 0")));
             }
+        }
+        if !(self.f_min.is_finite() && self.f_min >= 0.0) {
+            v.push((
+                "f_min",
+                format!(
+                    "f_min = {}: expected a finite force ≥ 0 (N; 0 = no floor)",
+                    self.f_min
+                ),
+            ));
+        }
+        if self.offset_warning_ratio.is_nan() || self.offset_warning_ratio < 1.0 {
+            v.push((
+                "offset_warning_ratio",
+                format!(
+                    "offset_warning_ratio = {}: expected a ratio ≥ 1 (inf: never warn)",
+                    self.offset_warning_ratio
+                ),
+            ));
         }
         if !(self.s_th.is_finite() && self.s_th >= 1.0) {
             v.push((
@@ -211,7 +258,7 @@ impl Peternel2017 {
             .filter(|(k, _)| *k != "dynamics")
             .map(|(k, m)| at.error(k, m))
             .collect();
-        if let Err(e) = check_residual_names(&models, &at) {
+        if let Err(e) = check_residual_names(&models, &at, params.offset_check) {
             problems.push(e);
         }
         merge(problems)?;
@@ -277,7 +324,7 @@ impl Peternel2017 {
             }
         }
         if problems.is_empty() {
-            if let Err(e) = check_residual_names(&models, params) {
+            if let Err(e) = check_residual_names(&models, params, p.offset_check) {
                 problems.push(e);
             }
         }
@@ -307,7 +354,8 @@ impl Peternel2017 {
     /// Conditions 1, 2, 3 and free for one axis (method.md §3).
     pub fn derive_axis(&self, phase: &PhaseSet, axis: Axis) -> Result<AxisDecision> {
         decide::check_phase(phase)?;
-        decide::decide(self, phase, axis)
+        let motion = decide::motion_derivatives(phase, &Self::axes(phase));
+        Ok(decide::decide(self, phase, axis, &motion)?.0)
     }
 }
 
@@ -324,25 +372,56 @@ fn merge(problems: Vec<RecipeError>) -> std::result::Result<(), RecipeError> {
     }
 }
 
-/// Runs every model once on a small probe signal to learn its residual
-/// names; a name used twice, or one of [`RESERVED_METRICS`], is an error.
-fn check_residual_names(
-    models: &[NamedModel],
-    at: &PluginParams,
-) -> std::result::Result<(), RecipeError> {
+/// The 5-point probe signals every model is run on once to learn its
+/// residual and coefficient names (with one other axis, so that models
+/// coupling axes see one).
+fn probe_names(model: &dyn DynamicsModel) -> (Vec<String>, usize) {
     let x = [0.0, 1.0, 0.0, -1.0, 0.0];
     let xd = [1.0, 0.0, -1.0, 0.0, 1.0];
     let xdd = [0.0, -1.0, 0.0, 1.0, 0.0];
+    let others = [AxisSignals {
+        axis: Axis::Z,
+        xd: &xdd,
+        force: &xd,
+    }];
     let probe = DynamicsSignals {
         x: &x,
         xd: &xd,
         xdd: &xdd,
         force: &x,
         duration: 1.0,
+        axis: Axis::X,
+        others: &others,
     };
+    let mut names: Vec<String> = model
+        .residuals(&probe)
+        .into_iter()
+        .map(|(q, _)| q)
+        .collect();
+    let fits = model.offset_fits(&probe);
+    let n = fits.len();
+    for f in fits {
+        names.push(f.residual);
+        names.push(f.coefficient);
+    }
+    (names, n)
+}
+
+/// Runs every model once on a small probe signal to learn its residual
+/// (and offset-fit) names; a name used twice, or one of
+/// [`RESERVED_METRICS`], is an error. With `offset_check = "dynamics"` at
+/// least one model must fit offsets.
+fn check_residual_names(
+    models: &[NamedModel],
+    at: &PluginParams,
+    offset_check: OffsetCheck,
+) -> std::result::Result<(), RecipeError> {
     let mut seen: Vec<(String, String)> = Vec::new();
+    let mut fits = 0;
     for m in models {
-        for (q, _) in m.model.residuals(&probe) {
+        let (names, n) = probe_names(m.model.as_ref());
+        fits += n;
+        for q in names {
             if RESERVED_METRICS.contains(&q.as_str()) {
                 return Err(at.error(
                     "dynamics",
@@ -364,7 +443,39 @@ fn check_residual_names(
             seen.push((q, m.name.clone()));
         }
     }
+    if offset_check == OffsetCheck::Dynamics && fits == 0 {
+        let listed: Vec<&str> = models.iter().map(|m| m.name.as_str()).collect();
+        return Err(at.error(
+            "offset_check",
+            format!(
+                "offset_check = \"dynamics\" needs a dynamics model that fits force offsets in `dynamics` (listed: {}); registered models that do: {}",
+                listed.join(", "),
+                offset_models()
+            ),
+        ));
+    }
     Ok(())
+}
+
+/// The registered dynamics models that fit offsets (built with their
+/// defaults and probed), for messages.
+fn offset_models() -> String {
+    let registry = Registry::<dyn DynamicsModel>::get();
+    let names: Vec<&str> = registry
+        .names()
+        .into_iter()
+        .filter(|name| {
+            let params = PluginParams::empty(&["derivation", "model", name]);
+            registry
+                .build(name, &params, &BuildContext::default())
+                .is_ok_and(|m| probe_names(m.as_ref()).1 > 0)
+        })
+        .collect();
+    if names.is_empty() {
+        "(none)".into()
+    } else {
+        names.join(", ")
+    }
 }
 
 impl Derivation for Peternel2017 {
@@ -382,8 +493,12 @@ impl Derivation for Peternel2017 {
             ));
         }
         let mut decisions = std::collections::BTreeMap::new();
+        let motion = decide::motion_derivatives(phase, &axes);
+        let mut warnings = Vec::new();
         for axis in axes {
-            decisions.insert(axis, decide::decide(self, phase, axis)?);
+            let (d, w) = decide::decide(self, phase, axis, &motion)?;
+            decisions.insert(axis, d);
+            warnings.extend(w);
         }
         let law = stiffness::law(
             phase,
@@ -395,7 +510,7 @@ impl Derivation for Peternel2017 {
         Ok(Strategy {
             axes: decisions,
             stiffness: law,
-            warnings: Vec::new(),
+            warnings,
         })
     }
 }
@@ -420,6 +535,9 @@ taskframe_core::inventory::submit! {
             ParamDoc { name: "coupling_axes", ty: "string", default: "\"force\"", doc: "axes that may carry the stiffness coupling: \"force\" (every force-controlled axis, method.md) | \"offset\" (force-offset axes only)" },
             ParamDoc { name: "unresolved_conflict", ty: "string", default: "\"free\"", doc: "what a conflict no dynamics model explains becomes: \"free\" | \"position\" | \"force\"" },
             ParamDoc { name: "dynamics", ty: "[string]", default: "[\"mass-spring-damper\"]", doc: "dynamics-model plugins asked in condition 3 (stage table `dynamics`)" },
+            ParamDoc { name: "offset_check", ty: "string", default: "\"none\"", doc: "\"none\" (the paper: condition 1 decides) | \"dynamics\" (where condition 1 holds and w_pos > w_th, a dynamics model that fits the offset below q_th, e.g. coulomb-friction, makes the axis position)" },
+            ParamDoc { name: "f_min", ty: "float", default: "0.0", doc: "absolute floor of condition 1 (N): an offset |mean mu_F| <= f_min never passes (0 = the paper)" },
+            ParamDoc { name: "offset_warning_ratio", ty: "float", default: "3.0", doc: "warn where condition 1 wins although w_pos > offset_warning_ratio * w_th (>= 1; inf: never)" },
             ParamDoc { name: "model.<name>", ty: "table", default: "none", doc: "parameters of a listed dynamics model, `[derivation.model.<name>]` (its keys in the `dynamics` table below)" },
         ],
         build,

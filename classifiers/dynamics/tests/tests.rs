@@ -24,6 +24,8 @@ fn q_of(x: &[f64], force: &[f64], duration: f64) -> [f64; 3] {
         xdd: &xdd,
         force,
         duration,
+        axis: taskframe_core::Axis::X,
+        others: &[],
     })
 }
 
@@ -203,7 +205,22 @@ fn residual_names_through_the_trait() {
         xdd: &[-1.0, -1.0, -1.0],
         force: &x,
         duration: 1.0,
+        axis: taskframe_core::Axis::X,
+        others: &[],
     });
+    assert!(
+        m.offset_fits(&DynamicsSignals {
+            x: &x,
+            xd: &[1.0, 1.0, 1.0],
+            xdd: &[0.0, 0.0, 0.0],
+            force: &[2.0, 2.0, 2.0],
+            duration: 1.0,
+            axis: taskframe_core::Axis::X,
+            others: &[],
+        })
+        .is_empty(),
+        "the mass-spring-damper fits no offsets"
+    );
     let names: Vec<&str> = r.iter().map(|(n, _)| n.as_str()).collect();
     assert_eq!(names, ["q_k", "q_b", "q_m"]);
     assert_eq!(r[0].1, 0.0);

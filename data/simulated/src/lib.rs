@@ -26,6 +26,7 @@
 #![forbid(unsafe_code)]
 
 pub mod human;
+pub mod oneway;
 pub mod params;
 pub mod realism;
 pub mod rng;
@@ -146,7 +147,7 @@ pub const PARAMS: &[ParamDoc] = &[
         name: "task",
         ty: "string",
         default: "\"wiping\"",
-        doc: "wiping, sawing, drilling",
+        doc: "wiping, sawing, drilling, contour, scrape",
     },
     ParamDoc {
         name: "trials",
@@ -609,6 +610,210 @@ pub const PARAMS: &[ParamDoc] = &[
         ty: "float",
         default: "5000",
         doc: "lateral stiffness of the bit in its hole k_l (N/m)",
+    },
+    ParamDoc {
+        name: "contour.stroke_s",
+        ty: "float",
+        default: "2.0",
+        doc: "mean stroke duration (s)",
+    },
+    ParamDoc {
+        name: "contour.length_m",
+        ty: "float",
+        default: "0.3",
+        doc: "stroke length along x (m)",
+    },
+    ParamDoc {
+        name: "contour.press_s",
+        ty: "float",
+        default: "0.4",
+        doc: "force ramp up before a stroke (s)",
+    },
+    ParamDoc {
+        name: "contour.release_s",
+        ty: "float",
+        default: "0.3",
+        doc: "force ramp down after a stroke (s)",
+    },
+    ParamDoc {
+        name: "contour.return_s",
+        ty: "float",
+        default: "1.0",
+        doc: "return to the start through the air (s)",
+    },
+    ParamDoc {
+        name: "contour.start_spread_m",
+        ty: "float",
+        default: "0.005",
+        doc: "start points uniform in ±spread along x (m)",
+    },
+    ParamDoc {
+        name: "contour.clearance_m",
+        ty: "float",
+        default: "0.01",
+        doc: "clearance from wall and surface on the way back (m)",
+    },
+    ParamDoc {
+        name: "contour.side_force_levels_n",
+        ty: "[float]",
+        default: "[11.0, 15.0]",
+        doc: "sideways force into the wall (+y) per trial (N)",
+    },
+    ParamDoc {
+        name: "contour.down_force_levels_n",
+        ty: "[float]",
+        default: "[18.0, 26.0]",
+        doc: "downward force onto the surface (−z) per trial (N)",
+    },
+    ParamDoc {
+        name: "contour.cocontraction",
+        ty: "[float]",
+        default: "[0.03, 0.08]",
+        doc: "κ per trial",
+    },
+    ParamDoc {
+        name: "contour.tool_mass_kg",
+        ty: "float",
+        default: "1.0",
+        doc: "tool mass below the sensor (kg)",
+    },
+    ParamDoc {
+        name: "contour.friction",
+        ty: "float",
+        default: "0.1",
+        doc: "sliding friction coefficient μ on wall and surface",
+    },
+    ParamDoc {
+        name: "contour.friction_speed_m_per_s",
+        ty: "float",
+        default: "0.01",
+        doc: "friction regularisation speed v₀ (m/s)",
+    },
+    ParamDoc {
+        name: "contour.edge_bend_m",
+        ty: "float",
+        default: "-0.02",
+        doc: "sideways bend of the edge over the stroke, y_e = bend (x/L)² (m)",
+    },
+    ParamDoc {
+        name: "contour.edge_rise_m",
+        ty: "float",
+        default: "-0.01",
+        doc: "rise of the edge over the stroke, z_e = rise x/L (m)",
+    },
+    ParamDoc {
+        name: "contour.contact_stiffness_n_per_m",
+        ty: "float",
+        default: "5000",
+        doc: "contact stiffness of wall and surface (N/m)",
+    },
+    ParamDoc {
+        name: "contour.contact_damping_n_s_per_m",
+        ty: "float",
+        default: "40",
+        doc: "contact damping (N·s/m)",
+    },
+    ParamDoc {
+        name: "scrape.stroke_s",
+        ty: "float",
+        default: "1.0",
+        doc: "mean stroke duration (s)",
+    },
+    ParamDoc {
+        name: "scrape.length_m",
+        ty: "float",
+        default: "0.15",
+        doc: "stroke length along x (m)",
+    },
+    ParamDoc {
+        name: "scrape.press_s",
+        ty: "float",
+        default: "0.3",
+        doc: "force ramp up before a stroke (s)",
+    },
+    ParamDoc {
+        name: "scrape.release_s",
+        ty: "float",
+        default: "0.2",
+        doc: "force ramp down after a stroke (s)",
+    },
+    ParamDoc {
+        name: "scrape.return_s",
+        ty: "float",
+        default: "0.8",
+        doc: "return to the start through the air (s)",
+    },
+    ParamDoc {
+        name: "scrape.start_spread_m",
+        ty: "float",
+        default: "0.005",
+        doc: "start points uniform in ±spread along x (m)",
+    },
+    ParamDoc {
+        name: "scrape.clearance_m",
+        ty: "float",
+        default: "0.01",
+        doc: "clearance above the surface on the way back (m)",
+    },
+    ParamDoc {
+        name: "scrape.force_levels_n",
+        ty: "[float]",
+        default: "[15.0, 25.0]",
+        doc: "downward force per trial (N)",
+    },
+    ParamDoc {
+        name: "scrape.cocontraction",
+        ty: "[float]",
+        default: "[0.04, 0.09]",
+        doc: "κ per trial",
+    },
+    ParamDoc {
+        name: "scrape.tool_mass_kg",
+        ty: "float",
+        default: "0.5",
+        doc: "scraper mass below the sensor (kg)",
+    },
+    ParamDoc {
+        name: "scrape.friction",
+        ty: "float",
+        default: "0.35",
+        doc: "friction coefficient μ of the blade on the coating",
+    },
+    ParamDoc {
+        name: "scrape.friction_speed_m_per_s",
+        ty: "float",
+        default: "0.01",
+        doc: "friction regularisation speed v₀ (m/s)",
+    },
+    ParamDoc {
+        name: "scrape.contact_stiffness_n_per_m",
+        ty: "float",
+        default: "8000",
+        doc: "contact stiffness of blade and surface (N/m)",
+    },
+    ParamDoc {
+        name: "scrape.contact_damping_n_s_per_m",
+        ty: "float",
+        default: "60",
+        doc: "contact damping (N·s/m)",
+    },
+    ParamDoc {
+        name: "timing.rest_s",
+        ty: "float",
+        default: "0",
+        doc: "[data.timing]: rest after every rest_every-th stroke (wiping, sawing), s ±20 %; 0: none",
+    },
+    ParamDoc {
+        name: "timing.rest_every",
+        ty: "integer",
+        default: "5",
+        doc: "[data.timing]: segmented strokes between two rests",
+    },
+    ParamDoc {
+        name: "timing.duration_spread",
+        ty: "float",
+        default: "0",
+        doc: "[data.timing]: each repetition's duration times a factor uniform in [1 - s, 1 + s], s <= 0.5",
     },
 ];
 

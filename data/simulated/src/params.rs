@@ -17,6 +17,12 @@ pub enum Task {
     Sawing,
     /// Push, hold and release along the drill axis (x), with rests.
     Drilling,
+    /// One-way strokes along an edge (x), pressing sideways (y) and down
+    /// (z), with friction ([`crate::oneway`]).
+    Contour,
+    /// Single scraping strokes along x pressing down (z), with friction
+    /// ([`crate::oneway`]).
+    Scrape,
 }
 
 impl Task {
@@ -26,6 +32,8 @@ impl Task {
             Task::Wiping => "wiping",
             Task::Sawing => "sawing",
             Task::Drilling => "drilling",
+            Task::Contour => "contour",
+            Task::Scrape => "scrape",
         }
     }
 }
@@ -66,6 +74,12 @@ pub struct SimParams {
     pub sawing: Option<SawingParams>,
     /// Drilling environment and pushes (`[data.drilling]`).
     pub drilling: Option<DrillingParams>,
+    /// Contour-following edge and strokes (`[data.contour]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contour: Option<crate::oneway::ContourParams>,
+    /// Scraping surface and strokes (`[data.scrape]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scrape: Option<crate::oneway::ScrapeParams>,
     /// How the trials are recorded: tilted surfaces, sensor-frame forces,
     /// bias, tool weight, approach and retreat (`[data.realism]`,
     /// [`crate::realism`]); absent: in the task frame, as simulated.
@@ -91,6 +105,8 @@ impl Default for SimParams {
             wiping: None,
             sawing: None,
             drilling: None,
+            contour: None,
+            scrape: None,
             realism: None,
         }
     }
@@ -695,6 +711,8 @@ impl SimParams {
                 let d = self.drilling();
                 d.push_s + d.hold_s + d.release_s + d.rest_s
             }
+            Task::Contour => self.contour.clone().unwrap_or_default().repetition_s(),
+            Task::Scrape => self.scrape.clone().unwrap_or_default().repetition_s(),
         };
         let length = self.repetitions as f64 * rep_s + self.lead_in_s + self.tail_s;
         if length.is_finite() && length > 4.0 * 3600.0 {
@@ -710,8 +728,16 @@ impl SimParams {
             Task::Wiping => self.wiping.is_some(),
             Task::Sawing => self.sawing.is_some(),
             Task::Drilling => self.drilling.is_some(),
+            Task::Contour => self.contour.is_some(),
+            Task::Scrape => self.scrape.is_some(),
         };
-        for t in [Task::Wiping, Task::Sawing, Task::Drilling] {
+        for t in [
+            Task::Wiping,
+            Task::Sawing,
+            Task::Drilling,
+            Task::Contour,
+            Task::Scrape,
+        ] {
             if t != self.task && given(t) {
                 c.errors.push(params.error(
                     t.name(),
@@ -902,7 +928,17 @@ impl SimParams {
                     200000.0,
                     "a stiffness in N/m",
                 );
+                Task::Contour | Task::Scrape => {
+                let problems = match self.task {
+                    Task::Contour => self.contour.clone().unwrap_or_default().problems(),
+                    _ => self.scrape.clone().unwrap_or_default().problems(),
+                };
+                for (key, msg) in problems {
+                    let e = c.error(&key, msg);
+                    c.errors.push(e);
+                }
             }
+        }
         }
         if let Some(r) = &self.realism {
             for (key, msg) in r.problems(self.trials) {

@@ -143,6 +143,8 @@ fn build_env(sim: &SimParams, i: usize, rng: &mut Xoshiro256) -> Box<dyn Environ
         Task::Wiping => Box::new(Wiping::new(sim, i, rng)),
         Task::Sawing => Box::new(Sawing::new(sim, i, rng)),
         Task::Drilling => Box::new(Drilling::new(sim, i, rng)),
+        Task::Contour => Box::new(crate::oneway::OneWay::contour(sim, i, rng)),
+        Task::Scrape => Box::new(crate::oneway::OneWay::scrape(sim, i, rng)),
     }
 }
 

@@ -315,6 +315,8 @@ fn every_parameter_is_documented() {
         wiping: Some(Default::default()),
         sawing: Some(Default::default()),
         drilling: Some(Default::default()),
+        contour: Some(Default::default()),
+        scrape: Some(Default::default()),
         ..SimParams::default()
     };
     let v = toml::Value::try_from(&p).unwrap();
