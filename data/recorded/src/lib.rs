@@ -48,8 +48,9 @@ pub const PLUGINS: &[(&str, &str)] = &[("data", "recorded")];
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RecordedParams {
-    /// Trial directories, relative to the recipe's folder; each entry as
-    /// written is the trial's name in reports.
+    /// Trial directories, relative to the recipe's folder; the last
+    /// component of each is the trial's name in reports ([`trial_name`]).
+    #[serde(deserialize_with = "trial_list")]
     pub trials: Vec<String>,
     /// Overrides the `[bias]` of every trial's manifest.
     pub bias: Option<BiasParams>,
@@ -68,7 +69,7 @@ pub struct BiasParams {
 /// The configured data source: trial directories and read options.
 #[derive(Debug, Clone)]
 pub struct Recorded {
-    /// `(name as in the recipe, resolved directory)`, in recipe order.
+    /// `(name, resolved directory)`, in recipe order.
     pub trials: Vec<(String, PathBuf)>,
     /// Read options (bias override, threads).
     pub options: ReadOptions,
@@ -83,6 +84,39 @@ impl DataSource for Recorded {
         Ok(read_trials_record(&self.trials, &self.options)?
             .into_iter()
             .unzip())
+    }
+}
+
+/// `trials`: a list of strings; a single string is an error that names
+/// the key and the value and shows the list form.
+fn trial_list<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> std::result::Result<Vec<String>, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum OneOrMany {
+        One(String),
+        Many(Vec<String>),
+    }
+    match OneOrMany::deserialize(d) {
+        Ok(OneOrMany::Many(v)) => Ok(v),
+        Ok(OneOrMany::One(v)) => Err(serde::de::Error::custom(format!(
+            "`trials = {v:?}` is a string; expected a list of trial directories: `trials = [{v:?}]`"
+        ))),
+        Err(_) => Err(serde::de::Error::custom(
+            "`trials`: expected a list of trial directories, e.g. `trials = [\"trial1\", \"trial2\"]`",
+        )),
+    }
+}
+
+/// A trial's name: the last component of its directory as listed
+/// (`data/wiping/low` → `low`, `./high` → `high`); the entry itself where
+/// it has no such component (`..`).
+pub fn trial_name(entry: &str) -> String {
+    let p = std::path::Path::new(entry);
+    match p.components().next_back() {
+        Some(std::path::Component::Normal(s)) => s.to_string_lossy().into_owned(),
+        _ => entry.to_string(),
     }
 }
 
@@ -102,6 +136,15 @@ fn build(
             return Err(params.error(
                 "trials",
                 format!("trial `{t}` is listed twice; each trial name must be unique"),
+            ));
+        }
+        let name = trial_name(t);
+        if let Some(other) = p.trials[..i].iter().find(|o| trial_name(o) == name) {
+            return Err(params.error(
+                "trials",
+                format!(
+                    "trials `{other}` and `{t}` both have the name `{name}` (a trial's name is its directory's last component); rename one of the directories"
+                ),
             ));
         }
     }
@@ -126,7 +169,7 @@ fn build(
         trials: p
             .trials
             .iter()
-            .map(|t| (t.clone(), ctx.resolve(t)))
+            .map(|t| (trial_name(t), ctx.resolve(t)))
             .collect(),
         options: ReadOptions { bias, threads: 0 },
     }))
@@ -141,7 +184,7 @@ taskframe_core::inventory::submit! {
                 name: "trials",
                 ty: "[string]",
                 default: "required",
-                doc: "trial directories relative to the recipe; each entry is the trial's name in reports",
+                doc: "trial directories relative to the recipe; a trial's name in reports (segments, schedule) is its directory's last component",
             },
             ParamDoc {
                 name: "bias",

@@ -49,18 +49,11 @@ pub enum Orientation {
     Quaternion,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "lowercase")]
-enum KindDe {
-    Raw,
-    Envelope,
-}
-
 /// `[emg]`.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EmgTable {
-    kind: KindDe,
+    kind: Spanned<String>,
     /// MVC per column, with the span of each value.
     pub mvc: Spanned<BTreeMap<String, Spanned<f64>>>,
 }
@@ -68,9 +61,9 @@ pub struct EmgTable {
 impl EmgTable {
     /// The EMG kind.
     pub fn kind(&self) -> EmgKind {
-        match self.kind {
-            KindDe::Raw => EmgKind::Raw,
-            KindDe::Envelope => EmgKind::Envelope,
+        match self.kind.get_ref().as_str() {
+            "envelope" => EmgKind::Envelope,
+            _ => EmgKind::Raw,
         }
     }
 }
@@ -187,7 +180,20 @@ impl Manifest {
             }
             Error::data(loc, e.message().trim().to_string())
         })?;
-        Ok(Manifest { path, text, file })
+        let m = Manifest { path, text, file };
+        if let Some(e) = &m.file.emg {
+            let k = &e.get_ref().kind;
+            if !matches!(k.get_ref().as_str(), "raw" | "envelope") {
+                return Err(Error::data(
+                    Location::file(&m.path).line(line_of(&m.text, k.span().start)),
+                    format!(
+                        "[emg] kind = {:?} is unknown; expected \"raw\" (emg.csv holds raw EMG; the pipeline makes the envelope) or \"envelope\" (emg.csv already holds it)",
+                        k.get_ref()
+                    ),
+                ));
+            }
+        }
+        Ok(m)
     }
 
     /// Location of a span with key `key`.

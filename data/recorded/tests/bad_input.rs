@@ -386,6 +386,11 @@ fn unknown_emg_kind() {
     assert_at(&d.err(), "trial.toml", Some(4), None, "rectified");
     let (_, msg) = d.err();
     assert!(msg.contains("raw") && msg.contains("envelope"), "{msg}");
+    // It names the key and the value (issue #13).
+    assert!(
+        msg.contains("[emg] kind = \"rectified\" is unknown"),
+        "{msg}"
+    );
 }
 
 #[test]

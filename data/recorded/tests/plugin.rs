@@ -52,8 +52,9 @@ fn loads_trials_relative_to_recipe_with_names_as_written() {
     // "./high" does not exist as written? It does: ./high resolves to high.
     let trials = src.unwrap().load().unwrap();
     assert_eq!(trials.len(), 2);
-    assert_eq!(trials[0].name, "sub/low");
-    assert_eq!(trials[1].name, "./high");
+    // A trial's name is its directory's last component (issue #13).
+    assert_eq!(trials[0].name, "low");
+    assert_eq!(trials[1].name, "high");
     assert_eq!(trials[0].force.columns[2][0], -1.0);
     assert_eq!(trials[1].force.columns[2][0], -7.0);
     assert_eq!(trials[1].source, root.path().join("./high"));
@@ -96,6 +97,26 @@ fn recipe_errors_have_lines() {
     .err()
     .unwrap();
     assert_eq!(e.problems[0].location.line, Some(3), "{e}");
+    // The message names the key and the value, and shows the list form.
+    assert!(
+        e.to_string().contains("`trials = \"a\"` is a string"),
+        "{e}"
+    );
+    assert!(e.to_string().contains("trials = [\"a\"]"), "{e}");
+
+    // Two directories with the same last component: one name, an error.
+    let e = build(
+        root.path(),
+        "[data]\nplugin = \"recorded\"\ntrials = [\"x/low\", \"y/low\"]\n",
+    )
+    .err()
+    .unwrap();
+    assert_eq!(e.problems[0].location.line, Some(3), "{e}");
+    assert!(
+        e.to_string()
+            .contains("`x/low` and `y/low` both have the name `low`"),
+        "{e}"
+    );
 
     let e = build(root.path(), "[data]\nplugin = \"recorded\"\n")
         .err()
