@@ -15,6 +15,7 @@ use taskframe_core::phase::{mean_std, PhaseVariable};
 use taskframe_core::plugin::{Derivation, StiffnessParams};
 use taskframe_core::{PhaseSet, Segment};
 use taskframe_dynamics as _;
+use taskframe_friction as _;
 
 const SEGMENTS: usize = 1000;
 const N: usize = 100;
@@ -96,6 +97,29 @@ fn bench(c: &mut Criterion) {
         .warm_up_time(std::time::Duration::from_secs(1));
     g.bench_function("derive_1000x100", |b| {
         b.iter(|| d.derive(std::hint::black_box(&phase), &k).unwrap())
+    });
+    // The same with `offset_check = "dynamics"` and the two friction models
+    // (issue 22, "Speed": the check must add under 1 ms to analyze).
+    let text = "[derivation]\nplugin = \"peternel2017\"\noffset_check = \"dynamics\"\ndynamics = [\"mass-spring-damper\", \"coulomb-friction\", \"viscous-friction\"]\n";
+    let checked = Peternel2017::from_recipe(
+        &taskframe_core::params::PluginParams {
+            table_path: vec!["derivation".into()],
+            source: Some(taskframe_core::params::RecipeSource::new(
+                "bench.toml",
+                text,
+            )),
+            table: Default::default(),
+        },
+        &Default::default(),
+    )
+    .expect("offset-check derivation builds");
+    let sc = checked.derive(&phase, &k).expect("derives");
+    assert!(sc
+        .axes
+        .values()
+        .all(|a| a.metrics.contains_key("q_coulomb")));
+    g.bench_function("derive_1000x100_offset_check", |b| {
+        b.iter(|| checked.derive(std::hint::black_box(&phase), &k).unwrap())
     });
     g.bench_function("moments+derive_1000x100", |b| {
         b.iter(|| {

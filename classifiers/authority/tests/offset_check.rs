@@ -297,3 +297,100 @@ fn bad_offset_check_parameters_are_errors() {
         "{e}"
     );
 }
+
+/// The figures of docs/derivation.md, "Offset check" (run with
+/// `cargo test -p taskframe-authority --test offset_check -- --ignored
+/// --nocapture`): per task over seeds 1–20, the decisions with and without
+/// the check, the offset residuals and the warnings; and the contour's x
+/// residual against the edge's geometry.
+#[test]
+#[ignore = "measurement for the docs (about 30 s)"]
+fn measure_offset_check() {
+    let range = |v: &[f64]| {
+        let lo = v.iter().cloned().fold(f64::INFINITY, f64::min);
+        let hi = v.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        format!("{lo:.3}–{hi:.3}")
+    };
+    println!("| task | axis | `none`: decisions | `dynamics`: decisions | q_coulomb | mu_coulomb | q_viscous | w_pos | warned (`none`) |");
+    println!("|---|---|---|---|---|---|---|---|---|");
+    for task in ["contour", "scrape", "wiping", "sawing", "drilling"] {
+        let mut rows: std::collections::BTreeMap<Axis, [Vec<String>; 2]> = Default::default();
+        let mut q: std::collections::BTreeMap<Axis, [Vec<f64>; 4]> = Default::default();
+        let mut warned: std::collections::BTreeMap<Axis, usize> = Default::default();
+        for seed in 1..=20 {
+            let none = run_seed(task, None, "", seed);
+            let dynm = run_seed(task, Some("dynamics"), "", seed);
+            for (a, d) in &none.axes {
+                let e = dynm.axes[a].clone();
+                let r = rows.entry(*a).or_default();
+                r[0].push(format!("{} ({})", d.controller, d.decided_by.as_str()));
+                r[1].push(format!(
+                    "{} ({}{})",
+                    e.controller,
+                    e.decided_by.as_str(),
+                    e.explained_by.map(|x| format!(", {x}")).unwrap_or_default()
+                ));
+                let m = q.entry(*a).or_default();
+                m[0].push(dynm.axes[a].metrics["q_coulomb"].value);
+                m[1].push(dynm.axes[a].metrics["mu_coulomb"].value);
+                m[2].push(dynm.axes[a].metrics["q_viscous"].value);
+                m[3].push(d.metrics["w_pos"].value);
+            }
+            for w in &none.warnings {
+                let a = w.axis.as_deref().and_then(Axis::from_name).unwrap();
+                *warned.entry(a).or_default() += 1;
+            }
+        }
+        let count = |v: &[String]| {
+            let mut c: std::collections::BTreeMap<&str, usize> = Default::default();
+            for s in v {
+                *c.entry(s.as_str()).or_default() += 1;
+            }
+            c.iter()
+                .map(|(k, n)| format!("{k} {n}/20"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        for (a, r) in &rows {
+            let m = &q[a];
+            println!(
+                "| {task} | {a} | {} | {} | {} | {} | {} | {} | {}/20 |",
+                count(&r[0]),
+                count(&r[1]),
+                range(&m[0]),
+                range(&m[1]),
+                range(&m[2]),
+                range(&m[3]),
+                warned.get(a).copied().unwrap_or(0)
+            );
+        }
+    }
+    println!();
+    println!("| edge_bend_m | edge_rise_m | x position (of 10) | q_coulomb on x |");
+    println!("|---|---|---|---|");
+    for (bend, rise) in [
+        (-0.02, -0.01),
+        (0.0, 0.0),
+        (0.01, 0.005),
+        (0.02, 0.0),
+        (0.02, 0.01),
+        (0.04, 0.02),
+    ] {
+        let mut qs = Vec::new();
+        let mut pos = 0;
+        for seed in 1..=10 {
+            let extra_table =
+                format!("[data.contour]\nedge_bend_m = {bend}\nedge_rise_m = {rise}\n");
+            let (p, text) = example("contour");
+            let text = text
+                .replace("[data.contour]\n", &extra_table)
+                .replace("seed = 7", &format!("seed = {seed}"));
+            let recipe = Recipe::parse(RecipeSource::new(&p, text.as_str())).unwrap();
+            let s = analyze(&recipe).unwrap().strategy;
+            let x = &s.axes[&Axis::X];
+            qs.push(x.metrics["q_coulomb"].value);
+            pos += usize::from(x.controller == ControllerKind::Position);
+        }
+        println!("| {bend} | {rise} | {pos} | {} |", range(&qs));
+    }
+}

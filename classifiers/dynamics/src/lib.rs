@@ -9,10 +9,10 @@
 //! in the stage table `dynamics`; the derivation (`peternel2017`) builds the
 //! models named in its `dynamics` list.
 //!
-//! A new model (say Coulomb friction, `F = μ_c N sign(ẋ)`) lives in its own
-//! crate that depends on `taskframe-core` (and on this crate for the
-//! helpers), implements the trait and submits a
-//! [`taskframe_core::registry::PluginEntry`]; see `docs/derivation.md`.
+//! A new model lives in its own crate that depends on `taskframe-core`
+//! (and on this crate for the helpers), implements the trait and submits a
+//! [`taskframe_core::registry::PluginEntry`], as `taskframe-friction`
+//! (Coulomb and viscous friction) does; see `docs/derivation.md`.
 #![forbid(unsafe_code)]
 
 use taskframe_core::params::PluginParams;
