@@ -75,8 +75,16 @@ enum Command {
         /// `.faults`, `.sim`) configures the emulator.
         recipe: PathBuf,
         /// Stop after this much robot time, s (default: until interrupted).
+        /// At the end, and on Ctrl-C, the session is closed (IDLE).
         #[arg(long, value_name = "SECONDS")]
         duration_s: Option<f64>,
+        /// The client's address (default: the recipe's, 127.0.0.1:<port>).
+        #[arg(long, value_name = "HOST:PORT")]
+        client: Option<String>,
+        /// The emulator's local address (default: the controller's port,
+        /// 0.0.0.0:30200, or 0.0.0.0:49938 for FRI 1.x; port 0 for tests).
+        #[arg(long, value_name = "HOST:PORT")]
+        bind: Option<String>,
     },
     /// Convert one trial between a ROS 2 bag and the CSV recording format
     /// (docs/rosbag2.md): `--to csv` reads a trial whose trial.toml has a
@@ -138,11 +146,11 @@ fn analyze_logged(
 ) -> Result<pipeline::Analysis, Error> {
     let t = std::time::Instant::now();
     let sp = spinner(quiet, &format!("loading data (`{}`)", recipe.data.plugin));
-    let trials = stages.data.load();
+    let loaded = stages.data.load_with_record();
     if let Some(sp) = sp {
         sp.finish_and_clear();
     }
-    let trials = trials?;
+    let (trials, preprocessing) = loaded?;
     let samples: usize = trials
         .iter()
         .map(|t| t.motion.len() + t.force.len() + t.emg.as_ref().map_or(0, |e| e.stream.len()))
@@ -155,7 +163,7 @@ fn analyze_logged(
         recipe.data.plugin
     );
     let t = std::time::Instant::now();
-    let analysis = pipeline::analyze_trials(recipe, stages, trials)?;
+    let analysis = pipeline::analyze_loaded(recipe, stages, trials, preprocessing)?;
     tracing::info!(
         segments = analysis.phase.segment_count(),
         ms = t.elapsed().as_secs_f64() * 1e3,
@@ -219,14 +227,23 @@ fn run(cli: Cli) -> Result<(), Error> {
             let recipe = Recipe::load(&recipe)?;
             let data = recipe.data.build::<dyn DataSource>(&recipe.context)?;
             let sp = spinner(quiet, &format!("simulating (`{}`)", recipe.data.plugin));
-            let trials = data.load();
+            // As a lab's files hold them, with the trial.toml tables that
+            // read them back (`[frames]`, `[bias]` of `[data.realism]`).
+            let recordings = data.recordings();
             if let Some(sp) = sp {
                 sp.finish_and_clear();
             }
-            let trials = trials?;
+            let recordings = recordings?;
+            let trials: Vec<&taskframe_core::Trial> = recordings.iter().map(|(t, _)| t).collect();
             write_dir_atomically(&out, |tmp| {
-                for t in &trials {
-                    recording::write_trial(&tmp.join(&t.name), t)?;
+                for (t, extra) in &recordings {
+                    let dir = tmp.join(&t.name);
+                    recording::write_trial(&dir, t)?;
+                    if !extra.is_empty() {
+                        let p = dir.join("trial.toml");
+                        let text = recording::manifest_toml(t) + extra;
+                        std::fs::write(&p, text).map_err(|e| Error::io(&p, e))?;
+                    }
                 }
                 let list: Vec<String> = trials.iter().map(|t| format!("{:?}", t.name)).collect();
                 let mut recipe_text = format!(
@@ -262,8 +279,25 @@ fn run(cli: Cli) -> Result<(), Error> {
             eprintln!("wrote {} ({})", out.display(), to);
             Ok(())
         }
-        Command::FriEmulator { recipe, duration_s } => {
-            let r = taskframe_robot_kuka_fri::emulator::run_recipe_emulator(&recipe, duration_s)?;
+        Command::FriEmulator {
+            recipe,
+            duration_s,
+            client,
+            bind,
+        } => {
+            // Ctrl-C ends the run: the emulator closes the session with a
+            // message in IDLE (or FRI 1.x OFF) and prints its summary.
+            static STOP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+            let _ = ctrlc::set_handler(|| STOP.store(true, std::sync::atomic::Ordering::SeqCst));
+            let r = taskframe_robot_kuka_fri::emulator::run_recipe_emulator_with(
+                &recipe,
+                &taskframe_robot_kuka_fri::emulator::RunOptions {
+                    duration_s,
+                    client,
+                    bind,
+                    stop: Some(&STOP),
+                },
+            )?;
             println!("{}", r.summary());
             Ok(())
         }
@@ -431,6 +465,10 @@ fn run_recipe(path: &Path, out: Option<PathBuf>, quiet: bool) -> Result<(), Erro
         execution.events.len()
     );
     eprintln!("wrote {}", dir.display());
+    // A safe stop or a robot fault fails the run (output kept for diagnosis).
+    if let Some(why) = taskframe_exec::failure(&execution) {
+        return Err(Error::stage("run", why));
+    }
     Ok(())
 }
 

@@ -493,16 +493,52 @@ fn bad_recordings_fail_cleanly_naming_file_and_line() {
 
 #[test]
 fn fri_emulator_runs_for_a_bounded_time_and_rejects_bad_durations() {
-    let recipe = examples_dir().join("wiping.toml");
+    use taskframe_robot_kuka_fri::proto::{FriMonitoringMessage, SessionState};
+    use taskframe_robot_kuka_fri::wire::{decode_monitoring, WireFormat};
+    // The iiwa example against a silent client socket of the test; both
+    // ends on ephemeral ports (never 30200).
+    let client = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let addr = client.local_addr().unwrap().to_string();
+    let recipe = examples_dir().join("wiping-iiwa.toml");
+    // Received while the emulator runs (a socket buffer holds ~100).
+    client
+        .set_read_timeout(Some(std::time::Duration::from_millis(500)))
+        .unwrap();
+    let rx = std::thread::spawn(move || {
+        let mut buf = [0u8; 2048];
+        let mut states = Vec::new();
+        let mut m = FriMonitoringMessage::default();
+        while let Ok((n, _)) = client.recv_from(&mut buf) {
+            decode_monitoring(WireFormat::Sdk115, &buf[..n], &mut m).unwrap();
+            states.push(m.connection_info.as_ref().unwrap().session_state);
+        }
+        states
+    });
     let o = run(&[
         "fri-emulator".as_ref(),
         recipe.as_os_str(),
         "--duration-s".as_ref(),
         "0.2".as_ref(),
+        "--client".as_ref(),
+        addr.as_ref(),
+        "--bind".as_ref(),
+        "127.0.0.1:0".as_ref(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = String::from_utf8(o.stdout).unwrap();
     assert!(text.contains("emulator: 200 cycles"), "{text}");
+    assert!(
+        text.contains("0 invalid commands, session closed (IDLE)"),
+        "{text}"
+    );
+    // 200 monitoring messages in MONITORING_WAIT (nobody answers), then
+    // the session is closed with one in IDLE.
+    let states = rx.join().unwrap();
+    assert_eq!(states.len(), 201);
+    assert!(states[..200]
+        .iter()
+        .all(|s| *s == SessionState::MonitoringWait as i32));
+    assert_eq!(states[200], SessionState::Idle as i32);
     let o = run(&[
         "fri-emulator".as_ref(),
         recipe.as_os_str(),
@@ -510,6 +546,18 @@ fn fri_emulator_runs_for_a_bounded_time_and_rejects_bad_durations() {
     ]);
     let err = assert_clean_failure(&o);
     assert!(err.contains("fri-emulator"), "{err}");
+    // The LWR 4+ of examples/wiping.toml is no Sunrise robot.
+    let o = run(&[
+        "fri-emulator".as_ref(),
+        examples_dir().join("wiping.toml").as_os_str(),
+        "--duration-s".as_ref(),
+        "0.01".as_ref(),
+    ]);
+    let err = assert_clean_failure(&o);
+    assert!(
+        err.contains("model `lwr4+`") && err.contains("iiwa14"),
+        "{err}"
+    );
 }
 
 fn labels(recipe: &Path) -> Vec<(String, String)> {
@@ -532,4 +580,49 @@ fn automatic_segmentation_examples_give_the_manual_labels() {
         let m = labels(&examples_dir().join(format!("{manual}.toml")));
         assert_eq!(a, m, "{auto} vs {manual}");
     }
+}
+
+#[test]
+fn fri_emulator_closes_the_session_on_ctrl_c() {
+    use taskframe_robot_kuka_fri::proto::{FriMonitoringMessage, SessionState};
+    use taskframe_robot_kuka_fri::wire::{decode_monitoring, WireFormat};
+    let client = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let addr = client.local_addr().unwrap().to_string();
+    let recipe = examples_dir().join("wiping-iiwa.toml");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_taskframe"))
+        .args(["fri-emulator".as_ref(), recipe.as_os_str()])
+        .args(["--client", &addr, "--bind", "127.0.0.1:0"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    client
+        .set_read_timeout(Some(std::time::Duration::from_secs(5)))
+        .unwrap();
+    let mut buf = [0u8; 2048];
+    let mut m = FriMonitoringMessage::default();
+    // Running: its messages arrive; then SIGINT (Ctrl-C).
+    for _ in 0..20 {
+        let (n, _) = client.recv_from(&mut buf).unwrap();
+        decode_monitoring(WireFormat::Sdk115, &buf[..n], &mut m).unwrap();
+    }
+    let ok = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(ok.success());
+    let mut last = None;
+    while let Ok((n, _)) = client.recv_from(&mut buf) {
+        decode_monitoring(WireFormat::Sdk115, &buf[..n], &mut m).unwrap();
+        let s = m.connection_info.as_ref().unwrap().session_state;
+        last = Some(s);
+        if s == SessionState::Idle as i32 {
+            break;
+        }
+    }
+    assert_eq!(last, Some(SessionState::Idle as i32));
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(text.contains("session closed (IDLE)"), "{text}");
 }

@@ -17,9 +17,10 @@ fn write(dir: &Path, text: &str) -> PathBuf {
 }
 
 fn run(recipe: &Path, duration: &str) -> Output {
+    // The emulator on an ephemeral port (its default is the KRC's 49938).
     Command::new(env!("CARGO_BIN_EXE_taskframe"))
         .args(["fri-emulator".as_ref(), recipe.as_os_str()])
-        .args(["--duration-s", duration])
+        .args(["--duration-s", duration, "--bind", "127.0.0.1:0"])
         .output()
         .unwrap()
 }
@@ -67,15 +68,23 @@ fn fri1_recipe_runs_the_fri1_emulator() {
         .unwrap();
     let mut buf = [0u8; 2048];
     let mut got = 0;
+    let mut off = 0;
     while let Ok((len, _)) = client.recv_from(&mut buf) {
         assert_eq!(len, MSR_SIZE);
         let m = Measurement::decode(&buf[..len]).unwrap();
+        if m.state == 0 {
+            // The run's end (friClose): one measurement in OFF, the last.
+            off += 1;
+            continue;
+        }
+        assert_eq!(off, 0, "a measurement after OFF");
         assert_eq!(m.state, 1);
         assert_eq!(m.robot_state[1], 2);
         assert!((m.desired_msr_sample_time - 0.005).abs() < 1e-9);
         got += 1;
     }
     assert_eq!(got, sent, "{text}");
+    assert_eq!(off, 1, "the session is closed with one OFF measurement");
 }
 
 #[test]

@@ -105,6 +105,16 @@ pub struct FriParams {
     pub on_outage: OutagePolicy,
     /// Good cycles in COMMANDING_ACTIVE before resuming after an outage.
     pub recover_cycles: u32,
+    /// Robot model (bundled, by name): `iiwa7`, `iiwa14` (default), `med7`,
+    /// `med14` for Sunrise FRI; `lwr4+` (default) for `sdk = "fri1"`.
+    pub model: Option<String>,
+    /// URDF file of a 7-joint arm instead of `model` (relative to the
+    /// recipe), with `base_link` and `tip_link`.
+    pub urdf: Option<String>,
+    /// Base link of the chain (with `urdf`).
+    pub base_link: Option<String>,
+    /// Tip (flange) link of the chain (with `urdf`).
+    pub tip_link: Option<String>,
     /// Tool on the flange (model): `sponge`, `saw`, `drill` or `none`.
     pub tool: String,
     /// Task frame in the robot base frame: translation, m.
@@ -137,6 +147,10 @@ impl Default for FriParams {
             max_missed: 10,
             on_outage: OutagePolicy::Recover,
             recover_cycles: 50,
+            model: None,
+            urdf: None,
+            base_link: None,
+            tip_link: None,
             tool: "sponge".into(),
             task_frame_xyz: [0.59, 0.0, 0.25],
             task_frame_rpy: [0.0, 0.0, 0.0],
@@ -162,6 +176,10 @@ pub const FRI_DOCS: &[ParamDoc] = &[
     ParamDoc { name: "max_missed", ty: "integer", default: "10", doc: "consecutive missed cycles that engage the safe hold" },
     ParamDoc { name: "on_outage", ty: "string", default: "\"recover\"", doc: "after an outage: \"recover\" (resume after recover_cycles good cycles) or \"stop\" (hold, fault)" },
     ParamDoc { name: "recover_cycles", ty: "integer", default: "50", doc: "good COMMANDING_ACTIVE cycles before resuming after an outage" },
+    ParamDoc { name: "model", ty: "string", default: "\"iiwa14\" (\"lwr4+\" with sdk = \"fri1\")", doc: "robot model: iiwa7, iiwa14, med7, med14 (Sunrise FRI) or lwr4+ (FRI 1.x); the other family's models are refused" },
+    ParamDoc { name: "urdf", ty: "string", default: "none", doc: "URDF of a 7-joint arm instead of `model` (relative to the recipe; with base_link, tip_link)" },
+    ParamDoc { name: "base_link", ty: "string", default: "none", doc: "base link of the chain (with urdf)" },
+    ParamDoc { name: "tip_link", ty: "string", default: "none", doc: "tip (flange) link of the chain (with urdf)" },
     ParamDoc { name: "tool", ty: "string", default: "\"sponge\"", doc: "tool of the client-side model: sponge, saw, drill or none" },
     ParamDoc { name: "task_frame_xyz", ty: "[float; 3]", default: "[0.59, 0.0, 0.25]", doc: "task frame in the base frame, m (as sim-lwr)" },
     ParamDoc { name: "task_frame_rpy", ty: "[float; 3]", default: "[0.0, 0.0, 0.0]", doc: "task frame roll, pitch, yaw, rad" },
@@ -197,6 +215,8 @@ pub struct ClientCounters {
     pub holds: u64,
     /// Commands refused (non-finite).
     pub refused: u64,
+    /// Replies the socket did not send (also counted in `missed`).
+    pub send_failed: u64,
 }
 
 /// The `kuka-fri` backend.
@@ -299,25 +319,33 @@ impl Handling {
     }
 }
 
-/// Sends one answer datagram. A datagram the socket could not take now,
-/// or an ICMP "port unreachable" of an earlier one, is a missed cycle for
-/// the controller, not an error of the run; other errors are.
+/// Sends one answer datagram: `Ok(true)` when sent. A datagram the socket
+/// could not take now, or an ICMP "port unreachable" of an earlier one, is
+/// `Ok(false)`: a missed cycle for the controller (the caller counts it),
+/// not an error of the run; other errors are.
 pub(crate) fn send_datagram(
     sock: &UdpSocket,
     peer: SocketAddr,
     bytes: &[u8],
-) -> Result<(), RobotError> {
+) -> Result<bool, RobotError> {
     match sock.send_to(bytes, peer) {
-        Ok(_) => Ok(()),
+        Ok(n) => Ok(n == bytes.len()),
         Err(e)
             if matches!(
                 e.kind(),
                 ErrorKind::WouldBlock | ErrorKind::ConnectionRefused | ErrorKind::Interrupted
             ) =>
         {
-            Ok(())
+            Ok(false)
         }
         Err(e) => Err(RobotError::Connection(e.to_string())),
+    }
+}
+
+/// `urdf` resolved against the recipe's directory.
+pub(crate) fn resolve_urdf(p: &mut FriParams, ctx: &BuildContext) {
+    if let Some(f) = &p.urdf {
+        p.urdf = Some(ctx.resolve(f).display().to_string());
     }
 }
 
@@ -408,8 +436,16 @@ impl FriClient {
             "sdk",
             format!("`sdk` must be \"1.15\" or \"2.7\", not \"{}\"", p.sdk),
         ))?;
-        let model = ClientModel::new(&p.tool, isometry(p.task_frame_xyz, p.task_frame_rpy))
-            .map_err(|e| ("tool", e))?;
+        let robot = crate::model::select_model(
+            p.model.as_deref(),
+            p.urdf.as_deref().map(std::path::Path::new),
+            p.base_link.as_deref(),
+            p.tip_link.as_deref(),
+            taskframe_robot_model::Family::Sunrise,
+        )?;
+        let model =
+            ClientModel::with_model(robot, &p.tool, isometry(p.task_frame_xyz, p.task_frame_rpy))
+                .map_err(|e| ("tool", e))?;
         let mut cmd = FriCommandMessage {
             header: MessageHeader {
                 message_identifier: COMMAND_ID,
@@ -464,8 +500,15 @@ impl FriClient {
 
     /// Checks the recipe's parameters and builds.
     pub fn from_params(params: &PluginParams) -> Result<Self, RecipeError> {
-        let p: FriParams = params.parse()?;
+        Self::from_params_in(params, &BuildContext::default())
+    }
+
+    /// Checks the recipe's parameters and builds, `urdf` resolved against
+    /// the recipe's directory.
+    pub fn from_params_in(params: &PluginParams, ctx: &BuildContext) -> Result<Self, RecipeError> {
+        let mut p: FriParams = params.parse()?;
         check_params(&p, params, false)?;
+        resolve_urdf(&mut p, ctx);
         FriClient::new(p).map_err(|(k, m)| params.error(k, m))
     }
 
@@ -938,9 +981,15 @@ impl FriClient {
         let (Some(sock), Some(peer)) = (&self.socket, self.peer) else {
             return Err(RobotError::NotStarted("kuka-fri"));
         };
-        send_datagram(sock, peer, &self.tx)?;
+        let sent = send_datagram(sock, peer, &self.tx)?;
         self.seq = self.seq.wrapping_add(1);
-        self.counters.sent += 1;
+        if sent {
+            self.counters.sent += 1;
+        } else {
+            // The controller misses this cycle's answer.
+            self.counters.send_failed += 1;
+            self.note_missed(1);
+        }
         if let Some(t) = self.rx_at.take() {
             self.handling.record(t.elapsed());
         }
@@ -951,6 +1000,11 @@ impl FriClient {
             .set(StateFlags::HOLDING, self.guard.holding());
         Ok(())
     }
+}
+
+/// The controller closed the session (a message in IDLE).
+fn session_closed() -> RobotError {
+    RobotError::Connection("the controller closed the FRI session (IDLE)".into())
 }
 
 fn prealloc_monitoring() -> FriMonitoringMessage {
@@ -1023,6 +1077,9 @@ impl RobotBackend for FriClient {
             if self.session == SessionState::CommandingActive {
                 break;
             }
+            if self.session == SessionState::Idle && self.last_ctrl_seq.is_some() {
+                return Err(session_closed());
+            }
             if self.reply_due {
                 self.reply(&idle, false)?;
             }
@@ -1043,6 +1100,12 @@ impl RobotBackend for FriClient {
         }
         self.receive()?;
         *state = self.state;
+        if self.session == SessionState::Idle {
+            // The robot application ended the FRI session: nothing more
+            // comes, nothing is answered.
+            self.started = false;
+            return Err(session_closed());
+        }
         Ok(())
     }
 
@@ -1087,14 +1150,14 @@ impl RobotBackend for FriClient {
     }
 }
 
-fn build(params: &PluginParams, _: &BuildContext) -> Result<Box<dyn RobotBackend>, RecipeError> {
+fn build(params: &PluginParams, ctx: &BuildContext) -> Result<Box<dyn RobotBackend>, RecipeError> {
     // Hook: `sdk = "fri1"` selects the LWR 4+ FRI 1.x client.
     if params.parse::<FriParams>()?.sdk == "fri1" {
-        return Ok(Box::new(crate::fri1_client::Fri1Client::from_params(
-            params,
+        return Ok(Box::new(crate::fri1_client::Fri1Client::from_params_in(
+            params, ctx,
         )?));
     }
-    Ok(Box::new(FriClient::from_params(params)?))
+    Ok(Box::new(FriClient::from_params_in(params, ctx)?))
 }
 
 taskframe_core::inventory::submit! {

@@ -90,6 +90,99 @@ pub enum EmulatedMode {
     Torque,
     /// ClientCommandMode WRENCH (Cartesian wrench overlay).
     Wrench,
+    /// ClientCommandMode POSITION (SDK 1.x; JOINT_POSITION in 2.5+): the
+    /// client commands joint positions only and the arm servoes to them
+    /// stiffly ([`POSITION_SERVO_HZ`]).
+    Position,
+}
+
+/// Bandwidth of the emulated position control (`command_mode =
+/// "position"`), Hz: computed torque τ = M(q) [ω² (q_cmd − q) − 2 ω q̇],
+/// ω = 2π f, every joint a critically damped second-order servo — a stiff
+/// servo to the commanded joint positions, as KUKA's position control; the
+/// emulator's choice, not a KUKA figure.
+pub const POSITION_SERVO_HZ: f64 = 50.0;
+
+/// Default joint stiffness of the emulated robot application's joint
+/// impedance in torque and wrench mode, N·m/rad (A1–A7): the emulator's
+/// choice of a typical setting (1000 on A1–A4, 300 on A5–A7, as the FRI 1.x
+/// client's hold), not a KUKA figure. `[0, …]` for a pure torque overlay
+/// (what `taskframe run` expects).
+pub const DEFAULT_JOINT_STIFFNESS: [f64; 7] = [1000.0, 1000.0, 1000.0, 1000.0, 300.0, 300.0, 300.0];
+
+/// Default normalised joint damping ratio (Sunrise's default damping of its
+/// impedance control modes, 0.7).
+pub const DEFAULT_JOINT_DAMPING: [f64; 7] = [0.7; 7];
+
+/// An IO of the emulated controller (`[[robot.emulator.io]]`).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IoParams {
+    /// Name (≤ 64 characters), as the client reads or writes it.
+    pub name: String,
+    /// `boolean`, `digital` or `analog`.
+    #[serde(rename = "type")]
+    pub kind: IoKind,
+    /// `input` (the controller's value, read by the client) or `output`
+    /// (written by the client).
+    pub direction: IoDirection,
+    /// Initial value (boolean: 0 or 1).
+    #[serde(default)]
+    pub value: f64,
+}
+
+/// Type of an IO (FriIOType).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum IoKind {
+    /// BOOLEAN 0.
+    Boolean,
+    /// DIGITAL 1.
+    Digital,
+    /// ANALOG 2.
+    Analog,
+}
+
+/// Direction of an IO (FriIODirection).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum IoDirection {
+    /// INPUT 0.
+    Input,
+    /// OUTPUT 1.
+    Output,
+}
+
+/// Invalid commands by reason (each also ends commanding: the session drops
+/// to MONITORING_WAIT).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct InvalidCommands {
+    /// No joint positions, or not 7 of them.
+    pub joint_position: u64,
+    /// A non-finite value.
+    pub non_finite: u64,
+    /// Torque mode without 7 joint torques.
+    pub torque: u64,
+    /// Wrench mode without a 6-element wrench.
+    pub wrench: u64,
+    /// A commanded transformation that was not requested or has the wrong
+    /// number of values.
+    pub transformation: u64,
+    /// An IO written that is not a declared output, or a value outside its
+    /// type.
+    pub io: u64,
+}
+
+impl InvalidCommands {
+    /// All of them.
+    pub fn total(&self) -> u64 {
+        self.joint_position
+            + self.non_finite
+            + self.torque
+            + self.wrench
+            + self.transformation
+            + self.io
+    }
 }
 
 /// Parameters of the emulator (`[robot.emulator]` of a `kuka-fri` recipe,
@@ -128,6 +221,15 @@ pub struct EmulatorParams {
     pub recommand: bool,
     /// Stop after this many cycles (none: until stopped).
     pub max_cycles: Option<u64>,
+    /// Joint stiffness of the application's joint impedance (torque and
+    /// wrench mode), N·m/rad.
+    pub joint_stiffness: [f64; 7],
+    /// Normalised joint damping ratios of that impedance (0–1).
+    pub joint_damping: [f64; 7],
+    /// IOs of the controller, sent in every monitoring message.
+    pub io: Vec<IoParams>,
+    /// Transformation ids the application requests from the client (≤ 5).
+    pub transformations: Vec<String>,
     /// Fault injection.
     pub faults: FaultParams,
     /// `sim-lwr` parameters (`[robot.emulator.sim]`; read separately).
@@ -138,7 +240,7 @@ impl Default for EmulatorParams {
     fn default() -> Self {
         EmulatorParams {
             client: "127.0.0.1:30200".into(),
-            bind: "0.0.0.0:0".into(),
+            bind: "0.0.0.0:30200".into(),
             sdk: "1.15".into(),
             send_period_ms: 1,
             receive_multiplier: 1,
@@ -152,6 +254,10 @@ impl Default for EmulatorParams {
             auto_command: true,
             recommand: true,
             max_cycles: None,
+            joint_stiffness: DEFAULT_JOINT_STIFFNESS,
+            joint_damping: DEFAULT_JOINT_DAMPING,
+            io: Vec::new(),
+            transformations: Vec::new(),
             faults: FaultParams::default(),
             sim: None,
         }
@@ -161,11 +267,11 @@ impl Default for EmulatorParams {
 /// Parameter documentation of `[robot.emulator]`.
 pub const EMULATOR_DOCS: &[ParamDoc] = &[
     ParamDoc { name: "client", ty: "string", default: "\"127.0.0.1:30200\"", doc: "the client's address" },
-    ParamDoc { name: "bind", ty: "string", default: "\"0.0.0.0:0\"", doc: "local address of the emulator" },
+    ParamDoc { name: "bind", ty: "string", default: "\"0.0.0.0:30200\"", doc: "local address of the emulator: the controller sends from port 30200 (tests: port 0)" },
     ParamDoc { name: "sdk", ty: "string", default: "\"1.15\"", doc: "wire format: \"1.15\" or \"2.7\"" },
     ParamDoc { name: "send_period_ms", ty: "integer", default: "1", doc: "send period, ms (1–100)" },
     ParamDoc { name: "receive_multiplier", ty: "integer", default: "1", doc: "receive multiplier announced to the client" },
-    ParamDoc { name: "command_mode", ty: "string", default: "\"torque\"", doc: "client command mode: torque or wrench" },
+    ParamDoc { name: "command_mode", ty: "string", default: "\"torque\"", doc: "client command mode: torque, wrench or position (stiff servo to the commanded joint positions)" },
     ParamDoc { name: "pacing", ty: "string", default: "\"realtime\"", doc: "realtime (wall-clock grid) or lockstep (next message after the answer)" },
     ParamDoc { name: "answer_timeout_ms", ty: "integer", default: "50", doc: "lockstep: longest wait for an answer, ms" },
     ParamDoc { name: "quality_window", ty: "integer", default: "100", doc: "expected answers in the quality window" },
@@ -175,6 +281,10 @@ pub const EMULATOR_DOCS: &[ParamDoc] = &[
     ParamDoc { name: "auto_command", ty: "bool", default: "true", doc: "the emulated application starts commanding" },
     ParamDoc { name: "recommand", ty: "bool", default: "true", doc: "it starts again after a drop to monitoring" },
     ParamDoc { name: "max_cycles", ty: "integer", default: "none", doc: "stop after this many cycles" },
+    ParamDoc { name: "joint_stiffness", ty: "[float; 7]", default: "[1000, 1000, 1000, 1000, 300, 300, 300]", doc: "joint impedance of the robot application in torque/wrench mode, N·m/rad (0: pure overlay)" },
+    ParamDoc { name: "joint_damping", ty: "[float; 7]", default: "[0.7; 7]", doc: "normalised joint damping ratios of that impedance (0–1)" },
+    ParamDoc { name: "io", ty: "array of tables", default: "none", doc: "IOs: { name, type = boolean/digital/analog, direction = input/output, value }" },
+    ParamDoc { name: "transformations", ty: "[string]", default: "[]", doc: "transformation ids requested from the client (≤ 5)" },
     ParamDoc { name: "faults", ty: "table", default: "none", doc: "loss, answer_loss, delay, delay_cycles, duplicate, reorder, corrupt, corrupt_range, outage_start_cycle, outage_cycles, seed" },
     ParamDoc { name: "sim", ty: "table", default: "sim-lwr defaults", doc: "sim-lwr parameters of the emulated robot" },
 ];
@@ -198,6 +308,17 @@ pub struct EmulatorReport {
     pub bad_answers: u64,
     /// Invalid commands in commanding (→ MONITORING_WAIT).
     pub invalid_commands: u64,
+    /// The invalid commands by reason.
+    pub invalid: InvalidCommands,
+    /// IO values at the end `(name, value)`, in declaration order.
+    pub io: Vec<(String, f64)>,
+    /// The last value the client provided for each requested transformation
+    /// `(id, values)` (empty: never provided), in request order.
+    pub transformations: Vec<(String, Vec<f64>)>,
+    /// Commanded transformations received (valid ones).
+    pub transformation_updates: u64,
+    /// IO writes applied.
+    pub io_writes: u64,
     /// Cycles in COMMANDING_ACTIVE.
     pub commanding_cycles: u64,
     /// Drops from commanding to monitoring.
@@ -284,6 +405,10 @@ pub struct Emulator {
     commanded_tau: JointVector,
     counter: u32,
     commanded_once: bool,
+    io_values: Vec<f64>,
+    tf_values: Vec<Vec<f64>>,
+    /// Task frame in the base (the measured Cartesian pose is in the base).
+    t_bt: nalgebra::Isometry3<f64>,
     report: EmulatorReport,
 }
 
@@ -345,6 +470,8 @@ impl Emulator {
             return Err("`quality_window` must be 2 to 100000".into());
         }
         p.faults.check().map_err(|(_, m)| m)?;
+        check_sunrise_arm(sim.params())?;
+        check_controller(&p)?;
         let period = p.send_period_ms as f64 * 1e-3;
         if (sim.params().period_s - period).abs() > 1e-12 {
             return Err(format!(
@@ -390,6 +517,9 @@ impl Emulator {
             commanded_tau: JointVector::zeros(),
             counter: 0,
             commanded_once: false,
+            io_values: p.io.iter().map(|i| i.value).collect(),
+            tf_values: vec![Vec::with_capacity(12); p.transformations.len()],
+            t_bt: crate::model::isometry(sim.params().task_frame_xyz, sim.params().task_frame_rpy),
             report: EmulatorReport::default(),
             sim,
             p,
@@ -465,7 +595,33 @@ impl Emulator {
             self.state_machine(k);
             k += 1;
         }
+        // The robot application ends the FRI session: one message in IDLE
+        // (the client leaves its loop on it), past the fault injection.
+        // (Not a drop to monitoring: the session ends.)
+        self.session = SessionState::Idle;
+        self.report.transitions.push((k, SessionState::Idle));
+        self.fill_monitoring();
+        self.seq = self.seq.wrapping_add(1);
+        if wire::frame(self.format, &self.mon, &mut self.tx).is_ok()
+            && self.socket.send_to(&self.tx, self.client).is_ok()
+        {
+            self.report.sent += 1;
+        }
         self.report.cycles = k;
+        self.report.io = self
+            .p
+            .io
+            .iter()
+            .zip(&self.io_values)
+            .map(|(i, v)| (i.name.clone(), *v))
+            .collect();
+        self.report.transformations = self
+            .p
+            .transformations
+            .iter()
+            .cloned()
+            .zip(self.tf_values.iter().cloned())
+            .collect();
         self.report.final_state = Some(self.state);
         self.report.injected = self.faults.counters();
         self.sim.ground_truth(&mut self.report.truth);
@@ -547,8 +703,51 @@ impl Emulator {
         if cmd.flags.contains(CommandFlags::JOINT_POSITION) {
             self.ipo_q = cmd.q;
         }
+        let active = !cmd.flags.contains(CommandFlags::HOLD);
+        let sim_cmd = match self.p.command_mode {
+            // Position control: a stiff, critically damped servo to the
+            // commanded joint positions, decoupled through the joint inertia
+            // (computed torque): τ = M(q) [ω² (q_cmd − q) − 2 ω q̇].
+            EmulatedMode::Position if active => {
+                let w = 2.0 * std::f64::consts::PI * POSITION_SERVO_HZ;
+                let a = (cmd.q - self.state.q) * (w * w) - self.state.qd * (2.0 * w);
+                RobotCommand {
+                    flags: CommandFlags::JOINT_TORQUE,
+                    tau: self.state.mass_matrix * a,
+                    ..RobotCommand::default()
+                }
+            }
+            // The application's joint impedance around the commanded joint
+            // positions, the client's overlay on top.
+            EmulatedMode::Torque | EmulatedMode::Wrench
+                if active
+                    && self
+                        .p
+                        .joint_stiffness
+                        .iter()
+                        .chain(&self.p.joint_damping)
+                        .any(|v| *v != 0.0) =>
+            {
+                let imp = crate::fri1_emulator::JointImpedance {
+                    k: JointVector::from(self.p.joint_stiffness),
+                    zeta: Some(JointVector::from(self.p.joint_damping)),
+                    d_abs: JointVector::zeros(),
+                };
+                let tau = imp.torque(
+                    &cmd.q,
+                    &self.state.q,
+                    &self.state.qd,
+                    &self.state.mass_matrix,
+                    &self.commanded_tau,
+                );
+                let mut flags = cmd.flags | CommandFlags::JOINT_TORQUE;
+                flags.set(CommandFlags::JOINT_POSITION, false);
+                RobotCommand { flags, tau, ..cmd }
+            }
+            _ => cmd,
+        };
         self.sim
-            .cycle(&cmd, &mut self.state)
+            .cycle(&sim_cmd, &mut self.state)
             .map_err(|e| e.to_string())?;
         while self.sim.poll_event().is_some() {}
         Ok(())
@@ -568,13 +767,16 @@ impl Emulator {
             safety_state: Some(SafetyState::NormalOperation as i32),
             drive_state: vec![DriveState::Active as i32; 7],
             operation_mode: Some(OperationMode::AutomaticMode as i32),
-            control_mode: Some(ControlMode::JointImpedance as i32),
+            control_mode: Some(match self.p.command_mode {
+                EmulatedMode::Position => ControlMode::Position as i32,
+                _ => ControlMode::JointImpedance as i32,
+            }),
         });
         let md = m
             .monitor_data
             .get_or_insert_with(MessageMonitorData::default);
         proto::set_values(&mut md.measured_joint_position, s.q.as_slice());
-        proto::set_values(&mut md.measured_torque, self.commanded_tau.as_slice());
+        proto::set_values(&mut md.measured_torque, s.tau_measured.as_slice());
         if self.format == WireFormat::Sdk115 {
             proto::set_values(&mut md.commanded_joint_position, self.ipo_q.as_slice());
             md.external_force = None;
@@ -584,6 +786,44 @@ impl Emulator {
         }
         proto::set_values(&mut md.commanded_torque, self.commanded_tau.as_slice());
         proto::set_values(&mut md.external_torque, s.tau_external.as_slice());
+        // SDK 2.5+: the measured Cartesian pose of the TCP in the robot base
+        // (tx, ty, tz in mm, qw, qx, qy, qz) and the redundancy E1 (= A3).
+        if self.format == WireFormat::Sdk27 {
+            let pose = self.t_bt * s.pose;
+            let tr = pose.translation.vector * 1e3;
+            let r = pose.rotation;
+            let el = [tr.x, tr.y, tr.z, r.w, r.i, r.j, r.k];
+            let tf = md
+                .measured_cartesian_pose
+                .get_or_insert_with(|| proto::Transformation {
+                    name: "tcp".into(),
+                    ..Default::default()
+                });
+            tf.matrix.clear();
+            tf.matrix.extend_from_slice(&el);
+            md.measured_redundancy_information = Some(proto::RedundancyInformation {
+                strategy: proto::RedundancyStrategy::E1 as i32,
+                value: s.q[2],
+            });
+        } else {
+            md.measured_cartesian_pose = None;
+            md.measured_redundancy_information = None;
+        }
+        // The controller's IOs, with their current values.
+        md.read_io_request.clear();
+        for (io, v) in self.p.io.iter().zip(&self.io_values) {
+            let (digital, analog) = match io.kind {
+                IoKind::Analog => (None, Some(*v)),
+                _ => (Some(*v as u64), None),
+            };
+            md.read_io_request.push(proto::FriIoValue {
+                name: io.name.clone(),
+                r#type: io.kind as i32,
+                direction: io.direction as i32,
+                digital_value: digital,
+                analog_value: analog,
+            });
+        }
         let base = 1_700_000_000.0 + t;
         md.timestamp = Some(TimeStamp {
             sec: base.floor() as u32,
@@ -600,9 +840,22 @@ impl Emulator {
         ipo.client_command_mode = Some(match self.p.command_mode {
             EmulatedMode::Torque => ClientCommandMode::Torque as i32,
             EmulatedMode::Wrench => ClientCommandMode::Wrench as i32,
+            EmulatedMode::Position => ClientCommandMode::Position as i32,
         });
-        ipo.overlay_type = Some(OverlayType::Joint as i32);
+        ipo.overlay_type = Some(match self.p.command_mode {
+            EmulatedMode::Wrench => OverlayType::Cartesian as i32,
+            _ => OverlayType::Joint as i32,
+        });
         ipo.tracking_performance = Some(1.0);
+        let timestamp = m.monitor_data.as_ref().and_then(|d| d.timestamp);
+        m.requested_transformations.clear();
+        for id in &self.p.transformations {
+            m.requested_transformations.push(proto::Transformation {
+                name: id.clone(),
+                matrix: Vec::new(),
+                timestamp,
+            });
+        }
     }
 
     /// Sends monitoring message k (with faults); `false` when it was not
@@ -684,10 +937,51 @@ impl Emulator {
         }
         self.last_latency = lat;
         self.answer_this_cycle = true;
+        // Transformations and IO writes the client provides (in every
+        // state); a bad one is an invalid command while commanding.
+        let mut bad_tf = false;
+        let mut bad_io = false;
+        let n_tf = match self.format {
+            WireFormat::Sdk115 => 12,
+            WireFormat::Sdk27 => 7,
+        };
+        if let Some(cd) = self.rx_msg.command_data.as_ref() {
+            for t in &cd.commanded_transformations {
+                match self.p.transformations.iter().position(|id| *id == t.name) {
+                    Some(i) if t.matrix.len() == n_tf && t.matrix.iter().all(|v| v.is_finite()) => {
+                        self.tf_values[i].clear();
+                        self.tf_values[i].extend_from_slice(&t.matrix);
+                        self.report.transformation_updates += 1;
+                    }
+                    _ => bad_tf = true,
+                }
+            }
+            for w in &cd.write_io_request {
+                let decl = self.p.io.iter().position(|d| d.name == w.name);
+                let ok = decl.and_then(|i| {
+                    let d = &self.p.io[i];
+                    if d.direction != IoDirection::Output || d.kind as i32 != w.r#type {
+                        return None;
+                    }
+                    let v = match d.kind {
+                        IoKind::Analog => w.analog_value.filter(|v| v.is_finite())?,
+                        IoKind::Boolean => w.digital_value.filter(|v| *v <= 1)? as f64,
+                        IoKind::Digital => w.digital_value? as f64,
+                    };
+                    Some((i, v))
+                });
+                match ok {
+                    Some((i, v)) => {
+                        self.io_values[i] = v;
+                        self.report.io_writes += 1;
+                    }
+                    None => bad_io = true,
+                }
+            }
+        }
         // The command content.
         let cd = self.rx_msg.command_data.as_ref();
         let q = cd.map(|c| proto::values(&c.joint_position)).unwrap_or(&[]);
-        let valid_q = q.len() == 7 && q.iter().all(|v| v.is_finite());
         let commanding = matches!(
             self.session,
             SessionState::CommandingWait | SessionState::CommandingActive
@@ -697,31 +991,56 @@ impl Emulator {
                 flags: CommandFlags::JOINT_POSITION,
                 ..RobotCommand::default()
             };
-            let mut valid = valid_q;
-            if valid_q {
+            let inv = &mut self.report.invalid;
+            let mut valid = true;
+            if q.len() != 7 {
+                inv.joint_position += 1;
+                valid = false;
+            } else if q.iter().any(|v| !v.is_finite()) {
+                inv.non_finite += 1;
+                valid = false;
+            } else {
                 cmd.q = JointVector::from_column_slice(q);
             }
             match self.p.command_mode {
                 EmulatedMode::Torque => {
                     let t = cd.map(|c| proto::values(&c.joint_torque)).unwrap_or(&[]);
-                    if t.len() == 7 && t.iter().all(|v| v.is_finite()) {
+                    if t.len() != 7 {
+                        inv.torque += 1;
+                        valid = false;
+                    } else if t.iter().any(|v| !v.is_finite()) {
+                        inv.non_finite += 1;
+                        valid = false;
+                    } else {
                         cmd.tau = JointVector::from_column_slice(t);
                         cmd.flags = cmd.flags | CommandFlags::JOINT_TORQUE;
-                    } else {
-                        valid = false;
                     }
                 }
                 EmulatedMode::Wrench => {
                     let w = cd
                         .map(|c| proto::elements(&c.cartesian_wrench_feed_forward))
                         .unwrap_or(&[]);
-                    if w.len() == 6 && w.iter().all(|v| v.is_finite()) {
+                    if w.len() != 6 {
+                        inv.wrench += 1;
+                        valid = false;
+                    } else if w.iter().any(|v| !v.is_finite()) {
+                        inv.non_finite += 1;
+                        valid = false;
+                    } else {
                         cmd.wrench = nalgebra::Vector6::from_column_slice(w);
                         cmd.flags = cmd.flags | CommandFlags::WRENCH;
-                    } else {
-                        valid = false;
                     }
                 }
+                // Joint positions only (torques or a wrench are ignored).
+                EmulatedMode::Position => {}
+            }
+            if bad_tf {
+                inv.transformation += 1;
+                valid = false;
+            }
+            if bad_io {
+                inv.io += 1;
+                valid = false;
             }
             if valid {
                 self.last_cmd = Some(cmd);
@@ -736,6 +1055,70 @@ impl Emulator {
         }
         Some(r)
     }
+}
+
+/// The Sunrise emulator runs an LBR iiwa / Med: a bundled LWR 4+ model
+/// (the default of `sim-lwr`) is refused, naming it.
+fn check_sunrise_arm(sp: &LwrParams) -> Result<(), String> {
+    if sp.urdf.is_some() {
+        return Ok(());
+    }
+    let name = sp.model.as_deref().unwrap_or("lwr4+");
+    let b = taskframe_robot_model::models::bundled_or_err(name)?;
+    crate::model::check_family(b, taskframe_robot_model::Family::Sunrise).map_err(|(_, m)| {
+        format!("the emulated arm: {m} (set `model` of the simulation, e.g. \"iiwa14\")")
+    })
+}
+
+/// Checks the emulated application's settings: joint impedance, IOs and
+/// transformation ids.
+fn check_controller(p: &EmulatorParams) -> Result<(), String> {
+    if p.joint_stiffness
+        .iter()
+        .any(|k| !(k.is_finite() && *k >= 0.0))
+    {
+        return Err("`joint_stiffness` must be finite and non-negative, N·m/rad".into());
+    }
+    if p.joint_damping.iter().any(|d| !(0.0..=1.0).contains(d)) {
+        return Err("`joint_damping` must be damping ratios from 0 to 1".into());
+    }
+    if p.io.len() > 10 {
+        return Err("`io`: at most 10 IOs (the monitoring message carries ≤ 10)".into());
+    }
+    for (i, io) in p.io.iter().enumerate() {
+        if io.name.is_empty() || io.name.len() > 64 {
+            return Err(format!(
+                "`io` {}: a name of 1 to 64 characters is needed",
+                i + 1
+            ));
+        }
+        if p.io[..i].iter().any(|o| o.name == io.name) {
+            return Err(format!("`io`: `{}` is declared twice", io.name));
+        }
+        let v = io.value;
+        let ok = match io.kind {
+            IoKind::Boolean => v == 0.0 || v == 1.0,
+            IoKind::Digital => v >= 0.0 && v.fract() == 0.0 && v < 1.8e19,
+            IoKind::Analog => v.is_finite(),
+        };
+        if !ok {
+            return Err(format!(
+                "`io` `{}`: value {v} does not fit its type (boolean 0 or 1, digital a non-negative integer, analog finite)",
+                io.name
+            ));
+        }
+    }
+    if p.transformations.len() > 5 {
+        return Err("`transformations`: at most 5 ids".into());
+    }
+    for (i, t) in p.transformations.iter().enumerate() {
+        if t.is_empty() || t.len() > 64 || p.transformations[..i].contains(t) {
+            return Err(format!(
+                "`transformations`: `{t}` must be 1 to 64 characters and not repeated"
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The next datagram on `socket` into `buf` before `deadline` (its
@@ -847,6 +1230,9 @@ impl RecipeFile {
 }
 
 /// The emulator a recipe selects, with its parameters and simulation.
+// Built once per run and moved into the emulator: the size difference of
+// the variants' parameters does not matter.
+#[allow(clippy::large_enum_variant)]
 pub enum RecipeEmulator {
     /// Sunrise FRI (`sdk = "1.15"` / `"2.7"`, or a `sim-lwr` recipe).
     Sunrise(EmulatorParams, SimLwr),
@@ -901,7 +1287,33 @@ fn sunrise_from(rf: &RecipeFile) -> Result<(EmulatorParams, SimLwr), Error> {
             )))
         }
     };
-    let sp: LwrParams = sim_params.parse()?;
+    let mut sp: LwrParams = sim_params.parse()?;
+    if plugin == "kuka-fri" && sp.model.is_none() && sp.urdf.is_none() {
+        // The emulated arm is the client's robot: `[robot] urdf` (with its
+        // chain ends) or `model` (default iiwa14).
+        if let Some(u) = rf.robot_str("urdf") {
+            sp.urdf = Some(u.to_string());
+            if let Some(b) = rf.robot_str("base_link") {
+                sp.base_link = b.to_string();
+            }
+            if let Some(t) = rf.robot_str("tip_link") {
+                sp.tip_link = t.to_string();
+            }
+        } else {
+            let m = rf.robot_str("model").unwrap_or(crate::model::default_model(
+                taskframe_robot_model::Family::Sunrise,
+            ));
+            sp.model = Some(m.to_string());
+        }
+    }
+    check_sunrise_arm(&sp).map_err(|m| {
+        let at = if plugin == "kuka-fri" && !sim_params_has(rf, "model") {
+            rf.params_at(&["robot"])
+        } else {
+            sim_params.clone()
+        };
+        Error::Recipe(at.error("model", m))
+    })?;
     if plugin == "sim-lwr" {
         let ms = (sp.period_s * 1e3).round();
         if (ms * 1e-3 - sp.period_s).abs() > 1e-9 || !(1.0..=100.0).contains(&ms) {
@@ -981,9 +1393,44 @@ fn fri1_from(rf: &RecipeFile) -> Result<(Fri1EmulatorParams, SimLwr), Error> {
         ));
     }
     let sim_params = rf.params_at(&["robot", "emulator", "sim"]);
-    let sp: LwrParams = sim_params.parse()?;
+    let mut sp: LwrParams = sim_params.parse()?;
+    if sp.model.is_none() && sp.urdf.is_none() {
+        sp.model = rf.robot_str("model").map(str::to_string);
+    }
+    crate::fri1_emulator::check_fri1_arm(&sp).map_err(|m| {
+        let at = if sim_params_has(rf, "model") {
+            sim_params.clone()
+        } else {
+            rf.params_at(&["robot"])
+        };
+        Error::Recipe(at.error("model", m))
+    })?;
     let sim = rf.sim(&sim_params, sp, ep.period_ms)?;
     Ok((ep, sim))
+}
+
+/// `[robot.emulator.sim]` has `key`.
+fn sim_params_has(rf: &RecipeFile, key: &str) -> bool {
+    rf.table
+        .get("robot")
+        .and_then(|r| r.get("emulator"))
+        .and_then(|e| e.get("sim"))
+        .and_then(|s| s.get(key))
+        .is_some()
+}
+
+/// Options of an emulator run from a recipe (`taskframe fri-emulator`).
+#[derive(Debug, Default)]
+pub struct RunOptions<'a> {
+    /// Stop after this much robot time, s (none: until `stop`).
+    pub duration_s: Option<f64>,
+    /// The client's address instead of the recipe's.
+    pub client: Option<String>,
+    /// The emulator's local address instead of the recipe's (port 0:
+    /// ephemeral, for tests).
+    pub bind: Option<String>,
+    /// Set to end the run (Ctrl-C): the session is closed with IDLE.
+    pub stop: Option<&'a AtomicBool>,
 }
 
 /// What an emulator run of [`run_recipe_emulator`] reports.
@@ -999,10 +1446,21 @@ impl EmulatorRun {
     /// One line for `taskframe fri-emulator`.
     pub fn summary(&self) -> String {
         match self {
-            EmulatorRun::Sunrise(r) => format!(
-                "emulator: {} cycles, {} monitoring messages sent ({} lost by injection), {} answers ({} in time, {} bad), {} cycles commanding, {} drops to monitoring",
-                r.cycles, r.sent, r.injected_losses, r.answers, r.in_time, r.bad_answers, r.commanding_cycles, r.drops_to_monitoring
-            ),
+            EmulatorRun::Sunrise(r) => {
+                let i = &r.invalid;
+                let mut line = format!(
+                    "emulator: {} cycles, {} monitoring messages sent ({} lost by injection), {} answers ({} in time, {} bad), {} cycles commanding, {} drops to monitoring, {} invalid commands",
+                    r.cycles, r.sent, r.injected_losses, r.answers, r.in_time, r.bad_answers, r.commanding_cycles, r.drops_to_monitoring, r.invalid_commands
+                );
+                if r.invalid_commands > 0 {
+                    line += &format!(
+                        " ({} joint positions, {} non-finite, {} torques, {} wrench, {} transformations, {} IO)",
+                        i.joint_position, i.non_finite, i.torque, i.wrench, i.transformation, i.io
+                    );
+                }
+                line += ", session closed (IDLE)";
+                line
+            }
             EmulatorRun::Fri1(r) => format!(
                 "FRI 1.x emulator: {} cycles, {} measurements sent ({} lost by injection), {} answers ({} in time, {} bad), {} cycles in command mode, {} drops to monitor mode",
                 r.cycles, r.sent, r.injected_losses, r.answers, r.in_time, r.bad_answers, r.command_cycles, r.drops_to_monitor
@@ -1032,16 +1490,46 @@ pub fn run_recipe_emulator(
     recipe_path: &Path,
     duration_s: Option<f64>,
 ) -> Result<EmulatorRun, Error> {
+    run_recipe_emulator_with(
+        recipe_path,
+        &RunOptions {
+            duration_s,
+            ..RunOptions::default()
+        },
+    )
+}
+
+/// [`run_recipe_emulator`] with the options of `taskframe fri-emulator`
+/// (`--client`, `--bind`, Ctrl-C).
+pub fn run_recipe_emulator_with(
+    recipe_path: &Path,
+    o: &RunOptions<'_>,
+) -> Result<EmulatorRun, Error> {
+    let never = AtomicBool::new(false);
+    let stop = o.stop.unwrap_or(&never);
+    let duration_s = o.duration_s;
     match recipe_emulator(recipe_path)? {
-        RecipeEmulator::Sunrise(ep, sim) => {
-            run_sunrise(ep, sim, duration_s).map(EmulatorRun::Sunrise)
+        RecipeEmulator::Sunrise(mut ep, sim) => {
+            if let Some(c) = &o.client {
+                ep.client = c.clone();
+            }
+            if let Some(b) = &o.bind {
+                ep.bind = b.clone();
+            }
+            run_sunrise(ep, sim, duration_s, stop).map(EmulatorRun::Sunrise)
         }
         RecipeEmulator::Fri1(mut ep, sim) => {
+            if let Some(c) = &o.client {
+                ep.client = c.clone();
+            }
+            if let Some(b) = &o.bind {
+                ep.bind = b.clone();
+            }
             if let Some(m) = max_cycles(duration_s, ep.period_ms)? {
                 ep.max_cycles = Some(m);
             }
             let mut e = Fri1Emulator::new(ep, sim).map_err(|m| Error::stage("fri-emulator", m))?;
-            let r = e.run(&AtomicBool::new(false));
+            let r = e.run(stop);
             match &r.error {
                 Some(m) => Err(Error::stage("fri-emulator", m.clone())),
                 None => Ok(EmulatorRun::Fri1(r)),
@@ -1056,20 +1544,20 @@ pub fn run_recipe_emulator(
 /// (else until the process ends or `max_cycles`), and returns its report.
 pub fn run_emulator(recipe_path: &Path, duration_s: Option<f64>) -> Result<EmulatorReport, Error> {
     let (ep, sim) = emulator_from_recipe(recipe_path)?;
-    run_sunrise(ep, sim, duration_s)
+    run_sunrise(ep, sim, duration_s, &AtomicBool::new(false))
 }
 
 fn run_sunrise(
     mut ep: EmulatorParams,
     sim: SimLwr,
     duration_s: Option<f64>,
+    stop: &AtomicBool,
 ) -> Result<EmulatorReport, Error> {
     if let Some(m) = max_cycles(duration_s, ep.send_period_ms)? {
         ep.max_cycles = Some(m);
     }
     let mut e = Emulator::new(ep, sim).map_err(|m| Error::stage("fri-emulator", m))?;
-    let stop = AtomicBool::new(false);
-    let r = e.run(&stop);
+    let r = e.run(stop);
     match &r.error {
         Some(m) => Err(Error::stage("fri-emulator", m.clone())),
         None => Ok(r),

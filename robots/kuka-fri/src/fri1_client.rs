@@ -164,6 +164,16 @@ pub struct Fri1Params {
     pub on_outage: OutagePolicy,
     /// Good cycles in CMD before resuming after an outage.
     pub recover_cycles: u32,
+    /// Robot model (bundled, by name; `None`: `lwr4+`); an LBR iiwa / Med
+    /// is refused (Sunrise FRI robots).
+    pub model: Option<String>,
+    /// URDF file (a path) of a 7-joint arm instead of `model`, with
+    /// `base_link` and `tip_link`.
+    pub urdf: Option<String>,
+    /// Base link of the chain (with `urdf`).
+    pub base_link: Option<String>,
+    /// Tip link of the chain (with `urdf`).
+    pub tip_link: Option<String>,
     /// Tool on the flange (model): `sponge`, `saw`, `drill` or `none`.
     pub tool: String,
     /// Task frame in the robot base frame: translation, m.
@@ -189,6 +199,10 @@ impl Default for Fri1Params {
             max_missed: s.max_missed,
             on_outage: s.on_outage,
             recover_cycles: s.recover_cycles,
+            model: None,
+            urdf: None,
+            base_link: None,
+            tip_link: None,
             tool: s.tool,
             task_frame_xyz: s.task_frame_xyz,
             task_frame_rpy: s.task_frame_rpy,
@@ -226,6 +240,8 @@ pub struct Fri1Counters {
     pub holds: u64,
     /// Commands refused (non-finite, or not fitting the strategy).
     pub refused: u64,
+    /// Answers the socket did not send (also counted in `missed`).
+    pub send_failed: u64,
 }
 
 /// The FRI 1.x client backend.
@@ -349,7 +365,16 @@ impl Fri1Client {
             return Err("`send_period_ms` must be 1 to 100".into());
         }
         let guard = SafeHold::new(p.max_missed, p.on_outage, p.recover_cycles);
-        let model = ClientModel::new(&p.tool, isometry(p.task_frame_xyz, p.task_frame_rpy))?;
+        let robot = crate::model::select_model(
+            p.model.as_deref(),
+            p.urdf.as_deref().map(std::path::Path::new),
+            p.base_link.as_deref(),
+            p.tip_link.as_deref(),
+            taskframe_robot_model::Family::Lwr4,
+        )
+        .map_err(|(_, m)| m)?;
+        let model =
+            ClientModel::with_model(robot, &p.tool, isometry(p.task_frame_xyz, p.task_frame_rpy))?;
         Ok(Fri1Client {
             p,
             model,
@@ -395,6 +420,15 @@ impl Fri1Client {
     /// `receive_multiplier` must be 1 (FRI 1.x answers every measurement);
     /// `overlay` is ignored (the overlay is the controller's strategy).
     pub fn from_params(params: &PluginParams) -> Result<Fri1Client, RecipeError> {
+        Self::from_params_in(params, &taskframe_core::plugin::BuildContext::default())
+    }
+
+    /// [`Fri1Client::from_params`] with `urdf` resolved against the recipe's
+    /// directory.
+    pub fn from_params_in(
+        params: &PluginParams,
+        ctx: &taskframe_core::plugin::BuildContext,
+    ) -> Result<Fri1Client, RecipeError> {
         // Name the key of a bad `on_outage` (serde's message names only the
         // variant).
         #[derive(serde::Deserialize, Default)]
@@ -421,8 +455,17 @@ impl Fri1Client {
             .ok()
             .and_then(|p| p.port)
             .unwrap_or(FRI1_PORT);
-        let p: FriParams = params.parse()?;
+        let mut p: FriParams = params.parse()?;
         crate::client::check_params(&p, params, true)?;
+        crate::client::resolve_urdf(&mut p, ctx);
+        crate::model::select_model(
+            p.model.as_deref(),
+            p.urdf.as_deref().map(std::path::Path::new),
+            p.base_link.as_deref(),
+            p.tip_link.as_deref(),
+            taskframe_robot_model::Family::Lwr4,
+        )
+        .map_err(|(k, m)| params.error(k, m))?;
         Fri1Client::new(Fri1Params {
             bind: p.bind,
             port,
@@ -433,6 +476,10 @@ impl Fri1Client {
             max_missed: p.max_missed,
             on_outage: p.on_outage,
             recover_cycles: p.recover_cycles,
+            model: p.model,
+            urdf: p.urdf,
+            base_link: p.base_link,
+            tip_link: p.tip_link,
             tool: p.tool,
             task_frame_xyz: p.task_frame_xyz,
             task_frame_rpy: p.task_frame_rpy,
@@ -1035,9 +1082,15 @@ impl Fri1Client {
         let (Some(sock), Some(peer)) = (self.sock.as_ref(), self.peer) else {
             return Err(RobotError::NotStarted("kuka-fri"));
         };
-        crate::client::send_datagram(sock, peer, &self.tx)?;
+        let sent = crate::client::send_datagram(sock, peer, &self.tx)?;
         self.seq = self.seq.wrapping_add(1);
-        self.counters.sent += 1;
+        if sent {
+            self.counters.sent += 1;
+        } else {
+            // The controller misses this cycle's answer.
+            self.counters.send_failed += 1;
+            self.note_missed(1);
+        }
         if let Some(t) = self.rx_at.take() {
             self.handling.record(t.elapsed());
         }

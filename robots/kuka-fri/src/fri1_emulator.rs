@@ -147,7 +147,7 @@ impl Default for Fri1EmulatorParams {
     fn default() -> Self {
         Fri1EmulatorParams {
             client: "127.0.0.1:49938".into(),
-            bind: "0.0.0.0:0".into(),
+            bind: "0.0.0.0:49938".into(),
             period_ms: 1,
             control: Fri1Control::CartImp,
             pacing: Pacing::Realtime,
@@ -164,7 +164,7 @@ impl Default for Fri1EmulatorParams {
 /// Parameter documentation of `[robot.emulator]` with `sdk = "fri1"`.
 pub const FRI1_EMULATOR_DOCS: &[ParamDoc] = &[
     ParamDoc { name: "client", ty: "string", default: "\"127.0.0.1:<[robot] port>\"", doc: "the remote's address (a KRC2lr remote binds 49938)" },
-    ParamDoc { name: "bind", ty: "string", default: "\"0.0.0.0:0\"", doc: "local address of the emulator" },
+    ParamDoc { name: "bind", ty: "string", default: "\"0.0.0.0:49938\"", doc: "local address of the emulator: the KRC sends from port 49938 (tests: port 0)" },
     ParamDoc { name: "period_ms", ty: "integer", default: "1", doc: "cycle time, ms (1–100); the simulation's period is set to it" },
     ParamDoc { name: "control", ty: "string", default: "\"cart-imp\"", doc: "control strategy: cart-imp, jnt-imp or position" },
     ParamDoc { name: "pacing", ty: "string", default: "\"realtime\"", doc: "realtime (wall-clock grid) or lockstep (next measurement after the answer)" },
@@ -201,6 +201,9 @@ pub struct Fri1EmulatorReport {
     pub drops_to_monitor: u64,
     /// Interface state transitions `(cycle, new state)`.
     pub transitions: Vec<(u64, u16)>,
+    /// The closing measurement in state OFF went out at the end of the run
+    /// (not counted in `sent`).
+    pub closed: bool,
     /// The simulation's last state.
     pub final_state: Option<RobotState>,
     /// The simulation's ground truth at the end.
@@ -341,6 +344,18 @@ fn finite(a: &[f32]) -> bool {
     a.iter().all(|x| x.is_finite())
 }
 
+/// The FRI 1.x emulator runs the LWR 4+: a bundled LBR iiwa / Med model is
+/// refused, naming it.
+pub(crate) fn check_fri1_arm(sp: &taskframe_robot_sim::lwr::LwrParams) -> Result<(), String> {
+    if sp.urdf.is_some() {
+        return Ok(());
+    }
+    let name = sp.model.as_deref().unwrap_or("lwr4+");
+    let b = taskframe_robot_model::models::bundled_or_err(name)?;
+    crate::model::check_family(b, taskframe_robot_model::Family::Lwr4)
+        .map_err(|(_, m)| format!("the emulated arm: {m}"))
+}
+
 impl Fri1Emulator {
     /// An emulator with `p` around `sim`; binds the socket.
     pub fn new(p: Fri1EmulatorParams, sim: SimLwr) -> Result<Fri1Emulator, String> {
@@ -351,6 +366,7 @@ impl Fri1Emulator {
             return Err("`quality_window` must be 2 to 100000".into());
         }
         p.faults.check().map_err(|(_, m)| m)?;
+        check_fri1_arm(sim.params())?;
         if (sim.params().period_s - p.period_ms as f64 * 1e-3).abs() > 1e-12 {
             return Err(format!(
                 "the simulation's period_s ({} s) differs from period_ms ({} ms)",
@@ -447,6 +463,17 @@ impl Fri1Emulator {
             }
             k += 1;
         }
+        // friClose: the interface goes OFF; one last measurement says so
+        // (past the fault injection).
+        // Not counted in `sent` nor in `transitions` (the run's own state
+        // changes): `closed` says it went out.
+        self.iface = 0;
+        let mut m = Measurement::default();
+        self.fill(&mut m);
+        let mut out = [0u8; MSR_SIZE];
+        m.encode(&mut out);
+        self.seq = self.seq.wrapping_add(1);
+        self.report.closed = self.socket.send_to(&out, self.client).is_ok();
         self.report.cycles = k;
         self.report.final_state = Some(self.state);
         self.report.injected = self.faults.counters();
@@ -688,7 +715,7 @@ impl Fri1Emulator {
         for i in 0..7 {
             m.msr_jnt_pos[i] = s.q[i] as f32;
             m.cmd_jnt_pos[i] = self.cmd_q[i] as f32;
-            m.msr_jnt_trq[i] = self.cmd_tau[i] as f32;
+            m.msr_jnt_trq[i] = s.tau_measured[i] as f32;
             m.est_ext_jnt_trq[i] = s.tau_external[i] as f32;
             for r in 0..6 {
                 m.jacobian[7 * r + i] = s.jacobian[(r, i)] as f32;

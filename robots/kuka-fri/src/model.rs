@@ -1,13 +1,88 @@
-//! The client-side LWR model: the Cartesian state (pose, twist, Jacobian,
-//! M, Λ) computed from measured joint positions with the project's LWR 4+
-//! model (`taskframe-robot-model`), with the same tool and task frame
-//! conventions as `sim-lwr`.
+//! The client-side robot model: the Cartesian state (pose, twist, Jacobian,
+//! M, Λ) computed from measured joint positions with the selected robot
+//! model (`[robot] model`: the LBR iiwa / Med for Sunrise FRI, the LWR 4+ for
+//! FRI 1.x, or `urdf = PATH`; `taskframe-robot-model`), with the same tool
+//! and task frame conventions as `sim-lwr`.
 
 use nalgebra::{Isometry3, Matrix3, Matrix6, SMatrix, Translation3, UnitQuaternion, Vector6};
 use taskframe_core::robot::{JointMatrix, JointVector, RobotState, TaskJacobian};
-use taskframe_robot_model::{
-    tools, Chain7, RobotModel, LWR4PLUS_BASE, LWR4PLUS_TIP, LWR4PLUS_URDF,
-};
+use taskframe_robot_model::{models, tools, Chain7, Family, RobotModel};
+
+/// The default model of a controller family: `iiwa14` for Sunrise FRI,
+/// `lwr4+` for FRI 1.x.
+pub fn default_model(family: Family) -> &'static str {
+    match family {
+        Family::Sunrise => "iiwa14",
+        Family::Lwr4 => "lwr4+",
+    }
+}
+
+/// The robot model of a `[robot]` table: the bundled `model` (default
+/// [`default_model`] of `family`) or the 7-joint chain `base` → `tip` of the
+/// URDF file `urdf` (a path, already resolved). A bundled model of the other
+/// controller family is refused with a message naming it: Sunrise FRI runs
+/// only the LBR iiwa / Med, FRI 1.x only the LWR 4+. Errors are `(key,
+/// message)`.
+pub fn select_model(
+    model: Option<&str>,
+    urdf: Option<&std::path::Path>,
+    base: Option<&str>,
+    tip: Option<&str>,
+    family: Family,
+) -> Result<RobotModel, (&'static str, String)> {
+    match (model, urdf) {
+        (Some(_), Some(_)) => Err(("model", "give `model` or `urdf`, not both".into())),
+        (None, Some(f)) => {
+            let (Some(b), Some(t)) = (base, tip) else {
+                return Err((
+                    "urdf",
+                    "`urdf` needs `base_link` and `tip_link` (the chain's ends)".into(),
+                ));
+            };
+            let m = RobotModel::from_urdf_file(f, b, t).map_err(|e| ("urdf", e.to_string()))?;
+            if m.dof() != 7 {
+                return Err((
+                    "urdf",
+                    format!(
+                        "a chain of 7 moving joints is needed; {b} → {t} has {}",
+                        m.dof()
+                    ),
+                ));
+            }
+            Ok(m)
+        }
+        (m, None) => {
+            let name = m.unwrap_or(default_model(family));
+            let b = models::bundled_or_err(name).map_err(|e| ("model", e))?;
+            check_family(b, family)?;
+            Ok(b.load())
+        }
+    }
+}
+
+/// Refuses a bundled model of the other controller family, naming it.
+pub fn check_family(
+    b: &models::BundledModel,
+    family: Family,
+) -> Result<(), (&'static str, String)> {
+    match (b.family, family) {
+        (Family::Lwr4, Family::Sunrise) => Err((
+            "model",
+            format!(
+                "model `{}` ({}) runs on the KRC2lr with FRI 1.x (`sdk = \"fri1\"`); Sunrise FRI (SDK 1.15 / 2.7) runs only the LBR iiwa and LBR Med: iiwa7, iiwa14, med7, med14",
+                b.name, b.title
+            ),
+        )),
+        (Family::Sunrise, Family::Lwr4) => Err((
+            "model",
+            format!(
+                "model `{}` ({}) runs on the Sunrise controller with Sunrise FRI (`sdk = \"1.15\"` or `\"2.7\"`); FRI 1.x (`sdk = \"fri1\"`) runs only the LWR 4+ (`lwr4+`)",
+                b.name, b.title
+            ),
+        )),
+        _ => Ok(()),
+    }
+}
 
 /// The robot model of the client: chain, task frame and limits.
 #[derive(Clone)]
@@ -38,8 +113,16 @@ impl ClientModel {
     /// The bundled LWR 4+ with tool `tool` (`sponge`, `saw`, `drill` or
     /// `none`) and the task frame `task_frame` (in the base frame).
     pub fn new(tool: &str, task_frame: Isometry3<f64>) -> Result<Self, String> {
-        let mut model = RobotModel::from_urdf_str(LWR4PLUS_URDF, LWR4PLUS_BASE, LWR4PLUS_TIP)
-            .map_err(|e| e.to_string())?;
+        Self::with_model(taskframe_robot_model::lwr4plus(), tool, task_frame)
+    }
+
+    /// `model` (e.g. from [`select_model`]) with tool `tool` and the task
+    /// frame `task_frame` (in the base frame).
+    pub fn with_model(
+        mut model: RobotModel,
+        tool: &str,
+        task_frame: Isometry3<f64>,
+    ) -> Result<Self, String> {
         if tool != "none" {
             let t = tools::tool(tool).map_err(|e| format!("{e} (or `none`)"))?;
             model

@@ -2,7 +2,11 @@
 //! (`taskframe fri-emulator RECIPE`), their errors, and the session
 //! sequence of the state machine seen from a silent client.
 
-use taskframe_robot_kuka_fri::emulator::emulator_from_recipe;
+use std::net::UdpSocket;
+
+use taskframe_robot_kuka_fri::emulator::{
+    emulator_from_recipe, run_recipe_emulator_with, RunOptions,
+};
 use taskframe_robot_kuka_fri::proto::SessionState;
 use taskframe_robot_kuka_fri::run_emulator;
 
@@ -15,23 +19,77 @@ fn write(text: &str) -> (tempfile::TempDir, std::path::PathBuf) {
 
 #[test]
 fn sim_lwr_recipe_runs_for_its_duration() {
-    // Nobody answers: the session stays in MONITORING_WAIT.
+    // Nobody answers (a silent socket of the test, ephemeral ports on both
+    // sides): the session stays in MONITORING_WAIT, then is closed (IDLE).
+    let client = UdpSocket::bind("127.0.0.1:0").unwrap();
     let (_d, f) = write(
-        "[robot]\nplugin = \"sim-lwr\"\nperiod_s = 0.002\n[environment]\nplugin = \"free\"\n",
+        "[robot]\nplugin = \"sim-lwr\"\nmodel = \"iiwa7\"\nperiod_s = 0.002\n[environment]\nplugin = \"free\"\n",
     );
-    let r = run_emulator(&f, Some(0.1)).unwrap();
+    let o = RunOptions {
+        duration_s: Some(0.1),
+        client: Some(client.local_addr().unwrap().to_string()),
+        bind: Some("127.0.0.1:0".into()),
+        stop: None,
+    };
+    let r = match run_recipe_emulator_with(&f, &o).unwrap() {
+        taskframe_robot_kuka_fri::emulator::EmulatorRun::Sunrise(r) => r,
+        other => panic!("{other:?}"),
+    };
     assert_eq!(r.cycles, 50);
     assert_eq!(r.answers, 0);
-    assert_eq!(r.transitions, vec![(0, SessionState::MonitoringWait)]);
+    assert_eq!(r.sent, 51, "50 cycles and the IDLE message");
+    assert_eq!(
+        r.transitions,
+        vec![(0, SessionState::MonitoringWait), (50, SessionState::Idle)]
+    );
     assert_eq!(r.commanding_cycles, 0);
+    // The emulated arm is the recipe's iiwa 7 (its stretched flange 1.266 m).
+    assert!(r.final_state.unwrap().q.iter().all(|q| q.is_finite()));
+}
+
+#[test]
+fn models_of_the_wrong_controller_are_refused() {
+    let cases = [
+        // Sunrise emulator with the LWR 4+ (sim-lwr's default model).
+        ("[robot]\nplugin = \"sim-lwr\"\n", "lwr4+"),
+        (
+            "[robot]\nplugin = \"kuka-fri\"\nmodel = \"lwr4+\"\n",
+            "r.toml:3",
+        ),
+        (
+            "[robot]\nplugin = \"kuka-fri\"\n[robot.emulator.sim]\nmodel = \"lwr4+\"\n",
+            "Sunrise FRI (SDK 1.15 / 2.7) runs only the LBR iiwa and LBR Med",
+        ),
+        // FRI 1.x emulator with an iiwa.
+        (
+            "[robot]\nplugin = \"kuka-fri\"\nsdk = \"fri1\"\nmodel = \"iiwa14\"\n",
+            "FRI 1.x (`sdk = \"fri1\"`) runs only the LWR 4+",
+        ),
+        (
+            "[robot]\nplugin = \"kuka-fri\"\nmodel = \"ur5\"\n",
+            "unknown robot model `ur5`",
+        ),
+    ];
+    for (text, word) in cases {
+        let (_d, f) = write(text);
+        let e = taskframe_robot_kuka_fri::emulator::recipe_emulator(&f)
+            .err()
+            .expect(text)
+            .to_string();
+        assert!(e.contains(word), "{text}: {e}");
+    }
 }
 
 #[test]
 fn kuka_fri_recipe_reads_the_emulator_tables() {
     let (_d, f) = write(
-        "[robot]\nplugin = \"kuka-fri\"\nport = 30250\n[robot.emulator]\nclient = \"127.0.0.1:30250\"\nsdk = \"2.7\"\nsend_period_ms = 2\n[robot.emulator.faults]\nloss = 0.1\n[robot.emulator.sim]\ntool = \"drill\"\n",
+        "[robot]\nplugin = \"kuka-fri\"\nmodel = \"med14\"\nport = 30250\n[robot.emulator]\nclient = \"127.0.0.1:30250\"\nsdk = \"2.7\"\nsend_period_ms = 2\ncommand_mode = \"position\"\ntransformations = [\"tool\"]\nio = [{ name = \"Out1\", type = \"boolean\", direction = \"output\" }]\n[robot.emulator.faults]\nloss = 0.1\n[robot.emulator.sim]\ntool = \"drill\"\n",
     );
     let (ep, sim) = emulator_from_recipe(&f).unwrap();
+    assert_eq!(sim.params().model.as_deref(), Some("med14"));
+    assert_eq!(ep.bind, "0.0.0.0:30200", "the controller's port by default");
+    assert_eq!(ep.transformations, ["tool"]);
+    assert_eq!(ep.io[0].name, "Out1");
     assert_eq!(ep.sdk, "2.7");
     assert_eq!(ep.faults.loss, 0.1);
     assert_eq!(sim.params().tool, "drill");
@@ -43,7 +101,7 @@ fn bad_recipes_are_clear_errors() {
     let cases = [
         ("[robot]\nplugin = \"sim-point-mass\"\n", "sim-point-mass"),
         (
-            "[robot]\nplugin = \"sim-lwr\"\nperiod_s = 0.0015\n",
+            "[robot]\nplugin = \"sim-lwr\"\nmodel = \"iiwa14\"\nperiod_s = 0.0015\n",
             "period_s",
         ),
         (

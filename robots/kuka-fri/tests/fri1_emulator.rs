@@ -470,6 +470,7 @@ fn bad_fault_parameters_are_refused() {
     ] {
         let e = Fri1Emulator::new(
             Fri1EmulatorParams {
+                bind: "127.0.0.1:0".into(),
                 faults: f,
                 ..Fri1EmulatorParams::default()
             },
@@ -495,7 +496,7 @@ fn a_fri1_recipe_selects_the_fri1_emulator() {
         EmulatorRun, RecipeEmulator,
     };
     let text = "[robot]\nplugin = \"kuka-fri\"\nsdk = \"fri1\"\nport = 30251\n\
-        [robot.emulator]\nperiod_ms = 2\ncontrol = \"jnt-imp\"\npacing = \"lockstep\"\nanswer_timeout_ms = 1\n\
+        [robot.emulator]\nbind = \"127.0.0.1:0\"\nperiod_ms = 2\ncontrol = \"jnt-imp\"\npacing = \"lockstep\"\nanswer_timeout_ms = 1\n\
         [robot.emulator.faults]\nloss = 0.1\nseed = 4\n\
         [robot.emulator.sim]\ntool = \"drill\"\n";
     let (_d, f) = write(text);
@@ -527,9 +528,16 @@ fn a_fri1_recipe_selects_the_fri1_emulator() {
         other => panic!("{other:?}"),
     }
     // A Sunrise recipe still runs the Sunrise emulator.
-    let (_d2, f2) = write("[robot]\nplugin = \"sim-lwr\"\nperiod_s = 0.002\n");
+    let (_d2, f2) = write("[robot]\nplugin = \"sim-lwr\"\nmodel = \"iiwa14\"\nperiod_s = 0.002\n");
+    let silent = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let o = taskframe_robot_kuka_fri::emulator::RunOptions {
+        duration_s: Some(0.02),
+        client: Some(silent.local_addr().unwrap().to_string()),
+        bind: Some("127.0.0.1:0".into()),
+        stop: None,
+    };
     assert!(matches!(
-        run_recipe_emulator(&f2, Some(0.02)).unwrap(),
+        taskframe_robot_kuka_fri::emulator::run_recipe_emulator_with(&f2, &o).unwrap(),
         EmulatorRun::Sunrise(r) if r.cycles == 10
     ));
 }

@@ -100,15 +100,18 @@ fn wiping_on_fri1_matches_sim_lwr() {
         m(&fri, Axis::X), m(&sim, Axis::X), m(&fri, Axis::Y), m(&sim, Axis::Y), fz(&fri), fz(&sim)
     );
     // Tolerance: the f32 quantisation of FRI 1.x (joint positions and
-    // torques, ~1e-7 relative) is all that separates the runs (measured:
-    // 1.0e-7 m, 3.6e-3 N sample-wise): metrics within 10 µm and 0.01 N,
-    // every sample within 10 µm and 0.05 N.
+    // torques, ~1e-7 relative) is all that separates the runs: metrics
+    // within 10 µm and 0.01 N. Sample-wise the runs agreed to 1e-7 m until
+    // `sim-lwr` gained stick-slip friction and joint torque control: now
+    // the quantisation flips one friction transition (first sample apart:
+    // t = 2.543 s, y) and the runs then differ by up to 0.34 mm and 1.4 N
+    // (measured), the metrics still within 1e-6: bounds 1 mm and 2 N.
     for a in [Axis::X, Axis::Y] {
         assert!((m(&fri, a) - m(&sim, a)).abs() < 1e-5, "{a}");
     }
     assert!((fz(&fri) - fz(&sim)).abs() < 0.01);
-    assert!(dx < 1e-5, "max position deviation {dx} m");
-    assert!(df < 0.05, "max force deviation {df} N");
+    assert!(dx < 1e-3, "max position deviation {dx} m");
+    assert!(df < 2.0, "max force deviation {df} N");
 }
 
 #[test]

@@ -40,13 +40,18 @@ fn setup(
     .unwrap();
     let addr = client.bind().unwrap();
     let sim = SimLwr::new(
-        LwrParams::default(),
+        LwrParams {
+            model: Some("iiwa14".into()),
+            ..LwrParams::default()
+        },
         Box::new(Free),
         &BuildContext::default(),
     )
     .unwrap();
     let emu = Emulator::spawn(
         EmulatorParams {
+            joint_stiffness: [0.0; 7],
+            joint_damping: [0.0; 7],
             client: addr.to_string(),
             bind: "127.0.0.1:0".into(),
             sdk: sdk.into(),

@@ -92,10 +92,13 @@ fn soak_secs() -> f64 {
         .unwrap_or(60.0)
 }
 
-/// The simulated LWR behind the emulator (free space).
-fn free_sim() -> SimLwr {
+/// The simulated arm behind the emulator (free space): `model`.
+fn free_sim(model: &str) -> SimLwr {
     SimLwr::new(
-        LwrParams::default(),
+        LwrParams {
+            model: Some(model.into()),
+            ..LwrParams::default()
+        },
         Box::new(Free),
         &BuildContext::default(),
     )
@@ -163,12 +166,14 @@ fn soak_one_khz_realtime() {
     let addr = c.bind().unwrap();
     let emu = Emulator::spawn(
         EmulatorParams {
+            joint_stiffness: [0.0; 7],
+            joint_damping: [0.0; 7],
             client: addr.to_string(),
             bind: "127.0.0.1:0".into(),
             pacing: Pacing::Realtime,
             ..EmulatorParams::default()
         },
-        free_sim(),
+        free_sim("iiwa14"),
     )
     .unwrap();
     let mut s = RobotState::default();
@@ -237,7 +242,7 @@ fn soak_fri1_one_khz_realtime() {
             control: Fri1Control::JntImp,
             ..Fri1EmulatorParams::default()
         },
-        free_sim(),
+        free_sim("lwr4+"),
     )
     .unwrap();
     let mut s = RobotState::default();

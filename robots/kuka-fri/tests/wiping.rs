@@ -1,6 +1,8 @@
-//! The wiping example executed with `robot.plugin = "kuka-fri"` against the
-//! FRI controller emulator (built from the same recipe: `[robot.emulator]`,
-//! `[environment]`), compared with the same recipe on `sim-lwr`.
+//! The wiping example executed with `robot.plugin = "kuka-fri"` on the LBR
+//! iiwa 14 R820 (`model = "iiwa14"`, Sunrise FRI 1.15) against the FRI
+//! controller emulator (built from the same recipe: `[robot.emulator]`,
+//! `[environment]`; its arm is the client's model), compared with the same
+//! recipe on `sim-lwr` with `model = "iiwa14"`.
 
 use std::net::UdpSocket;
 
@@ -20,6 +22,7 @@ fn fri_recipe(faults: &str) -> (String, tempfile::TempDir, std::path::PathBuf) {
     let fri_robot = format!(
         r#"[robot]
 plugin = "kuka-fri"
+model = "iiwa14"
 bind = "127.0.0.1"
 port = {port}
 receive_timeout_ms = 500
@@ -31,6 +34,10 @@ client = "127.0.0.1:{port}"
 bind = "127.0.0.1:0"
 pacing = "lockstep"
 answer_timeout_ms = 200
+# `taskframe run` commands joint torques: a pure torque overlay (the robot
+# application sets its joint impedance to zero).
+joint_stiffness = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+joint_damping = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
 {faults}
 "#
     );
@@ -43,7 +50,9 @@ answer_timeout_ms = 200
 
 #[test]
 fn wiping_on_kuka_fri_matches_sim_lwr() {
-    let (_, sim) = run(&recipe(&example_text("[robot]\nplugin = \"sim-lwr\"\n")));
+    let (_, sim) = run(&recipe(&example_text(
+        "[robot]\nplugin = \"sim-lwr\"\nmodel = \"iiwa14\"\n",
+    )));
     let (text, _dir, file) = fri_recipe("");
     let (ep, simlwr) = emulator_from_recipe(&file).unwrap();
     let emu = Emulator::spawn(ep, simlwr).unwrap();
@@ -72,8 +81,18 @@ fn wiping_on_kuka_fri_matches_sim_lwr() {
         fri.axes[&Axis::Z].force_max_error.unwrap(),
         sim.axes[&Axis::Z].force_max_error.unwrap(),
     );
-    assert!(a < 1.5, "fz max error {a} N on kuka-fri (sim-lwr {b})");
-    println!("kuka-fri vs sim-lwr: x rmse {:.6} / {:.6} m, y rmse {:.6} / {:.6} m, fz max err {a:.5} / {b:.5} N",
+    assert!(
+        (a - b).abs() < 0.05,
+        "fz max error {a} N on kuka-fri (sim-lwr {b})"
+    );
+    let fz = fri.axes[&Axis::Z].force_rmse.unwrap();
+    assert!(fz < 1.0, "fz RMSE {fz} N on kuka-fri");
+    // The session was closed at the end of the emulator's run.
+    assert_eq!(
+        report.transitions.last().map(|t| t.1),
+        Some(taskframe_robot_kuka_fri::proto::SessionState::Idle)
+    );
+    println!("iiwa14 kuka-fri vs sim-lwr: x rmse {:.6} / {:.6} m, y rmse {:.6} / {:.6} m, fz max err {a:.5} / {b:.5} N, fz rmse {fz:.5} N",
         fri.axes[&Axis::X].position_rmse.unwrap(), sim.axes[&Axis::X].position_rmse.unwrap(),
         fri.axes[&Axis::Y].position_rmse.unwrap(), sim.axes[&Axis::Y].position_rmse.unwrap());
 }
