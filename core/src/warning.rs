@@ -112,8 +112,9 @@ pub const REVERSED_CORRELATION: f64 = -0.5;
 /// Warnings from the phase set, for the motion axes `x y z rx ry rz`:
 ///
 /// - [`kinds::TRIAL_SPREAD`]: the pooled variance `mean_φ σ²` splits into
-///   the within-trial part and the between-trial part
-///   `mean_φ Σ_i (n_i/n) (μ^i − μ)²` (n_i segments of trial i); when the
+///   the within-trial part and the between-trial part of the trials'
+///   levels `Σ_i (n_i/n) (m_i − m)²` (n_i segments of trial i, `m_i` the
+///   mean over φ of `μ^i`, `m` that of μ); when the
 ///   between-trial share exceeds [`TRIAL_SPREAD_SHARE`] and positions are
 ///   absolute, the standard deviation on that axis measures where the
 ///   trials were done rather than how consistent the motion is.
@@ -136,17 +137,14 @@ pub fn phase_warnings(
         let Some(v) = phase.var(axis) else { continue };
         let n = v.mu.len().max(1) as f64;
         let pooled = v.sigma.iter().map(|s| s * s).sum::<f64>() / n;
-        let between = (0..v.mu.len())
-            .map(|j| {
-                (0..nt)
-                    .filter(|&i| counts[i] > 0.0)
-                    .map(|i| counts[i] / total * (v.trial_mu[i][j] - v.mu[j]).powi(2))
-                    .sum::<f64>()
-            })
-            .sum::<f64>()
-            / n;
+        let level = |x: &[f64]| x.iter().sum::<f64>() / n;
+        let m = level(&v.mu);
+        let between = (0..nt)
+            .filter(|&i| counts[i] > 0.0)
+            .map(|i| counts[i] / total * (level(&v.trial_mu[i]) - m).powi(2))
+            .sum::<f64>();
         if position == crate::phase::PositionMode::Absolute
-            && pooled > 0.0
+            && between.sqrt() > 1e-6 // numerically zero (e.g. a constant orientation)
             && between / pooled > TRIAL_SPREAD_SHARE
         {
             let means: Vec<String> = (0..nt)
@@ -172,7 +170,8 @@ pub fn phase_warnings(
             x.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
                 - x.iter().cloned().fold(f64::INFINITY, f64::min)
         };
-        for i in 0..nt {
+        // With two trials, the second is the one "the other way round".
+        for i in (if nt == 2 { 1 } else { 0 })..nt {
             if counts[i] == 0.0 {
                 continue;
             }

@@ -224,13 +224,15 @@ pub fn manifest_tables(r: &RealismParams) -> String {
 
 /// Values of a stream before its first and after its last sample: the
 /// sample times of the added spans.
-fn added_times(rate: f64, lead: f64, t_last: f64, tail: f64) -> (Vec<f64>, Vec<f64>) {
-    let n_pre = (lead * rate).round() as usize;
-    let pre = (0..n_pre).map(|k| k as f64 / rate).collect();
-    let n_post = (tail * rate).round() as usize;
-    let post = (1..=n_post)
-        .map(|k| lead + t_last + k as f64 / rate)
+fn added_times(rate: f64, t_first: f64, t_last: f64, tail: f64) -> (Vec<f64>, Vec<f64>) {
+    // Before: on the stream's clock from 0, up to half a period before its
+    // first (shifted) sample.
+    let pre = (0..)
+        .map(|k| k as f64 / rate)
+        .take_while(|t| *t < t_first - 0.5 / rate)
         .collect();
+    let n_post = (tail * rate).round() as usize;
+    let post = (1..=n_post).map(|k| t_last + k as f64 / rate).collect();
     (pre, post)
 }
 
@@ -278,7 +280,7 @@ pub fn record(sim: &SimParams, r: &RealismParams, i: usize, trial: Trial) -> Tri
         };
         p1 + up * smooth(u)
     };
-    let (mpre, mpost) = added_times(sim.motion_rate_hz, lead, m.t[last], tail);
+    let (mpre, mpost) = added_times(sim.motion_rate_hz, m.t[0] + lead, m.t[last] + lead, tail);
     let mut motion = Stream::with_names(&["x", "y", "z", "rx", "ry", "rz"]);
     let mut push_pose = |motion: &mut Stream, t: f64, p_t: Vector3<f64>, noise: bool| {
         let mut p = r_wt * p_t + o_w;
@@ -325,7 +327,7 @@ pub fn record(sim: &SimParams, r: &RealismParams, i: usize, trial: Trial) -> Tri
     };
     let weight = Vector3::z() * (r.tool_weight_kg * G);
     let bias = Vector3::from(r.bias_n);
-    let (fpre, fpost) = added_times(sim.force_rate_hz, lead, f.t[fl], tail);
+    let (fpre, fpost) = added_times(sim.force_rate_hz, f.t[0] + lead, f.t[fl] + lead, tail);
     let mut force = Stream::with_names(&["fx", "fy", "fz"]);
     let mut push_force = |force: &mut Stream, t: f64, f_t: Vector3<f64>, noise: bool| {
         let mut f_w = r_wt * f_t + weight;
@@ -356,7 +358,7 @@ pub fn record(sim: &SimParams, r: &RealismParams, i: usize, trial: Trial) -> Tri
     let emg = trial.emg.map(|mut e| {
         let s = &e.stream;
         let sl = s.len() - 1;
-        let (epre, epost) = added_times(sim.emg_rate_hz, lead, s.t[sl], tail);
+        let (epre, epost) = added_times(sim.emg_rate_hz, s.t[0] + lead, s.t[sl] + lead, tail);
         let mut out = Stream {
             t: Vec::with_capacity(s.len() + epre.len() + epost.len()),
             names: s.names.clone(),
@@ -406,9 +408,11 @@ fn trim_to_bounds(mut trial: Trial) -> Trial {
         return trial;
     };
     let (t0, t1) = (b[0][0], b[b.len() - 1][1]);
+    // Keep one sample at or before the first bound and one at or after
+    // the last, so that every stream covers the segments.
     let trim = |s: &mut Stream| {
-        let a = s.t.partition_point(|&t| t < t0);
-        let e = s.t.partition_point(|&t| t <= t1);
+        let a = s.t.partition_point(|&t| t <= t0).saturating_sub(1);
+        let e = (s.t.partition_point(|&t| t < t1) + 1).min(s.t.len());
         s.t = s.t[a..e].iter().map(|t| t - t0).collect();
         for c in &mut s.columns {
             *c = c[a..e].to_vec();

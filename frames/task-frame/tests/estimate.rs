@@ -80,3 +80,129 @@ fn normal_within_one_degree_for_tilts_up_to_60_in_any_direction() {
         }
     }
 }
+
+/// A synthetic trial: an ellipse in the plane z = 0 pressed with `force`
+/// (constant) for 4 s at 100 Hz, the tool orientation `orient(t)`.
+fn synthetic(force: Vector3<f64>, orient: impl Fn(f64) -> Vector3<f64>, moving: bool) -> Trial {
+    let mut motion = Stream::with_names(&["x", "y", "z", "rx", "ry", "rz"]);
+    let mut f = Stream::with_names(&["fx", "fy", "fz"]);
+    for k in 0..400 {
+        let t = k as f64 * 0.01;
+        let ph = std::f64::consts::TAU * t;
+        let a = if moving { 1.0 } else { 0.0 };
+        let r = orient(t);
+        motion.push(
+            t,
+            &[0.1 * a * ph.cos(), 0.05 * a * ph.sin(), 0.0, r.x, r.y, r.z],
+        );
+        f.push(t, &[force.x, force.y, force.z]);
+    }
+    Trial {
+        name: "s".into(),
+        title: None,
+        source: "mem".into(),
+        motion,
+        force: f,
+        emg: None,
+        bounds: None,
+    }
+}
+
+#[test]
+fn orientation_around_180_degrees_has_a_smooth_mean_and_no_jumps() {
+    // A tool pointing down (180° about x) rocking ±0.3 rad about x, plus a
+    // small turn about z: the recorded rotation vector jumps between about
+    // +π and −π whenever the angle crosses 180°.
+    let orient = |t: f64| {
+        let q = UnitQuaternion::from_scaled_axis(Vector3::z() * 0.05 * (2.0 * t).cos())
+            * UnitQuaternion::from_scaled_axis(
+                Vector3::x() * (std::f64::consts::PI + 0.3 * (3.0 * t).sin()),
+            );
+        q.scaled_axis()
+    };
+    let mut t = synthetic(Vector3::new(0.0, 0.0, -10.0), orient, true);
+    let rx = t.motion.column("rx").unwrap().to_vec();
+    let raw_jump = rx
+        .windows(2)
+        .map(|w| (w[1] - w[0]).abs())
+        .fold(0.0, f64::max);
+    assert!(raw_jump > 3.0, "the recording jumps: {raw_jump}");
+    let r_ref = relative_orientation(&mut t.motion).unwrap();
+    // The reference is the pointing-down orientation (mean of a symmetric
+    // wobble).
+    let down = UnitQuaternion::from_scaled_axis(Vector3::x() * std::f64::consts::PI);
+    assert!(r_ref.angle_to(&down) < 0.05, "{}", r_ref.angle_to(&down));
+    for n in ["rx", "ry", "rz"] {
+        let c = t.motion.column(n).unwrap();
+        let jump = c
+            .windows(2)
+            .map(|w| (w[1] - w[0]).abs())
+            .fold(0.0, f64::max);
+        assert!(jump < 0.02, "{n} jumps by {jump}");
+    }
+    // rx is the rocking itself: 0.3 sin(3t) about the task x axis.
+    let rx = t.motion.column("rx").unwrap();
+    for (k, v) in rx.iter().enumerate() {
+        let want = 0.3 * (3.0 * k as f64 * 0.01).sin();
+        assert!((v - want).abs() < 0.02, "{k}: {v} vs {want}");
+    }
+    // The mean of q and −q samples is the same rotation (sign alignment).
+    let q = [down, UnitQuaternion::new_unchecked(-*down.quaternion())];
+    assert!(mean_orientation(&q).unwrap().angle_to(&down) < 1e-12);
+}
+
+#[test]
+fn no_motion_in_contact_is_a_no_plane_error() {
+    let t = synthetic(Vector3::new(0.0, 0.0, -10.0), |_| Vector3::zeros(), false);
+    let e = estimate_frame(&t, &EstimateParams::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("trial `s`: no plane: the tool does not move in contact"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_force_off_the_plane_normal_is_a_low_confidence_warning() {
+    // Pressing 10° off the plane's normal.
+    let a = 10f64.to_radians();
+    let mut trials = vec![synthetic(
+        Vector3::new(0.0, 20.0 * a.sin(), -20.0 * a.cos()),
+        |_| Vector3::zeros(),
+        true,
+    )];
+    let out = Estimate::default().apply(&mut trials).unwrap();
+    let c = out.frames[0].confidence.unwrap();
+    assert!((c.normal_angle_deg - 10.0).abs() < 1e-6, "{c:?}");
+    assert_eq!(out.warnings.len(), 1, "{:?}", out.warnings);
+    assert_eq!(out.warnings[0].kind, kinds::LOW_CONFIDENCE);
+    assert_eq!(out.warnings[0].trial.as_deref(), Some("s"));
+    assert!(
+        out.warnings[0].message.contains("differ by 10.00°"),
+        "{}",
+        out.warnings[0].message
+    );
+    // z is the plane's normal, not the force's.
+    let z = out.frames[0].transform.rotation().inverse() * Vector3::z();
+    assert!(z.angle(&Vector3::z()) < 1e-9);
+    // Positions in the task frame: the ellipse about the origin, x along
+    // its major axis toward the first contact (+x at t = 0).
+    let x = trials[0].motion.column("x").unwrap();
+    assert!((x[0] - 0.1).abs() < 2e-3, "{}", x[0]);
+}
+
+#[test]
+fn given_moves_nothing() {
+    let mut trials = vec![synthetic(
+        Vector3::new(0.0, 0.0, -10.0),
+        |_| Vector3::zeros(),
+        true,
+    )];
+    let before = trials.clone();
+    let out = Given::default().apply(&mut trials).unwrap();
+    assert_eq!(trials, before);
+    assert_eq!(out.frames[0].plugin, "given");
+    assert!(out.frames[0].reference_orientation.is_none());
+    assert!(out.warnings.is_empty());
+}
