@@ -483,6 +483,8 @@ fn draw_time_series<DB: DrawingBackend>(
     Ok(())
 }
 
+mod frames_html;
+
 fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
@@ -519,6 +521,7 @@ pub fn html_report(
         analysis.phase.points(),
         analysis.phase.mean_duration
     );
+    h.push_str(&frames_html::warnings(analysis));
     let _ = writeln!(h, "<h2>Decision per axis</h2>\n<table><tr><th>axis</th><th>controller</th><th>decided by</th><th>metric</th><th>value</th><th>threshold</th><th>margin</th></tr>");
     for (axis, d) in &analysis.strategy.axes {
         let rows = d.metrics.len().max(1);
@@ -578,6 +581,7 @@ pub fn html_report(
         );
     }
     let _ = writeln!(h, "</table>");
+    h.push_str(&frames_html::frames(analysis));
     h.push_str(extra_sections);
     let _ = writeln!(h, "<h2>Figures</h2>");
     for f in figures {

@@ -280,3 +280,104 @@ fn outage_missed_cycles_counted_once() {
         r.injected
     );
 }
+
+#[test]
+fn the_controller_closing_the_session_ends_the_run() {
+    // The emulator ends its run after 400 cycles with a message in IDLE:
+    // the client's next cycle fails at once with that reason (not after
+    // connection_timeout_ms, 5 s here) and answers nothing more.
+    let mut client = FriClient::new(FriParams {
+        bind: "127.0.0.1".into(),
+        port: 0,
+        receive_timeout_ms: 500,
+        connection_timeout_ms: 5000,
+        ..FriParams::default()
+    })
+    .unwrap();
+    let addr = client.bind().unwrap();
+    let emu = Emulator::spawn(
+        EmulatorParams {
+            client: addr.to_string(),
+            bind: "127.0.0.1:0".into(),
+            pacing: Pacing::Lockstep,
+            answer_timeout_ms: 200,
+            max_cycles: Some(400),
+            ..EmulatorParams::default()
+        },
+        SimLwr::new(
+            LwrParams {
+                model: Some("iiwa14".into()),
+                ..LwrParams::default()
+            },
+            Box::new(Free),
+            &BuildContext::default(),
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    let mut s = RobotState::default();
+    client.start(&mut s).unwrap();
+    let cmd = impedance(s.pose, 1000.0, Vector6::zeros());
+    let mut n = 0;
+    let err = loop {
+        let t = std::time::Instant::now();
+        match client.cycle(&cmd, &mut s) {
+            Ok(()) => n += 1,
+            Err(e) => break (e, t.elapsed()),
+        }
+        assert!(n < 1000);
+    };
+    let r = emu.join();
+    assert!(
+        err.0.to_string().contains("closed the FRI session (IDLE)"),
+        "{}",
+        err.0
+    );
+    assert!(err.1 < std::time::Duration::from_millis(500), "{:?}", err.1);
+    assert_eq!(client.session(), SessionState::Idle);
+    assert_eq!(r.transitions.last(), Some(&(400, SessionState::Idle)));
+    assert_eq!(n as u64 + 1, r.commanding_cycles, "{r:?}");
+    assert_eq!(client.counters().sent, r.answers);
+    assert_eq!(client.counters().send_failed, 0);
+}
+
+#[test]
+fn models_of_the_other_controller_family_are_refused() {
+    use taskframe_robot_kuka_fri::fri1_client::{Fri1Client, Fri1Params};
+    let e = FriClient::new(FriParams {
+        model: Some("lwr4+".into()),
+        ..FriParams::default()
+    })
+    .err()
+    .unwrap();
+    assert_eq!(e.0, "model");
+    assert!(
+        e.1.contains("model `lwr4+` (KUKA LWR 4+)") && e.1.contains("Sunrise FRI"),
+        "{}",
+        e.1
+    );
+    let e = Fri1Client::new(Fri1Params {
+        model: Some("med7".into()),
+        ..Fri1Params::default()
+    })
+    .err()
+    .unwrap();
+    assert!(
+        e.contains("model `med7` (KUKA LBR Med 7 R800)") && e.contains("FRI 1.x"),
+        "{e}"
+    );
+    // The defaults: an iiwa 14 for Sunrise (its A1 torque 320 N·m), the
+    // LWR 4+ for FRI 1.x (176 N·m).
+    let c = FriClient::new(FriParams::default()).unwrap();
+    assert_eq!(c.info().tau_max[0], 320.0);
+    let c = Fri1Client::new(Fri1Params::default()).unwrap();
+    assert_eq!(c.info().tau_max[0], 176.0);
+    for (m, tau) in [("iiwa7", 176.0), ("med14", 320.0)] {
+        let c = FriClient::new(FriParams {
+            model: Some(m.into()),
+            ..FriParams::default()
+        })
+        .unwrap();
+        assert_eq!(c.info().tau_max[0], tau, "{m}");
+    }
+}
