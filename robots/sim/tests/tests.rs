@@ -6,6 +6,8 @@ mod environments;
 mod lwr;
 #[path = "suite/point_mass.rs"]
 mod point_mass;
+#[path = "suite/realism.rs"]
+mod realism;
 
 /// Every plugin in `PLUGINS` is in the registry, once, with documented
 /// parameters.
