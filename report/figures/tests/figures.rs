@@ -102,6 +102,50 @@ fn analysis() -> Analysis {
     }
 }
 
+#[test]
+fn html_shows_warnings_task_frames_and_preprocessing() {
+    use taskframe_core::frame::{BiasRecord, Preprocessing, TaskFrameInfo, Transform};
+    use taskframe_core::warning::{kinds, Warning};
+    let mut a = analysis();
+    let html = html_report(&a, "", &[], "").unwrap();
+    assert!(!html.contains("<h2>Warnings</h2>") && !html.contains("<h2>Task frames</h2>"));
+    a.warnings.push(
+        Warning::new(kinds::REVERSED_TRIAL, "moves <the> other way")
+            .trial("t2")
+            .axis("y"),
+    );
+    a.task_frames.push(TaskFrameInfo {
+        trial: "t1".into(),
+        plugin: "estimate".into(),
+        transform: Transform {
+            rotation: [0.5, 0.5, 0.5, 0.5],
+            translation: [0.1, 0.2, 0.3],
+        },
+        reference_orientation: None,
+        confidence: None,
+    });
+    let mut p = Preprocessing::untouched(&a.trials[0]);
+    p.force_frame = "sensor".into();
+    p.bias = Some(BiasRecord {
+        method: "window".into(),
+        window: Some([0.0, 0.9]),
+        values: vec![1.5, -2.0, 3.25],
+        at: "trial.toml:7".into(),
+    });
+    a.preprocessing.push(p);
+    let html = html_report(&a, "", &[], "").unwrap();
+    assert!(html.contains("<h2>Warnings</h2>"), "{html}");
+    assert!(html.contains("moves &lt;the&gt; other way"), "{html}");
+    assert!(
+        html.contains("<td>[0.500, 0.500, 0.500, 0.500]</td><td>120.00</td>"),
+        "{html}"
+    );
+    assert!(
+        html.contains("[1.500, -2.000, 3.250] (window [0.000, 0.900] s; trial.toml:7)"),
+        "{html}"
+    );
+}
+
 fn png_size(path: &std::path::Path) -> (u32, u32) {
     let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
     let reader = decoder.read_info().unwrap();
