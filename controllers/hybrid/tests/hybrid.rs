@@ -330,3 +330,82 @@ proptest::proptest! {
         }
     }
 }
+
+/// Joint-space closed loop on M = 2 I (J = 0: only the null-space posture
+/// acts) against a constant friction torque c; returns the final posture
+/// error and the observer's estimate.
+fn posture_against_friction(observer: bool) -> (JointVector, JointVector) {
+    let mut ctl = HybridController::new(HybridParams {
+        momentum_observer: observer,
+        null_damping: 6.0,
+        ..HybridParams::default()
+    });
+    ctl.set_modes([AxisMode::Free; 6]);
+    let q0 = JointVector::repeat(0.1);
+    ctl.set_posture(q0);
+    let c = JointVector::from([0.3, -0.2, 0.25, 0.1, -0.15, 0.05, 0.02]);
+    let m = 2.0;
+    let (mut q, mut qd) = (JointVector::zeros(), JointVector::zeros());
+    let sp = setpoint(Vector3::zeros(), Vector6::zeros(), 0.0);
+    let mut out = ControlOutput::default();
+    for _ in 0..10_000 {
+        let mut inp = input(1.0, Vector3::zeros(), Vector3::zeros(), Vector6::zeros());
+        inp.mass = JointMatrix::identity() * m;
+        inp.mass_inv = JointMatrix::identity() / m;
+        inp.q = q;
+        inp.qd = qd;
+        ctl.step(&inp, &sp, &mut out);
+        assert!(!out.safe_stop);
+        // Semi-implicit Euler of M q̈ = τ − c.
+        qd += (out.tau - c) * (1e-3 / m);
+        q += qd * 1e-3;
+    }
+    (q0 - q, *ctl.observed_disturbance())
+}
+
+#[test]
+fn the_momentum_observer_estimates_and_cancels_a_constant_friction() {
+    let c = JointVector::from([0.3, -0.2, 0.25, 0.1, -0.15, 0.05, 0.02]);
+    // Without it: the posture spring k_n = 5 N·m/rad is off by c / k_n.
+    let (e, _) = posture_against_friction(false);
+    assert!((e - c / 5.0).norm() < 1e-6, "{e}");
+    // With it: r → −c (the disturbance torque), no steady-state error.
+    let (e, r) = posture_against_friction(true);
+    assert!((r + c).norm() < 1e-6, "{r}");
+    assert!(e.norm() < 1e-6, "{e}");
+}
+
+#[test]
+fn a_measured_force_beyond_the_limit_is_a_safe_stop() {
+    let mut ctl = HybridController::new(HybridParams::default());
+    assert!(ctl.needs_cartesian_inertia());
+    let mut out = ControlOutput::default();
+    let sp = setpoint(Vector3::zeros(), Vector6::zeros(), 400.0);
+    let inp = input(
+        2.0,
+        Vector3::zeros(),
+        Vector3::zeros(),
+        Vector6::new(0.0, 0.0, -249.0, 0.0, 0.0, 0.0),
+    );
+    ctl.step(&inp, &sp, &mut out);
+    assert!(!out.safe_stop);
+    let inp = input(
+        2.0,
+        Vector3::zeros(),
+        Vector3::zeros(),
+        Vector6::new(0.0, 0.0, -251.0, 0.0, 0.0, 0.0),
+    );
+    ctl.step(&inp, &sp, &mut out);
+    assert!(out.safe_stop);
+    assert_eq!(out.event, Some(SafetyEvent::MeasuredForceLimit));
+    // Moments too.
+    let mut ctl = HybridController::new(HybridParams::default());
+    let inp = input(
+        2.0,
+        Vector3::zeros(),
+        Vector3::zeros(),
+        Vector6::new(0.0, 0.0, 0.0, 81.0, 0.0, 0.0),
+    );
+    ctl.step(&inp, &sp, &mut out);
+    assert_eq!(out.event, Some(SafetyEvent::MeasuredForceLimit));
+}

@@ -35,7 +35,10 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn a_control_step_does_not_allocate() {
-    let mut ctl = HybridController::new(HybridParams::default());
+    let mut ctl = HybridController::new(HybridParams {
+        momentum_observer: true,
+        ..HybridParams::default()
+    });
     let mut modes = [AxisMode::Impedance; 6];
     modes[2] = AxisMode::Force;
     modes[1] = AxisMode::Free;
