@@ -30,12 +30,17 @@
 //!   the sensor noise of `[data.sensor]`, from their own random streams (so
 //!   the simulated part is bit for bit the same as without the table).
 //!
+//! The recording starts with the first segmented stroke (the warm-up
+//! strokes are not recorded), so that contact begins at a stroke's start
+//! in every trial.
+//!
 //! The manifest of such a trial ([`manifest_tables`]) says how to read it
 //! back: `[frames] force = "sensor"` and `[bias] window` over the rest; the
 //! `simulated` data source applies exactly those steps with the
 //! `recorded` reader's code ([`taskframe_data_recorded::assemble_streams`]),
 //! so its trials equal what `taskframe simulate --out` writes and
-//! `recorded` reads back.
+//! `recorded` reads back (forces to 1e-12 N: the orientation is handed over
+//! as quaternions in memory, as rotation vectors in the file; tested).
 
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
