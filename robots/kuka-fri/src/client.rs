@@ -127,6 +127,9 @@ pub struct FriParams {
     pub max_moment_nm: f64,
     /// Execution duration, s (read by `taskframe run`).
     pub duration_s: f64,
+    /// Real-time setup of the control thread at `start` (SCHED_FIFO
+    /// priority, memory lock, CPU), see [`crate::realtime`].
+    pub realtime: Option<crate::realtime::RealtimeParams>,
     /// Configuration of the controller emulator (`taskframe fri-emulator`;
     /// ignored by the client), see docs/fri.md.
     pub emulator: Option<toml::Table>,
@@ -157,6 +160,7 @@ impl Default for FriParams {
             max_force_n: 150.0,
             max_moment_nm: 20.0,
             duration_s: 20.0,
+            realtime: None,
             emulator: None,
         }
     }
@@ -186,6 +190,7 @@ pub const FRI_DOCS: &[ParamDoc] = &[
     ParamDoc { name: "max_force_n", ty: "float", default: "150.0", doc: "commanded force limit per axis, N (clamped)" },
     ParamDoc { name: "max_moment_nm", ty: "float", default: "20.0", doc: "commanded moment limit per axis, N·m (clamped)" },
     ParamDoc { name: "duration_s", ty: "float", default: "20.0", doc: "execution duration, s (read by taskframe run)" },
+    ParamDoc { name: "realtime", ty: "table", default: "none", doc: "{ priority = 1–99 (SCHED_FIFO), lock_memory = bool (mlockall), cpu = n (affinity) } for the control thread at start (Linux; an error when not permitted)" },
     ParamDoc { name: "emulator", ty: "table", default: "none", doc: "configuration of `taskframe fri-emulator` (ignored by the client; docs/fri.md)" },
 ];
 
@@ -408,6 +413,9 @@ pub(crate) fn check_params(
     }
     if p.max_missed == 0 {
         return Err(params.error("max_missed", "`max_missed` must be at least 1"));
+    }
+    if let Some(rt) = &p.realtime {
+        rt.check().map_err(|(k, m)| params.error(k, m))?;
     }
     for (k, v) in [
         ("task_frame_xyz", p.task_frame_xyz),
@@ -1057,6 +1065,10 @@ impl RobotBackend for FriClient {
         self.bind().map_err(|e| {
             RobotError::Connection(format!("bind {}:{}: {e}", self.p.bind, self.p.port))
         })?;
+        if let Some(rt) = &self.p.realtime {
+            rt.apply()
+                .map_err(|m| RobotError::Fault(format!("realtime: {m}")))?;
+        }
         self.started = false;
         self.guard.reset();
         self.events.clear();

@@ -184,6 +184,8 @@ pub struct Fri1Params {
     pub max_force_n: f64,
     /// Largest commanded moment per axis, N·m (clamped).
     pub max_moment_nm: f64,
+    /// Real-time setup of the control thread at `start`.
+    pub realtime: Option<crate::realtime::RealtimeParams>,
 }
 
 impl Default for Fri1Params {
@@ -208,6 +210,7 @@ impl Default for Fri1Params {
             task_frame_rpy: s.task_frame_rpy,
             max_force_n: s.max_force_n,
             max_moment_nm: s.max_moment_nm,
+            realtime: None,
         }
     }
 }
@@ -485,6 +488,7 @@ impl Fri1Client {
             task_frame_rpy: p.task_frame_rpy,
             max_force_n: p.max_force_n,
             max_moment_nm: p.max_moment_nm,
+            realtime: p.realtime,
         })
         .map_err(|e| params.error("tool", e))
     }
@@ -1153,6 +1157,10 @@ impl RobotBackend for Fri1Client {
         self.bind().map_err(|e| {
             RobotError::Connection(format!("bind {}:{}: {e}", self.p.bind, self.p.port))
         })?;
+        if let Some(rt) = &self.p.realtime {
+            rt.apply()
+                .map_err(|m| RobotError::Fault(format!("realtime: {m}")))?;
+        }
         self.started = false;
         self.have_msr = false;
         self.newest_seq = None;

@@ -17,6 +17,8 @@
 //! - [`emulator`]: the controller emulator ([`emulator::Emulator::spawn`],
 //!   [`emulator::run_recipe_emulator`] for `taskframe fri-emulator RECIPE`,
 //!   either wire format);
+//! - [`realtime`]: optional SCHED_FIFO / mlockall / CPU affinity of the
+//!   control thread (`[robot] realtime`);
 //! - [`faults`]: fault injection (loss, delay, duplicate, reorder, corrupt,
 //!   outage) shared by both emulators.
 //!
@@ -32,6 +34,7 @@ pub mod fri1_emulator;
 mod hold;
 pub mod model;
 pub mod proto;
+pub mod realtime;
 pub mod wire;
 
 pub use client::{FriClient, FriParams};

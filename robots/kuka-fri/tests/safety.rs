@@ -335,6 +335,21 @@ fn bad_parameters_are_clear_errors() {
     let cases = [
         ("[robot]\nplugin = \"kuka-fri\"\nsdk = \"3.0\"\n", "sdk", 3),
         (
+            "[robot]\nplugin = \"kuka-fri\"\nrealtime = { priority = 0 }\n",
+            "priority 1 to 99",
+            3,
+        ),
+        (
+            "[robot]\nplugin = \"kuka-fri\"\nrealtime = { prio = 80 }\n",
+            "prio",
+            3,
+        ),
+        (
+            "[robot]\nplugin = \"kuka-fri\"\nmodel = \"lwr4+\"\n",
+            "Sunrise FRI (SDK 1.15 / 2.7) runs only",
+            3,
+        ),
+        (
             "[robot]\nplugin = \"kuka-fri\"\n\nprot = 30200\n",
             "prot",
             4,
@@ -416,4 +431,32 @@ fn recovery_counts_only_messages_in_time() {
             RobotEventKind::CommandingStarted,
         ]
     );
+}
+
+#[test]
+fn realtime_settings_the_system_refuses_are_clear_errors() {
+    use taskframe_robot_kuka_fri::realtime::RealtimeParams;
+    // A CPU this machine does not have.
+    let e = RealtimeParams {
+        cpu: Some(100_000),
+        ..RealtimeParams::default()
+    }
+    .apply()
+    .unwrap_err();
+    assert!(e.contains("`realtime.cpu` = 100000"), "{e}");
+    // Nothing asked: nothing done.
+    RealtimeParams::default().apply().unwrap();
+    // The client's start reports a refused setting as its error.
+    let mut c = FriClient::new(FriParams {
+        bind: "127.0.0.1".into(),
+        port: 0,
+        realtime: Some(RealtimeParams {
+            cpu: Some(100_000),
+            ..RealtimeParams::default()
+        }),
+        ..FriParams::default()
+    })
+    .unwrap();
+    let e = c.start(&mut RobotState::default()).unwrap_err().to_string();
+    assert!(e.contains("realtime: `realtime.cpu`"), "{e}");
 }

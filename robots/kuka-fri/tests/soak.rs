@@ -92,6 +92,20 @@ fn soak_secs() -> f64 {
         .unwrap_or(60.0)
 }
 
+/// The client's `[robot] realtime` (`FRI_SOAK_RT = "PRIORITY,CPU"`, e.g.
+/// `"80,1"`, with the memory locked; unset: none).
+fn soak_realtime() -> Option<taskframe_robot_kuka_fri::realtime::RealtimeParams> {
+    let v = std::env::var("FRI_SOAK_RT").ok()?;
+    let mut it = v.split(',').map(|x| x.trim().parse::<usize>().ok());
+    let priority = it.next().flatten().map(|p| p as u8);
+    let cpu = it.next().flatten();
+    Some(taskframe_robot_kuka_fri::realtime::RealtimeParams {
+        priority,
+        lock_memory: true,
+        cpu,
+    })
+}
+
 /// The simulated arm behind the emulator (free space): `model`.
 fn free_sim(model: &str) -> SimLwr {
     SimLwr::new(
@@ -160,6 +174,7 @@ fn soak_one_khz_realtime() {
         bind: "127.0.0.1".into(),
         port: 0,
         connect_timeout_s: 20.0,
+        realtime: soak_realtime(),
         ..FriParams::default()
     })
     .unwrap();
@@ -186,6 +201,7 @@ fn soak_one_khz_realtime() {
     let h = c.handling().clone();
     let cnt = c.counters();
     let r = emu.stop();
+    println!("soak realtime: {:?}", c.params().realtime);
     println!(
         "soak {secs} s: client CPU per cycle p50 {cpu50} us, p99 {cpu99} us, max {cpu_max} us; VM steal {steal:?} ms; {} cycles, wall handling p50 {:.1} us, p99 {:.1} us, max {:.1} us, {} cycles handled in 1 ms or more; client missed {}, controller: {} answers, {} in time, {} drops to monitoring",
         h.count(),
@@ -230,6 +246,7 @@ fn soak_fri1_one_khz_realtime() {
         bind: "127.0.0.1".into(),
         port: 0,
         connect_timeout_s: 20.0,
+        realtime: soak_realtime(),
         ..Fri1Params::default()
     })
     .unwrap();
