@@ -394,3 +394,33 @@ fn measure_offset_check() {
         println!("| {bend} | {rise} | {pos} | {} |", range(&qs));
     }
 }
+
+/// `Peternel2017::new` with explicit models applies the same rule: the
+/// check needs a model that fits offsets.
+#[test]
+fn explicit_models_without_offset_fits_are_refused() {
+    use taskframe_authority::{NamedModel, OffsetCheck, Peternel2017, Peternel2017Params};
+    use taskframe_core::plugin::DynamicsModel;
+    use taskframe_core::registry::Registry;
+    let build = |name: &str| NamedModel {
+        name: name.into(),
+        model: Registry::<dyn DynamicsModel>::get()
+            .build(
+                name,
+                &taskframe_core::params::PluginParams::empty(&["derivation", "model", name]),
+                &Default::default(),
+            )
+            .unwrap(),
+    };
+    let params = Peternel2017Params {
+        offset_check: OffsetCheck::Dynamics,
+        ..Peternel2017Params::default()
+    };
+    let e = Peternel2017::new(params.clone(), vec![build("mass-spring-damper")]).unwrap_err();
+    assert!(e.to_string().contains("derivation.offset_check"), "{e}");
+    Peternel2017::new(
+        params,
+        vec![build("mass-spring-damper"), build("coulomb-friction")],
+    )
+    .unwrap();
+}

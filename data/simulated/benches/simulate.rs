@@ -10,6 +10,9 @@ fn ten_minutes(task: Task) -> SimParams {
         Task::Wiping => 750,
         Task::Sawing => 545,
         Task::Drilling => 171,
+        // One-way strokes: contour 3.7 s, scrape 2.3 s per repetition.
+        Task::Contour => 162,
+        Task::Scrape => 261,
     };
     SimParams {
         task,
