@@ -181,3 +181,216 @@ pub fn check_segments(segments: &[Segment], t0: f64, t1: f64) -> Result<(), Stri
     }
     Ok(())
 }
+
+/// The dominant period of a signal and how clearly it repeats.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Periodicity {
+    /// The period, s (the first major peak of the autocorrelation).
+    pub period_s: f64,
+    /// Normalised autocorrelation at that lag, `r(L)/r(0)` ∈ (0, 1]: 1 for
+    /// a perfectly repeating signal, near 0 for none.
+    pub strength: f64,
+}
+
+/// A signal on a coarse even clock, for period and activity analysis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Coarse {
+    /// Time of sample 0, s.
+    pub t0: f64,
+    /// Sample rate, Hz.
+    pub rate: f64,
+    /// The samples' rate of change (central differences of the bin
+    /// means), unit/s.
+    pub velocity: Vec<f64>,
+}
+
+impl Coarse {
+    /// `y(t)` (samples at times `t`, sorted) over `[t0, t1]` on an even
+    /// clock at `rate` Hz: each output sample is the mean of the input
+    /// samples in its bin `[t0 + k/rate, t0 + (k+1)/rate)` (linear
+    /// interpolation at the bin's centre where the bin is empty), then
+    /// differentiated by central differences. O(n).
+    pub fn new(t: &[f64], y: &[f64], t0: f64, t1: f64, rate: f64) -> Coarse {
+        let n = (((t1 - t0) * rate).floor() as usize).max(1);
+        let mut bins = vec![0.0; n];
+        let mut a = t.partition_point(|&v| v < t0);
+        for (k, b) in bins.iter_mut().enumerate() {
+            let hi = t0 + (k + 1) as f64 / rate;
+            let mut sum = 0.0;
+            let mut cnt = 0usize;
+            let start = a;
+            while a < t.len() && t[a] < hi {
+                sum += y[a];
+                cnt += 1;
+                a += 1;
+            }
+            *b = if cnt > 0 {
+                sum / cnt as f64
+            } else {
+                let tc = t0 + (k as f64 + 0.5) / rate;
+                let j = start.min(t.len().saturating_sub(1));
+                if j == 0 || t.len() < 2 {
+                    y.get(j).copied().unwrap_or(0.0)
+                } else {
+                    let (ta, tb, ya, yb) = (t[j - 1], t[j], y[j - 1], y[j]);
+                    if tb > ta {
+                        ya + (yb - ya) * ((tc - ta) / (tb - ta)).clamp(0.0, 1.0)
+                    } else {
+                        yb
+                    }
+                }
+            };
+        }
+        let velocity = (0..n)
+            .map(|k| {
+                let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
+                if b > a {
+                    (bins[b] - bins[a]) * rate / (b - a) as f64
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        Coarse { t0, rate, velocity }
+    }
+
+    /// Time of coarse sample `k`, s (the centre of its bin).
+    pub fn time(&self, k: usize) -> f64 {
+        self.t0 + (k as f64 + 0.5) / self.rate
+    }
+}
+
+/// The coarse rate for period analysis of a recording `duration` s long:
+/// 25 Hz, lowered for long recordings so that at most 8000 samples are
+/// analysed (at least 8 Hz).
+pub fn coarse_rate(duration: f64) -> f64 {
+    if duration > 0.0 {
+        (8000.0 / duration).clamp(8.0, 25.0)
+    } else {
+        25.0
+    }
+}
+
+/// The dominant period of `v` (sampled at `rate` Hz) between `min_s` and
+/// `max_s`, from its normalised autocorrelation
+/// `ρ(L) = Σ v_k v_{k+L} / Σ v_k²`: the first local maximum after ρ's
+/// first zero crossing that reaches half the largest ρ there, refined by a
+/// parabola. Velocities are used so that a slow approach or a drift does
+/// not dominate, and rests (v ≈ 0) add nothing to either sum. `None` when
+/// `v` is zero or no such peak exists below `max_s`.
+pub fn period(v: &[f64], rate: f64, min_s: f64, max_s: f64) -> Option<Periodicity> {
+    let n = v.len();
+    let lmax = ((max_s * rate).ceil() as usize).min(n.saturating_sub(2) / 2);
+    let lmin = ((min_s * rate).floor() as usize).max(1);
+    if lmax < lmin + 2 {
+        return None;
+    }
+    let r0: f64 = v.iter().map(|x| x * x).sum();
+    if !(r0.is_finite() && r0 > 0.0) {
+        return None;
+    }
+    let r: Vec<f64> = (0..=lmax + 1)
+        .map(|l| {
+            v[..n - l]
+                .iter()
+                .zip(&v[l..])
+                .map(|(a, b)| a * b)
+                .sum::<f64>()
+                / r0
+        })
+        .collect();
+    let z = (1..=lmax).find(|&l| r[l] < 0.0)?;
+    let top = r[z..=lmax].iter().copied().fold(f64::MIN, f64::max);
+    if top <= 0.0 {
+        return None;
+    }
+    let lp = (z.max(lmin)..=lmax)
+        .find(|&l| r[l] >= 0.5 * top && r[l] >= r[l - 1] && r[l] >= r[l + 1])?;
+    let (a, b, c) = (r[lp - 1], r[lp], r[lp + 1]);
+    let den = a - 2.0 * b + c;
+    let off = if den < 0.0 {
+        (0.5 * (a - c) / den).clamp(-0.5, 0.5)
+    } else {
+        0.0
+    };
+    Some(Periodicity {
+        period_s: (lp as f64 + off) / rate,
+        strength: b.min(1.0),
+    })
+}
+
+/// The windows (coarse sample ranges `[a, b)`) in which `v` oscillates with
+/// period about `period` samples: where its local energy (mean v² over one
+/// period) exceeds `0.05 ×` the 90th percentile of that energy, and the
+/// stretch repeats — `Σ (v_τ − v_{τ±L})² / Σ (v_τ² + v_{τ±L}²) < 0.6` over
+/// one period, for some lag `L` within ±40 % of the period, looking back or
+/// ahead. Gaps shorter than half a period are closed; windows shorter than
+/// two periods dropped. An approach, a retreat or a rest is neither
+/// energetic and repeating at once.
+pub fn active_windows(v: &[f64], period: f64) -> Vec<[usize; 2]> {
+    let n = v.len();
+    let p = period.round().max(2.0) as usize;
+    if n < 2 * p {
+        return Vec::new();
+    }
+    // Centred moving mean over one period of a series.
+    let moving = |x: &[f64]| -> Vec<f64> {
+        let mut c = vec![0.0; x.len() + 1];
+        for (i, v) in x.iter().enumerate() {
+            c[i + 1] = c[i] + v;
+        }
+        (0..x.len())
+            .map(|k| {
+                let a = k.saturating_sub(p / 2);
+                let b = (k + p - p / 2).min(x.len());
+                (c[b] - c[a]) / (b - a).max(1) as f64
+            })
+            .collect()
+    };
+    let energy = moving(&v.iter().map(|x| x * x).collect::<Vec<_>>());
+    let mut sorted = energy.clone();
+    sorted.sort_by(f64::total_cmp);
+    let ref_e = sorted[(0.9 * (n - 1) as f64) as usize];
+    if ref_e <= 0.0 {
+        return Vec::new();
+    }
+    let lo = ((0.6 * p as f64).floor() as usize).max(1);
+    let hi = ((1.4 * p as f64).ceil() as usize).min(n - 1);
+    let mut best = vec![f64::INFINITY; n];
+    for l in lo..=hi {
+        let mut num = vec![0.0; n - l];
+        let mut den = vec![0.0; n - l];
+        for k in 0..n - l {
+            num[k] = (v[k] - v[k + l]).powi(2);
+            den[k] = v[k] * v[k] + v[k + l] * v[k + l];
+        }
+        let (mn, md) = (moving(&num), moving(&den));
+        for k in 0..n - l {
+            let e = if md[k] > 0.0 { mn[k] / md[k] } else { 1.0 };
+            // Ahead from k, back from k + l.
+            best[k] = best[k].min(e);
+            best[k + l] = best[k + l].min(e);
+        }
+    }
+    let on: Vec<bool> = (0..n)
+        .map(|k| energy[k] > 0.05 * ref_e && best[k] < 0.6)
+        .collect();
+    let mut runs: Vec<[usize; 2]> = Vec::new();
+    let mut k = 0;
+    while k < n {
+        if on[k] {
+            let a = k;
+            while k < n && on[k] {
+                k += 1;
+            }
+            match runs.last_mut() {
+                Some(last) if a - last[1] < p.div_ceil(2) => last[1] = k,
+                _ => runs.push([a, k]),
+            }
+        } else {
+            k += 1;
+        }
+    }
+    runs.retain(|r| r[1] - r[0] >= 2 * p);
+    runs
+}

@@ -32,6 +32,7 @@ pub mod realism;
 pub mod rng;
 pub mod sim;
 pub mod tasks;
+pub mod timing;
 
 pub use params::{SimParams, Task};
 pub use sim::{simulate, simulate_trial, trial_names};

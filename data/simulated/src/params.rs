@@ -84,6 +84,10 @@ pub struct SimParams {
     /// bias, tool weight, approach and retreat (`[data.realism]`,
     /// [`crate::realism`]); absent: in the task frame, as simulated.
     pub realism: Option<crate::realism::RealismParams>,
+    /// Rests between strokes and duration spread (`[data.timing]`,
+    /// [`crate::timing`]); absent: none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub timing: Option<crate::timing::TimingParams>,
 }
 
 impl Default for SimParams {
@@ -108,6 +112,7 @@ impl Default for SimParams {
             contour: None,
             scrape: None,
             realism: None,
+            timing: None,
         }
     }
 }
@@ -928,7 +933,8 @@ impl SimParams {
                     200000.0,
                     "a stiffness in N/m",
                 );
-                Task::Contour | Task::Scrape => {
+            }
+            Task::Contour | Task::Scrape => {
                 let problems = match self.task {
                     Task::Contour => self.contour.clone().unwrap_or_default().problems(),
                     _ => self.scrape.clone().unwrap_or_default().problems(),
@@ -939,6 +945,22 @@ impl SimParams {
                 }
             }
         }
+        if let Some(t) = &self.timing {
+            c.range("timing.rest_s", t.rest_s, 0.0, 600.0, "a duration in s");
+            c.range(
+                "timing.duration_spread",
+                t.duration_spread,
+                0.0,
+                0.5,
+                "a relative spread",
+            );
+            if t.rest_every == 0 {
+                let e = c.error(
+                    "timing.rest_every",
+                    "`timing.rest_every` = 0: must be at least 1 stroke".to_string(),
+                );
+                c.errors.push(e);
+            }
         }
         if let Some(r) = &self.realism {
             for (key, msg) in r.problems(self.trials) {

@@ -61,10 +61,13 @@ struct Strokes {
     /// Recording duration.
     duration: f64,
     cursor: usize,
+    /// With `[data.timing]`: stroke ends and the rests around each stroke
+    /// ([`crate::timing::Schedule`]).
+    rests: Option<crate::timing::Schedule>,
 }
 
 impl Strokes {
-    fn new(sim: &SimParams, period: f64, rng: &mut Xoshiro256) -> Strokes {
+    fn new(sim: &SimParams, i: usize, period: f64, rng: &mut Xoshiro256) -> Strokes {
         let h = &sim.human;
         let warm = (sim.lead_in_s / (period * 0.7)).ceil() as usize + 1;
         let after = (sim.tail_s / (period * 0.7)).ceil() as usize + 1;
@@ -79,10 +82,24 @@ impl Strokes {
             t += period * (1.0 + h.period_cv * u).max(0.3);
         }
         tau.push(t);
+        let mut rests = sim.timing.as_ref().map(|p| {
+            let mut g = crate::timing::generator(sim.seed, i);
+            crate::timing::schedule(&tau, warm, sim.repetitions, p, &mut g)
+        });
+        if let Some(r) = &rests {
+            tau.clone_from(&r.tau);
+        }
         let t0 = tau[warm] - sim.lead_in_s;
-        let t1 = tau[warm + sim.repetitions] + sim.tail_s;
+        let t1 = match &rests {
+            Some(r) => r.ends[warm + sim.repetitions - 1] + sim.tail_s,
+            None => tau[warm + sim.repetitions] + sim.tail_s,
+        };
         for x in &mut tau {
             *x -= t0;
+        }
+        if let Some(r) = &mut rests {
+            r.tau.clone_from(&tau);
+            r.ends.iter_mut().for_each(|x| *x -= t0);
         }
         Strokes {
             tau,
@@ -95,6 +112,7 @@ impl Strokes {
             count: sim.repetitions,
             duration: t1 - t0,
             cursor: 0,
+            rests,
         }
     }
 
@@ -109,6 +127,9 @@ impl Strokes {
             self.cursor -= 1;
         }
         let i = self.cursor;
+        if let Some(r) = &self.rests {
+            return timed_state(r, &self.amp, &self.level, i, t);
+        }
         let period = self.tau[i + 1] - self.tau[i];
         let u = (t - self.tau[i]) / period;
         let omega = std::f64::consts::TAU / period;
@@ -126,8 +147,38 @@ impl Strokes {
 
     fn bounds(&self) -> Vec<[f64; 2]> {
         (self.first..self.first + self.count)
-            .map(|i| [self.tau[i], self.tau[i + 1]])
+            .map(|i| match &self.rests {
+                Some(r) => [r.tau[i], r.ends[i]],
+                None => [self.tau[i], self.tau[i + 1]],
+            })
             .collect()
+    }
+}
+
+/// The stroke state of a `[data.timing]` schedule at `t` in stroke `i`:
+/// eased phase within `[tau_i, end_i]`, at rest (phase 2π, zero rates)
+/// after `end_i`.
+fn timed_state(
+    r: &crate::timing::Schedule,
+    amp: &[f64],
+    level: &[f64],
+    i: usize,
+    t: f64,
+) -> StrokeState {
+    let d = r.ends[i] - r.tau[i];
+    let s = ((t - r.tau[i]) / d).clamp(0.0, 1.0);
+    let moving = t < r.ends[i];
+    let (u, du) = crate::timing::ease(s, r.rest_before[i], r.rest_after[i]);
+    let rate = if moving { du / d } else { 0.0 };
+    StrokeState {
+        index: i,
+        u,
+        phi: std::f64::consts::TAU * u,
+        omega: std::f64::consts::TAU * rate,
+        amp: amp[i] + (amp[i + 1] - amp[i]) * u,
+        amp_rate: (amp[i + 1] - amp[i]) * rate,
+        level: level[i] + (level[i + 1] - level[i]) * u,
+        level_rate: (level[i + 1] - level[i]) * rate,
     }
 }
 
@@ -167,7 +218,7 @@ impl Wiping {
     /// Trial `i` of `n`.
     pub fn new(sim: &SimParams, i: usize, rng: &mut Xoshiro256) -> Wiping {
         let w = sim.wiping();
-        let strokes = Strokes::new(sim, w.period_s, rng);
+        let strokes = Strokes::new(sim, i, w.period_s, rng);
         Wiping {
             force: per_trial(&w.force_levels_n, i, sim.trials),
             kappa: per_trial(&w.cocontraction, i, sim.trials),
@@ -255,7 +306,7 @@ impl Sawing {
     /// Trial `i` of `n`.
     pub fn new(sim: &SimParams, i: usize, rng: &mut Xoshiro256) -> Sawing {
         let w = sim.sawing();
-        let strokes = Strokes::new(sim, w.period_s, rng);
+        let strokes = Strokes::new(sim, i, w.period_s, rng);
         let knots = (0..strokes.tau.len())
             .map(|_| w.location_spread_m * rng.symmetric())
             .collect();
@@ -409,23 +460,36 @@ impl Drilling {
         let ul = ar1(rng, n, sim.human.drift);
         let cv = w.timing_cv;
         let mut jitter = |d: f64| d * (1.0 + cv * rng.normal()).clamp(0.5, 1.5);
+        // `[data.timing]` spread: its own generator, drawn only when set.
+        let spread = sim.timing.as_ref().map(|p| p.duration_spread);
+        let mut timing_rng = crate::timing::generator(sim.seed, i);
         let mut pushes = Vec::with_capacity(n);
         let mut bounds = Vec::with_capacity(n);
         let mut seg_start = sim.lead_in_s;
         let mut t = seg_start + jitter(w.rest_s) / 2.0;
         for u in ul.iter().take(n) {
-            let p = Push {
+            let mut p = Push {
                 onset: t,
                 push: jitter(w.push_s),
                 hold: jitter(w.hold_s),
                 release: jitter(w.release_s),
                 level: force * (1.0 + sim.human.force_cv * u).max(0.1),
             };
+            if let Some(s) = spread {
+                let f = crate::timing::factor(&mut timing_rng, s);
+                p.push *= f;
+                p.hold *= f;
+                p.release *= f;
+            }
             let rest_after = jitter(w.rest_s);
             let end = t + p.push + p.hold + p.release;
             // Segments meet in the middle of each rest.
             let seg_end = end + rest_after / 2.0;
-            bounds.push([seg_start, seg_end]);
+            bounds.push(match spread {
+                // With `[data.timing]`: the repetition's motion only.
+                Some(_) => [t, end],
+                None => [seg_start, seg_end],
+            });
             pushes.push(p);
             t = end + rest_after;
             seg_start = seg_end;

@@ -24,6 +24,10 @@ use taskframe_core::params::PluginParams;
 use taskframe_core::phase::interpolate_into;
 use taskframe_core::plugin::{BuildContext, Segmenter};
 use taskframe_core::registry::{ParamDoc, PluginEntry};
+use taskframe_core::segmentation::{
+    active_windows, back_to_back, coarse_rate, period, Coarse, Rejected, SegmentationReport,
+    TrialSegmentation,
+};
 use taskframe_core::{Axis, Error, Location, RecipeError, Segment, Trial};
 
 pub use oscillator::{
@@ -78,31 +82,35 @@ pub struct AfoParams {
     /// Initial frequency f₀ = Ω(0)/2π, Hz; default: estimated per trial from
     /// the first peak of the signal's autocorrelation.
     pub frequency_hint_hz: Option<f64>,
-    /// Dimensionless coupling κ: `K_φ = κ f₀`, `K_Ω = κ f₀²` (10).
+    /// Dimensionless coupling κ: `K_φ = κ f₀`, `K_Ω = κ f₀²` (30).
     pub coupling: f64,
     /// Dimensionless learning rate η of the Fourier series: `η f₀` 1/s (2).
     pub learning_rate: f64,
     /// Number of harmonics M of the Fourier series (5).
     pub harmonics: usize,
     /// Internal rate the signal is resampled to and the oscillator is
-    /// integrated at, Hz (1000).
+    /// integrated at, Hz (200).
     pub rate_hz: f64,
     /// 1: forward pass only (cycles before convergence are dropped);
     /// 2: then a backward pass started from the converged state (2).
     pub passes: u8,
     /// Where a segment starts (`maximum`).
     pub start_at: StartAt,
-    /// Consecutive locked cycles that mean "converged" (3).
+    /// Consecutive locked cycles that mean "converged" (2).
     pub window_cycles: usize,
     /// Largest relative cycle-to-cycle change of the cycle duration T of a
-    /// locked cycle; `|T Ω̄/2π − 1|` may be twice this (0.1).
+    /// locked cycle; `|T Ω̄/2π − 1|` may be twice this (1.0: repetitions whose durations spread by ±30 % stay locked; a cycle must also last 0.5 to 1.6 periods).
     pub frequency_tolerance: f64,
     /// Largest relative prediction error `rms(e)/std(u)` of a locked
-    /// cycle (0.3).
+    /// cycle (0.5).
     pub error_tolerance: f64,
     /// Smallest std of a locked cycle, in units of the whole signal's std
     /// (0.2): rest periods are not cycles.
     pub min_amplitude: f64,
+    /// Move each cut to the signal's feature (`start_at` maximum or minimum)
+    /// within a quarter period (true): the oscillator's phase lags a
+    /// repetition that is much shorter or longer than the last.
+    pub snap: bool,
 }
 
 impl Default for AfoParams {
@@ -110,16 +118,17 @@ impl Default for AfoParams {
         AfoParams {
             signal: None,
             frequency_hint_hz: None,
-            coupling: 10.0,
+            coupling: 30.0,
             learning_rate: 2.0,
             harmonics: 5,
-            rate_hz: 1000.0,
+            rate_hz: 200.0,
             passes: 2,
             start_at: StartAt::Maximum,
-            window_cycles: 3,
-            frequency_tolerance: 0.1,
-            error_tolerance: 0.3,
+            window_cycles: 2,
+            frequency_tolerance: 1.0,
+            error_tolerance: 0.5,
             min_amplitude: 0.2,
+            snap: true,
         }
     }
 }
@@ -142,7 +151,7 @@ pub const PARAM_DOCS: &[ParamDoc] = &[
     ParamDoc {
         name: "coupling",
         ty: "float",
-        default: "10.0",
+        default: "30.0",
         doc: "dimensionless coupling kappa: K_phi = kappa f0, K_omega = kappa f0^2 (Petric 2011 K at 1 Hz)",
     },
     ParamDoc {
@@ -160,7 +169,7 @@ pub const PARAM_DOCS: &[ParamDoc] = &[
     ParamDoc {
         name: "rate_hz",
         ty: "float",
-        default: "1000.0",
+        default: "200.0",
         doc: "internal resampling and integration rate (Hz), 10..=100000",
     },
     ParamDoc {
@@ -178,20 +187,26 @@ pub const PARAM_DOCS: &[ParamDoc] = &[
     ParamDoc {
         name: "window_cycles",
         ty: "integer",
-        default: "3",
+        default: "2",
         doc: "consecutive locked cycles that mean converged, 1..=32",
     },
     ParamDoc {
         name: "frequency_tolerance",
         ty: "float",
-        default: "0.1",
+        default: "1.0",
         doc: "max relative cycle-to-cycle change of the cycle duration T; |T Omega/2pi - 1| may be twice this",
     },
     ParamDoc {
         name: "error_tolerance",
         ty: "float",
-        default: "0.3",
+        default: "0.5",
         doc: "max rms(prediction error)/std(signal) of a locked cycle",
+    },
+    ParamDoc {
+        name: "snap",
+        ty: "bool",
+        default: "true",
+        doc: "move each cut to the signal's maximum (minimum) within a quarter period, for start_at = maximum (minimum)",
     },
     ParamDoc {
         name: "min_amplitude",
@@ -236,6 +251,16 @@ pub struct TrialAnalysis {
     /// Complete cycles of the forward pass, and how many of them were
     /// locked.
     pub forward_cycles: (usize, usize),
+    /// The active windows searched, s (empty: the whole recording).
+    pub windows: Vec<[f64; 2]>,
+    /// Relative prediction error of each kept segment's cycle.
+    pub quality: Vec<f64>,
+    /// Cycles not kept, with the reason.
+    pub rejected: Vec<Rejected>,
+    /// The period the oscillator was started from, s.
+    pub period_s: f64,
+    /// Autocorrelation strength of that period (0 when given as a hint).
+    pub strength: f64,
 }
 
 /// One cycle between two wraps of θ, in forward time.
@@ -316,7 +341,12 @@ fn run_pass(afo: &mut Afo, u: &[f64], dt: f64, delta: f64, criteria: &Criteria) 
     }
     // A locked cycle next to an unlocked one is where the oscillator starts
     // to lose lock or has just regained it: not kept either.
-    let raw: Vec<bool> = cycles.iter().map(|c| c.3).collect();
+    // A rest (amplitude below `min_amplitude`) next to a cycle is not a
+    // loss of lock: the cycle stays.
+    let raw: Vec<bool> = cycles
+        .iter()
+        .map(|c| c.3 || c.2.amplitude < criteria.min_amplitude)
+        .collect();
     for (i, c) in cycles.iter_mut().enumerate() {
         let prev_unlocked = i > 0 && !raw[i - 1];
         if raw.get(i + 1) == Some(&false) || prev_unlocked {
@@ -387,6 +417,198 @@ pub fn autocorrelation_frequency(u: &[f64], rate: f64) -> Option<f64> {
     Some(1.0 / lag)
 }
 
+/// The signal `afo` follows: a column, or the projection of the motion
+/// `x, y, z` onto a direction (`pc1`: the first principal component of the
+/// motion's velocity, pooled over the trials).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SignalChoice {
+    /// Its name in reports: the column, or `pc1`.
+    pub name: String,
+    /// For a projection: the unit direction in `x, y, z`.
+    pub direction: Option<[f64; 3]>,
+    /// Every candidate tried with the mean strength of its period over the
+    /// trials (`None`: no period in some trial).
+    pub tried: Vec<(String, Option<f64>)>,
+}
+
+impl SignalChoice {
+    /// A recorded column.
+    pub fn column(name: &str) -> Self {
+        SignalChoice {
+            name: name.to_string(),
+            direction: None,
+            tried: Vec::new(),
+        }
+    }
+
+    /// The candidates tried, for messages: `x (0.91), y (0.40), pc1 (-)`.
+    pub fn tried_text(&self) -> String {
+        self.tried
+            .iter()
+            .map(|(n, s)| match s {
+                Some(s) => format!("{n} (strength {s:.2})"),
+                None => format!("{n} (no period)"),
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+/// Shortest and longest period searched, s.
+const PERIOD_RANGE: (f64, f64) = (0.2, 12.0);
+
+/// The samples of a chosen signal in a trial: its stream's clock and values.
+fn signal_samples<'a>(
+    trial: &'a Trial,
+    choice: &SignalChoice,
+) -> Option<(&'a [f64], std::borrow::Cow<'a, [f64]>)> {
+    if let Some(w) = choice.direction {
+        let cols: Vec<&[f64]> = ["x", "y", "z"]
+            .iter()
+            .map(|c| trial.motion.column(c))
+            .collect::<Option<_>>()?;
+        let y: Vec<f64> = (0..trial.motion.len())
+            .map(|k| w[0] * cols[0][k] + w[1] * cols[1][k] + w[2] * cols[2][k])
+            .collect();
+        return Some((&trial.motion.t, y.into()));
+    }
+    let name = choice.name.as_str();
+    if let Some(c) = trial.motion.column(name) {
+        return Some((&trial.motion.t, c.into()));
+    }
+    trial
+        .force
+        .column(name)
+        .map(|c| (trial.force.t.as_slice(), c.into()))
+}
+
+/// The coarse velocity of a signal over a trial's common span.
+fn coarse(trial: &Trial, t: &[f64], y: &[f64]) -> Coarse {
+    let (a, b) = trial.common_span();
+    Coarse::new(t, y, a, b, coarse_rate(b - a))
+}
+
+/// The dominant eigenvector of a symmetric 3 × 3 matrix (power iteration
+/// from the axis of the largest diagonal entry), sign chosen so that its
+/// largest component is positive.
+fn principal_direction(c: &[[f64; 3]; 3]) -> Option<[f64; 3]> {
+    let i0 = (0..3).max_by(|&a, &b| c[a][a].total_cmp(&c[b][b]))?;
+    let mut v = [0.0; 3];
+    v[i0] = 1.0;
+    for _ in 0..200 {
+        let w: Vec<f64> = (0..3)
+            .map(|i| (0..3).map(|j| c[i][j] * v[j]).sum())
+            .collect();
+        let n = w.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if !(n.is_finite() && n > 0.0) {
+            return None;
+        }
+        v = [w[0] / n, w[1] / n, w[2] / n];
+    }
+    let k = (0..3).max_by(|&a, &b| v[a].abs().total_cmp(&v[b].abs()))?;
+    if v[k] < 0.0 {
+        v.iter_mut().for_each(|x| *x = -*x);
+    }
+    Some(v)
+}
+
+/// Why a cycle was not locked (the first failed criterion, with figures).
+fn why_unlocked(c: &CycleStats, prev: Option<&CycleStats>, k: &Criteria) -> String {
+    let ratio = c.duration * c.omega / TAU;
+    if c.amplitude < k.min_amplitude {
+        format!(
+            "amplitude {:.2} below min_amplitude = {} (a rest)",
+            c.amplitude, k.min_amplitude
+        )
+    } else if !c.rel_error.is_finite() || c.rel_error > k.error_tolerance {
+        format!(
+            "relative prediction error {:.2} above error_tolerance = {}",
+            c.rel_error, k.error_tolerance
+        )
+    } else if (ratio - 1.0).abs() > 2.0 * k.frequency_tolerance {
+        format!(
+            "duration {:.3} s disagrees with the oscillator's period {:.3} s by more than 2 × frequency_tolerance = {}",
+            c.duration,
+            TAU / c.omega,
+            2.0 * k.frequency_tolerance
+        )
+    } else if let Some(p) =
+        prev.filter(|p| ((c.duration - p.duration) / c.duration).abs() > k.frequency_tolerance)
+    {
+        format!(
+            "duration {:.3} s changed by {:.0} % from the previous cycle's {:.3} s (frequency_tolerance = {})",
+            c.duration,
+            100.0 * ((c.duration - p.duration) / c.duration).abs(),
+            p.duration,
+            k.frequency_tolerance
+        )
+    } else {
+        "next to a cycle that is not locked (the oscillator is losing or regaining lock)".into()
+    }
+}
+
+/// A cut at `t` moved to the signal's feature nearby (`start_at` maximum or
+/// minimum; others unchanged): among the samples of `y` (clock `a + k dt`)
+/// within `±r` of `t` and inside the window `w`, those within 2 % of the
+/// window's range of the extreme value; for a segment's start the last of
+/// them (where the motion leaves a flat extreme, e.g. a rest), for its end
+/// the first (where it arrives). In continuous motion the extreme is sharp
+/// and both are the same point within a few per cent of the period; the
+/// caller joins such near-touching cuts.
+#[allow(clippy::too_many_arguments)]
+fn snap(
+    y: &[f64],
+    a: f64,
+    dt: f64,
+    t: f64,
+    r: f64,
+    w: &[f64; 2],
+    at: StartAt,
+    is_start: bool,
+) -> f64 {
+    let sign = match at {
+        StartAt::Maximum => 1.0,
+        StartAt::Minimum => -1.0,
+        _ => return t,
+    };
+    let n = y.len();
+    let idx = |t: f64| (((t - a) / dt).round().max(0.0) as usize).min(n - 1);
+    let (i0, i1) = (idx((t - r).max(w[0])), idx((t + r).min(w[1])));
+    let (w0, w1) = (idx(w[0]), idx(w[1]));
+    if i1 <= i0 || w1 <= w0 {
+        return t;
+    }
+    let (lo, hi) = y[w0..=w1]
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+            (l.min(*v), h.max(*v))
+        });
+    let ext = y[i0..=i1]
+        .iter()
+        .map(|v| sign * v)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let tol = SNAP_TOLERANCE * (hi - lo);
+    let k0 = idx(t);
+    let _ = is_start;
+    (i0..=i1)
+        .filter(|&k| sign * y[k] >= ext - tol)
+        .min_by_key(|&k| k.abs_diff(k0))
+        .map_or(t, |k| a + k as f64 * dt)
+}
+
+/// Samples this close to the extreme (fraction of the window's range) count
+/// as the feature for [`snap`].
+const SNAP_TOLERANCE: f64 = 0.002;
+
+/// The cycles of one active window.
+struct WindowCycles {
+    kept: Vec<Cycle>,
+    rejected: Vec<Rejected>,
+    converged_at: Option<f64>,
+    forward: (usize, usize),
+    best_error: f64,
+}
+
 impl AfoSegmenter {
     /// A segmenter with `params` (not validated: use the recipe build for
     /// checked parameters).
@@ -406,76 +628,188 @@ impl AfoSegmenter {
         }
     }
 
-    /// The signal used for all trials: `signal`, or the translational motion
-    /// axis with the largest variance summed over trials.
-    pub fn choose_signal(&self, trials: &[Trial]) -> Result<String> {
-        if let Some(s) = &self.params.signal {
-            for t in trials {
-                if t.motion.column(s).is_none() && t.force.column(s).is_none() {
-                    let avail: Vec<&str> = t
-                        .motion
-                        .names
-                        .iter()
-                        .chain(&t.force.names)
-                        .map(String::as_str)
-                        .filter(|n| *n != "t")
-                        .collect();
-                    return Err(Error::Recipe(RecipeError::one(
-                        self.signal_at.clone(),
-                        format!(
-                            "signal `{s}` is not a column of trial `{}`; available: {}",
-                            t.name,
-                            avail.join(", ")
-                        ),
-                    )));
-                }
-            }
-            return Ok(s.clone());
-        }
-        let mut best: Option<(&str, f64)> = None;
-        for name in ["x", "y", "z"] {
-            let mut total = 0.0;
-            let mut present = true;
-            for t in trials {
-                match t.motion.column(name) {
-                    Some(c) if !c.is_empty() => {
-                        let m = c.iter().sum::<f64>() / c.len() as f64;
-                        total += c.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / c.len() as f64;
-                    }
-                    _ => present = false,
-                }
-            }
-            if present && total.is_finite() && best.is_none_or(|(_, b)| total > b) {
-                best = Some((name, total));
+    fn check_signal(&self, s: &str, trials: &[Trial]) -> Result<()> {
+        for t in trials {
+            if t.motion.column(s).is_none() && t.force.column(s).is_none() {
+                let avail: Vec<&str> = t
+                    .motion
+                    .names
+                    .iter()
+                    .chain(&t.force.names)
+                    .map(String::as_str)
+                    .filter(|n| *n != "t")
+                    .collect();
+                return Err(Error::Recipe(RecipeError::one(
+                    self.signal_at.clone(),
+                    format!(
+                        "signal `{s}` is not a column of trial `{}`; available: {}",
+                        t.name,
+                        avail.join(", ")
+                    ),
+                )));
             }
         }
-        best.map(|(n, _)| n.to_string()).ok_or_else(|| {
-            Error::stage(
-                "segmenter",
-                "afo: no trial has the motion columns x, y, z; set `signal`",
-            )
-        })
+        Ok(())
     }
 
-    /// Runs the oscillator over one trial's `signal` and returns its
+    /// The signal used for all trials: `signal`, or the candidate whose
+    /// velocity repeats most clearly — the mean autocorrelation strength
+    /// over the trials ([`taskframe_core::segmentation::period`]) within 0.1
+    /// of the largest, and of those the largest velocity energy — among the
+    /// motion axes `x`, `y`, `z` and `pc1`, the projection of the motion
+    /// onto the first principal component of its velocity (the main
+    /// direction of the strokes in the motion plane). Variance does not
+    /// decide: an approach along z has the most variance and no period.
+    pub fn choose(&self, trials: &[Trial]) -> Result<SignalChoice> {
+        if let Some(s) = &self.params.signal {
+            self.check_signal(s, trials)?;
+            return Ok(SignalChoice::column(s));
+        }
+        let xyz = ["x", "y", "z"];
+        if !trials
+            .iter()
+            .all(|t| xyz.iter().all(|c| t.motion.column(c).is_some()))
+        {
+            return Err(Error::stage(
+                "segmenter",
+                "afo: not every trial has the motion columns x, y, z; set `signal`",
+            ));
+        }
+        let coarse_of =
+            |t: &Trial, c: &SignalChoice| signal_samples(t, c).map(|(tt, y)| coarse(t, tt, &y));
+        // Velocity covariance of x, y, z pooled over trials.
+        let mut cov = [[0.0; 3]; 3];
+        let mut cols: Vec<[Coarse; 3]> = Vec::new();
+        for t in trials {
+            let cs: Vec<Coarse> = xyz
+                .iter()
+                .filter_map(|c| coarse_of(t, &SignalChoice::column(c)))
+                .collect();
+            let n = cs.iter().map(|c| c.velocity.len()).min().unwrap_or(0);
+            for (i, row) in cov.iter_mut().enumerate() {
+                for (j, v) in row.iter_mut().enumerate() {
+                    *v += (0..n)
+                        .map(|k| cs[i].velocity[k] * cs[j].velocity[k])
+                        .sum::<f64>();
+                }
+            }
+            let mut it = cs.into_iter();
+            if let (Some(a), Some(b), Some(c)) = (it.next(), it.next(), it.next()) {
+                cols.push([a, b, c]);
+            }
+        }
+        let mut candidates: Vec<SignalChoice> =
+            xyz.iter().map(|c| SignalChoice::column(c)).collect();
+        if let Some(d) = principal_direction(&cov) {
+            candidates.push(SignalChoice {
+                name: "pc1".into(),
+                direction: Some(d),
+                tried: Vec::new(),
+            });
+        }
+        let mut tried = Vec::new();
+        // (candidate, strength, velocity energy)
+        let mut scored: Vec<(usize, f64, f64)> = Vec::new();
+        for (ci, c) in candidates.iter().enumerate() {
+            let mut total = 0.0;
+            let mut energy = 0.0;
+            let mut all = true;
+            for (ti, t) in trials.iter().enumerate() {
+                let v = match (c.direction, cols.get(ti)) {
+                    (Some(d), Some(cs)) => {
+                        let n = cs.iter().map(|c| c.velocity.len()).min().unwrap_or(0);
+                        let rate = cs[0].rate;
+                        let v: Vec<f64> = (0..n)
+                            .map(|k| (0..3).map(|i| d[i] * cs[i].velocity[k]).sum())
+                            .collect();
+                        (v, rate)
+                    }
+                    (None, Some(cs)) => (cs[ci].velocity.clone(), cs[ci].rate),
+                    _ => match coarse_of(t, c) {
+                        Some(k) => (k.velocity, k.rate),
+                        None => {
+                            all = false;
+                            continue;
+                        }
+                    },
+                };
+                energy += v.0.iter().map(|x| x * x).sum::<f64>() / v.0.len().max(1) as f64;
+                match period(&v.0, v.1, PERIOD_RANGE.0, PERIOD_RANGE.1) {
+                    Some(p) => total += p.strength,
+                    None => all = false,
+                }
+            }
+            let score = all.then(|| total / trials.len() as f64);
+            tried.push((c.name.clone(), score));
+            if let Some(sc) = score {
+                scored.push((ci, sc, energy));
+            }
+        }
+        // Candidates within 0.1 of the strongest repeat equally well; of
+        // those the one that moves most (a harmonic such as the kerf's
+        // z = x²/2R repeats as clearly but barely moves), a recorded axis
+        // before the projection unless the projection moves 10 % more.
+        let top = scored.iter().map(|s| s.1).fold(f64::NEG_INFINITY, f64::max);
+        let best = scored
+            .iter()
+            .filter(|s| s.1 >= top - 0.1)
+            .map(|&(ci, _, e)| {
+                (
+                    ci,
+                    if candidates[ci].direction.is_some() {
+                        e / 1.1
+                    } else {
+                        e
+                    },
+                )
+            })
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        let mut choice = match best {
+            Some((i, _)) => candidates.swap_remove(i),
+            None => SignalChoice::column(
+                // Nothing repeats: the per-trial analysis explains it.
+                "x",
+            ),
+        };
+        choice.tried = tried;
+        Ok(choice)
+    }
+
+    /// The name of the signal used for all trials (see
+    /// [`AfoSegmenter::choose`]).
+    pub fn choose_signal(&self, trials: &[Trial]) -> Result<String> {
+        self.choose(trials).map(|c| c.name)
+    }
+
+    /// Runs the oscillator over one trial's column `signal` and returns its
     /// segments and diagnostics.
     pub fn analyze_trial(&self, trial: &Trial, signal: &str) -> Result<TrialAnalysis> {
+        self.check_signal(signal, std::slice::from_ref(trial))?;
+        self.analyze(trial, &SignalChoice::column(signal))
+    }
+
+    /// Runs the oscillator over one trial's chosen signal: period by
+    /// autocorrelation, active windows, then per window a forward and (with
+    /// `passes = 2`) a backward pass; keeps the locked cycles inside the
+    /// windows.
+    pub fn analyze(&self, trial: &Trial, choice: &SignalChoice) -> Result<TrialAnalysis> {
         let p = &self.params;
+        let signal = choice.name.as_str();
+        let tried = if choice.tried.is_empty() {
+            String::new()
+        } else {
+            format!("; signals tried: {}", choice.tried_text())
+        };
         let not_periodic = |why: String| {
             Error::stage(
                 "segmenter",
                 format!(
-                    "signal `{signal}` of trial `{}` did not converge to a periodic motion; use `manual` or `dtw` ({why})",
+                    "signal `{signal}` of trial `{}` did not converge to a periodic motion; use `manual` or `dtw` ({why}{tried})",
                     trial.name
                 ),
             )
         };
-        let stream = if trial.motion.column(signal).is_some() {
-            &trial.motion
-        } else {
-            &trial.force
-        };
-        let col = stream.column(signal).ok_or_else(|| {
+        let (st, col) = signal_samples(trial, choice).ok_or_else(|| {
             Error::Recipe(RecipeError::one(
                 self.signal_at.clone(),
                 format!(
@@ -493,17 +827,24 @@ impl AfoSegmenter {
         let n = ((b - a) * rate).floor() as usize + 1;
         let tq: Vec<f64> = (0..n).map(|k| a + k as f64 * dt).collect();
         let mut y = vec![0.0; n];
-        interpolate_into(&stream.t, col, &tq, &mut y);
+        interpolate_into(st, &col, &tq, &mut y);
         let mean = y.iter().sum::<f64>() / n as f64;
         let sd = (y.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n as f64).sqrt();
         if !(sd.is_finite() && sd > 1e-12 * mean.abs().max(1e-300)) {
             return Err(not_periodic("the signal is constant".into()));
         }
-        let u: Vec<f64> = y.iter().map(|v| (v - mean) / sd).collect();
-        let hint = match p.frequency_hint_hz {
-            Some(h) => h,
-            None => autocorrelation_frequency(&u, rate)
-                .ok_or_else(|| not_periodic("no period found by autocorrelation".into()))?,
+        // Period and active windows from the coarse velocity.
+        let cv = coarse(trial, st, &col);
+        let found = period(&cv.velocity, cv.rate, PERIOD_RANGE.0, PERIOD_RANGE.1);
+        let hint = match (p.frequency_hint_hz, found) {
+            (Some(h), _) => h,
+            (None, Some(f)) => 1.0 / f.period_s,
+            (None, None) => {
+                return Err(not_periodic(format!(
+                    "no period between {} s and {} s in the autocorrelation of its velocity",
+                    PERIOD_RANGE.0, PERIOD_RANGE.1
+                )))
+            }
         };
         if hint * 20.0 > rate {
             return Err(not_periodic(format!(
@@ -511,27 +852,233 @@ impl AfoSegmenter {
                 rate / 20.0
             )));
         }
+        let period_s = 1.0 / hint;
+        let strength = found.map_or(0.0, |f| f.strength);
+        let coarse_windows = active_windows(&cv.velocity, period_s * cv.rate);
+        let margin = 0.25 * period_s;
+        let windows: Vec<[f64; 2]> = if coarse_windows.is_empty() {
+            vec![[a, b]]
+        } else {
+            coarse_windows
+                .iter()
+                .map(|w| {
+                    [
+                        (cv.time(w[0]) - 0.5 / cv.rate - margin).max(a),
+                        (cv.time(w[1] - 1) + 0.5 / cv.rate + margin).min(b),
+                    ]
+                })
+                .collect()
+        };
+        // Normalise with the statistics of the active part.
+        let idx = |t: f64| (((t - a) * rate).round().max(0.0) as usize).min(n - 1);
+        let (mut s1, mut s2, mut cnt) = (0.0, 0.0, 0usize);
+        for w in &windows {
+            for v in &y[idx(w[0])..=idx(w[1])] {
+                s1 += v;
+                s2 += v * v;
+                cnt += 1;
+            }
+        }
+        let wm = s1 / cnt as f64;
+        let wsd = (s2 / cnt as f64 - wm * wm).max(0.0).sqrt();
+        let (wm, wsd) = if wsd > 1e-12 * wm.abs().max(1e-300) {
+            (wm, wsd)
+        } else {
+            (mean, sd)
+        };
+        let u: Vec<f64> = y.iter().map(|v| (v - wm) / wsd).collect();
+        let mut kept = Vec::new();
+        let mut rejected = Vec::new();
+        let mut converged_at = None;
+        let mut forward = (0, 0);
+        let mut best_error = f64::INFINITY;
+        let mut window_notes = Vec::new();
+        // Learning: one forward pass over the windows joined end to end
+        // learns the shape (Fourier series) and frequency, so that each
+        // window, however short, starts from a learned oscillator.
+        let learned = if windows.len() > 1 {
+            let joined: Vec<f64> = windows
+                .iter()
+                .flat_map(|w| u[idx(w[0])..=idx(w[1])].iter().copied())
+                .collect();
+            let cfg = AfoConfig::scaled(hint, p.coupling, p.learning_rate, p.harmonics);
+            let mut afo = Afo::new(cfg);
+            for &v in &joined {
+                afo.step(v, dt);
+            }
+            Some(afo)
+        } else {
+            None
+        };
+        for w in &windows {
+            // A fresh oscillator starts one period before the window, a
+            // learned one at the window.
+            let i0 = idx(w[0] - if learned.is_some() { 0.0 } else { period_s });
+            let i1 = idx(w[1] + period_s);
+            let r = self.run_window(
+                &u[i0..=i1],
+                a + i0 as f64 * dt,
+                hint,
+                dt,
+                b,
+                learned.as_ref(),
+            );
+            forward.0 += r.forward.0;
+            forward.1 += r.forward.1;
+            best_error = best_error.min(r.best_error);
+            if converged_at.is_none() {
+                converged_at = r.converged_at;
+            }
+            if r.converged_at.is_none() {
+                window_notes.push(format!(
+                    "window [{:.2}, {:.2}] s: {} of {} cycles locked, never {} in a row",
+                    w[0], w[1], r.forward.1, r.forward.0, p.window_cycles
+                ));
+            }
+            for mut c in r.kept {
+                let dur = c.end - c.start;
+                if !(0.5 * period_s..=1.6 * period_s).contains(&dur) {
+                    rejected.push(Rejected {
+                        start: c.start,
+                        end: c.end,
+                        reason: format!(
+                            "duration {dur:.3} s outside 0.5 to 1.6 times the period {period_s:.3} s (a missed or extra wrap)"
+                        ),
+                    });
+                    continue;
+                }
+                if p.snap {
+                    let r = 0.25 * period_s;
+                    c.start = snap(&y, a, dt, c.start, r, w, p.start_at, true);
+                    c.end = snap(&y, a, dt, c.end, r, w, p.start_at, false);
+                }
+                if c.start >= w[0] - 1e-9 && c.end <= w[1] + 1e-9 && c.end > c.start {
+                    kept.push(c);
+                } else {
+                    rejected.push(Rejected {
+                        start: c.start,
+                        end: c.end,
+                        reason: format!("outside the active window [{:.3}, {:.3}] s", w[0], w[1]),
+                    });
+                }
+            }
+            rejected.extend(
+                r.rejected
+                    .into_iter()
+                    .filter(|c| c.end > w[0] && c.start < w[1]),
+            );
+        }
+        kept.sort_by(|x, y| x.start.total_cmp(&y.start));
+        // Cuts moved apart by snapping meet in the middle; a cycle that
+        // overlaps the previous one by more than a quarter is dropped.
+        let mut clean: Vec<Cycle> = Vec::with_capacity(kept.len());
+        for mut c in kept {
+            if let Some(l) = clean.last_mut() {
+                let o = l.end - c.start;
+                if o > 0.25 * (c.end - c.start) {
+                    rejected.push(Rejected {
+                        start: c.start,
+                        end: c.end,
+                        reason: format!(
+                            "overlaps the previous cycle [{:.3}, {:.3}] s by {o:.3} s",
+                            l.start, l.end
+                        ),
+                    });
+                    continue;
+                }
+                if o > -0.1 * period_s {
+                    let mid = 0.5 * (l.end + c.start);
+                    l.end = mid;
+                    c.start = mid;
+                }
+            }
+            clean.push(c);
+        }
+        let kept = clean;
+        if kept.is_empty() {
+            let err = if best_error.is_finite() {
+                format!("smallest relative prediction error of a cycle {best_error:.2}, error_tolerance = {}", p.error_tolerance)
+            } else {
+                "no complete cycle".to_string()
+            };
+            return Err(not_periodic(format!(
+                "best period candidate {period_s:.3} s with autocorrelation strength {strength:.2}; {} active window(s); {}{}",
+                coarse_windows.len(),
+                if window_notes.is_empty() { "no locked cycle".to_string() } else { window_notes.join("; ") },
+                format_args!("; {err}")
+            )));
+        }
+        rejected.sort_by(|x, y| x.start.total_cmp(&y.start));
+        let frequency_hz =
+            kept.iter().map(|c| c.stats.omega).sum::<f64>() / kept.len() as f64 / TAU;
+        Ok(TrialAnalysis {
+            signal: signal.to_string(),
+            hint_hz: hint,
+            segments: kept
+                .iter()
+                .map(|c| Segment::linear(c.start, c.end))
+                .collect(),
+            converged_at: converged_at.unwrap_or(kept[0].start),
+            frequency_hz,
+            forward_cycles: forward,
+            windows: if coarse_windows.is_empty() {
+                Vec::new()
+            } else {
+                windows
+            },
+            quality: kept.iter().map(|c| c.stats.rel_error).collect(),
+            rejected,
+            period_s,
+            strength,
+        })
+    }
+
+    /// Forward (and backward) pass over `u` starting at time `t0`.
+    fn run_window(
+        &self,
+        u: &[f64],
+        t0: f64,
+        hint: f64,
+        dt: f64,
+        t_end: f64,
+        init: Option<&Afo>,
+    ) -> WindowCycles {
+        let p = &self.params;
+        let n = u.len();
         let cfg = AfoConfig::scaled(hint, p.coupling, p.learning_rate, p.harmonics);
         let criteria = self.criteria();
         let delta = p.start_at.delta();
-
+        let to_time = |pos: f64| (t0 + pos * dt).clamp(t0, t_end);
         let mut fwd = Afo::new(cfg);
-        let res = run_pass(&mut fwd, &u, dt, delta, &criteria);
-        let Some(conv) = res.converged_at else {
-            let locked = res.cycles.iter().filter(|c| c.3).count();
-            let mut errs: Vec<f64> = res.cycles.iter().map(|c| c.2.rel_error).collect();
-            errs.sort_by(f64::total_cmp);
-            let med = errs.get(errs.len() / 2).copied().unwrap_or(f64::INFINITY);
-            return Err(not_periodic(format!(
-                "{locked} of {} cycles locked, never {} in a row; median relative prediction error {med:.2}, tolerance {}",
-                res.cycles.len(),
-                p.window_cycles,
-                p.error_tolerance
-            )));
-        };
-        let converged_at = a + conv as f64 * dt;
-        let to_time = |pos: f64| (a + pos * dt).clamp(a, b);
-
+        if let Some(s) = init {
+            // The learned series at the phase that best predicts the
+            // window's first period (64 trial phases).
+            // The learned series at the phase (of 64) that best predicts
+            // the window's first period.
+            let len = (((TAU / s.omega()) / dt) as usize).clamp(1, n);
+            let step = (len / 150).max(1);
+            let mut best = (f64::INFINITY, 0.0, s.omega());
+            for f in [1.0] {
+                let omega = f * s.omega();
+                for j in 0..64 {
+                    let phi0 = TAU * j as f64 / 64.0;
+                    let e: f64 = (0..len)
+                        .step_by(step)
+                        .map(|k| (u[k] - s.predict(phi0 + omega * k as f64 * dt)).powi(2))
+                        .sum();
+                    if e < best.0 {
+                        best = (e, phi0, omega);
+                    }
+                }
+            }
+            fwd.set_state(best.1, best.2, s.alpha(), s.beta());
+        }
+        let res = run_pass(&mut fwd, u, dt, delta, &criteria);
+        let best_error = res
+            .cycles
+            .iter()
+            .map(|c| c.2.rel_error)
+            .fold(f64::INFINITY, f64::min);
         let forward: Vec<Cycle> = res
             .cycles
             .iter()
@@ -542,13 +1089,41 @@ impl AfoSegmenter {
                 locked,
             })
             .collect();
-        // Forward pass: the locked cycles from convergence on.
+        let counts = (forward.len(), forward.iter().filter(|c| c.locked).count());
+        let unlocked = |list: &[Cycle]| -> Vec<Rejected> {
+            list.iter()
+                .enumerate()
+                .filter(|(_, c)| !c.locked && c.end > c.start)
+                .map(|(i, c)| Rejected {
+                    start: c.start,
+                    end: c.end,
+                    reason: format!(
+                        "cycle not locked: {}",
+                        why_unlocked(
+                            &c.stats,
+                            i.checked_sub(1).map(|j| &list[j].stats),
+                            &criteria
+                        )
+                    ),
+                })
+                .collect()
+        };
+        let Some(conv) = res.converged_at else {
+            return WindowCycles {
+                kept: Vec::new(),
+                rejected: unlocked(&forward),
+                converged_at: None,
+                forward: counts,
+                best_error,
+            };
+        };
+        let converged_at = t0 + conv as f64 * dt;
         let mut kept: Vec<Cycle> = forward
             .iter()
             .filter(|c| c.locked && c.end > c.start && c.start >= converged_at - 0.5 * dt)
             .copied()
             .collect();
-        let forward_cycles = (forward.len(), forward.iter().filter(|c| c.locked).count());
+        let mut rejected = unlocked(&forward);
         if p.passes >= 2 {
             let (end, state) = res
                 .last_locked
@@ -564,7 +1139,7 @@ impl AfoSegmenter {
             let r = run_pass(&mut rev, &ur, dt, -delta, &criteria);
             // The reversed pass starts at forward position m; its position
             // q is forward position m − q.
-            let mut backward: Vec<Cycle> = r
+            let all_back: Vec<Cycle> = r
                 .cycles
                 .into_iter()
                 .map(|(s, e, stats, locked)| Cycle {
@@ -573,7 +1148,11 @@ impl AfoSegmenter {
                     stats,
                     locked,
                 })
+                .collect();
+            let mut backward: Vec<Cycle> = all_back
+                .iter()
                 .filter(|c| c.locked && c.end > c.start)
+                .copied()
                 .collect();
             backward.reverse();
             // Merge. A cycle found by both passes (overlap > 90 %) gets the
@@ -600,34 +1179,59 @@ impl AfoSegmenter {
                 }
             }
             backward.sort_by(|x, y| x.start.total_cmp(&y.start));
+            // A cycle unlocked forward but kept by the backward pass is not
+            // a rejection.
+            rejected.retain(|r| {
+                backward
+                    .iter()
+                    .map(|b| (b.end.min(r.end) - b.start.max(r.start)).max(0.0))
+                    .sum::<f64>()
+                    <= 0.5 * (r.end - r.start)
+            });
             kept = backward;
         }
-        if kept.is_empty() {
-            return Err(not_periodic("no locked cycle".into()));
+        WindowCycles {
+            kept,
+            rejected,
+            converged_at: Some(converged_at),
+            forward: counts,
+            best_error,
         }
-        let frequency_hz =
-            kept.iter().map(|c| c.stats.omega).sum::<f64>() / kept.len() as f64 / TAU;
-        Ok(TrialAnalysis {
-            signal: signal.to_string(),
-            hint_hz: hint,
-            segments: kept
-                .iter()
-                .map(|c| Segment::linear(c.start, c.end))
-                .collect(),
-            converged_at,
-            frequency_hz,
-            forward_cycles,
-        })
+    }
+
+    /// The segmentation of every trial with its report.
+    pub fn report(&self, trials: &[Trial]) -> Result<SegmentationReport> {
+        let choice = self.choose(trials)?;
+        let mut out = SegmentationReport {
+            method: "afo".into(),
+            quality: "relative prediction error rms(e)/std(u) of the cycle".into(),
+            trials: Vec::with_capacity(trials.len()),
+        };
+        for t in trials {
+            let a = self.analyze(t, &choice)?;
+            let periodic = back_to_back(&a.segments);
+            out.trials.push(TrialSegmentation {
+                trial: t.name.clone(),
+                signal: a.signal,
+                active: a.windows,
+                period_s: Some(a.period_s),
+                segments: a.segments,
+                quality: a.quality,
+                rejected: a.rejected,
+                periodic,
+            });
+        }
+        Ok(out)
     }
 }
 
 impl Segmenter for AfoSegmenter {
     fn segment(&self, trials: &[Trial]) -> Result<Vec<Vec<Segment>>> {
-        let signal = self.choose_signal(trials)?;
-        trials
-            .iter()
-            .map(|t| self.analyze_trial(t, &signal).map(|a| a.segments))
-            .collect()
+        Ok(self.report(trials)?.segments())
+    }
+
+    fn segment_report(&self, trials: &[Trial]) -> Result<SegmentationReport> {
+        self.report(trials)
     }
 }
 
@@ -657,7 +1261,7 @@ pub fn validate(p: &AfoParams, params: &PluginParams) -> std::result::Result<(),
     if !pos(p.coupling) {
         return Err(params.error(
             "coupling",
-            format!("coupling = {}: must be > 0 (default 10)", p.coupling),
+            format!("coupling = {}: must be > 0 (default 30)", p.coupling),
         ));
     }
     if !pos(p.learning_rate) {

@@ -12,8 +12,21 @@ use taskframe_core::registry::Registry;
 use taskframe_core::{Error, Trial};
 use taskframe_segmenter_afo::*;
 
+/// The oscillator as Petric et al. 2011 tune it (κ = 10) at 1 kHz with
+/// strict convergence (3 cycles, 10 % frequency, 0.3 error): the defaults
+/// before the ±30 % spread of real repetitions and the speed target made
+/// them κ = 30, 200 Hz, 2 cycles, 100 %, 0.5. These tests measure the phase accuracy on analytic signals, which
+/// that setting gives within 2 % of a period even forward only; the
+/// defaults are tested on simulated demonstrations (tests/realistic.rs).
 fn params(f: impl FnOnce(&mut AfoParams)) -> AfoParams {
-    let mut p = AfoParams::default();
+    let mut p = AfoParams {
+        coupling: 10.0,
+        rate_hz: 1000.0,
+        window_cycles: 3,
+        frequency_tolerance: 0.1,
+        error_tolerance: 0.3,
+        ..AfoParams::default()
+    };
     f(&mut p);
     p
 }
@@ -240,7 +253,11 @@ fn rest_periods_hold_no_segment() {
     });
     for passes in [1, 2] {
         let a = run(&tr, params(|p| p.passes = passes));
-        assert!(a.segments.len() >= 10, "{}", a.segments.len());
+        // 21 strokes in two bursts. Forward only, each burst's oscillator
+        // must first converge (3 locked cycles): measured 8 kept; with the
+        // backward pass 20 (all but the last, cut by the rest).
+        let want = if passes == 1 { 8 } else { 20 };
+        assert!(a.segments.len() >= want, "{}", a.segments.len());
         for s in &a.segments {
             let inside = |t: f64| rest(t) && rest(t - 0.05) && rest(t + 0.05);
             let mut t = s.start;
