@@ -424,3 +424,53 @@ fn explicit_models_without_offset_fits_are_refused() {
     )
     .unwrap();
 }
+
+/// A model whose offset fit is NaN makes the derivation fail naming the
+/// model (never a NaN in the strategy); a coefficient name that clashes
+/// with another model's residual is refused when the derivation is built.
+#[test]
+fn bad_offset_fits_are_errors() {
+    use taskframe_authority::{NamedModel, OffsetCheck, Peternel2017, Peternel2017Params};
+    use taskframe_core::plugin::{
+        Derivation, DynamicsModel, DynamicsSignals, OffsetFit, StiffnessParams,
+    };
+    #[derive(Clone)]
+    struct Bad(&'static str, f64);
+    impl DynamicsModel for Bad {
+        fn residuals(&self, _: &DynamicsSignals<'_>) -> Vec<(String, f64)> {
+            Vec::new()
+        }
+        fn offset_fits(&self, _: &DynamicsSignals<'_>) -> Vec<OffsetFit> {
+            vec![OffsetFit {
+                residual: "q_bad".into(),
+                q: self.1,
+                coefficient: self.0.into(),
+                value: 1.0,
+                bound: 2.0,
+            }]
+        }
+    }
+    let params = Peternel2017Params {
+        offset_check: OffsetCheck::Dynamics,
+        ..Peternel2017Params::default()
+    };
+    let msd = || NamedModel {
+        name: "mass-spring-damper".into(),
+        model: Box::new(taskframe_dynamics::MassSpringDamper),
+    };
+    let bad = |c: &'static str, q: f64| NamedModel {
+        name: "bad".into(),
+        model: Box::new(Bad(c, q)),
+    };
+    let e = Peternel2017::new(params.clone(), vec![msd(), bad("q_k", 0.1)]).unwrap_err();
+    assert!(e.to_string().contains("`q_k`"), "{e}");
+    let d = Peternel2017::new(params, vec![msd(), bad("c_bad", f64::NAN)]).unwrap();
+    let (p, text) = example("contour");
+    let recipe = Recipe::parse(RecipeSource::new(&p, text.as_str())).unwrap();
+    let phase = analyze(&recipe).unwrap().phase;
+    let e = d.derive(&phase, &StiffnessParams::default()).unwrap_err();
+    assert!(
+        e.to_string().contains("`bad`") && e.to_string().contains("q_bad"),
+        "{e}"
+    );
+}

@@ -444,3 +444,22 @@ proptest::proptest! {
         }
     }
 }
+
+/// `[derivation.model.viscous-friction]`: a positive `b_max` is accepted
+/// (its effect is tested in `viscous_offset_fit_known_answers`), a bound
+/// ≤ 0 is an error naming file, line and key.
+#[test]
+fn a_recipe_sets_the_viscous_models_parameters() {
+    let base = "[data]\nplugin = \"recorded\"\ntrials = [\"unused\"]\n\n[derivation]\nplugin = \"peternel2017\"\noffset_check = \"dynamics\"\ndynamics = [\"mass-spring-damper\", \"viscous-friction\"]\n";
+    let build = |extra: &str| {
+        let text = format!("{base}{extra}");
+        let recipe = Recipe::parse(RecipeSource::new("mem/r.toml", text.as_str())).unwrap();
+        AnalysisStages::build(&recipe)
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    };
+    build("").unwrap();
+    build("\n[derivation.model.viscous-friction]\nb_max = 40.0\n").unwrap();
+    let e = build("\n[derivation.model.viscous-friction]\nb_max = 0.0\n").unwrap_err();
+    assert!(e.contains("mem/r.toml:11") && e.contains("b_max"), "{e}");
+}
