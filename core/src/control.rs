@@ -130,6 +130,10 @@ pub trait Controller: Send + Sync + dyn_clone::DynClone {
     fn needs_cartesian_inertia(&self) -> bool {
         false
     }
+    /// Clears the force loop's integrator (called when contact is lost, so
+    /// that the wound-up integral does not throw the tool at the surface).
+    /// Allocation-free. Default: nothing.
+    fn reset_force_integrator(&mut self) {}
     /// One control period.
     fn step(&mut self, input: &ControlInput, setpoint: &Setpoint, out: &mut ControlOutput);
 }

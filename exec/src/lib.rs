@@ -961,6 +961,11 @@ pub fn execute(
                 {
                     touching[i] = false;
                     contact_losses += 1;
+                    // Recovery: the force loop keeps pushing with the
+                    // reference (feed-forward and damping: at most
+                    // F_d / force_damping toward the surface) with its
+                    // wound-up integral cleared.
+                    ctl.reset_force_integrator();
                     push_event(
                         &mut events,
                         &mut dropped_events,

@@ -282,4 +282,61 @@ fn a_failed_factorisation_is_an_event_not_an_identity() {
 #[test]
 fn the_records_stay_bounded() {
     assert!(MAX_RECORDS * std::mem::size_of::<taskframe_exec::Sample>() < 200 << 20);
+    // 100 kHz for 16 s of robot time (approach, contact wait, ramp, 3 s of
+    // task) is about 1.6 million cycles: every 4th is recorded.
+    let (path, text) = wiping();
+    let t = with(&text, "robot", "period_s = 1e-5");
+    let t = t.replace("duration_s = 12.0", "duration_s = 3.0");
+    let e = run(&path, t);
+    assert_eq!(e.record_every, 4);
+    assert!(e.samples.len() <= MAX_RECORDS);
+    let dt = e.samples[1].t - e.samples[0].t;
+    assert!((dt - 4e-5).abs() < 1e-9, "{dt}");
+    assert!(e.stable, "{:?}", e.events);
+    assert!(e.axes[&taskframe_core::Axis::X].position_rmse.unwrap() < 5e-3);
+}
+
+#[test]
+fn contact_lost_on_a_rough_surface_is_an_event_and_recovered() {
+    // Waviness of 2 mm at 5 cm (slope 0.25) at the example's tempo (ridges at
+    // about 10 Hz):
+    // the sponge leaves the surface on crests and comes back.
+    let (path, text) = wiping();
+    let t = with(
+        &text,
+        "environment",
+        "waviness_amplitude = 0.002\nwaviness_wavelength = 0.05",
+    );
+    let t = t.replace("duration_s = 12.0", "duration_s = 4.0");
+    let e = run(&path, t);
+    let lost = e
+        .events
+        .iter()
+        .filter(|ev| ev.what == "contact lost on a force axis")
+        .count();
+    let back = e
+        .events
+        .iter()
+        .filter(|ev| ev.what == "contact regained on a force axis")
+        .count();
+    eprintln!(
+        "losses {} events {lost}/{back}: {:?}",
+        e.contact_losses, e.events
+    );
+    assert!(e.contact_losses >= 1 && lost >= 1 && back >= 1);
+    // Recovered every time without a safe stop (the integrator is cleared
+    // and the force loop brings the tool back), in contact most of the time
+    // (72 % measured: the force loop cannot follow 10 Hz ridges).
+    assert!(!e.safe_stop, "{:?}", e.events);
+    let exec: Vec<_> = e
+        .samples
+        .iter()
+        .filter(|s| s.phase == taskframe_exec::RunPhase::Execute)
+        .collect();
+    let touching = exec.iter().filter(|s| -s.f[2] > 1.0).count();
+    assert!(
+        touching as f64 > 0.6 * exec.len() as f64,
+        "{touching} of {}",
+        exec.len()
+    );
 }

@@ -5,8 +5,9 @@
 //!
 //! `cargo bench -p taskframe-hybrid --bench step`
 
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::{Isometry3, Matrix6, Vector6};
+use std::hint::black_box;
 use taskframe_core::control::{
     ControlInput, ControlOutput, Controller, Jacobian, JointMatrix, JointVector, Setpoint,
 };

@@ -457,6 +457,10 @@ impl Controller for HybridController {
         true
     }
 
+    fn reset_force_integrator(&mut self) {
+        self.integral = Vector6::zeros();
+    }
+
     fn step(&mut self, input: &ControlInput, sp: &Setpoint, out: &mut ControlOutput) {
         out.event = None;
         if self.safe_stop {
