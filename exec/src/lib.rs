@@ -20,8 +20,16 @@
 //! 5. **measure**: per axis RMSE after `settling_s` (counted from the start
 //!    of execution and from every schedule change), stability, events.
 //!
+//! The controller gets only what a real robot's client has: the measured
+//! state and the robot's (nominal) model — Λ as reported, or computed from
+//! M and J; a cycle without a valid model keeps the last one and raises an
+//! event, and a controller that needs Λ does not start without it (no
+//! silent identity). `[run]` parameters have documented ranges
+//! ([`RUN_RANGES`], at most [`MAX_CYCLES`] cycles); the records are bounded
+//! ([`MAX_RECORDS`]). A safe stop makes the run a failure ([`failure`]).
+//!
 //! The loop preallocates its records; one control cycle (primitives,
-//! controller, robot) allocates nothing.
+//! controller, robot) allocates nothing (tested over the whole loop).
 #![forbid(unsafe_code)]
 
 use std::collections::BTreeMap;
