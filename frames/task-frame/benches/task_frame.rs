@@ -38,6 +38,19 @@ fn bench(c: &mut Criterion) {
             BatchSize::LargeInput,
         )
     });
+    // The set of the `analyze` benchmark has no orientation columns.
+    let mut plain = trials.clone();
+    for t in &mut plain {
+        t.motion.names.truncate(3);
+        t.motion.columns.truncate(3);
+    }
+    g.bench_function("estimate_position_only", |b| {
+        b.iter_batched_ref(
+            || plain.clone(),
+            |t| est.apply(t).unwrap(),
+            BatchSize::LargeInput,
+        )
+    });
     let given = Given {
         params: GivenParams {
             orientation: OrientationMode::Relative,

@@ -215,17 +215,20 @@ pub fn estimate_frame(trial: &Trial, p: &EstimateParams) -> Result<Estimated> {
         )));
     }
     let m = in_contact.len() as f64;
-    let mut c: Vector3<f64> = Vector3::zeros();
+    // Centroid and covariance in one pass, about the first contact sample
+    // (shifted data keeps the sums well conditioned).
+    let k0 = in_contact[0];
+    let o = Vector3::new(x[k0], y[k0], z[k0]);
+    let mut s1: Vector3<f64> = Vector3::zeros();
+    let mut s2: Matrix3<f64> = Matrix3::zeros();
     for &k in &in_contact {
-        c += Vector3::new(x[k], y[k], z[k]);
+        let d = Vector3::new(x[k] - o.x, y[k] - o.y, z[k] - o.z);
+        s1 += d;
+        s2 += d * d.transpose();
     }
-    c /= m;
-    let mut cov: Matrix3<f64> = Matrix3::zeros();
-    for &k in &in_contact {
-        let d = Vector3::new(x[k], y[k], z[k]) - c;
-        cov += d * d.transpose();
-    }
-    cov /= m;
+    let mean_d = s1 / m;
+    let c = o + mean_d;
+    let cov: Matrix3<f64> = s2 / m - mean_d * mean_d.transpose();
     let [(l1, _), (l2, _), (l3, e3)] = eigen_desc(cov);
     let mut n_p = e3;
     if n_p.dot(&n_f) < 0.0 {
@@ -276,9 +279,11 @@ pub fn estimate_frame(trial: &Trial, p: &EstimateParams) -> Result<Estimated> {
     let p_tw = -(r_tw * c);
     // Tool axis cross-check: the mean sensor z axis (acute angle).
     let tool_axis_angle_deg = column3(&trial.motion, ["rx", "ry", "rz"]).map(|[a, b, cc]| {
+        // A cross-check figure: at most ~2000 samples suffice.
+        let stride = (in_contact.len() / 2000).max(1);
         let mut s: Vector3<f64> = Vector3::zeros();
-        for &k in &in_contact {
-            let q = UnitQuaternion::from_scaled_axis(Vector3::new(a[k], b[k], cc[k]));
+        for &k in in_contact.iter().step_by(stride) {
+            let q = quat_from_rotvec(Vector3::new(a[k], b[k], cc[k]));
             s += q * Vector3::z();
         }
         let ang = angle_deg(&s, &zax);
@@ -307,7 +312,12 @@ pub fn estimate_frame(trial: &Trial, p: &EstimateParams) -> Result<Estimated> {
 /// `p_T = R_TW p_W + p_TW`, forces and torques `f_T = R_TW f_W`, tool
 /// orientation `R_TS = R_TW R_WS` (written back as a rotation vector).
 pub fn apply_transform(trial: &mut Trial, tr: &Transform) {
-    let r = tr.rotation();
+    transform_trial(trial, tr, false);
+}
+
+/// Positions, forces and torques of [`apply_transform`].
+fn map_vectors(trial: &mut Trial, tr: &Transform) {
+    let r = tr.rotation().to_rotation_matrix();
     let p = tr.translation();
     let rotate = |s: &mut Stream, names: [&str; 3], offset: Option<&Vector3<f64>>| {
         let idx: Option<Vec<usize>> = names
@@ -333,27 +343,6 @@ pub fn apply_transform(trial: &mut Trial, tr: &Transform) {
     rotate(&mut trial.motion, ["x", "y", "z"], Some(&p));
     rotate(&mut trial.force, ["fx", "fy", "fz"], None);
     rotate(&mut trial.force, ["tx", "ty", "tz"], None);
-    map_orientation(&mut trial.motion, |q| r * q);
-}
-
-/// Applies `f` to every orientation sample (`rx ry rz`) of `s`.
-fn map_orientation(s: &mut Stream, mut f: impl FnMut(UnitQuaternion<f64>) -> UnitQuaternion<f64>) {
-    let idx: Option<Vec<usize>> = ["rx", "ry", "rz"]
-        .iter()
-        .map(|n| s.names.iter().position(|c| c == n))
-        .collect();
-    let Some(idx) = idx else { return };
-    for k in 0..s.len() {
-        let q = UnitQuaternion::from_scaled_axis(Vector3::new(
-            s.columns[idx[0]][k],
-            s.columns[idx[1]][k],
-            s.columns[idx[2]][k],
-        ));
-        let v = f(q).scaled_axis();
-        for (j, &i) in idx.iter().enumerate() {
-            s.columns[i][k] = v[j];
-        }
-    }
 }
 
 /// Mean of unit quaternions with sign alignment: each `q_k` is taken with
@@ -383,14 +372,96 @@ pub fn mean_orientation(q: &[UnitQuaternion<f64>]) -> Option<UnitQuaternion<f64>
 /// the axes do not wrap at ±π. Returns `R_ref`, or `None` without
 /// orientation columns.
 pub fn relative_orientation(s: &mut Stream) -> Option<UnitQuaternion<f64>> {
-    let [a, b, c] = column3(s, ["rx", "ry", "rz"])?;
-    let q: Vec<UnitQuaternion<f64>> = (0..a.len())
-        .map(|k| UnitQuaternion::from_scaled_axis(Vector3::new(a[k], b[k], c[k])))
-        .collect();
+    let q = orientations(s)?;
     let r_ref = mean_orientation(&q)?;
     let inv = r_ref.inverse();
-    map_orientation(s, |q| q * inv);
+    write_orientations(s, &q, |q| q * inv);
     Some(r_ref)
+}
+
+/// `exp`: the unit quaternion of rotation vector `r` (axis × angle):
+/// `(cos(θ/2), sin(θ/2) r/θ)`, θ = |r| (first-order series below 1e-8).
+#[inline]
+pub fn quat_from_rotvec(r: Vector3<f64>) -> UnitQuaternion<f64> {
+    let theta = r.norm();
+    let (w, k) = if theta < 1e-8 {
+        (1.0 - theta * theta / 8.0, 0.5)
+    } else {
+        let (s, c) = (0.5 * theta).sin_cos();
+        (c, s / theta)
+    };
+    UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(w, k * r.x, k * r.y, k * r.z))
+}
+
+/// `log`: the rotation vector of `q` with the angle in [0, π]:
+/// `angle = 2 atan2(|v|, |w|)` on the hemisphere w ≥ 0.
+#[inline]
+pub fn rotvec_from_quat(q: &UnitQuaternion<f64>) -> Vector3<f64> {
+    let mut c = *q.quaternion();
+    if c.w < 0.0 {
+        c = -c;
+    }
+    let v = c.vector();
+    let n = v.norm();
+    if n == 0.0 {
+        return Vector3::zeros();
+    }
+    v * (2.0 * n.atan2(c.w) / n)
+}
+
+/// The orientation samples (`rx ry rz`) of `s` as quaternions.
+fn orientations(s: &Stream) -> Option<Vec<UnitQuaternion<f64>>> {
+    let [a, b, c] = column3(s, ["rx", "ry", "rz"])?;
+    Some(
+        (0..a.len())
+            .map(|k| quat_from_rotvec(Vector3::new(a[k], b[k], c[k])))
+            .collect(),
+    )
+}
+
+/// Writes `q` (one per sample) back as `rx ry rz`, each mapped by `f`.
+fn write_orientations(
+    s: &mut Stream,
+    q: &[UnitQuaternion<f64>],
+    f: impl Fn(&UnitQuaternion<f64>) -> UnitQuaternion<f64>,
+) {
+    let idx: Option<Vec<usize>> = ["rx", "ry", "rz"]
+        .iter()
+        .map(|n| s.names.iter().position(|c| c == n))
+        .collect();
+    let Some(idx) = idx else { return };
+    for (k, qk) in q.iter().enumerate() {
+        let v = rotvec_from_quat(&f(qk));
+        for (j, &i) in idx.iter().enumerate() {
+            s.columns[i][k] = v[j];
+        }
+    }
+}
+
+/// Maps `trial` by `tr` like [`apply_transform`] and, with `relative`,
+/// makes the orientation relative to its mean like
+/// [`relative_orientation`], converting each orientation sample once.
+/// Returns `R_ref` where made relative.
+pub fn transform_trial(
+    trial: &mut Trial,
+    tr: &Transform,
+    relative: bool,
+) -> Option<UnitQuaternion<f64>> {
+    let r = tr.rotation();
+    map_vectors(trial, tr);
+    let q: Vec<UnitQuaternion<f64>> = orientations(&trial.motion)?
+        .into_iter()
+        .map(|q| r * q)
+        .collect();
+    if relative {
+        let r_ref = mean_orientation(&q)?;
+        let inv = r_ref.inverse();
+        write_orientations(&mut trial.motion, &q, |q| q * inv);
+        Some(r_ref)
+    } else {
+        write_orientations(&mut trial.motion, &q, |q| *q);
+        None
+    }
 }
 
 fn quat_array(q: &UnitQuaternion<f64>) -> [f64; 4] {
@@ -429,11 +500,8 @@ impl TaskFrame for Estimate {
         let mut out = TaskFrameOutcome::default();
         for t in trials.iter_mut() {
             let e = estimate_frame(t, p)?;
-            apply_transform(t, &e.transform);
-            let reference = match p.orientation {
-                OrientationMode::Relative => relative_orientation(&mut t.motion),
-                OrientationMode::Absolute => None,
-            };
+            let reference =
+                transform_trial(t, &e.transform, p.orientation == OrientationMode::Relative);
             let c = &e.confidence;
             let warn = |msg: String| {
                 Warning::new(kinds::LOW_CONFIDENCE, msg)

@@ -206,3 +206,24 @@ fn given_moves_nothing() {
     assert!(out.frames[0].reference_orientation.is_none());
     assert!(out.warnings.is_empty());
 }
+
+#[test]
+fn rotation_vector_conversions_match_nalgebra() {
+    use taskframe_task_frame::{quat_from_rotvec, rotvec_from_quat};
+    for r in [
+        Vector3::new(0.1, -0.2, 0.3),
+        Vector3::new(1e-10, 0.0, -2e-10),
+        Vector3::new(0.0, 3.1, 0.0),
+        Vector3::new(-2.0, 1.0, 1.5),
+        Vector3::zeros(),
+    ] {
+        let q = quat_from_rotvec(r);
+        let want = UnitQuaternion::from_scaled_axis(r);
+        assert!(q.angle_to(&want) < 1e-14, "{r}");
+        assert!((q.quaternion().norm() - 1.0).abs() < 1e-15);
+        assert!(
+            (rotvec_from_quat(&q) - want.scaled_axis()).norm() < 1e-13,
+            "{r}"
+        );
+    }
+}
