@@ -15,6 +15,15 @@
 //! the `taskframe-dynamics` crate) whether a force pattern is a side effect
 //! of the motion.
 //!
+//! With `offset_check = "dynamics"` (default `"none"`, the paper), a force
+//! offset that passes condition 1 on an axis whose motion is consistent is
+//! also tested against the models' offset fits
+//! ([`taskframe_core::plugin::DynamicsModel::offset_fits`], e.g. Coulomb
+//! friction along a one-way stroke in `taskframe-friction`); where condition
+//! 1 wins although `w_pos > offset_warning_ratio × w_th`, the strategy
+//! carries a `consistent_motion_offset` warning (docs/derivation.md,
+//! "Offset check").
+//!
 //! Division by zero follows one rule everywhere ([`ratio`]): `a/0 = +∞` for
 //! `a > 0` and `0/0 = 0`, so no NaN reaches a decision or the strategy.
 #![forbid(unsafe_code)]
