@@ -1,5 +1,12 @@
-//! Emulator of the Sunrise FRI controller side: the simulated LWR
-//! (`sim-lwr`) behind the FRI session state machine, over UDP.
+//! Emulator of the Sunrise FRI controller side: the simulated arm
+//! (`sim-lwr` with an LBR iiwa / Med model) behind the FRI session state
+//! machine, over UDP, as the controller towards any correct client: it
+//! sends from the controller's port (default bind `0.0.0.0:30200`), runs
+//! the robot application's client command mode (`position`: a stiff servo
+//! to the commanded joint positions; `torque`, `wrench`: overlays on the
+//! application's joint impedance), sends its IOs and requested
+//! transformation ids and takes the client's values, and closes the session
+//! with a message in IDLE at the end of its run (docs/fri.md).
 //!
 //! Every send period the emulator sends a monitoring message to the client
 //! (default `127.0.0.1:30200`), collects the answers, computes the
@@ -15,7 +22,10 @@
 //!   cycles with valid answers;
 //! - any MONITORING_READY / COMMANDING_* → MONITORING_WAIT when quality
 //!   drops below GOOD, or (commanding) on an invalid command (missing or
-//!   non-finite joint positions, missing torques in torque mode).
+//!   non-finite joint positions, missing torques in torque mode, a wrench
+//!   missing in wrench mode, a bad transformation or IO write; counted by
+//!   reason, [`InvalidCommands`]);
+//! - at the end of the run (`max_cycles`, `stop`) → IDLE, sent once.
 //!
 //! Quality over the last `quality_window` expected answers (every
 //! `receive_multiplier`-th message): answer rate r of answers in time
@@ -24,11 +34,13 @@
 //! else POOR; a mean latency above `latency_limit_ms` caps it at FAIR. A
 //! window with fewer than half its expected answers is POOR.
 //!
-//! The simulation in COMMANDING_ACTIVE gets the last valid command:
-//! `JOINT_POSITION` (the joint-impedance set point, stiffness and damping =
-//! `sim-lwr`'s `joint_stiffness` / `joint_damping`) plus `JOINT_TORQUE`
-//! (torque mode) or `WRENCH` (wrench mode, task-frame axes); in every other
-//! state it holds (`HOLD`, `sim-lwr`'s hold).
+//! The simulation in COMMANDING_ACTIVE gets the last valid command: in
+//! position mode the servo torque M(q) [ω² (q_cmd − q) − 2 ω q̇]; in torque
+//! and wrench mode the application's joint impedance K_j (q_cmd − q) −
+//! 2 ζ_j √(K_j M_jj) q̇ (`joint_stiffness`, `joint_damping`; all zero:
+//! `sim-lwr`'s own `joint_stiffness` / `joint_damping` around `q_cmd`) plus
+//! the torque overlay or the wrench (task-frame axes); in every other state
+//! it holds (`HOLD`, `sim-lwr`'s hold).
 //!
 //! Pacing: `realtime` sends on a wall-clock grid of the send period (a real
 //! controller); `lockstep` sends the next message as soon as the answer
@@ -192,7 +204,8 @@ impl InvalidCommands {
 pub struct EmulatorParams {
     /// The client's address (where monitoring messages go).
     pub client: String,
-    /// Local address to bind (port 0: ephemeral).
+    /// Local address to bind, the controller's address: the client gets
+    /// the messages from it (default port 30200; port 0: ephemeral, tests).
     pub bind: String,
     /// Wire format: `"1.15"` or `"2.7"`.
     pub sdk: String,
