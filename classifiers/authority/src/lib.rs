@@ -42,6 +42,7 @@ use taskframe_core::registry::{ParamDoc, PluginEntry, Registry};
 use taskframe_core::strategy::{AxisDecision, Strategy};
 use taskframe_core::{Axis, Error, PhaseSet, RecipeError};
 
+pub use decide::CONSISTENT_MOTION_OFFSET;
 pub use numeric::{derivative_into, mean, range, ratio};
 pub use stiffness::s_factor;
 

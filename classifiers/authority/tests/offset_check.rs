@@ -156,6 +156,7 @@ fn contour_friction_is_a_side_effect_with_offset_check() {
             .iter()
             .find(|w| w.axis.as_deref() == Some("x"))
             .unwrap_or_else(|| panic!("seed {seed}: no warning on x: {:?}", none.warnings));
+        assert_eq!(w.kind, taskframe_authority::CONSISTENT_MOTION_OFFSET);
         assert_eq!(w.kind, "consistent_motion_offset");
         assert!(
             w.message.contains("offset_check = \"dynamics\""),
