@@ -589,7 +589,7 @@ fn fri_emulator_closes_the_session_on_ctrl_c() {
     let client = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
     let addr = client.local_addr().unwrap().to_string();
     let recipe = examples_dir().join("wiping-iiwa.toml");
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_taskframe"))
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_taskframe"))
         .args(["fri-emulator".as_ref(), recipe.as_os_str()])
         .args(["--client", &addr, "--bind", "127.0.0.1:0"])
         .stdout(std::process::Stdio::piped())

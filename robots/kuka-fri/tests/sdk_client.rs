@@ -145,7 +145,7 @@ impl Enc {
         }
     }
     fn uint(&mut self, f: u32, v: u64) -> &mut Self {
-        self.var(((f as u64) << 3) | 0);
+        self.var((f as u64) << 3);
         self.var(v);
         self
     }
@@ -474,8 +474,8 @@ fn overlay_mode(sdk: &str, mode: EmulatedMode, client_mode: u64) {
     check_session(&seen, &r, client_mode);
     let (q, c) = (&seen.last_q, &seen.last_cmd_q);
     assert!((q[6] - c[6]).abs() < 0.03, "A7 {} vs {}", q[6], c[6]);
-    for j in 0..6 {
-        assert!((q[j] - seen.first_q[j]).abs() < 5e-3, "A{} moved", j + 1);
+    for (j, (a, b)) in q.iter().zip(&seen.first_q).take(6).enumerate() {
+        assert!((a - b).abs() < 5e-3, "A{} moved", j + 1);
     }
 }
 
