@@ -96,7 +96,7 @@ pub struct AfoParams {
     pub passes: u8,
     /// Where a segment starts (`maximum`).
     pub start_at: StartAt,
-    /// Consecutive locked cycles that mean "converged" (2).
+    /// Consecutive locked cycles that mean "converged" (1).
     pub window_cycles: usize,
     /// Largest relative cycle-to-cycle change of the cycle duration T of a
     /// locked cycle; `|T Ω̄/2π − 1|` may be twice this (1.0: repetitions whose durations spread by ±30 % stay locked; a cycle must also last 0.5 to 1.6 periods).
@@ -124,7 +124,7 @@ impl Default for AfoParams {
             rate_hz: 200.0,
             passes: 2,
             start_at: StartAt::Maximum,
-            window_cycles: 2,
+            window_cycles: 1,
             frequency_tolerance: 1.0,
             error_tolerance: 0.5,
             min_amplitude: 0.2,
@@ -187,7 +187,7 @@ pub const PARAM_DOCS: &[ParamDoc] = &[
     ParamDoc {
         name: "window_cycles",
         ty: "integer",
-        default: "2",
+        default: "1",
         doc: "consecutive locked cycles that mean converged, 1..=32",
     },
     ParamDoc {
@@ -912,17 +912,35 @@ impl AfoSegmenter {
         };
         for w in &windows {
             // A fresh oscillator starts one period before the window, a
-            // learned one at the window.
+            // learned one at the window, from each of four phases a quarter
+            // cycle apart around the best-fitting one; the start that keeps
+            // the most cycles (then the smallest error) is used.
             let i0 = idx(w[0] - if learned.is_some() { 0.0 } else { period_s });
             let i1 = idx(w[1] + period_s);
-            let r = self.run_window(
-                &u[i0..=i1],
-                a + i0 as f64 * dt,
-                hint,
-                dt,
-                b,
-                learned.as_ref(),
-            );
+            let run = |shift: f64| {
+                self.run_window(
+                    &u[i0..=i1],
+                    a + i0 as f64 * dt,
+                    hint,
+                    dt,
+                    b,
+                    learned.as_ref().map(|l| (l, shift)),
+                )
+            };
+            let r = if learned.is_some() {
+                [0.0, FRAC_PI_2, PI, 3.0 * FRAC_PI_2]
+                    .into_iter()
+                    .map(run)
+                    .max_by(|x, y| {
+                        let q = |r: &WindowCycles| {
+                            r.kept.iter().map(|c| c.stats.rel_error).sum::<f64>()
+                        };
+                        x.kept.len().cmp(&y.kept.len()).then(q(y).total_cmp(&q(x)))
+                    })
+                    .expect("four starts")
+            } else {
+                run(0.0)
+            };
             forward.0 += r.forward.0;
             forward.1 += r.forward.1;
             best_error = best_error.min(r.best_error);
@@ -1041,7 +1059,7 @@ impl AfoSegmenter {
         hint: f64,
         dt: f64,
         t_end: f64,
-        init: Option<&Afo>,
+        init: Option<(&Afo, f64)>,
     ) -> WindowCycles {
         let p = &self.params;
         let n = u.len();
@@ -1050,7 +1068,7 @@ impl AfoSegmenter {
         let delta = p.start_at.delta();
         let to_time = |pos: f64| (t0 + pos * dt).clamp(t0, t_end);
         let mut fwd = Afo::new(cfg);
-        if let Some(s) = init {
+        if let Some((s, shift)) = init {
             // The learned series at the phase that best predicts the
             // window's first period (64 trial phases).
             // The learned series at the phase (of 64) that best predicts
@@ -1071,7 +1089,7 @@ impl AfoSegmenter {
                     }
                 }
             }
-            fwd.set_state(best.1, best.2, s.alpha(), s.beta());
+            fwd.set_state(best.1 + shift, best.2, s.alpha(), s.beta());
         }
         let res = run_pass(&mut fwd, u, dt, delta, &criteria);
         let best_error = res

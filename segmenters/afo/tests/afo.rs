@@ -15,7 +15,7 @@ use taskframe_segmenter_afo::*;
 /// The oscillator as Petric et al. 2011 tune it (κ = 10) at 1 kHz with
 /// strict convergence (3 cycles, 10 % frequency, 0.3 error): the defaults
 /// before the ±30 % spread of real repetitions and the speed target made
-/// them κ = 30, 200 Hz, 2 cycles, 100 %, 0.5. These tests measure the phase accuracy on analytic signals, which
+/// them κ = 30, 200 Hz, 1 cycle, 100 %, 0.5. These tests measure the phase accuracy on analytic signals, which
 /// that setting gives within 2 % of a period even forward only; the
 /// defaults are tested on simulated demonstrations (tests/realistic.rs).
 fn params(f: impl FnOnce(&mut AfoParams)) -> AfoParams {
