@@ -69,6 +69,15 @@ fn models_of_the_wrong_controller_are_refused() {
             "[robot]\nplugin = \"kuka-fri\"\nmodel = \"ur5\"\n",
             "unknown robot model `ur5`",
         ),
+        // sim-lwr's own `model` key: unknown, or given with `urdf`.
+        (
+            "[robot]\nplugin = \"sim-lwr\"\nmodel = \"iiwa\"\n",
+            "expected one of lwr4+, iiwa7, iiwa14, med7, med14",
+        ),
+        (
+            "[robot]\nplugin = \"sim-lwr\"\nmodel = \"iiwa7\"\nurdf = \"x.urdf\"\n",
+            "give `model` or `urdf`, not both",
+        ),
     ];
     for (text, word) in cases {
         let (_d, f) = write(text);
