@@ -205,6 +205,70 @@ impl Bag {
     ) -> Result<()> {
         let max_chunk =
             check_chunk_sizes(bytes).map_err(|msg| Error::data(Location::file(file), msg))?;
+        let mut d = Dispatch {
+            bag: &self.path,
+            file,
+            wants,
+            counts,
+            schemas: Vec::new(),
+            chans: Vec::new(),
+            last: None,
+        };
+        // Fast path: a well-formed file's chunks decompressed by worker
+        // threads while this one decodes them in file order. Anything unusual
+        // at the top level goes to the mcap crate's reader, whose errors are
+        // the detailed ones.
+        if let Some((segments, chunks)) = fast_segments(bytes) {
+            let workers = std::thread::available_parallelism()
+                .map_or(1, |n| n.get())
+                .clamp(1, 4);
+            return std::thread::scope(|sc| {
+                let mut rxs = Vec::new();
+                for w in 0..workers {
+                    let (tx, rx) = std::sync::mpsc::sync_channel::<Option<Vec<u8>>>(4);
+                    rxs.push(rx);
+                    let chunks = &chunks;
+                    sc.spawn(move || {
+                        for c in chunks.iter().skip(w).step_by(workers) {
+                            if tx.send(decompress(c.0, c.1, c.2)).is_err() {
+                                return; // the reader stopped (an error)
+                            }
+                        }
+                    });
+                }
+                let mut next_chunk = 0usize;
+                for seg in &segments {
+                    let owned;
+                    let records: &[u8] = match seg {
+                        Segment::Record(op, body) => {
+                            d.record(*op, body, scan, f)?;
+                            continue;
+                        }
+                        Segment::Stored(r) => r,
+                        Segment::Compressed(at) => {
+                            let got = rxs[next_chunk % workers].recv().ok().flatten();
+                            next_chunk += 1;
+                            owned = got.ok_or_else(|| {
+                                d.corrupt(
+                                    &format!("the chunk at byte {at} does not decompress to its declared size"),
+                                    scan,
+                                )
+                            })?;
+                            &owned
+                        }
+                    };
+                    let mut pos = 0usize;
+                    while pos < records.len() {
+                        let Some((op, body, next)) = record_at(records, pos) else {
+                            return Err(d.corrupt(&"a record overruns its chunk", scan));
+                        };
+                        d.record(op, body, scan, f)?;
+                        pos = next;
+                    }
+                }
+                Ok(())
+            });
+        }
         // The sans-io reader, with every record bounded (a corrupt length
         // inside a chunk must not become an allocation): no record is longer
         // than the file or the largest chunk's declared size.
@@ -213,30 +277,12 @@ impl Bag {
                 .with_record_length_limit(bytes.len().max(max_chunk).max(1 << 16)),
         );
         let mut rest = bytes;
-        // Schema id -> name; channel id -> (topic info index, wanted index).
-        let mut schemas: Vec<(u16, String)> = Vec::new();
-        let mut chans: Vec<Option<(usize, Option<usize>)>> = Vec::new();
-        let mut last: Option<(usize, usize)> = None; // (topic info, index)
-        let corrupt = |e: &dyn std::fmt::Display, last: Option<(usize, usize)>, scan: &Scan| {
-            let after = match last {
-                Some((ti, k)) => format!(
-                    "; the last message read was index {k} of topic `{}`",
-                    scan.topics[ti].topic
-                ),
-                None => "; no message could be read".to_string(),
-            };
-            let mut loc = Location::file(file);
-            if let Some((ti, _)) = last {
-                loc = loc.key(scan.topics[ti].topic.clone());
-            }
-            Error::data(loc, format!("truncated or corrupt MCAP data ({e}){after}"))
-        };
         while let Some(event) = reader.next_event() {
             let (opcode, data) = match event {
                 Ok(mcap::sans_io::LinearReadEvent::ReadRequest(need)) => {
                     let n = need.min(rest.len());
                     if n == 0 {
-                        return Err(corrupt(&"the file ends inside a record", last, scan));
+                        return Err(d.corrupt(&"the file ends inside a record", scan));
                     }
                     reader.insert(n).copy_from_slice(&rest[..n]);
                     reader.notify_read(n);
@@ -244,84 +290,210 @@ impl Bag {
                     continue;
                 }
                 Ok(mcap::sans_io::LinearReadEvent::Record { data, opcode }) => (opcode, data),
-                Err(e) => return Err(corrupt(&e, last, scan)),
+                Err(e) => return Err(d.corrupt(&e, scan)),
             };
-            match opcode {
-                0x03 => {
-                    // Schema: id u16, name, encoding, data.
-                    if let Ok(mcap::records::Record::Schema { header, .. }) =
-                        mcap::read::parse_record(opcode, data)
-                    {
-                        schemas.retain(|(id, _)| *id != header.id);
-                        schemas.push((header.id, header.name));
-                    } else {
-                        return Err(corrupt(&"a Schema record that does not parse", last, scan));
-                    }
-                    continue;
-                }
-                0x04 => {
-                    let Ok(mcap::records::Record::Channel(ch)) =
-                        mcap::read::parse_record(opcode, data)
-                    else {
-                        return Err(corrupt(&"a Channel record that does not parse", last, scan));
-                    };
-                    let ty = schemas
-                        .iter()
-                        .find(|(id, _)| *id == ch.schema_id)
-                        .map(|(_, n)| n.clone())
-                        .unwrap_or_default();
-                    let c = register(
-                        &self.path,
-                        &ch.topic,
-                        &ty,
-                        &ch.message_encoding,
-                        wants,
-                        scan,
-                    )?;
-                    let id = ch.id as usize;
-                    if id >= chans.len() {
-                        chans.resize(id + 1, None);
-                    }
-                    chans[id] = Some(c);
-                    continue;
-                }
-                0x05 => {}
-                _ => continue,
-            }
-            // Message: channel id u16, sequence u32, log time u64, publish time u64, data.
-            if data.len() < 22 {
-                return Err(corrupt(
-                    &"a Message record shorter than its header",
-                    last,
-                    scan,
-                ));
-            }
-            let channel_id = u16::from_le_bytes([data[0], data[1]]);
-            let log_time = u64::from_le_bytes(data[6..14].try_into().expect("8 bytes"));
-            let payload = &data[22..];
-            let Some((ti, wi)) = chans.get(channel_id as usize).copied().flatten() else {
-                return Err(Error::data(
-                    Location::file(file),
-                    format!("a message of channel {channel_id}, which no Channel record declares"),
-                ));
-            };
-            let log = log_time as i64;
-            scan.min_log_ns = Some(scan.min_log_ns.map_or(log, |x: i64| x.min(log)));
-            let k = scan.topics[ti].count;
-            scan.topics[ti].count += 1;
-            last = Some((ti, k));
-            if let Some(w) = wi {
-                counts[w] += 1;
-                f(w, k, log, payload, &scan.topics[ti].ty).map_err(|msg| {
-                    Error::data(
-                        Location::file(&self.path).key(&wants[w].topic),
-                        format!("message {k} (0-based, in file order): {msg}"),
-                    )
-                })?;
-            }
+            d.record(opcode, data, scan, f)?;
         }
         Ok(())
     }
+}
+
+/// The state of one pass over a file: schemas and channels seen, the last
+/// message (for errors), per wanted topic counts.
+struct Dispatch<'a> {
+    bag: &'a Path,
+    file: &'a Path,
+    wants: &'a [Want],
+    counts: &'a mut [usize],
+    // Schema id -> name; channel id -> (topic info index, wanted index).
+    schemas: Vec<(u16, String)>,
+    chans: Vec<Option<(usize, Option<usize>)>>,
+    last: Option<(usize, usize)>,
+}
+
+impl Dispatch<'_> {
+    fn corrupt(&self, e: &dyn std::fmt::Display, scan: &Scan) -> Error {
+        let after = match self.last {
+            Some((ti, k)) => format!(
+                "; the last message read was index {k} of topic `{}`",
+                scan.topics[ti].topic
+            ),
+            None => "; no message could be read".to_string(),
+        };
+        let mut loc = Location::file(self.file);
+        if let Some((ti, _)) = self.last {
+            loc = loc.key(scan.topics[ti].topic.clone());
+        }
+        Error::data(loc, format!("truncated or corrupt MCAP data ({e}){after}"))
+    }
+
+    /// One record (opcode, body): schemas and channels are registered,
+    /// messages of wanted topics handed to `f`.
+    fn record(
+        &mut self,
+        opcode: u8,
+        data: &[u8],
+        scan: &mut Scan,
+        f: &mut impl FnMut(usize, usize, i64, &[u8], &str) -> std::result::Result<(), String>,
+    ) -> Result<()> {
+        match opcode {
+            0x03 => {
+                // Schema: id u16, name, encoding, data.
+                let Ok(mcap::records::Record::Schema { header, .. }) =
+                    mcap::read::parse_record(opcode, data)
+                else {
+                    return Err(self.corrupt(&"a Schema record that does not parse", scan));
+                };
+                self.schemas.retain(|(id, _)| *id != header.id);
+                self.schemas.push((header.id, header.name));
+                return Ok(());
+            }
+            0x04 => {
+                let Ok(mcap::records::Record::Channel(ch)) = mcap::read::parse_record(opcode, data)
+                else {
+                    return Err(self.corrupt(&"a Channel record that does not parse", scan));
+                };
+                let ty = self
+                    .schemas
+                    .iter()
+                    .find(|(id, _)| *id == ch.schema_id)
+                    .map(|(_, n)| n.clone())
+                    .unwrap_or_default();
+                let c = register(
+                    self.bag,
+                    &ch.topic,
+                    &ty,
+                    &ch.message_encoding,
+                    self.wants,
+                    scan,
+                )?;
+                let id = ch.id as usize;
+                if id >= self.chans.len() {
+                    self.chans.resize(id + 1, None);
+                }
+                self.chans[id] = Some(c);
+                return Ok(());
+            }
+            0x05 => {}
+            _ => return Ok(()),
+        }
+        // Message: channel id u16, sequence u32, log time u64, publish time u64, data.
+        if data.len() < 22 {
+            return Err(self.corrupt(&"a Message record shorter than its header", scan));
+        }
+        let channel_id = u16::from_le_bytes([data[0], data[1]]);
+        let log_time = u64::from_le_bytes(data[6..14].try_into().expect("8 bytes"));
+        let payload = &data[22..];
+        let Some((ti, wi)) = self.chans.get(channel_id as usize).copied().flatten() else {
+            return Err(Error::data(
+                Location::file(self.file),
+                format!("a message of channel {channel_id}, which no Channel record declares"),
+            ));
+        };
+        let log = log_time as i64;
+        scan.min_log_ns = Some(scan.min_log_ns.map_or(log, |x: i64| x.min(log)));
+        let k = scan.topics[ti].count;
+        scan.topics[ti].count += 1;
+        self.last = Some((ti, k));
+        if let Some(w) = wi {
+            self.counts[w] += 1;
+            f(w, k, log, payload, &scan.topics[ti].ty).map_err(|msg| {
+                Error::data(
+                    Location::file(self.bag).key(&self.wants[w].topic),
+                    format!("message {k} (0-based, in file order): {msg}"),
+                )
+            })?;
+        }
+        Ok(())
+    }
+}
+
+/// A piece of the data section, in file order.
+enum Segment<'a> {
+    /// A top-level record outside chunks (opcode, body).
+    Record(u8, &'a [u8]),
+    /// The records of a chunk stored uncompressed.
+    Stored(&'a [u8]),
+    /// The next compressed chunk (at this byte offset), decompressed by the
+    /// workers in order.
+    Compressed(usize),
+}
+
+/// A compressed chunk: compression, stored records, uncompressed size.
+type Chunk<'a> = (&'a [u8], &'a [u8], usize);
+
+/// `(opcode, body, next offset)` of the record at `pos`, if it fits.
+fn record_at(b: &[u8], pos: usize) -> Option<(u8, &[u8], usize)> {
+    let op = *b.get(pos)?;
+    let len = u64::from_le_bytes(b.get(pos + 1..pos + 9)?.try_into().ok()?);
+    let start = pos + 9;
+    let end = start.checked_add(usize::try_from(len).ok()?)?;
+    Some((op, b.get(start..end)?, end))
+}
+
+/// The data section of a well-formed MCAP file as segments, and its
+/// compressed chunks (zstd or lz4) in order. `None` for anything unusual
+/// (bad magic, a truncated record, no data end, an unknown compression, a
+/// size mismatch): the caller then reads with the `mcap` crate, which
+/// reports it.
+#[allow(clippy::type_complexity)]
+fn fast_segments(b: &[u8]) -> Option<(Vec<Segment<'_>>, Vec<Chunk<'_>>)> {
+    const MAGIC: &[u8] = b"\x89MCAP0\r\n";
+    if b.len() < 16 || &b[..8] != MAGIC || &b[b.len() - 8..] != MAGIC {
+        return None;
+    }
+    let u64_at = |body: &[u8], i: usize| -> Option<usize> {
+        usize::try_from(u64::from_le_bytes(body.get(i..i + 8)?.try_into().ok()?)).ok()
+    };
+    let mut chunks: Vec<Chunk<'_>> = Vec::new();
+    let mut segs: Vec<Segment<'_>> = Vec::new();
+    let mut pos = 8;
+    loop {
+        let (op, body, next) = record_at(b, pos)?;
+        match op {
+            0x0F => break, // data end
+            0x03..=0x05 => segs.push(Segment::Record(op, body)),
+            0x06 => {
+                // start time, end time, uncompressed size, crc, compression, records
+                let size = u64_at(body, 16)?;
+                let clen = u32::from_le_bytes(body.get(28..32)?.try_into().ok()?) as usize;
+                let comp = body.get(32..32 + clen)?;
+                let at = 32 + clen;
+                let rlen = u64_at(body, at)?;
+                let records = body.get(at + 8..(at + 8).checked_add(rlen)?)?;
+                match comp {
+                    b"" if records.len() == size => segs.push(Segment::Stored(records)),
+                    b"zstd" | b"lz4" => {
+                        chunks.push((comp, records, size));
+                        segs.push(Segment::Compressed(pos));
+                    }
+                    _ => return None,
+                }
+            }
+            _ => {}
+        }
+        pos = next;
+    }
+    Some((segs, chunks))
+}
+
+/// One chunk's records, decompressed to exactly `size` bytes.
+fn decompress(comp: &[u8], data: &[u8], size: usize) -> Option<Vec<u8>> {
+    let out = match comp {
+        b"zstd" => zstd::bulk::decompress(data, size).ok()?,
+        b"lz4" => {
+            use std::io::Read as _;
+            let mut out = Vec::with_capacity(size);
+            lz4::Decoder::new(data)
+                .ok()?
+                .take(size as u64 + 1)
+                .read_to_end(&mut out)
+                .ok()?;
+            out
+        }
+        _ => return None,
+    };
+    (out.len() == size).then_some(out)
 }
 
 /// Checks the declared uncompressed size of every top-level chunk before
