@@ -82,7 +82,8 @@ pub struct RealismParams {
     pub tool_wobble_deg: f64,
     /// F/T reading in the sensor frame (false: in the recording frame).
     pub sensor_frame: bool,
-    /// Constant F/T offset in the sensor frame, N ([0, 0, 0]).
+    /// Constant F/T offset, N ([0, 0, 0]), in the frame of the reading
+    /// (the sensor's with `sensor_frame`, else the recording frame).
     pub bias_n: [f64; 3],
     /// Mass of the tool the sensor carries, kg, whose weight is in the
     /// reading (0).
@@ -338,8 +339,9 @@ pub fn record(sim: &SimParams, r: &RealismParams, i: usize, trial: Trial) -> Tri
         let mut f_w = r_wt * f_t + weight;
         if r.sensor_frame {
             let q = r_wt * r.tool(t);
-            f_w = q.inverse() * f_w + bias;
+            f_w = q.inverse() * f_w;
         }
+        f_w += bias;
         if noise {
             for c in f_w.iter_mut() {
                 *c += fnoise * r_f.normal();
