@@ -90,6 +90,10 @@ pub struct RunParams {
     /// Playback time scale of the primitives: 1 plays the demonstrated
     /// tempo, 2 twice as slow (1).
     pub time_scale: f64,
+    /// Ramp of the primitives' playback speed from 0 to 1 at the start of
+    /// execution, s (0.5): the pattern starts from rest instead of with a
+    /// step of its reference velocity. 0: no ramp.
+    pub start_ramp_s: f64,
     /// Force-reference schedule for force-offset axes (default: the mean
     /// offset throughout).
     pub schedule: Vec<ScheduleEntry>,
@@ -106,6 +110,7 @@ impl Default for RunParams {
             contact_timeout_s: 10.0,
             ramp_s: 1.0,
             time_scale: 1.0,
+            start_ramp_s: 0.5,
             schedule: Vec::new(),
         }
     }
@@ -299,6 +304,7 @@ pub const RUN_RANGES: &[(&str, bool, f64, f64)] = &[
     ("contact_timeout_s", true, 0.0, 3600.0),
     ("ramp_s", false, 0.0, 600.0),
     ("time_scale", false, 0.01, 100.0),
+    ("start_ramp_s", false, 0.0, 60.0),
 ];
 
 /// Longest execution, s (one day).
@@ -334,6 +340,7 @@ fn run_params(recipe: &Recipe, robot: &StageSpec) -> std::result::Result<RunPara
             "contact_force" => p.contact_force,
             "contact_timeout_s" => p.contact_timeout_s,
             "ramp_s" => p.ramp_s,
+            "start_ramp_s" => p.start_ramp_s,
             _ => p.time_scale,
         };
         let above = if lo_open { v > lo } else { v >= lo };
@@ -998,6 +1005,18 @@ pub fn execute(
             0.0
         };
         let x_now = pose_coords(&state.pose, &start_pose);
+        // Playback speed σ(te) = s³(10 − 15 s + 6 s²), s = te / start_ramp_s
+        // (0 → 1 with zero slope at both ends): primitive time advances by
+        // σ dt, so ẏ = σ y', ÿ = σ² y'' + σ̇ y'.
+        let (warp, warp_rate) = if phase == RunPhase::Execute && te < params.start_ramp_s {
+            let u = te / params.start_ramp_s;
+            (
+                min_jerk(u).max(1e-3),
+                30.0 * u * u * (1.0 - u) * (1.0 - u) / params.start_ramp_s,
+            )
+        } else {
+            (1.0, 0.0)
+        };
         for (axis, r) in refs.iter_mut() {
             let i = axis.index();
             match phase {
@@ -1035,8 +1054,10 @@ pub fn execute(
                                     restart(runner.as_mut(), *start, *duration)?;
                                 }
                                 runner
-                                    .step(step_dt, &mut y, &mut yd, &mut ydd)
+                                    .step(step_dt * warp, &mut y, &mut yd, &mut ydd)
                                     .map_err(|e| Error::stage("primitive", e.to_string()))?;
+                                ydd[0] = warp * warp * ydd[0] + warp_rate * yd[0];
+                                yd[0] *= warp;
                             } else {
                                 y[0] = *start;
                                 yd[0] = 0.0;

@@ -334,6 +334,7 @@ fn contact_lost_on_a_rough_surface_is_an_event_and_recovered() {
         .filter(|s| s.phase == taskframe_exec::RunPhase::Execute)
         .collect();
     let touching = exec.iter().filter(|s| -s.f[2] > 1.0).count();
+    eprintln!("in contact {touching} of {}", exec.len());
     assert!(
         touching as f64 > 0.6 * exec.len() as f64,
         "{touching} of {}",

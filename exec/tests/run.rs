@@ -35,6 +35,13 @@ fn wiping_tracks_the_ellipse_holds_the_force_and_steps_the_stiffness() {
         ControllerKind::ForceOffset
     );
     assert!(e.stable, "events: {:?}", e.events);
+    // The strokes start from rest (start_ramp_s): no saturated command at
+    // the switch to the task.
+    assert!(
+        !e.events.iter().any(|ev| ev.what.starts_with("force limit")),
+        "{:?}",
+        e.events
+    );
     for axis in [Axis::X, Axis::Y] {
         let r = e.axes[&axis].position_rmse.unwrap();
         assert!(r < 5e-3, "{axis} RMSE {r} m");
