@@ -54,13 +54,15 @@ fn fri1_recipe_runs_the_fri1_emulator() {
     // 0.3 s at 5 ms: 60 cycles, monitor mode throughout (nobody answers).
     assert!(text.starts_with("FRI 1.x emulator: 60 cycles, "), "{text}");
     let n = numbers(text.trim_start_matches("FRI 1.x emulator:").trim());
-    // [cycles, sent, lost, answers, in time, bad, command cycles, drops]
-    assert_eq!(n.len(), 8, "{text}");
+    // [cycles, sent, lost, answers, in time, bad, command cycles, drops,
+    // invalid commands]
+    assert_eq!(n.len(), 9, "{text}");
+    assert!(text.trim_end().ends_with(", closed (OFF)"), "{text}");
     let (cycles, sent, lost) = (n[0], n[1], n[2]);
     assert_eq!(cycles, 60);
     assert_eq!(sent + lost, 60, "{text}");
     assert!(lost > 0 && lost < 30, "{text}");
-    assert_eq!(&n[3..], &[0, 0, 0, 0, 0], "{text}");
+    assert_eq!(&n[3..], &[0, 0, 0, 0, 0, 0], "{text}");
     // What the client got: `sent` measurements, 916 bytes, id 0x2006, in
     // monitor mode, control strategy Cartesian impedance (the default).
     client

@@ -1474,10 +1474,23 @@ impl EmulatorRun {
                 line += ", session closed (IDLE)";
                 line
             }
-            EmulatorRun::Fri1(r) => format!(
-                "FRI 1.x emulator: {} cycles, {} measurements sent ({} lost by injection), {} answers ({} in time, {} bad), {} cycles in command mode, {} drops to monitor mode",
-                r.cycles, r.sent, r.injected_losses, r.answers, r.in_time, r.bad_answers, r.command_cycles, r.drops_to_monitor
-            ),
+            EmulatorRun::Fri1(r) => {
+                let i = &r.invalid;
+                let mut line = format!(
+                    "FRI 1.x emulator: {} cycles, {} measurements sent ({} lost by injection), {} answers ({} in time, {} bad), {} cycles in command mode, {} drops to monitor mode, {} invalid commands",
+                    r.cycles, r.sent, r.injected_losses, r.answers, r.in_time, r.bad_answers, r.command_cycles, r.drops_to_monitor, r.invalid_commands
+                );
+                if r.invalid_commands > 0 {
+                    line += &format!(
+                        " ({} missing, {} non-finite, {} out of range, {} not in the strategy)",
+                        i.missing, i.non_finite, i.out_of_range, i.not_in_strategy
+                    );
+                }
+                if r.closed {
+                    line += ", closed (OFF)";
+                }
+                line
+            }
         }
     }
 }

@@ -195,6 +195,8 @@ pub struct Fri1EmulatorReport {
     pub bad_answers: u64,
     /// Invalid commands in CMD (→ MON).
     pub invalid_commands: u64,
+    /// The invalid commands by reason.
+    pub invalid: Fri1InvalidCommands,
     /// Cycles in CMD.
     pub command_cycles: u64,
     /// Drops from CMD to MON.
@@ -342,6 +344,29 @@ fn rotation_ok(a: &[f32; 12]) -> bool {
 
 fn finite(a: &[f32]) -> bool {
     a.iter().all(|x| x.is_finite())
+}
+
+/// Why a command was invalid for the control strategy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Fri1Invalid {
+    Missing,
+    NonFinite,
+    OutOfRange,
+    NotInStrategy,
+}
+
+/// Invalid commands by reason (each drops to monitor mode).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Fri1InvalidCommands {
+    /// A field the strategy needs is not flagged (JNTPOS, CARTPOS).
+    pub missing: u64,
+    /// A non-finite value in a flagged field.
+    pub non_finite: u64,
+    /// A stiffness < 0, a damping outside [0, 1], a frame that is no
+    /// rotation.
+    pub out_of_range: u64,
+    /// A field the strategy does not take (JNTTRQ outside joint impedance).
+    pub not_in_strategy: u64,
 }
 
 /// The FRI 1.x emulator runs the LWR 4+: a bundled LBR iiwa / Med model is
@@ -524,30 +549,43 @@ impl Fri1Emulator {
     /// The simulation command of answer `c` in the control strategy (and
     /// the commanded joint impedance, JNT_IMP with JNTSTIFF / JNTDAMP), or
     /// `None` when it is invalid.
-    fn to_robot_command(&self, c: &Command) -> Option<(RobotCommand, Option<JointImpedance>)> {
+    fn to_robot_command(
+        &self,
+        c: &Command,
+    ) -> Result<(RobotCommand, Option<JointImpedance>), Fri1Invalid> {
         let f = c.cmd_flags;
         let mut r = RobotCommand::default();
         match self.p.control {
             Fri1Control::CartImp => {
-                if f & FLAG_CARTPOS == 0 || !finite(&c.cart_pos) || !rotation_ok(&c.cart_pos) {
-                    return None;
+                if f & FLAG_CARTPOS == 0 {
+                    return Err(Fri1Invalid::Missing);
+                }
+                if !finite(&c.cart_pos) {
+                    return Err(Fri1Invalid::NonFinite);
+                }
+                if !rotation_ok(&c.cart_pos) {
+                    return Err(Fri1Invalid::OutOfRange);
                 }
                 r.flags = CommandFlags::CARTESIAN_IMPEDANCE;
                 r.pose = array_to_frame(&c.cart_pos);
                 r.twist = Vector6::zeros();
                 r.stiffness = if f & FLAG_CARTSTIFF != 0 {
-                    if !finite(&c.cart_stiffness) || c.cart_stiffness.iter().any(|k| *k < 0.0) {
-                        return None;
+                    if !finite(&c.cart_stiffness) {
+                        return Err(Fri1Invalid::NonFinite);
+                    }
+                    if c.cart_stiffness.iter().any(|k| *k < 0.0) {
+                        return Err(Fri1Invalid::OutOfRange);
                     }
                     Vector6::from_fn(|i, _| c.cart_stiffness[i] as f64)
                 } else {
                     Vector6::new(2000.0, 2000.0, 2000.0, 200.0, 200.0, 200.0)
                 };
                 r.damping_ratio = if f & FLAG_CARTDAMP != 0 {
-                    if !finite(&c.cart_damping)
-                        || c.cart_damping.iter().any(|d| !(0.0..=1.0).contains(d))
-                    {
-                        return None;
+                    if !finite(&c.cart_damping) {
+                        return Err(Fri1Invalid::NonFinite);
+                    }
+                    if c.cart_damping.iter().any(|d| !(0.0..=1.0).contains(d)) {
+                        return Err(Fri1Invalid::OutOfRange);
                     }
                     Vector6::from_fn(|i, _| c.cart_damping[i] as f64)
                 } else {
@@ -555,21 +593,27 @@ impl Fri1Emulator {
                 };
                 if f & FLAG_TCPFT != 0 {
                     if !finite(&c.add_tcp_ft) {
-                        return None;
+                        return Err(Fri1Invalid::NonFinite);
                     }
                     r.flags = r.flags | CommandFlags::WRENCH;
                     r.wrench = wrench_from_fri1(&c.add_tcp_ft);
                 }
             }
             Fri1Control::JntImp | Fri1Control::Position => {
-                if f & FLAG_JNTPOS == 0 || !finite(&c.jnt_pos) {
-                    return None;
+                if f & FLAG_JNTPOS == 0 {
+                    return Err(Fri1Invalid::Missing);
+                }
+                if !finite(&c.jnt_pos) {
+                    return Err(Fri1Invalid::NonFinite);
                 }
                 r.flags = CommandFlags::JOINT_POSITION;
                 r.q = JointVector::from_fn(|i, _| c.jnt_pos[i] as f64);
                 if f & FLAG_JNTTRQ != 0 {
-                    if self.p.control != Fri1Control::JntImp || !finite(&c.add_jnt_trq) {
-                        return None;
+                    if self.p.control != Fri1Control::JntImp {
+                        return Err(Fri1Invalid::NotInStrategy);
+                    }
+                    if !finite(&c.add_jnt_trq) {
+                        return Err(Fri1Invalid::NonFinite);
                     }
                     r.flags = r.flags | CommandFlags::JOINT_TORQUE;
                     r.tau = JointVector::from_fn(|i, _| c.add_jnt_trq[i] as f64);
@@ -578,31 +622,33 @@ impl Fri1Emulator {
                 {
                     let sp = self.sim.params();
                     let k = if f & FLAG_JNTSTIFF != 0 {
-                        if !c.jnt_stiffness.iter().all(|v| v.is_finite() && *v >= 0.0) {
-                            return None;
+                        if !finite(&c.jnt_stiffness) {
+                            return Err(Fri1Invalid::NonFinite);
+                        }
+                        if c.jnt_stiffness.iter().any(|v| *v < 0.0) {
+                            return Err(Fri1Invalid::OutOfRange);
                         }
                         JointVector::from_fn(|i, _| c.jnt_stiffness[i] as f64)
                     } else {
                         JointVector::from_column_slice(&sp.joint_stiffness)
                     };
                     let zeta = if f & FLAG_JNTDAMP != 0 {
-                        if !c
-                            .jnt_damping
-                            .iter()
-                            .all(|v| v.is_finite() && (0.0..=1.0).contains(v))
-                        {
-                            return None;
+                        if !finite(&c.jnt_damping) {
+                            return Err(Fri1Invalid::NonFinite);
+                        }
+                        if !c.jnt_damping.iter().all(|v| (0.0..=1.0).contains(v)) {
+                            return Err(Fri1Invalid::OutOfRange);
                         }
                         Some(JointVector::from_fn(|i, _| c.jnt_damping[i] as f64))
                     } else {
                         None
                     };
                     let d_abs = JointVector::from_column_slice(&sp.joint_damping);
-                    return Some((r, Some(JointImpedance { k, zeta, d_abs })));
+                    return Ok((r, Some(JointImpedance { k, zeta, d_abs })));
                 }
             }
         }
-        Some((r, None))
+        Ok((r, None))
     }
 
     /// The command given to the simulation: the emulated joint impedance
@@ -630,11 +676,18 @@ impl Fri1Emulator {
         if self.iface == STATE_CMD {
             if let Some(c) = self.rx_cmd {
                 match self.to_robot_command(&c) {
-                    Some((r, ji)) => {
+                    Ok((r, ji)) => {
                         self.last_cmd = Some(r);
                         self.last_jimp = ji;
                     }
-                    None => {
+                    Err(why) => {
+                        let inv = &mut self.report.invalid;
+                        match why {
+                            Fri1Invalid::Missing => inv.missing += 1,
+                            Fri1Invalid::NonFinite => inv.non_finite += 1,
+                            Fri1Invalid::OutOfRange => inv.out_of_range += 1,
+                            Fri1Invalid::NotInStrategy => inv.not_in_strategy += 1,
+                        }
                         self.report.invalid_commands += 1;
                         self.transition(k, STATE_MON);
                     }

@@ -452,6 +452,14 @@ fn invalid_joint_impedance_drops_to_monitor_mode() {
         let r = emu.stop();
         assert!(cmd_seen);
         assert_eq!(r.invalid_commands, 1, "{stiff} {damp}");
+        // By reason: out of range, or (NaN) non-finite.
+        let (range, nan) = if stiff.is_nan() { (0, 1) } else { (1, 0) };
+        assert_eq!(
+            (r.invalid.out_of_range, r.invalid.non_finite),
+            (range, nan),
+            "{:?}",
+            r.invalid
+        );
         assert!(r.drops_to_monitor >= 1, "{stiff} {damp}");
     }
 }
