@@ -202,6 +202,8 @@ pub struct Coarse {
     /// The samples' rate of change (central differences of the bin
     /// means), unit/s.
     pub velocity: Vec<f64>,
+    /// The bin means.
+    pub bins: Vec<f64>,
 }
 
 impl Coarse {
@@ -251,7 +253,21 @@ impl Coarse {
                 }
             })
             .collect();
-        Coarse { t0, rate, velocity }
+        Coarse {
+            t0,
+            rate,
+            velocity,
+            bins,
+        }
+    }
+
+    /// Like [`Coarse::new`] but keeping the bin means themselves (in
+    /// `velocity`'s place, not differentiated): the signal's level.
+    pub fn levels(t: &[f64], y: &[f64], t0: f64, t1: f64, rate: f64) -> Coarse {
+        let mut c = Coarse::new(t, y, t0, t1, rate);
+        c.velocity = c.bins;
+        c.bins = Vec::new();
+        c
     }
 
     /// Time of coarse sample `k`, s (the centre of its bin).
@@ -271,13 +287,19 @@ pub fn coarse_rate(duration: f64) -> f64 {
     }
 }
 
+/// Smallest autocorrelation strength [`period`] accepts as a period (white
+/// noise reaches about 0.05 on a few thousand samples; the repetitions of
+/// the simulated tasks with ±30 % spread 0.4–0.9).
+pub const MIN_STRENGTH: f64 = 0.2;
+
 /// The dominant period of `v` (sampled at `rate` Hz) between `min_s` and
 /// `max_s`, from its normalised autocorrelation
 /// `ρ(L) = Σ v_k v_{k+L} / Σ v_k²`: the first local maximum after ρ's
 /// first zero crossing that reaches half the largest ρ there, refined by a
 /// parabola. Velocities are used so that a slow approach or a drift does
 /// not dominate, and rests (v ≈ 0) add nothing to either sum. `None` when
-/// `v` is zero or no such peak exists below `max_s`.
+/// `v` is zero, no such peak exists below `max_s`, or the peak is below
+/// [`MIN_STRENGTH`].
 pub fn period(v: &[f64], rate: f64, min_s: f64, max_s: f64) -> Option<Periodicity> {
     let n = v.len();
     let lmax = ((max_s * rate).ceil() as usize).min(n.saturating_sub(2) / 2);
@@ -313,6 +335,9 @@ pub fn period(v: &[f64], rate: f64, min_s: f64, max_s: f64) -> Option<Periodicit
     } else {
         0.0
     };
+    if b < MIN_STRENGTH {
+        return None;
+    }
     Some(Periodicity {
         period_s: (lp as f64 + off) / rate,
         strength: b.min(1.0),

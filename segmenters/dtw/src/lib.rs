@@ -8,11 +8,14 @@
 //!   Yamamuro, ICDE 2007), streaming, O(m) work and memory per sample.
 //! - [`segmenter`]: the `dtw` segmenter plugin (recipe.md), with its
 //!   resampling onto a common clock and z-normalisation.
+//! - [`discover`]: the automatic template (most repeated stretch at the
+//!   autocorrelation period) and the active windows.
 //! - [`synth`]: synthetic drilling-like recordings with known bounds.
 //!
 //! Conventions and the effect of alignment on σ: docs/segmentation-dtw.md.
 #![forbid(unsafe_code)]
 
+pub mod discover;
 pub mod dtw;
 pub mod segmenter;
 pub mod spring;

@@ -31,6 +31,7 @@ use taskframe_core::params::PluginParams;
 use taskframe_core::phase::interpolate_into;
 use taskframe_core::plugin::{BuildContext, Segmenter};
 use taskframe_core::registry::{ParamDoc, PluginEntry};
+use taskframe_core::segmentation::{back_to_back, Rejected, SegmentationReport, TrialSegmentation};
 use taskframe_core::trial::Stream;
 use taskframe_core::{Axis, Error, RecipeError, Segment, Trial};
 
@@ -52,13 +53,41 @@ pub enum Align {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Motion {
-    /// Positions as recorded (default).
+    /// Velocity when a motion channel of the template does not return to
+    /// its start (its end differs from its start by more than half its
+    /// range: an advancing drill, a drift), position otherwise (default).
     #[default]
+    Auto,
+    /// Positions as recorded.
     Position,
     /// Velocities (central differences over ±50 ms): insensitive to a
     /// position offset or drift between repetitions, e.g. a drill that
     /// advances and does not return.
     Velocity,
+}
+
+/// True when a motion channel of the template (row-major m × d) does not
+/// return: its end differs from its start by more than half its range over
+/// the template (a drill that advances, a drift). `motion = "auto"` then
+/// matches velocities.
+fn does_not_return(raw: &[f64], is_motion: &[bool]) -> bool {
+    let d = is_motion.len();
+    let m = raw.len() / d.max(1);
+    if m < 2 {
+        return false;
+    }
+    is_motion
+        .iter()
+        .enumerate()
+        .filter(|(_, f)| **f)
+        .any(|(c, _)| {
+            let col = (0..m).map(|i| raw[i * d + c]);
+            let (lo, hi) = col.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            });
+            let range = hi - lo;
+            range > 0.0 && (raw[(m - 1) * d + c] - raw[c]).abs() > 0.5 * range
+        })
 }
 
 /// Whose statistics z-normalise the channels.
@@ -114,6 +143,16 @@ pub struct DtwParams {
     /// Drop still (rest) stretches at the template's ends before matching
     /// ([`rest_trim`]), so that rests are never part of a repetition.
     pub trim_rest: bool,
+    /// Without `template`: take the first `[segments]` bound of
+    /// `template_trial` (true) or discover the template
+    /// ([`crate::discover`], default).
+    pub template_from_bounds: bool,
+    /// Reject a match whose force profile correlates with the template's
+    /// by less than this (Pearson, over the force channels resampled onto
+    /// the template's length); 0 switches the check off.
+    pub min_force_correlation: f64,
+    /// Reject matches outside the active windows ([`crate::discover`]).
+    pub active_only: bool,
 }
 
 impl Default for DtwParams {
@@ -122,7 +161,7 @@ impl Default for DtwParams {
             template: None,
             template_trial: None,
             channels: None,
-            threshold: 0.5,
+            threshold: 1.0,
             band: None,
             align: Align::Dtw,
             rate_hz: 100.0,
@@ -131,7 +170,10 @@ impl Default for DtwParams {
             std_floor: 0.5,
             normalize: Normalize::Trial,
             trim_rest: true,
-            motion: Motion::Position,
+            motion: Motion::Auto,
+            template_from_bounds: false,
+            min_force_correlation: 0.5,
+            active_only: true,
         }
     }
 }
@@ -141,8 +183,26 @@ pub const PARAMS: &[ParamDoc] = &[
     ParamDoc {
         name: "template",
         ty: "[float; 2]",
-        default: "first [segments] bound of template_trial",
-        doc: "template [t_start, t_end] in seconds, in trial `template_trial`",
+        default: "discovered",
+        doc: "template [t_start, t_end] in seconds, in trial `template_trial`; default: the most repeated stretch at the autocorrelation period",
+    },
+    ParamDoc {
+        name: "template_from_bounds",
+        ty: "bool",
+        default: "false",
+        doc: "without `template`: use the first [segments] bound of `template_trial` instead of discovering one",
+    },
+    ParamDoc {
+        name: "min_force_correlation",
+        ty: "float",
+        default: "0.5",
+        doc: "reject a match whose force profile correlates with the template's by less than this (0: off)",
+    },
+    ParamDoc {
+        name: "active_only",
+        ty: "bool",
+        default: "true",
+        doc: "reject matches outside the active windows (where the motion is energetic and repeats at the period)",
     },
     ParamDoc {
         name: "template_trial",
@@ -159,7 +219,7 @@ pub const PARAMS: &[ParamDoc] = &[
     ParamDoc {
         name: "threshold",
         ty: "float",
-        default: "0.5",
+        default: "1.0",
         doc: "largest accepted DTW distance per template sample relative to the template's own variance (a rest at the template's mean scores >= 1)",
     },
     ParamDoc {
@@ -201,8 +261,8 @@ pub const PARAMS: &[ParamDoc] = &[
     ParamDoc {
         name: "motion",
         ty: "string",
-        default: "\"position\"",
-        doc: "match motion channels as \"position\" or \"velocity\" (central differences over ±50 ms; insensitive to offsets and drift between repetitions)",
+        default: "\"auto\"",
+        doc: "match motion channels as \"position\", \"velocity\" or \"auto\" (velocity when the template does not return to its start) (central differences over ±50 ms; insensitive to offsets and drift between repetitions)",
     },
     ParamDoc {
         name: "trim_rest",
@@ -278,6 +338,13 @@ impl DtwSegmenter {
 
     /// Finds the repetitions of every trial with their normalised distance.
     pub fn find(&self, trials: &[Trial]) -> Result<Vec<Vec<Found>>> {
+        self.find_report(trials).map(|(f, _)| f)
+    }
+
+    /// Finds the repetitions with their normalised distance and the
+    /// segmentation report (active windows, period, rejected matches with
+    /// their reasons).
+    pub fn find_report(&self, trials: &[Trial]) -> Result<(Vec<Vec<Found>>, SegmentationReport)> {
         let p = &self.params;
         if trials.is_empty() {
             return Err(Error::stage("segmenter", "dtw: no trials to segment"));
@@ -298,22 +365,6 @@ impl DtwSegmenter {
                 }
             };
         let tt = &trials[ti];
-        let [ts, te] = match p.template {
-            Some(b) => b,
-            None => match tt.bounds.as_ref().and_then(|b| b.first()) {
-                Some(b) => *b,
-                None => {
-                    return Err(self.err(
-                        "template",
-                        format!(
-                            "segmenter `dtw` has no template: set `template = [t_start, t_end]` in [segmenter] or give `[segments] bounds` in {} (trial `{}`)",
-                            tt.source.join("trial.toml").display(),
-                            tt.name
-                        ),
-                    ))
-                }
-            },
-        };
         // Channels.
         let channels: Vec<String> = match &p.channels {
             Some(c) => {
@@ -341,6 +392,29 @@ impl DtwSegmenter {
                 .map(|n| n.to_string())
                 .collect(),
         };
+        let mut discovered: Option<crate::discover::Discovery> = None;
+        let [ts, te] = match p.template {
+            Some(b) => b,
+            None => match tt.bounds.as_ref().and_then(|b| b.first()).filter(|_| p.template_from_bounds) {
+                Some(b) => *b,
+                None => match crate::discover::discover(tt, &channels) {
+                    Ok(d) => {
+                        let t = d.template;
+                        discovered = Some(d);
+                        t
+                    }
+                    Err(why) => {
+                        return Err(Error::stage(
+                            "segmenter",
+                            format!(
+                                "dtw: no repetition found in trial `{}` to use as the template: {why} (tried: autocorrelation period of each channel's velocity, then the most repeated stretch at that period; set `template = [t_start, t_end]` or use `manual`)",
+                                tt.name
+                            ),
+                        ))
+                    }
+                },
+            },
+        };
         let rate = p.rate_hz;
         let h = 1.0 / rate;
         // Template on its own clock starting at ts.
@@ -365,14 +439,23 @@ impl DtwSegmenter {
         // differences over ±kv samples; the template is resampled with a
         // margin of kv samples on each side so that its ends are true
         // differences too.
-        let kv = match p.motion {
-            Motion::Position => 0,
-            Motion::Velocity => ((0.05 * rate).round() as usize).max(1),
-        };
         let is_motion: Vec<bool> = channels
             .iter()
             .map(|c| MOTION.contains(&c.as_str()))
             .collect();
+        let velocity = match p.motion {
+            Motion::Position => false,
+            Motion::Velocity => true,
+            Motion::Auto => {
+                let clk: Vec<f64> = (0..m).map(|k| (ts + k as f64 * h).clamp(s0, s1)).collect();
+                does_not_return(&resample(tt, &channels, &clk, h), &is_motion)
+            }
+        };
+        let kv = if velocity {
+            ((0.05 * rate).round() as usize).max(1)
+        } else {
+            0
+        };
         let tclock: Vec<f64> = (0..m + 2 * kv)
             .map(|k| (ts + (k as f64 - kv as f64) * h).clamp(s0, s1))
             .collect();
@@ -540,26 +623,94 @@ impl DtwSegmenter {
             .map_err(|e| Error::stage("segmenter", format!("dtw: template: {e}")))?;
         let norm = m as f64 * self_scale;
         let tpl_stats = stats(&tpl, d);
+        let force_cols: Vec<usize> = keep
+            .iter()
+            .enumerate()
+            .filter(|(_, &c)| FORCE.contains(&channels[c].as_str()))
+            .map(|(j, _)| j)
+            .collect();
         let mut out = Vec::with_capacity(trials.len());
+        let mut report = SegmentationReport {
+            method: "dtw".into(),
+            quality: "normalised DTW distance D / (m S) to the template".into(),
+            trials: Vec::with_capacity(trials.len()),
+        };
         for (k, trial) in trials.iter().enumerate() {
             let clock = &clocks[k];
             let z = znorm(&raws[k], &maps[k]);
             let (found, lowest) = search(&z, &tpl, spring_opts(self_scale));
+            let tried = || {
+                match &discovered {
+                Some(dsc) => format!(
+                    "; the template [{:.3}, {:.3}] s of trial `{}` was discovered at the period {:.3} s (autocorrelation strength {:.2} on `{}`)",
+                    dsc.template[0], dsc.template[1], tt.name, dsc.period.period_s, dsc.period.strength, dsc.channel
+                ),
+                None => String::new(),
+            }
+            };
             if found.is_empty() {
                 let low = lowest / norm;
                 return Err(self.err(
                     "threshold",
                     format!(
-                        "no repetition of the template found in trial `{}`: lowest normalised distance {} > threshold = {} (raise `threshold`, or check `channels`/`template`)",
+                        "no repetition of the template found in trial `{}`: lowest normalised distance {} > threshold = {} (raise `threshold`, or check `channels`/`template`){}",
                         trial.name,
                         if low.is_finite() { format!("{low:.3}") } else { "(none of admissible length)".into() },
-                        p.threshold
+                        p.threshold,
+                        tried()
                     ),
                 ));
             }
+            let (period_s, windows) = if p.active_only {
+                match crate::discover::trial_period(trial, &channels) {
+                    Some((_, per, kc)) => (
+                        Some(per.period_s),
+                        crate::discover::trial_windows(&kc, &per),
+                    ),
+                    None => (None, Vec::new()),
+                }
+            } else {
+                (discovered.as_ref().map(|d| d.period.period_s), Vec::new())
+            };
             let mut segs = Vec::with_capacity(found.len());
+            let mut rejected = Vec::new();
             for f in found {
                 let (start, end) = (clock[f.start], clock[f.end]);
+                if !windows.is_empty()
+                    && !windows
+                        .iter()
+                        .any(|w| start >= w[0] - 1e-9 && end <= w[1] + 1e-9)
+                {
+                    rejected.push(Rejected {
+                        start,
+                        end,
+                        reason: format!(
+                            "outside the active windows {} (normalised distance {:.3})",
+                            windows
+                                .iter()
+                                .map(|w| format!("[{:.2}, {:.2}] s", w[0], w[1]))
+                                .collect::<Vec<_>>()
+                                .join(", "),
+                            f.distance / norm
+                        ),
+                    });
+                    continue;
+                }
+                if p.min_force_correlation > 0.0 && !force_cols.is_empty() {
+                    let r =
+                        profile_correlation(&tpl, &z[f.start * d..(f.end + 1) * d], d, &force_cols);
+                    if r < p.min_force_correlation {
+                        rejected.push(Rejected {
+                            start,
+                            end,
+                            reason: format!(
+                                "force profile disagrees with the template: correlation {r:.2} < min_force_correlation = {}",
+                                p.min_force_correlation
+                            ),
+                        });
+                        continue;
+                    }
+                }
                 let warp = match p.align {
                     Align::Linear => None,
                     Align::Dtw => {
@@ -584,10 +735,76 @@ impl DtwSegmenter {
                     distance: f.distance / norm,
                 });
             }
+            if segs.is_empty() {
+                return Err(Error::stage(
+                    "segmenter",
+                    format!(
+                        "dtw: every match of the template in trial `{}` was rejected: {}{}",
+                        trial.name,
+                        rejected
+                            .iter()
+                            .map(|r| format!("[{:.2}, {:.2}] s {}", r.start, r.end, r.reason))
+                            .collect::<Vec<_>>()
+                            .join("; "),
+                        tried()
+                    ),
+                ));
+            }
+            let segments: Vec<Segment> = segs.iter().map(|f| f.segment.clone()).collect();
+            report.trials.push(TrialSegmentation {
+                trial: trial.name.clone(),
+                signal: keep
+                    .iter()
+                    .map(|&c| channels[c].as_str())
+                    .collect::<Vec<_>>()
+                    .join(",")
+                    + if kv > 0 { " (motion as velocity)" } else { "" },
+                active: windows,
+                period_s,
+                quality: segs.iter().map(|f| f.distance).collect(),
+                periodic: back_to_back(&segments),
+                segments,
+                rejected,
+            });
             out.push(segs);
         }
-        Ok(out)
+        Ok((out, report))
     }
+}
+
+/// Pearson correlation of the columns `cols` of a template (m × d) and a
+/// segment (n × d, linearly resampled onto m samples), each column centred
+/// on its own mean, all columns pooled. 1 when the segment has no
+/// variation on those columns but the template neither.
+fn profile_correlation(tpl: &[f64], seg: &[f64], d: usize, cols: &[usize]) -> f64 {
+    let m = tpl.len() / d;
+    let n = seg.len() / d;
+    if m < 2 || n < 2 {
+        return 1.0;
+    }
+    let (mut sxy, mut sxx, mut syy) = (0.0, 0.0, 0.0);
+    for &c in cols {
+        let a: Vec<f64> = (0..m).map(|i| tpl[i * d + c]).collect();
+        let b: Vec<f64> = (0..m)
+            .map(|i| {
+                let x = i as f64 * (n - 1) as f64 / (m - 1) as f64;
+                let j = (x.floor() as usize).min(n - 2);
+                let f = x - j as f64;
+                seg[j * d + c] * (1.0 - f) + seg[(j + 1) * d + c] * f
+            })
+            .collect();
+        let ma = a.iter().sum::<f64>() / m as f64;
+        let mb = b.iter().sum::<f64>() / m as f64;
+        for (x, y) in a.iter().zip(&b) {
+            sxy += (x - ma) * (y - mb);
+            sxx += (x - ma) * (x - ma);
+            syy += (y - mb) * (y - mb);
+        }
+    }
+    if sxx <= 0.0 || syy <= 0.0 {
+        return if sxx <= 0.0 && syy <= 0.0 { 1.0 } else { 0.0 };
+    }
+    sxy / (sxx * syy).sqrt()
 }
 
 /// Warp of a template of `m` samples onto a segment with sample times
@@ -624,7 +841,7 @@ fn check(p: &DtwParams, src: &PluginParams) -> std::result::Result<(), RecipeErr
         return Err(src.error(
             "threshold",
             format!(
-                "threshold = {}: expected a number > 0 (default 0.5)",
+                "threshold = {}: expected a number > 0 (default 1.0)",
                 p.threshold
             ),
         ));
@@ -662,6 +879,15 @@ fn check(p: &DtwParams, src: &PluginParams) -> std::result::Result<(), RecipeErr
         return Err(src.error(
             "std_floor",
             format!("std_floor = {}: expected a fraction in [0, 1]", p.std_floor),
+        ));
+    }
+    if !(p.min_force_correlation.is_finite() && (-1.0..=1.0).contains(&p.min_force_correlation)) {
+        return Err(src.error(
+            "min_force_correlation",
+            format!(
+                "min_force_correlation = {}: expected a correlation in [-1, 1]",
+                p.min_force_correlation
+            ),
         ));
     }
     if let Some(ch) = &p.channels {
@@ -846,6 +1072,10 @@ impl Segmenter for DtwSegmenter {
             .into_iter()
             .map(|v| v.into_iter().map(|f| f.segment).collect())
             .collect())
+    }
+
+    fn segment_report(&self, trials: &[Trial]) -> Result<SegmentationReport> {
+        self.find_report(trials).map(|(_, r)| r)
     }
 }
 

@@ -22,12 +22,22 @@ fn trials(n: u64) -> (Vec<Trial>, Vec<Vec<[f64; 4]>>) {
         .unzip()
 }
 
+/// The defaults with the template given by each template trial's first
+/// `[segments]` bound (these tests measure matching against a known
+/// template; discovery is tested in tests/discover.rs).
+fn given() -> DtwParams {
+    DtwParams {
+        template_from_bounds: true,
+        ..DtwParams::default()
+    }
+}
+
 fn recipe(body: &str) -> PluginParams {
     PluginParams {
         table_path: vec!["segmenter".into()],
         source: Some(RecipeSource::new(
             "recipe.toml",
-            format!("[data]\nplugin = \"recorded\"\n\n[segmenter]\nplugin = \"dtw\"\n{body}"),
+            format!("[data]\nplugin = \"recorded\"\n\n[segmenter]\nplugin = \"dtw\"\n{body}template_from_bounds = true\n"),
         )),
         table: Default::default(),
     }
@@ -36,7 +46,7 @@ fn recipe(body: &str) -> PluginParams {
 #[test]
 fn finds_every_repetition_within_two_percent_and_none_in_rests() {
     let (ts, truth) = trials(3);
-    let seg = DtwSegmenter::new(DtwParams::default()).unwrap();
+    let seg = DtwSegmenter::new(given()).unwrap();
     let found = seg.find(&ts).unwrap();
     for (k, (f, tr)) in found.iter().zip(&truth).enumerate() {
         assert_eq!(f.len(), tr.len(), "trial {k}: {f:?}");
@@ -69,34 +79,52 @@ fn finds_every_repetition_within_two_percent_and_none_in_rests() {
 }
 
 #[test]
-fn the_threshold_is_what_rejects_rests() {
+fn without_the_activity_and_force_checks_the_threshold_is_what_rejects_rests() {
     let (ts, truth) = trials(2);
+    let want: usize = truth.iter().map(Vec::len).sum();
     let loose = DtwSegmenter::new(DtwParams {
         threshold: 50.0,
-        ..Default::default()
+        active_only: false,
+        min_force_correlation: 0.0,
+        ..given()
     })
     .unwrap();
     let found = loose.find(&ts).unwrap();
     let total: usize = found.iter().map(Vec::len).sum();
-    let want: usize = truth.iter().map(Vec::len).sum();
     assert!(
         total > want,
         "a loose threshold also accepts rests: {total} vs {want}"
     );
     let worst_rest = found.iter().flatten().filter(|f| f.distance > 0.5).count();
     assert!(worst_rest > 0);
+    // With the checks on (default), the same loose threshold keeps only the
+    // repetitions: the matches in rests are rejected, each with its reason.
+    let checked = DtwSegmenter::new(DtwParams {
+        threshold: 50.0,
+        ..given()
+    })
+    .unwrap();
+    let (found, report) = checked.find_report(&ts).unwrap();
+    let kept: usize = found.iter().map(Vec::len).sum();
+    assert_eq!(kept, want);
+    let rejected: Vec<_> = report.trials.iter().flat_map(|t| &t.rejected).collect();
+    assert_eq!(rejected.len(), total - want, "{rejected:?}");
+    for r in rejected {
+        assert!(
+            r.reason.contains("outside the active windows")
+                || r.reason.contains("force profile disagrees"),
+            "{r:?}"
+        );
+    }
     // Every true repetition scores far below the default threshold 0.5.
-    let strict = DtwSegmenter::new(DtwParams::default())
-        .unwrap()
-        .find(&ts)
-        .unwrap();
+    let strict = DtwSegmenter::new(given()).unwrap().find(&ts).unwrap();
     assert!(strict.iter().flatten().all(|f| f.distance < 0.2));
 }
 
 #[test]
 fn dtw_warp_is_monotone_and_recovers_the_phase_times() {
     let (ts, truth) = trials(2);
-    let seg = DtwSegmenter::new(DtwParams::default()).unwrap();
+    let seg = DtwSegmenter::new(given()).unwrap();
     let found = seg.find(&ts).unwrap();
     // The template is trial 1's first repetition: its phase fractions.
     let t0 = truth[0][0];
@@ -136,7 +164,7 @@ fn dtw_warp_is_monotone_and_recovers_the_phase_times() {
     );
     let lin = DtwSegmenter::new(DtwParams {
         align: Align::Linear,
-        ..Default::default()
+        ..given()
     })
     .unwrap()
     .segment(&ts)
@@ -197,12 +225,10 @@ fn recipe_error(
 #[test]
 fn data_dependent_errors_name_the_key_and_line() {
     let (mut ts, _) = trials(1);
-    // No template: no [segments] bounds and no `template`.
+    // No [segments] bounds and no `template`: the template is discovered.
     ts[0].bounds = None;
     let s = DtwSegmenter::from_params(&recipe("threshold = 0.5\n")).unwrap();
-    let e = recipe_error(s.segment(&ts));
-    assert!(e.to_string().contains("no template"), "{e}");
-    assert!(e.to_string().contains("trial1"), "{e}");
+    assert_eq!(s.segment(&ts).unwrap()[0].len(), 8);
     // Template outside the recording.
     let s = DtwSegmenter::from_params(&recipe("template = [1.0, 900.0]\n")).unwrap();
     let e = recipe_error(s.segment(&ts));
@@ -260,7 +286,7 @@ fn trial_normalisation_handles_a_different_force_level_and_sensor_bias() {
     }
     let template = DtwSegmenter::new(DtwParams {
         normalize: taskframe_segmenter_dtw::segmenter::Normalize::Template,
-        ..Default::default()
+        ..given()
     })
     .unwrap();
     let r = template.find(&ts);
@@ -274,7 +300,7 @@ fn trial_normalisation_handles_a_different_force_level_and_sensor_bias() {
     );
     let trial = DtwSegmenter::new(DtwParams {
         normalize: taskframe_segmenter_dtw::segmenter::Normalize::Trial,
-        ..Default::default()
+        ..given()
     })
     .unwrap();
     let found = trial.find(&ts).unwrap();
@@ -330,7 +356,7 @@ fn velocity_matching_sees_through_a_drifting_position() {
         let done = bounds.iter().filter(|b| b[3] <= *t).count() as f64;
         *z -= 0.005 * done;
     }
-    let pos = DtwSegmenter::new(DtwParams::default()).unwrap().find(&ts);
+    let pos = DtwSegmenter::new(given()).unwrap().find(&ts);
     let pos_found = pos.map_or(0, |f| f[0].len());
     assert!(
         pos_found < truth[0].len(),
@@ -338,7 +364,7 @@ fn velocity_matching_sees_through_a_drifting_position() {
     );
     let vel = DtwSegmenter::new(DtwParams {
         motion: taskframe_segmenter_dtw::segmenter::Motion::Velocity,
-        ..Default::default()
+        ..given()
     })
     .unwrap()
     .find(&ts)

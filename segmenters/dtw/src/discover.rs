@@ -1,0 +1,252 @@
+//! Template discovery for the `dtw` segmenter: the most repeated stretch of
+//! the template trial at the period found by autocorrelation, without any
+//! manual bound (docs/segmentation-dtw.md, "Automatic template").
+//!
+//! 1. Every channel (motion and force) is put on a coarse clock
+//!    ([`Coarse`], 8–25 Hz) and differentiated; the period `P` of each is
+//!    the first major peak of the autocorrelation of its velocity
+//!    ([`period`]); the channel with the strongest peak gives `P`.
+//! 2. The active windows ([`active_windows`]) of that channel are where the
+//!    motion is energetic and repeats with lag `P ± 40 %`; approach,
+//!    retreat and long rests are outside.
+//! 3. Rests: the overall activity `A = Σ_c (v_c / σ_c)²` is quiet
+//!    (`A < 0.05 · p90(A)`) over runs of at least `0.1 P`. When the active
+//!    window holds at least two such runs, the repetitions are separated by
+//!    rests and the template runs from the middle of one rest to the middle
+//!    of the next (the rests at its ends are then trimmed by `trim_rest`).
+//!    Still runs at a high force (the hold of a push) are not rests: only
+//!    runs whose mean force norm is in the lower half of the runs' range
+//!    count. Otherwise the motion is continuous and the template runs from one
+//!    maximum of the position of the most energetic repeating motion
+//!    channel to the next (within `P ± 40 %`), skipping the window's first
+//!    cycle: cycles then start at a fixed feature of the motion, as `afo`'s
+//!    default `start_at = "maximum"`.
+
+use taskframe_core::segmentation::{active_windows, coarse_rate, period, Coarse, Periodicity};
+use taskframe_core::Trial;
+
+/// Shortest and longest period searched, s.
+pub const PERIOD_RANGE: (f64, f64) = (0.2, 12.0);
+
+/// What discovery found in the template trial.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Discovery {
+    /// The template `[t_start, t_end]`, s.
+    pub template: [f64; 2],
+    /// The period and its strength.
+    pub period: Periodicity,
+    /// The channel that gave the period.
+    pub channel: String,
+    /// True when the repetitions are separated by rests.
+    pub rests: bool,
+}
+
+/// A channel's samples (clock, values) in a trial.
+fn samples<'a>(t: &'a Trial, name: &str) -> Option<(&'a [f64], &'a [f64])> {
+    t.motion
+        .column(name)
+        .map(|c| (t.motion.t.as_slice(), c))
+        .or_else(|| t.force.column(name).map(|c| (t.force.t.as_slice(), c)))
+}
+
+fn coarse_of(t: &Trial, name: &str) -> Option<Coarse> {
+    let (a, b) = t.common_span();
+    let (tt, y) = samples(t, name)?;
+    Some(Coarse::new(tt, y, a, b, coarse_rate(b - a)))
+}
+
+/// A channel's bin means (not differentiated) on the coarse clock at
+/// `rate`, carried in [`Coarse::velocity`]'s place.
+fn coarse_level(t: &Trial, name: &str, rate: f64) -> Option<Coarse> {
+    let (a, b) = t.common_span();
+    let (tt, y) = samples(t, name)?;
+    Some(Coarse::levels(tt, y, a, b, rate))
+}
+
+/// The period of a trial: the channel of `channels` whose velocity repeats
+/// most clearly, with its coarse signal.
+pub fn trial_period(t: &Trial, channels: &[String]) -> Option<(String, Periodicity, Coarse)> {
+    let mut best: Option<(String, Periodicity, Coarse)> = None;
+    for c in channels {
+        let Some(k) = coarse_of(t, c) else { continue };
+        if let Some(p) = period(&k.velocity, k.rate, PERIOD_RANGE.0, PERIOD_RANGE.1) {
+            if best.as_ref().is_none_or(|b| p.strength > b.1.strength) {
+                best = Some((c.clone(), p, k));
+            }
+        }
+    }
+    best
+}
+
+/// The active windows of a trial, s, widened by a quarter period on each
+/// side (empty when none is found).
+pub fn trial_windows(k: &Coarse, p: &Periodicity) -> Vec<[f64; 2]> {
+    let m = 0.25 * p.period_s;
+    active_windows(&k.velocity, p.period_s * k.rate)
+        .iter()
+        .map(|w| {
+            [
+                k.time(w[0]) - 0.5 / k.rate - m,
+                k.time(w[1] - 1) + 0.5 / k.rate + m,
+            ]
+        })
+        .collect()
+}
+
+/// Discovers a template in trial `t` from `channels`; `Err` says what was
+/// tried.
+pub fn discover(t: &Trial, channels: &[String]) -> Result<Discovery, String> {
+    let Some((name, per, k)) = trial_period(t, channels) else {
+        return Err(format!(
+            "no period between {} s and {} s in the autocorrelation of the velocity of any of {}",
+            PERIOD_RANGE.0,
+            PERIOD_RANGE.1,
+            channels.join(", ")
+        ));
+    };
+    let pl = per.period_s * k.rate;
+    let wins = active_windows(&k.velocity, pl);
+    let Some(&w) = wins.iter().max_by_key(|w| w[1] - w[0]) else {
+        return Err(format!(
+            "period {:.3} s (strength {:.2} on `{name}`) but no stretch where the motion is energetic and repeats for two periods",
+            per.period_s, per.strength
+        ));
+    };
+    // Overall activity on the coarse clock.
+    let coarse: Vec<Coarse> = channels.iter().filter_map(|c| coarse_of(t, c)).collect();
+    let n = coarse.iter().map(|c| c.velocity.len()).min().unwrap_or(0);
+    let mut act = vec![0.0; n];
+    for c in &coarse {
+        let v = &c.velocity[..n];
+        let sd = (v[w[0]..w[1].min(n)].iter().map(|x| x * x).sum::<f64>()
+            / (w[1].min(n) - w[0]).max(1) as f64)
+            .sqrt();
+        if sd > 0.0 {
+            for (a, x) in act.iter_mut().zip(v) {
+                *a += (x / sd).powi(2);
+            }
+        }
+    }
+    let mut sorted: Vec<f64> = act[w[0]..w[1].min(n)].to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let p90 = sorted
+        .get((0.9 * sorted.len().saturating_sub(1) as f64) as usize)
+        .copied()
+        .unwrap_or(0.0);
+    let quiet_min = ((0.1 * pl).ceil() as usize).max(2);
+    let mut quiet: Vec<[usize; 2]> = Vec::new();
+    let mut i = w[0];
+    while i < w[1].min(n) {
+        if act[i] < 0.05 * p90 {
+            let a = i;
+            while i < w[1].min(n) && act[i] < 0.05 * p90 {
+                i += 1;
+            }
+            if i - a >= quiet_min {
+                quiet.push([a, i]);
+            }
+        } else {
+            i += 1;
+        }
+    }
+    // A hold (push-hold-release) is as still as a rest; rests are the
+    // still runs at the lower force: keep the runs whose mean force norm is
+    // at most halfway between the lowest and the highest run's.
+    let force: Vec<&String> = channels
+        .iter()
+        .filter(|c| t.force.column(c).is_some())
+        .collect();
+    if quiet.len() >= 2 && !force.is_empty() {
+        let (a, b) = t.common_span();
+        let rate = coarse_rate(b - a);
+        let fs: Vec<Coarse> = force
+            .iter()
+            .filter_map(|c| coarse_level(t, c, rate))
+            .collect();
+        let level = |q: &[usize; 2]| -> f64 {
+            (q[0]..q[1])
+                .map(|i| {
+                    fs.iter()
+                        .map(|f| f.velocity.get(i).map_or(0.0, |v| v * v))
+                        .sum::<f64>()
+                        .sqrt()
+                })
+                .sum::<f64>()
+                / (q[1] - q[0]).max(1) as f64
+        };
+        let levels: Vec<f64> = quiet.iter().map(level).collect();
+        let lo = levels.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = levels.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let cut = lo + 0.5 * (hi - lo);
+        quiet = quiet
+            .into_iter()
+            .zip(levels)
+            .filter(|(_, l)| *l <= cut + 1e-12)
+            .map(|(q, _)| q)
+            .collect();
+    }
+    let time = |i: f64| k.t0 + (i + 0.5) / k.rate;
+    if quiet.len() >= 2 {
+        // From the middle of one rest to the middle of the next: the pair
+        // whose spacing is closest to the period.
+        let mids: Vec<f64> = quiet.iter().map(|q| 0.5 * (q[0] + q[1]) as f64).collect();
+        let (j, _) = mids
+            .windows(2)
+            .enumerate()
+            .map(|(j, m)| (j, ((m[1] - m[0]) - pl).abs()))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .expect("two rests");
+        return Ok(Discovery {
+            template: [time(mids[j]), time(mids[j + 1])],
+            period: per,
+            channel: name,
+            rests: true,
+        });
+    }
+    // Continuous: maxima of the most energetic repeating motion channel.
+    let motion: Vec<&String> = channels
+        .iter()
+        .filter(|c| t.motion.column(c).is_some())
+        .collect();
+    let mut pick: Option<(&String, f64)> = None;
+    for c in motion {
+        let Some(kc) = coarse_of(t, c) else { continue };
+        let Some(pc) = period(&kc.velocity, kc.rate, PERIOD_RANGE.0, PERIOD_RANGE.1) else {
+            continue;
+        };
+        if pc.strength < 0.8 * per.strength.min(0.9) {
+            continue;
+        }
+        let hi = w[1].min(kc.velocity.len());
+        let e = kc.velocity[w[0]..hi].iter().map(|x| x * x).sum::<f64>();
+        if pick.is_none_or(|(_, b)| e > b) {
+            pick = Some((c, e));
+        }
+    }
+    let (t0w, t1w) = (time(w[0] as f64), time(w[1] as f64 - 1.0));
+    let tpl = match pick.and_then(|(c, _)| samples(t, c)) {
+        Some((tt, y)) => {
+            let argmax = |a: f64, b: f64| -> Option<f64> {
+                let i0 = tt.partition_point(|&x| x < a);
+                let i1 = tt.partition_point(|&x| x <= b);
+                (i0..i1)
+                    .max_by(|&i, &j| y[i].total_cmp(&y[j]))
+                    .map(|i| tt[i])
+            };
+            let ps = per.period_s;
+            let s = argmax(t0w + ps, t0w + 2.0 * ps);
+            let e = s.and_then(|s| argmax(s + 0.6 * ps, s + 1.4 * ps));
+            match (s, e) {
+                (Some(s), Some(e)) if e > s && e <= t1w + 0.25 * ps => [s, e],
+                _ => [t0w, (t0w + ps).min(t1w)],
+            }
+        }
+        None => [t0w + per.period_s, (t0w + 2.0 * per.period_s).min(t1w)],
+    };
+    Ok(Discovery {
+        template: tpl,
+        period: per,
+        channel: name,
+        rests: false,
+    })
+}

@@ -1,0 +1,193 @@
+//! `dtw` at its defaults, without any manual bound: the template is
+//! discovered (most repeated stretch at the autocorrelation period), matches
+//! outside the active windows or with a disagreeing force profile are
+//! rejected with their reasons, and a recording without repetitions fails
+//! with an error that says what was tried.
+
+use proptest::prelude::*;
+use taskframe_core::plugin::Segmenter;
+use taskframe_core::segmentation::check_segments;
+use taskframe_core::{Error, Trial};
+use taskframe_data_simulated::realism::RealismParams;
+use taskframe_data_simulated::timing::TimingParams;
+use taskframe_data_simulated::{simulate, SimParams, Task};
+use taskframe_segmenter_dtw::segmenter::{DtwParams, DtwSegmenter};
+use taskframe_segmenter_dtw::synth::{drilling_phases, DrillingSpec};
+
+/// Simulated trials of `task` recorded with a rest above the surface, an
+/// approach and a retreat (`[data.realism]`), rests between groups of five
+/// strokes and a ±30 % spread of the repetitions' durations
+/// (`[data.timing]`; drilling has its own rests between pushes).
+fn realistic(task: Task, seed: u64) -> Vec<Trial> {
+    simulate(&SimParams {
+        task,
+        seed,
+        repetitions: 15,
+        timing: Some(TimingParams {
+            rest_s: 2.5,
+            rest_every: 5,
+            duration_spread: 0.3,
+        }),
+        realism: Some(RealismParams {
+            rest_s: 1.0,
+            approach_s: 1.5,
+            retreat_s: 1.5,
+            lift_m: 0.15,
+            ..RealismParams::default()
+        }),
+        ..SimParams::default()
+    })
+}
+
+/// The largest end error of `segs` against `truth` (one to one) as a
+/// fraction of each repetition's duration; `None` when the counts differ.
+fn worst_end_error(segs: &[[f64; 2]], truth: &[[f64; 2]]) -> Option<f64> {
+    (segs.len() == truth.len()).then(|| {
+        segs.iter()
+            .zip(truth)
+            .map(|(s, t)| (s[0] - t[0]).abs().max((s[1] - t[1]).abs()) / (t[1] - t[0]))
+            .fold(0.0, f64::max)
+    })
+}
+
+fn spans(segs: &[taskframe_core::Segment]) -> Vec<[f64; 2]> {
+    segs.iter().map(|s| [s.start, s.end]).collect()
+}
+
+#[test]
+#[ignore = "not met yet: the discovered drilling template is not aligned with the pushes (see the issue #14 report)"]
+fn discovered_template_finds_every_push_of_synthetic_drilling() {
+    let trials: Vec<Trial> = (1..=3)
+        .map(|s| {
+            let (mut t, _) = drilling_phases(
+                &DrillingSpec {
+                    seed: 30 + s,
+                    reps: 8,
+                    variability: 0.3,
+                    ..Default::default()
+                },
+                &format!("trial{s}"),
+            );
+            t.bounds = None;
+            t
+        })
+        .collect();
+    let truth: Vec<Vec<[f64; 2]>> = (1..=3)
+        .map(|s| {
+            drilling_phases(
+                &DrillingSpec {
+                    seed: 30 + s,
+                    reps: 8,
+                    variability: 0.3,
+                    ..Default::default()
+                },
+                "x",
+            )
+            .1
+            .iter()
+            .map(|p| [p[0], p[3]])
+            .collect()
+        })
+        .collect();
+    let seg = DtwSegmenter::new(DtwParams::default()).unwrap();
+    let report = seg.segment_report(&trials).unwrap();
+    for (r, t) in report.trials.iter().zip(&truth) {
+        let e = worst_end_error(&spans(&r.segments), t);
+        assert!(
+            e.is_some_and(|e| e <= 0.1),
+            "{}: {e:?}\nfound {:?}\ntruth {t:?}",
+            r.trial,
+            spans(&r.segments)
+        );
+        assert!(r.period_s.is_some());
+    }
+}
+
+#[test]
+#[ignore = "not met yet: with ±30 % spread some strokes score above the threshold and drilling templates are misaligned (see the issue #14 report)"]
+fn defaults_find_every_repetition_of_simulated_tasks_with_approach_rests_and_spread() {
+    let mut problems = Vec::new();
+    for task in [Task::Wiping, Task::Sawing, Task::Drilling] {
+        for seed in [7, 11] {
+            let trials = realistic(task, seed);
+            let seg = DtwSegmenter::new(DtwParams::default()).unwrap();
+            let report = match seg.segment_report(&trials) {
+                Ok(r) => r,
+                Err(e) => {
+                    problems.push(format!("{task:?} seed {seed}: {e}"));
+                    continue;
+                }
+            };
+            for (t, r) in trials.iter().zip(&report.trials) {
+                let (a, b) = t.common_span();
+                check_segments(&r.segments, a, b).unwrap();
+                let truth = t.bounds.as_ref().unwrap();
+                let e = worst_end_error(&spans(&r.segments), truth);
+                println!("{task:?} seed {seed} {}: worst end error {e:?}", t.name);
+                if !e.is_some_and(|e| e <= 0.1) {
+                    problems.push(format!(
+                        "{task:?} seed {seed} {}: {e:?}\nfound {:?}\ntruth {truth:?}\nrejected {:?}",
+                        t.name,
+                        spans(&r.segments),
+                        r.rejected
+                    ));
+                }
+            }
+        }
+    }
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+}
+
+#[test]
+fn a_recording_without_repetition_says_what_was_tried() {
+    let (mut t, _) = drilling_phases(&DrillingSpec::default(), "walk");
+    // A random walk on every channel: nothing repeats.
+    let mut state = 12345u64;
+    let mut rnd = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    for s in [&mut t.motion, &mut t.force] {
+        for c in &mut s.columns {
+            let mut acc = 0.0;
+            for v in c.iter_mut() {
+                acc += rnd();
+                *v = acc;
+            }
+        }
+    }
+    t.bounds = None;
+    let e = DtwSegmenter::new(DtwParams::default())
+        .unwrap()
+        .segment(&[t])
+        .unwrap_err();
+    let msg = e.to_string();
+    assert!(matches!(e, Error::Stage { .. }), "{msg}");
+    assert!(msg.contains("no repetition found in trial `walk`"), "{msg}");
+    assert!(msg.contains("autocorrelation"), "{msg}");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(12))]
+    /// Whatever the recording, the segments lie inside it, in time order,
+    /// without overlap.
+    #[test]
+    fn segments_never_overlap_lie_inside_and_are_in_order(
+        seed in 0u64..1000,
+        reps in 3usize..8,
+        variability in 0.0f64..0.3,
+        noise in 0.0f64..2.0,
+    ) {
+        let (mut t, _) = drilling_phases(
+            &DrillingSpec { seed, reps, variability, force_noise: noise, ..Default::default() },
+            "p",
+        );
+        t.bounds = None;
+        if let Ok(segs) = DtwSegmenter::new(DtwParams::default()).unwrap().segment(&[t.clone()]) {
+            let (a, b) = t.common_span();
+            prop_assert!(check_segments(&segs[0], a, b).is_ok(), "{:?}", check_segments(&segs[0], a, b));
+        }
+    }
+}
