@@ -11,25 +11,11 @@ use taskframe_core::Recipe;
 use taskframe_exec::{execute, failure, Execution, ExecutionStages, MAX_RECORDS};
 use taskframe_plugins as _;
 
-fn wiping() -> (String, String) {
-    let path = format!("{}/../examples/wiping.toml", env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(&path).unwrap();
-    (path, text)
-}
+mod common;
+use common::{example, run, with};
 
-/// `key = value` set in `[table]` (replacing the line when the example
-/// has one).
-fn with(text: &str, table: &str, extra: &str) -> String {
-    let key = extra.split('=').next().unwrap().trim();
-    let head = format!("[{table}]\n");
-    let start = text.find(&head).unwrap() + head.len();
-    let end = text[start..].find("\n[").map_or(text.len(), |i| start + i);
-    if let Some(i) = text[start..end].find(&format!("\n{key} =")) {
-        let a = start + i + 1;
-        let b = a + text[a..].find('\n').unwrap();
-        return format!("{}{extra}{}", &text[..a], &text[b..]);
-    }
-    text.replacen(&head, &format!("{head}{extra}\n"), 1)
+fn wiping() -> (String, String) {
+    example("wiping")
 }
 
 fn build_error(text: String) -> String {
@@ -124,13 +110,6 @@ fn an_unintegrable_contact_stiffness_is_refused_and_a_stiff_one_substepped() {
         let why = failure(&e).expect("a failure");
         assert!(why.contains("safe stop"), "{why}");
     }
-}
-
-fn run(path: &str, text: String) -> Execution {
-    let recipe = Recipe::parse(RecipeSource::new(path, text)).unwrap();
-    let analysis = pipeline::analyze(&recipe).unwrap();
-    let mut stages = ExecutionStages::build(&recipe).unwrap();
-    execute(&analysis, &mut stages, &mut |_| {}).unwrap()
 }
 
 #[test]

@@ -3,31 +3,12 @@
 //! surfaces, and the model's absence refused — the tolerances of
 //! docs/execution.md.
 
-use taskframe_core::params::RecipeSource;
-use taskframe_core::pipeline;
-use taskframe_core::{Axis, Recipe};
-use taskframe_exec::{execute, Execution, ExecutionStages};
+use taskframe_core::Axis;
+use taskframe_exec::Execution;
 use taskframe_plugins as _;
 
-fn example_text(name: &str) -> (String, String) {
-    let path = format!("{}/../examples/{name}.toml", env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(&path).unwrap();
-    (path, text)
-}
-
-/// The example with `extra` lines added at the top of `[table]`.
-fn with(text: &str, table: &str, extra: &str) -> String {
-    let head = format!("[{table}]\n");
-    assert!(text.contains(&head), "no [{table}]");
-    text.replacen(&head, &format!("{head}{extra}\n"), 1)
-}
-
-fn run_text(path: &str, text: String) -> Execution {
-    let recipe = Recipe::parse(RecipeSource::new(path, text)).unwrap();
-    let analysis = pipeline::analyze(&recipe).unwrap();
-    let mut stages = ExecutionStages::build(&recipe).unwrap();
-    execute(&analysis, &mut stages, &mut |_| {}).unwrap()
-}
+mod common;
+use common::{example, run, with};
 
 /// 10 % heavier links, 50 % more joint friction than the nominal values.
 const HEAVIER_AND_STICKIER: &str = "link_mass_scale = 1.1\n\
@@ -59,10 +40,10 @@ fn assert_wiping(what: &str, e: &Execution) {
 
 #[test]
 fn wiping_tracks_with_heavier_links_and_more_friction_than_the_controller_knows() {
-    let (path, text) = example_text("wiping");
+    let (path, text) = example("wiping");
     // The controller knows no friction model (the example), the arm has
     // 50 % more friction than the simulator's nominal values.
-    let e = run_text(&path, with(&text, "robot", HEAVIER_AND_STICKIER));
+    let e = run(&path, with(&text, "robot", HEAVIER_AND_STICKIER));
     assert_wiping("mismatch, observer", &e);
     // A controller that declares the nominal friction as its model, with
     // the arm 50 % above it: the observer takes out the rest.
@@ -72,32 +53,32 @@ fn wiping_tracks_with_heavier_links_and_more_friction_than_the_controller_knows(
         "controller",
         "friction_coulomb = [0.5, 0.5, 0.3, 0.3, 0.2, 0.1, 0.1]\nfriction_viscous = [0.5, 0.5, 0.3, 0.3, 0.2, 0.1, 0.1]",
     );
-    assert_wiping("mismatch, declared friction", &run_text(&path, t));
+    assert_wiping("mismatch, declared friction", &run(&path, t));
 }
 
 #[test]
 fn wiping_tracks_on_a_tilted_wavy_plane() {
-    let (path, text) = example_text("wiping");
+    let (path, text) = example("wiping");
     let t = with(
         &text,
         "environment",
         "tilt_deg = 3.0\nwaviness_amplitude = 0.001\nwaviness_wavelength = 0.2",
     );
     let t = with(&t, "robot", HEAVIER_AND_STICKIER);
-    assert_wiping("tilted, wavy", &run_text(&path, t));
+    assert_wiping("tilted, wavy", &run(&path, t));
 }
 
 #[test]
 fn sawing_and_drilling_under_the_same_mismatch() {
-    let (path, text) = example_text("sawing");
-    let e = run_text(&path, with(&text, "robot", HEAVIER_AND_STICKIER));
+    let (path, text) = example("sawing");
+    let e = run(&path, with(&text, "robot", HEAVIER_AND_STICKIER));
     report("sawing", &e);
     assert!(e.stable, "{:?}", e.events);
     assert!(e.axes[&Axis::X].position_rmse.unwrap() < 0.015);
     assert!(e.axes[&Axis::Y].force_rmse.unwrap() < 0.5);
     assert!(e.axes[&Axis::Z].force_rmse.unwrap() < 1.0);
-    let (path, text) = example_text("drilling");
-    let e = run_text(&path, with(&text, "robot", HEAVIER_AND_STICKIER));
+    let (path, text) = example("drilling");
+    let e = run(&path, with(&text, "robot", HEAVIER_AND_STICKIER));
     report("drilling", &e);
     assert!(e.stable, "{:?}", e.events);
     let x = &e.axes[&Axis::X];
