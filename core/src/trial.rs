@@ -84,8 +84,8 @@ pub struct Emg {
 /// One demonstration session (recording-format.md).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Trial {
-    /// The name used in reports: the trial's key in the recipe (its
-    /// directory name as listed in `trials`).
+    /// The name used in reports and in `[run] schedule`: for recorded
+    /// trials the last component of the directory listed in `trials`.
     pub name: String,
     /// The manifest's optional `name`.
     pub title: Option<String>,
