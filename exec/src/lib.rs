@@ -1335,22 +1335,29 @@ pub fn execute(
 }
 
 /// Why an execution counts as failed for the command line (a non-zero
-/// exit): the safe stop (with the events that caused it) or a robot fault.
+/// exit): the safe stop (with the events that caused it), a robot fault or
+/// a robot error that ended the run.
 /// `None` for a run that ended normally.
 pub fn failure(e: &Execution) -> Option<String> {
-    if !e.safe_stop && !e.events.iter().any(|ev| ev.what == "robot: fault") {
+    let ends = |what: &str| {
+        what.starts_with("safe stop") || what == "robot: fault" || what == "robot error"
+    };
+    if !e.safe_stop && !e.events.iter().any(|ev| ends(ev.what)) {
         return None;
     }
     let why: Vec<String> = e
         .events
         .iter()
-        .filter(|ev| ev.what.starts_with("safe stop") || ev.what == "robot: fault")
-        .map(|ev| format!("{} at t = {:.3} s", ev.what, ev.t))
+        .filter(|ev| ends(ev.what))
+        .map(|ev| match &ev.detail {
+            Some(d) => format!("{} at t = {:.3} s ({d})", ev.what, ev.t),
+            None => format!("{} at t = {:.3} s", ev.what, ev.t),
+        })
         .collect();
     Some(if why.is_empty() {
         "the run ended in a safe stop".to_string()
     } else {
-        format!("the run ended in a safe stop: {}", why.join("; "))
+        format!("the run failed: {}", why.join("; "))
     })
 }
 
