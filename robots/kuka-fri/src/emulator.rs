@@ -484,7 +484,7 @@ impl Emulator {
         }
         p.faults.check().map_err(|(_, m)| m)?;
         check_sunrise_arm(sim.params())?;
-        check_controller(&p)?;
+        check_controller(&p).map_err(|(_, m)| m)?;
         let period = p.send_period_ms as f64 * 1e-3;
         if (sim.params().period_s - period).abs() > 1e-12 {
             return Err(format!(
@@ -1085,28 +1085,37 @@ fn check_sunrise_arm(sp: &LwrParams) -> Result<(), String> {
 
 /// Checks the emulated application's settings: joint impedance, IOs and
 /// transformation ids.
-fn check_controller(p: &EmulatorParams) -> Result<(), String> {
+pub(crate) fn check_controller(p: &EmulatorParams) -> Result<(), (&'static str, String)> {
     if p.joint_stiffness
         .iter()
         .any(|k| !(k.is_finite() && *k >= 0.0))
     {
-        return Err("`joint_stiffness` must be finite and non-negative, N·m/rad".into());
+        return Err((
+            "joint_stiffness",
+            "`joint_stiffness` must be finite and non-negative, N·m/rad".into(),
+        ));
     }
     if p.joint_damping.iter().any(|d| !(0.0..=1.0).contains(d)) {
-        return Err("`joint_damping` must be damping ratios from 0 to 1".into());
+        return Err((
+            "joint_damping",
+            "`joint_damping` must be damping ratios from 0 to 1".into(),
+        ));
     }
     if p.io.len() > 10 {
-        return Err("`io`: at most 10 IOs (the monitoring message carries ≤ 10)".into());
+        return Err((
+            "io",
+            "`io`: at most 10 IOs (the monitoring message carries ≤ 10)".into(),
+        ));
     }
     for (i, io) in p.io.iter().enumerate() {
         if io.name.is_empty() || io.name.len() > 64 {
-            return Err(format!(
-                "`io` {}: a name of 1 to 64 characters is needed",
-                i + 1
+            return Err((
+                "io",
+                format!("`io` {}: a name of 1 to 64 characters is needed", i + 1),
             ));
         }
         if p.io[..i].iter().any(|o| o.name == io.name) {
-            return Err(format!("`io`: `{}` is declared twice", io.name));
+            return Err(("io", format!("`io`: `{}` is declared twice", io.name)));
         }
         let v = io.value;
         let ok = match io.kind {
@@ -1115,19 +1124,20 @@ fn check_controller(p: &EmulatorParams) -> Result<(), String> {
             IoKind::Analog => v.is_finite(),
         };
         if !ok {
-            return Err(format!(
+            return Err(("io", format!(
                 "`io` `{}`: value {v} does not fit its type (boolean 0 or 1, digital a non-negative integer, analog finite)",
                 io.name
-            ));
+            )));
         }
     }
     if p.transformations.len() > 5 {
-        return Err("`transformations`: at most 5 ids".into());
+        return Err(("transformations", "`transformations`: at most 5 ids".into()));
     }
     for (i, t) in p.transformations.iter().enumerate() {
         if t.is_empty() || t.len() > 64 || p.transformations[..i].contains(t) {
-            return Err(format!(
-                "`transformations`: `{t}` must be 1 to 64 characters and not repeated"
+            return Err((
+                "transformations",
+                format!("`transformations`: `{t}` must be 1 to 64 characters and not repeated"),
             ));
         }
     }
@@ -1289,7 +1299,9 @@ fn sunrise_from(rf: &RecipeFile) -> Result<(EmulatorParams, SimLwr), Error> {
     let plugin = rf.robot_str("plugin").unwrap_or("sim-lwr").to_string();
     let (mut ep, sim_params) = match plugin.as_str() {
         "kuka-fri" => {
-            let ep: EmulatorParams = rf.params_at(&["robot", "emulator"]).parse()?;
+            let pp = rf.params_at(&["robot", "emulator"]);
+            let ep: EmulatorParams = pp.parse()?;
+            check_controller(&ep).map_err(|(k, m)| Error::Recipe(pp.error(k, m)))?;
             (ep, rf.params_at(&["robot", "emulator", "sim"]))
         }
         "sim-lwr" => (EmulatorParams::default(), rf.params_at(&["robot"])),

@@ -129,6 +129,26 @@ fn bad_recipes_are_clear_errors() {
             "[robot]\nplugin = \"kuka-fri\"\n[robot.emulator.faults]\nloss = 1.5\n",
             "loss",
         ),
+        (
+            "[robot]\nplugin = \"kuka-fri\"\n[robot.emulator]\ncommand_mode = \"cartesian\"\n",
+            "r.toml:4",
+        ),
+        (
+            "[robot]\nplugin = \"kuka-fri\"\n[robot.emulator]\njoint_damping = [0.7, 0.7, 0.7, 0.7, 0.7, 0.7, 1.7]\n",
+            "r.toml:4 (`robot.emulator.joint_damping`)",
+        ),
+        (
+            "[robot]\nplugin = \"kuka-fri\"\n[robot.emulator]\nio = [{ name = \"B\", type = \"boolean\", direction = \"input\", value = 2.0 }]\n",
+            "`io` `B`: value 2 does not fit its type",
+        ),
+        (
+            "[robot]\nplugin = \"kuka-fri\"\n[robot.emulator]\nio = [{ name = \"B\", type = \"bool\", direction = \"input\" }]\n",
+            "r.toml:4",
+        ),
+        (
+            "[robot]\nplugin = \"kuka-fri\"\n[robot.emulator]\n\ntransformations = [\"a\", \"a\"]\n",
+            "r.toml:5 (`robot.emulator.transformations`)",
+        ),
     ];
     for (text, word) in cases {
         let (_d, f) = write(text);
