@@ -17,6 +17,9 @@ pub struct Bag {
     pub files: Vec<PathBuf>,
     /// `starting_time` of `metadata.yaml` (ns since the epoch), if any.
     pub metadata_start_ns: Option<i64>,
+    /// Message counts per topic that `metadata.yaml` declares (a hint for
+    /// reserving memory, never trusted for anything else).
+    pub declared_counts: Vec<(String, u64)>,
 }
 
 #[derive(Deserialize)]
@@ -34,6 +37,20 @@ struct Metadata {
     compression_format: Option<String>,
     #[serde(default)]
     compression_mode: Option<String>,
+    #[serde(default)]
+    topics_with_message_count: Vec<TopicCount>,
+}
+
+#[derive(Deserialize)]
+struct TopicCount {
+    #[serde(default)]
+    message_count: u64,
+    topic_metadata: TopicName,
+}
+
+#[derive(Deserialize)]
+struct TopicName {
+    name: String,
 }
 
 #[derive(Deserialize)]
@@ -78,6 +95,21 @@ pub struct Scan {
 }
 
 impl Bag {
+    /// The message count `metadata.yaml` declares for `topic`, bounded by
+    /// what the files could hold (16 bytes a message), for reserving.
+    pub fn count_hint(&self, topic: &str) -> usize {
+        let bytes: u64 = self
+            .files
+            .iter()
+            .filter_map(|f| std::fs::metadata(f).ok())
+            .map(|m| m.len())
+            .sum();
+        self.declared_counts
+            .iter()
+            .find(|(t, _)| t == topic)
+            .map_or(0, |(_, n)| (*n).min(bytes / 16) as usize)
+    }
+
     /// Opens `path`: a rosbag2 directory with `metadata.yaml` (MCAP
     /// storage), or one `.mcap` file.
     pub fn open(path: &Path) -> Result<Bag> {
@@ -143,12 +175,18 @@ impl Bag {
                     })
                     .collect(),
                 metadata_start_ns: m.starting_time.map(|s| s.nanoseconds_since_epoch),
+                declared_counts: m
+                    .topics_with_message_count
+                    .into_iter()
+                    .map(|t| (t.topic_metadata.name, t.message_count))
+                    .collect(),
             })
         } else if path.is_file() {
             Ok(Bag {
                 path: path.to_path_buf(),
                 files: vec![path.to_path_buf()],
                 metadata_start_ns: None,
+                declared_counts: Vec::new(),
             })
         } else {
             Err(Error::data(

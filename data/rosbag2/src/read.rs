@@ -213,6 +213,10 @@ impl Acc {
             v: vec![Vec::new(); cols],
         }
     }
+    fn reserve(&mut self, n: usize) {
+        self.t.reserve(n);
+        self.v.iter_mut().for_each(|c| c.reserve(n));
+    }
     fn push(&mut self, t: i64, vals: &[f64]) {
         self.t.push(t);
         for (c, x) in self.v.iter_mut().zip(vals) {
@@ -463,6 +467,15 @@ pub fn read_bag_trial(dir: &Path, name: &str, opts: &ReadOptions) -> Result<Tria
     let mut pose = Acc::new(7);
     let mut wrench = Acc::new(6);
     let mut emg = Acc::new(emg_names.len());
+    // Room for the declared message counts (metadata.yaml), so the columns
+    // are not regrown.
+    if !matches!(pose_src, PoseSource::Tf(..)) {
+        pose.reserve(bag.count_hint(&wants[0].topic));
+    }
+    wrench.reserve(bag.count_hint(&wants[1].topic));
+    if let Some(w) = emg_at {
+        emg.reserve(bag.count_hint(&wants[w].topic));
+    }
     let mut emg_buf: Vec<f64> = Vec::with_capacity(emg_names.len());
     // TF edges: (parent, child, static, samples).
     let mut edges: Vec<(String, String, bool, Acc)> = Vec::new();
