@@ -45,6 +45,7 @@ fn load(p: &SimParams) -> Vec<Trial> {
 #[test]
 fn normal_within_one_degree_for_tilts_up_to_60_in_any_direction() {
     let tilts = vec![0.0, 15.0, 30.0, 45.0, 60.0];
+    let mut worst: f64 = 0.0;
     for azimuths in [
         vec![0.0, 72.0, 144.0, 216.0, 288.0],
         vec![200.0, 315.0, 45.0, 100.0, 250.0],
@@ -58,6 +59,7 @@ fn normal_within_one_degree_for_tilts_up_to_60_in_any_direction() {
             let z_est = e.transform.rotation().inverse() * Vector3::z();
             let z_true = truth.rotation().inverse() * Vector3::z();
             let ang = z_est.angle(&z_true).to_degrees();
+            worst = worst.max(ang);
             assert!(
                 ang < 1.0,
                 "tilt {}°, azimuth {}°: normal off by {ang:.3}°",
@@ -79,6 +81,7 @@ fn normal_within_one_degree_for_tilts_up_to_60_in_any_direction() {
             assert!((tool - 12.0).abs() < 2.0, "tool axis {tool}° (tilt 12°)");
         }
     }
+    eprintln!("largest normal error over 10 surfaces: {worst:.3}°");
 }
 
 /// A synthetic trial: an ellipse in the plane z = 0 pressed with `force`
