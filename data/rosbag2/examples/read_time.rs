@@ -37,6 +37,20 @@ fn main() {
         taskframe_data_rosbag2::write::write_bag_files(&dir, &t, 1_700_000_000_000_000_000)
             .unwrap();
     }
+    if let Some(other) = std::env::args().nth(2) {
+        // A/B: the trial in `dir` against the trial in `other`, alternately.
+        let other = std::path::PathBuf::from(other);
+        for _ in 0..5 {
+            for d in [&dir, &other] {
+                let t0 = Instant::now();
+                let _ =
+                    taskframe_data_rosbag2::read_bag_trial(d, "b", &Default::default()).unwrap();
+                print!("{}: {:?}  ", d.display(), t0.elapsed());
+            }
+            println!();
+        }
+        return;
+    }
     let file = dir.join("bag/bag_0.mcap");
     for _ in 0..3 {
         let t0 = Instant::now();
