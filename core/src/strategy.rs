@@ -170,6 +170,59 @@ pub struct AxisDecision {
     pub reference: Reference,
     /// One sentence on why, for readers of the report.
     pub reason: String,
+    /// Per threshold (`f_th1`, `f_th2`, `w_th`, `q_th`, `s_th`), the largest
+    /// interval around the recipe's value over which this axis' controller
+    /// (for `s_th`: the stiffness coupling) stays the same, the other
+    /// thresholds fixed (docs/derivation.md, "Threshold sensitivity").
+    /// Empty where the derivation does not compute it.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub robust_range: BTreeMap<String, RobustRange>,
+}
+
+/// The interval of one threshold over which a decision stays the same,
+/// with what it becomes beyond each end.
+///
+/// The decision is piecewise constant in each threshold: it changes only
+/// where the threshold equals a metric it is compared with, so `lo` and
+/// `hi` are metric values (or the end of the threshold's domain: 0, or 1
+/// for `s_th`, and +∞).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RobustRange {
+    /// The recipe's value of the threshold.
+    pub value: f64,
+    /// Lower end (the domain's end where `below` is `None`).
+    pub lo: f64,
+    /// Whether `lo` itself belongs to the interval.
+    pub lo_closed: bool,
+    /// Upper end (+∞ where `above` is `None`).
+    pub hi: f64,
+    /// Whether `hi` itself belongs to the interval.
+    pub hi_closed: bool,
+    /// The decision just below `lo`, where `lo` is a flip.
+    pub below: Option<String>,
+    /// The decision just above `hi`, where `hi` is a flip.
+    pub above: Option<String>,
+}
+
+impl RobustRange {
+    /// The nearer of the two flips as `(the threshold's bound, the
+    /// comparison that flips, the decision it flips to)`, measured
+    /// relative to the recipe's value; `None` when no flip is finite.
+    pub fn nearest_flip(&self) -> Option<(f64, &'static str, &str)> {
+        let rel = |b: f64| (b - self.value).abs() / self.value.abs().max(f64::MIN_POSITIVE);
+        let lo = self
+            .below
+            .as_deref()
+            .map(|d| (self.lo, if self.lo_closed { "<" } else { "≤" }, d));
+        let hi = self
+            .above
+            .as_deref()
+            .map(|d| (self.hi, if self.hi_closed { ">" } else { "≥" }, d));
+        match (lo, hi) {
+            (Some(l), Some(h)) => Some(if rel(l.0) <= rel(h.0) { l } else { h }),
+            (l, h) => l.or(h),
+        }
+    }
 }
 
 /// A trial's stiffness on every axis, at that trial's force reference.

@@ -277,6 +277,17 @@ pub(crate) fn decide(
     if let Some(m) = m_fmin {
         metrics.insert("f_offset".to_string(), m);
     }
+    // Threshold sensitivity (issue #18): the same metrics, every threshold.
+    let sens = crate::sensitivity::Inputs {
+        f1,
+        f2,
+        w_pos: w_x,
+        w_force: w_f,
+        offset: offset.abs(),
+        residuals: residuals.iter().map(|(_, m)| m.value).collect(),
+        fits: fits.iter().map(|f| f.metric.value).collect(),
+    };
+    let robust_range = crate::sensitivity::axis_ranges(&sens, p);
 
     let position = || Reference::Pattern {
         variable: axis.motion().to_string(),
@@ -337,6 +348,7 @@ pub(crate) fn decide(
                 explained_by: Some(f.residual.clone()),
                 reference: position(),
                 reason,
+                robust_range,
             };
             return Ok((decision, None));
         }
@@ -387,6 +399,7 @@ pub(crate) fn decide(
             explained_by: None,
             reference: Reference::Offset { offset, per_trial },
             reason,
+            robust_range,
         };
         return Ok((decision, warning));
     }
@@ -503,6 +516,7 @@ pub(crate) fn decide(
             explained_by,
             reference,
             reason,
+            robust_range,
         },
         None,
     ))

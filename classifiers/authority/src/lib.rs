@@ -30,6 +30,7 @@
 
 mod decide;
 mod numeric;
+pub mod sensitivity;
 mod stiffness;
 
 use serde::{Deserialize, Serialize};
@@ -517,6 +518,11 @@ impl Derivation for Peternel2017 {
             self.params.s_th,
             self.params.coupling_axes,
         )?;
+        // The s_th range of the coupling, the same on every axis (issue #18).
+        let s_range = sensitivity::coupling_range(&law.candidates, law.s_th, law.variable);
+        for d in decisions.values_mut() {
+            d.robust_range.insert("s_th".into(), s_range.clone());
+        }
         Ok(Strategy {
             axes: decisions,
             stiffness: law,

@@ -299,6 +299,7 @@ fn decision(controller: ControllerKind, reference: Reference) -> AxisDecision {
         explained_by: None,
         reference,
         reason: "test".into(),
+        robust_range: BTreeMap::new(),
     }
 }
 

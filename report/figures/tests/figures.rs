@@ -73,6 +73,7 @@ fn analysis() -> Analysis {
                 explained_by: None,
                 reference: Reference::None,
                 reason: "test <reason> & more".into(),
+                robust_range: BTreeMap::new(),
             },
         );
     }
