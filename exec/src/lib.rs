@@ -477,16 +477,27 @@ fn resolve_schedule(
         };
         let value = match (&e.trial, e.force) {
             (Some(t), _) => {
-                let k = trials.iter().position(|n| n == t).ok_or_else(|| {
-                    Error::stage(
-                        "run",
-                        format!(
-                            "[run] schedule entry {}: unknown trial `{t}`; trials: {}",
-                            i + 1,
-                            trials.join(", ")
-                        ),
-                    )
-                })?;
+                // A trial is named by its directory's last component; the
+                // path form of the recipe's `trials` list (`data/low`) is
+                // accepted too, as it was before trials had short names.
+                let short = std::path::Path::new(t)
+                    .file_name()
+                    .and_then(|s| s.to_str())
+                    .unwrap_or(t);
+                let k = trials
+                    .iter()
+                    .position(|n| n == t)
+                    .or_else(|| trials.iter().position(|n| n == short))
+                    .ok_or_else(|| {
+                        Error::stage(
+                            "run",
+                            format!(
+                                "[run] schedule entry {}: unknown trial `{t}`; trials: {}",
+                                i + 1,
+                                trials.join(", ")
+                            ),
+                        )
+                    })?;
                 (per_trial[k], format!("trial {t}"))
             }
             (None, Some(f)) => (f, "number in the recipe".to_string()),

@@ -195,3 +195,36 @@ fn bad_run_parameters_are_recipe_errors_with_lines() {
         );
     }
 }
+
+#[test]
+fn schedule_names_trials_by_short_name_or_by_their_path() {
+    let path = format!("{}/../examples/wiping.toml", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap();
+    let start = text.find("schedule = ").unwrap();
+    let end = start + text[start..].find('\n').unwrap();
+    let with_schedule = |schedule: &str| {
+        let t = format!("{}{schedule}{}", &text[..start], &text[end..])
+            .replace("duration_s = 12.0", "duration_s = 2.0");
+        Recipe::parse(RecipeSource::new(&path, t)).unwrap()
+    };
+    // A path whose last component is the trial's name selects that trial.
+    let recipe = with_schedule(
+        "schedule = [{ at_s = 0.0, trial = \"low\" }, { at_s = 1.0, trial = \"data/wiping/high\" }]",
+    );
+    let (_, e) = run(&recipe);
+    assert_eq!(
+        e.schedule_from,
+        ["mean offset", "trial low", "trial data/wiping/high"]
+    );
+    // An unknown name is refused before the robot moves, listing the trials.
+    let recipe = with_schedule("schedule = [{ at_s = 0.0, trial = \"data/medium\" }]");
+    let analysis = pipeline::analyze(&recipe).unwrap();
+    let mut stages = ExecutionStages::build(&recipe).unwrap();
+    let err = execute(&analysis, &mut stages, &mut |_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("unknown trial `data/medium`") && err.contains("low, high"),
+        "{err}"
+    );
+}
