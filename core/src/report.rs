@@ -8,7 +8,7 @@ use serde_json::{json, Map, Value};
 
 use crate::axis::Axis;
 use crate::pipeline::Analysis;
-use crate::strategy::{AxisDecision, ControllerKind, Reference};
+use crate::strategy::{AxisDecision, ControllerKind, Reference, RobustRange};
 
 /// A JSON number, with ±∞ as `"inf"` / `"-inf"`.
 pub fn num(v: f64) -> Value {
@@ -48,7 +48,87 @@ pub fn axis_json(d: &AxisDecision) -> Value {
     );
     m.insert("reference".into(), reference_json(&d.reference));
     m.insert("reason".into(), json!(d.reason));
+    if !d.robust_range.is_empty() {
+        let r: Map<String, Value> = d
+            .robust_range
+            .iter()
+            .map(|(k, r)| (k.clone(), json!([num(r.lo), num(r.hi)])))
+            .collect();
+        m.insert("robust_range".into(), Value::Object(r));
+    }
     Value::Object(m)
+}
+
+/// The order of the thresholds in the text: the derivation's (f_th1,
+/// f_th2, w_th, q_th, s_th), then any other by name.
+fn threshold_order(k: &str) -> (usize, &str) {
+    let known = ["f_th1", "f_th2", "w_th", "q_th", "s_th"];
+    (known.iter().position(|n| *n == k).unwrap_or(known.len()), k)
+}
+
+/// `[lo, hi)` with the ends' closedness.
+fn interval(r: &RobustRange) -> String {
+    format!(
+        "{}{}, {}{}",
+        if r.lo_closed { "[" } else { "(" },
+        fmt_num(r.lo),
+        fmt_num(r.hi),
+        if r.hi_closed { "]" } else { ")" }
+    )
+}
+
+/// The readable line of an axis' threshold ranges and its nearest flip
+/// (`z would become free if f_th1 ≥ 3.840`), nearest relative to each
+/// threshold's recipe value; `s_th` (the stiffness coupling, the same on
+/// every axis) is left to [`coupling_line`]. `None` without ranges.
+pub fn robust_line(axis: Axis, d: &AxisDecision) -> Option<String> {
+    let mut own: Vec<(&String, &RobustRange)> = d
+        .robust_range
+        .iter()
+        .filter(|(k, _)| k.as_str() != "s_th")
+        .collect();
+    if own.is_empty() {
+        return None;
+    }
+    own.sort_by_key(|(k, _)| threshold_order(k));
+    let ranges: Vec<String> = own
+        .iter()
+        .map(|(k, r)| format!("{k} {}", interval(r)))
+        .collect();
+    let rel = |r: &RobustRange, b: f64| (b - r.value).abs() / r.value.abs().max(f64::MIN_POSITIVE);
+    let nearest = own
+        .iter()
+        .filter_map(|(k, r)| r.nearest_flip().map(|f| (k, r, f)))
+        .min_by(|a, b| rel(a.1, a.2 .0).total_cmp(&rel(b.1, b.2 .0)));
+    let flip = match nearest {
+        Some((k, r, (b, op, to))) => format!(
+            "nearest flip: {} would become {to} if {k} {op} {} (recipe {})",
+            axis.name(),
+            fmt_num(b),
+            fmt_num(r.value)
+        ),
+        None => "no threshold alone changes it".into(),
+    };
+    Some(format!("robust: {}; {flip}", ranges.join("  ")))
+}
+
+/// The readable line of the `s_th` range of the stiffness coupling (from
+/// any axis; it is the same on all), or `None` without one.
+pub fn coupling_line(a: &Analysis) -> Option<String> {
+    let r = a
+        .strategy
+        .axes
+        .values()
+        .find_map(|d| d.robust_range.get("s_th"))?;
+    let flip = match r.nearest_flip() {
+        Some((b, op, to)) => format!("it would become {to} if s_th {op} {}", fmt_num(b)),
+        None => "no s_th changes it".into(),
+    };
+    Some(format!(
+        "robust: s_th {} (recipe {}); {flip}",
+        interval(r),
+        fmt_num(r.value)
+    ))
 }
 
 /// The JSON of a reference.
@@ -229,6 +309,9 @@ pub fn analysis_table(a: &Analysis) -> String {
             Reference::None => {}
         }
         let _ = writeln!(s, "      {}", d.reason);
+        if let Some(line) = robust_line(*axis, d) {
+            let _ = writeln!(s, "      {line}");
+        }
     }
     let st = &a.strategy.stiffness;
     let _ = writeln!(s);
@@ -243,6 +326,9 @@ pub fn analysis_table(a: &Analysis) -> String {
         let _ = writeln!(s, "stiffness: constant K = K_const");
     }
     let _ = writeln!(s, "  {}", st.reason);
+    if let Some(line) = coupling_line(a) {
+        let _ = writeln!(s, "  {line}");
+    }
     let pos: Vec<Axis> = a
         .strategy
         .axes
