@@ -438,6 +438,11 @@ pub enum RobotError {
     /// holds.
     #[error("command refused: {0}")]
     InvalidCommand(&'static str),
+    /// The controller ended the session in order (FRI: a message in IDLE,
+    /// sent when the robot application ends the FRI session). Not a fault:
+    /// a run that meets it ends cleanly with what it did so far.
+    #[error("the controller ended the session: {0}")]
+    SessionClosed(String),
     /// The simulation diverged (non-finite state).
     #[error("simulation diverged at t = {time} s: {what}")]
     Diverged {

@@ -46,7 +46,7 @@ use taskframe_core::primitive::{AxisPrimitive, Primitive, PrimitiveRunner, Primi
 use taskframe_core::recipe::{merge_errors, Recipe, StageSpec};
 use taskframe_core::report::num;
 use taskframe_core::robot::{
-    CommandFlags, RobotBackend, RobotCommand, RobotEventKind, RobotState, StateFlags,
+    CommandFlags, RobotBackend, RobotCommand, RobotError, RobotEventKind, RobotState, StateFlags,
 };
 use taskframe_core::strategy::{ControllerKind, Reference, Strategy};
 use taskframe_core::{Axis, Error, RecipeError, Result};
@@ -1171,6 +1171,17 @@ pub fn execute(
         }
         prev_time = state.time;
         if let Err(e) = stages.robot.cycle(&cmd, &mut state) {
+            if let RobotError::SessionClosed(why) = &e {
+                // An orderly end by the robot's side (the robot application
+                // ended the FRI session): not a fault; the run ends here
+                // and reports what it did.
+                events.push(RunEvent {
+                    t,
+                    what: "robot: session ended by the controller",
+                    detail: Some(why.clone()),
+                });
+                break;
+            }
             fault = true;
             events.push(RunEvent {
                 t,

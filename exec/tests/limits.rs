@@ -138,6 +138,8 @@ struct Strip {
     no_model: bool,
     /// Cycles at which M is made singular.
     broken: std::ops::Range<u64>,
+    /// From this cycle on, the controller has closed the session.
+    closes_at: u64,
 }
 
 impl Strip {
@@ -170,6 +172,9 @@ impl RobotBackend for Strip {
     fn read_state(&mut self, state: &mut RobotState) -> Result<(), RobotError> {
         self.inner.read_state(state)?;
         self.edit(state);
+        if state.cycle >= self.closes_at {
+            return Err(RobotError::SessionClosed("test: application ended".into()));
+        }
         Ok(())
     }
     fn write_command(&mut self, command: &RobotCommand) -> Result<(), RobotError> {
@@ -187,6 +192,15 @@ fn run_stripped(
     no_lambda: bool,
     no_model: bool,
     broken: std::ops::Range<u64>,
+) -> Result<Execution, String> {
+    run_strip(no_lambda, no_model, broken, u64::MAX)
+}
+
+fn run_strip(
+    no_lambda: bool,
+    no_model: bool,
+    broken: std::ops::Range<u64>,
+    closes_at: u64,
 ) -> Result<Execution, String> {
     let (path, text) = wiping();
     let text = text.replace("duration_s = 12.0", "duration_s = 3.0");
@@ -206,6 +220,7 @@ fn run_stripped(
             no_lambda,
             no_model,
             broken,
+            closes_at,
         }),
         params,
     };
@@ -319,4 +334,21 @@ fn contact_lost_on_a_rough_surface_is_an_event_and_recovered() {
         "{touching} of {}",
         exec.len()
     );
+}
+
+#[test]
+fn a_session_the_controller_closes_ends_the_run_cleanly() {
+    // The robot application ends the FRI session (IDLE) at cycle 2500, in
+    // the middle of the task: the run stops there, is not a failure, and
+    // says why it ended.
+    let e = run_strip(false, false, 0..0, 2500).unwrap();
+    let ev = e
+        .events
+        .iter()
+        .find(|ev| ev.what == "robot: session ended by the controller")
+        .unwrap_or_else(|| panic!("{:?}", e.events));
+    assert_eq!(ev.detail.as_deref(), Some("test: application ended"));
+    assert!((ev.t - 2.5).abs() < 0.01, "{}", ev.t);
+    assert!(failure(&e).is_none(), "{:?}", e.events);
+    assert!(e.stable, "{:?}", e.events);
 }

@@ -1012,7 +1012,7 @@ impl FriClient {
 
 /// The controller closed the session (a message in IDLE).
 fn session_closed() -> RobotError {
-    RobotError::Connection("the controller closed the FRI session (IDLE)".into())
+    RobotError::SessionClosed("the controller closed the FRI session (IDLE)".into())
 }
 
 fn prealloc_monitoring() -> FriMonitoringMessage {

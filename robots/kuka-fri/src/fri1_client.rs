@@ -814,6 +814,14 @@ impl Fri1Client {
             };
             let now = Instant::now();
             if now >= give_up {
+                // The controller's last word was OFF (one measurement, not
+                // yet confirmed by a second) and then silence: it ended
+                // the session (friClose), an orderly end, not a lost link.
+                if self.pending_change.is_some_and(|(state, _)| state == 0) {
+                    return Err(RobotError::SessionClosed(
+                        "the controller ended the FRI 1.x session (OFF) and stopped sending".into(),
+                    ));
+                }
                 return Err(RobotError::Connection(format!(
                     "no valid FRI 1.x measurement for {} ms (connection_timeout_ms)",
                     self.p.connection_timeout_ms

@@ -1405,3 +1405,51 @@ fn fri1_network_cycle_allocates_nothing_through_an_outage() {
     c.stop().unwrap();
     krc.join().unwrap();
 }
+
+#[test]
+fn fri1_the_controller_closing_the_session_ends_the_run_in_order() {
+    // The emulator runs 800 cycles, then sends one measurement in OFF
+    // (friClose) and stops: the client's cycle ends with SessionClosed, not
+    // with a lost connection.
+    let mut client = Fri1Client::new(Fri1Params {
+        bind: "127.0.0.1".into(),
+        port: 0,
+        receive_timeout_ms: 20,
+        connection_timeout_ms: 300,
+        connect_timeout_s: 20.0,
+        ..Fri1Params::default()
+    })
+    .unwrap();
+    let addr = client.bind().unwrap();
+    let emu = Fri1Emulator::spawn(
+        Fri1EmulatorParams {
+            client: addr.to_string(),
+            bind: "127.0.0.1:0".into(),
+            pacing: Pacing::Lockstep,
+            answer_timeout_ms: 200,
+            control: Fri1Control::CartImp,
+            max_cycles: Some(800),
+            ..Fri1EmulatorParams::default()
+        },
+        sim(LwrParams::default()),
+    )
+    .unwrap();
+    let mut s = RobotState::default();
+    client.start(&mut s).unwrap();
+    let cmd = impedance(s.pose, 1000.0, Vector6::zeros());
+    let mut n = 0u32;
+    let err = loop {
+        match client.cycle(&cmd, &mut s) {
+            Ok(()) => n += 1,
+            Err(e) => break e,
+        }
+        assert!(n < 2000, "the run never ended");
+    };
+    let r = emu.join();
+    assert!(r.closed, "{r:?}");
+    match err {
+        RobotError::SessionClosed(m) => assert!(m.contains("OFF"), "{m}"),
+        other => panic!("{other:?}"),
+    }
+    assert!(n > 500, "{n} cycles");
+}
