@@ -484,6 +484,7 @@ fn draw_time_series<DB: DrawingBackend>(
 }
 
 mod frames_html;
+mod segmentation_html;
 
 fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
@@ -582,6 +583,7 @@ pub fn html_report(
     }
     let _ = writeln!(h, "</table>");
     h.push_str(&frames_html::frames(analysis));
+    h.push_str(&segmentation_html::timeline(analysis));
     h.push_str(extra_sections);
     let _ = writeln!(h, "<h2>Figures</h2>");
     for f in figures {

@@ -234,3 +234,39 @@ fn time_series_figure_has_one_panel_per_series_group() {
         assert!(svg.contains(c), "{c}");
     }
 }
+
+#[test]
+fn html_shows_the_segmentation_timeline_with_rejections() {
+    use taskframe_core::segmentation::{Rejected, SegmentationReport, TrialSegmentation};
+    let mut a = analysis();
+    let html = html_report(&a, "", &[], "").unwrap();
+    assert!(!html.contains("<h2>Segmentation</h2>"));
+    a.segmentation = SegmentationReport {
+        method: "afo".into(),
+        quality: "relative prediction error".into(),
+        trials: vec![TrialSegmentation {
+            trial: "low".into(),
+            signal: "x".into(),
+            active: vec![[0.5, 5.5]],
+            period_s: Some(1.0),
+            segments: a.phase.segments[0].clone(),
+            quality: vec![0.1; 5],
+            rejected: vec![Rejected {
+                start: 5.0,
+                end: 5.9,
+                reason: "outside the <active> window".into(),
+            }],
+            periodic: true,
+        }],
+    };
+    let html = html_report(&a, "", &[], "").unwrap();
+    assert!(html.contains("<h2>Segmentation</h2>"), "{html}");
+    assert!(html.contains("low: 5 segments, 1 rejected, period 1.000 s, signal x"));
+    // One bar per segment, one per rejection, one band per window, the
+    // reason escaped in the tooltip and the table.
+    assert_eq!(html.matches("<title>segment ").count(), 5);
+    assert_eq!(html.matches("<title>rejected ").count(), 1);
+    assert_eq!(html.matches("<title>active window").count(), 1);
+    assert_eq!(html.matches("outside the &lt;active&gt; window").count(), 2);
+    assert!(html.contains("<polyline"));
+}

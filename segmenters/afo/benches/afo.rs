@@ -75,5 +75,37 @@ fn segmenter(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, step, segmenter);
+/// The segmenter at its defaults (signal choice, period, active windows,
+/// learning pass, passes, snapping) on 10 minutes of simulated wiping:
+/// motion at 100 Hz, a 2.5 s rest after every fifth stroke, durations
+/// spread ±30 %.
+fn ten_minutes(c: &mut Criterion) {
+    use taskframe_core::plugin::Segmenter;
+    use taskframe_data_simulated::timing::TimingParams;
+    use taskframe_data_simulated::{simulate, SimParams};
+    let sim = SimParams {
+        trials: 1,
+        repetitions: 600,
+        emg: false,
+        timing: Some(TimingParams {
+            rest_s: 2.5,
+            rest_every: 5,
+            duration_spread: 0.3,
+        }),
+        ..SimParams::default()
+    };
+    let trials = simulate(&sim);
+    let span = trials[0].common_span();
+    eprintln!("afo ten_minutes: {:.0} s of motion", span.1 - span.0);
+    let s = AfoSegmenter::new(AfoParams::default());
+    let mut g = c.benchmark_group("afo_ten_minutes");
+    g.measurement_time(Duration::from_secs(5));
+    g.sample_size(10);
+    g.bench_function("defaults", |b| {
+        b.iter(|| black_box(s.segment(&trials).unwrap()[0].len()))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, step, segmenter, ten_minutes);
 criterion_main!(benches);

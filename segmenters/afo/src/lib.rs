@@ -912,9 +912,10 @@ impl AfoSegmenter {
         };
         for w in &windows {
             // A fresh oscillator starts one period before the window, a
-            // learned one at the window, from each of four phases a quarter
-            // cycle apart around the best-fitting one; the start that keeps
-            // the most cycles (then the smallest error) is used.
+            // learned one at the window from the best-fitting phase; when
+            // that start rejects a cycle, also from the three phases a
+            // quarter cycle apart, and the start that keeps the most cycles
+            // (then the smallest error) is used.
             let i0 = idx(w[0] - if learned.is_some() { 0.0 } else { period_s });
             let i1 = idx(w[1] + period_s);
             let run = |shift: f64| {
@@ -927,10 +928,12 @@ impl AfoSegmenter {
                     learned.as_ref().map(|l| (l, shift)),
                 )
             };
-            let r = if learned.is_some() {
-                [0.0, FRAC_PI_2, PI, 3.0 * FRAC_PI_2]
+            let first = run(0.0);
+            let r = if learned.is_some() && !first.rejected.is_empty() {
+                [FRAC_PI_2, PI, 3.0 * FRAC_PI_2]
                     .into_iter()
                     .map(run)
+                    .chain(std::iter::once(first))
                     .max_by(|x, y| {
                         let q = |r: &WindowCycles| {
                             r.kept.iter().map(|c| c.stats.rel_error).sum::<f64>()
@@ -939,7 +942,7 @@ impl AfoSegmenter {
                     })
                     .expect("four starts")
             } else {
-                run(0.0)
+                first
             };
             forward.0 += r.forward.0;
             forward.1 += r.forward.1;

@@ -18,6 +18,11 @@ fn example(name: &str) -> (PathBuf, String) {
 
 /// The recipe with its `[segmenter]` table replaced by `afo` (defaults).
 fn with_afo(text: &str) -> String {
+    with_segmenter(text, "afo")
+}
+
+/// The recipe with its `[segmenter]` table replaced by `plugin` (defaults).
+fn with_segmenter(text: &str, plugin: &str) -> String {
     let mut out = String::new();
     let mut in_seg = false;
     for line in text.lines() {
@@ -27,7 +32,7 @@ fn with_afo(text: &str) -> String {
             out.push_str(line);
             out.push('\n');
             if in_seg {
-                out.push_str("plugin = \"afo\"\n");
+                out.push_str(&format!("plugin = \"{plugin}\"\n"));
             }
             continue;
         }
@@ -36,7 +41,10 @@ fn with_afo(text: &str) -> String {
             out.push('\n');
         }
     }
-    assert!(out.contains("plugin = \"afo\""), "no [segmenter] table");
+    assert!(
+        out.contains(&format!("plugin = \"{plugin}\"")),
+        "no [segmenter] table"
+    );
     out
 }
 
@@ -77,4 +85,29 @@ fn periodic_examples_give_the_same_labels_with_afo_as_with_manual() {
             "{name}: {d_afo} vs {d_manual}"
         );
     }
+}
+
+/// `examples/real-world.toml` (tilted surfaces, a reversed trial, sensor
+/// frame, bias, tool weight, rest, approach and retreat; task frame
+/// estimated) segmented by `plugin` at its defaults: its decisions against
+/// those of the manual (ground-truth) segmentation.
+fn real_world_with(plugin: &str) {
+    let (path, text) = example("real-world.toml");
+    let (manual, manual_k, n_manual, _) = labels(&path, &text);
+    let (auto, auto_k, n_auto, _) = labels(&path, &with_segmenter(&text, plugin));
+    eprintln!("real-world {plugin}: {n_auto} segments (manual {n_manual}) {auto:?} {auto_k}");
+    assert_eq!(auto, manual, "{plugin}");
+    assert_eq!(auto_k, manual_k, "{plugin}");
+    assert!(n_auto + 4 >= n_manual, "{plugin}: {n_auto} vs {n_manual}");
+}
+
+#[test]
+fn real_world_example_gives_the_manual_decisions_with_afo() {
+    real_world_with("afo");
+}
+
+#[test]
+#[ignore = "not met yet: dtw at its defaults finds the 20 strokes but y comes out free instead of position (issue #14 report)"]
+fn real_world_example_gives_the_manual_decisions_with_dtw() {
+    real_world_with("dtw");
 }

@@ -100,5 +100,37 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+/// The segmenter at its defaults, template discovery included, on 10
+/// minutes of simulated drilling (motion at 100 Hz, force at 500 Hz,
+/// durations spread ±30 %).
+fn ten_minutes(c: &mut Criterion) {
+    use taskframe_core::plugin::Segmenter;
+    use taskframe_data_simulated::timing::TimingParams;
+    use taskframe_data_simulated::{simulate, SimParams, Task};
+    use taskframe_segmenter_dtw::segmenter::{DtwParams, DtwSegmenter};
+    let sim = SimParams {
+        task: Task::Drilling,
+        trials: 1,
+        repetitions: 170,
+        emg: false,
+        timing: Some(TimingParams {
+            duration_spread: 0.3,
+            ..TimingParams::default()
+        }),
+        ..SimParams::default()
+    };
+    let trials = simulate(&sim);
+    let span = trials[0].common_span();
+    eprintln!("dtw ten_minutes: {:.0} s of recording", span.1 - span.0);
+    let s = DtwSegmenter::new(DtwParams::default()).unwrap();
+    let mut g = c.benchmark_group("dtw_ten_minutes");
+    g.measurement_time(std::time::Duration::from_secs(5));
+    g.sample_size(10);
+    g.bench_function("defaults", |b| {
+        b.iter(|| std::hint::black_box(s.segment(&trials).unwrap()[0].len()))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench, ten_minutes);
 criterion_main!(benches);

@@ -116,9 +116,9 @@ pub struct DtwParams {
     /// The trial holding the template (its name in the recipe); default:
     /// the first trial.
     pub template_trial: Option<String>,
-    /// Channels matched (`x` … `rz`, `fx` … `tz`); default: every motion and
-    /// force axis present in all trials (channels constant over the
-    /// template are left out).
+    /// Channels matched (`x` … `rz`, `fx` … `tz`); default: the
+    /// translations and forces `x y z fx fy fz` present in all trials
+    /// (channels constant over the template are left out).
     pub channels: Option<Vec<String>>,
     /// Largest accepted normalised distance `δ = D / (m · S)` (module docs).
     pub threshold: f64,
@@ -213,7 +213,7 @@ pub const PARAMS: &[ParamDoc] = &[
     ParamDoc {
         name: "channels",
         ty: "[string]",
-        default: "every motion and force axis present",
+        default: "x y z fx fy fz (those present in every trial)",
         doc: "channels matched: x y z rx ry rz fx fy fz tx ty tz, each z-normalised with the template's statistics",
     },
     ParamDoc {
@@ -385,9 +385,12 @@ impl DtwSegmenter {
                 }
                 c.clone()
             }
-            None => MOTION
+            // Translations and forces: a tool's orientation and torques
+            // (wobble, a sensor frame turning with the tool) are noise for
+            // finding repetitions; list them in `channels` to match them.
+            None => MOTION[..3]
                 .iter()
-                .chain(FORCE.iter())
+                .chain(FORCE[..3].iter())
                 .filter(|n| trials.iter().all(|t| column(t, n).is_some()))
                 .map(|n| n.to_string())
                 .collect(),
