@@ -81,6 +81,10 @@ pub struct RobotTable {
     pub base: Option<String>,
     /// Tip link (URDF only).
     pub tip: Option<String>,
+    /// A bundled tool (`sponge`, `saw`, `drill`): the pose is its tool
+    /// centre point's (`forward_kinematics` with the tool's TCP), not the
+    /// flange's.
+    pub tool: Option<Spanned<String>>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -285,6 +289,16 @@ fn robot_model(parts: &BagManifestParts, dir: &Path) -> Result<Box<RobotModel>> 
         ));
     };
     let r = r.get_ref();
+    let mut model = robot_chain(m, r, dir)?;
+    if let Some(t) = &r.tool {
+        let tool = taskframe_robot_model::tools::tool(t.get_ref())
+            .map_err(|e| Error::data(m.at(t.span(), "robot.tool"), e.to_string()))?;
+        model.set_tool(tool.tcp);
+    }
+    Ok(model)
+}
+
+fn robot_chain(m: &Manifest, r: &RobotTable, dir: &Path) -> Result<Box<RobotModel>> {
     let at = m.at(r.model.span(), "robot.model");
     let name = r.model.get_ref();
     if name == "lwr4plus" {

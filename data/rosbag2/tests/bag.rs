@@ -140,6 +140,55 @@ fn joint_state_pose_by_forward_kinematics_equals_pose_stamped() {
 }
 
 #[test]
+fn joint_state_with_a_bundled_tool_gives_its_tool_centre_point() {
+    let tmp = tempfile::tempdir().unwrap();
+    let flange = kin(
+        tmp.path(),
+        "f",
+        "joints = \"/joint_states\"",
+        "[robot]\nmodel = \"lwr4plus\"\n",
+    );
+    let tcp = kin(
+        tmp.path(),
+        "s",
+        "joints = \"/joint_states\"",
+        "[robot]\nmodel = \"lwr4plus\"\ntool = \"sponge\"\n",
+    );
+    let off = taskframe_robot_model::tools::tool("sponge")
+        .unwrap()
+        .tcp
+        .translation
+        .vector;
+    assert!(off.norm() > 0.01);
+    let c = |t: &Trial, n: &str, k: usize| t.motion.column(n).unwrap()[k];
+    for k in [0, 99, 199] {
+        // p_tcp = p_flange + R_flange · tcp (rotation vector of the flange).
+        let r = nalgebra::Vector3::new(
+            c(&flange, "rx", k),
+            c(&flange, "ry", k),
+            c(&flange, "rz", k),
+        );
+        let rot = nalgebra::Rotation3::from_scaled_axis(r);
+        let p = nalgebra::Vector3::new(c(&flange, "x", k), c(&flange, "y", k), c(&flange, "z", k))
+            + rot * off;
+        for (i, n) in ["x", "y", "z"].iter().enumerate() {
+            assert!((c(&tcp, n, k) - p[i]).abs() < 1e-12, "{n} {k}");
+        }
+    }
+    // An unknown tool names the known ones, at its line.
+    let d = trial_dir(
+        tmp.path(),
+        "u",
+        &fixture("kinematics.mcap"),
+        "[robot]\nmodel = \"lwr4plus\"\ntool = \"mop\"\n[bag]\npath = \"{bag}\"\njoints = \"/joint_states\"\nwrench = \"/ft/wrench\"\n",
+    );
+    let e = read_bag_trial(&d, "u", &ReadOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("trial.toml:3") && e.contains("sponge"), "{e}");
+}
+
+#[test]
 fn tf_pose_through_a_static_transform_equals_pose_stamped() {
     let tmp = tempfile::tempdir().unwrap();
     let p = kin(tmp.path(), "p", "pose = \"/tool/pose_world\"", "");
