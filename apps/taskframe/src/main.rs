@@ -17,6 +17,8 @@ use taskframe_core::registry::all_listings;
 use taskframe_core::{pipeline, recording, report, Error, Recipe};
 use taskframe_plugins as _;
 
+mod sweep;
+
 #[derive(Parser)]
 #[command(
     name = "taskframe",
@@ -48,6 +50,12 @@ enum Command {
         /// atomically).
         #[arg(long, value_name = "DIR")]
         plot: Option<PathBuf>,
+        /// Re-run the derivation for every value of one threshold and print
+        /// the decision per axis: `NAME=START:STOP:STEP`, NAME one of f_th1,
+        /// f_th2, w_th, q_th, s_th (e.g. `f_th1=0.5:5:0.1`); with `--plot`
+        /// also `sweep_<NAME>.png`/`.svg`, with `--json` the sweep as JSON.
+        #[arg(long, value_name = "NAME=START:STOP:STEP")]
+        sweep: Option<String>,
     },
     /// The whole pipeline end to end: analyze, fit primitives, execute on the
     /// robot, and write report.json, timeseries.csv, figures and report.html.
@@ -190,10 +198,22 @@ fn spinner(quiet: bool, what: &str) -> Option<indicatif::ProgressBar> {
 fn run(cli: Cli) -> Result<(), Error> {
     let quiet = cli.quiet;
     match cli.command {
-        Command::Analyze { recipe, json, plot } => {
+        Command::Analyze {
+            recipe,
+            json,
+            plot,
+            sweep,
+        } => {
+            let sweep = sweep
+                .map(|s| sweep::parse(&s))
+                .transpose()
+                .map_err(|e| Error::stage("sweep", e))?;
             let recipe = Recipe::load(&recipe)?;
             let stages = pipeline::AnalysisStages::build(&recipe)?;
             let analysis = analyze_logged(&recipe, &stages, quiet)?;
+            if let Some(spec) = sweep {
+                return sweep::output(&recipe, &analysis, spec, json, plot.as_deref());
+            }
             if let Some(dir) = &plot {
                 write_dir_atomically(dir, |tmp| {
                     let figs = taskframe_figures::analysis_figures(&analysis, tmp)?;

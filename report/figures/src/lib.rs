@@ -484,6 +484,8 @@ fn draw_time_series<DB: DrawingBackend>(
 }
 
 mod frames_html;
+mod sensitivity;
+pub use sensitivity::{sweep_figure, SweepRows};
 mod segmentation_html;
 
 fn escape(s: &str) -> String {
@@ -557,6 +559,7 @@ pub fn html_report(
     for (axis, d) in &analysis.strategy.axes {
         let _ = writeln!(h, "<p><b>{}</b>: {}</p>", axis.name(), escape(&d.reason));
     }
+    h.push_str(&sensitivity::html(analysis));
     let st = &analysis.strategy.stiffness;
     let _ = writeln!(h, "<h2>Stiffness</h2><p>{}</p>", escape(&st.reason));
     if let Some(s) = st.s {
