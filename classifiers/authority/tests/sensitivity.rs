@@ -162,3 +162,118 @@ fn offset_check_unresolved_and_floor_ranges_are_exact() {
         assert!(check(task, "unresolved_conflict = \"position\"\nf_min = 17.0\n") > 0);
     }
 }
+
+mod random {
+    //! The same check on random phase sets and random thresholds, with the
+    //! three `unresolved_conflict` rules and `f_min`.
+    use std::collections::BTreeMap;
+
+    use proptest::prelude::{prop, prop_assert, prop_assert_eq, prop_assert_ne, proptest};
+    use proptest::strategy::Strategy as Gen;
+    use taskframe_authority::{Peternel2017, UnresolvedConflict};
+    use taskframe_core::params::PluginParams;
+    use taskframe_core::phase::PhaseVariable;
+    use taskframe_core::plugin::{Derivation, StiffnessParams};
+    use taskframe_core::{PhaseSet, Segment};
+
+    use super::{decision, down, up};
+
+    fn phase_set() -> impl Gen<Value = PhaseSet> {
+        (3usize..10).prop_flat_map(|n| {
+            let row = move |lo: f64, hi: f64| prop::collection::vec(lo..hi, n);
+            let var = move |force: bool| {
+                let s = if force { 5.0 } else { 0.2 };
+                (
+                    row(-s, s).prop_map(move |v| {
+                        v.into_iter()
+                            .map(|x| if force { x - 8.0 } else { x })
+                            .collect::<Vec<_>>()
+                    }),
+                    row(0.0, s / 3.0),
+                    prop::collection::vec(row(-3.0 * s, 3.0 * s), 2),
+                )
+            };
+            (
+                prop::collection::vec((var(false), var(true)), 3),
+                (0.05f64..1.0, 0.05f64..1.0),
+            )
+                .prop_map(move |(vars, (a0, a1))| {
+                    let mut variables = BTreeMap::new();
+                    for (i, ((xm, xs, xt), (fm, fs, ft))) in vars.into_iter().enumerate() {
+                        let [m, f] = [["x", "fx"], ["y", "fy"], ["z", "fz"]][i];
+                        for (name, mu, sigma, trial_mu) in [(m, xm, xs, xt), (f, fm, fs, ft)] {
+                            variables.insert(
+                                name.to_string(),
+                                PhaseVariable {
+                                    mu,
+                                    sigma,
+                                    trial_mu,
+                                    samples: Vec::new(),
+                                },
+                            );
+                        }
+                    }
+                    PhaseSet {
+                        phase: (0..n).map(|j| j as f64 / (n - 1) as f64).collect(),
+                        trials: vec!["a".into(), "b".into()],
+                        segments: vec![vec![Segment::linear(0.0, 1.0)]; 2],
+                        mean_duration: 1.0,
+                        variables,
+                        trial_activation: vec![Some(a0), Some(a1)],
+                    }
+                })
+        })
+    }
+
+    proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(60))]
+        #[test]
+        fn ranges_end_where_the_real_derivation_flips(
+            phase in phase_set(),
+            th in (0.0f64..6.0, 0.0f64..0.5, 0.0f64..12.0, 0.0f64..1.0, 1.0f64..3.0),
+            option in 0usize..3,
+            f_min in prop::sample::select(vec![0.0, 6.0]),
+        ) {
+            let base = Peternel2017::from_recipe(&PluginParams::empty(&["derivation"]), &Default::default()).unwrap();
+            let mut p = base.params().clone();
+            (p.f_th1, p.f_th2, p.w_th, p.q_th, p.s_th) = th;
+            p.f_min = f_min;
+            p.unresolved_conflict = [UnresolvedConflict::Free, UnresolvedConflict::Position, UnresolvedConflict::Force][option];
+            let k = StiffnessParams::default();
+            let derive = |key: &str, v: f64| {
+                let mut q = p.clone();
+                *match key {
+                    "f_th1" => &mut q.f_th1,
+                    "f_th2" => &mut q.f_th2,
+                    "w_th" => &mut q.w_th,
+                    "q_th" => &mut q.q_th,
+                    _ => &mut q.s_th,
+                } = v;
+                Peternel2017::new(q, base.models().to_vec()).unwrap().derive(&phase, &k).unwrap()
+            };
+            let s = Peternel2017::new(p.clone(), base.models().to_vec()).unwrap().derive(&phase, &k).unwrap();
+            for (axis, d) in &s.axes {
+                for (key, r) in &d.robust_range {
+                    let here = decision(&s, *axis, key);
+                    let at = |v: f64| decision(&derive(key, v), *axis, key);
+                    prop_assert!(r.lo <= r.value && r.value <= r.hi);
+                    prop_assert_eq!(&at(if r.lo_closed { r.lo } else { up(r.lo) }), &here, "{} {} {:?}", axis, key, r);
+                    if let Some(b) = &r.below {
+                        let got = at(if r.lo_closed { down(r.lo) } else { r.lo });
+                        prop_assert_ne!(&got, &here, "{} {} {:?}", axis, key, r);
+                        prop_assert_eq!(&got, b);
+                    }
+                    if let Some(b) = &r.above {
+                        prop_assert_eq!(&at(if r.hi_closed { r.hi } else { down(r.hi) }), &here, "{} {} {:?}", axis, key, r);
+                        let got = at(if r.hi_closed { up(r.hi) } else { r.hi });
+                        prop_assert_ne!(&got, &here, "{} {} {:?}", axis, key, r);
+                        prop_assert_eq!(&got, b);
+                    } else {
+                        prop_assert!(r.hi.is_infinite());
+                        prop_assert_eq!(&at(1e9), &here, "{} {} {:?}", axis, key, r);
+                    }
+                }
+            }
+        }
+    }
+}
