@@ -16,7 +16,9 @@
 //!    of the next (the rests at its ends are then trimmed by `trim_rest`).
 //!    Still runs at a high force (the hold of a push) are not rests: only
 //!    runs whose mean force norm is in the lower half of the runs' range
-//!    count. Otherwise the motion is continuous and the template runs from one
+//!    count. Where runs of low contact force (within 15 % of the force
+//!    range above its 5th percentile) recur about a period apart, they are
+//!    the rests instead, still or not (a drill backing off between pushes). Otherwise the motion is continuous and the template runs from one
 //!    maximum of the position of the most energetic repeating motion
 //!    channel to the next (within `P ± 40 %`), skipping the window's first
 //!    cycle: cycles then start at a fixed feature of the motion, as `afo`'s
@@ -61,6 +63,56 @@ fn coarse_level(t: &Trial, name: &str, rate: f64) -> Option<Coarse> {
     let (a, b) = t.common_span();
     let (tt, y) = samples(t, name)?;
     Some(Coarse::levels(tt, y, a, b, rate))
+}
+
+/// Runs (coarse sample ranges within window `w`, at least `min_len` long)
+/// where the force norm over the force channels of `channels` is within
+/// 15 % of its range above its 5th percentile; `None` without force
+/// channels or force variation.
+fn low_force_runs(
+    t: &Trial,
+    channels: &[String],
+    k: &Coarse,
+    w: [usize; 2],
+    min_len: usize,
+) -> Option<Vec<[usize; 2]>> {
+    let fs: Vec<Coarse> = channels
+        .iter()
+        .filter(|c| t.force.column(c).is_some())
+        .filter_map(|c| coarse_level(t, c, k.rate))
+        .collect();
+    let n = fs.iter().map(|f| f.velocity.len()).min()?;
+    let hi_w = w[1].min(n);
+    if hi_w <= w[0] {
+        return None;
+    }
+    let norm: Vec<f64> = (0..n)
+        .map(|i| fs.iter().map(|f| f.velocity[i].powi(2)).sum::<f64>().sqrt())
+        .collect();
+    let mut sorted = norm[w[0]..hi_w].to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let lo = sorted[(0.05 * (sorted.len() - 1) as f64) as usize];
+    let hi = sorted[sorted.len() - 1];
+    if hi - lo <= 1e-9 * hi.abs().max(1.0) {
+        return None;
+    }
+    let cut = lo + 0.15 * (hi - lo);
+    let mut runs = Vec::new();
+    let mut i = w[0];
+    while i < hi_w {
+        if norm[i] <= cut {
+            let a = i;
+            while i < hi_w && norm[i] <= cut {
+                i += 1;
+            }
+            if i - a >= min_len {
+                runs.push([a, i]);
+            }
+        } else {
+            i += 1;
+        }
+    }
+    Some(runs)
 }
 
 /// The period of a trial: the channel of `channels` whose velocity repeats
@@ -147,6 +199,20 @@ pub fn discover(t: &Trial, channels: &[String]) -> Result<Discovery, String> {
             }
         } else {
             i += 1;
+        }
+    }
+    // Runs of low contact force (force norm within 15 % of its range above
+    // its 5th percentile in the window): where a tool is lifted or
+    // released between pushes, which may move (a drill backing off) and so
+    // not be still. They are the rests ...
+    if let Some(low) = low_force_runs(t, channels, &k, w, quiet_min) {
+        // ... when two consecutive ones are about a period apart.
+        let spaced = low.windows(2).any(|r| {
+            let d = 0.5 * ((r[1][0] + r[1][1]) as f64 - (r[0][0] + r[0][1]) as f64);
+            (0.5 * pl..=1.5 * pl).contains(&d)
+        });
+        if spaced {
+            quiet = low;
         }
     }
     // A hold (push-hold-release) is as still as a rest; rests are the

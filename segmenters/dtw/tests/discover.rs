@@ -55,7 +55,6 @@ fn spans(segs: &[taskframe_core::Segment]) -> Vec<[f64; 2]> {
 }
 
 #[test]
-#[ignore = "not met yet: the discovered drilling template is not aligned with the pushes (see the issue #14 report)"]
 fn discovered_template_finds_every_push_of_synthetic_drilling() {
     let trials: Vec<Trial> = (1..=3)
         .map(|s| {
@@ -104,7 +103,7 @@ fn discovered_template_finds_every_push_of_synthetic_drilling() {
 }
 
 #[test]
-#[ignore = "not met yet: with ±30 % spread some strokes score above the threshold and drilling templates are misaligned (see the issue #14 report)"]
+#[ignore = "not met yet: with ±30 % spread some strokes score above the threshold; on simulated drilling with realism every match is rejected (see the issue #14 report)"]
 fn defaults_find_every_repetition_of_simulated_tasks_with_approach_rests_and_spread() {
     let mut problems = Vec::new();
     for task in [Task::Wiping, Task::Sawing, Task::Drilling] {
