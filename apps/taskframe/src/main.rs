@@ -1,7 +1,9 @@
 //! The `taskframe` command line: a thin layer over `taskframe-core`.
 //!
 //! - `taskframe analyze RECIPE [--json]`: data → segmentation → derivation →
-//!   stiffness; a table per axis, or exactly one JSON document on stdout.
+//!   stiffness; a table per axis, or exactly one JSON document on stdout;
+//!   `--sweep NAME=START:STOP:STEP` re-runs the derivation over a threshold
+//!   range ([`sweep`]).
 //! - `taskframe simulate RECIPE --out DIR`: writes the recipe's trials (for
 //!   example from the simulated demonstrator) in the recording format.
 //! - `taskframe plugins [--markdown]`: every registered plugin by stage.

@@ -24,6 +24,12 @@
 //! carries a `consistent_motion_offset` warning (docs/derivation.md,
 //! "Offset check").
 //!
+//! Every axis also carries its threshold sensitivity
+//! ([`taskframe_core::strategy::AxisDecision::robust_range`], module
+//! [`sensitivity`]): per threshold the exact interval around the recipe's
+//! value over which the controller (for `s_th`, the stiffness coupling)
+//! stays the same (docs/derivation.md, "Threshold sensitivity").
+//!
 //! Division by zero follows one rule everywhere ([`ratio`]): `a/0 = +∞` for
 //! `a > 0` and `0/0 = 0`, so no NaN reaches a decision or the strategy.
 #![forbid(unsafe_code)]
