@@ -282,7 +282,15 @@ fn analyze_plot_writes_figures_for_every_example_and_a_report_that_references_th
             assert!(svg.contains("decided by condition"), "{task} {a}: title");
             assert!(html.contains(&format!("href=\"axis_{a}.png\"")));
         }
-        assert_eq!(html.matches("<svg").count(), 3, "{task}: figures inlined");
+        // The three axis figures are inlined (besides the segmentation
+        // timelines and sensitivity charts, which have other sizes).
+        let (w, h) = taskframe_figures::ANALYSIS_SIZE;
+        assert_eq!(
+            html.matches(&format!("<svg width=\"{w}\" height=\"{h}\""))
+                .count(),
+            3,
+            "{task}: figures inlined"
+        );
         let doc: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap())
                 .unwrap();
