@@ -419,3 +419,75 @@ pub fn active_windows(v: &[f64], period: f64) -> Vec<[usize; 2]> {
     runs.retain(|r| r[1] - r[0] >= 2 * p);
     runs
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sine(n: usize, rate: f64, period: f64, on: impl Fn(f64) -> bool) -> Vec<f64> {
+        (0..n)
+            .map(|k| {
+                let t = k as f64 / rate;
+                if on(t) {
+                    (std::f64::consts::TAU * t / period).sin()
+                } else {
+                    0.0
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn period_of_a_sine_is_found_and_noise_has_none() {
+        let v = sine(1000, 25.0, 1.3, |_| true);
+        let p = period(&v, 25.0, 0.2, 12.0).unwrap();
+        assert!((p.period_s - 1.3).abs() < 0.01, "{p:?}");
+        assert!(p.strength > 0.9, "{p:?}");
+        // xorshift white noise: no period.
+        let mut s = 88172645463325252u64;
+        let noise: Vec<f64> = (0..2000)
+            .map(|_| {
+                s ^= s << 13;
+                s ^= s >> 7;
+                s ^= s << 17;
+                (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            })
+            .collect();
+        assert_eq!(period(&noise, 25.0, 0.2, 12.0), None);
+        assert_eq!(period(&[0.0; 500], 25.0, 0.2, 12.0), None);
+    }
+
+    #[test]
+    fn active_windows_exclude_rest_and_a_single_bump() {
+        // 0–10 s rest, a single bump at 4–5 s, oscillation 10–30 s, rest.
+        let rate = 25.0;
+        let mut v = sine(1000, rate, 1.0, |t| (10.0..30.0).contains(&t));
+        for (k, x) in v.iter_mut().enumerate() {
+            let t = k as f64 / rate;
+            if (4.0..5.0).contains(&t) {
+                *x = (std::f64::consts::PI * (t - 4.0)).sin();
+            }
+        }
+        let w = active_windows(&v, rate);
+        assert_eq!(w.len(), 1, "{w:?}");
+        let (a, b) = (w[0][0] as f64 / rate, w[0][1] as f64 / rate);
+        assert!((a - 10.0).abs() < 0.6 && (b - 30.0).abs() < 0.6, "{a} {b}");
+    }
+
+    #[test]
+    fn check_segments_finds_each_violation() {
+        let s = |a: f64, b: f64| Segment::linear(a, b);
+        assert!(check_segments(&[s(0.0, 1.0), s(1.0, 2.0)], 0.0, 2.0).is_ok());
+        assert!(check_segments(&[s(0.0, 1.0), s(0.9, 2.0)], 0.0, 2.0)
+            .unwrap_err()
+            .contains("before segment 0 ends"));
+        assert!(check_segments(&[s(0.0, 3.0)], 0.0, 2.0)
+            .unwrap_err()
+            .contains("outside"));
+        assert!(check_segments(&[s(1.0, 1.0)], 0.0, 2.0)
+            .unwrap_err()
+            .contains("empty"));
+        assert!(back_to_back(&[s(0.0, 1.0), s(1.0, 2.0)]));
+        assert!(!back_to_back(&[s(0.0, 1.0), s(1.5, 2.5)]));
+    }
+}
