@@ -98,7 +98,13 @@ fn colour(decision: &str) -> RGBColor {
         "force" => RGBColor(255, 127, 14),
         "free" => RGBColor(170, 170, 170),
         "not coupled" => RGBColor(220, 220, 220),
-        d if d.starts_with("coupled") => RGBColor(44, 160, 44),
+        // One shade per coupled force variable.
+        d if d.starts_with("coupled") => match d.chars().last() {
+            Some('x') => RGBColor(44, 160, 44),
+            Some('y') => RGBColor(23, 190, 207),
+            Some('z') => RGBColor(0, 100, 0),
+            _ => RGBColor(188, 189, 34),
+        },
         _ => RGBColor(148, 103, 189),
     }
 }
@@ -134,6 +140,9 @@ fn draw_sweep<DB: DrawingBackend>(
     s: &SweepRows<'_>,
 ) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     root.fill(&WHITE)?;
+    let (w, _) = root.dim_in_pixel();
+    let (root, legend) = root.split_horizontally(w.saturating_sub(210));
+    let root = &root;
     let n = s.values.len();
     // Cell k spans half-way to its neighbours.
     let edge = |k: usize| -> f64 {
@@ -178,38 +187,42 @@ fn draw_sweep<DB: DrawingBackend>(
     for (r, (_, decisions)) in s.rows.iter().enumerate() {
         let y0 = (rows - 1 - r) as f64 + 0.15;
         for (k, d) in decisions.iter().enumerate() {
-            let c = colour(d);
-            let cell = Rectangle::new([(edge(k), y0), (edge(k + 1), y0 + 0.7)], c.filled());
-            if seen.contains(d) {
-                chart.draw_series(std::iter::once(cell))?;
-            } else {
+            if !seen.contains(d) {
                 seen.push(d.clone());
-                chart
-                    .draw_series(std::iter::once(cell))?
-                    .label(d.as_str())
-                    .legend(move |(x, y)| {
-                        Rectangle::new([(x, y - 6), (x + 14, y + 6)], c.filled())
-                    });
             }
+            chart.draw_series(std::iter::once(Rectangle::new(
+                [(edge(k), y0), (edge(k + 1), y0 + 0.7)],
+                colour(d).filled(),
+            )))?;
         }
     }
     if let Some(v) = s.recipe_value.filter(|v| v.is_finite()) {
-        chart
-            .draw_series(DashedLineSeries::new(
-                [(v, 0.0), (v, rows as f64)],
-                6,
-                4,
-                BLACK.stroke_width(2),
-            ))?
-            .label(format!("recipe {} = {}", s.name, fmt(v)))
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 14, y)], BLACK.stroke_width(2)));
+        chart.draw_series(DashedLineSeries::new(
+            [(v, 0.0), (v, rows as f64)],
+            6,
+            4,
+            BLACK.stroke_width(2),
+        ))?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font((FAMILY, 14))
-        .draw()?;
+    // The legend beside the chart: one swatch per decision seen, then the
+    // recipe's value.
+    let font = (FAMILY, 14).into_font();
+    for (i, d) in seen.iter().enumerate() {
+        let y = 50 + 24 * i as i32;
+        legend.draw(&Rectangle::new(
+            [(10, y - 7), (26, y + 7)],
+            colour(d).filled(),
+        ))?;
+        legend.draw(&Text::new(d.clone(), (34, y - 8), font.clone()))?;
+    }
+    if let Some(v) = s.recipe_value.filter(|v| v.is_finite()) {
+        let y = 50 + 24 * seen.len() as i32;
+        legend.draw(&PathElement::new([(10, y), (26, y)], BLACK.stroke_width(2)))?;
+        legend.draw(&Text::new(
+            format!("recipe {} = {}", s.name, fmt(v)),
+            (34, y - 8),
+            font.clone(),
+        ))?;
+    }
     Ok(())
 }
