@@ -13,6 +13,24 @@ use serde_json::{json, Map, Value};
 
 use crate::report::num;
 
+/// Rotation vector (axis × angle, angle in [0, π]) of `q`: the quaternion
+/// logarithm `r = v · 2 atan2(|v|, w) / |v|` taken on the hemisphere
+/// `w ≥ 0` (accurate for small and large angles alike; `0` for the
+/// identity). Used by the recorded reader and the task-frame stage.
+#[inline]
+pub fn rotvec(q: &UnitQuaternion<f64>) -> Vector3<f64> {
+    let mut c = *q.quaternion();
+    if c.w < 0.0 {
+        c = -c;
+    }
+    let v = c.vector();
+    let n = v.norm();
+    if n == 0.0 {
+        return Vector3::zeros();
+    }
+    v * (2.0 * n.atan2(c.w) / n)
+}
+
 /// A rigid transform recording frame → task frame:
 /// `p_T = R_TW · p_W + p_TW`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

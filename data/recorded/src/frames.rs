@@ -17,20 +17,8 @@ pub fn from_rotvec(r: Vector3<f64>) -> UnitQuaternion<f64> {
 
 /// Rotation vector (axis × angle, angle in [0, π]) of `q`, computed with
 /// `angle = 2 atan2(|v|, w)` on the hemisphere `w ≥ 0` (accurate for small
-/// and large angles alike).
-pub fn to_rotvec(q: &UnitQuaternion<f64>) -> Vector3<f64> {
-    let mut c = *q.quaternion();
-    if c.w < 0.0 {
-        c = -c;
-    }
-    let v = c.vector();
-    let n = v.norm();
-    if n == 0.0 {
-        return Vector3::zeros();
-    }
-    let angle = 2.0 * n.atan2(c.w);
-    v * (angle / n)
-}
+/// and large angles alike; [`taskframe_core::frame::rotvec`]).
+pub use taskframe_core::frame::rotvec as to_rotvec;
 
 /// A unit quaternion from `(w, x, y, z)`, normalised; `None` unless the
 /// norm is within 1 % of 1 (a recorded unit quaternion, not garbage).

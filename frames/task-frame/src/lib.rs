@@ -394,20 +394,9 @@ pub fn quat_from_rotvec(r: Vector3<f64>) -> UnitQuaternion<f64> {
 }
 
 /// `log`: the rotation vector of `q` with the angle in [0, π]:
-/// `angle = 2 atan2(|v|, |w|)` on the hemisphere w ≥ 0.
-#[inline]
-pub fn rotvec_from_quat(q: &UnitQuaternion<f64>) -> Vector3<f64> {
-    let mut c = *q.quaternion();
-    if c.w < 0.0 {
-        c = -c;
-    }
-    let v = c.vector();
-    let n = v.norm();
-    if n == 0.0 {
-        return Vector3::zeros();
-    }
-    v * (2.0 * n.atan2(c.w) / n)
-}
+/// `angle = 2 atan2(|v|, |w|)` on the hemisphere w ≥ 0
+/// ([`taskframe_core::frame::rotvec`]).
+pub use taskframe_core::frame::rotvec as rotvec_from_quat;
 
 /// The orientation samples (`rx ry rz`) of `s` as quaternions.
 fn orientations(s: &Stream) -> Option<Vec<UnitQuaternion<f64>>> {
