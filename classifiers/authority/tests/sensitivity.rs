@@ -181,14 +181,18 @@ mod random {
     fn phase_set() -> impl Gen<Value = PhaseSet> {
         (3usize..10).prop_flat_map(|n| {
             let row = move |lo: f64, hi: f64| prop::collection::vec(lo..hi, n);
+            // Forces around an offset of 0, -2 or -8 N, so that every
+            // condition decides some axes.
             let var = move |force: bool| {
                 let s = if force { 5.0 } else { 0.2 };
+                let offsets = if force {
+                    vec![0.0, -2.0, -8.0]
+                } else {
+                    vec![0.0]
+                };
                 (
-                    row(-s, s).prop_map(move |v| {
-                        v.into_iter()
-                            .map(|x| if force { x - 8.0 } else { x })
-                            .collect::<Vec<_>>()
-                    }),
+                    (row(-s, s), prop::sample::select(offsets))
+                        .prop_map(|(v, o)| v.into_iter().map(|x| x + o).collect::<Vec<_>>()),
                     row(0.0, s / 3.0),
                     prop::collection::vec(row(-3.0 * s, 3.0 * s), 2),
                 )
@@ -226,7 +230,7 @@ mod random {
     }
 
     proptest! {
-        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(60))]
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(80))]
         #[test]
         fn ranges_end_where_the_real_derivation_flips(
             phase in phase_set(),
