@@ -112,6 +112,31 @@ pub struct FittedPrimitive {
     pub goal: Vec<f64>,
     /// The plugin's own state.
     pub state: serde_json::Value,
+    /// Why the primitive got its kind, e.g. `recipe (kind = "rhythmic")`,
+    /// `segmentation (periodic)` or `pattern ends` (empty when the plugin
+    /// does not say; omitted from the JSON then).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub kind_from: String,
+}
+
+/// What the analysis knows about the demonstrated patterns beyond their
+/// samples, passed to [`Primitive::fit_with`]. A plugin may ignore it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct FitHints {
+    /// Whether the segmentation found back-to-back cycles of a periodic
+    /// motion in every trial ([`crate::segmentation::SegmentationReport::periodic`]):
+    /// `Some(true)` means each pattern is one cycle, `Some(false)` that the
+    /// segments are separated (by rests or gaps), `None` that it is not known.
+    pub periodic: Option<bool>,
+}
+
+impl FitHints {
+    /// The hints of an analysis's segmentation.
+    pub fn from_segmentation(seg: &crate::segmentation::SegmentationReport) -> FitHints {
+        FitHints {
+            periodic: Some(seg.periodic()),
+        }
+    }
 }
 
 /// What the primitive stage produced for one axis.
@@ -255,13 +280,27 @@ pub trait Primitive: Send + Sync + dyn_clone::DynClone {
     /// Fits one pattern.
     fn fit(&self, demo: &Demonstration<'_>) -> Result<FittedPrimitive>;
 
+    /// Fits one pattern knowing [`FitHints`] (the segmentation's verdict);
+    /// the default ignores the hints and calls [`Primitive::fit`].
+    fn fit_with(&self, demo: &Demonstration<'_>, hints: &FitHints) -> Result<FittedPrimitive> {
+        let _ = hints;
+        self.fit(demo)
+    }
+
     /// A runner for a fitted primitive.
     fn runner(&self, fitted: &FittedPrimitive) -> Result<Box<dyn PrimitiveRunner>>;
 
     /// Every axis of a strategy: a fitted primitive for each position or
     /// force pattern, the constant for a force offset, nothing for a free
-    /// axis (method.md §5).
+    /// axis (method.md §5). Same as [`Primitive::fit_strategy_with`] with
+    /// no hints.
     fn fit_strategy(&self, strategy: &Strategy) -> Result<PrimitiveSet> {
+        self.fit_strategy_with(strategy, &FitHints::default())
+    }
+
+    /// [`Primitive::fit_strategy`] with each pattern fitted by
+    /// [`Primitive::fit_with`] and `hints`.
+    fn fit_strategy_with(&self, strategy: &Strategy, hints: &FitHints) -> Result<PrimitiveSet> {
         let mut axes = BTreeMap::new();
         for (axis, decision) in &strategy.axes {
             let p = match &decision.reference {
@@ -271,12 +310,15 @@ pub trait Primitive: Send + Sync + dyn_clone::DynClone {
                     duration_s,
                 } => AxisPrimitive::Pattern {
                     controller: decision.controller,
-                    primitive: self.fit(&Demonstration {
-                        variable,
-                        values,
-                        dims: 1,
-                        duration_s: *duration_s,
-                    })?,
+                    primitive: self.fit_with(
+                        &Demonstration {
+                            variable,
+                            values,
+                            dims: 1,
+                            duration_s: *duration_s,
+                        },
+                        hints,
+                    )?,
                 },
                 Reference::Offset { offset, per_trial } => AxisPrimitive::Constant {
                     variable: axis.force().to_string(),

@@ -42,7 +42,9 @@ use taskframe_core::control::{
 };
 use taskframe_core::params::PluginParams;
 use taskframe_core::pipeline::Analysis;
-use taskframe_core::primitive::{AxisPrimitive, Primitive, PrimitiveRunner, PrimitiveSet};
+use taskframe_core::primitive::{
+    AxisPrimitive, FitHints, Primitive, PrimitiveRunner, PrimitiveSet,
+};
 use taskframe_core::recipe::{merge_errors, Recipe, StageSpec};
 use taskframe_core::report::num;
 use taskframe_core::robot::{
@@ -689,7 +691,8 @@ pub fn execute(
     let strategy = &analysis.strategy;
     let params = stages.params.clone();
     let duration = params.duration_s.unwrap_or(20.0);
-    let primitives = stages.primitive.fit_strategy(strategy)?;
+    let hints = FitHints::from_segmentation(&analysis.segmentation);
+    let primitives = stages.primitive.fit_strategy_with(strategy, &hints)?;
     let resolved = resolve_schedule(strategy, &analysis.phase.trials, &params)?;
     let schedule: Vec<(f64, Axis, f64)> =
         resolved.iter().map(|(t, a, v, _)| (*t, *a, *v)).collect();

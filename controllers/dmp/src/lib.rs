@@ -7,9 +7,11 @@
 //!   ([`discrete`]); rhythmic DMP: Ijspeert, Nakanishi, Schaal 2002
 //!   ([`rhythmic`]). Multi-dimensional: the dimensions of one primitive
 //!   share its canonical system or oscillator.
-//! - Per pattern the kind is chosen from the data ([`fit::is_periodic`]:
-//!   start/end value and slope match → rhythmic, otherwise discrete) unless
-//!   the recipe forces it (`kind = "discrete" | "rhythmic"`).
+//! - Per pattern the kind follows the recipe (`kind = "discrete" |
+//!   "rhythmic"`); with `kind = "auto"` it follows the segmentation when it
+//!   found back-to-back cycles ([`FitHints::periodic`] `= Some(true)` →
+//!   rhythmic), and otherwise the data ([`fit::is_periodic`]: start/end
+//!   value and slope match → rhythmic, otherwise discrete).
 //! - [`fit_strategy`] turns a [`Strategy`] into a [`PrimitiveSet`]
 //!   (serde JSON, loadable again); [`runner`] makes a runnable primitive
 //!   whose `step` writes into caller storage and never allocates.
@@ -29,7 +31,7 @@ use taskframe_core::error::{Error, Result};
 use taskframe_core::params::PluginParams;
 use taskframe_core::plugin::BuildContext;
 use taskframe_core::primitive::{
-    Demonstration, FittedPrimitive, Primitive, PrimitiveRunner, PrimitiveSet,
+    Demonstration, FitHints, FittedPrimitive, Primitive, PrimitiveRunner, PrimitiveSet,
 };
 use taskframe_core::registry::{ParamDoc, PluginEntry};
 use taskframe_core::strategy::Strategy;
@@ -49,7 +51,10 @@ pub const NAME: &str = "dmp";
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Kind {
-    /// Rhythmic for periodic patterns ([`fit::is_periodic`]), discrete otherwise.
+    /// Rhythmic when the segmentation found back-to-back cycles
+    /// ([`FitHints::periodic`] `= Some(true)`); otherwise (segments apart or
+    /// unknown) rhythmic for patterns whose ends match
+    /// ([`fit::is_periodic`]), discrete for the others.
     Auto,
     /// Always discrete.
     Discrete,
@@ -203,32 +208,65 @@ impl Dmp {
         Ok(Dmp { params })
     }
 
-    /// Fits and returns the typed state (see [`Primitive::fit`]).
+    /// Fits and returns the typed state (see [`Primitive::fit`]), with no
+    /// hints.
     pub fn fit_state(&self, demo: &Demonstration<'_>) -> Result<DmpState> {
+        self.fit_state_with(demo, &FitHints::default()).map(|r| r.0)
+    }
+
+    /// Whether a pattern gets a rhythmic DMP, and why (the text written to
+    /// [`FittedPrimitive::kind_from`]):
+    /// 1. `kind = "discrete" | "rhythmic"` in the recipe wins;
+    /// 2. `kind = "auto"` and the segmentation found back-to-back cycles
+    ///    (`hints.periodic == Some(true)`): rhythmic, the pattern is one cycle
+    ///    even where its mean closes only nearly;
+    /// 3. otherwise (segments apart, `Some(false)`, or nothing known, `None`):
+    ///    rhythmic when the pattern's ends match ([`fit::is_periodic`]).
+    pub fn choose_kind(&self, demo: &Demonstration<'_>, hints: &FitHints) -> (bool, &'static str) {
+        let p = &self.params;
+        match (p.kind, hints.periodic) {
+            (Kind::Discrete, _) => (false, "recipe (kind = \"discrete\")"),
+            (Kind::Rhythmic, _) => (true, "recipe (kind = \"rhythmic\")"),
+            (Kind::Auto, Some(true)) => (true, "segmentation (periodic)"),
+            (Kind::Auto, _) => (
+                fit::is_periodic(
+                    demo.values,
+                    demo.dims,
+                    p.periodic_value_tol,
+                    p.periodic_slope_tol,
+                ),
+                "pattern ends",
+            ),
+        }
+    }
+
+    /// Fits with hints; returns the typed state and why it has its kind
+    /// ([`Dmp::choose_kind`]).
+    pub fn fit_state_with(
+        &self,
+        demo: &Demonstration<'_>,
+        hints: &FitHints,
+    ) -> Result<(DmpState, &'static str)> {
         demo.validate("primitive", 4)?;
         let p = &self.params;
-        let periodic = match p.kind {
-            Kind::Auto => fit::is_periodic(
-                demo.values,
-                demo.dims,
-                p.periodic_value_tol,
-                p.periodic_slope_tol,
-            ),
-            Kind::Discrete => false,
-            Kind::Rhythmic => true,
-        };
+        let (periodic, why) = self.choose_kind(demo, hints);
         let r = if periodic {
             fit::fit_rhythmic(demo.values, demo.dims, demo.duration_s, p).map(DmpState::Rhythmic)
         } else {
             fit::fit_discrete(demo.values, demo.dims, demo.duration_s, p).map(DmpState::Discrete)
         };
-        r.map_err(|m| stage_err(format!("dmp fit of `{}`: {m}", demo.variable)))
+        r.map(|st| (st, why))
+            .map_err(|m| stage_err(format!("dmp fit of `{}`: {m}", demo.variable)))
     }
 }
 
 impl Primitive for Dmp {
     fn fit(&self, demo: &Demonstration<'_>) -> Result<FittedPrimitive> {
-        let state = self.fit_state(demo)?;
+        self.fit_with(demo, &FitHints::default())
+    }
+
+    fn fit_with(&self, demo: &Demonstration<'_>, hints: &FitHints) -> Result<FittedPrimitive> {
+        let (state, why) = self.fit_state_with(demo, hints)?;
         let (kind, periodic, start, goal) = match &state {
             DmpState::Discrete(s) => ("discrete", false, s.start.clone(), s.goal.clone()),
             DmpState::Rhythmic(s) => ("rhythmic", true, s.start.clone(), s.anchor.clone()),
@@ -244,6 +282,7 @@ impl Primitive for Dmp {
             goal,
             state: serde_json::to_value(&state)
                 .map_err(|e| stage_err(format!("cannot serialise dmp state: {e}")))?,
+            kind_from: why.into(),
         })
     }
 

@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use std::f64::consts::TAU as TWO_PI;
 
 use taskframe_core::primitive::{
-    AxisPrimitive, Demonstration, Primitive, PrimitiveRunner, PrimitiveSet, StepError,
+    AxisPrimitive, Demonstration, FitHints, Primitive, PrimitiveRunner, PrimitiveSet, StepError,
 };
 use taskframe_core::strategy::{
     AxisDecision, Condition, ControllerKind, Reference, StiffnessLaw, Strategy,
@@ -289,6 +289,87 @@ fn kind_follows_the_pattern_unless_forced() {
         assert_eq!(d.fit(&demo(&p, 1, 1.0)).unwrap().kind, want);
         assert_eq!(d.fit(&demo(&e, 2, 1.0)).unwrap().kind, want);
     }
+}
+
+/// One wiping cycle of ±5 cm whose mean closes only nearly: the end is
+/// 1 cm beyond the start (10 % of the range, over the 5 % tolerance).
+fn nearly_closing() -> Vec<f64> {
+    (0..N)
+        .map(|j| {
+            let p = j as f64 / (N - 1) as f64;
+            0.5 + 0.05 * (TWO_PI * p).sin() + 0.01 * p
+        })
+        .collect()
+}
+
+#[test]
+fn auto_kind_follows_the_segmentation_hint() {
+    let dmp = Dmp::default();
+    let c = nearly_closing();
+    let d = demo(&c, 1, 1.0);
+    let fit = |h: Option<bool>| dmp.fit_with(&d, &FitHints { periodic: h }).unwrap();
+    // No hint, or segments apart: the pattern's ends decide (they differ).
+    for h in [None, Some(false)] {
+        let f = fit(h);
+        assert_eq!(
+            (f.kind.as_str(), f.kind_from.as_str()),
+            ("discrete", "pattern ends")
+        );
+    }
+    assert_eq!(dmp.fit(&d).unwrap(), fit(None));
+    // Back-to-back cycles: rhythmic, and it repeats without a step.
+    let f = fit(Some(true));
+    assert_eq!(f.kind, "rhythmic");
+    assert!(f.periodic);
+    assert_eq!(f.kind_from, "segmentation (periodic)");
+    let mut r = dmp.runner(&f).unwrap();
+    let out = rollout(r.as_mut(), 0.001, 3000).unwrap();
+    let jump = out
+        .windows(2)
+        .map(|w| (w[1] - w[0]).abs())
+        .fold(0.0, f64::max);
+    // Smooth at 1 kHz: |Δy| ≤ amplitude · 2π/period · dt ≈ 0.31 mm (+ margin).
+    assert!(jump < 5e-4, "largest step {jump}");
+    // A pattern that closes but comes from separated segments stays rhythmic.
+    let e = ellipse();
+    let fe = dmp
+        .fit_with(
+            &demo(&e, 2, 1.0),
+            &FitHints {
+                periodic: Some(false),
+            },
+        )
+        .unwrap();
+    assert_eq!(fe.kind, "rhythmic");
+    // The recipe's explicit kind wins over the hint.
+    let disc = Dmp::new(DmpParams {
+        kind: Kind::Discrete,
+        ..DmpParams::default()
+    })
+    .unwrap();
+    let f = disc
+        .fit_with(
+            &d,
+            &FitHints {
+                periodic: Some(true),
+            },
+        )
+        .unwrap();
+    assert_eq!(f.kind, "discrete");
+    assert_eq!(f.kind_from, "recipe (kind = \"discrete\")");
+    // A constant pattern of a periodic segmentation holds its value.
+    let flat = vec![0.2; N];
+    let f = dmp
+        .fit_with(
+            &demo(&flat, 1, 1.0),
+            &FitHints {
+                periodic: Some(true),
+            },
+        )
+        .unwrap();
+    let mut r = dmp.runner(&f).unwrap();
+    let out = rollout(r.as_mut(), 0.001, 1500).unwrap();
+    assert!(out.iter().all(|v| (v - 0.2).abs() < 1e-9), "{}", f.kind);
 }
 
 fn decision(controller: ControllerKind, reference: Reference) -> AxisDecision {
