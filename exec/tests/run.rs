@@ -228,3 +228,67 @@ fn schedule_names_trials_by_short_name_or_by_their_path() {
         "{err}"
     );
 }
+
+/// Largest change of the x reference between consecutive recorded samples
+/// of the execute phase, m, and the primitive kind x got.
+fn x_reference_steps(a: &pipeline::Analysis, recipe: &Recipe) -> (f64, String, String) {
+    let mut stages = ExecutionStages::build(recipe).unwrap();
+    stages.params.duration_s = Some(6.0);
+    let e = execute(a, &mut stages, &mut |_| {}).unwrap();
+    let exec: Vec<_> = e
+        .samples
+        .iter()
+        .filter(|s| s.phase == RunPhase::Execute)
+        .collect();
+    let jump = exec
+        .windows(2)
+        .map(|w| (w[1].x_ref[0] - w[0].x_ref[0]).abs())
+        .fold(0.0, f64::max);
+    let taskframe_core::primitive::AxisPrimitive::Pattern { primitive, .. } =
+        &e.primitives.axes[&Axis::X]
+    else {
+        panic!("x is a pattern")
+    };
+    (jump, primitive.kind.clone(), primitive.kind_from.clone())
+}
+
+#[test]
+fn auto_kind_follows_a_periodic_segmentation_so_the_reference_does_not_step() {
+    let recipe = example("wiping");
+    let mut a = pipeline::analyze(&recipe).unwrap();
+    assert!(a.segmentation.periodic(), "wiping: back-to-back cycles");
+    // A mean cycle that closes only nearly: its end beyond its start by
+    // 10 % of its range (the ends test allows 5 %).
+    let Reference::Pattern { values, .. } =
+        &mut a.strategy.axes.get_mut(&Axis::X).unwrap().reference
+    else {
+        panic!("x is a pattern")
+    };
+    let n = values.len();
+    let range = values.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+        - values.iter().cloned().fold(f64::INFINITY, f64::min);
+    let drift = 0.1 * range;
+    for (j, v) in values.iter_mut().enumerate() {
+        *v += drift * j as f64 / (n - 1) as f64;
+    }
+    let (jump, kind, from) = x_reference_steps(&a, &recipe);
+    assert_eq!(
+        (kind.as_str(), from.as_str()),
+        ("rhythmic", "segmentation (periodic)")
+    );
+    assert!(
+        jump < 0.2 * drift,
+        "x reference steps by {jump} m, drift {drift} m"
+    );
+    // The same pattern from separated segments: the ends decide (discrete),
+    // and the reference steps back by the drift at every restart.
+    for t in &mut a.segmentation.trials {
+        t.periodic = false;
+    }
+    let (jump, kind, from) = x_reference_steps(&a, &recipe);
+    assert_eq!((kind.as_str(), from.as_str()), ("discrete", "pattern ends"));
+    assert!(
+        jump > 0.8 * drift,
+        "x reference steps by {jump} m, drift {drift} m"
+    );
+}
