@@ -92,7 +92,7 @@ pub enum Scaling {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DmpParams {
-    /// `auto` | `discrete` | `rhythmic`.
+    /// `auto` | `discrete` | `rhythmic` (see [`Dmp::choose_kind`]).
     pub kind: Kind,
     /// Number of basis functions K per dimension.
     pub basis: usize,
@@ -383,7 +383,7 @@ taskframe_core::inventory::submit! {
         name: "dmp",
         summary: "dynamical movement primitives: rhythmic (Ijspeert 2002) for periodic patterns, discrete (Ijspeert 2013) otherwise",
         params: &[
-            ParamDoc { name: "kind", ty: "string", default: "\"auto\"", doc: "auto (rhythmic when start/end value and slope match, else discrete) | discrete | rhythmic" },
+            ParamDoc { name: "kind", ty: "string", default: "\"auto\"", doc: "auto (rhythmic when the segmentation found back-to-back cycles, else when start/end value and slope match; otherwise discrete) | discrete | rhythmic" },
             ParamDoc { name: "basis", ty: "integer", default: "50", doc: "basis functions K per dimension (2 ..= 10000)" },
             ParamDoc { name: "alpha", ty: "float", default: "25.0", doc: "spring gain α of τż = α(β(g−y) − z) + f" },
             ParamDoc { name: "beta", ty: "float", default: "6.25", doc: "damper ratio β; when not given, alpha/4 (critically damped), i.e. 6.25 for the default alpha" },
