@@ -396,6 +396,47 @@ mod tests {
     }
 
     #[test]
+    fn kind_from_is_optional_in_the_json() {
+        let f = FittedPrimitive {
+            plugin: "dmp".into(),
+            variable: "x".into(),
+            kind: "discrete".into(),
+            periodic: false,
+            dims: 1,
+            duration_s: 1.0,
+            start: vec![0.0],
+            goal: vec![1.0],
+            state: serde_json::Value::Null,
+            kind_from: String::new(),
+        };
+        // A report written before `kind_from` existed loads unchanged.
+        let text = serde_json::to_string(&f).unwrap();
+        assert!(!text.contains("kind_from"), "{text}");
+        assert_eq!(serde_json::from_str::<FittedPrimitive>(&text).unwrap(), f);
+        let g = FittedPrimitive {
+            kind_from: "pattern ends".into(),
+            ..f
+        };
+        let text = serde_json::to_string(&g).unwrap();
+        assert!(text.contains("\"kind_from\":\"pattern ends\""), "{text}");
+        assert_eq!(serde_json::from_str::<FittedPrimitive>(&text).unwrap(), g);
+    }
+
+    #[test]
+    fn hints_of_a_segmentation() {
+        use crate::segmentation::{SegmentationReport, TrialSegmentation};
+        let mut seg = SegmentationReport::default();
+        // No trial: nothing is periodic.
+        assert_eq!(FitHints::from_segmentation(&seg).periodic, Some(false));
+        seg.trials.push(TrialSegmentation {
+            periodic: true,
+            ..TrialSegmentation::default()
+        });
+        assert_eq!(FitHints::from_segmentation(&seg).periodic, Some(true));
+        assert_eq!(FitHints::default().periodic, None);
+    }
+
+    #[test]
     fn primitive_stage_is_listed() {
         let l = listings();
         assert_eq!(l.len(), 1);
