@@ -5,44 +5,16 @@
 //! allocations on the calling thread (`allocation-counter` counts that
 //! thread only; the emulator's thread is the robot, not ours).
 
-use std::net::UdpSocket;
-
 use taskframe_exec::{execute, ExecutionStages};
 use taskframe_plugins as _;
 use taskframe_robot_kuka_fri::emulator::{emulator_from_recipe, Emulator};
 
 mod common;
-use common::{example_text, recipe};
+use common::{fri_recipe, recipe};
 
 fn allocations(duration: &str) -> (u64, usize) {
-    let port = UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port();
-    let robot = format!(
-        r#"[robot]
-plugin = "kuka-fri"
-model = "iiwa14"
-bind = "127.0.0.1"
-port = {port}
-receive_timeout_ms = 500
-connection_timeout_ms = 5000
-connect_timeout_s = 20.0
-
-[robot.emulator]
-client = "127.0.0.1:{port}"
-bind = "127.0.0.1:0"
-pacing = "lockstep"
-answer_timeout_ms = 200
-joint_stiffness = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-joint_damping = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-"#
-    );
-    let text =
-        example_text(&robot).replace("duration_s = 6.0", &format!("duration_s = {duration}"));
-    let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("wiping-fri.toml");
+    let (text, _dir, file) = fri_recipe("");
+    let text = text.replace("duration_s = 6.0", &format!("duration_s = {duration}"));
     std::fs::write(&file, &text).unwrap();
     let (ep, sim) = emulator_from_recipe(&file).unwrap();
     let emu = Emulator::spawn(ep, sim).unwrap();

@@ -4,49 +4,12 @@
 //! `[environment]`; its arm is the client's model), compared with the same
 //! recipe on `sim-lwr` with `model = "iiwa14"`.
 
-use std::net::UdpSocket;
-
 use taskframe_core::Axis;
 use taskframe_plugins as _;
 use taskframe_robot_kuka_fri::emulator::{emulator_from_recipe, Emulator};
 
 mod common;
-use common::{example_text, recipe, run};
-
-fn fri_recipe(faults: &str) -> (String, tempfile::TempDir, std::path::PathBuf) {
-    let port = UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port();
-    let fri_robot = format!(
-        r#"[robot]
-plugin = "kuka-fri"
-model = "iiwa14"
-bind = "127.0.0.1"
-port = {port}
-receive_timeout_ms = 500
-connection_timeout_ms = 5000
-connect_timeout_s = 20.0
-
-[robot.emulator]
-client = "127.0.0.1:{port}"
-bind = "127.0.0.1:0"
-pacing = "lockstep"
-answer_timeout_ms = 200
-# `taskframe run` commands joint torques: a pure torque overlay (the robot
-# application sets its joint impedance to zero).
-joint_stiffness = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-joint_damping = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-{faults}
-"#
-    );
-    let text = example_text(&fri_robot);
-    let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("wiping-fri.toml");
-    std::fs::write(&file, &text).unwrap();
-    (text, dir, file)
-}
+use common::{example_text, fri_recipe, recipe, run};
 
 #[test]
 fn wiping_on_kuka_fri_matches_sim_lwr() {
