@@ -2,37 +2,14 @@
 //!
 //!     cargo run --release -p taskframe-data-rosbag2 --example read_time -- /tmp/bag10
 use std::time::Instant;
-use taskframe_core::trial::{Emg, EmgKind, Stream, Trial};
+
+#[path = "../benches/support/ten_minutes.rs"]
+mod ten_minutes;
 
 fn main() {
     let dir = std::path::PathBuf::from(std::env::args().nth(1).expect("dir"));
     if !dir.join("trial.toml").exists() {
-        let stream = |n: usize, rate: f64, names: &[&str]| {
-            let mut s = Stream::with_names(names);
-            let mut row = vec![0.0; names.len()];
-            for k in 0..n {
-                let t = k as f64 / rate;
-                for (i, v) in row.iter_mut().enumerate() {
-                    *v = (0.7 * t + i as f64).sin();
-                }
-                s.push(t, &row);
-            }
-            s
-        };
-        let names = ["PM", "LD", "AD", "PD", "BB", "TB", "FC", "EC"];
-        let t = Trial {
-            name: "b".into(),
-            title: None,
-            source: ".".into(),
-            motion: stream(60_000, 100.0, &["x", "y", "z"]),
-            force: stream(60_000, 100.0, &["fx", "fy", "fz"]),
-            emg: Some(Emg {
-                stream: stream(600_000, 1000.0, &names),
-                kind: EmgKind::Raw,
-                mvc: vec![1.0; 8],
-            }),
-            bounds: None,
-        };
+        let t = ten_minutes::trial("b");
         std::fs::create_dir_all(&dir).unwrap();
         taskframe_data_rosbag2::write::write_bag_files(&dir, &t, 1_700_000_000_000_000_000)
             .unwrap();
