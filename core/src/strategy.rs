@@ -177,6 +177,75 @@ pub struct AxisDecision {
     /// Empty where the derivation does not compute it.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub robust_range: BTreeMap<String, RobustRange>,
+    /// Sections within the period (`[derivation] sections = true`, issue
+    /// #18; docs/derivation.md, "Sections within the period"): in phase
+    /// order, covering [0, 1] exactly, neighbours with different
+    /// controllers. Empty when sections are off (the paper), and then
+    /// absent from the JSON. The top-level `controller` stays the
+    /// whole-period decision.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub sections: Vec<Section>,
+}
+
+/// One section of an axis' period with its own decision (issue #18).
+///
+/// A section spans the phase-grid points `index[0] ..= index[1]` of
+/// `φ_j = j/(N−1)`, i.e. phase `[phase[0], phase[1]] = [index[0]/(N−1),
+/// index[1]/(N−1)]`; neighbouring sections share their boundary point
+/// (`next.index[0] == this.index[1]`), the first starts at 0 and the last
+/// ends at 1. The decision is the whole-period derivation (conditions 1–3)
+/// applied to the phase slice alone.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Section {
+    /// `[from, to]`, phase in [0, 1] (`from < to`).
+    pub phase: [f64; 2],
+    /// First and last phase-grid index of the section, both included.
+    pub index: [usize; 2],
+    /// The controller in this section.
+    pub controller: ControllerKind,
+    /// The condition that decided it, on the slice.
+    pub decided_by: Condition,
+    /// The metrics of the slice (same names as [`AxisDecision::metrics`]).
+    pub metrics: BTreeMap<String, Metric>,
+    /// The dynamics metric that resolved a conflict, if one did.
+    #[serde(default)]
+    pub explained_by: Option<String>,
+    /// The reference on the slice: a `Pattern` holds `μ_v[index[0] ..=
+    /// index[1]]` (both ends included, so `values[k]` is at phase
+    /// `phase[0] + k/(N−1)`) with `duration_s` = mean segment duration ×
+    /// (`phase[1] − phase[0]`); an `Offset` is the mean of μ_F over the
+    /// slice (per trial: the trial's mean over the slice).
+    pub reference: Reference,
+    /// One sentence on why.
+    #[serde(default)]
+    pub reason: String,
+}
+
+impl Section {
+    /// Whether phase `phi` ∈ [0, 1] lies in this section (`from ≤ φ < to`,
+    /// the last section also takes φ = 1).
+    pub fn contains(&self, phi: f64) -> bool {
+        phi >= self.phase[0] && (phi < self.phase[1] || (self.phase[1] >= 1.0 && phi <= 1.0))
+    }
+}
+
+impl AxisDecision {
+    /// The section that holds phase `phi` (wrapped into [0, 1)), or `None`
+    /// when the axis has no sections.
+    pub fn section_at(&self, phi: f64) -> Option<&Section> {
+        if self.sections.is_empty() {
+            return None;
+        }
+        let p = if (0.0..=1.0).contains(&phi) {
+            phi
+        } else {
+            phi.rem_euclid(1.0)
+        };
+        self.sections
+            .iter()
+            .find(|s| s.contains(p))
+            .or(self.sections.last())
+    }
 }
 
 /// The interval of one threshold over which a decision stays the same,

@@ -349,6 +349,7 @@ pub(crate) fn decide(
                 reference: position(),
                 reason,
                 robust_range,
+                sections: Vec::new(),
             };
             return Ok((decision, None));
         }
@@ -400,6 +401,7 @@ pub(crate) fn decide(
             reference: Reference::Offset { offset, per_trial },
             reason,
             robust_range,
+            sections: Vec::new(),
         };
         return Ok((decision, warning));
     }
@@ -517,6 +519,7 @@ pub(crate) fn decide(
             reference,
             reason,
             robust_range,
+            sections: Vec::new(),
         },
         None,
     ))

@@ -381,6 +381,7 @@ fn decision(controller: ControllerKind, reference: Reference) -> AxisDecision {
         reference,
         reason: "test".into(),
         robust_range: BTreeMap::new(),
+        sections: Vec::new(),
     }
 }
 

@@ -74,6 +74,7 @@ fn analysis() -> Analysis {
                 reference: Reference::None,
                 reason: "test <reason> & more".into(),
                 robust_range: BTreeMap::new(),
+                sections: Vec::new(),
             },
         );
     }
