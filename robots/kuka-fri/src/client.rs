@@ -133,6 +133,9 @@ pub struct FriParams {
     /// Configuration of the controller emulator (`taskframe fri-emulator`;
     /// ignored by the client), see docs/fri.md.
     pub emulator: Option<toml::Table>,
+    /// Configuration of `taskframe record` (`[robot.record]`, ignored by
+    /// the client), see [`crate::record::RecordParams`].
+    pub record: Option<toml::Table>,
 }
 
 impl Default for FriParams {
@@ -162,6 +165,7 @@ impl Default for FriParams {
             duration_s: 20.0,
             realtime: None,
             emulator: None,
+            record: None,
         }
     }
 }
@@ -192,6 +196,7 @@ pub const FRI_DOCS: &[ParamDoc] = &[
     ParamDoc { name: "duration_s", ty: "float", default: "20.0", doc: "execution duration, s (read by taskframe run)" },
     ParamDoc { name: "realtime", ty: "table", default: "none", doc: "{ priority = 1–99 (SCHED_FIFO), lock_memory = bool (mlockall), cpu = n (affinity) } for the control thread at start (Linux; an error when not permitted)" },
     ParamDoc { name: "emulator", ty: "table", default: "none", doc: "configuration of `taskframe fri-emulator` (ignored by the client; docs/fri.md)" },
+    ParamDoc { name: "record", ty: "table", default: "none", doc: "configuration of `taskframe record` (kinesthetic teaching; ignored by the client; docs/kinesthetic.md)" },
 ];
 
 /// Counters of the client (dropped datagrams, missed cycles).
@@ -260,6 +265,8 @@ pub struct FriClient {
     saturated: [bool; 7],
     rx_at: Option<Instant>,
     handling: Handling,
+    /// Monitoring only (`taskframe record`): never commands motion.
+    monitor: bool,
 }
 
 /// A fixed histogram of handling times (1 µs bins up to 10 ms; longer in
@@ -502,6 +509,7 @@ impl FriClient {
             saturated: [false; 7],
             rx_at: None,
             handling: Handling::default(),
+            monitor: false,
             p,
         })
     }
@@ -528,6 +536,25 @@ impl FriClient {
     /// Counters of dropped datagrams and missed cycles.
     pub fn counters(&self) -> ClientCounters {
         self.counters
+    }
+
+    /// Monitoring only, for recording demonstrations with the robot in a
+    /// hand-guiding or gravity-compensation application (`taskframe
+    /// record`, docs/kinesthetic.md): `start` returns at the first valid
+    /// message in any session state but IDLE (no wait for
+    /// COMMANDING_ACTIVE), and every reply mirrors the controller — in
+    /// COMMANDING_WAIT/ACTIVE the joint set point is the measured q and the
+    /// overlay (torque or wrench) is zero, whatever the command, so the
+    /// client never moves the arm. No hold is engaged (a hold would pull
+    /// the arm to its anchor); missed cycles are still counted and a lost
+    /// link still fails the cycle after `connection_timeout_ms`.
+    pub fn set_monitor_only(&mut self, on: bool) {
+        self.monitor = on;
+    }
+
+    /// Whether the client is in monitoring-only mode.
+    pub fn monitor_only(&self) -> bool {
+        self.monitor
     }
 
     /// The controller's session state of the last accepted message.
@@ -863,6 +890,9 @@ impl FriClient {
 
     /// Fills the reply to the last monitoring message into `self.tx`.
     fn build_reply(&mut self, command: &RobotCommand, refused: bool) -> Result<(), RobotError> {
+        if self.monitor {
+            return self.build_monitor_reply();
+        }
         let hold_cmd = refused || command.flags.contains(CommandFlags::HOLD);
         if hold_cmd {
             self.engage_hold(HoldReason::Command);
@@ -974,6 +1004,47 @@ impl FriClient {
         Ok(())
     }
 
+    /// The monitoring-only reply: the mirror (the measured q in commanding)
+    /// and a zero overlay in COMMANDING_WAIT/ACTIVE.
+    fn build_monitor_reply(&mut self) -> Result<(), RobotError> {
+        let commanding = matches!(
+            self.session,
+            SessionState::CommandingWait | SessionState::CommandingActive
+        );
+        let q_set = if self.session == SessionState::CommandingActive {
+            self.state.q
+        } else {
+            self.mirror
+        };
+        let torque_mode = self.p.overlay == OverlayMode::Torque;
+        self.cmd.header.sequence_counter = self.seq;
+        self.cmd.header.reflected_sequence_counter = self.last_ctrl_seq.unwrap_or(0);
+        let cd = self
+            .cmd
+            .command_data
+            .get_or_insert_with(MessageCommandData::default);
+        proto::set_values(&mut cd.joint_position, q_set.as_slice());
+        if commanding && torque_mode {
+            if cd.joint_torque.is_none() {
+                cd.joint_torque = self.spare_torque.take();
+            }
+            proto::set_values(&mut cd.joint_torque, &[0.0; 7]);
+        } else if cd.joint_torque.is_some() {
+            self.spare_torque = cd.joint_torque.take();
+        }
+        if commanding && !torque_mode {
+            if cd.cartesian_wrench_feed_forward.is_none() {
+                cd.cartesian_wrench_feed_forward = self.spare_wrench.take();
+            }
+            proto::set_elements(&mut cd.cartesian_wrench_feed_forward, &[0.0; 6]);
+        } else if cd.cartesian_wrench_feed_forward.is_some() {
+            self.spare_wrench = cd.cartesian_wrench_feed_forward.take();
+        }
+        wire::frame(self.format, &self.cmd, &mut self.tx)
+            .map_err(|e| RobotError::Connection(e.to_string()))?;
+        Ok(())
+    }
+
     /// Builds the reply to the last accepted monitoring message for
     /// `command` (sans I/O: encoded into the client's buffer, not sent; the
     /// sequence counter is not advanced). For benches and tests.
@@ -1076,6 +1147,12 @@ impl RobotBackend for FriClient {
         let idle = RobotCommand::default();
         loop {
             if Instant::now() >= deadline {
+                if self.monitor {
+                    return Err(RobotError::Connection(format!(
+                        "no FRI controller answered on {}:{} within {} s (`connect_timeout_s`): is the robot application (or `taskframe fri-emulator`) running and sending to this address?",
+                        self.p.bind, self.p.port, self.p.connect_timeout_s
+                    )));
+                }
                 return Err(RobotError::Connection(format!(
                     "the controller did not reach COMMANDING_ACTIVE within {} s (session {:?})",
                     self.p.connect_timeout_s, self.session
@@ -1092,6 +1169,9 @@ impl RobotBackend for FriClient {
             if self.session == SessionState::Idle && self.last_ctrl_seq.is_some() {
                 return Err(session_closed());
             }
+            if self.monitor && self.last_ctrl_seq.is_some() {
+                break;
+            }
             if self.reply_due {
                 self.reply(&idle, false)?;
             }
@@ -1101,7 +1181,7 @@ impl RobotBackend for FriClient {
         self.events
             .push(self.state.time, RobotEventKind::CommandingStarted);
         self.started = true;
-        self.state.flags.set(StateFlags::COMMANDING, true);
+        self.state.flags.set(StateFlags::COMMANDING, !self.monitor);
         *state = self.state;
         Ok(())
     }

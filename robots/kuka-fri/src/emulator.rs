@@ -247,6 +247,12 @@ pub struct EmulatorParams {
     pub faults: FaultParams,
     /// `sim-lwr` parameters (`[robot.emulator.sim]`; read separately).
     pub sim: Option<toml::Table>,
+    /// The simulated demonstrator guiding the arm (`[robot.emulator.guide]`;
+    /// read separately into `guide_params`).
+    pub guide: Option<toml::Table>,
+    /// The parsed guide ([`crate::guide`]): a hand-guiding application.
+    #[serde(skip)]
+    pub guide_params: Option<crate::guide::GuideParams>,
 }
 
 impl Default for EmulatorParams {
@@ -273,6 +279,8 @@ impl Default for EmulatorParams {
             transformations: Vec::new(),
             faults: FaultParams::default(),
             sim: None,
+            guide: None,
+            guide_params: None,
         }
     }
 }
@@ -300,6 +308,7 @@ pub const EMULATOR_DOCS: &[ParamDoc] = &[
     ParamDoc { name: "transformations", ty: "[string]", default: "[]", doc: "transformation ids requested from the client (≤ 5)" },
     ParamDoc { name: "faults", ty: "table", default: "none", doc: "loss, answer_loss, delay, delay_cycles, duplicate, reorder, corrupt, corrupt_range, outage_start_cycle, outage_cycles, seed" },
     ParamDoc { name: "sim", ty: "table", default: "sim-lwr defaults", doc: "sim-lwr parameters of the emulated robot" },
+    ParamDoc { name: "guide", ty: "table", default: "none", doc: "a simulated person guiding the arm (kinesthetic teaching; docs/kinesthetic.md): task, levels_n, demo_s, rest_s, …" },
 ];
 
 /// What the emulator did.
@@ -423,6 +432,22 @@ pub struct Emulator {
     /// Task frame in the base (the measured Cartesian pose is in the base).
     t_bt: nalgebra::Isometry3<f64>,
     report: EmulatorReport,
+    /// The simulated demonstrator's hand (hand-guiding application).
+    guide: Option<GuideState>,
+}
+
+/// The hand of `[robot.emulator.guide]` with what the emulator needs for
+/// the reported external torques.
+struct GuideState {
+    hand: crate::guide::Guide,
+    /// The arm's tool (its weight with `tool_load`).
+    tool: Option<taskframe_robot_model::tools::Tool>,
+    /// Gravity in the task frame.
+    g_task: nalgebra::Vector3<f64>,
+    /// Robot time the demonstrator began (the client first answered).
+    t0: Option<f64>,
+    /// The hand's joint torques of the last step.
+    tau_hand: JointVector,
 }
 
 /// A running emulator.
@@ -534,6 +559,24 @@ impl Emulator {
             tf_values: vec![Vec::with_capacity(12); p.transformations.len()],
             t_bt: crate::model::isometry(sim.params().task_frame_xyz, sim.params().task_frame_rpy),
             report: EmulatorReport::default(),
+            guide: match &p.guide_params {
+                Some(g) => {
+                    g.check().map_err(|(k, m)| format!("guide `{k}`: {m}"))?;
+                    let t_bt = crate::model::isometry(
+                        sim.params().task_frame_xyz,
+                        sim.params().task_frame_rpy,
+                    );
+                    Some(GuideState {
+                        hand: crate::guide::Guide::new(g.clone()),
+                        tool: taskframe_robot_model::tools::tool(&sim.params().tool).ok(),
+                        g_task: t_bt.rotation.inverse()
+                            * nalgebra::Vector3::new(0.0, 0.0, -9.81),
+                        t0: None,
+                        tau_hand: JointVector::zeros(),
+                    })
+                }
+                None => None,
+            },
             sim,
             p,
         })
@@ -575,7 +618,10 @@ impl Emulator {
         let t_start = Instant::now();
         let mut k: u64 = 0;
         self.transition(0, SessionState::MonitoringWait);
-        while !stop.load(Ordering::Relaxed) && self.p.max_cycles.is_none_or(|m| k < m) {
+        while !stop.load(Ordering::Relaxed)
+            && self.p.max_cycles.is_none_or(|m| k < m)
+            && !self.guide_done()
+        {
             let sent = self.send_monitoring(k);
             let expected = (k + 1).checked_rem(self.p.receive_multiplier as u64) == Some(0);
             self.answer_this_cycle = false;
@@ -701,6 +747,9 @@ impl Emulator {
     }
 
     fn step_sim(&mut self) -> Result<(), String> {
+        if self.guide.is_some() {
+            return self.step_guided();
+        }
         let cmd = match (self.session, self.last_cmd) {
             (SessionState::CommandingActive, Some(c)) => c,
             _ => RobotCommand {
@@ -764,6 +813,57 @@ impl Emulator {
             .map_err(|e| e.to_string())?;
         while self.sim.poll_event().is_some() {}
         Ok(())
+    }
+
+    /// One step of the hand-guiding application: gravity compensation
+    /// (`sim-lwr`'s) and the hand's torques Jᵀ W_hand; the client's
+    /// commands are not applied. The reported external torques: the
+    /// contact's, plus the tool's weight, the bias and the hand's as
+    /// configured ([`crate::guide`]).
+    fn step_guided(&mut self) -> Result<(), String> {
+        let Some(g) = &mut self.guide else {
+            return Ok(());
+        };
+        if g.t0.is_none()
+            && !matches!(self.session, SessionState::Idle | SessionState::MonitoringWait)
+        {
+            g.t0 = Some(self.state.time);
+        }
+        let t = g.t0.map_or(-1.0, |t0| self.state.time - t0);
+        let w = g.hand.wrench(&self.state, t);
+        g.tau_hand = self.state.jacobian.tr_mul(&w);
+        self.commanded_tau = JointVector::zeros();
+        let cmd = RobotCommand {
+            flags: CommandFlags::JOINT_TORQUE,
+            tau: g.tau_hand,
+            ..RobotCommand::default()
+        };
+        self.sim
+            .cycle(&cmd, &mut self.state)
+            .map_err(|e| e.to_string())?;
+        while self.sim.poll_event().is_some() {}
+        let gp = &g.hand.p;
+        let s = &mut self.state;
+        for i in 0..7 {
+            s.tau_external[i] += gp.torque_bias[i];
+        }
+        if gp.hand_sensed {
+            s.tau_external += g.tau_hand;
+        }
+        if let (true, Some(tool)) = (gp.tool_load, &g.tool) {
+            let wt = crate::guide::tool_weight_wrench(tool, &s.pose, &g.g_task);
+            s.tau_external += s.jacobian.tr_mul(&wt);
+        }
+        Ok(())
+    }
+
+    /// With a guide that ends the session: whether its last rest is over.
+    fn guide_done(&self) -> bool {
+        self.guide.as_ref().is_some_and(|g| {
+            g.hand.p.end_session
+                && g.t0
+                    .is_some_and(|t0| self.state.time - t0 >= g.hand.p.total_s())
+        })
     }
 
     fn fill_monitoring(&mut self) {
@@ -1300,8 +1400,14 @@ fn sunrise_from(rf: &RecipeFile) -> Result<(EmulatorParams, SimLwr), Error> {
     let (mut ep, sim_params) = match plugin.as_str() {
         "kuka-fri" => {
             let pp = rf.params_at(&["robot", "emulator"]);
-            let ep: EmulatorParams = pp.parse()?;
+            let mut ep: EmulatorParams = pp.parse()?;
             check_controller(&ep).map_err(|(k, m)| Error::Recipe(pp.error(k, m)))?;
+            if ep.guide.is_some() {
+                let gp = rf.params_at(&["robot", "emulator", "guide"]);
+                let g: crate::guide::GuideParams = gp.parse()?;
+                g.check().map_err(|(k, m)| Error::Recipe(gp.error(k, m)))?;
+                ep.guide_params = Some(g);
+            }
             (ep, rf.params_at(&["robot", "emulator", "sim"]))
         }
         "sim-lwr" => (EmulatorParams::default(), rf.params_at(&["robot"])),

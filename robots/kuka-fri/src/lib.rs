@@ -17,6 +17,10 @@
 //! - [`emulator`]: the controller emulator ([`emulator::Emulator::spawn`],
 //!   [`emulator::run_recipe_emulator`] for `taskframe fri-emulator RECIPE`,
 //!   either wire format);
+//! - [`guide`]: the simulated demonstrator's hand for kinesthetic
+//!   teaching (`[robot.emulator.guide]`, a hand-guiding application);
+//! - [`record`]: recording demonstrations from the robot's own
+//!   measurements (`taskframe record`, monitoring only);
 //! - [`realtime`]: optional SCHED_FIFO / mlockall / CPU affinity of the
 //!   control thread (`[robot] realtime`);
 //! - [`faults`]: fault injection (loss, delay, duplicate, reorder, corrupt,
@@ -31,10 +35,12 @@ pub mod faults;
 pub mod fri1;
 pub mod fri1_client;
 pub mod fri1_emulator;
+pub mod guide;
 mod hold;
 pub mod model;
 pub mod proto;
 pub mod realtime;
+pub mod record;
 pub mod wire;
 
 pub use client::{FriClient, FriParams};
