@@ -25,6 +25,18 @@ pub(crate) struct Motion {
     xdd: Vec<f64>,
 }
 
+impl Motion {
+    /// The derivatives at the phase points `i ..= j` (the whole period's,
+    /// so a slice's ends keep their central differences).
+    pub(crate) fn slice(&self, i: usize, j: usize) -> Motion {
+        Motion {
+            axis: self.axis,
+            xd: self.xd[i..=j].to_vec(),
+            xdd: self.xdd[i..=j].to_vec(),
+        }
+    }
+}
+
 /// The time derivatives of μ_x of every axis (the phase set is checked).
 pub(crate) fn motion_derivatives(phase: &PhaseSet, axes: &[Axis]) -> Vec<Motion> {
     axes.iter()

@@ -36,6 +36,7 @@
 
 mod decide;
 mod numeric;
+pub mod sections;
 pub mod sensitivity;
 mod stiffness;
 
@@ -144,6 +145,19 @@ pub struct Peternel2017Params {
     /// a model without a table is built with its defaults.
     #[serde(skip_serializing_if = "std::collections::BTreeMap::is_empty")]
     pub model: std::collections::BTreeMap<String, toml::Table>,
+    /// Split each axis' period into sections with their own decisions
+    /// (default false, the paper; docs/derivation.md, "Sections within the
+    /// period").
+    pub sections: bool,
+    /// Shortest section, as a fraction of the period (default 0.1; in
+    /// (0, 1]).
+    pub min_section: f64,
+    /// Spacing of the candidate section boundaries, as a fraction of the
+    /// period (default 0.02; in (0, min_section]).
+    pub section_step: f64,
+    /// What each change point costs in the objective `Σ len·g` of the
+    /// section search (default 0.05, in units of period × robustness; ≥ 0).
+    pub section_penalty: f64,
 }
 
 impl Default for Peternel2017Params {
@@ -161,6 +175,10 @@ impl Default for Peternel2017Params {
             f_min: 0.0,
             offset_warning_ratio: 3.0,
             model: std::collections::BTreeMap::new(),
+            sections: false,
+            min_section: 0.1,
+            section_step: 0.02,
+            section_penalty: 0.05,
         }
     }
 }
@@ -203,6 +221,35 @@ impl Peternel2017Params {
                 format!(
                     "s_th = {}: expected a finite ratio ≥ 1 (the band is [1/s_th, s_th])",
                     self.s_th
+                ),
+            ));
+        }
+        if !(self.min_section.is_finite() && self.min_section > 0.0 && self.min_section <= 1.0) {
+            v.push((
+                "min_section",
+                format!(
+                    "min_section = {}: expected a fraction of the period in (0, 1] (e.g. 0.1)",
+                    self.min_section
+                ),
+            ));
+        } else if !(self.section_step.is_finite()
+            && self.section_step > 0.0
+            && self.section_step <= self.min_section)
+        {
+            v.push((
+                "section_step",
+                format!(
+                    "section_step = {}: expected a fraction of the period in (0, min_section = {}]",
+                    self.section_step, self.min_section
+                ),
+            ));
+        }
+        if !(self.section_penalty.is_finite() && self.section_penalty >= 0.0) {
+            v.push((
+                "section_penalty",
+                format!(
+                    "section_penalty = {}: expected a finite cost ≥ 0 per change point (period × robustness, e.g. 0.05)",
+                    self.section_penalty
                 ),
             ));
         }
@@ -372,7 +419,11 @@ impl Peternel2017 {
     pub fn derive_axis(&self, phase: &PhaseSet, axis: Axis) -> Result<AxisDecision> {
         decide::check_phase(phase)?;
         let motion = decide::motion_derivatives(phase, &Self::axes(phase));
-        Ok(decide::decide(self, phase, axis, &motion)?.0)
+        let mut d = decide::decide(self, phase, axis, &motion)?.0;
+        if self.params.sections {
+            d.sections = sections::sections(self, phase, axis, &motion)?.0;
+        }
+        Ok(d)
     }
 }
 
@@ -513,9 +564,14 @@ impl Derivation for Peternel2017 {
         let motion = decide::motion_derivatives(phase, &axes);
         let mut warnings = Vec::new();
         for axis in axes {
-            let (d, w) = decide::decide(self, phase, axis, &motion)?;
-            decisions.insert(axis, d);
+            let (mut d, w) = decide::decide(self, phase, axis, &motion)?;
             warnings.extend(w);
+            if self.params.sections {
+                let (s, w) = sections::sections(self, phase, axis, &motion)?;
+                d.sections = s;
+                warnings.extend(w);
+            }
+            decisions.insert(axis, d);
         }
         let law = stiffness::law(
             phase,
@@ -560,6 +616,10 @@ taskframe_core::inventory::submit! {
             ParamDoc { name: "offset_check", ty: "string", default: "\"none\"", doc: "\"none\" (the paper: condition 1 decides) | \"dynamics\" (where condition 1 holds and w_pos > w_th, a dynamics model that fits the offset below q_th, e.g. coulomb-friction, makes the axis position)" },
             ParamDoc { name: "f_min", ty: "float", default: "0.0", doc: "absolute floor of condition 1 (N): an offset |mean mu_F| <= f_min never passes (0 = the paper)" },
             ParamDoc { name: "offset_warning_ratio", ty: "float", default: "3.0", doc: "warn where condition 1 wins although w_pos > offset_warning_ratio * w_th (>= 1; inf: never)" },
+            ParamDoc { name: "sections", ty: "bool", default: "false", doc: "split each axis' period into sections with their own controller where the evidence changes (docs/derivation.md, Sections); false = the paper" },
+            ParamDoc { name: "min_section", ty: "float", default: "0.1", doc: "shortest section, fraction of the period (0, 1]" },
+            ParamDoc { name: "section_step", ty: "float", default: "0.02", doc: "spacing of the candidate section boundaries, fraction of the period (0, min_section]" },
+            ParamDoc { name: "section_penalty", ty: "float", default: "0.05", doc: "cost of each change point in the section search (period x robustness, >= 0)" },
             ParamDoc { name: "model.<name>", ty: "table", default: "none", doc: "parameters of a listed dynamics model, `[derivation.model.<name>]` (its keys in the `dynamics` table below)" },
         ],
         build,
