@@ -13,6 +13,8 @@ fn ten_minutes(task: Task) -> SimParams {
         // One-way strokes: contour 3.7 s, scrape 2.3 s per repetition.
         Task::Contour => 162,
         Task::Scrape => 261,
+        // Lift-wiping strokes of 1.2 s.
+        Task::LiftWiping => 500,
     };
     SimParams {
         task,

@@ -19,17 +19,19 @@
 //! ```toml
 //! [data]
 //! plugin = "simulated"
-//! task = "wiping"      # wiping | sawing | drilling
+//! task = "wiping"      # wiping | sawing | drilling | contour | scrape | lift-wiping
 //! trials = 2
 //! seed = 7
 //! ```
 #![forbid(unsafe_code)]
 
 pub mod human;
+pub mod lift;
 pub mod oneway;
 pub mod params;
 pub mod realism;
 pub mod rng;
+pub mod scenarios;
 pub mod sim;
 pub mod tasks;
 pub mod timing;
@@ -148,7 +150,7 @@ pub const PARAMS: &[ParamDoc] = &[
         name: "task",
         ty: "string",
         default: "\"wiping\"",
-        doc: "wiping, sawing, drilling, contour, scrape",
+        doc: "wiping, sawing, drilling, contour, scrape, lift-wiping",
     },
     ParamDoc {
         name: "trials",
@@ -613,6 +615,24 @@ pub const PARAMS: &[ParamDoc] = &[
         doc: "lateral stiffness of the bit in its hole k_l (N/m)",
     },
     ParamDoc {
+        name: "drilling.retract_m",
+        ty: "float",
+        default: "0.0",
+        doc: "peck drilling: draw the bit out to x = -retract_m between pushes (0: rest in the hole) (m)",
+    },
+    ParamDoc {
+        name: "drilling.retract_s",
+        ty: "float",
+        default: "0.4",
+        doc: "retraction after a release (with retract_m > 0) (s)",
+    },
+    ParamDoc {
+        name: "drilling.approach_s",
+        ty: "float",
+        default: "0.5",
+        doc: "approach back to the hole's bottom before a push (with retract_m > 0) (s)",
+    },
+    ParamDoc {
         name: "contour.stroke_s",
         ty: "float",
         default: "2.0",
@@ -799,6 +819,84 @@ pub const PARAMS: &[ParamDoc] = &[
         doc: "contact damping (N·s/m)",
     },
     ParamDoc {
+        name: "lift-wiping.period_s",
+        ty: "float",
+        default: "1.2",
+        doc: "mean stroke period, out and back (s)",
+    },
+    ParamDoc {
+        name: "lift-wiping.semi_axes_m",
+        ty: "[float]",
+        default: "[0.12, 0.04]",
+        doc: "ellipse semi-axes a_x, a_y; out along y > 0, back along y < 0 (m)",
+    },
+    ParamDoc {
+        name: "lift-wiping.press_fraction",
+        ty: "float",
+        default: "0.5",
+        doc: "phase of the lift-off: pressing from touch-down (phase 0) to here",
+    },
+    ParamDoc {
+        name: "lift-wiping.transition",
+        ty: "float",
+        default: "0.08",
+        doc: "duration of each touch-down and lift-off (fraction of the period)",
+    },
+    ParamDoc {
+        name: "lift-wiping.lift_m",
+        ty: "float",
+        default: "0.02",
+        doc: "height above the surface on the way back h (m)",
+    },
+    ParamDoc {
+        name: "lift-wiping.force_levels_n",
+        ty: "[float]",
+        default: "[15.0, 25.0]",
+        doc: "normal force while pressing, per trial (N)",
+    },
+    ParamDoc {
+        name: "lift-wiping.cocontraction",
+        ty: "[float]",
+        default: "[0.03, 0.09]",
+        doc: "κ per trial",
+    },
+    ParamDoc {
+        name: "lift-wiping.force_modulation",
+        ty: "float",
+        default: "0.05",
+        doc: "relative normal-force modulation over a stroke β",
+    },
+    ParamDoc {
+        name: "lift-wiping.tool_mass_kg",
+        ty: "float",
+        default: "1.5",
+        doc: "tool mass below the sensor m_tool (kg)",
+    },
+    ParamDoc {
+        name: "lift-wiping.friction",
+        ty: "float",
+        default: "0.1",
+        doc: "sliding friction coefficient μ",
+    },
+    ParamDoc {
+        name: "lift-wiping.friction_speed_m_per_s",
+        ty: "float",
+        default: "0.01",
+        doc: "friction regularisation speed v₀ (m/s)",
+    },
+    ParamDoc {
+        name: "lift-wiping.surface_stiffness_n_per_m",
+        ty: "float",
+        default: "5000",
+        doc: "sponge/plane contact stiffness k_s (N/m)",
+    },
+    ParamDoc {
+        name: "lift-wiping.surface_damping_n_s_per_m",
+        ty: "float",
+        default: "40",
+        doc: "contact damping b_s (N·s/m)",
+    },
+    ParamDoc {
         name: "timing.rest_s",
         ty: "float",
         default: "0",
@@ -821,7 +919,7 @@ pub const PARAMS: &[ParamDoc] = &[
 taskframe_core::inventory::submit! {
     PluginEntry::<dyn DataSource> {
         name: "simulated",
-        summary: "a simulated human demonstrator wiping, sawing or drilling (motion, force, EMG)",
+        summary: "a simulated human demonstrator wiping, sawing, drilling, following a contour, scraping or lift-wiping (motion, force, EMG)",
         params: PARAMS,
         build,
     }

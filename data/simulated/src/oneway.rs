@@ -318,7 +318,7 @@ pub struct OneWay {
 
 /// Half-cosine ramp 0 → 1 over `u ∈ [0, 1]` with its first two
 /// derivatives in `u`.
-fn ramp(u: f64) -> (f64, f64, f64) {
+pub(crate) fn ramp(u: f64) -> (f64, f64, f64) {
     use std::f64::consts::PI;
     if u <= 0.0 {
         return (0.0, 0.0, 0.0);

@@ -23,6 +23,11 @@ pub enum Task {
     /// Single scraping strokes along x pressing down (z), with friction
     /// ([`crate::oneway`]).
     Scrape,
+    /// Wiping strokes that press on the way out and are lifted off the
+    /// surface on the way back ([`crate::lift`]): z is a force offset over
+    /// one part of the period and a position pattern over the other.
+    #[serde(rename = "lift-wiping")]
+    LiftWiping,
 }
 
 impl Task {
@@ -34,6 +39,7 @@ impl Task {
             Task::Drilling => "drilling",
             Task::Contour => "contour",
             Task::Scrape => "scrape",
+            Task::LiftWiping => "lift-wiping",
         }
     }
 }
@@ -80,6 +86,13 @@ pub struct SimParams {
     /// Scraping surface and strokes (`[data.scrape]`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scrape: Option<crate::oneway::ScrapeParams>,
+    /// Lift-wiping surface and strokes (`[data.lift-wiping]`).
+    #[serde(
+        default,
+        rename = "lift-wiping",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub lift_wiping: Option<crate::lift::LiftWipingParams>,
     /// How the trials are recorded: tilted surfaces, sensor-frame forces,
     /// bias, tool weight, approach and retreat (`[data.realism]`,
     /// [`crate::realism`]); absent: in the task frame, as simulated.
@@ -111,6 +124,7 @@ impl Default for SimParams {
             drilling: None,
             contour: None,
             scrape: None,
+            lift_wiping: None,
             realism: None,
             timing: None,
         }
@@ -393,6 +407,17 @@ pub struct DrillingParams {
     pub material_damping_n_s_per_m: f64,
     /// Lateral stiffness of the bit in its hole, N/m (5000).
     pub lateral_stiffness_n_per_m: f64,
+    /// Peck drilling: between pushes the bit is drawn out of the hole to
+    /// this distance before the entry (x = −retract_m), m (0: it rests in
+    /// the hole with `rest_force_n`, the paper's drilling). With a
+    /// retraction every repetition is approach (position), push, hold and
+    /// release (force), retract (position), and the pushes ramp from 0 N.
+    pub retract_m: f64,
+    /// Duration of the retraction after a release, s (0.4).
+    pub retract_s: f64,
+    /// Duration of the approach back to the hole's bottom before a push, s
+    /// (0.5).
+    pub approach_s: f64,
 }
 
 impl Default for DrillingParams {
@@ -412,6 +437,9 @@ impl Default for DrillingParams {
             material_stiffness_n_per_m: 50000.0,
             material_damping_n_s_per_m: 300.0,
             lateral_stiffness_n_per_m: 5000.0,
+            retract_m: 0.0,
+            retract_s: 0.4,
+            approach_s: 0.5,
         }
     }
 }
@@ -502,6 +530,10 @@ impl SimParams {
     /// The drilling parameters (defaults when the table is absent).
     pub fn drilling(&self) -> DrillingParams {
         self.drilling.clone().unwrap_or_default()
+    }
+    /// The lift-wiping parameters (defaults when the table is absent).
+    pub fn lift_wiping(&self) -> crate::lift::LiftWipingParams {
+        self.lift_wiping.clone().unwrap_or_default()
     }
 
     /// Checks every value; all problems are reported together.
@@ -718,6 +750,7 @@ impl SimParams {
             }
             Task::Contour => self.contour.clone().unwrap_or_default().repetition_s(),
             Task::Scrape => self.scrape.clone().unwrap_or_default().repetition_s(),
+            Task::LiftWiping => self.lift_wiping().period_s,
         };
         let length = self.repetitions as f64 * rep_s + self.lead_in_s + self.tail_s;
         if length.is_finite() && length > 4.0 * 3600.0 {
@@ -735,6 +768,7 @@ impl SimParams {
             Task::Drilling => self.drilling.is_some(),
             Task::Contour => self.contour.is_some(),
             Task::Scrape => self.scrape.is_some(),
+            Task::LiftWiping => self.lift_wiping.is_some(),
         };
         for t in [
             Task::Wiping,
@@ -742,6 +776,7 @@ impl SimParams {
             Task::Drilling,
             Task::Contour,
             Task::Scrape,
+            Task::LiftWiping,
         ] {
             if t != self.task && given(t) {
                 c.errors.push(params.error(
@@ -933,6 +968,26 @@ impl SimParams {
                     200000.0,
                     "a stiffness in N/m",
                 );
+                c.range("drilling.retract_m", w.retract_m, 0.0, 0.5, "a length in m");
+                c.positive("drilling.retract_s", w.retract_s, 60.0);
+                c.positive("drilling.approach_s", w.approach_s, 60.0);
+                if w.retract_m > 0.0 && w.retract_s + w.approach_s > w.rest_s {
+                    let e = c.error(
+                        "drilling.retract_s",
+                        format!(
+                            "`drilling.retract_s` + `drilling.approach_s` = {} s: retraction and approach must fit in the rest between pushes (`drilling.rest_s` = {} s)",
+                            w.retract_s + w.approach_s,
+                            w.rest_s
+                        ),
+                    );
+                    c.errors.push(e);
+                }
+            }
+            Task::LiftWiping => {
+                for (key, msg) in self.lift_wiping().problems() {
+                    let e = c.error(&key, msg);
+                    c.errors.push(e);
+                }
             }
             Task::Contour | Task::Scrape => {
                 let problems = match self.task {

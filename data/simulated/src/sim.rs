@@ -145,6 +145,7 @@ fn build_env(sim: &SimParams, i: usize, rng: &mut Xoshiro256) -> Box<dyn Environ
         Task::Drilling => Box::new(Drilling::new(sim, i, rng)),
         Task::Contour => Box::new(crate::oneway::OneWay::contour(sim, i, rng)),
         Task::Scrape => Box::new(crate::oneway::OneWay::scrape(sim, i, rng)),
+        Task::LiftWiping => Box::new(crate::lift::LiftWiping::new(sim, i, rng)),
     }
 }
 

@@ -46,7 +46,7 @@ pub trait Environment {
 /// force-level multipliers per stroke (AR(1) drift), and the recording
 /// window that puts `lead_in` before the first segmented stroke.
 #[derive(Debug, Clone)]
-struct Strokes {
+pub(crate) struct Strokes {
     /// Stroke start times in the recording's clock, s (one more than
     /// strokes).
     tau: Vec<f64>,
@@ -59,7 +59,7 @@ struct Strokes {
     /// Segmented strokes.
     count: usize,
     /// Recording duration.
-    duration: f64,
+    pub(crate) duration: f64,
     cursor: usize,
     /// With `[data.timing]`: stroke ends and the rests around each stroke
     /// ([`crate::timing::Schedule`]).
@@ -67,7 +67,7 @@ struct Strokes {
 }
 
 impl Strokes {
-    fn new(sim: &SimParams, i: usize, period: f64, rng: &mut Xoshiro256) -> Strokes {
+    pub(crate) fn new(sim: &SimParams, i: usize, period: f64, rng: &mut Xoshiro256) -> Strokes {
         let h = &sim.human;
         let warm = (sim.lead_in_s / (period * 0.7)).ceil() as usize + 1;
         let after = (sim.tail_s / (period * 0.7)).ceil() as usize + 1;
@@ -119,7 +119,7 @@ impl Strokes {
     /// `(i, φ, ω, α, α̇, λ, λ̇)` at time `t`: stroke index, phase 2π·u,
     /// phase rate, amplitude and level multipliers (linear over the stroke)
     /// and their rates.
-    fn at(&mut self, t: f64) -> StrokeState {
+    pub(crate) fn at(&mut self, t: f64) -> StrokeState {
         while self.cursor + 2 < self.tau.len() && t >= self.tau[self.cursor + 1] {
             self.cursor += 1;
         }
@@ -145,7 +145,7 @@ impl Strokes {
         }
     }
 
-    fn bounds(&self) -> Vec<[f64; 2]> {
+    pub(crate) fn bounds(&self) -> Vec<[f64; 2]> {
         (self.first..self.first + self.count)
             .map(|i| match &self.rests {
                 Some(r) => [r.tau[i], r.ends[i]],
@@ -182,22 +182,29 @@ fn timed_state(
     }
 }
 
+/// The state of the stroke schedule at one instant ([`Strokes::at`]).
 #[derive(Debug, Clone, Copy)]
-struct StrokeState {
-    index: usize,
-    u: f64,
-    phi: f64,
-    omega: f64,
-    amp: f64,
-    amp_rate: f64,
-    level: f64,
-    level_rate: f64,
+pub(crate) struct StrokeState {
+    /// Stroke index.
+    pub(crate) index: usize,
+    /// Phase within the stroke, 0 to 1.
+    pub(crate) u: f64,
+    /// 2π u.
+    pub(crate) phi: f64,
+    /// Phase rate dφ/dt, rad/s.
+    pub(crate) omega: f64,
+    /// Amplitude multiplier and its rate.
+    pub(crate) amp: f64,
+    pub(crate) amp_rate: f64,
+    /// Force-level multiplier and its rate.
+    pub(crate) level: f64,
+    pub(crate) level_rate: f64,
 }
 
 /// Regularised Coulomb friction on a velocity: magnitude
 /// `μ N tanh(|v|/v0)` along `v/|v|`.
 #[inline]
-fn friction_2d(mu_n: f64, vx: f64, vy: f64, v0: f64) -> [f64; 2] {
+pub(crate) fn friction_2d(mu_n: f64, vx: f64, vy: f64, v0: f64) -> [f64; 2] {
     let s = (vx * vx + vy * vy).sqrt();
     if s < 1e-12 {
         return [0.0, 0.0];
@@ -513,7 +520,12 @@ impl Drilling {
         while self.cursor + 1 < self.pushes.len() && t >= self.pushes[self.cursor + 1].onset {
             self.cursor += 1;
         }
-        let rest = self.w.rest_force_n;
+        // Retracted between pushes: nothing to rest on.
+        let rest = if self.w.retract_m > 0.0 {
+            0.0
+        } else {
+            self.w.rest_force_n
+        };
         let Some(p) = self.pushes.get(self.cursor) else {
             return rest;
         };
@@ -522,12 +534,62 @@ impl Drilling {
         let down = ramp((dt - p.push - p.hold) / p.release);
         rest + (p.level - rest) * (up - down)
     }
+
+    /// Peck drilling (`retract_m > 0`): how far the bit is drawn back, 0 (at
+    /// the hole's bottom) to 1 (at `x = −retract_m`), with its first two
+    /// time derivatives. 0 from a push's onset to the end of its release;
+    /// after it a half-cosine retraction over `retract_s`, before the next
+    /// push an approach over `approach_s` ending at its onset (the smaller
+    /// of the two where they meet); retracted before the first push and
+    /// after the last. Call after [`Drilling::profile`] (the cursor).
+    fn retraction(&self, t: f64) -> (f64, f64, f64) {
+        let Some(p) = self.pushes.get(self.cursor) else {
+            return (1.0, 0.0, 0.0);
+        };
+        let (tr, ta) = (self.w.retract_s, self.w.approach_s);
+        let end = p.onset + p.push + p.hold + p.release;
+        let approach = |onset: f64| {
+            let (r, rd, rdd) = crate::oneway::ramp((onset - t) / ta);
+            (r, -rd / ta, rdd / (ta * ta))
+        };
+        if t < p.onset {
+            return approach(p.onset);
+        }
+        if t <= end {
+            return (0.0, 0.0, 0.0);
+        }
+        let (r, rd, rdd) = crate::oneway::ramp((t - end) / tr);
+        let out = (r, rd / tr, rdd / (tr * tr));
+        match self.pushes.get(self.cursor + 1) {
+            Some(n) => {
+                let back = approach(n.onset);
+                if back.0 < out.0 {
+                    back
+                } else {
+                    out
+                }
+            }
+            None => out,
+        }
+    }
 }
 
 impl Environment for Drilling {
     fn intention(&mut self, t: f64) -> Intention {
         let f = self.profile(t);
         let k = self.w.material_stiffness_n_per_m;
+        if self.w.retract_m > 0.0 {
+            // Blend from the hole's bottom to the standoff x = −retract_m.
+            let (r, rd, rdd) = self.retraction(t);
+            let x_in = self.x_hole + f / k;
+            let gap = -self.w.retract_m - x_in;
+            return Intention {
+                p: [x_in + r * gap, 0.0, 0.0],
+                v: [(1.0 - r) * self.v_hole + rd * gap, 0.0, 0.0],
+                a: [rdd * gap, 0.0, 0.0],
+                f_env: [f, 0.0, 0.0],
+            };
+        }
         Intention {
             p: [self.x_hole + f / k, 0.0, 0.0],
             v: [self.v_hole, 0.0, 0.0],
@@ -538,6 +600,10 @@ impl Environment for Drilling {
 
     fn force(&self, p: &[f64; 3], v: &[f64; 3]) -> [f64; 3] {
         let kl = self.w.lateral_stiffness_n_per_m;
+        if self.w.retract_m > 0.0 && p[0] < 0.0 {
+            // Out of the hole: nothing guides the bit.
+            return [0.0; 3];
+        }
         let d = p[0] - self.x_hole;
         let n = if d > 0.0 {
             (self.w.material_stiffness_n_per_m * d

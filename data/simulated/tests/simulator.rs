@@ -317,6 +317,7 @@ fn every_parameter_is_documented() {
         drilling: Some(Default::default()),
         contour: Some(Default::default()),
         scrape: Some(Default::default()),
+        lift_wiping: Some(Default::default()),
         timing: Some(Default::default()),
         ..SimParams::default()
     };
