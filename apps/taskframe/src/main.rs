@@ -19,6 +19,7 @@ use taskframe_core::registry::all_listings;
 use taskframe_core::{pipeline, recording, report, Error, Recipe};
 use taskframe_plugins as _;
 
+mod record;
 mod sweep;
 
 #[derive(Parser)]
@@ -95,6 +96,23 @@ enum Command {
         /// 0.0.0.0:30200, or 0.0.0.0:49938 for FRI 1.x; port 0 for tests).
         #[arg(long, value_name = "HOST:PORT")]
         bind: Option<String>,
+    },
+    /// Record demonstrations from the robot itself (kinesthetic teaching,
+    /// docs/kinesthetic.md): connects like `run` with `[robot] plugin =
+    /// "kuka-fri"` but only monitors (never commands motion), and writes one
+    /// trial directory per demonstration plus a recipe.toml that analyses
+    /// them.
+    Record {
+        /// The recipe (TOML): `[robot]` (kuka-fri, `[robot.record]`), the
+        /// segmenter that finds the strokes (afo or dtw).
+        recipe: PathBuf,
+        /// Output directory: new or empty.
+        #[arg(long)]
+        out: PathBuf,
+        /// Stop after this many demonstrations (default: `[robot.record]
+        /// trials`, else until the controller ends the session or Ctrl-C).
+        #[arg(long, value_name = "N")]
+        trials: Option<usize>,
     },
     /// Convert one trial between a ROS 2 bag and the CSV recording format
     /// (docs/rosbag2.md): `--to csv` reads a trial whose trial.toml has a
@@ -322,6 +340,51 @@ fn run(cli: Cli) -> Result<(), Error> {
             )?;
             println!("{}", r.summary());
             Ok(())
+        }
+        Command::Record {
+            recipe,
+            out,
+            trials,
+        } => {
+            static STOP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+            let _ = ctrlc::set_handler(|| STOP.store(true, std::sync::atomic::Ordering::SeqCst));
+            let keys = std::sync::Arc::new(std::sync::atomic::AtomicU32::new(0));
+            let k2 = keys.clone();
+            // Key presses (Enter) for `split = "key"`: counted off the cycle thread.
+            let _ = std::thread::Builder::new()
+                .name("record-keys".into())
+                .spawn(move || {
+                    let mut line = String::new();
+                    while std::io::stdin().read_line(&mut line).is_ok_and(|n| n > 0) {
+                        k2.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        line.clear();
+                    }
+                });
+            let s = record::record(
+                &recipe,
+                &out,
+                &record::Options {
+                    trials,
+                    quiet,
+                    stop: &STOP,
+                    keys,
+                },
+            )?;
+            print!("{}", s.text(&out));
+            match &s.end {
+                taskframe_robot_kuka_fri::record::SessionEnd::Lost(m) => Err(Error::stage(
+                    "record",
+                    format!(
+                        "connection lost ({m}); {} completed trial(s) kept{}",
+                        s.written.len(),
+                        s.cut
+                            .as_ref()
+                            .map(|c| format!(", trial `{c}` was cut (kept apart in incomplete/)"))
+                            .unwrap_or_default()
+                    ),
+                )),
+                _ => Ok(()),
+            }
         }
         Command::Plugins { markdown } => {
             let listings = all_listings();

@@ -552,6 +552,16 @@ impl FriClient {
         self.monitor = on;
     }
 
+    /// The last accepted message's `externalForce` (SDK 2.7, monitor field
+    /// 6: the controller's external TCP wrench; the emulator sends its
+    /// simulated F/T reading there), when present with 6 finite values.
+    pub fn external_force(&self) -> Option<Vector6<f64>> {
+        let md = self.mon.monitor_data.as_ref()?;
+        let e = md.external_force.as_ref()?;
+        (e.element.len() >= 6 && e.element[..6].iter().all(|v| v.is_finite()))
+            .then(|| Vector6::from_column_slice(&e.element[..6]))
+    }
+
     /// Whether the client is in monitoring-only mode.
     pub fn monitor_only(&self) -> bool {
         self.monitor

@@ -569,8 +569,7 @@ impl Emulator {
                     Some(GuideState {
                         hand: crate::guide::Guide::new(g.clone()),
                         tool: taskframe_robot_model::tools::tool(&sim.params().tool).ok(),
-                        g_task: t_bt.rotation.inverse()
-                            * nalgebra::Vector3::new(0.0, 0.0, -9.81),
+                        g_task: t_bt.rotation.inverse() * nalgebra::Vector3::new(0.0, 0.0, -9.81),
                         t0: None,
                         tau_hand: JointVector::zeros(),
                     })
@@ -825,7 +824,10 @@ impl Emulator {
             return Ok(());
         };
         if g.t0.is_none()
-            && !matches!(self.session, SessionState::Idle | SessionState::MonitoringWait)
+            && !matches!(
+                self.session,
+                SessionState::Idle | SessionState::MonitoringWait
+            )
         {
             g.t0 = Some(self.state.time);
         }

@@ -14,8 +14,10 @@
 //! - in x, y: `K_h (x_d − x) + D_h (ẋ_d − ẋ)`, x_d the task pattern around
 //!   the start pose (`wiping`: an ellipse, `sawing`: strokes along x,
 //!   `drilling`: held);
-//! - in z: during the strokes the pressing force `−s(t) F_i` (F_i =
-//!   `levels_n[i]`, the tool pushed into the surface) blended with an
+//! - in z: during the strokes the pressing force `−s(t) (F_i + I)` (F_i =
+//!   `levels_n[i]`, the tool pushed into the surface; I the person's slow
+//!   correction from the contact force felt, İ = `push_gain` (f_z + F_i),
+//!   so that the contact force's mean is the level) blended with an
 //!   impedance towards the rest height `(1 − s(t)) K_h (z_0 − z)`, s the
 //!   smooth-step ramp of `ramp_s` at the start and end of a demonstration;
 //!   a damping `D_z ż` throughout;
@@ -90,6 +92,9 @@ pub struct GuideParams {
     pub torque_bias: [f64; 7],
     /// The reported external torques include the hand's.
     pub hand_sensed: bool,
+    /// Gain of the person's correction of the push towards the level
+    /// (feeling the contact force), 1/s; 0: a constant push.
+    pub push_gain: f64,
     /// The emulated application ends the FRI session (IDLE) once the last
     /// demonstration and its rest are done.
     pub end_session: bool,
@@ -101,18 +106,19 @@ impl Default for GuideParams {
             task: GuideTask::Wiping,
             levels_n: vec![15.0, 25.0],
             demo_s: 6.0,
-            rest_s: 1.5,
+            rest_s: 2.0,
             ramp_s: 0.5,
-            period_s: 1.2,
-            amplitude_m: [0.08, 0.05],
+            period_s: 1.5,
+            amplitude_m: [0.06, 0.04],
             hand_stiffness: 2000.0,
-            hand_damping: 80.0,
+            hand_damping: 150.0,
             press_damping: 60.0,
-            rot_stiffness: 60.0,
-            rot_damping: 3.0,
+            rot_stiffness: 20.0,
+            rot_damping: 0.5,
             tool_load: false,
             torque_bias: [0.0; 7],
             hand_sensed: false,
+            push_gain: 2.0,
             end_session: true,
         }
     }
@@ -123,18 +129,19 @@ pub const GUIDE_DOCS: &[ParamDoc] = &[
     ParamDoc { name: "task", ty: "string", default: "\"wiping\"", doc: "wiping (ellipse in x, y), sawing (strokes along x) or drilling (pushes in z)" },
     ParamDoc { name: "levels_n", ty: "[float]", default: "[15.0, 25.0]", doc: "pressing force of each demonstration, N (one demonstration per value)" },
     ParamDoc { name: "demo_s", ty: "float", default: "6.0", doc: "strokes per demonstration, s" },
-    ParamDoc { name: "rest_s", ty: "float", default: "1.5", doc: "rest before the first and after each demonstration, s" },
+    ParamDoc { name: "rest_s", ty: "float", default: "2.0", doc: "rest before the first and after each demonstration, s" },
     ParamDoc { name: "ramp_s", ty: "float", default: "0.5", doc: "ramp down / up at a demonstration's start / end, s" },
-    ParamDoc { name: "period_s", ty: "float", default: "1.2", doc: "stroke period, s" },
-    ParamDoc { name: "amplitude_m", ty: "[float; 2]", default: "[0.08, 0.05]", doc: "stroke amplitude in x and y, m" },
+    ParamDoc { name: "period_s", ty: "float", default: "1.5", doc: "stroke period, s" },
+    ParamDoc { name: "amplitude_m", ty: "[float; 2]", default: "[0.06, 0.04]", doc: "stroke amplitude in x and y, m" },
     ParamDoc { name: "hand_stiffness", ty: "float", default: "2000.0", doc: "hand stiffness (translation), N/m" },
-    ParamDoc { name: "hand_damping", ty: "float", default: "80.0", doc: "hand damping (translation), N·s/m" },
+    ParamDoc { name: "hand_damping", ty: "float", default: "150.0", doc: "hand damping (translation), N·s/m" },
     ParamDoc { name: "press_damping", ty: "float", default: "60.0", doc: "damping along z, N·s/m" },
-    ParamDoc { name: "rot_stiffness", ty: "float", default: "60.0", doc: "hand stiffness (rotation), N·m/rad" },
-    ParamDoc { name: "rot_damping", ty: "float", default: "3.0", doc: "hand damping (rotation), N·m·s/rad" },
+    ParamDoc { name: "rot_stiffness", ty: "float", default: "20.0", doc: "hand stiffness (rotation), N·m/rad" },
+    ParamDoc { name: "rot_damping", ty: "float", default: "0.5", doc: "hand damping (rotation), N·m·s/rad" },
     ParamDoc { name: "tool_load", ty: "bool", default: "false", doc: "the reported external torques include the tool's weight (load data without the tool)" },
     ParamDoc { name: "torque_bias", ty: "[float; 7]", default: "[0; 7]", doc: "constant bias of the reported external torques, N·m" },
     ParamDoc { name: "hand_sensed", ty: "bool", default: "false", doc: "the reported external torques include the hand's (as real joint torque sensors do)" },
+    ParamDoc { name: "push_gain", ty: "float", default: "2.0", doc: "the person's correction of the push towards the level (feeling the contact), 1/s; 0: constant push" },
     ParamDoc { name: "end_session", ty: "bool", default: "true", doc: "end the FRI session (IDLE) after the last demonstration's rest" },
 ];
 
@@ -144,7 +151,11 @@ impl GuideParams {
         if self.levels_n.is_empty() {
             return Err(("levels_n", "give at least one force level, N".into()));
         }
-        if let Some(v) = self.levels_n.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
+        if let Some(v) = self
+            .levels_n
+            .iter()
+            .find(|v| !(v.is_finite() && **v >= 0.0))
+        {
             return Err((
                 "levels_n",
                 format!("force levels are finite and ≥ 0 N, not {v}"),
@@ -160,6 +171,7 @@ impl GuideParams {
             ("press_damping", self.press_damping, 0.0),
             ("rot_stiffness", self.rot_stiffness, 0.0),
             ("rot_damping", self.rot_damping, 0.0),
+            ("push_gain", self.push_gain, 0.0),
         ] {
             if !(v.is_finite() && v >= min) {
                 return Err((k, format!("expected a finite value ≥ {min}, not {v}")));
@@ -202,6 +214,9 @@ pub struct Guide {
     /// Its parameters.
     pub p: GuideParams,
     start: Option<Isometry3<f64>>,
+    /// The person's slow correction of the push, N.
+    push_i: f64,
+    last_t: f64,
 }
 
 /// Smooth step 3s² − 2s³ of s clamped to [0, 1].
@@ -226,7 +241,12 @@ pub struct HandPhase {
 impl Guide {
     /// A guide with checked parameters.
     pub fn new(p: GuideParams) -> Self {
-        Guide { p, start: None }
+        Guide {
+            p,
+            start: None,
+            push_i: 0.0,
+            last_t: f64::NEG_INFINITY,
+        }
     }
 
     /// The phase of the timeline at robot time `t`.
@@ -302,8 +322,18 @@ impl Guide {
         let x = s.pose.translation.vector;
         let v = Vector3::new(s.twist[0], s.twist[1], s.twist[2]);
         let mut f = (xd - x) * p.hand_stiffness + (vd - v) * p.hand_damping;
+        // The person feels the contact and slowly corrects the push
+        // towards the level (integral, `push_gain` 1/s, while pressing
+        // fully): the contact force's mean is the level.
+        let dt = (t - self.last_t).clamp(0.0, 0.1);
+        self.last_t = t;
+        if ph.press >= 1.0 {
+            self.push_i += p.push_gain * dt * (s.wrench[2] + level);
+        } else if ph.press == 0.0 {
+            self.push_i = 0.0;
+        }
         f.z = (1.0 - ph.press) * p.hand_stiffness * (c.z - x.z)
-            - ph.press * level
+            - ph.press * (level + self.push_i)
             - p.press_damping * v.z;
         let e = (start.rotation * s.pose.rotation.inverse()).scaled_axis();
         let om = Vector3::new(s.twist[3], s.twist[4], s.twist[5]);
@@ -345,7 +375,7 @@ mod tests {
         assert_eq!(ph.press, 1.0);
         assert_eq!(g.phase(p.demo_start_s(1) - 0.1).demo, None);
         assert_eq!(g.phase(p.total_s() + 1.0).demo, None);
-        assert!((p.total_s() - (1.5 + 2.0 * (7.0 + 1.5))).abs() < 1e-12);
+        assert!((p.total_s() - (2.0 + 2.0 * (7.0 + 2.0))).abs() < 1e-12);
     }
 
     #[test]

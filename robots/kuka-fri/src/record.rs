@@ -25,7 +25,8 @@
 //! wrench.
 //!
 //! **Splitting** (`split`): `rest` — a demonstration begins when the TCP
-//! has moved faster than `motion_speed` for `motion_s` (with `pre_s` of
+//! (speed low-passed over 50 ms) has moved faster than `motion_speed` for
+//! `motion_s` (with `pre_s` of
 //! what came before) and ends when it has been slower for `rest_s` (kept
 //! up to `post_s` after the last motion); `key` — each key press (Enter)
 //! begins or ends one; `timer` — it begins with motion and lasts
@@ -122,7 +123,7 @@ impl Default for RecordParams {
         RecordParams {
             split: SplitMode::Rest,
             rest_s: 0.8,
-            motion_speed: 0.01,
+            motion_speed: 0.05,
             motion_s: 0.05,
             pre_s: 0.2,
             post_s: 0.2,
@@ -144,7 +145,7 @@ impl Default for RecordParams {
 pub const RECORD_DOCS: &[ParamDoc] = &[
     ParamDoc { name: "split", ty: "string", default: "\"rest\"", doc: "rest (ends after rest_s still), key (Enter begins / ends) or timer (trial_s from the first motion)" },
     ParamDoc { name: "rest_s", ty: "float", default: "0.8", doc: "time still that ends a demonstration, s" },
-    ParamDoc { name: "motion_speed", ty: "float", default: "0.01", doc: "TCP speed above which the arm moves, m/s" },
+    ParamDoc { name: "motion_speed", ty: "float", default: "0.05", doc: "TCP speed above which the arm moves, m/s" },
     ParamDoc { name: "motion_s", ty: "float", default: "0.05", doc: "motion this long begins a demonstration, s" },
     ParamDoc { name: "pre_s", ty: "float", default: "0.2", doc: "kept before that motion, s" },
     ParamDoc { name: "post_s", ty: "float", default: "0.2", doc: "kept after the last motion, s" },
@@ -211,10 +212,15 @@ impl RecordParams {
     }
 }
 
+/// Time constant of the low-pass filter of the TCP speed that decides
+/// motion and rest, s.
+pub const SPEED_FILTER_S: f64 = 0.05;
+
 /// One recorded sample: time (s since the session's first message), TCP
 /// position (m) and orientation (unit quaternion w, x, y, z; sign kept
 /// continuous) in the task frame, the wrench the tool exerts on the
-/// environment (N, N·m; task axes) and the TCP speed (m/s).
+/// environment (N, N·m; task axes) and the TCP speed (m/s, low-passed
+/// with [`SPEED_FILTER_S`]).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Sample {
     /// Time, s.
@@ -289,8 +295,11 @@ pub struct Recorder {
     ring_len: usize,
     bias_sum: [f64; 13],
     bias_n: u64,
+    last_still: ([f64; 13], u64),
     bias: Option<([f64; 7], [f64; 6])>,
     q_prev: [f64; 4],
+    speed: f64,
+    speed_t: f64,
     cycle: u64,
     next_progress: f64,
     key_seen: u32,
@@ -333,8 +342,11 @@ impl Recorder {
             ring_len: 0,
             bias_sum: [0.0; 13],
             bias_n: 0,
+            last_still: ([0.0; 13], 0),
             bias: None,
             q_prev: [1.0, 0.0, 0.0, 0.0],
+            speed: 0.0,
+            speed_t: f64::NAN,
             cycle: 0,
             next_progress: 0.0,
             key_seen: 0,
@@ -396,6 +408,16 @@ impl Recorder {
         self.q_prev = q;
         let tr = s.pose.translation.vector;
         let v = (s.twist[0].powi(2) + s.twist[1].powi(2) + s.twist[2].powi(2)).sqrt();
+        // Low-pass (first order, 50 ms): sensor noise and chatter are not
+        // motion.
+        let a = if self.speed_t.is_finite() {
+            ((s.time - self.speed_t) / SPEED_FILTER_S).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        self.speed_t = s.time;
+        self.speed += a * (v - self.speed);
+        let v = self.speed;
         (
             Sample {
                 t: s.time,
@@ -409,8 +431,9 @@ impl Recorder {
     }
 
     /// Handles one cycle's state; `key` is the count of key presses so far
-    /// (`split = "key"`). Allocation-free.
-    pub fn on_state(&mut self, s: &RobotState, key: &AtomicU32) {
+    /// (`split = "key"`). Returns the sample (force with the bias found so
+    /// far taken out). Allocation-free.
+    pub fn on_state(&mut self, s: &RobotState, key: &AtomicU32) -> Sample {
         self.cycle += 1;
         let (mut smp, tau) = self.sample(s);
         // Force, bias removed.
@@ -442,7 +465,7 @@ impl Recorder {
         match self.activity {
             Activity::Waiting => {
                 if self.done() {
-                    return;
+                    return smp;
                 }
                 let begin = match self.p.split {
                     SplitMode::Key => pressed,
@@ -460,6 +483,11 @@ impl Recorder {
                 // first demonstration.
                 if self.p.bias && self.index == 0 {
                     if moving {
+                        // The still stretch ended: keep it (the bias comes
+                        // from the last one), start the next afresh.
+                        if self.bias_n > 0 {
+                            self.last_still = (self.bias_sum, self.bias_n);
+                        }
                         self.bias_sum = [0.0; 13];
                         self.bias_n = 0;
                     } else {
@@ -473,15 +501,20 @@ impl Recorder {
                     }
                 }
                 if begin {
-                    if self.p.bias && self.index == 0 && self.bias_n > 0 && self.bias.is_none() {
-                        let n = self.bias_n as f64;
+                    let (sum, n) = if self.bias_n > 0 {
+                        (self.bias_sum, self.bias_n)
+                    } else {
+                        self.last_still
+                    };
+                    if self.p.bias && self.index == 0 && n > 0 && self.bias.is_none() {
+                        let n = n as f64;
                         let mut tb = [0.0; 7];
                         let mut wb = [0.0; 6];
                         for i in 0..7 {
-                            tb[i] = self.bias_sum[i] / n;
+                            tb[i] = sum[i] / n;
                         }
                         for i in 0..6 {
-                            wb[i] = self.bias_sum[7 + i] / n;
+                            wb[i] = sum[7 + i] / n;
                         }
                         self.bias = Some((tb, wb));
                         // Samples in the pre-roll were taken without it.
@@ -531,6 +564,7 @@ impl Recorder {
             let state = self.activity;
             self.send(Msg::Progress { t, state });
         }
+        smp
     }
 
     fn push_ring(&mut self, smp: Sample) {
@@ -616,7 +650,7 @@ pub fn record_sunrise(
     let mut st = RobotState::default();
     client.start(&mut st)?;
     let zero = RobotCommand::default();
-    rec.on_state(&st, key);
+    let _ = rec.on_state(&st, key);
     let end = loop {
         if rec.done() {
             break SessionEnd::Done;
@@ -628,7 +662,9 @@ pub fn record_sunrise(
             break SessionEnd::Lost(e.to_string());
         }
         match client.read_state(&mut st) {
-            Ok(()) => rec.on_state(&st, key),
+            Ok(()) => {
+                let _ = rec.on_state(&st, key);
+            }
             Err(RobotError::SessionClosed(m)) => break SessionEnd::Closed(m),
             Err(e) => break SessionEnd::Lost(e.to_string()),
         }
@@ -661,14 +697,7 @@ mod tests {
             tool_weight: false,
             ..Default::default()
         };
-        let mut r = Recorder::new(
-            p,
-            "none",
-            &nalgebra::Isometry3::identity(),
-            false,
-            1e-3,
-            tx,
-        );
+        let mut r = Recorder::new(p, "none", &nalgebra::Isometry3::identity(), false, 1e-3, tx);
         let key = AtomicU32::new(0);
         for k in 0..9000 {
             let t = k as f64 * 1e-3;
@@ -720,7 +749,9 @@ mod tests {
             let v = if (0.5..0.9).contains(&t) { 0.05 } else { 0.0 };
             r.on_state(&state(t, 0.0, v), &key);
         }
-        assert!(rx.try_iter().any(|m| matches!(m, Msg::Dropped { index: 0, .. })));
+        assert!(rx
+            .try_iter()
+            .any(|m| matches!(m, Msg::Dropped { index: 0, .. })));
         assert_eq!(r.completed(), 0);
         let p = RecordParams {
             trial_names: vec!["a".into(), "a".into()],
