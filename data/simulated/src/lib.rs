@@ -839,14 +839,14 @@ pub const PARAMS: &[ParamDoc] = &[
     ParamDoc {
         name: "lift-wiping.transition",
         ty: "float",
-        default: "0.08",
-        doc: "duration of each touch-down and lift-off (fraction of the period)",
+        default: "0.15",
+        doc: "duration of each touch-down and lift-off, minimum-jerk (fraction of the period)",
     },
     ParamDoc {
         name: "lift-wiping.lift_m",
         ty: "float",
-        default: "0.02",
-        doc: "height above the surface on the way back h (m)",
+        default: "0.03",
+        doc: "peak height h of the return arc above the surface (m)",
     },
     ParamDoc {
         name: "lift-wiping.force_levels_n",

@@ -9,14 +9,16 @@
 //! in the plane, `x = −A a_x cos 2πu`, `y = A a_y sin 2πu`: out from
 //! `x = −a_x` to `x = +a_x` over `u ∈ [0, ½]`, back over `u ∈ [½, 1)`. The
 //! engagement `e(u) ∈ [0, 1]` is 1 while pressing and 0 while lifted, with
-//! half-cosine touch-downs centred on `u = 0` and lift-offs centred on
+//! minimum-jerk touch-downs centred on `u = 0` and lift-offs centred on
 //! `u = press_fraction`, each `transition` of the period long. The hand
 //! intends the surface offset
 //!
-//! `z = −e δ + (1 − e) h`, `δ = F_trial λ (1 + β cos 2πu) / k_s`,
+//! `z = −e δ + (1 − e) h b(u)`, `δ = F_trial λ (1 + β cos 2πu) / k_s`,
 //!
-//! pressed `δ` into the surface (normal force `k_s δ`) while engaged and
-//! `h = lift_m` above it while lifted. The surface (plane z = 0, stiffness
+//! pressed `δ` into the surface (normal force `k_s δ`) while engaged and on
+//! a return arc `b = sin²(π v)` up to `h = lift_m` above it while lifted
+//! (`v` runs from 0 at the start of the lift-off to 1 at the end of the
+//! touch-down, [`LiftWiping::arc`]). The surface (plane z = 0, stiffness
 //! `k_s`, damping `b_s`, Coulomb friction `μ`) and the arm are those of
 //! wiping ([`crate::tasks::Wiping`]); the per-stroke drift of period,
 //! amplitude and force level and `[data.timing]`, `[data.realism]` apply as
@@ -24,7 +26,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::oneway::ramp;
+use crate::oneway::min_jerk;
 use crate::params::{per_trial, SimParams};
 use crate::rng::Xoshiro256;
 use crate::tasks::{friction_2d, Environment, Intention, StrokeState, Strokes};
@@ -41,10 +43,10 @@ pub struct LiftWipingParams {
     /// Fraction of the period from touch-down to lift-off (0.5: pressing
     /// on the way out, lifted on the way back).
     pub press_fraction: f64,
-    /// Duration of each touch-down and lift-off, as a fraction of the
-    /// period (0.08).
+    /// Duration of each touch-down and lift-off (minimum-jerk), as a
+    /// fraction of the period (0.15).
     pub transition: f64,
-    /// Height of the tool above the surface on the way back, m (0.02).
+    /// Peak height of the return arc above the surface, m (0.03).
     pub lift_m: f64,
     /// Normal force target per trial while pressing, N ([15.0, 25.0]);
     /// trials beyond the list interpolate between its first and last value.
@@ -71,8 +73,8 @@ impl Default for LiftWipingParams {
             period_s: 1.2,
             semi_axes_m: [0.12, 0.04],
             press_fraction: 0.5,
-            transition: 0.08,
-            lift_m: 0.02,
+            transition: 0.15,
+            lift_m: 0.03,
             force_levels_n: vec![15.0, 25.0],
             cocontraction: vec![0.03, 0.09],
             force_modulation: 0.05,
@@ -220,9 +222,27 @@ impl LiftWiping {
         let (tr, pf) = (self.w.transition, self.w.press_fraction);
         // Phase from the touch-down, in [−tr/2, 1 − tr/2).
         let s = if u >= 1.0 - tr / 2.0 { u - 1.0 } else { u };
-        let (a, ad, add) = ramp((s + tr / 2.0) / tr);
-        let (b, bd, bdd) = ramp((s - pf + tr / 2.0) / tr);
+        let (a, ad, add) = min_jerk((s + tr / 2.0) / tr);
+        let (b, bd, bdd) = min_jerk((s - pf + tr / 2.0) / tr);
         (a - b, (ad - bd) / tr, (add - bdd) / (tr * tr))
+    }
+
+    /// The return arc `b(u) = sin²(π v)` over the span off the pressing part,
+    /// `v = ((u − u₀) mod 1) / L` from the start of the lift-off
+    /// `u₀ = press_fraction − transition/2` to the end of the touch-down
+    /// (`L = 1 − press_fraction + transition`), 0 elsewhere, with its first
+    /// two derivatives in `u`.
+    pub fn arc(&self, u: f64) -> (f64, f64, f64) {
+        use std::f64::consts::PI;
+        let (tr, pf) = (self.w.transition, self.w.press_fraction);
+        let len = 1.0 - pf + tr;
+        let v = (u - (pf - tr / 2.0)).rem_euclid(1.0) / len;
+        if v >= 1.0 {
+            return (0.0, 0.0, 0.0);
+        }
+        let (s2, c2) = (2.0 * PI * v).sin_cos();
+        let sn = (PI * v).sin();
+        (sn * sn, PI * s2 / len, 2.0 * PI * PI * c2 / (len * len))
     }
 
     /// Force of the tool on the plane at `p`, `v` (0 off the surface).
@@ -263,11 +283,13 @@ impl LiftWiping {
         let rate = w / std::f64::consts::TAU;
         let (e, eu, euu) = self.engagement(s.u);
         let (ed, edd) = (eu * rate, euu * rate * rate);
+        // The return arc g = h b(u) and z = −e δ + (1 − e) g.
+        let (b, bu, buu) = self.arc(s.u);
         let h = self.w.lift_m;
-        // z = −e δ + (1 − e) h.
-        let z = -e * dl + (1.0 - e) * h;
-        let vz = -ed * (dl + h) - e * dld;
-        let az = -edd * (dl + h) - 2.0 * ed * dld - e * dldd;
+        let (g, gd, gdd) = (h * b, h * bu * rate, h * buu * rate * rate);
+        let z = -e * dl + (1.0 - e) * g;
+        let vz = -ed * (dl + g) - e * dld + (1.0 - e) * gd;
+        let az = -edd * (dl + g) - 2.0 * ed * (dld + gd) - e * dldd + (1.0 - e) * gdd;
         let p = [x, y, z];
         let v = [vx, vy, vz];
         Intention {
@@ -338,12 +360,20 @@ mod tests {
         assert_eq!(at(0.55), 0.0);
         assert_eq!(at(0.75), 0.0);
         assert_eq!(at(0.95), 0.0);
-        assert!((at(0.975) - 0.5 * (1.0 - (std::f64::consts::PI * 0.25).cos())).abs() < 1e-12);
-        // Derivative against a central difference.
-        for u in [0.02, 0.48, 0.51, 0.97, 0.99] {
+        // Minimum jerk 10s³ − 15s⁴ + 6s⁵ at s = 1/4 of the touch-down.
+        assert!((at(0.975) - (10.0 / 64.0 - 15.0 / 256.0 + 6.0 / 1024.0)).abs() < 1e-12);
+        // Derivatives against central differences.
+        let arc = |u: f64| e.arc(u).0;
+        assert_eq!(arc(0.3), 0.0);
+        assert!(arc(0.46) > 0.0 && arc(0.04) > 0.0 && arc(0.06) == 0.0);
+        for u in [0.02, 0.48, 0.51, 0.7, 0.97, 0.99] {
             let h = 1e-6;
             let num = (at(u + h) - at(u - h)) / (2.0 * h);
             assert!((num - e.engagement(u).1).abs() < 1e-5, "{u}");
+            let num = (arc(u + h) - arc(u - h)) / (2.0 * h);
+            assert!((num - e.arc(u).1).abs() < 1e-5, "{u}");
+            let num = (e.arc(u + h).1 - e.arc(u - h).1) / (2.0 * h);
+            assert!((num - e.arc(u).2).abs() < 1e-3, "{u}");
         }
     }
 
@@ -365,7 +395,9 @@ mod tests {
         assert!((press.p[2] + 15.0 / 5000.0).abs() < 1e-12);
         assert!(press.f_env[2] < -14.0 && press.v[0] > 0.0);
         let lifted = e.plan(&s(0.75));
-        assert_eq!(lifted.p[2], 0.02);
+        // The top of the arc: u₀ = 0.46, L = 0.58, so v = ½ at u = 0.75.
+        let b = e.arc(0.75).0;
+        assert!((lifted.p[2] - 0.03 * b).abs() < 1e-15 && b > 0.9);
         assert_eq!(lifted.f_env, [0.0; 3]);
         assert!(lifted.v[0] < 0.0);
     }

@@ -332,7 +332,7 @@ pub(crate) fn ramp(u: f64) -> (f64, f64, f64) {
 
 /// Minimum-jerk profile 0 → 1 over `u ∈ [0, 1]` with its first two
 /// derivatives in `u`: `10u³ − 15u⁴ + 6u⁵`.
-fn min_jerk(u: f64) -> (f64, f64, f64) {
+pub(crate) fn min_jerk(u: f64) -> (f64, f64, f64) {
     let u = u.clamp(0.0, 1.0);
     let (u2, u3) = (u * u, u * u * u);
     (

@@ -61,9 +61,9 @@ fn lift_wiping_presses_on_the_way_out_and_is_lifted_on_the_way_back() {
             assert!(fz.iter().all(|f| *f < -0.4 * level), "{}", t.name);
             assert!(z.iter().all(|z| *z < 0.0), "{}: z while pressing", t.name);
             // Lifted: no contact force (the tool's inertia and sensor noise
-            // only), the tool above the surface.
+            // only), the tool on its arc above the surface.
             let fz = in_phase(t, "force", "fz", 0.6, 0.9);
-            let z = in_phase(t, "motion", "z", 0.6, 0.9);
+            let z = in_phase(t, "motion", "z", 0.62, 0.88);
             assert!(
                 fz.iter().all(|f| f.abs() < 3.0),
                 "{}: |fz| up to {} while lifted",
@@ -72,7 +72,7 @@ fn lift_wiping_presses_on_the_way_out_and_is_lifted_on_the_way_back() {
             );
             let zmin = z.iter().fold(f64::INFINITY, |a, z| a.min(*z));
             assert!(
-                zmin > 0.5 * p.lift_m,
+                zmin > 0.4 * p.lift_m,
                 "{}: z down to {zmin} while lifted",
                 t.name
             );
@@ -95,8 +95,8 @@ fn lift_wiping_press_fraction_moves_the_lift_off() {
         ..lift(1)
     };
     let t = &simulate(&sim)[0];
-    let pressed = in_phase(t, "force", "fz", 0.05, 0.25);
-    let lifted = in_phase(t, "force", "fz", 0.36, 0.9);
+    let pressed = in_phase(t, "force", "fz", 0.08, 0.2);
+    let lifted = in_phase(t, "force", "fz", 0.4, 0.9);
     assert!(pressed.iter().all(|f| *f < -5.0));
     assert!(lifted.iter().all(|f| f.abs() < 3.0));
 }
