@@ -52,6 +52,22 @@ fn main() {
         chain.jacobian(black_box(&q), &mut j);
         cartesian_inertia(&m, &j, &d, &mut lam).unwrap();
     });
+    minb("rnea+crba+jacobian one pass", || {
+        chain.rnea_crba_jacobian(
+            black_box(&q),
+            black_box(&qd),
+            Some(black_box(&qdd)),
+            &mut tau,
+            &mut m,
+            &mut j,
+        );
+    });
+    let mut terms = RigidBodyTerms::<7>::default();
+    minb("all four, one pass", || {
+        chain
+            .rnea_crba_jacobian_lambda(black_box(&q), black_box(&qd), black_box(&qdd), &mut terms)
+            .unwrap()
+    });
     let mut st = DynamicsState::<7>::default();
     minb("dynamics one pass", || {
         chain

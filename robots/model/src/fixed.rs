@@ -1,7 +1,8 @@
 //! [`Chain`]: allocation-free, fixed-size twin of [`crate::RobotModel`] for the 1 kHz loop.
 
-use nalgebra::{Isometry3, Matrix6, SMatrix, SVector, SymmetricEigen, Vector3, Vector6};
+use nalgebra::{Isometry3, Matrix3, Matrix6, SMatrix, SVector, SymmetricEigen, Vector3, Vector6};
 
+use crate::chol::Chol;
 use crate::error::ModelError;
 use crate::kernels::{self, Body, Frame, Scratch};
 use crate::model::{JointLimits, LambdaDamping, RobotModel};
@@ -43,6 +44,34 @@ impl<const N: usize> Default for DynamicsState<N> {
     }
 }
 
+/// RNEA torques, CRBA inertia, tool pose and Jacobian and the Cartesian inertia at one
+/// state, filled by [`Chain::rnea_crba_jacobian_lambda`] from one set of frame updates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RigidBodyTerms<const N: usize> {
+    /// Tool pose in the base frame.
+    pub pose: Isometry3<f64>,
+    /// Tool Jacobian (linear rows 0–2, angular rows 3–5, base coordinates).
+    pub jacobian: SMatrix<f64, 6, N>,
+    /// Joint-space inertia `M(q)`.
+    pub mass_matrix: SMatrix<f64, N, N>,
+    /// Inverse dynamics `tau = M qdd + C qd + g`.
+    pub tau: SVector<f64, N>,
+    /// Cartesian inertia `Lambda = (J M^-1 J^T)^-1`, damped ([`LambdaDamping`]).
+    pub lambda: Matrix6<f64>,
+}
+
+impl<const N: usize> Default for RigidBodyTerms<N> {
+    fn default() -> Self {
+        RigidBodyTerms {
+            pose: Isometry3::identity(),
+            jacobian: SMatrix::zeros(),
+            mass_matrix: SMatrix::identity(),
+            tau: SVector::zeros(),
+            lambda: Matrix6::identity(),
+        }
+    }
+}
+
 /// A serial chain of exactly `N` moving joints with its own preallocated scratch space:
 /// every method writes into `&mut` outputs and never allocates, locks or does I/O.
 /// Same conventions as [`RobotModel`] (base frame; Jacobian linear first, angular
@@ -56,6 +85,8 @@ pub struct Chain<const N: usize> {
     tool_offset: Frame,
     gravity: Vector3<f64>,
     damping: LambdaDamping,
+    /// Constant terms of the CRBA (`kernels::crba_constants`).
+    crba_constants: [Matrix3<f64>; N],
     s: [Scratch; N],
 }
 
@@ -79,8 +110,10 @@ impl RobotModel {
             tool_offset: Frame::default(),
             gravity: self.gravity,
             damping: LambdaDamping::default(),
+            crba_constants: [Matrix3::zeros(); N],
             s: [Scratch::default(); N],
         };
+        kernels::crba_constants(&c.bodies, &mut c.crba_constants);
         c.set_tool(self.tool);
         Ok(c)
     }
@@ -208,7 +241,12 @@ impl<const N: usize> Chain<N> {
     /// Joint-space inertia `M(q)` (CRBA).
     pub fn mass_matrix(&mut self, q: &SVector<f64, N>, m: &mut SMatrix<f64, N, N>) {
         kernels::update_local(&self.bodies, q.as_slice(), &mut self.s);
-        kernels::crba(&self.bodies, &mut self.s, m.as_mut_slice());
+        kernels::crba(
+            &self.bodies,
+            &mut self.s,
+            m.as_mut_slice(),
+            Some(&self.crba_constants),
+        );
     }
 
     /// Forward dynamics `qdd = M^-1 (tau - C qd - g)` (Featherstone 2008, eq. 6.1),
@@ -232,11 +270,74 @@ impl<const N: usize> Chain<N> {
             bias.as_mut_slice(),
         );
         let mut m = SMatrix::<f64, N, N>::zeros();
-        kernels::crba(&self.bodies, &mut self.s, m.as_mut_slice());
+        kernels::crba(
+            &self.bodies,
+            &mut self.s,
+            m.as_mut_slice(),
+            Some(&self.crba_constants),
+        );
         let chol = m.cholesky().ok_or(ModelError::SingularMassMatrix)?;
         *qdd = tau - bias;
         chol.solve_mut(qdd);
         Ok(())
+    }
+
+    /// Tool pose, Jacobian (into `jac`), `M(q)` (CRBA, into `m`) and the inverse dynamics
+    /// `tau = M qdd + C qd + g` (RNEA; `qdd = None`: zero) at one state from one set of
+    /// frame updates: the same numbers as [`Chain::jacobian`], [`Chain::mass_matrix`]
+    /// and [`Chain::rnea`] called one after the other, at about a third less work.
+    pub fn rnea_crba_jacobian(
+        &mut self,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        qdd: Option<&SVector<f64, N>>,
+        tau: &mut SVector<f64, N>,
+        m: &mut SMatrix<f64, N, N>,
+        jac: &mut SMatrix<f64, 6, N>,
+    ) -> Isometry3<f64> {
+        kernels::update_frames(&self.bodies, q.as_slice(), &mut self.s);
+        let end = kernels::end_frame(&self.s, &self.tool_offset);
+        kernels::jacobian(&self.bodies, &self.s, &end.p, jac.as_mut_slice());
+        kernels::crba(
+            &self.bodies,
+            &mut self.s,
+            m.as_mut_slice(),
+            Some(&self.crba_constants),
+        );
+        kernels::rnea(
+            &self.bodies,
+            &mut self.s,
+            Some(qd.as_slice()),
+            qdd.map(|v| v.as_slice()),
+            &self.gravity,
+            tau.as_mut_slice(),
+        );
+        end.to_iso()
+    }
+
+    /// [`Chain::rnea_crba_jacobian`] and the Cartesian inertia from the Cholesky factor
+    /// of that `M` ([`cartesian_inertia`]), in one call.
+    pub fn rnea_crba_jacobian_lambda(
+        &mut self,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        qdd: &SVector<f64, N>,
+        out: &mut RigidBodyTerms<N>,
+    ) -> Result<(), ModelError> {
+        out.pose = self.rnea_crba_jacobian(
+            q,
+            qd,
+            Some(qdd),
+            &mut out.tau,
+            &mut out.mass_matrix,
+            &mut out.jacobian,
+        );
+        cartesian_inertia(
+            &out.mass_matrix,
+            &out.jacobian,
+            &self.damping,
+            &mut out.lambda,
+        )
     }
 
     /// Pose, Jacobian, M, g, C qd, Jdot qd and Lambda at `(q, qd)` in one pass.
@@ -250,7 +351,12 @@ impl<const N: usize> Chain<N> {
         let end = kernels::end_frame(&self.s, &self.tool_offset);
         out.pose = end.to_iso();
         kernels::jacobian(&self.bodies, &self.s, &end.p, out.jacobian.as_mut_slice());
-        kernels::crba(&self.bodies, &mut self.s, out.mass_matrix.as_mut_slice());
+        kernels::crba(
+            &self.bodies,
+            &mut self.s,
+            out.mass_matrix.as_mut_slice(),
+            Some(&self.crba_constants),
+        );
         kernels::rnea(
             &self.bodies,
             &mut self.s,
@@ -287,12 +393,19 @@ pub fn cartesian_inertia<const N: usize>(
     lambda: &mut Matrix6<f64>,
 ) -> Result<(), ModelError> {
     // M = L L^T, Y = L^-1 J^T, A = J M^-1 J^T = Y^T Y (symmetric by construction).
-    let chol = m.cholesky().ok_or(ModelError::SingularMassMatrix)?;
-    let y = chol
-        .l_dirty()
-        .solve_lower_triangular(&j.transpose())
-        .ok_or(ModelError::SingularMassMatrix)?;
-    let a = y.tr_mul(&y);
+    let chol = Chol::new(m).ok_or(ModelError::SingularMassMatrix)?;
+    let a = chol.forward_gram(&j.transpose());
+    // Fast path of `damped_inverse6` (same test) with the small Cholesky: A = C C^T,
+    // A^-1 = C^-T C^-1.
+    if damping.threshold > 0.0 {
+        if let Some(c6) = Chol::new(&a) {
+            let inv = c6.inverse();
+            if inv.norm() * damping.threshold <= 1.0 {
+                *lambda = inv;
+                return Ok(());
+            }
+        }
+    }
     *lambda = damped_inverse6(&a, damping);
     Ok(())
 }

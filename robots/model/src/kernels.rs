@@ -286,11 +286,63 @@ pub(crate) fn rnea(
     }
 }
 
+/// The constant part of the composite-inertia transfer of [`crba`]: for a
+/// revolute body `i > 0` (its joint origin `p` does not move with q),
+/// `m_i [p]x^2` with `m_i` the mass of bodies `i..n` summed as [`crba`]
+/// sums it; zero (unused) for body 0 and for prismatic bodies.
+pub(crate) fn crba_constants(bodies: &[Body], out: &mut [Matrix3<f64>]) {
+    let n = bodies.len();
+    let mut cm = 0.0;
+    for i in (0..n).rev() {
+        cm = if i + 1 < n {
+            bodies[i].mass + cm
+        } else {
+            bodies[i].mass
+        };
+        out[i] = if i > 0 && bodies[i].kind.is_rotational() {
+            let px = skew(&bodies[i].origin.p);
+            px * px * cm
+        } else {
+            Matrix3::zeros()
+        };
+    }
+}
+
+/// `[a]x [p]x + [p]x [a]x`, entry by entry as nalgebra's 3x3 product sums
+/// it (left to right) without the terms that are zero by the skew structure.
+#[inline]
+fn skew_sym_product(a: &Vector3<f64>, p: &Vector3<f64>) -> Matrix3<f64> {
+    // [a]x [b]x: rows (0, -a2, a1), (a2, 0, -a0), (-a1, a0, 0) times columns
+    // (0, b2, -b1), (-b2, 0, b0), (b1, -b0, 0).
+    let ab = |a: &Vector3<f64>, b: &Vector3<f64>| {
+        let (a0, a1, a2) = (a.x, a.y, a.z);
+        let (b0, b1, b2) = (b.x, b.y, b.z);
+        Matrix3::new(
+            (-a2) * b2 + a1 * (-b1),
+            a1 * b0,
+            (-a2) * (-b0),
+            (-a0) * (-b1),
+            a2 * (-b2) + (-a0) * b0,
+            a2 * b1,
+            a0 * b2,
+            (-a1) * (-b2),
+            (-a1) * b1 + a0 * (-b0),
+        )
+    };
+    ab(a, p) + ab(p, a)
+}
+
 /// Composite-rigid-body algorithm (Featherstone 2008, Table 6.2; Walker & Orin 1982):
 /// joint-space inertia `M(q)` written column-major into `m` (n x n, symmetric).
-/// Needs the `local` frames from [`update_frames`].
+/// Needs the `local` frames from [`update_frames`]. `constants`: the output of
+/// [`crba_constants`] for these bodies (computed here when `None`).
 #[inline]
-pub(crate) fn crba(bodies: &[Body], s: &mut [Scratch], m: &mut [f64]) {
+pub(crate) fn crba(
+    bodies: &[Body],
+    s: &mut [Scratch],
+    m: &mut [f64],
+    constants: Option<&[Matrix3<f64>]>,
+) {
     let n = bodies.len();
     for i in 0..n {
         s[i].cm = bodies[i].mass;
@@ -316,7 +368,7 @@ pub(crate) fn crba(bodies: &[Body], s: &mut [Scratch], m: &mut [f64]) {
         m[i + n * i] = dot(i, &fn_, &ff);
         let mut j = i;
         while j > 0 {
-            let x = s[j].local;
+            let x = &s[j].local;
             let f2 = x.r * ff;
             fn_ = x.r * fn_ + x.p.cross(&f2);
             ff = f2;
@@ -328,13 +380,19 @@ pub(crate) fn crba(bodies: &[Body], s: &mut [Scratch], m: &mut [f64]) {
         if i > 0 {
             // Composite inertia to the parent: m' = m, h' = R h + m p,
             // I' = R I R^T - ([R h]x [p]x + [p]x [R h]x + m [p]x^2).
-            let x = s[i].local;
+            let x = &s[i].local;
             let rh = x.r * ch;
-            let px = skew(&x.p);
-            let rhx = skew(&rh);
-            let ip = x.r * ci * x.r.transpose() - (rhx * px + px * rhx + px * px * cm);
+            let ppm = match constants {
+                Some(c) if bodies[i].kind.is_rotational() => c[i],
+                _ => {
+                    let px = skew(&x.p);
+                    px * px * cm
+                }
+            };
+            let ip = x.r * ci * x.r.transpose() - (skew_sym_product(&rh, &x.p) + ppm);
+            let dh = rh + x.p * cm;
             s[i - 1].cm += cm;
-            s[i - 1].ch += rh + x.p * cm;
+            s[i - 1].ch += dh;
             s[i - 1].ci += ip;
         }
     }

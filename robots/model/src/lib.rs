@@ -29,6 +29,7 @@
 //! ```
 #![forbid(unsafe_code)]
 
+pub mod chol;
 pub mod error;
 mod fixed;
 mod kernels;
@@ -36,8 +37,9 @@ mod model;
 pub mod models;
 pub mod tools;
 
+pub use chol::Chol;
 pub use error::ModelError;
-pub use fixed::{cartesian_inertia, damped_inverse6, Chain, Chain7, DynamicsState};
+pub use fixed::{cartesian_inertia, damped_inverse6, Chain, Chain7, DynamicsState, RigidBodyTerms};
 pub use kernels::JointKind;
 pub use model::{
     IkOptions, IkSolution, JointInfo, JointLimits, LambdaDamping, Payload, RobotModel,

@@ -683,7 +683,7 @@ impl RobotModel {
         let mut s = self.frames(q)?;
         let n = self.dof();
         let mut m = DMatrix::zeros(n, n);
-        kernels::crba(&self.bodies, &mut s, m.as_mut_slice());
+        kernels::crba(&self.bodies, &mut s, m.as_mut_slice(), None);
         Ok(m)
     }
 

@@ -402,6 +402,44 @@ struct Eval {
     bias: JointVector,
     /// Environment wrench on the tool, task axes.
     env: Vector6<f64>,
+    /// Jᵀ W_env in joint space (base-axes wrench), the external torque.
+    tau_env: JointVector,
+}
+
+impl Eval {
+    /// Pose, twist, Jacobian, M and bias at (q, q̇) from one set of frame
+    /// updates ([`Chain7::rnea_crba_jacobian`]); `env` and `tau_env` are left
+    /// as they were (see [`Eval::set_env`]).
+    fn update_motion(
+        &mut self,
+        chain: &mut Chain7,
+        r_bt: &Matrix3<f64>,
+        t_tb: &Isometry3<f64>,
+        q: &JointVector,
+        qd: &JointVector,
+    ) {
+        let pose_b =
+            chain.rnea_crba_jacobian(q, qd, None, &mut self.bias, &mut self.m, &mut self.jac);
+        let tw_b = self.jac * qd;
+        let r_tb = r_bt.transpose();
+        let v = r_tb * tw_b.fixed_rows::<3>(0);
+        let w = r_tb * tw_b.fixed_rows::<3>(3);
+        self.twist = Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z);
+        self.pose = t_tb * pose_b;
+    }
+
+    /// Sets the environment wrench (task axes) and Jᵀ W_env.
+    fn set_env(&mut self, env: Vector6<f64>, r_bt: &Matrix3<f64>) {
+        self.env = env;
+        self.tau_env = self.jac.tr_mul(&to_base(r_bt, &env));
+    }
+}
+
+/// Task-axes wrench → base-axes wrench.
+fn to_base(r_bt: &Matrix3<f64>, w: &Vector6<f64>) -> Vector6<f64> {
+    let f = r_bt * w.fixed_rows::<3>(0);
+    let m = r_bt * w.fixed_rows::<3>(3);
+    Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z)
 }
 
 /// The `sim-lwr` backend.
@@ -563,6 +601,7 @@ impl SimLwr {
                 m: JointMatrix::identity(),
                 bias: JointVector::zeros(),
                 env: Vector6::zeros(),
+                tau_env: JointVector::zeros(),
             },
             jac_t: TaskJacobian::zeros(),
             lambda: Matrix6::identity(),
@@ -754,34 +793,15 @@ impl SimLwr {
 
     /// Kinematics, M, bias and the environment's wrench at (q, q̇).
     fn eval(&mut self, q: &JointVector, qd: &JointVector) -> Eval {
-        let mut jac = Jac::zeros();
-        let pose_b = self.chain.jacobian(q, &mut jac);
-        let tw_b = jac * qd;
-        let r_tb = self.r_bt.transpose();
-        let v = r_tb * tw_b.fixed_rows::<3>(0);
-        let w = r_tb * tw_b.fixed_rows::<3>(3);
-        let twist = Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z);
-        let pose = self.t_tb * pose_b;
-        let env = self.env.wrench(&pose, &twist);
-        let mut m = JointMatrix::zeros();
-        self.chain.mass_matrix(q, &mut m);
-        let mut bias = JointVector::zeros();
-        self.chain.rnea(q, qd, &JointVector::zeros(), &mut bias);
-        Eval {
-            pose,
-            twist,
-            jac,
-            m,
-            bias,
-            env,
-        }
+        let mut ev = self.cur;
+        ev.update_motion(&mut self.chain, &self.r_bt, &self.t_tb, q, qd);
+        ev.set_env(self.env.wrench(&ev.pose, &ev.twist), &self.r_bt);
+        ev
     }
 
     /// Task-axes wrench → base-axes wrench.
     fn to_base(&self, w: &Vector6<f64>) -> Vector6<f64> {
-        let f = self.r_bt * w.fixed_rows::<3>(0);
-        let m = self.r_bt * w.fixed_rows::<3>(3);
-        Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z)
+        to_base(&self.r_bt, w)
     }
 
     /// Joint friction f(q̇) and its slope ∂f/∂q̇.
@@ -803,15 +823,15 @@ impl SimLwr {
         (f, b)
     }
 
-    /// The robot's commanded torque (beyond gravity compensation), saturated.
+    /// The robot's commanded torque (beyond gravity compensation), saturated,
+    /// and which joints the saturation clamped.
     fn command_torque(
-        &mut self,
+        &self,
         cmd: &RobotCommand,
         ev: &Eval,
         q: &JointVector,
         qd: &JointVector,
-        record: bool,
-    ) -> JointVector {
+    ) -> (JointVector, [bool; 7]) {
         let mut tau = JointVector::zeros();
         if self.holding {
             for i in 0..7 {
@@ -834,6 +854,7 @@ impl SimLwr {
                 }
             }
         }
+        let mut saturated = [false; 7];
         if self.p.torque_limits {
             for i in 0..7 {
                 let lim = self.tau_max[i];
@@ -841,30 +862,40 @@ impl SimLwr {
                 if sat {
                     tau[i] = tau[i].clamp(-lim, lim);
                 }
-                if record && sat != self.saturated[i] {
-                    self.saturated[i] = sat;
-                    if sat {
-                        self.events.push(
-                            self.time,
-                            RobotEventKind::TorqueSaturated { joint: i as u8 },
-                        );
-                    }
+                saturated[i] = sat;
+            }
+        }
+        (tau, saturated)
+    }
+
+    /// Records the joints whose saturation began (events) this cycle.
+    fn note_saturation(&mut self, saturated: &[bool; 7]) {
+        if !self.p.torque_limits {
+            return;
+        }
+        for (i, &sat) in saturated.iter().enumerate() {
+            if sat != self.saturated[i] {
+                self.saturated[i] = sat;
+                if sat {
+                    self.events.push(
+                        self.time,
+                        RobotEventKind::TorqueSaturated { joint: i as u8 },
+                    );
                 }
             }
         }
-        tau
     }
 
     /// q̈ (explicit) at (q, q̇) with its evaluation.
     fn accel(
-        &mut self,
+        &self,
         cmd: &RobotCommand,
         ev: &Eval,
         q: &JointVector,
         qd: &JointVector,
     ) -> JointVector {
-        let tau = self.command_torque(cmd, ev, q, qd, false);
-        let rhs = tau + ev.jac.tr_mul(&self.to_base(&ev.env)) - ev.bias;
+        let (tau, _) = self.command_torque(cmd, ev, q, qd);
+        let rhs = tau + ev.tau_env - ev.bias;
         match Chol::new(&ev.m) {
             Some(ch) => ch.solve(&rhs),
             None => JointVector::from_element(f64::NAN),
@@ -873,19 +904,17 @@ impl SimLwr {
 
     fn substep_semi_implicit(&mut self, cmd: &RobotCommand, h: f64, first: bool) {
         let (q, qd) = (self.q, self.qd);
-        let ev = self.cur;
-        let tau = self.command_torque(cmd, &ev, &q, &qd, first);
+        let ev = &self.cur;
+        let (tau, saturated) = self.command_torque(cmd, ev, &q, &qd);
         let (f, b) = self.friction(&qd);
-        if self.p.joint_torque_control {
-            self.tau_joint = tau - f;
-        }
-        let rhs = (tau + ev.jac.tr_mul(&self.to_base(&ev.env)) - ev.bias - f) * h;
+        let rhs = (tau + ev.tau_env - ev.bias - f) * h;
         let mut a = ev.m;
         for i in 0..7 {
             a[(i, i)] += h * b[i];
         }
         // Contact damping and regularised friction, implicit too:
-        // + h Jᵀ D_c J with D_c = −∂W_env/∂twist in base axes.
+        // + h Jᵀ D_c J with D_c = −∂W_env/∂twist in base axes. Only the
+        // lower triangle of `a` is read by the factorisation.
         let dc = self.env.damping(&ev.pose, &ev.twist);
         if dc != Matrix6::zeros() {
             let r_tb = self.r_bt.transpose();
@@ -896,7 +925,14 @@ impl SimLwr {
             if point_contact {
                 // Translational block only (point contacts): Jvᵀ D Jv.
                 let d3 = dc.fixed_view::<3, 3>(0, 0).into_owned();
-                a += jv.tr_mul(&(d3 * jv)) * h;
+                let djv = d3 * jv;
+                for j in 0..7 {
+                    let dj = djv.column(j);
+                    for i in j..7 {
+                        let ji = jv.column(i);
+                        a[(i, j)] += (ji[0] * dj[0] + ji[1] * dj[1] + ji[2] * dj[2]) * h;
+                    }
+                }
             } else {
                 let jw = r_tb * ev.jac.fixed_rows::<3>(3);
                 let mut jt = Jac::zeros();
@@ -909,6 +945,12 @@ impl SimLwr {
             Some(ch) => ch.solve(&rhs),
             None => JointVector::from_element(f64::NAN),
         };
+        if first {
+            self.note_saturation(&saturated);
+        }
+        if self.p.joint_torque_control {
+            self.tau_joint = tau - f;
+        }
         let qd1 = qd + dqd;
         self.dissipated += f.dot(&qd1) * h;
         self.qd = qd1;
@@ -919,7 +961,8 @@ impl SimLwr {
         let (q, qd) = (self.q, self.qd);
         let e1 = self.cur;
         if first {
-            self.command_torque(cmd, &e1, &q, &qd, true);
+            let (_, saturated) = self.command_torque(cmd, &e1, &q, &qd);
+            self.note_saturation(&saturated);
         }
         let a1 = self.accel(cmd, &e1, &q, &qd);
         let (q2, qd2) = (q + qd * (0.5 * h), qd + a1 * (0.5 * h));
@@ -1013,7 +1056,7 @@ impl SimLwr {
         s.q = self.q;
         s.qd = self.qd;
         s.tau_measured = self.tau_joint;
-        s.tau_external = self.cur.jac.tr_mul(&self.to_base(&self.cur.env));
+        s.tau_external = self.cur.tau_env;
         s.pose = self.cur.pose;
         s.twist = self.cur.twist;
         let mut w = -self.cur.env;
@@ -1056,8 +1099,7 @@ pub fn cartesian_inertia_fast(m: &JointMatrix, j: &TaskJacobian) -> Matrix6<f64>
         return Matrix6::zeros();
     };
     // J M⁻¹ Jᵀ = Yᵀ Y with Y = L⁻¹ Jᵀ (M = L Lᵀ).
-    let y = ch.forward_cols(&j.transpose());
-    let a = y.tr_mul(&y);
+    let a = ch.forward_gram(&j.transpose());
     if let Some(c6) = Chol::new(&a) {
         let l = c6.inverse();
         if l.trace() < 1.0 / damping.threshold {
@@ -1123,13 +1165,12 @@ impl RobotBackend for SimLwr {
             }
             self.enforce_limits();
             let (q, qd) = (self.q, self.qd);
-            let ev = self.eval(&q, &qd);
-            self.env.advance(&ev.pose, &ev.twist, h);
-            // The environment's state may have changed: its wrench now.
-            self.cur = Eval {
-                env: self.env.wrench(&ev.pose, &ev.twist),
-                ..ev
-            };
+            self.cur
+                .update_motion(&mut self.chain, &self.r_bt, &self.t_tb, &q, &qd);
+            self.env.advance(&self.cur.pose, &self.cur.twist, h);
+            // The environment's wrench after its step.
+            let w = self.env.wrench(&self.cur.pose, &self.cur.twist);
+            self.cur.set_env(w, &self.r_bt);
         }
         self.cycle += 1;
         self.time = self.cycle as f64 * self.p.period_s;
