@@ -56,7 +56,68 @@ pub fn axis_json(d: &AxisDecision) -> Value {
             .collect();
         m.insert("robust_range".into(), Value::Object(r));
     }
+    if !d.sections.is_empty() {
+        m.insert(
+            "sections".into(),
+            Value::Array(d.sections.iter().map(section_json).collect()),
+        );
+    }
     Value::Object(m)
+}
+
+/// The JSON object of one section (issue #18): `phase` `[from, to]`, the
+/// grid `index` `[i, j]`, then the same fields as an axis (controller,
+/// decided_by, metrics flat, margins, thresholds, explained_by, reference,
+/// reason).
+pub fn section_json(x: &crate::strategy::Section) -> Value {
+    let mut m = Map::new();
+    m.insert("phase".into(), json!([num(x.phase[0]), num(x.phase[1])]));
+    m.insert("index".into(), json!(x.index));
+    m.insert("controller".into(), json!(x.controller.as_str()));
+    m.insert("decided_by".into(), json!(x.decided_by.as_str()));
+    let mut margins = Map::new();
+    let mut thresholds = Map::new();
+    for (k, metric) in &x.metrics {
+        m.insert(k.clone(), num(metric.value));
+        margins.insert(k.clone(), num(metric.margin));
+        thresholds.insert(k.clone(), num(metric.threshold));
+    }
+    m.insert("margins".into(), Value::Object(margins));
+    m.insert("thresholds".into(), Value::Object(thresholds));
+    m.insert(
+        "explained_by".into(),
+        x.explained_by.as_ref().map_or(Value::Null, |s| json!(s)),
+    );
+    m.insert("reference".into(), reference_json(&x.reference));
+    m.insert("reason".into(), json!(x.reason));
+    Value::Object(m)
+}
+
+/// The readable line of an axis' sections (`sections: [0, 0.52]
+/// force_offset (condition1) | [0.52, 1] position (condition2)`), or
+/// `None` without sections.
+pub fn sections_line(d: &AxisDecision) -> Option<String> {
+    if d.sections.is_empty() {
+        return None;
+    }
+    let parts: Vec<String> = d
+        .sections
+        .iter()
+        .map(|x| {
+            let what = match &x.reference {
+                Reference::Offset { offset, .. } => format!(" {}", fmt_num(*offset)),
+                _ => String::new(),
+            };
+            format!(
+                "[{}, {}] {}{what} ({})",
+                fmt_num(x.phase[0]),
+                fmt_num(x.phase[1]),
+                x.controller.as_str(),
+                x.decided_by.as_str()
+            )
+        })
+        .collect();
+    Some(format!("sections: {}", parts.join(" | ")))
 }
 
 /// The order of the thresholds in the text: the derivation's (f_th1,
@@ -310,6 +371,9 @@ pub fn analysis_table(a: &Analysis) -> String {
         }
         let _ = writeln!(s, "      {}", d.reason);
         if let Some(line) = robust_line(*axis, d) {
+            let _ = writeln!(s, "      {line}");
+        }
+        if let Some(line) = sections_line(d) {
             let _ = writeln!(s, "      {line}");
         }
     }

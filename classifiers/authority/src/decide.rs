@@ -26,13 +26,13 @@ pub(crate) struct Motion {
 }
 
 impl Motion {
-    /// The derivatives at the phase points `i ..= j` (the whole period's,
-    /// so a slice's ends keep their central differences).
-    pub(crate) fn slice(&self, i: usize, j: usize) -> Motion {
+    /// The derivatives at the phase points `idx` (the whole period's, so a
+    /// slice's ends keep their central differences).
+    pub(crate) fn gather(&self, idx: &[usize]) -> Motion {
         Motion {
             axis: self.axis,
-            xd: self.xd[i..=j].to_vec(),
-            xdd: self.xdd[i..=j].to_vec(),
+            xd: idx.iter().map(|&i| self.xd[i]).collect(),
+            xdd: idx.iter().map(|&i| self.xdd[i]).collect(),
         }
     }
 }

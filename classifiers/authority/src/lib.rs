@@ -93,6 +93,21 @@ pub enum OffsetCheck {
     Dynamics,
 }
 
+/// Whether sections may run across the period's end (recipe key
+/// `section_wrap`; docs/derivation.md, "Sections within the period").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SectionWrap {
+    /// Where the mean pattern closes (every axis' `|μ_x(1) − μ_x(0)|` ≤
+    /// its mean σ_x), phase 1 runs on into phase 0 (default).
+    #[default]
+    Auto,
+    /// Always treat the phase as periodic.
+    Always,
+    /// Never: sections are cut at phase 0 and 1.
+    Never,
+}
+
 /// Which force-controlled axes may carry the stiffness coupling of eq. (11)
 /// (recipe key `coupling_axes`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -156,8 +171,10 @@ pub struct Peternel2017Params {
     /// period (default 0.02; in (0, min_section]).
     pub section_step: f64,
     /// What each change point costs in the objective `Σ len·g` of the
-    /// section search (default 0.05, in units of period × robustness; ≥ 0).
+    /// section search (default 0.1, in units of period × evidence score; ≥ 0).
     pub section_penalty: f64,
+    /// Whether a section may run across the period's end (default `auto`).
+    pub section_wrap: SectionWrap,
 }
 
 impl Default for Peternel2017Params {
@@ -178,7 +195,8 @@ impl Default for Peternel2017Params {
             sections: false,
             min_section: 0.1,
             section_step: 0.02,
-            section_penalty: 0.05,
+            section_penalty: 0.1,
+            section_wrap: SectionWrap::Auto,
         }
     }
 }
@@ -619,7 +637,8 @@ taskframe_core::inventory::submit! {
             ParamDoc { name: "sections", ty: "bool", default: "false", doc: "split each axis' period into sections with their own controller where the evidence changes (docs/derivation.md, Sections); false = the paper" },
             ParamDoc { name: "min_section", ty: "float", default: "0.1", doc: "shortest section, fraction of the period (0, 1]" },
             ParamDoc { name: "section_step", ty: "float", default: "0.02", doc: "spacing of the candidate section boundaries, fraction of the period (0, min_section]" },
-            ParamDoc { name: "section_penalty", ty: "float", default: "0.05", doc: "cost of each change point in the section search (period x robustness, >= 0)" },
+            ParamDoc { name: "section_penalty", ty: "float", default: "0.1", doc: "cost of each change point in the section search (period x evidence score, >= 0)" },
+            ParamDoc { name: "section_wrap", ty: "string", default: "\"auto\"", doc: "\"auto\" (sections may run across the period's end where the mean pattern closes) | \"always\" | \"never\"" },
             ParamDoc { name: "model.<name>", ty: "table", default: "none", doc: "parameters of a listed dynamics model, `[derivation.model.<name>]` (its keys in the `dynamics` table below)" },
         ],
         build,

@@ -74,6 +74,39 @@ pub fn robustness(ranges: &std::collections::BTreeMap<String, RobustRange>) -> f
     }
 }
 
+/// The consistency a decision leaves unexplained, `h` ∈ [0, 1]: where
+/// condition 1 makes a force offset although the motion is consistent too
+/// (`w_pos > w_th`: the robot would hold the force and ignore a consistent
+/// motion, e.g. push into the air where the demonstrator lifted), `h = 1 −
+/// w_th / w_pos`; where condition 3 leaves a conflict unresolved, `h = 1 −
+/// w_th / min(w_pos, w_force)`; 0 otherwise (condition 2 uses every
+/// consistent variable, and an explained conflict is explained).
+pub fn unexplained(d: &AxisDecision) -> f64 {
+    use taskframe_core::strategy::{Condition, ControllerKind};
+    let w = |k: &str| d.metrics.get(k).map(|m| (m.value, m.threshold));
+    let h = |(v, t): (f64, f64)| {
+        if v > t && v > 0.0 {
+            1.0 - t / v
+        } else {
+            0.0
+        }
+    };
+    match (d.controller, d.decided_by, &d.explained_by) {
+        (ControllerKind::ForceOffset, Condition::Condition1, _) => w("w_pos").map_or(0.0, h),
+        (_, Condition::Condition3, None) => match (w("w_pos"), w("w_force")) {
+            (Some(a), Some(b)) => h(if a.0 <= b.0 { a } else { b }),
+            _ => 0.0,
+        },
+        _ => 0.0,
+    }
+}
+
+/// The evidence score of a decided slice per unit of phase,
+/// [`robustness`] − [`unexplained`] ∈ [−1, 1].
+pub fn clarity(d: &AxisDecision) -> f64 {
+    robustness(&d.robust_range) - unexplained(d)
+}
+
 /// The grid-dependent sizes of the search, from the recipe's fractions of
 /// the period.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -173,13 +206,112 @@ pub fn optimal_partition(
     Ok(out)
 }
 
-/// The phase set restricted to the grid points `i ..= j`: the decided
-/// axes' motion and force variables only (μ, σ and per-trial means; no
-/// per-segment samples or EMG, which the decision does not read), the mean
-/// duration scaled by the slice's share of the period, so the time step
-/// between phase points is the whole period's.
-pub(crate) fn slice(phase: &PhaseSet, axes: &[Axis], i: usize, j: usize) -> PhaseSet {
+/// A partition of a periodic phase: its objective and its arcs
+/// `(start, length)` in order of start.
+pub type Partition = (f64, Vec<(usize, usize)>);
+
+/// The exact optimal partition of a **periodic** phase into arcs (issue
+/// #18, `section_wrap`): the period has `period` intervals (point `period`
+/// is point 0 again), `cand` are the candidate boundaries in `[0, period)`
+/// (sorted, with 0). Returns the arcs `(start, length)` in order of start,
+/// each at least `min_len` long and shorter than the period, maximising
+/// `Σ score(start, length) − penalty · K` over every choice of K ≥ 2 cut
+/// points (every rotation of the candidates is tried; the scores are
+/// memoised, so each arc is scored once). `None` when no partition into two
+/// or more arcs exists.
+pub fn optimal_circular_partition(
+    cand: &[usize],
+    period: usize,
+    min_len: usize,
+    penalty: f64,
+    mut score: impl FnMut(usize, usize) -> Result<f64>,
+) -> Result<Option<Partition>> {
+    let m = cand.len();
+    if m < 2 {
+        return Ok(None);
+    }
+    // memo[k][q]: the arc from cand[k] over q candidate steps.
+    let mut memo: Vec<Vec<Option<f64>>> = vec![vec![None; m]; m];
+    let at = |r: usize, q: usize| cand[(r + q) % m] + period * ((r + q) / m);
+    let mut best: Option<Partition> = None;
+    for r in 0..m {
+        let mut val = vec![f64::NEG_INFINITY; m + 1];
+        let mut prev = vec![usize::MAX; m + 1];
+        val[0] = 0.0;
+        for q in 1..=m {
+            for i in 0..q {
+                let len = at(r, q) - at(r, i);
+                if val[i] == f64::NEG_INFINITY || len < min_len || len >= period {
+                    continue;
+                }
+                let k = (r + i) % m;
+                let sc = match memo[k][q - i] {
+                    Some(v) => v,
+                    None => {
+                        let v = score(cand[k], len)?;
+                        memo[k][q - i] = Some(v);
+                        v
+                    }
+                };
+                let v = val[i] + sc - penalty;
+                if v > val[q] + 1e-12 {
+                    val[q] = v;
+                    prev[q] = i;
+                }
+            }
+        }
+        if val[m] == f64::NEG_INFINITY {
+            continue;
+        }
+        if best.as_ref().is_some_and(|(b, _)| val[m] <= *b + 1e-12) {
+            continue;
+        }
+        let mut arcs = Vec::new();
+        let mut q = m;
+        while q > 0 {
+            let i = prev[q];
+            arcs.push((at(r, i) % period, at(r, q) - at(r, i)));
+            q = i;
+        }
+        arcs.sort_unstable();
+        best = Some((val[m], arcs));
+    }
+    Ok(best)
+}
+
+/// The grid points of the arc `(start, len)` of a periodic phase with
+/// `period = N − 1` intervals: `start ..= start + len`, continuing after
+/// point N−1 (φ = 1) at point 1 (point 0 is φ = 1 again).
+pub fn arc_points(start: usize, len: usize, period: usize) -> Vec<usize> {
+    (start..=start + len)
+        .map(|u| if u <= period { u } else { u - period })
+        .collect()
+}
+
+/// Whether the demonstrated pattern closes, so that phase 1 runs on into
+/// phase 0 (`section_wrap = "auto"`): for every decided axis, `|μ_x(1) −
+/// μ_x(0)|` is at most the mean σ_x over the period (the end is within
+/// one typical demonstration spread of the start).
+pub fn pattern_closes(phase: &PhaseSet) -> bool {
+    let axes = Peternel2017::axes(phase);
+    !axes.is_empty()
+        && axes.iter().all(|a| {
+            phase.var(a.motion()).is_some_and(|v| {
+                let n = v.mu.len();
+                n >= 2 && (v.mu[n - 1] - v.mu[0]).abs() <= crate::mean(&v.sigma)
+            })
+        })
+}
+
+/// The phase set at the grid points `idx` (a slice, or an arc that wraps
+/// across the period's end): the decided axes' motion and force variables
+/// only (μ, σ and per-trial means; no per-segment samples or EMG, which the
+/// decision does not read), the mean duration scaled by the arc's share of
+/// the period, so the time step between phase points is the whole
+/// period's.
+pub(crate) fn gather(phase: &PhaseSet, axes: &[Axis], idx: &[usize]) -> PhaseSet {
     let n = phase.points();
+    let pick = |v: &[f64]| -> Vec<f64> { idx.iter().map(|&i| v[i]).collect() };
     let mut variables = std::collections::BTreeMap::new();
     for a in axes {
         for name in [a.motion(), a.force()] {
@@ -187,17 +319,22 @@ pub(crate) fn slice(phase: &PhaseSet, axes: &[Axis], i: usize, j: usize) -> Phas
                 variables.insert(
                     name.to_string(),
                     taskframe_core::phase::PhaseVariable {
-                        mu: v.mu[i..=j].to_vec(),
-                        sigma: v.sigma[i..=j].to_vec(),
-                        trial_mu: v.trial_mu.iter().map(|t| t[i..=j].to_vec()).collect(),
+                        mu: pick(&v.mu),
+                        sigma: pick(&v.sigma),
+                        trial_mu: v.trial_mu.iter().map(|t| pick(t)).collect(),
                         samples: Vec::new(),
                     },
                 );
             }
         }
     }
+    let len = idx.len().saturating_sub(1);
     PhaseSet {
-        phase: phase.phase[i..=j].to_vec(),
+        phase: idx
+            .iter()
+            .enumerate()
+            .map(|(k, _)| k as f64 / (n - 1) as f64)
+            .collect(),
         trials: phase.trials.clone(),
         // Read only for "has segments"; the warps are not needed.
         segments: phase
@@ -205,16 +342,16 @@ pub(crate) fn slice(phase: &PhaseSet, axes: &[Axis], i: usize, j: usize) -> Phas
             .iter()
             .map(|s| s.iter().map(|g| Segment::linear(g.start, g.end)).collect())
             .collect(),
-        mean_duration: phase.mean_duration * (j - i) as f64 / (n - 1) as f64,
+        mean_duration: phase.mean_duration * len as f64 / (n - 1) as f64,
         variables,
         trial_activation: phase.trial_activation.clone(),
     }
 }
 
-/// One decided slice.
+/// One decided arc `(start, len)` of the grid.
 struct Decided {
-    i: usize,
-    j: usize,
+    start: usize,
+    len: usize,
     decision: AxisDecision,
     warning: Option<Warning>,
 }
@@ -228,71 +365,131 @@ pub(crate) fn sections(
     motion: &[Motion],
 ) -> Result<(Vec<Section>, Vec<Warning>)> {
     let p = &d.params;
-    let grid = Grid::new(phase.points(), p.min_section, p.section_step)?;
-    let axes = Peternel2017::axes(phase);
     let n = phase.points();
-    let decide_slice = |i: usize, j: usize| -> Result<Decided> {
-        let sub = slice(phase, &axes, i, j);
-        let m: Vec<Motion> = motion.iter().map(|m| m.slice(i, j)).collect();
+    let grid = Grid::new(n, p.min_section, p.section_step)?;
+    let axes = Peternel2017::axes(phase);
+    let period = n - 1;
+    let wrap = match p.section_wrap {
+        crate::SectionWrap::Auto => pattern_closes(phase),
+        crate::SectionWrap::Always => true,
+        crate::SectionWrap::Never => false,
+    };
+    let decide_arc = |start: usize, len: usize| -> Result<Decided> {
+        let idx = arc_points(start, len, period);
+        let sub = gather(phase, &axes, &idx);
+        let m: Vec<Motion> = motion.iter().map(|m| m.gather(&idx)).collect();
         let (decision, warning) = decide::decide(d, &sub, axis, &m)?;
         Ok(Decided {
-            i,
-            j,
+            start,
+            len,
             decision,
             warning,
         })
     };
-    let scale = (n - 1) as f64;
-    let bounds = optimal_partition(
-        &grid.candidates(),
-        grid.min_len,
-        p.section_penalty,
-        |i, j| {
-            let s = decide_slice(i, j)?;
-            Ok((j - i) as f64 / scale * robustness(&s.decision.robust_range))
-        },
-    )?;
-    let mut parts: Vec<Decided> = bounds
-        .windows(2)
-        .map(|w| decide_slice(w[0], w[1]))
-        .collect::<Result<_>>()?;
-    // Merge neighbours with the same controller, deciding the union again,
-    // until every neighbour differs.
+    let scale = period as f64;
+    let score = |start: usize, len: usize| -> Result<f64> {
+        let s = decide_arc(start, len)?;
+        Ok(len as f64 / scale * clarity(&s.decision))
+    };
+    let whole = decide_arc(0, period)?;
+    let whole_score = clarity(&whole.decision);
+    let mut cand = grid.candidates();
+    let arcs: Vec<(usize, usize)> = if wrap {
+        cand.pop(); // N−1 is point 0 again
+        match optimal_circular_partition(&cand, period, grid.min_len, p.section_penalty, score)? {
+            Some((v, arcs)) if v > whole_score + 1e-12 => arcs,
+            _ => Vec::new(),
+        }
+    } else {
+        let b = optimal_partition(&cand, grid.min_len, p.section_penalty, score)?;
+        b.windows(2).map(|w| (w[0], w[1] - w[0])).collect()
+    };
+    let mut parts: Vec<Decided> = if arcs.len() <= 1 {
+        vec![whole]
+    } else {
+        arcs.iter()
+            .map(|&(s, l)| decide_arc(s, l))
+            .collect::<Result<_>>()?
+    };
+    // Merge neighbours with the same controller (on a periodic phase also
+    // the last and the first), deciding the union again, until every
+    // neighbour differs.
     loop {
-        let k = parts
-            .windows(2)
-            .position(|w| w[0].decision.controller == w[1].decision.controller);
-        let Some(k) = k else { break };
-        let merged = decide_slice(parts[k].i, parts[k + 1].j)?;
-        parts.splice(k..k + 2, [merged]);
+        let k = parts.len();
+        if k < 2 {
+            if k == 1 && parts[0].start + parts[0].len != period {
+                parts = vec![decide_arc(0, period)?];
+            }
+            break;
+        }
+        let same = |a: &Decided, b: &Decided| a.decision.controller == b.decision.controller;
+        if let Some(i) = parts.windows(2).position(|w| same(&w[0], &w[1])) {
+            let merged = decide_arc(parts[i].start, parts[i].len + parts[i + 1].len)?;
+            parts.splice(i..i + 2, [merged]);
+        } else if wrap && k > 2 && same(&parts[k - 1], &parts[0]) {
+            let merged = decide_arc(parts[k - 1].start, parts[k - 1].len + parts[0].len)?;
+            parts.pop();
+            parts[0] = merged;
+        } else if wrap && k == 2 && same(&parts[0], &parts[1]) {
+            parts = vec![decide_arc(0, period)?];
+        } else {
+            break;
+        }
     }
     let mut warnings = Vec::new();
-    let sections = parts
-        .into_iter()
-        .map(|s| {
-            let (from, to) = (s.i as f64 / scale, s.j as f64 / scale);
-            let at = format!("phase [{}, {}]", show(from), show(to));
-            if let Some(w) = s.warning {
-                let mut w = w;
-                w.message = format!("section {at}: {}", w.message);
-                warnings.push(w);
-            }
-            let dd = s.decision;
-            Section {
-                phase: [from, to],
-                index: [s.i, s.j],
+    let mut sections = Vec::new();
+    let pieces = |s: &Decided| -> Vec<[usize; 2]> {
+        let end = s.start + s.len;
+        if end <= period {
+            vec![[s.start, end]]
+        } else {
+            vec![[s.start, period], [0, end - period]]
+        }
+    };
+    for s in parts {
+        let ps = pieces(&s);
+        let at = match ps.as_slice() {
+            [one] => format!(
+                "phase [{}, {}]",
+                show(one[0] as f64 / scale),
+                show(one[1] as f64 / scale)
+            ),
+            _ => format!(
+                "phase [{}, 1] and [0, {}] (one section across the period's end)",
+                show(ps[0][0] as f64 / scale),
+                show(ps[1][1] as f64 / scale)
+            ),
+        };
+        if let Some(mut w) = s.warning {
+            w.message = format!("section {at}: {}", w.message);
+            warnings.push(w);
+        }
+        let g = clarity(&s.decision);
+        for [i, j] in ps {
+            let dd = &s.decision;
+            let reference = match &dd.reference {
+                taskframe_core::strategy::Reference::Pattern { variable, .. } => {
+                    let v = phase.var(variable).expect("decided variables exist");
+                    taskframe_core::strategy::Reference::Pattern {
+                        variable: variable.clone(),
+                        values: v.mu[i..=j].to_vec(),
+                        duration_s: phase.mean_duration * (j - i) as f64 / scale,
+                    }
+                }
+                other => other.clone(),
+            };
+            sections.push(Section {
+                phase: [i as f64 / scale, j as f64 / scale],
+                index: [i, j],
                 controller: dd.controller,
                 decided_by: dd.decided_by,
-                metrics: dd.metrics,
-                explained_by: dd.explained_by,
-                reference: dd.reference,
-                reason: format!(
-                    "{at} (robustness {}): {}",
-                    show(robustness(&dd.robust_range)),
-                    dd.reason
-                ),
-            }
-        })
-        .collect();
+                metrics: dd.metrics.clone(),
+                explained_by: dd.explained_by.clone(),
+                reference,
+                reason: format!("{at} (evidence score {}): {}", show(g), dd.reason),
+            });
+        }
+    }
+    sections.sort_by_key(|x| x.index[0]);
     Ok((sections, warnings))
 }

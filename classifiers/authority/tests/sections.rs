@@ -440,6 +440,6 @@ fn bad_section_keys_are_recipe_errors() {
     assert!(!p.sections);
     assert_eq!(
         (p.min_section, p.section_step, p.section_penalty),
-        (0.1, 0.02, 0.05)
+        (0.1, 0.02, 0.1)
     );
 }

@@ -484,6 +484,7 @@ fn draw_time_series<DB: DrawingBackend>(
 }
 
 mod frames_html;
+mod sections;
 mod sensitivity;
 pub use sensitivity::{sweep_figure, SweepRows};
 mod segmentation_html;
@@ -560,6 +561,7 @@ pub fn html_report(
         let _ = writeln!(h, "<p><b>{}</b>: {}</p>", axis.name(), escape(&d.reason));
     }
     h.push_str(&sensitivity::html(analysis));
+    h.push_str(&sections::html(analysis));
     let st = &analysis.strategy.stiffness;
     let _ = writeln!(h, "<h2>Stiffness</h2><p>{}</p>", escape(&st.reason));
     if let Some(s) = st.s {
