@@ -9,7 +9,10 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use taskframe_segmenter_dtw::dtw::{distance, warping_path, Cost, Options, Series};
+use taskframe_segmenter_dtw::dtw::{
+    distance, distance_nd_at, warping_path, warping_path_nd_at, Cost, Options, Series,
+};
+use taskframe_segmenter_dtw::simd::Level;
 use taskframe_segmenter_dtw::spring::{Spring, SpringOptions};
 
 /// Random walk of `n` steps uniform in [-0.5, 0.5) (xorshift64, seed),
@@ -42,6 +45,22 @@ fn bench(c: &mut Criterion) {
     g.bench_function("path", |b| {
         b.iter(|| warping_path(black_box(&x), black_box(&y), &Options::default()).unwrap())
     });
+    g.finish();
+
+    // Each instruction-set level the CPU has, forced (src/simd.rs; the
+    // default above takes the best one).
+    let mut g = c.benchmark_group("dtw_1000_levels");
+    g.sample_size(30).measurement_time(Duration::from_secs(2));
+    g.warm_up_time(Duration::from_millis(500));
+    let (xs, ys) = (Series::new(&x, 1).unwrap(), Series::new(&y, 1).unwrap());
+    for level in Level::available() {
+        g.bench_function(format!("distance_{}", level.name()), |b| {
+            b.iter(|| distance_nd_at(level, black_box(xs), black_box(ys), &Options::default()))
+        });
+        g.bench_function(format!("path_{}", level.name()), |b| {
+            b.iter(|| warping_path_nd_at(level, black_box(xs), black_box(ys), &Options::default()))
+        });
+    }
     g.finish();
 
     let mut g = c.benchmark_group("dtw_1000_band");

@@ -36,6 +36,16 @@
 //! buffers of `min(n, m) + 2` cells (O(min(n, m)) memory); with the path,
 //! one byte (the chosen predecessor) is stored per cell *inside the band*
 //! only, so banded DTW costs O((n + m)·r) time and memory, not O(n·m).
+//!
+//! The kernels are compiled for several instruction sets and the best one
+//! the CPU has is chosen at run time ([`crate::simd`]: AVX-512, AVX2 + FMA,
+//! or the baseline SSE2), so one binary serves every x86-64 machine. Every
+//! level computes each cell with the same operations in the same order, so
+//! distances and paths are bit-identical across levels
+//! ([`distance_nd_at`], [`warping_path_nd_at`] force one, for tests and
+//! benchmarks).
+
+use crate::simd::{dispatch, Level};
 
 /// Local cost between two samples.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -229,7 +239,7 @@ pub fn band_limits(n: usize, m: usize, band: Option<usize>) -> (usize, usize) {
 
 /// First row `lo` and number of cells of anti-diagonal `k` inside the grid
 /// and the band.
-#[inline]
+#[inline(always)]
 fn diag_range(k: usize, n: usize, m: usize, below: usize, above: usize) -> (usize, usize) {
     let k = k as isize;
     let (n, m, below, above) = (n as isize, m as isize, below as isize, above as isize);
@@ -255,17 +265,29 @@ fn min2(a: f64, b: f64) -> f64 {
 pub fn distance(x: &[f64], y: &[f64], opts: &Options) -> Result<f64, DtwError> {
     let x = Series::named(x, 1, "x")?;
     let y = Series::named(y, 1, "y")?;
-    Ok(distance_series(x, y, opts))
+    distance_nd(x, y, opts)
 }
 
 /// DTW distance of two multivariate series with the same number of
 /// channels (local cost summed over channels: `‖x_i − y_j‖²`, or its root
 /// for [`Cost::Absolute`]).
 pub fn distance_nd(x: Series<'_>, y: Series<'_>, opts: &Options) -> Result<f64, DtwError> {
+    distance_nd_at(Level::best(), x, y, opts)
+}
+
+/// [`distance_nd`] with the kernel compiled for `level` (a level the CPU
+/// lacks falls back to the best one below it). The result is bit-identical
+/// on every level; for tests and benchmarks of the code paths.
+pub fn distance_nd_at(
+    level: Level,
+    x: Series<'_>,
+    y: Series<'_>,
+    opts: &Options,
+) -> Result<f64, DtwError> {
     if x.dims != y.dims {
         return Err(DtwError::Dims(x.dims, y.dims));
     }
-    Ok(distance_series(x, y, opts))
+    Ok(dispatch(level, DistanceOp { x, y, opts }))
 }
 
 /// DTW distance and optimal path of two univariate series. Memory: one
@@ -273,7 +295,7 @@ pub fn distance_nd(x: Series<'_>, y: Series<'_>, opts: &Options) -> Result<f64, 
 pub fn warping_path(x: &[f64], y: &[f64], opts: &Options) -> Result<Alignment, DtwError> {
     let x = Series::named(x, 1, "x")?;
     let y = Series::named(y, 1, "y")?;
-    Ok(path_series(x, y, opts))
+    warping_path_nd(x, y, opts)
 }
 
 /// DTW distance and optimal path of two multivariate series.
@@ -282,10 +304,52 @@ pub fn warping_path_nd(
     y: Series<'_>,
     opts: &Options,
 ) -> Result<Alignment, DtwError> {
+    warping_path_nd_at(Level::best(), x, y, opts)
+}
+
+/// [`warping_path_nd`] with the kernel compiled for `level` (a level the
+/// CPU lacks falls back to the best one below it). Distance and path are
+/// bit-identical on every level; for tests and benchmarks of the code paths.
+pub fn warping_path_nd_at(
+    level: Level,
+    x: Series<'_>,
+    y: Series<'_>,
+    opts: &Options,
+) -> Result<Alignment, DtwError> {
     if x.dims != y.dims {
         return Err(DtwError::Dims(x.dims, y.dims));
     }
-    Ok(path_series(x, y, opts))
+    Ok(dispatch(level, PathOp { x, y, opts }))
+}
+
+/// [`distance_series`] as an operation for [`dispatch`].
+struct DistanceOp<'a> {
+    x: Series<'a>,
+    y: Series<'a>,
+    opts: &'a Options,
+}
+
+impl pulp::WithSimd for DistanceOp<'_> {
+    type Output = f64;
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> f64 {
+        distance_series(self.x, self.y, self.opts)
+    }
+}
+
+/// [`path_series`] as an operation for [`dispatch`].
+struct PathOp<'a> {
+    x: Series<'a>,
+    y: Series<'a>,
+    opts: &'a Options,
+}
+
+impl pulp::WithSimd for PathOp<'_> {
+    type Output = Alignment;
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Alignment {
+        path_series(self.x, self.y, self.opts)
+    }
 }
 
 fn finish(d: f64, opts: &Options) -> f64 {
@@ -299,7 +363,7 @@ fn finish(d: f64, opts: &Options) -> f64 {
 /// Computes local costs of anti-diagonal cells `i = lo..lo+len` into `out`:
 /// `out[t] = c(x_{lo+t}, y_{k−lo−t})`. `xc`: channel-major x; `yr`:
 /// channel-major reversed y, starting at the right offset.
-#[inline]
+#[inline(always)]
 fn diag_costs(
     xc: &[Vec<f64>],
     yr: &[Vec<f64>],
@@ -323,6 +387,9 @@ fn diag_costs(
     }
 }
 
+/// The distance kernel; inlined into each instruction-set variant of
+/// [`DistanceOp`] (everything it calls in the loop is `inline(always)`).
+#[inline(always)]
 fn distance_series(x: Series<'_>, y: Series<'_>, opts: &Options) -> f64 {
     // DTW is symmetric under transposition (the band convention too), so
     // let rows be the shorter series: buffers of min(n, m) + 2.
@@ -390,6 +457,9 @@ fn distance_series(x: Series<'_>, y: Series<'_>, opts: &Options) -> f64 {
 const UP: u8 = 1;
 const LEFT: u8 = 2;
 
+/// The path kernel; inlined into each instruction-set variant of
+/// [`PathOp`].
+#[inline(always)]
 fn path_series(x: Series<'_>, y: Series<'_>, opts: &Options) -> Alignment {
     let (n, m) = (x.len(), y.len());
     let (below, above) = band_limits(n, m, opts.band);

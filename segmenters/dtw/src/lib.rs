@@ -4,6 +4,8 @@
 //!
 //! - [`dtw`]: a DTW core usable on its own (distance, path, Sakoe-Chiba
 //!   band, squared or absolute cost, root or not, multivariate).
+//! - [`simd`]: the run-time choice of instruction set (AVX-512, AVX2,
+//!   SSE2) for the DTW kernels.
 //! - [`spring`]: subsequence DTW by SPRING (Sakurai, Faloutsos and
 //!   Yamamuro, ICDE 2007), streaming, O(m) work and memory per sample.
 //! - [`segmenter`]: the `dtw` segmenter plugin (recipe.md), with its
@@ -18,6 +20,7 @@
 pub mod discover;
 pub mod dtw;
 pub mod segmenter;
+pub mod simd;
 pub mod spring;
 pub mod synth;
 
