@@ -246,7 +246,7 @@ fn bad_input_gets_clear_errors() {
     let err = String::from_utf8_lossy(&o.stderr).into_owned();
     assert!(!o.status.success());
     assert!(
-        err.contains("levels") && err.contains(&format!("line {line}")),
+        err.contains("unknown field `levels`") && err.contains(&format!("k.toml:{line} (")),
         "{err}"
     );
     // A bad [robot.record] value names its key.

@@ -9,6 +9,12 @@
 //! wrench as torque overlay, the `taskframe run` path) and in Cartesian
 //! impedance mode (cartPos/cartStiffness/cartDamping/addTcpFT).
 //!
+//! Recording (`taskframe record`, monitoring only): decode the datagram,
+//! map it into the state, the recorder's step (FK pose, quaternion, the
+//! external-torque wrench with tool weight and bias taken out, the split
+//! state machine, the sample into the writer's channel) and encode the
+//! monitoring reply. Target: p99 < 50 µs.
+//!
 //!   cargo bench -p taskframe-robot-kuka-fri --bench client
 
 use std::hint::black_box;
@@ -233,9 +239,89 @@ fn bench_fri1(cr: &mut Criterion) {
     }
 }
 
+/// The recording cycle: the monitoring-only client and the recorder.
+fn bench_record(cr: &mut Criterion) {
+    use std::sync::atomic::AtomicU32;
+    use taskframe_robot_kuka_fri::record::{Msg, RecordParams, Recorder};
+    let from: SocketAddr = "127.0.0.1:30201".parse().unwrap();
+    let format = WireFormat::Sdk115;
+    let mut c = client(format);
+    c.set_monitor_only(true);
+    c.handle_datagram(&datagram(format, 0), from).unwrap();
+    let (tx, rx) = std::sync::mpsc::sync_channel::<Msg>(1 << 16);
+    // The writer: drains the channel off the measured thread.
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let s2 = stop.clone();
+    let drain = std::thread::spawn(move || {
+        let mut n = 0u64;
+        while !s2.load(std::sync::atomic::Ordering::Relaxed) {
+            n += rx.try_iter().count() as u64;
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        n
+    });
+    // split = "timer" with a short trial: begins, samples and ends keep
+    // coming (the datagrams' small joint motion is below the speed
+    // threshold, so motion_speed 0 marks every cycle as motion).
+    let p = RecordParams {
+        split: taskframe_robot_kuka_fri::record::SplitMode::Timer,
+        trial_s: 2.0,
+        motion_speed: 0.0,
+        ..RecordParams::default()
+    };
+    let mut rec = Recorder::new(
+        p,
+        "sponge",
+        &taskframe_robot_kuka_fri::model::isometry([0.59, 0.0, 0.25], [0.0; 3]),
+        false,
+        1e-3,
+        tx,
+    );
+    let key = AtomicU32::new(0);
+    let idle = RobotCommand::default();
+    let mut seq = 1u32;
+    cr.bench_function("fri record cycle sdk 1.15", |b| {
+        b.iter_custom(|iters| {
+            let grams: Vec<Vec<u8>> = (0..iters)
+                .map(|i| datagram(format, seq + i as u32))
+                .collect();
+            seq += iters as u32;
+            let t = Instant::now();
+            for g in &grams {
+                assert!(c.handle_datagram(black_box(g), from).unwrap());
+                black_box(rec.on_state(c.state(), &key));
+                black_box(c.encode_reply(&idle).unwrap());
+            }
+            t.elapsed()
+        })
+    });
+    let n = 50_000u32;
+    let grams: Vec<Vec<u8>> = (0..n).map(|i| datagram(format, seq + i)).collect();
+    let mut times: Vec<Duration> = Vec::with_capacity(n as usize);
+    for g in &grams {
+        let t = Instant::now();
+        assert!(c.handle_datagram(black_box(g), from).unwrap());
+        black_box(rec.on_state(c.state(), &key));
+        black_box(c.encode_reply(&idle).unwrap());
+        times.push(t.elapsed());
+    }
+    times.sort();
+    let us = |d: Duration| d.as_secs_f64() * 1e6;
+    println!(
+        "fri record cycle sdk 1.15: p50 {:.2} us, p99 {:.2} us, max {:.2} us over {n} cycles; {} samples lost by the writer",
+        us(times[times.len() / 2]),
+        us(times[times.len() * 99 / 100]),
+        us(*times.last().unwrap()),
+        rec.overflow
+    );
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    drop(rec);
+    black_box(drain.join().unwrap());
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(20).measurement_time(Duration::from_secs(3)).warm_up_time(Duration::from_secs(1));
-    targets = bench, bench_fri1
+    targets = bench, bench_fri1, bench_record
 }
 criterion_main!(benches);

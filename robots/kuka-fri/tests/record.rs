@@ -1,0 +1,160 @@
+//! Kinesthetic teaching through the emulator (docs/kinesthetic.md): the
+//! simulated demonstrator guides the iiwa 14 ([robot.emulator.guide],
+//! wiping), the client monitors only, and the recorder's force — the
+//! external joint torques through the damped pseudo-inverse of Jᵀ, the
+//! tool's weight and the torque bias taken out — reproduces the simulated
+//! contact force (which the emulator sends in SDK 2.7's `externalForce`:
+//! its F/T reading) within 1 N RMS; the uncorrected estimate does not.
+//! The client never commands motion. Ports are ephemeral.
+
+use std::net::UdpSocket;
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, AtomicU32};
+use std::sync::mpsc::sync_channel;
+
+use taskframe_core::robot::{RobotBackend, RobotCommand, RobotError, RobotState};
+use taskframe_robot_kuka_fri::emulator::{emulator_from_recipe, Emulator};
+use taskframe_robot_kuka_fri::record::{record_sunrise, Msg, RecordParams, Recorder, SessionEnd};
+use taskframe_robot_kuka_fri::{FriClient, FriParams};
+
+fn free_port() -> u16 {
+    UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+/// The example's emulator, SDK 2.7, one short demonstration at 20 N.
+fn emulator(dir: &Path, client_port: u16) -> taskframe_robot_kuka_fri::EmulatorHandle {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let t = std::fs::read_to_string(root.join("examples/kinesthetic-wiping.toml"))
+        .unwrap()
+        .replace("sdk = \"1.15\"", "sdk = \"2.7\"")
+        .replace("levels_n = [16.0, 28.0]", "levels_n = [20.0]")
+        .replace("demo_s = 6.0", "demo_s = 3.0")
+        .replace("rest_s = 2.0\nperiod_s", "rest_s = 1.0\nperiod_s");
+    let p = dir.join("k.toml");
+    std::fs::write(&p, t).unwrap();
+    let (mut ep, sim) = emulator_from_recipe(&p).unwrap();
+    assert!(ep.guide_params.is_some());
+    ep.sdk = "2.7".into();
+    ep.client = format!("127.0.0.1:{client_port}");
+    ep.bind = "127.0.0.1:0".into();
+    Emulator::spawn(ep, sim).unwrap()
+}
+
+fn client(port: u16) -> FriClient {
+    FriClient::new(FriParams {
+        bind: "127.0.0.1".into(),
+        port,
+        sdk: "2.7".into(),
+        model: Some("iiwa14".into()),
+        tool: "sponge".into(),
+        connection_timeout_ms: 1000,
+        connect_timeout_s: 20.0,
+        ..FriParams::default()
+    })
+    .unwrap()
+}
+
+#[test]
+fn the_external_torque_estimate_reproduces_the_contact_force() {
+    let dir = tempfile::tempdir().unwrap();
+    let port = free_port();
+    let emu = emulator(dir.path(), port);
+    let mut c = client(port);
+    c.set_monitor_only(true);
+    let (tx, rx) = sync_channel::<Msg>(1 << 16);
+    let drain = std::thread::spawn(move || rx.iter().count());
+    let mut rec = Recorder::new(
+        RecordParams::default(),
+        "sponge",
+        &taskframe_robot_kuka_fri::model::isometry([0.59, 0.0, 0.25], [0.0; 3]),
+        false,
+        1e-3,
+        tx,
+    );
+    let key = AtomicU32::new(0);
+    let mut st = RobotState::default();
+    c.start(&mut st).unwrap();
+    let zero = RobotCommand::default();
+    let (mut se, mut se_raw, mut n, mut peak) = (0.0, 0.0, 0usize, 0.0f64);
+    loop {
+        c.write_command(&zero).unwrap();
+        match c.read_state(&mut st) {
+            Ok(()) => {}
+            Err(RobotError::SessionClosed(_)) => break,
+            Err(e) => panic!("{e}"),
+        }
+        let smp = rec.on_state(&st, &key);
+        let truth = c.external_force().expect("SDK 2.7 sends externalForce");
+        if rec.bias().is_some() {
+            let d: f64 = (0..3).map(|i| (smp.w[i] - truth[i]).powi(2)).sum();
+            let d_raw: f64 = (0..3).map(|i| (st.wrench[i] - truth[i]).powi(2)).sum();
+            se += d;
+            se_raw += d_raw;
+            n += 1;
+            peak = peak.max(-truth[2]);
+        }
+    }
+    let report = emu.stop();
+    drop(rec);
+    assert!(drain.join().unwrap() > 1000);
+    assert!(n > 3000, "{n} samples compared");
+    // The demonstrator pressed with about 20 N.
+    assert!(peak > 15.0, "peak contact force {peak} N");
+    let rms = (se / n as f64).sqrt();
+    let rms_raw = (se_raw / n as f64).sqrt();
+    eprintln!("estimate against the contact force: {rms:.4} N RMS (uncorrected {rms_raw:.3} N) over {n} samples, peak {peak:.1} N");
+    assert!(rms < 1.0, "estimate against the contact force: {rms} N RMS");
+    // Without the tool's weight and the bias taken out it is off.
+    assert!(rms_raw > 1.5, "uncorrected estimate: {rms_raw} N RMS");
+    // Monitoring only: the client never commanded (no invalid commands,
+    // no torques), and missed nothing.
+    assert_eq!(report.invalid_commands, 0);
+    assert_eq!(c.counters().missed, 0);
+}
+
+#[test]
+fn recording_a_session_splits_it_into_the_guided_demonstrations() {
+    let dir = tempfile::tempdir().unwrap();
+    let port = free_port();
+    let _emu = emulator(dir.path(), port);
+    let mut c = client(port);
+    let (tx, rx) = sync_channel::<Msg>(1 << 16);
+    let drain = std::thread::spawn(move || rx.iter().collect::<Vec<Msg>>());
+    let mut rec = Recorder::new(
+        RecordParams::default(),
+        "sponge",
+        &taskframe_robot_kuka_fri::model::isometry([0.59, 0.0, 0.25], [0.0; 3]),
+        false,
+        1e-3,
+        tx,
+    );
+    let stop = AtomicBool::new(false);
+    let end = record_sunrise(&mut c, &mut rec, &stop, &AtomicU32::new(0)).unwrap();
+    assert!(matches!(end, SessionEnd::Closed(_)), "{end:?}");
+    assert_eq!(rec.completed(), 1);
+    drop(rec);
+    let msgs = drain.join().unwrap();
+    // One demonstration: it begins after the first rest (1 s) and lasts
+    // about the guided 3 s of strokes with their ramps.
+    let begin = msgs
+        .iter()
+        .position(|m| matches!(m, Msg::Begin { index: 0 }))
+        .unwrap();
+    let Msg::Sample(first) = msgs[begin + 1] else {
+        panic!()
+    };
+    let t_end = msgs
+        .iter()
+        .find_map(|m| match m {
+            Msg::End { index: 0, t_end } => Some(*t_end),
+            _ => None,
+        })
+        .unwrap();
+    assert!((1.0..2.2).contains(&first.t), "begins at {}", first.t);
+    let len = t_end - first.t;
+    assert!((2.5..4.5).contains(&len), "lasts {len} s");
+}
