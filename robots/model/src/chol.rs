@@ -28,29 +28,69 @@ impl<const N: usize> Chol<N> {
     /// positive definite.
     #[inline]
     pub fn new(a: &SMatrix<f64, N, N>) -> Option<Self> {
-        let mut l = [[0.0; N]; N];
-        let mut inv_diag = [0.0; N];
+        let mut c = Chol {
+            l: [[0.0; N]; N],
+            inv_diag: [0.0; N],
+        };
         for j in 0..N {
-            let lj = l[j];
-            let d = a[(j, j)] - lj[..j].iter().map(|x| x * x).sum::<f64>();
-            if d.is_nan() || d <= 0.0 {
+            if !c.column(a, j) {
                 return None;
             }
-            let ljj = d.sqrt();
-            l[j][j] = ljj;
-            let inv = 1.0 / ljj;
-            inv_diag[j] = inv;
-            for (i, li) in l.iter_mut().enumerate().skip(j + 1) {
-                let s = a[(i, j)]
-                    - li[..j]
-                        .iter()
-                        .zip(&lj[..j])
-                        .map(|(x, y)| x * y)
-                        .sum::<f64>();
-                li[j] = s * inv;
+        }
+        Some(c)
+    }
+
+    /// Factors `a` and `b` in lockstep, column by column: the same numbers as
+    /// [`Chol::new`] of each, but the two dependent chains of square roots and
+    /// divisions are interleaved, so the processor overlaps them.
+    #[inline]
+    pub fn new_pair<const M: usize>(
+        a: &SMatrix<f64, N, N>,
+        b: &SMatrix<f64, M, M>,
+    ) -> (Option<Self>, Option<Chol<M>>) {
+        let mut ca = Chol {
+            l: [[0.0; N]; N],
+            inv_diag: [0.0; N],
+        };
+        let mut cb = Chol::<M> {
+            l: [[0.0; M]; M],
+            inv_diag: [0.0; M],
+        };
+        let (mut ok_a, mut ok_b) = (true, true);
+        for j in 0..N.max(M) {
+            if ok_a && j < N {
+                ok_a = ca.column(a, j);
+            }
+            if ok_b && j < M {
+                ok_b = cb.column(b, j);
             }
         }
-        Some(Chol { l, inv_diag })
+        (ok_a.then_some(ca), ok_b.then_some(cb))
+    }
+
+    /// Column `j` of L (after columns `0..j`); false unless its pivot is positive.
+    #[inline(always)]
+    fn column(&mut self, a: &SMatrix<f64, N, N>, j: usize) -> bool {
+        let l = &mut self.l;
+        let lj = l[j];
+        let d = a[(j, j)] - lj[..j].iter().map(|x| x * x).sum::<f64>();
+        if d.is_nan() || d <= 0.0 {
+            return false;
+        }
+        let ljj = d.sqrt();
+        l[j][j] = ljj;
+        let inv = 1.0 / ljj;
+        self.inv_diag[j] = inv;
+        for (i, li) in l.iter_mut().enumerate().skip(j + 1) {
+            let s = a[(i, j)]
+                - li[..j]
+                    .iter()
+                    .zip(&lj[..j])
+                    .map(|(x, y)| x * y)
+                    .sum::<f64>();
+            li[j] = s * inv;
+        }
+        true
     }
 
     /// Solves A x = b in place (forward then back substitution).
@@ -188,6 +228,20 @@ mod tests {
         let inv = Chol::new(&a).unwrap().inverse();
         assert!((inv * a - SMatrix::<f64, 7, 7>::identity()).norm() < 1e-10);
         assert!(Chol::new(&(-a)).is_none());
+    }
+
+    #[test]
+    fn pair_equals_two_single_factorisations() {
+        let a = spd();
+        let b = SMatrix::<f64, 6, 6>::from_fn(|i, j| ((i * 6 + j) as f64 * 0.53).cos());
+        let b = b * b.transpose() + SMatrix::<f64, 6, 6>::identity();
+        let (pa, pb) = Chol::new_pair(&a, &b);
+        let (sa, sb) = (Chol::new(&a).unwrap(), Chol::new(&b).unwrap());
+        let (pa, pb) = (pa.unwrap(), pb.unwrap());
+        assert_eq!((pa.l, pa.inv_diag), (sa.l, sa.inv_diag));
+        assert_eq!((pb.l, pb.inv_diag), (sb.l, sb.inv_diag));
+        let (na, nb) = Chol::new_pair(&(-a), &b);
+        assert!(na.is_none() && nb.is_some());
     }
 
     /// The structured Gram products give the numbers of the plain

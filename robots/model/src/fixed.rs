@@ -297,16 +297,13 @@ impl<const N: usize> Chain<N> {
     ) -> Isometry3<f64> {
         kernels::update_frames(&self.bodies, q.as_slice(), &mut self.s);
         let end = kernels::end_frame(&self.s, &self.tool_offset);
-        kernels::jacobian(&self.bodies, &self.s, &end.p, jac.as_mut_slice());
-        kernels::crba(
+        kernels::jacobian_crba_rnea(
             &self.bodies,
             &mut self.s,
+            &end.p,
+            jac.as_mut_slice(),
             m.as_mut_slice(),
             Some(&self.crba_constants),
-        );
-        kernels::rnea(
-            &self.bodies,
-            &mut self.s,
             Some(qd.as_slice()),
             qdd.map(|v| v.as_slice()),
             &self.gravity,

@@ -75,6 +75,8 @@ pub(crate) struct Body {
     pub origin: Frame,
     /// Whether `origin.r` is exactly the identity (skips a 3x3 product).
     pub origin_rot_identity: bool,
+    /// Structure of the local rotation at any q ([`LocalRot::of`]).
+    pub rot: LocalRot,
     pub kind: JointKind,
     /// Unit joint axis in the joint frame.
     pub axis: Vector3<f64>,
@@ -84,6 +86,139 @@ pub(crate) struct Body {
     pub h: Vector3<f64>,
     /// Rotational inertia about the body-frame origin (kg m^2), body frame.
     pub inertia: Matrix3<f64>,
+}
+
+/// Structure of a body's local rotation `R(q) = origin.r * Rot(axis, q)`: a revolute
+/// joint about a coordinate axis with an identity origin rotation has four entries that
+/// are exactly zero at every q (those off the axis's row and column: Rodrigues' formula
+/// gives `t a_i a_j -/+ s a_k` with the `a`'s zero). Products with `R` then skip the
+/// terms with those zeros; every other term is summed in nalgebra's order (left to
+/// right), so the results equal the full products wherever they are not exactly zero.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum LocalRot {
+    /// Any rotation: full 3x3 products.
+    General,
+    /// About the frame's x axis: zeros at (0,1), (0,2), (1,0), (2,0).
+    X,
+    /// About y: zeros at (0,1), (1,0), (1,2), (2,1).
+    Y,
+    /// About z: zeros at (0,2), (1,2), (2,0), (2,1).
+    Z,
+}
+
+impl LocalRot {
+    /// The structure of a joint's local rotation.
+    pub(crate) fn of(kind: JointKind, axis: &Vector3<f64>, origin_rot_identity: bool) -> Self {
+        if !kind.is_rotational() || !origin_rot_identity {
+            return LocalRot::General;
+        }
+        match (axis.x == 0.0, axis.y == 0.0, axis.z == 0.0) {
+            (false, true, true) => LocalRot::X,
+            (true, false, true) => LocalRot::Y,
+            (true, true, false) => LocalRot::Z,
+            _ => LocalRot::General,
+        }
+    }
+
+    /// `R v`.
+    #[inline(always)]
+    pub(crate) fn mul(self, r: &Matrix3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
+        let e = |i: usize, j: usize| r[(i, j)];
+        match self {
+            LocalRot::General => r * v,
+            LocalRot::X => Vector3::new(
+                e(0, 0) * v.x,
+                e(1, 1) * v.y + e(1, 2) * v.z,
+                e(2, 1) * v.y + e(2, 2) * v.z,
+            ),
+            LocalRot::Y => Vector3::new(
+                e(0, 0) * v.x + e(0, 2) * v.z,
+                e(1, 1) * v.y,
+                e(2, 0) * v.x + e(2, 2) * v.z,
+            ),
+            LocalRot::Z => Vector3::new(
+                e(0, 0) * v.x + e(0, 1) * v.y,
+                e(1, 0) * v.x + e(1, 1) * v.y,
+                e(2, 2) * v.z,
+            ),
+        }
+    }
+
+    /// `R^T v`.
+    #[inline(always)]
+    pub(crate) fn tr_mul(self, r: &Matrix3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
+        let e = |i: usize, j: usize| r[(i, j)];
+        match self {
+            LocalRot::General => r.transpose() * v,
+            LocalRot::X => Vector3::new(
+                e(0, 0) * v.x,
+                e(1, 1) * v.y + e(2, 1) * v.z,
+                e(1, 2) * v.y + e(2, 2) * v.z,
+            ),
+            LocalRot::Y => Vector3::new(
+                e(0, 0) * v.x + e(2, 0) * v.z,
+                e(1, 1) * v.y,
+                e(0, 2) * v.x + e(2, 2) * v.z,
+            ),
+            LocalRot::Z => Vector3::new(
+                e(0, 0) * v.x + e(1, 0) * v.y,
+                e(0, 1) * v.x + e(1, 1) * v.y,
+                e(2, 2) * v.z,
+            ),
+        }
+    }
+
+    /// `A R` (columns of the result are `A` times the columns of `R`).
+    #[inline(always)]
+    pub(crate) fn right_mul(self, a: &Matrix3<f64>, r: &Matrix3<f64>) -> Matrix3<f64> {
+        if self == LocalRot::General {
+            return a * r;
+        }
+        Matrix3::from_fn(|i, j| {
+            let (x, y) = (a[(i, 0)], a[(i, 1)]);
+            let z = a[(i, 2)];
+            match (self, j) {
+                (LocalRot::X, 0) => x * r[(0, 0)],
+                (LocalRot::X, _) => y * r[(1, j)] + z * r[(2, j)],
+                (LocalRot::Y, 1) => y * r[(1, 1)],
+                (LocalRot::Y, _) => x * r[(0, j)] + z * r[(2, j)],
+                (LocalRot::Z, 2) => z * r[(2, 2)],
+                _ => x * r[(0, j)] + y * r[(1, j)],
+            }
+        })
+    }
+
+    /// `R A` (columns of the result are `R` times the columns of `A`).
+    #[inline(always)]
+    pub(crate) fn left_mul(self, r: &Matrix3<f64>, a: &Matrix3<f64>) -> Matrix3<f64> {
+        if self == LocalRot::General {
+            return r * a;
+        }
+        let c = |j: usize| self.mul(r, &Vector3::new(a[(0, j)], a[(1, j)], a[(2, j)]));
+        let (c0, c1, c2) = (c(0), c(1), c(2));
+        Matrix3::from_columns(&[c0, c1, c2])
+    }
+
+    /// `A R^T`.
+    #[inline(always)]
+    pub(crate) fn right_mul_tr(self, a: &Matrix3<f64>, r: &Matrix3<f64>) -> Matrix3<f64> {
+        if self == LocalRot::General {
+            return a * r.transpose();
+        }
+        // (A R^T)_ij = sum_k A_ik R_jk: row i of A times row j of R.
+        Matrix3::from_fn(|i, j| {
+            let (x, y) = (a[(i, 0)], a[(i, 1)]);
+            let z = a[(i, 2)];
+            match (self, j) {
+                (LocalRot::X, 0) => x * r[(0, 0)],
+                (LocalRot::X, _) => y * r[(j, 1)] + z * r[(j, 2)],
+                (LocalRot::Y, 1) => y * r[(1, 1)],
+                (LocalRot::Y, _) => x * r[(j, 0)] + z * r[(j, 2)],
+                (LocalRot::Z, 2) => z * r[(2, 2)],
+                _ => x * r[(j, 0)] + y * r[(j, 1)],
+            }
+        })
+    }
 }
 
 /// Per-body scratch space of the kernels.
@@ -157,10 +292,14 @@ pub(crate) fn update_local(bodies: &[Body], q: &[f64], s: &mut [Scratch]) {
 
 /// World transforms `T_0i = T_0,i-1 X_i`; needs [`update_local`] first.
 #[inline]
-pub(crate) fn update_world(s: &mut [Scratch]) {
+pub(crate) fn update_world(bodies: &[Body], s: &mut [Scratch]) {
     let mut prev = Frame::default();
-    for si in s.iter_mut() {
-        si.world = prev.mul(&si.local);
+    for (si, b) in s.iter_mut().zip(bodies) {
+        // prev * local, the rotation product without the local rotation's zeros.
+        si.world = Frame {
+            r: b.rot.right_mul(&prev.r, &si.local.r),
+            p: prev.r * si.local.p + prev.p,
+        };
         prev = si.world;
     }
 }
@@ -169,7 +308,7 @@ pub(crate) fn update_world(s: &mut [Scratch]) {
 #[inline]
 pub(crate) fn update_frames(bodies: &[Body], q: &[f64], s: &mut [Scratch]) {
     update_local(bodies, q, s);
-    update_world(s);
+    update_world(bodies, s);
 }
 
 /// Pose of a point frame rigidly attached to the last body (or to the base when the
@@ -190,24 +329,7 @@ pub(crate) fn end_frame(s: &[Scratch], offset: &Frame) -> Frame {
 #[inline]
 pub(crate) fn jacobian(bodies: &[Body], s: &[Scratch], p_tool: &Vector3<f64>, jac: &mut [f64]) {
     for i in 0..bodies.len() {
-        let a = s[i].world.r * bodies[i].axis;
-        let col = &mut jac[6 * i..6 * i + 6];
-        if bodies[i].kind.is_rotational() {
-            let lin = a.cross(&(p_tool - s[i].world.p));
-            col[0] = lin.x;
-            col[1] = lin.y;
-            col[2] = lin.z;
-            col[3] = a.x;
-            col[4] = a.y;
-            col[5] = a.z;
-        } else {
-            col[0] = a.x;
-            col[1] = a.y;
-            col[2] = a.z;
-            col[3] = 0.0;
-            col[4] = 0.0;
-            col[5] = 0.0;
-        }
+        jacobian_column(bodies, s, i, p_tool, jac);
     }
 }
 
@@ -225,64 +347,107 @@ pub(crate) fn rnea(
     tau: &mut [f64],
 ) {
     let n = bodies.len();
-    let mut w = Vector3::zeros();
-    let mut v = Vector3::zeros();
-    let mut aw = Vector3::zeros();
-    let mut av = -gravity;
+    let mut prev = RneaCarry::base(gravity);
     for i in 0..n {
-        let b = &bodies[i];
-        let x = s[i].local;
-        let rt = x.r.transpose();
-        let dq = qd.map_or(0.0, |d| d[i]);
-        let ddq = qdd.map_or(0.0, |d| d[i]);
-        // Motion transform parent -> body: w' = R^T w, v' = R^T (v + w x p).
-        let mut wi = rt * w;
-        let mut vi = rt * (v + w.cross(&x.p));
-        let mut awi = rt * aw;
-        let mut avi = rt * (av + aw.cross(&x.p));
-        // Joint motion subspace S = (a, 0) revolute, (0, a) prismatic.
-        if b.kind.is_rotational() {
-            let sq = b.axis * dq;
-            wi += sq;
-            // a += S qdd + v x (S qd)
-            awi += b.axis * ddq + wi.cross(&sq);
-            avi += vi.cross(&sq);
-        } else {
-            let sq = b.axis * dq;
-            vi += sq;
-            avi += b.axis * ddq + wi.cross(&sq);
-        }
-        // f = I a + v x* (I v), with I v = (I_o w + h x v, m v - h x w).
-        let iv_n = b.inertia * wi + b.h.cross(&vi);
-        let iv_f = vi * b.mass - b.h.cross(&wi);
-        let ia_n = b.inertia * awi + b.h.cross(&avi);
-        let ia_f = avi * b.mass - b.h.cross(&awi);
-        s[i].n = ia_n + wi.cross(&iv_n) + vi.cross(&iv_f);
-        s[i].f = ia_f + wi.cross(&iv_f);
-        s[i].w = wi;
-        s[i].v = vi;
-        s[i].aw = awi;
-        s[i].av = avi;
-        w = wi;
-        v = vi;
-        aw = awi;
-        av = avi;
+        rnea_forward(bodies, s, i, qd, qdd, &mut prev);
     }
     for i in (0..n).rev() {
-        let b = &bodies[i];
-        tau[i] = if b.kind.is_rotational() {
-            b.axis.dot(&s[i].n)
-        } else {
-            b.axis.dot(&s[i].f)
-        };
-        if i > 0 {
-            // Force transform body -> parent: f' = R f, n' = R n + p x f'.
-            let x = s[i].local;
-            let fp = x.r * s[i].f;
-            let np = x.r * s[i].n + x.p.cross(&fp);
-            s[i - 1].f += fp;
-            s[i - 1].n += np;
+        rnea_backward(bodies, s, i, tau);
+    }
+}
+
+/// Velocity and acceleration of the previous body carried along the forward pass.
+#[derive(Clone, Copy)]
+pub(crate) struct RneaCarry {
+    w: Vector3<f64>,
+    v: Vector3<f64>,
+    aw: Vector3<f64>,
+    av: Vector3<f64>,
+}
+
+impl RneaCarry {
+    /// The base: at rest, accelerating at `-gravity`.
+    #[inline]
+    pub(crate) fn base(gravity: &Vector3<f64>) -> Self {
+        RneaCarry {
+            w: Vector3::zeros(),
+            v: Vector3::zeros(),
+            aw: Vector3::zeros(),
+            av: -gravity,
         }
+    }
+}
+
+/// Forward pass of [`rnea`] for body `i`: its velocity, acceleration and the force
+/// `f = I a + v x* (I v)` (into `s[i]`).
+#[inline(always)]
+pub(crate) fn rnea_forward(
+    bodies: &[Body],
+    s: &mut [Scratch],
+    i: usize,
+    qd: Option<&[f64]>,
+    qdd: Option<&[f64]>,
+    prev: &mut RneaCarry,
+) {
+    let b = &bodies[i];
+    let x = s[i].local;
+    let rot = b.rot;
+    let dq = qd.map_or(0.0, |d| d[i]);
+    let ddq = qdd.map_or(0.0, |d| d[i]);
+    let RneaCarry { w, v, aw, av } = *prev;
+    // Motion transform parent -> body: w' = R^T w, v' = R^T (v + w x p).
+    let mut wi = rot.tr_mul(&x.r, &w);
+    let mut vi = rot.tr_mul(&x.r, &(v + w.cross(&x.p)));
+    let mut awi = rot.tr_mul(&x.r, &aw);
+    let mut avi = rot.tr_mul(&x.r, &(av + aw.cross(&x.p)));
+    // Joint motion subspace S = (a, 0) revolute, (0, a) prismatic.
+    if b.kind.is_rotational() {
+        let sq = b.axis * dq;
+        wi += sq;
+        // a += S qdd + v x (S qd)
+        awi += b.axis * ddq + wi.cross(&sq);
+        avi += vi.cross(&sq);
+    } else {
+        let sq = b.axis * dq;
+        vi += sq;
+        avi += b.axis * ddq + wi.cross(&sq);
+    }
+    // f = I a + v x* (I v), with I v = (I_o w + h x v, m v - h x w).
+    let iv_n = b.inertia * wi + b.h.cross(&vi);
+    let iv_f = vi * b.mass - b.h.cross(&wi);
+    let ia_n = b.inertia * awi + b.h.cross(&avi);
+    let ia_f = avi * b.mass - b.h.cross(&awi);
+    s[i].n = ia_n + wi.cross(&iv_n) + vi.cross(&iv_f);
+    s[i].f = ia_f + wi.cross(&iv_f);
+    s[i].w = wi;
+    s[i].v = vi;
+    s[i].aw = awi;
+    s[i].av = avi;
+    *prev = RneaCarry {
+        w: wi,
+        v: vi,
+        aw: awi,
+        av: avi,
+    };
+}
+
+/// Backward pass of [`rnea`] for body `i` (after bodies `i+1..n`): its joint torque,
+/// and its force added to the parent's.
+#[inline(always)]
+pub(crate) fn rnea_backward(bodies: &[Body], s: &mut [Scratch], i: usize, tau: &mut [f64]) {
+    let b = &bodies[i];
+    tau[i] = if b.kind.is_rotational() {
+        b.axis.dot(&s[i].n)
+    } else {
+        b.axis.dot(&s[i].f)
+    };
+    if i > 0 {
+        // Force transform body -> parent: f' = R f, n' = R n + p x f'.
+        let x = &s[i].local;
+        let fp = b.rot.mul(&x.r, &s[i].f);
+        let np = b.rot.mul(&x.r, &s[i].n) + x.p.cross(&fp);
+        s[i - 1].f += fp;
+        s[i - 1].n += np;
     }
 }
 
@@ -343,58 +508,141 @@ pub(crate) fn crba(
     m: &mut [f64],
     constants: Option<&[Matrix3<f64>]>,
 ) {
-    let n = bodies.len();
-    for i in 0..n {
-        s[i].cm = bodies[i].mass;
-        s[i].ch = bodies[i].h;
-        s[i].ci = bodies[i].inertia;
+    crba_init(bodies, s);
+    for i in (0..bodies.len()).rev() {
+        crba_step(bodies, s, i, m, constants);
     }
-    for i in (0..n).rev() {
-        // F = I^c_i S_i in body i coordinates.
-        let (cm, ch, ci) = (s[i].cm, s[i].ch, s[i].ci);
-        let a = bodies[i].axis;
-        let (mut fn_, mut ff) = if bodies[i].kind.is_rotational() {
-            (ci * a, -ch.cross(&a))
+}
+
+/// Composite inertias start as the bodies' own.
+#[inline(always)]
+pub(crate) fn crba_init(bodies: &[Body], s: &mut [Scratch]) {
+    for (si, b) in s.iter_mut().zip(bodies) {
+        si.cm = b.mass;
+        si.ch = b.h;
+        si.ci = b.inertia;
+    }
+}
+
+/// [`crba`] for body `i` (after bodies `i+1..n`): row and column `i` of `M` up to the
+/// diagonal, and the composite inertia of `i` added to its parent's.
+#[inline(always)]
+pub(crate) fn crba_step(
+    bodies: &[Body],
+    s: &mut [Scratch],
+    i: usize,
+    m: &mut [f64],
+    constants: Option<&[Matrix3<f64>]>,
+) {
+    let n = bodies.len();
+    // F = I^c_i S_i in body i coordinates.
+    let (cm, ch, ci) = (s[i].cm, s[i].ch, s[i].ci);
+    let a = bodies[i].axis;
+    let (mut fn_, mut ff) = if bodies[i].kind.is_rotational() {
+        (ci * a, -ch.cross(&a))
+    } else {
+        (ch.cross(&a), a * cm)
+    };
+    let dot = |k: usize, fn_: &Vector3<f64>, ff: &Vector3<f64>| {
+        if bodies[k].kind.is_rotational() {
+            bodies[k].axis.dot(fn_)
         } else {
-            (ch.cross(&a), a * cm)
-        };
-        let dot = |k: usize, fn_: &Vector3<f64>, ff: &Vector3<f64>| {
-            if bodies[k].kind.is_rotational() {
-                bodies[k].axis.dot(fn_)
-            } else {
-                bodies[k].axis.dot(ff)
+            bodies[k].axis.dot(ff)
+        }
+    };
+    m[i + n * i] = dot(i, &fn_, &ff);
+    let mut j = i;
+    while j > 0 {
+        let x = &s[j].local;
+        let rot = bodies[j].rot;
+        let f2 = rot.mul(&x.r, &ff);
+        fn_ = rot.mul(&x.r, &fn_) + x.p.cross(&f2);
+        ff = f2;
+        j -= 1;
+        let mij = dot(j, &fn_, &ff);
+        m[i + n * j] = mij;
+        m[j + n * i] = mij;
+    }
+    if i > 0 {
+        // Composite inertia to the parent: m' = m, h' = R h + m p,
+        // I' = R I R^T - ([R h]x [p]x + [p]x [R h]x + m [p]x^2).
+        let x = &s[i].local;
+        let rot = bodies[i].rot;
+        let rh = rot.mul(&x.r, &ch);
+        let ppm = match constants {
+            Some(c) if bodies[i].kind.is_rotational() => c[i],
+            _ => {
+                let px = skew(&x.p);
+                px * px * cm
             }
         };
-        m[i + n * i] = dot(i, &fn_, &ff);
-        let mut j = i;
-        while j > 0 {
-            let x = &s[j].local;
-            let f2 = x.r * ff;
-            fn_ = x.r * fn_ + x.p.cross(&f2);
-            ff = f2;
-            j -= 1;
-            let mij = dot(j, &fn_, &ff);
-            m[i + n * j] = mij;
-            m[j + n * i] = mij;
-        }
-        if i > 0 {
-            // Composite inertia to the parent: m' = m, h' = R h + m p,
-            // I' = R I R^T - ([R h]x [p]x + [p]x [R h]x + m [p]x^2).
-            let x = &s[i].local;
-            let rh = x.r * ch;
-            let ppm = match constants {
-                Some(c) if bodies[i].kind.is_rotational() => c[i],
-                _ => {
-                    let px = skew(&x.p);
-                    px * px * cm
-                }
-            };
-            let ip = x.r * ci * x.r.transpose() - (skew_sym_product(&rh, &x.p) + ppm);
-            let dh = rh + x.p * cm;
-            s[i - 1].cm += cm;
-            s[i - 1].ch += dh;
-            s[i - 1].ci += ip;
-        }
+        let rir = rot.right_mul_tr(&rot.left_mul(&x.r, &ci), &x.r);
+        let ip = rir - (skew_sym_product(&rh, &x.p) + ppm);
+        let dh = rh + x.p * cm;
+        s[i - 1].cm += cm;
+        s[i - 1].ch += dh;
+        s[i - 1].ci += ip;
+    }
+}
+
+/// Column `i` of the tool Jacobian (see [`jacobian`]).
+#[inline(always)]
+fn jacobian_column(
+    bodies: &[Body],
+    s: &[Scratch],
+    i: usize,
+    p_tool: &Vector3<f64>,
+    jac: &mut [f64],
+) {
+    let a = s[i].world.r * bodies[i].axis;
+    let col = &mut jac[6 * i..6 * i + 6];
+    if bodies[i].kind.is_rotational() {
+        let lin = a.cross(&(p_tool - s[i].world.p));
+        col[0] = lin.x;
+        col[1] = lin.y;
+        col[2] = lin.z;
+        col[3] = a.x;
+        col[4] = a.y;
+        col[5] = a.z;
+    } else {
+        col[0] = a.x;
+        col[1] = a.y;
+        col[2] = a.z;
+        col[3] = 0.0;
+        col[4] = 0.0;
+        col[5] = 0.0;
+    }
+}
+
+/// [`jacobian`], [`crba`] and [`rnea`] in one sweep over the bodies, their
+/// independent recursions interleaved (the CRBA from the tip while the RNEA's forward
+/// pass goes from the base; the Jacobian's columns during the RNEA's backward pass),
+/// so that the processor overlaps them. Each output gets exactly the operations of the
+/// separate kernels. Needs [`update_frames`].
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub(crate) fn jacobian_crba_rnea(
+    bodies: &[Body],
+    s: &mut [Scratch],
+    p_tool: &Vector3<f64>,
+    jac: &mut [f64],
+    m: &mut [f64],
+    constants: Option<&[Matrix3<f64>]>,
+    qd: Option<&[f64]>,
+    qdd: Option<&[f64]>,
+    gravity: &Vector3<f64>,
+    tau: &mut [f64],
+) {
+    let n = bodies.len();
+    crba_init(bodies, s);
+    let mut prev = RneaCarry::base(gravity);
+    for k in 0..n {
+        rnea_forward(bodies, s, k, qd, qdd, &mut prev);
+        crba_step(bodies, s, n - 1 - k, m, constants);
+    }
+    for i in (0..n).rev() {
+        rnea_backward(bodies, s, i, tau);
+        jacobian_column(bodies, s, i, p_tool, jac);
     }
 }
 
@@ -413,4 +661,53 @@ pub(crate) fn bias_acceleration(s: &[Scratch], offset: &Frame) -> (Vector3<f64>,
     let vp = last.v + last.w.cross(&p);
     let ap = last.av + last.aw.cross(&p) + last.w.cross(&vp);
     (last.world.r * ap, last.world.r * last.aw)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The structured products with a coordinate-axis rotation give the full
+    /// products' numbers bit for bit (generic operands: no exact zeros).
+    #[test]
+    fn structured_rotation_products_equal_the_full_ones() {
+        let v = Vector3::new(0.37, -1.21, 0.83);
+        let a = Matrix3::from_fn(|i, j| ((3 * i + j) as f64 * 0.61 + 0.2).sin());
+        for (axis, kind) in [
+            (Vector3::x(), LocalRot::X),
+            (-Vector3::y(), LocalRot::Y),
+            (Vector3::z(), LocalRot::Z),
+        ] {
+            assert_eq!(LocalRot::of(JointKind::Revolute, &axis, true), kind);
+            assert_eq!(
+                LocalRot::of(JointKind::Revolute, &axis, false),
+                LocalRot::General
+            );
+            for q in [0.3, -2.1, 1.4] {
+                let r = axis_angle(&axis, q);
+                assert_eq!(kind.mul(&r, &v), r * v);
+                assert_eq!(kind.tr_mul(&r, &v), r.transpose() * v);
+                assert_eq!(kind.right_mul(&a, &r), a * r);
+                assert_eq!(kind.left_mul(&r, &a), r * a);
+                assert_eq!(kind.right_mul_tr(&a, &r), a * r.transpose());
+            }
+        }
+        let tilted = Vector3::new(0.0, 0.6, 0.8);
+        assert_eq!(
+            LocalRot::of(JointKind::Revolute, &tilted, true),
+            LocalRot::General
+        );
+        assert_eq!(
+            LocalRot::of(JointKind::Prismatic, &Vector3::z(), true),
+            LocalRot::General
+        );
+    }
+
+    /// The skew products without their zero terms equal nalgebra's.
+    #[test]
+    fn skew_products_equal_the_full_ones() {
+        let (a, p) = (Vector3::new(0.3, -0.7, 1.1), Vector3::new(-0.2, 0.05, 0.4));
+        let (ax, px) = (skew(&a), skew(&p));
+        assert_eq!(skew_sym_product(&a, &p), ax * px + px * ax);
+    }
 }

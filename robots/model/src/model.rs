@@ -6,7 +6,7 @@ use std::path::Path;
 use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Matrix6, Rotation3, Vector3};
 
 use crate::error::ModelError;
-use crate::kernels::{self, Body, Frame, JointKind, Scratch};
+use crate::kernels::{self, Body, Frame, JointKind, LocalRot, Scratch};
 
 /// Standard gravity in the base frame, `(0, 0, -9.81)` m/s^2 (pinocchio's default).
 pub const DEFAULT_GRAVITY: [f64; 3] = [0.0, 0.0, -9.81];
@@ -402,11 +402,14 @@ impl RobotModel {
                             effort: none_if_zero(lim.effort),
                         }
                     };
+                    let axis = a / norm;
+                    let origin_rot_identity = origin.r == Matrix3::identity();
                     bodies.push(Body {
                         origin,
-                        origin_rot_identity: origin.r == Matrix3::identity(),
+                        origin_rot_identity,
+                        rot: LocalRot::of(kind, &axis, origin_rot_identity),
                         kind,
-                        axis: a / norm,
+                        axis,
                         mass: 0.0,
                         h: Vector3::zeros(),
                         inertia: Matrix3::zeros(),

@@ -483,6 +483,12 @@ pub struct SimLwr {
     /// Link-side joint torque of the last substep (torque sensing), beyond
     /// gravity.
     tau_joint: JointVector,
+    /// The next semi-implicit substep's factored matrix M + h B + h Jᵀ D_c J
+    /// and joint friction f(q̇), prepared at the current evaluation
+    /// ([`SimLwr::prepare_step`]; `step_valid`).
+    step_chol: Option<Chol<7>>,
+    step_friction: JointVector,
+    step_valid: bool,
 }
 
 /// Most physics substeps per control period.
@@ -627,11 +633,16 @@ impl SimLwr {
             },
             substeps: p.substeps,
             tau_joint: JointVector::zeros(),
+            step_chol: None,
+            step_friction: JointVector::zeros(),
+            step_valid: false,
             env,
             p,
         };
         s.reset();
         s.substeps = s.stable_substeps()?;
+        // Prepared by `reset` with the substeps asked for; `start` prepares again.
+        s.step_valid = false;
         Ok(s)
     }
 
@@ -902,19 +913,18 @@ impl SimLwr {
         }
     }
 
-    fn substep_semi_implicit(&mut self, cmd: &RobotCommand, h: f64, first: bool) {
-        let (q, qd) = (self.q, self.qd);
+    /// The semi-implicit substep's matrix at the current evaluation and
+    /// state, M + h B + h Jᵀ D_c J (lower triangle: all the factorisation
+    /// reads), and the joint friction f(q̇).
+    fn step_matrix(&self, h: f64) -> (JointMatrix, JointVector) {
         let ev = &self.cur;
-        let (tau, saturated) = self.command_torque(cmd, ev, &q, &qd);
-        let (f, b) = self.friction(&qd);
-        let rhs = (tau + ev.tau_env - ev.bias - f) * h;
+        let (f, b) = self.friction(&self.qd);
         let mut a = ev.m;
         for i in 0..7 {
             a[(i, i)] += h * b[i];
         }
         // Contact damping and regularised friction, implicit too:
-        // + h Jᵀ D_c J with D_c = −∂W_env/∂twist in base axes. Only the
-        // lower triangle of `a` is read by the factorisation.
+        // + h Jᵀ D_c J with D_c = −∂W_env/∂twist in base axes.
         let dc = self.env.damping(&ev.pose, &ev.twist);
         if dc != Matrix6::zeros() {
             let r_tb = self.r_bt.transpose();
@@ -941,7 +951,29 @@ impl SimLwr {
                 a += jt.tr_mul(&(dc * jt)) * h;
             }
         }
-        let dqd = match Chol::new(&a) {
+        (a, f)
+    }
+
+    /// Factors the next semi-implicit substep's matrix at the current
+    /// evaluation (it does not depend on the command).
+    fn prepare_step(&mut self) {
+        let (a, f) = self.step_matrix(self.p.period_s / self.substeps as f64);
+        self.step_chol = Chol::new(&a);
+        self.step_friction = f;
+        self.step_valid = true;
+    }
+
+    fn substep_semi_implicit(&mut self, cmd: &RobotCommand, h: f64, first: bool) {
+        if !self.step_valid {
+            self.prepare_step();
+        }
+        self.step_valid = false;
+        let (q, qd) = (self.q, self.qd);
+        let ev = &self.cur;
+        let (tau, saturated) = self.command_torque(cmd, ev, &q, &qd);
+        let f = self.step_friction;
+        let rhs = (tau + ev.tau_env - ev.bias - f) * h;
+        let dqd = match &self.step_chol {
             Some(ch) => ch.solve(&rhs),
             None => JointVector::from_element(f64::NAN),
         };
@@ -1035,8 +1067,24 @@ impl SimLwr {
             None => self.m_nominal = self.cur.m,
         }
         self.lambda_valid = false;
-        if self.p.cartesian_inertia {
-            self.ensure_lambda();
+        let semi_implicit = self.p.integrator == Integrator::SemiImplicit;
+        if semi_implicit && self.p.cartesian_inertia {
+            // The state's Λ and the next substep need one factorisation each;
+            // done in lockstep (same numbers as one after the other).
+            let (a, f) = self.step_matrix(self.p.period_s / self.substeps as f64);
+            let (ch_m, ch_a) = Chol::new_pair(&self.m_nominal, &a);
+            self.lambda = lambda_from_factor(ch_m.as_ref(), &self.jac_t);
+            self.lambda_valid = true;
+            self.step_chol = ch_a;
+            self.step_friction = f;
+            self.step_valid = true;
+        } else {
+            if semi_implicit {
+                self.prepare_step();
+            }
+            if self.p.cartesian_inertia {
+                self.ensure_lambda();
+            }
         }
     }
 
@@ -1094,8 +1142,14 @@ impl SimLwr {
 /// bounds λ_max(Λ)). Equal to `taskframe_robot_model::cartesian_inertia`
 /// away from singularities, and allocation-free.
 pub fn cartesian_inertia_fast(m: &JointMatrix, j: &TaskJacobian) -> Matrix6<f64> {
+    lambda_from_factor(Chol::new(m).as_ref(), j)
+}
+
+/// [`cartesian_inertia_fast`] from the Cholesky factor of M (`None`: M not
+/// positive definite, Λ = 0).
+fn lambda_from_factor(ch: Option<&Chol<7>>, j: &TaskJacobian) -> Matrix6<f64> {
     let damping = LambdaDamping::default();
-    let Some(ch) = Chol::new(m) else {
+    let Some(ch) = ch else {
         return Matrix6::zeros();
     };
     // J M⁻¹ Jᵀ = Yᵀ Y with Y = L⁻¹ Jᵀ (M = L Lᵀ).
