@@ -533,7 +533,7 @@ impl Recorder {
                 if moving {
                     self.last_motion_t = t;
                 }
-                if self.cycle % self.p.decimate as u64 == 0 {
+                if self.cycle.checked_rem(u64::from(self.p.decimate)) == Some(0) {
                     self.send(Msg::Sample(smp));
                 }
                 let end = match self.p.split {
