@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::signal::{emg_activations, median_rate, EmgParams};
-use crate::trial::{EmgKind, Stream, Trial};
+use crate::trial::{EmgKind, Trial};
 
 /// One repetition of the action in a trial's clock.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -183,14 +183,15 @@ impl PhaseSet {
                 names.push((name.clone(), Source::Force));
             }
         }
-        // EMG activation per trial (computed once per channel).
-        let activations = activations(trials, emg);
-        if let Some(Some(a)) = activations.first() {
-            for name in &a.names {
-                if activations
-                    .iter()
-                    .all(|s| s.as_ref().is_some_and(|s| s.column(name).is_some()))
-                {
+        // EMG channels present in every trial (their activations are
+        // computed below, once per channel).
+        if let Some(e) = first.emg.as_ref() {
+            for name in &e.stream.names {
+                if trials.iter().all(|t| {
+                    t.emg
+                        .as_ref()
+                        .is_some_and(|e| e.stream.column(name).is_some())
+                }) {
                     names.push((format!("emg.{name}"), Source::Emg));
                 }
             }
@@ -226,27 +227,50 @@ impl PhaseSet {
             }
         }
 
-        let mut times = vec![0.0; n];
-        let mut variables = BTreeMap::new();
-        for (name, source) in &names {
+        // The grid's times of every segment, shared by all variables.
+        let seg_times: Vec<Vec<Vec<f64>>> = segments
+            .iter()
+            .map(|segs| {
+                segs.iter()
+                    .map(|s| phase.iter().map(|&p| s.time_at(p)).collect())
+                    .collect()
+            })
+            .collect();
+        let build_var = |name: &str, source: Source, emg_cols: &[Option<Vec<Vec<f64>>>]| {
             let mut samples: Vec<Vec<f64>> = Vec::with_capacity(total);
             let mut trial_mu = Vec::with_capacity(trials.len());
-            for (ti, (trial, segs)) in trials.iter().zip(segments).enumerate() {
-                let stream = match source {
-                    Source::Motion => &trial.motion,
-                    Source::Force => &trial.force,
-                    Source::Emg => activations[ti].as_ref().expect("checked above"),
-                };
+            for (ti, trial) in trials.iter().enumerate() {
                 let col_name = name.strip_prefix("emg.").unwrap_or(name);
-                let col = stream.column(col_name).expect("checked above");
-                let mut mu_i = vec![0.0; n];
-                for s in segs {
-                    for (j, tj) in times.iter_mut().enumerate() {
-                        *tj = s.time_at(phase[j]);
+                let (t, col): (&[f64], &[f64]) = match source {
+                    Source::Motion => (
+                        &trial.motion.t,
+                        trial.motion.column(col_name).expect("checked above"),
+                    ),
+                    Source::Force => (
+                        &trial.force.t,
+                        trial.force.column(col_name).expect("checked above"),
+                    ),
+                    Source::Emg => {
+                        let e = trial.emg.as_ref().expect("checked above");
+                        let c = e
+                            .stream
+                            .names
+                            .iter()
+                            .position(|n| n == col_name)
+                            .expect("checked above");
+                        (
+                            &e.stream.t,
+                            &emg_cols[ti]
+                                .as_ref()
+                                .expect("activations of a trial with EMG")[c],
+                        )
                     }
+                };
+                let mut mu_i = vec![0.0; n];
+                for times in &seg_times[ti] {
                     let mut v = vec![0.0; n];
-                    interpolate_into(&stream.t, col, &times, &mut v);
-                    if *source == Source::Motion && params.position == PositionMode::Relative {
+                    interpolate_into(t, col, times, &mut v);
+                    if source == Source::Motion && params.position == PositionMode::Relative {
                         let m = v.iter().sum::<f64>() / n as f64;
                         v.iter_mut().for_each(|x| *x -= m);
                     }
@@ -255,23 +279,39 @@ impl PhaseSet {
                     }
                     samples.push(v);
                 }
-                if !segs.is_empty() {
-                    let k = segs.len() as f64;
+                if !seg_times[ti].is_empty() {
+                    let k = seg_times[ti].len() as f64;
                     mu_i.iter_mut().for_each(|x| *x /= k);
                 }
                 trial_mu.push(mu_i);
             }
             let (mu, sigma) = mean_std(&samples, n);
-            variables.insert(
-                name.clone(),
-                PhaseVariable {
-                    mu,
-                    sigma,
-                    trial_mu,
-                    samples,
-                },
-            );
-        }
+            PhaseVariable {
+                mu,
+                sigma,
+                trial_mu,
+                samples,
+            }
+        };
+        // The EMG filters (the longest stage) run on their own threads
+        // while this one puts motion and force on the grid; then the EMG
+        // variables are put on the grid on every core. Each variable is
+        // computed exactly as alone, so the result does not depend on the
+        // scheduling.
+        let (mf, emg_vars): (Vec<_>, Vec<_>) = names.iter().partition(|(_, s)| *s != Source::Emg);
+        let (mf_built, emg_cols) = std::thread::scope(|scope| {
+            let h = scope.spawn(|| activations(trials, emg));
+            let mf_built: Vec<PhaseVariable> =
+                mf.iter().map(|(nm, s)| build_var(nm, *s, &[])).collect();
+            (mf_built, h.join().expect("EMG filtering does not panic"))
+        });
+        let emg_built = parallel_map(&emg_vars, |(nm, s)| build_var(nm, *s, &emg_cols));
+        let variables: BTreeMap<String, PhaseVariable> = mf
+            .iter()
+            .chain(&emg_vars)
+            .map(|(nm, _)| nm.clone())
+            .zip(mf_built.into_iter().chain(emg_built))
+            .collect();
 
         let trial_activation = (0..trials.len())
             .map(|ti| {
@@ -309,17 +349,49 @@ impl PhaseSet {
     }
 }
 
-/// EMG activation of every trial (method.md §4), the channels of all
-/// trials filtered in parallel on the available cores.
-fn activations(trials: &[Trial], emg: &EmgParams) -> Vec<Option<Stream>> {
-    // One job per trial and group of up to four channels (filtered
-    // interleaved, see `signal::emg_activations`).
+/// `f` of every item, in order, the items shared out over the available
+/// cores (item `i` on thread `i mod threads`, so that neighbours, which
+/// tend to cost the same, are spread).
+fn parallel_map<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -> Vec<R> {
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(items.len());
+    if threads <= 1 {
+        return items.iter().map(f).collect();
+    }
+    let f = &f;
+    let parts: Vec<Vec<R>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads)
+            .map(|k| scope.spawn(move || items.iter().skip(k).step_by(threads).map(f).collect()))
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().expect("phase worker does not panic"))
+            .collect()
+    });
+    let mut iters: Vec<_> = parts.into_iter().map(Vec::into_iter).collect();
+    (0..items.len())
+        .map(|i| iters[i % threads].next().expect("one result per item"))
+        .collect()
+}
+
+/// EMG activation of every trial (method.md §4): per trial with EMG, one
+/// column per channel of its stream (on the stream's clock). The channels
+/// of all trials are filtered in parallel on the available cores, eight at
+/// a time per job where there are enough jobs for every core, else four.
+fn activations(trials: &[Trial], emg: &EmgParams) -> Vec<Option<Vec<Vec<f64>>>> {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let channels = |t: &Trial| t.emg.as_ref().map_or(0, |e| e.stream.columns.len());
+    let jobs_of = |g: usize| -> usize { trials.iter().map(|t| channels(t).div_ceil(g)).sum() };
+    let group = if jobs_of(8) >= threads { 8 } else { 4 };
+    // One job per trial and group of channels (filtered interleaved, see
+    // `signal::emg_activations`).
     let jobs: Vec<(usize, std::ops::Range<usize>)> = trials
         .iter()
         .enumerate()
         .flat_map(|(ti, t)| {
-            let n = t.emg.as_ref().map_or(0, |e| e.stream.columns.len());
-            (0..n.div_ceil(4)).map(move |g| (ti, g * 4..(g * 4 + 4).min(n)))
+            let n = channels(t);
+            (0..n.div_ceil(group)).map(move |g| (ti, g * group..(g * group + group).min(n)))
         })
         .collect();
     let rates: Vec<f64> = trials
@@ -344,35 +416,14 @@ fn activations(trials: &[Trial], emg: &EmgParams) -> Vec<Option<Stream>> {
                 .collect(),
         }
     };
-    let threads = std::thread::available_parallelism()
-        .map_or(1, |n| n.get())
-        .min(jobs.len())
-        .max(1);
-    let mut results: Vec<Vec<f64>> = Vec::new();
-    if threads == 1 {
-        results.extend(jobs.iter().flat_map(one));
-    } else {
-        let chunk = jobs.len().div_ceil(threads);
-        std::thread::scope(|scope| {
-            let handles: Vec<_> = jobs
-                .chunks(chunk)
-                .map(|part| scope.spawn(move || part.iter().flat_map(one).collect::<Vec<_>>()))
-                .collect();
-            for h in handles {
-                results.extend(h.join().expect("EMG filtering does not panic"));
-            }
-        });
-    }
-    let mut results = results.into_iter();
+    let mut results = parallel_map(&jobs, one).into_iter().flatten();
     trials
         .iter()
         .map(|t| {
-            t.emg.as_ref().map(|e| Stream {
-                t: e.stream.t.clone(),
-                names: e.stream.names.clone(),
-                columns: (0..e.stream.columns.len())
+            t.emg.as_ref().map(|e| {
+                (0..e.stream.columns.len())
                     .map(|_| results.next().expect("one result per channel"))
-                    .collect(),
+                    .collect()
             })
         })
         .collect()
@@ -405,6 +456,41 @@ pub fn mean_std(rows: &[Vec<f64>], n: usize) -> (Vec<f64>, Vec<f64>) {
     (mu, sigma)
 }
 
+/// The last sample at or before `q` in the increasing clock `t` (0 when
+/// `q` is before `t[0]`): `t.partition_point(|&x| x <= q).saturating_sub(1)`,
+/// found from the index the clock's mean rate predicts and a doubling
+/// search around it, so that a long recording costs a few cache lines
+/// instead of a binary search over all of it.
+fn cursor(t: &[f64], q: f64) -> usize {
+    let n = t.len();
+    if n == 0 || q.is_nan() || q < t[0] {
+        return 0;
+    }
+    if q >= t[n - 1] {
+        return n - 1;
+    }
+    // Here n ≥ 2 and t[0] ≤ q < t[n−1].
+    let guess = ((q - t[0]) / (t[n - 1] - t[0]) * (n - 1) as f64) as usize;
+    let g = guess.min(n - 2);
+    let (lo, hi) = if t[g] <= q {
+        let (mut lo, mut step) = (g, 1);
+        while lo + step < n && t[lo + step] <= q {
+            lo += step;
+            step *= 2;
+        }
+        (lo, (lo + step).min(n))
+    } else {
+        let (mut hi, mut step) = (g, 1);
+        while hi >= step && t[hi - step] > q {
+            hi -= step;
+            step *= 2;
+        }
+        (hi.saturating_sub(step), hi)
+    };
+    // t[lo] ≤ q, and t[hi] > q where hi < n.
+    lo + t[lo + 1..hi].partition_point(|&x| x <= q)
+}
+
 /// Linear interpolation of `(t, y)` at increasing query times `tq`, written
 /// into `out`. Queries outside `[t0, tn]` take the end value.
 pub fn interpolate_into(t: &[f64], y: &[f64], tq: &[f64], out: &mut [f64]) {
@@ -413,11 +499,8 @@ pub fn interpolate_into(t: &[f64], y: &[f64], tq: &[f64], out: &mut [f64]) {
         out.iter_mut().for_each(|o| *o = 0.0);
         return;
     }
-    // Start the cursor by binary search, then walk forward.
-    let mut k = match tq.first() {
-        Some(&q) => t.partition_point(|&ti| ti <= q).saturating_sub(1),
-        None => 0,
-    };
+    // Start the cursor near the first query, then walk forward.
+    let mut k = tq.first().map_or(0, |&q| cursor(t, q));
     for (q, o) in tq.iter().zip(out.iter_mut()) {
         if *q <= t[0] {
             *o = y[0];
@@ -430,8 +513,18 @@ pub fn interpolate_into(t: &[f64], y: &[f64], tq: &[f64], out: &mut [f64]) {
         if t[k] > *q {
             k = t.partition_point(|&ti| ti <= *q).saturating_sub(1);
         }
-        while k + 1 < n && t[k + 1] <= *q {
-            k += 1;
+        // The last k with t[k] ≤ q: one step when the clock is as fast as
+        // the queries, else a doubling search and a binary search inside
+        // (the same k as stepping one sample at a time).
+        if k + 1 < n && t[k + 1] <= *q {
+            let mut lo = k + 1;
+            let mut step = 1;
+            while lo + step < n && t[lo + step] <= *q {
+                lo += step;
+                step *= 2;
+            }
+            let hi = (lo + step).min(n);
+            k = lo + t[lo + 1..hi].partition_point(|&ti| ti <= *q);
         }
         let (t0, t1) = (t[k], t[k + 1]);
         let f = (q - t0) / (t1 - t0);
@@ -565,6 +658,49 @@ mod tests {
                 let k = ((qi * (n - 1) as f64).floor() as usize).min(n - 2);
                 let (lo, hi) = (ys[k].min(ys[k + 1]), ys[k].max(ys[k + 1]));
                 proptest::prop_assert!(*o >= lo - 1e-9 && *o <= hi + 1e-9);
+            }
+        }
+
+        /// The doubling search finds the interval a one-sample-at-a-time
+        /// walk finds: the same bits, on uneven clocks and any query
+        /// spacing (some queries repeat, some skip many samples).
+        #[test]
+        fn interpolation_search_equals_a_linear_walk(
+            dt in proptest::collection::vec(1e-4f64..1.0, 1..400),
+            qs in proptest::collection::vec(-1.0f64..500.0, 1..60),
+        ) {
+            let mut t = vec![0.0];
+            for d in &dt {
+                t.push(t[t.len() - 1] + d);
+            }
+            let ys: Vec<f64> = t.iter().map(|x| (x * 1.7).sin() * 3.0 + x).collect();
+            for &qi in &qs {
+                proptest::prop_assert_eq!(
+                    cursor(&t, qi),
+                    t.partition_point(|&x| x <= qi).saturating_sub(1)
+                );
+            }
+            let mut q = qs.clone();
+            q.sort_by(f64::total_cmp);
+            if q.len() > 2 {
+                q[1] = q[0];
+            }
+            let mut out = vec![0.0; q.len()];
+            interpolate_into(&t, &ys, &q, &mut out);
+            let n = t.len();
+            for (qi, o) in q.iter().zip(&out) {
+                let want = if *qi <= t[0] {
+                    ys[0]
+                } else if *qi >= t[n - 1] {
+                    ys[n - 1]
+                } else {
+                    let mut k = 0;
+                    while t[k + 1] <= *qi {
+                        k += 1;
+                    }
+                    ys[k] + (qi - t[k]) / (t[k + 1] - t[k]) * (ys[k + 1] - ys[k])
+                };
+                proptest::prop_assert_eq!(o.to_bits(), want.to_bits(), "q = {}", qi);
             }
         }
     }

@@ -154,92 +154,99 @@ pub fn median_rate(t: &[f64]) -> f64 {
 ///
 /// A cut-off at or above the Nyquist frequency skips that filter.
 pub fn emg_activation(raw: &[f64], fs: f64, mvc: f64, params: &EmgParams) -> Vec<f64> {
-    let n = raw.len();
-    if n < 2 {
+    if raw.len() < 2 {
         return raw.iter().map(|v| v.abs() / mvc).collect();
     }
-    let nyq = fs / 2.0;
-    let pad = 9.min(n - 1);
-    // High-pass (forward, backward) on the padded signal.
-    let mut ext = Vec::new();
-    Biquad::odd_extension(raw, pad, |v| v, &mut ext);
-    if params.highpass_hz > 0.0 && params.highpass_hz < nyq {
-        let hp = Biquad::butter_highpass(params.highpass_hz, fs);
-        hp.run(&mut ext);
-        hp.run_backward(&mut ext);
-    }
-    // Rectify while padding again for the low-pass (filtfilt pads its own
-    // input), then filter forward and backward.
-    let mut env = Vec::new();
-    Biquad::odd_extension(&ext[pad..pad + n], pad, f64::abs, &mut env);
-    if params.lowpass_hz > 0.0 && params.lowpass_hz < nyq {
-        let lp = Biquad::butter_lowpass(params.lowpass_hz, fs);
-        lp.run(&mut env);
-        lp.run_backward(&mut env);
-    }
-    env[pad..pad + n].iter().map(|v| v / mvc).collect()
+    let [a] = activation_lanes([raw], fs, [mvc], params);
+    a
 }
 
 /// [`emg_activation`] of several channels sampled at the same rate: the
-/// channels are filtered four at a time, interleaved, so that the four
+/// channels are filtered eight (or four) at a time, interleaved, so that the
 /// independent recursions of a biquad overlap in the processor (a single
-/// recursion is latency-bound). Same result as calling [`emg_activation`]
-/// on each channel, bit for bit.
+/// recursion is latency-bound: about 16 cycles per sample). Same result as
+/// calling [`emg_activation`] on each channel, bit for bit.
 pub fn emg_activations(raw: &[&[f64]], fs: f64, mvc: &[f64], params: &EmgParams) -> Vec<Vec<f64>> {
     let mut out = Vec::with_capacity(raw.len());
     let mut c = 0;
     while c < raw.len() {
         let n = raw[c].len();
-        let group = raw[c..].iter().take(4).take_while(|r| r.len() == n).count();
-        if group < 4 || n < 2 {
+        let group = raw[c..].iter().take(8).take_while(|r| r.len() == n).count();
+        if n >= 2 && group == 8 {
+            let chans: [&[f64]; 8] = std::array::from_fn(|k| raw[c + k]);
+            let m: [f64; 8] = std::array::from_fn(|k| mvc[c + k]);
+            out.extend(activation_lanes(chans, fs, m, params));
+            c += 8;
+        } else if n >= 2 && group >= 4 {
+            let chans: [&[f64]; 4] = std::array::from_fn(|k| raw[c + k]);
+            let m: [f64; 4] = std::array::from_fn(|k| mvc[c + k]);
+            out.extend(activation_lanes(chans, fs, m, params));
+            c += 4;
+        } else {
             out.push(emg_activation(raw[c], fs, mvc[c], params));
             c += 1;
-            continue;
         }
-        let chans: [&[f64]; 4] = [raw[c], raw[c + 1], raw[c + 2], raw[c + 3]];
-        out.extend(activation4(
-            chans,
-            fs,
-            [mvc[c], mvc[c + 1], mvc[c + 2], mvc[c + 3]],
-            params,
-        ));
-        c += 4;
     }
     out
 }
 
-/// Four equally long channels through [`emg_activation`], interleaved.
-fn activation4(raw: [&[f64]; 4], fs: f64, mvc: [f64; 4], params: &EmgParams) -> Vec<Vec<f64>> {
+/// `L` equally long channels (n ≥ 2) through [`emg_activation`],
+/// interleaved, each in a single buffer of `n + 2·pad` samples: the odd
+/// extension of the raw signal, high-pass forward and backward, rectified
+/// and re-padded in place (the same odd extension `filtfilt` makes of its
+/// input), low-pass forward and backward, then shifted to the front while
+/// divided by the MVC. The arithmetic per sample is that of
+/// [`Biquad::filtfilt`] on each stage, in the same order, so the result is
+/// the same bit for bit; only one allocation per channel.
+fn activation_lanes<const L: usize>(
+    raw: [&[f64]; L],
+    fs: f64,
+    mvc: [f64; L],
+    params: &EmgParams,
+) -> [Vec<f64>; L] {
     let n = raw[0].len();
     let nyq = fs / 2.0;
     let pad = 9.min(n - 1);
-    let mut ext: [Vec<f64>; 4] = Default::default();
-    for k in 0..4 {
-        Biquad::odd_extension(raw[k], pad, |v| v, &mut ext[k]);
-    }
+    let mut buf: [Vec<f64>; L] = std::array::from_fn(|k| {
+        let mut b = Vec::new();
+        Biquad::odd_extension(raw[k], pad, |v| v, &mut b);
+        b
+    });
     if params.highpass_hz > 0.0 && params.highpass_hz < nyq {
         let hp = Biquad::butter_highpass(params.highpass_hz, fs);
-        hp.run4(&mut ext, false);
-        hp.run4(&mut ext, true);
+        hp.run_lanes(&mut buf, false);
+        hp.run_lanes(&mut buf, true);
     }
-    let mut env: [Vec<f64>; 4] = Default::default();
-    for k in 0..4 {
-        Biquad::odd_extension(&ext[k][pad..pad + n], pad, f64::abs, &mut env[k]);
+    for b in buf.iter_mut() {
+        // |x| of the interior, then the odd extension of the rectified
+        // interior: 2 x[0] − x[i] before, 2 x[n−1] − x[n−1−i] after.
+        let interior = &mut b[pad..pad + n];
+        interior.iter_mut().for_each(|v| *v = v.abs());
+        let (first, last) = (b[pad], b[pad + n - 1]);
+        for i in 1..=pad {
+            b[pad - i] = 2.0 * first - b[pad + i];
+            b[pad + n - 1 + i] = 2.0 * last - b[pad + n - 1 - i];
+        }
     }
     if params.lowpass_hz > 0.0 && params.lowpass_hz < nyq {
         let lp = Biquad::butter_lowpass(params.lowpass_hz, fs);
-        lp.run4(&mut env, false);
-        lp.run4(&mut env, true);
+        lp.run_lanes(&mut buf, false);
+        lp.run_lanes(&mut buf, true);
     }
-    (0..4)
-        .map(|k| env[k][pad..pad + n].iter().map(|v| v / mvc[k]).collect())
-        .collect()
+    for (b, m) in buf.iter_mut().zip(mvc) {
+        // Forward, so every source sample is read before it is overwritten.
+        for i in 0..n {
+            b[i] = b[i + pad] / m;
+        }
+        b.truncate(n);
+    }
+    buf
 }
 
 impl Biquad {
-    /// [`Biquad::run`] (or [`Biquad::run_backward`]) on four equally long
+    /// [`Biquad::run`] (or [`Biquad::run_backward`]) on `L` equally long
     /// signals at once; the same arithmetic in the same order per signal.
-    fn run4(&self, x: &mut [Vec<f64>; 4], backward: bool) {
+    fn run_lanes<const L: usize>(&self, x: &mut [Vec<f64>; L], backward: bool) {
         let n = x[0].len();
         if n == 0 {
             return;
@@ -247,31 +254,45 @@ impl Biquad {
         let [b0, b1, b2] = self.b;
         let [a1, a2] = self.a;
         let g = self.dc_gain();
-        let mut z1 = [0.0; 4];
-        let mut z2 = [0.0; 4];
+        let mut z1 = [0.0; L];
+        let mut z2 = [0.0; L];
         let start = if backward { n - 1 } else { 0 };
-        for k in 0..4 {
+        for k in 0..L {
             let x0 = x[k][start];
             let y0 = g * x0;
             z2[k] = b2 * x0 - a2 * y0;
             z1[k] = y0 - b0 * x0;
         }
-        let [s0, s1, s2, s3] = x;
-        let (s0, s1, s2, s3) = (&mut s0[..n], &mut s1[..n], &mut s2[..n], &mut s3[..n]);
-        for j in 0..n {
-            let i = if backward { n - 1 - j } else { j };
-            let xs = [s0[i], s1[i], s2[i], s3[i]];
-            let mut ys = [0.0; 4];
-            for k in 0..4 {
-                let y = b0 * xs[k] + z1[k];
-                z1[k] = b1 * xs[k] - a1 * y + z2[k];
-                z2[k] = b2 * xs[k] - a2 * y;
-                ys[k] = y;
-            }
-            s0[i] = ys[0];
-            s1[i] = ys[1];
-            s2[i] = ys[2];
-            s3[i] = ys[3];
+        let c = [b0, b1, b2, a1, a2];
+        if backward {
+            lanes_pass(x, (0..n).rev(), c, z1, z2);
+        } else {
+            lanes_pass(x, 0..n, c, z1, z2);
+        }
+    }
+}
+
+/// One pass of the biquad recursion over `L` signals at the indices
+/// `idx` (transposed direct form II), from the states `z1`, `z2`; the
+/// states are locals so that they stay in registers.
+#[inline(always)]
+fn lanes_pass<const L: usize>(
+    x: &mut [Vec<f64>; L],
+    idx: impl Iterator<Item = usize>,
+    [b0, b1, b2, a1, a2]: [f64; 5],
+    mut z1: [f64; L],
+    mut z2: [f64; L],
+) {
+    let n = x[0].len();
+    let s: [&mut [f64]; L] = x.each_mut().map(|v| &mut v[..n]);
+    for i in idx {
+        let xs: [f64; L] = std::array::from_fn(|k| s[k][i]);
+        for k in 0..L {
+            let xi = xs[k];
+            let y = b0 * xi + z1[k];
+            z1[k] = b1 * xi - a1 * y + z2[k];
+            z2[k] = b2 * xi - a2 * y;
+            s[k][i] = y;
         }
     }
 }
@@ -352,26 +373,75 @@ mod tests {
         }
     }
 
+    /// The activation as separate passes with a copy per stage (the first
+    /// implementation): odd extension, high-pass forward and backward,
+    /// rectified copy with a new odd extension, low-pass forward and
+    /// backward, interior divided by the MVC.
+    fn activation_by_copies(raw: &[f64], fs: f64, mvc: f64, params: &EmgParams) -> Vec<f64> {
+        let n = raw.len();
+        let nyq = fs / 2.0;
+        let pad = 9.min(n - 1);
+        let mut ext = Vec::new();
+        Biquad::odd_extension(raw, pad, |v| v, &mut ext);
+        if params.highpass_hz > 0.0 && params.highpass_hz < nyq {
+            let hp = Biquad::butter_highpass(params.highpass_hz, fs);
+            hp.run(&mut ext);
+            hp.run_backward(&mut ext);
+        }
+        let mut env = Vec::new();
+        Biquad::odd_extension(&ext[pad..pad + n], pad, f64::abs, &mut env);
+        if params.lowpass_hz > 0.0 && params.lowpass_hz < nyq {
+            let lp = Biquad::butter_lowpass(params.lowpass_hz, fs);
+            lp.run(&mut env);
+            lp.run_backward(&mut env);
+        }
+        env[pad..pad + n].iter().map(|v| v / mvc).collect()
+    }
+
     #[test]
-    fn four_channels_at_once_equal_one_at_a_time() {
+    fn channels_interleaved_equal_one_at_a_time_bit_for_bit() {
         let fs = 1000.0;
-        let chans: Vec<Vec<f64>> = (0..6)
+        // 13 channels: a group of eight, one of four, one alone; and short
+        // channels (n = 2, 5: the padding is shorter than 9).
+        let chans: Vec<Vec<f64>> = (0..13)
             .map(|c| {
                 (0..2000)
-                    .map(|k| ((k * (c + 3)) as f64 * 0.37).sin() + 0.1 * c as f64)
+                    .map(|k| ((k * (c + 3)) as f64 * 0.37).sin() + 0.1 * c as f64 - 0.3)
                     .collect()
             })
             .collect();
         let refs: Vec<&[f64]> = chans.iter().map(Vec::as_slice).collect();
-        let mvc = [0.5, 1.0, 2.0, 0.7, 0.9, 1.1];
-        let p = EmgParams::default();
-        let many = emg_activations(&refs, fs, &mvc, &p);
-        for c in 0..6 {
-            assert_eq!(
-                many[c],
-                emg_activation(&chans[c], fs, mvc[c], &p),
-                "channel {c}"
-            );
+        let mvc: Vec<f64> = (0..13).map(|c| 0.5 + 0.1 * c as f64).collect();
+        for p in [
+            EmgParams::default(),
+            EmgParams {
+                highpass_hz: 0.0,
+                lowpass_hz: 6.0,
+            },
+            EmgParams {
+                highpass_hz: 20.0,
+                lowpass_hz: 0.0,
+            },
+        ] {
+            let many = emg_activations(&refs, fs, &mvc, &p);
+            for c in 0..13 {
+                let want = activation_by_copies(&chans[c], fs, mvc[c], &p);
+                let one = emg_activation(&chans[c], fs, mvc[c], &p);
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&many[c]), bits(&want), "channel {c} {p:?}");
+                assert_eq!(bits(&one), bits(&want), "channel {c} {p:?}");
+            }
+            for n in [2, 3, 5, 10] {
+                let short: Vec<&[f64]> = refs.iter().map(|r| &r[..n]).collect();
+                let many = emg_activations(&short, fs, &mvc, &p);
+                for c in 0..13 {
+                    assert_eq!(
+                        many[c],
+                        activation_by_copies(short[c], fs, mvc[c], &p),
+                        "n = {n}, channel {c}"
+                    );
+                }
+            }
         }
     }
 
