@@ -143,7 +143,7 @@ fn kinesthetic_wiping_is_recorded_and_analysed_to_the_wiping_strategy() {
 #[test]
 fn a_lost_connection_keeps_the_completed_trials_and_names_the_cut_one() {
     let dir = tempfile::tempdir().unwrap();
-    let r = recipe(dir.path(), free_port(), &[]);
+    let r = recipe(dir.path(), free_port(), &[("demo_s = 4.5", "demo_s = 3.0")]);
     let mut emu = emulator(&r);
     let out = dir.path().join("demos");
     let rec = Command::new(bin())

@@ -688,8 +688,11 @@ mod tests {
         s
     }
 
-    /// Moves 2 s, rests 1.5 s, moves 3 s, rests: two demonstrations, each
-    /// ending `post_s` after its last motion.
+    /// Moves 2 s, rests 1.5 s, moves 3 s, rests (0.2 m/s, threshold 0.05):
+    /// two demonstrations. The low-passed speed (τ = 50 ms) crosses the
+    /// threshold ln(4/3) τ ≈ 14 ms after the motion begins and ln 4 · τ ≈
+    /// 69 ms after it stops; each begins `pre_s` before the first and ends
+    /// `post_s` after the last crossing.
     #[test]
     fn splits_by_rest() {
         let (tx, rx) = sync_channel(100_000);
@@ -702,7 +705,7 @@ mod tests {
         for k in 0..9000 {
             let t = k as f64 * 1e-3;
             let v = if (0.5..2.5).contains(&t) || (4.0..7.0).contains(&t) {
-                0.05
+                0.2
             } else {
                 0.0
             };
@@ -717,8 +720,9 @@ mod tests {
             })
             .collect();
         assert_eq!(ends.len(), 2, "{ends:?}");
-        assert!((ends[0].1 - (2.499 + 0.2)).abs() < 1e-9, "{ends:?}");
-        assert!((ends[1].1 - (6.999 + 0.2)).abs() < 1e-9, "{ends:?}");
+        let (on, off) = (0.05 * (4.0f64 / 3.0).ln(), 0.05 * 4.0f64.ln());
+        assert!((ends[0].1 - (2.499 + off + 0.2)).abs() < 3e-3, "{ends:?}");
+        assert!((ends[1].1 - (6.999 + off + 0.2)).abs() < 3e-3, "{ends:?}");
         // The first sample of each is `pre_s` before its motion.
         let first: Vec<f64> = msgs
             .windows(2)
@@ -727,8 +731,8 @@ mod tests {
                 _ => None,
             })
             .collect();
-        assert!((first[0] - 0.3).abs() < 1.5e-3, "{first:?}");
-        assert!((first[1] - 3.8).abs() < 1.5e-3, "{first:?}");
+        assert!((first[0] - (0.5 + on - 0.2)).abs() < 3e-3, "{first:?}");
+        assert!((first[1] - (4.0 + on - 0.2)).abs() < 3e-3, "{first:?}");
         assert_eq!(r.completed(), 2);
     }
 
@@ -746,7 +750,7 @@ mod tests {
         let key = AtomicU32::new(0);
         for k in 0..3000 {
             let t = k as f64 * 1e-3;
-            let v = if (0.5..0.9).contains(&t) { 0.05 } else { 0.0 };
+            let v = if (0.5..0.9).contains(&t) { 0.2 } else { 0.0 };
             r.on_state(&state(t, 0.0, v), &key);
         }
         assert!(rx
