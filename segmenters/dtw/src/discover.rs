@@ -41,6 +41,10 @@ pub struct Discovery {
     pub channel: String,
     /// True when the repetitions are separated by rests.
     pub rests: bool,
+    /// Continuous motion: the motion channel at whose maxima the template
+    /// starts and ends (the segmenter snaps the ends of every match to the
+    /// nearest maximum of it, [`crate::segmenter`]).
+    pub feature: Option<String>,
 }
 
 /// A channel's samples (clock, values) in a trial.
@@ -252,21 +256,24 @@ pub fn discover(t: &Trial, channels: &[String]) -> Result<Discovery, String> {
             .collect();
     }
     let time = |i: f64| k.t0 + (i + 0.5) / k.rate;
-    if quiet.len() >= 2 {
-        // From the middle of one rest to the middle of the next: the pair
-        // whose spacing is closest to the period.
-        let mids: Vec<f64> = quiet.iter().map(|q| 0.5 * (q[0] + q[1]) as f64).collect();
-        let (j, _) = mids
-            .windows(2)
-            .enumerate()
-            .map(|(j, m)| (j, ((m[1] - m[0]) - pl).abs()))
-            .min_by(|a, b| a.1.total_cmp(&b.1))
-            .expect("two rests");
+    // From the middle of one rest to the middle of the next: the pair
+    // whose spacing is closest to the period, if it is within 0.5–1.6
+    // periods (two runs far apart are a rest before and after the whole
+    // activity, not the rests between repetitions).
+    let mids: Vec<f64> = quiet.iter().map(|q| 0.5 * (q[0] + q[1]) as f64).collect();
+    let pair = mids
+        .windows(2)
+        .enumerate()
+        .map(|(j, m)| (j, ((m[1] - m[0]) - pl).abs()))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .filter(|&(_, e)| e <= 0.6 * pl && quiet.len() >= 2);
+    if let Some((j, _)) = pair {
         return Ok(Discovery {
             template: [time(mids[j]), time(mids[j + 1])],
             period: per,
             channel: name,
             rests: true,
+            feature: None,
         });
     }
     // Continuous: maxima of the most energetic repeating motion channel.
@@ -290,8 +297,9 @@ pub fn discover(t: &Trial, channels: &[String]) -> Result<Discovery, String> {
         }
     }
     let (t0w, t1w) = (time(w[0] as f64), time(w[1] as f64 - 1.0));
-    let tpl = match pick.and_then(|(c, _)| samples(t, c)) {
-        Some((tt, y)) => {
+    let mut feature = None;
+    let tpl = match pick.and_then(|(c, _)| samples(t, c).map(|s| (c, s))) {
+        Some((c, (tt, y))) => {
             let argmax = |a: f64, b: f64| -> Option<f64> {
                 let i0 = tt.partition_point(|&x| x < a);
                 let i1 = tt.partition_point(|&x| x <= b);
@@ -303,7 +311,10 @@ pub fn discover(t: &Trial, channels: &[String]) -> Result<Discovery, String> {
             let s = argmax(t0w + ps, t0w + 2.0 * ps);
             let e = s.and_then(|s| argmax(s + 0.6 * ps, s + 1.4 * ps));
             match (s, e) {
-                (Some(s), Some(e)) if e > s && e <= t1w + 0.25 * ps => [s, e],
+                (Some(s), Some(e)) if e > s && e <= t1w + 0.25 * ps => {
+                    feature = Some(c.clone());
+                    [s, e]
+                }
                 _ => [t0w, (t0w + ps).min(t1w)],
             }
         }
@@ -314,5 +325,6 @@ pub fn discover(t: &Trial, channels: &[String]) -> Result<Discovery, String> {
         period: per,
         channel: name,
         rests: false,
+        feature,
     })
 }

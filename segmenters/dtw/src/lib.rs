@@ -22,6 +22,7 @@ pub mod dtw;
 pub mod segmenter;
 pub mod simd;
 pub mod spring;
+pub mod subsequence;
 pub mod synth;
 
 /// Plugins this crate registers, as `(stage table, name)`; the

@@ -37,6 +37,7 @@ use taskframe_core::{Axis, Error, RecipeError, Segment, Trial};
 
 use crate::dtw::{warping_path_nd, Cost, Options, Series};
 use crate::spring::{Spring, SpringOptions};
+use crate::subsequence::Corridor;
 
 /// How a found segment is mapped onto the phase grid.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
@@ -153,6 +154,12 @@ pub struct DtwParams {
     pub min_force_correlation: f64,
     /// Reject matches outside the active windows ([`crate::discover`]).
     pub active_only: bool,
+    /// Matching runs on a clock decimated from `rate_hz` by the integer
+    /// factor `q = max(1, ⌊m / template_samples⌋)` (m: template samples at
+    /// `rate_hz`), so that the template has about this many samples; the
+    /// ends of every match are then refined at `rate_hz`. 0: match at
+    /// `rate_hz`.
+    pub template_samples: usize,
 }
 
 impl Default for DtwParams {
@@ -174,6 +181,7 @@ impl Default for DtwParams {
             template_from_bounds: false,
             min_force_correlation: 0.5,
             active_only: true,
+            template_samples: 40,
         }
     }
 }
@@ -203,6 +211,12 @@ pub const PARAMS: &[ParamDoc] = &[
         ty: "bool",
         default: "true",
         doc: "reject matches outside the active windows (where the motion is energetic and repeats at the period)",
+    },
+    ParamDoc {
+        name: "template_samples",
+        ty: "integer",
+        default: "40",
+        doc: "match on a clock decimated from `rate_hz` so that the template has about this many samples (ends refined at `rate_hz`); 0: match at `rate_hz`",
     },
     ParamDoc {
         name: "template_trial",
@@ -561,18 +575,29 @@ impl DtwSegmenter {
             }
             out
         };
+        // Coarse to fine: the search runs on block means of q samples
+        // (coarse sample K stands for the samples K q … K q + q − 1), each
+        // match is then refined at `rate_hz` inside a corridor around its
+        // coarse path ([`crate::subsequence`]).
+        let q = match p.template_samples {
+            0 => 1,
+            n => (m / n).max(1),
+        };
+        let block = |z: &[f64]| -> Vec<f64> { block_means(z, d, q) };
+        let mc = m.div_ceil(q);
         let band = p.band.map(|b| (b * m as f64).round() as usize);
+        let band_c = p.band.map(|b| (b * mc as f64).round() as usize);
         let spring_opts = |self_scale: f64| SpringOptions {
-            threshold: p.threshold * m as f64 * self_scale,
+            threshold: p.threshold * mc as f64 * self_scale,
             cost: Cost::Squared,
-            band,
-            min_len: ((p.min_length * m as f64).ceil() as usize).max(2),
-            max_len: (p.max_length * m as f64).floor() as usize,
+            band: band_c,
+            min_len: ((p.min_length * mc as f64).ceil() as usize).max(2),
+            max_len: (p.max_length * mc as f64).floor() as usize,
         };
         let search =
             |z: &[f64], tpl: &[f64], opts: SpringOptions| -> (Vec<crate::spring::Match>, f64) {
                 let tpl_s = Series::trusted(tpl, d);
-                let mut sp = Spring::new(tpl_s, opts);
+                let mut sp = Spring::new(tpl_s, opts).with_overlap(2 * usize::from(q > 1));
                 let mut found = Vec::new();
                 for row in z.chunks_exact(d) {
                     found.extend(sp.push(row));
@@ -595,23 +620,25 @@ impl DtwSegmenter {
                         (mu, sc)
                     })
                     .collect();
-                let tpl1 = znorm(&raw_tpl, &maps1[ti]);
-                let s1: f64 = keep
-                    .iter()
-                    .map(|&c| (tsd[c] / maps1[ti].1[c]).powi(2))
-                    .sum();
+                let tpl1 = block(&znorm(&raw_tpl, &maps1[ti]));
+                let s1 = total_variance(&tpl1, d);
                 // Pass 2 uses the statistics of each trial's pass-1
                 // repetitions (independent of its rest fraction).
                 raws.iter()
                     .zip(maps1)
                     .map(|(raw, map1)| {
-                        let (found, _) = search(&znorm(raw, &map1), &tpl1, spring_opts(s1));
+                        let (found, _) = search(&block(&znorm(raw, &map1)), &tpl1, spring_opts(s1));
                         if found.is_empty() {
                             return map1;
                         }
+                        let n = raw.len() / d0;
                         let rows: Vec<f64> = found
                             .iter()
-                            .flat_map(|f| raw[f.start * d0..(f.end + 1) * d0].iter().copied())
+                            .flat_map(|f| {
+                                raw[(f.start * q).min(n) * d0..((f.end + 1) * q).min(n) * d0]
+                                    .iter()
+                                    .copied()
+                            })
                             .collect();
                         let (mu, sd) = stats(&rows, d0);
                         let sc = floored(&mu, &sd);
@@ -621,10 +648,14 @@ impl DtwSegmenter {
             }
         };
         let tpl = znorm(&raw_tpl, &tmap);
+        let tpl_c = block(&tpl);
         let self_scale: f64 = keep.iter().map(|&c| (tsd[c] / tmap.1[c]).powi(2)).sum();
+        let self_c = total_variance(&tpl_c, d);
         let tpl_s = Series::new(&tpl, d)
             .map_err(|e| Error::stage("segmenter", format!("dtw: template: {e}")))?;
+        let tpl_cs = Series::trusted(&tpl_c, d);
         let norm = m as f64 * self_scale;
+        let norm_c = mc as f64 * self_c;
         let tpl_stats = stats(&tpl, d);
         let force_cols: Vec<usize> = keep
             .iter()
@@ -632,6 +663,12 @@ impl DtwSegmenter {
             .filter(|(_, &c)| FORCE.contains(&channels[c].as_str()))
             .map(|(j, _)| j)
             .collect();
+        let path_opts = |band: Option<usize>| Options {
+            cost: Cost::Squared,
+            band,
+            root: false,
+        };
+        let mut corridor = Corridor::new();
         let mut out = Vec::with_capacity(trials.len());
         let mut report = SegmentationReport {
             method: "dtw".into(),
@@ -640,8 +677,16 @@ impl DtwSegmenter {
         };
         for (k, trial) in trials.iter().enumerate() {
             let clock = &clocks[k];
+            let n = clock.len();
             let z = znorm(&raws[k], &maps[k]);
-            let (found, lowest) = search(&z, &tpl, spring_opts(self_scale));
+            let zc_own;
+            let zc: &[f64] = if q > 1 {
+                zc_own = block(&z);
+                &zc_own
+            } else {
+                &z
+            };
+            let nc = zc.len() / d;
             let tried = || {
                 match &discovered {
                 Some(dsc) => format!(
@@ -651,19 +696,6 @@ impl DtwSegmenter {
                 None => String::new(),
             }
             };
-            if found.is_empty() {
-                let low = lowest / norm;
-                return Err(self.err(
-                    "threshold",
-                    format!(
-                        "no repetition of the template found in trial `{}`: lowest normalised distance {} > threshold = {} (raise `threshold`, or check `channels`/`template`){}",
-                        trial.name,
-                        if low.is_finite() { format!("{low:.3}") } else { "(none of admissible length)".into() },
-                        p.threshold,
-                        tried()
-                    ),
-                ));
-            }
             let (period_s, windows) = if p.active_only {
                 match crate::discover::trial_period(trial, &channels) {
                     Some((_, per, kc)) => (
@@ -675,18 +707,62 @@ impl DtwSegmenter {
             } else {
                 (discovered.as_ref().map(|d| d.period.period_s), Vec::new())
             };
-            let mut segs = Vec::with_capacity(found.len());
+            // The search runs separately inside each active window and in
+            // each stretch between them, so that a match in a rest or an
+            // approach (rejected below) cannot shadow a repetition next to
+            // it.
+            let cidx = |t: f64| -> usize {
+                let i = clock.partition_point(|&c| c < t);
+                (i / q).min(nc)
+            };
+            let mut pieces: Vec<([usize; 2], bool)> = Vec::new();
+            let mut at = 0usize;
+            for w in &windows {
+                let (a, b) = (cidx(w[0]).max(at), cidx(w[1]));
+                if b <= a {
+                    continue;
+                }
+                if a > at {
+                    pieces.push(([at, a], false));
+                }
+                pieces.push(([a, b], true));
+                at = b;
+            }
+            if at < nc {
+                pieces.push(([at, nc], windows.is_empty()));
+            }
+            let mut found = Vec::new();
+            let mut lowest = f64::INFINITY;
+            for ([a, b], inside) in pieces {
+                let (f, low) = search(&zc[a * d..b * d], &tpl_c, spring_opts(self_c));
+                lowest = lowest.min(low);
+                found.extend(f.into_iter().map(|mut f| {
+                    f.start += a;
+                    f.end += a;
+                    (f, inside)
+                }));
+            }
+            if found.is_empty() {
+                let low = lowest / norm_c;
+                return Err(self.err(
+                    "threshold",
+                    format!(
+                        "no repetition of the template found in trial `{}`: lowest normalised distance {} > threshold = {} (raise `threshold`, or check `channels`/`template`){}",
+                        trial.name,
+                        if low.is_finite() { format!("{low:.3}") } else { "(none of admissible length)".into() },
+                        p.threshold,
+                        tried()
+                    ),
+                ));
+            }
+            let mut segs: Vec<Found> = Vec::with_capacity(found.len());
             let mut rejected = Vec::new();
-            for f in found {
-                let (start, end) = (clock[f.start], clock[f.end]);
-                if !windows.is_empty()
-                    && !windows
-                        .iter()
-                        .any(|w| start >= w[0] - 1e-9 && end <= w[1] + 1e-9)
-                {
+            for (f, inside) in found {
+                if !inside {
+                    let (a, b) = ((f.start * q).min(n - 1), ((f.end + 1) * q).min(n) - 1);
                     rejected.push(Rejected {
-                        start,
-                        end,
+                        start: clock[a],
+                        end: clock[b],
                         reason: format!(
                             "outside the active windows {} (normalised distance {:.3})",
                             windows
@@ -694,14 +770,71 @@ impl DtwSegmenter {
                                 .map(|w| format!("[{:.2}, {:.2}] s", w[0], w[1]))
                                 .collect::<Vec<_>>()
                                 .join(", "),
-                            f.distance / norm
+                            f.distance / norm_c
                         ),
                     });
                     continue;
                 }
+                // Full-rate refinement: the best subsequence match inside
+                // the corridor around the coarse path.
+                let (fs, fe, dist) = if q > 1 {
+                    let cp = warping_path_nd(
+                        tpl_cs,
+                        Series::trusted(&zc[f.start * d..(f.end + 1) * d], d),
+                        &path_opts(band_c),
+                    )
+                    .map_err(|e| Error::stage("segmenter", format!("dtw: {e}")))?;
+                    let j0 = (f.start * q).saturating_sub(q);
+                    let j1 = ((f.end + 2) * q).min(n);
+                    corridor.project(&cp.path, q, f.start * q - j0, q, m, j1 - j0);
+                    match corridor.matched(&z[j0 * d..j1 * d], &tpl, d) {
+                        Some(r) => (j0 + r.start, j0 + r.end, r.distance),
+                        // No path in the corridor: the coarse bounds.
+                        None => (
+                            (f.start * q).min(n - 1),
+                            ((f.end + 1) * q).min(n) - 1,
+                            f.distance * (m as f64 / mc as f64),
+                        ),
+                    }
+                } else {
+                    (f.start, f.end, f.distance)
+                };
+                let len = fe + 1 - fs;
+                if len < 2 {
+                    continue;
+                }
+                let (start, end) = (clock[fs], clock[fe]);
+                let seg_z = &z[fs * d..(fe + 1) * d];
+                // The alignment (shapes, not levels: level-matched
+                // segment), for the warp and the force check.
+                let need_path = p.align == Align::Dtw || !force_cols.is_empty();
+                let path: Option<Vec<(usize, usize)>> = if need_path {
+                    let seg = level_matched(seg_z, &tpl_stats, d);
+                    if q > 1 {
+                        let base = fs - ((f.start * q).saturating_sub(q));
+                        let rel: Vec<(usize, usize)> = corridor
+                            .path
+                            .iter()
+                            .map(|&(i, j)| (i, j.saturating_sub(base)))
+                            .collect();
+                        corridor.project(&rel, 1, 0, 2 * q, m, len);
+                        Some(pinned_path(&mut corridor, &seg, &tpl, d, &rel))
+                    } else {
+                        let a = warping_path_nd(tpl_s, Series::trusted(&seg, d), &path_opts(band))
+                            .map_err(|e| Error::stage("segmenter", format!("dtw: {e}")))?;
+                        Some(a.path)
+                    }
+                } else {
+                    None
+                };
                 if p.min_force_correlation > 0.0 && !force_cols.is_empty() {
-                    let r =
-                        profile_correlation(&tpl, &z[f.start * d..(f.end + 1) * d], d, &force_cols);
+                    let r = path_correlation(
+                        &tpl,
+                        seg_z,
+                        d,
+                        &force_cols,
+                        path.as_deref().unwrap_or(&[]),
+                    );
                     if r < p.min_force_correlation {
                         rejected.push(Rejected {
                             start,
@@ -716,27 +849,19 @@ impl DtwSegmenter {
                 }
                 let warp = match p.align {
                     Align::Linear => None,
-                    Align::Dtw => {
-                        let seg = level_matched(&z[f.start * d..(f.end + 1) * d], &tpl_stats, d);
-                        let seg_s = Series::new(&seg, d)
-                            .map_err(|e| Error::stage("segmenter", format!("dtw: segment: {e}")))?;
-                        let a = warping_path_nd(
-                            tpl_s,
-                            seg_s,
-                            &Options {
-                                cost: Cost::Squared,
-                                band,
-                                root: false,
-                            },
-                        )
-                        .map_err(|e| Error::stage("segmenter", format!("dtw: {e}")))?;
-                        Some(warp_from_path(&a.path, m, &clock[f.start..=f.end]))
-                    }
+                    Align::Dtw => path
+                        .as_ref()
+                        .map(|pa| warp_from_path(pa, m, &clock[fs..=fe])),
                 };
                 segs.push(Found {
                     segment: Segment { start, end, warp },
-                    distance: f.distance / norm,
+                    distance: dist / norm,
                 });
+            }
+            if let Some(c) = discovered.as_ref().and_then(|d| d.feature.as_deref()) {
+                if let Some(col) = trial.motion.column(c) {
+                    snap_to_maxima(&mut segs, &trial.motion.t, col);
+                }
             }
             if segs.is_empty() {
                 return Err(Error::stage(
@@ -802,6 +927,170 @@ fn profile_correlation(tpl: &[f64], seg: &[f64], d: usize, cols: &[usize]) -> f6
             sxy += (x - ma) * (y - mb);
             sxx += (x - ma) * (x - ma);
             syy += (y - mb) * (y - mb);
+        }
+    }
+    if sxx <= 0.0 || syy <= 0.0 {
+        return if sxx <= 0.0 && syy <= 0.0 { 1.0 } else { 0.0 };
+    }
+    sxy / (sxx * syy).sqrt()
+}
+
+/// Moves the ends of every segment to the nearest maximum of `y` (samples
+/// at times `t`): among the samples within `±0.35` of the segment's
+/// duration of the end, those within 0.2 % of the segment's range of `y`
+/// of the largest value there, the one nearest the end. Where a stroke
+/// leaves or reaches a rest at its maximum, this is where the motion
+/// leaves or reaches the flat stretch, which a subsequence match, free to
+/// drop samples that cost little either way, otherwise places inside the
+/// eased part of the stroke. Consecutive segments that then overlap or
+/// leave a gap shorter than a fifth of their duration (too short for a
+/// rest) share one cut, at the higher of the two maxima; the warp is
+/// mapped affinely onto the new ends.
+fn snap_to_maxima(segs: &mut [Found], t: &[f64], y: &[f64]) {
+    let n = t.len().min(y.len());
+    if n < 3 {
+        return;
+    }
+    let at = |v: f64| t[..n].partition_point(|&x| x < v).min(n - 1);
+    let snap = |v: f64, dur: f64, tol: f64| -> f64 {
+        let r = 0.35 * dur;
+        let (i0, i1) = (at(v - r), at(v + r));
+        if i1 <= i0 {
+            return v;
+        }
+        let ext = y[i0..=i1].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let k0 = at(v);
+        (i0..=i1)
+            .filter(|&k| y[k] >= ext - tol)
+            .min_by_key(|&k| k.abs_diff(k0))
+            .map_or(v, |k| t[k])
+    };
+    let old: Vec<(f64, f64)> = segs
+        .iter()
+        .map(|f| (f.segment.start, f.segment.end))
+        .collect();
+    for f in segs.iter_mut() {
+        let s = &mut f.segment;
+        let dur = s.end - s.start;
+        let (a, b) = (at(s.start), at(s.end));
+        let (lo, hi) = y[a..=b.max(a)]
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+                (l.min(*v), h.max(*v))
+            });
+        let tol = 0.002 * (hi - lo);
+        s.start = snap(s.start, dur, tol);
+        s.end = snap(s.end, dur, tol);
+    }
+    for i in 1..segs.len() {
+        let (pe, ns) = (segs[i - 1].segment.end, segs[i].segment.start);
+        let dur = (segs[i].segment.end - ns).min(pe - segs[i - 1].segment.start);
+        if ns < pe || ns - pe < 0.2 * dur {
+            // Back to back (overlapping, or a gap too short for a rest):
+            // one cut, at the higher of the two maxima.
+            let cut = if y[at(pe)] >= y[at(ns)] { pe } else { ns };
+            segs[i - 1].segment.end = cut;
+            segs[i].segment.start = cut;
+        }
+    }
+    for (f, (a0, b0)) in segs.iter_mut().zip(old) {
+        let s = &mut f.segment;
+        if s.end.partial_cmp(&s.start) != Some(std::cmp::Ordering::Greater) {
+            (s.start, s.end) = (a0, b0);
+        }
+        let (a, b) = (s.start, s.end);
+        if let Some(w) = s.warp.as_mut() {
+            let g = (b - a) / (b0 - a0).max(1e-12);
+            for v in w.iter_mut() {
+                *v = a + (*v - a0) * g;
+            }
+            if let Some(l) = w.last_mut() {
+                *l = b;
+            }
+            w[0] = a;
+        }
+    }
+}
+
+/// Block means of `q` consecutive rows of a row-major n × d block (the
+/// last block may be shorter): row `K` of the result stands for rows
+/// `K q … K q + q − 1`. `q = 1`: a copy.
+fn block_means(z: &[f64], d: usize, q: usize) -> Vec<f64> {
+    let n = z.len() / d;
+    let nc = n.div_ceil(q);
+    let mut out = vec![0.0; nc * d];
+    for (k, o) in out.chunks_exact_mut(d).enumerate() {
+        let (a, b) = (k * q, ((k + 1) * q).min(n));
+        for row in z[a * d..b * d].chunks_exact(d) {
+            for (v, x) in o.iter_mut().zip(row) {
+                *v += x;
+            }
+        }
+        let w = 1.0 / (b - a) as f64;
+        o.iter_mut().for_each(|v| *v *= w);
+    }
+    out
+}
+
+/// Sum over the channels of the population variance of a row-major n × d
+/// block: the self-scale `S` of a normalised template.
+fn total_variance(z: &[f64], d: usize) -> f64 {
+    let (_, sd) = stats(z, d);
+    sd.iter().map(|s| s * s).sum()
+}
+
+/// The DTW path of template `tpl` (m × d) onto the whole of segment `seg`
+/// (n × d) inside the corridor set on `c` (a full-rate path `guide` of the
+/// same pair, widened): both ends pinned, so that the warp runs from the
+/// segment's start to its end. Falls back to `guide` when the corridor
+/// holds no pinned path.
+fn pinned_path(
+    c: &mut Corridor,
+    seg: &[f64],
+    tpl: &[f64],
+    d: usize,
+    guide: &[(usize, usize)],
+) -> Vec<(usize, usize)> {
+    let n = seg.len() / d;
+    match c.pinned(seg, tpl, d) {
+        Some(_) if c.path.first() == Some(&(0, 0)) && c.path.last().map(|x| x.1) == Some(n - 1) => {
+            c.path.clone()
+        }
+        _ => guide.to_vec(),
+    }
+}
+
+/// Pearson correlation of the columns `cols` of a template (m × d) and a
+/// segment (n × d) over the pairs `(i, j)` of their DTW path (template
+/// sample `i` with segment sample `j`), each column centred on its mean
+/// over the path, all columns pooled; without a path the segment is
+/// resampled linearly onto the template's length. 1 when neither varies
+/// on those columns, 0 when only one does.
+fn path_correlation(
+    tpl: &[f64],
+    seg: &[f64],
+    d: usize,
+    cols: &[usize],
+    path: &[(usize, usize)],
+) -> f64 {
+    if path.len() < 2 {
+        return profile_correlation(tpl, seg, d, cols);
+    }
+    let (mut sxy, mut sxx, mut syy) = (0.0, 0.0, 0.0);
+    let k = path.len() as f64;
+    for &c in cols {
+        let (mut ma, mut mb) = (0.0, 0.0);
+        for &(i, j) in path {
+            ma += tpl[i * d + c];
+            mb += seg[j * d + c];
+        }
+        ma /= k;
+        mb /= k;
+        for &(i, j) in path {
+            let (x, y) = (tpl[i * d + c] - ma, seg[j * d + c] - mb);
+            sxy += x * y;
+            sxx += x * x;
+            syy += y * y;
         }
     }
     if sxx <= 0.0 || syy <= 0.0 {
@@ -890,6 +1179,15 @@ fn check(p: &DtwParams, src: &PluginParams) -> std::result::Result<(), RecipeErr
             format!(
                 "min_force_correlation = {}: expected a correlation in [-1, 1]",
                 p.min_force_correlation
+            ),
+        ));
+    }
+    if p.template_samples != 0 && p.template_samples < 8 {
+        return Err(src.error(
+            "template_samples",
+            format!(
+                "template_samples = {}: expected 0 (no decimation) or at least 8",
+                p.template_samples
             ),
         ));
     }

@@ -74,6 +74,7 @@ pub struct Spring {
     t: usize,
     best: Option<Match>,
     lowest: f64,
+    overlap: usize,
 }
 
 impl Spring {
@@ -92,7 +93,19 @@ impl Spring {
             t: 0,
             best: None,
             lowest: f64::INFINITY,
+            overlap: 0,
         }
+    }
+
+    /// Lets consecutive reported matches share up to `k` samples (default
+    /// 0, the paper's rule): a path starting at or after `t_e − k + 1`
+    /// counts as disjoint from the candidate ending at `t_e`. On a
+    /// decimated clock, back-to-back repetitions share the block that
+    /// holds their common boundary; with `k = 1` the better of two such
+    /// neighbours no longer displaces the other.
+    pub fn with_overlap(mut self, k: usize) -> Self {
+        self.overlap = k;
+        self
     }
 
     /// Template length m.
@@ -176,16 +189,18 @@ impl Spring {
         }
         let mut out = None;
         if let Some(b) = self.best {
+            // Paths starting after `cut` are disjoint from the candidate.
+            let cut = (b.end + 1).saturating_sub(self.overlap).max(b.start + 1) - 1;
             let done = self
                 .dn
                 .iter()
                 .zip(&self.sn)
-                .all(|(&d, &s)| d >= b.distance || s > b.end);
+                .all(|(&d, &s)| d >= b.distance || s > cut);
             if done {
                 out = Some(b);
                 self.best = None;
                 for (d, &s) in self.dn.iter_mut().zip(&self.sn) {
-                    if s <= b.end {
+                    if s <= cut {
                         *d = f64::INFINITY;
                     }
                 }

@@ -82,10 +82,13 @@ fn finds_every_repetition_within_two_percent_and_none_in_rests() {
 fn without_the_activity_and_force_checks_the_threshold_is_what_rejects_rests() {
     let (ts, truth) = trials(2);
     let want: usize = truth.iter().map(Vec::len).sum();
+    // At the full rate (no decimation) SPRING's loose matches reach into
+    // the rests; the coarse search at the defaults happens not to.
     let loose = DtwSegmenter::new(DtwParams {
         threshold: 50.0,
         active_only: false,
         min_force_correlation: 0.0,
+        template_samples: 0,
         ..given()
     })
     .unwrap();
@@ -101,6 +104,7 @@ fn without_the_activity_and_force_checks_the_threshold_is_what_rejects_rests() {
     // repetitions: the matches in rests are rejected, each with its reason.
     let checked = DtwSegmenter::new(DtwParams {
         threshold: 50.0,
+        template_samples: 0,
         ..given()
     })
     .unwrap();

@@ -1,0 +1,282 @@
+//! Subsequence DTW inside a corridor: the full-rate refinement of a match
+//! found on a decimated clock (coarse to fine, as FastDTW's projection,
+//! Salvador and Chan, "FastDTW: toward accurate dynamic time warping in
+//! linear time and space", Intelligent Data Analysis 2007, §3.2).
+//!
+//! Template `y_0 … y_{m−1}` and stream `x` (both row-major, `d` values per
+//! sample); row `i` of the cost matrix may only use stream columns
+//! `lo_i ≤ j ≤ hi_i` (the corridor, `lo` and `hi` non-decreasing). The
+//! match may start at any column of row 0 and end at any column of row
+//! `m − 1` (subsequence DTW, open begin and end):
+//! ```text
+//! D(0, j) = c(0, j)                                       (a fresh start)
+//! D(i, j) = c(i, j) + min( D(i−1, j−1), D(i−1, j), D(i, j−1) )
+//! result  = min_j D(m−1, j)
+//! ```
+//! with `c(i, j) = ‖x_j − y_i‖²` and +∞ outside the corridor, ties in the
+//! order diagonal, up, left (as [`crate::dtw`]). Work and memory
+//! `O(Σ_i (hi_i − lo_i + 1))`; the buffers of a [`Corridor`] are reused from
+//! call to call (no allocation once they have grown).
+
+/// Reusable buffers of a corridor match.
+#[derive(Debug, Clone, Default)]
+pub struct Corridor {
+    lo: Vec<usize>,
+    hi: Vec<usize>,
+    off: Vec<usize>,
+    acc: Vec<f64>,
+    back: Vec<u8>,
+    /// The last path, `(template index, stream index)` from start to end.
+    pub path: Vec<(usize, usize)>,
+}
+
+/// The result of [`Corridor::matched`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CorridorMatch {
+    /// First stream sample of the match.
+    pub start: usize,
+    /// Last stream sample of the match (inclusive).
+    pub end: usize,
+    /// Accumulated squared cost along the path.
+    pub distance: f64,
+}
+
+impl Corridor {
+    /// An empty workspace.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Sets the corridor from a coarse path `(I, J)` between a template and
+    /// a stream both decimated by `q` (coarse sample `K` stands for the
+    /// full-rate samples `K q … K q + q − 1`), shifted by `shift` stream
+    /// columns, widened by `radius` full-rate samples on each side and
+    /// clamped to the `m` template rows and `n` stream columns. `q = 1`
+    /// projects a full-rate path (a corridor of `radius` around it).
+    pub fn project(
+        &mut self,
+        coarse: &[(usize, usize)],
+        q: usize,
+        shift: usize,
+        radius: usize,
+        m: usize,
+        n: usize,
+    ) {
+        self.lo.clear();
+        self.hi.clear();
+        self.lo.resize(m, usize::MAX);
+        self.hi.resize(m, 0);
+        for &(ci, cj) in coarse {
+            let (r0, r1) = (ci * q, ((ci + 1) * q).min(m));
+            let c0 = cj * q + shift;
+            let c1 = c0 + q - 1;
+            for r in r0..r1 {
+                self.lo[r] = self.lo[r].min(c0);
+                self.hi[r] = self.hi[r].max(c1);
+            }
+        }
+        // Rows the coarse path did not reach (a template longer than its
+        // coarse blocks): inherit the previous row.
+        for r in 0..m {
+            if self.lo[r] == usize::MAX {
+                let (a, b) = if r > 0 {
+                    (self.lo[r - 1], self.hi[r - 1])
+                } else {
+                    (0, 0)
+                };
+                self.lo[r] = a;
+                self.hi[r] = b;
+            }
+        }
+        // Widen, keep monotone, clamp.
+        let last = n.saturating_sub(1);
+        for r in 0..m {
+            self.lo[r] = self.lo[r].saturating_sub(radius).min(last);
+            self.hi[r] = (self.hi[r] + radius).min(last);
+        }
+        for r in 1..m {
+            self.lo[r] = self.lo[r].max(self.lo[r - 1]);
+        }
+        for r in (0..m.saturating_sub(1)).rev() {
+            self.hi[r] = self.hi[r].min(self.hi[r + 1]);
+        }
+        for r in 0..m {
+            if self.hi[r] < self.lo[r] {
+                self.hi[r] = self.lo[r];
+            }
+        }
+    }
+
+    /// The best subsequence match of template `y` (m × d) in stream `x`
+    /// (n × d) within the corridor set by [`Corridor::project`] for the
+    /// same `m` and `n`; the path is left in [`Corridor::path`]. `None`
+    /// when no path exists inside the corridor.
+    pub fn matched(&mut self, x: &[f64], y: &[f64], d: usize) -> Option<CorridorMatch> {
+        self.run(x, y, d, false)
+    }
+
+    /// Like [`Corridor::matched`] but with both ends pinned: the path runs
+    /// from `(0, 0)` to `(m − 1, n − 1)` (plain DTW inside the corridor).
+    /// `None` when the corridor does not hold both corners.
+    pub fn pinned(&mut self, x: &[f64], y: &[f64], d: usize) -> Option<CorridorMatch> {
+        self.run(x, y, d, true)
+    }
+
+    fn run(&mut self, x: &[f64], y: &[f64], d: usize, pinned: bool) -> Option<CorridorMatch> {
+        let m = y.len() / d;
+        let n = x.len() / d;
+        if m == 0 || n == 0 || self.lo.len() != m || self.hi[m - 1] >= n {
+            return None;
+        }
+        if pinned && (self.lo[0] != 0 || self.hi[m - 1] != n - 1) {
+            return None;
+        }
+        self.off.clear();
+        let mut total = 0;
+        for r in 0..m {
+            self.off.push(total);
+            total += self.hi[r] + 1 - self.lo[r];
+        }
+        self.acc.clear();
+        self.acc.resize(total, f64::INFINITY);
+        self.back.clear();
+        self.back.resize(total, 0);
+        let cost = |i: usize, j: usize| -> f64 {
+            let (a, b) = (&x[j * d..(j + 1) * d], &y[i * d..(i + 1) * d]);
+            a.iter().zip(b).map(|(u, v)| (u - v) * (u - v)).sum()
+        };
+        let lo0 = self.lo[0];
+        for j in lo0..=self.hi[0] {
+            let c = cost(0, j);
+            if pinned && j > lo0 {
+                self.acc[j - lo0] = self.acc[j - 1 - lo0] + c;
+                self.back[j - lo0] = 3;
+            } else {
+                self.acc[j - lo0] = c;
+                self.back[j - lo0] = 0;
+            }
+        }
+        for i in 1..m {
+            let (plo, phi, poff) = (self.lo[i - 1], self.hi[i - 1], self.off[i - 1]);
+            let (lo, hi, off) = (self.lo[i], self.hi[i], self.off[i]);
+            for j in lo..=hi {
+                let prev = |jj: usize| -> f64 {
+                    if jj >= plo && jj <= phi {
+                        self.acc[poff + jj - plo]
+                    } else {
+                        f64::INFINITY
+                    }
+                };
+                let diag = if j > 0 { prev(j - 1) } else { f64::INFINITY };
+                let up = prev(j);
+                let left = if j > lo {
+                    self.acc[off + j - 1 - lo]
+                } else {
+                    f64::INFINITY
+                };
+                let (mut best, mut dir) = (diag, 1u8);
+                if up < best {
+                    (best, dir) = (up, 2);
+                }
+                if left < best {
+                    (best, dir) = (left, 3);
+                }
+                if best.is_finite() {
+                    self.acc[off + j - lo] = cost(i, j) + best;
+                    self.back[off + j - lo] = dir;
+                }
+            }
+        }
+        let (lo, hi, off) = (self.lo[m - 1], self.hi[m - 1], self.off[m - 1]);
+        let (end, distance) = if pinned {
+            (hi, self.acc[off + hi - lo])
+        } else {
+            (lo..=hi)
+                .map(|j| (j, self.acc[off + j - lo]))
+                .min_by(|a, b| a.1.total_cmp(&b.1))?
+        };
+        if !distance.is_finite() {
+            return None;
+        }
+        self.path.clear();
+        let (mut i, mut j) = (m - 1, end);
+        loop {
+            self.path.push((i, j));
+            match self.back[self.off[i] + j - self.lo[i]] {
+                0 => break,
+                1 => {
+                    i -= 1;
+                    j -= 1;
+                }
+                2 => i -= 1,
+                _ => j -= 1,
+            }
+        }
+        self.path.reverse();
+        Some(CorridorMatch {
+            start: j,
+            end,
+            distance,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dtw::{distance, Cost, Options};
+
+    #[test]
+    fn a_full_corridor_is_the_best_subsequence_dtw() {
+        // With a corridor covering the whole matrix the result is the
+        // brute-force minimum over all subsequences.
+        let stream = [0.3, -0.2, 1.1, 2.2, 0.9, 0.1, 0.4, 2.5, 2.0, 0.2, -0.1];
+        let tpl = [0.0, 1.0, 2.0, 1.0, 0.0];
+        let mut best = (f64::INFINITY, 0, 0);
+        for a in 0..stream.len() {
+            for b in a..stream.len() {
+                let d = distance(&stream[a..=b], &tpl, &Options::raw(Cost::Squared)).unwrap();
+                if d < best.0 {
+                    best = (d, a, b);
+                }
+            }
+        }
+        let mut c = Corridor::new();
+        let n = stream.len();
+        c.project(&[(0, 0), (1, n - 1)], 1, 0, n, tpl.len(), n);
+        let r = c.matched(&stream, &tpl, 1).unwrap();
+        assert!((r.distance - best.0).abs() < 1e-12, "{r:?} vs {best:?}");
+        assert_eq!((r.start, r.end), (best.1, best.2));
+        // The path runs from (0, start) to (m − 1, end), monotone and
+        // continuous, and costs the distance.
+        assert_eq!(c.path[0], (0, r.start));
+        assert_eq!(*c.path.last().unwrap(), (tpl.len() - 1, r.end));
+        let cost: f64 = c
+            .path
+            .iter()
+            .map(|&(i, j)| (stream[j] - tpl[i]).powi(2))
+            .sum();
+        assert!((cost - r.distance).abs() < 1e-12);
+        for w in c.path.windows(2) {
+            let (di, dj) = (w[1].0 - w[0].0, w[1].1 - w[0].1);
+            assert!(di <= 1 && dj <= 1 && di + dj >= 1, "{:?}", c.path);
+        }
+    }
+
+    #[test]
+    fn projection_keeps_the_match_in_its_corridor() {
+        // A copy of the template at samples 20..29 of a stream of 40; the
+        // coarse (q = 5) path of the copy finds it exactly.
+        let tpl: Vec<f64> = (0..10).map(|i| (i as f64 * 0.7).sin()).collect();
+        let mut stream = vec![3.0; 40];
+        stream[20..30].copy_from_slice(&tpl);
+        let mut c = Corridor::new();
+        c.project(&[(0, 4), (1, 5)], 5, 0, 2, 10, 40);
+        let r = c.matched(&stream, &tpl, 1).unwrap();
+        assert_eq!((r.start, r.end, r.distance), (20, 29, 0.0));
+        // A corridor that excludes the copy does not find it.
+        c.project(&[(0, 0), (1, 1)], 5, 0, 0, 10, 40);
+        let r = c.matched(&stream, &tpl, 1).unwrap();
+        assert!(r.end <= 9 && r.distance > 1.0, "{r:?}");
+    }
+}
