@@ -121,6 +121,27 @@ fn bench(c: &mut Criterion) {
     g.bench_function("derive_1000x100_offset_check", |b| {
         b.iter(|| checked.derive(std::hint::black_box(&phase), &k).unwrap())
     });
+    // The same with `sections = true` (issue 18, "Speed": analyze on the
+    // 10-minute set under 0.3 s): the periodic search on six axes' worth of
+    // candidate arcs (three axes here), each decided on its slice.
+    let text = "[derivation]\nplugin = \"peternel2017\"\nsections = true\n";
+    let sectioned = Peternel2017::from_recipe(
+        &taskframe_core::params::PluginParams {
+            table_path: vec!["derivation".into()],
+            source: Some(taskframe_core::params::RecipeSource::new(
+                "bench.toml",
+                text,
+            )),
+            table: Default::default(),
+        },
+        &Default::default(),
+    )
+    .expect("sections derivation builds");
+    let ss = sectioned.derive(&phase, &k).expect("derives");
+    assert!(ss.axes.values().all(|a| !a.sections.is_empty()));
+    g.bench_function("derive_1000x100_sections", |b| {
+        b.iter(|| sectioned.derive(std::hint::black_box(&phase), &k).unwrap())
+    });
     g.bench_function("moments+derive_1000x100", |b| {
         b.iter(|| {
             let mut p = phase.clone_without_samples();

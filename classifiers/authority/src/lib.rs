@@ -167,8 +167,10 @@ pub struct Peternel2017Params {
     /// Shortest section, as a fraction of the period (default 0.1; in
     /// (0, 1]).
     pub min_section: f64,
-    /// Spacing of the candidate section boundaries, as a fraction of the
-    /// period (default 0.02; in (0, min_section]).
+    /// Spacing of the candidate section boundaries of the exact search, as
+    /// a fraction of the period (default 0.05; in (0, min_section]); each
+    /// change point found is then refined to the phase grid within one
+    /// step.
     pub section_step: f64,
     /// What each change point costs in the objective `Σ len·g` of the
     /// section search (default 0.1, in units of period × evidence score; ≥ 0).
@@ -194,7 +196,7 @@ impl Default for Peternel2017Params {
             model: std::collections::BTreeMap::new(),
             sections: false,
             min_section: 0.1,
-            section_step: 0.02,
+            section_step: 0.05,
             section_penalty: 0.1,
             section_wrap: SectionWrap::Auto,
         }
@@ -581,11 +583,28 @@ impl Derivation for Peternel2017 {
         let mut decisions = std::collections::BTreeMap::new();
         let motion = decide::motion_derivatives(phase, &axes);
         let mut warnings = Vec::new();
-        for axis in axes {
+        // The section search of each axis is independent: one scoped thread
+        // per axis (the derivation is not part of the control loop).
+        let mut found = if self.params.sections {
+            let motion = &motion;
+            std::thread::scope(|s| {
+                let handles: Vec<_> = axes
+                    .iter()
+                    .map(|&a| s.spawn(move || sections::sections(self, phase, a, motion)))
+                    .collect();
+                handles
+                    .into_iter()
+                    .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+                    .collect::<Result<Vec<_>>>()
+            })?
+        } else {
+            Vec::new()
+        };
+        for (k, axis) in axes.into_iter().enumerate() {
             let (mut d, w) = decide::decide(self, phase, axis, &motion)?;
             warnings.extend(w);
             if self.params.sections {
-                let (s, w) = sections::sections(self, phase, axis, &motion)?;
+                let (s, w) = std::mem::take(&mut found[k]);
                 d.sections = s;
                 warnings.extend(w);
             }
@@ -636,7 +655,7 @@ taskframe_core::inventory::submit! {
             ParamDoc { name: "offset_warning_ratio", ty: "float", default: "3.0", doc: "warn where condition 1 wins although w_pos > offset_warning_ratio * w_th (>= 1; inf: never)" },
             ParamDoc { name: "sections", ty: "bool", default: "false", doc: "split each axis' period into sections with their own controller where the evidence changes (docs/derivation.md, Sections); false = the paper" },
             ParamDoc { name: "min_section", ty: "float", default: "0.1", doc: "shortest section, fraction of the period (0, 1]" },
-            ParamDoc { name: "section_step", ty: "float", default: "0.02", doc: "spacing of the candidate section boundaries, fraction of the period (0, min_section]" },
+            ParamDoc { name: "section_step", ty: "float", default: "0.05", doc: "spacing of the candidate section boundaries of the exact search, fraction of the period (0, min_section]; change points are then refined to the phase grid" },
             ParamDoc { name: "section_penalty", ty: "float", default: "0.1", doc: "cost of each change point in the section search (period x evidence score, >= 0)" },
             ParamDoc { name: "section_wrap", ty: "string", default: "\"auto\"", doc: "\"auto\" (sections may run across the period's end where the mean pattern closes) | \"always\" | \"never\"" },
             ParamDoc { name: "model.<name>", ty: "table", default: "none", doc: "parameters of a listed dynamics model, `[derivation.model.<name>]` (its keys in the `dynamics` table below)" },

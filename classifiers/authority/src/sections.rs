@@ -336,11 +336,18 @@ pub(crate) fn gather(phase: &PhaseSet, axes: &[Axis], idx: &[usize]) -> PhaseSet
             .map(|(k, _)| k as f64 / (n - 1) as f64)
             .collect(),
         trials: phase.trials.clone(),
-        // Read only for "has segments"; the warps are not needed.
+        // The decision reads only whether a trial has segments: one
+        // placeholder per trial that has any (copying thousands per arc
+        // would dominate the search).
         segments: phase
             .segments
             .iter()
-            .map(|s| s.iter().map(|g| Segment::linear(g.start, g.end)).collect())
+            .map(|s| {
+                s.first()
+                    .map(|g| Segment::linear(g.start, g.end))
+                    .into_iter()
+                    .collect()
+            })
             .collect(),
         mean_duration: phase.mean_duration * len as f64 / (n - 1) as f64,
         variables,
@@ -434,6 +441,43 @@ pub(crate) fn sections(
             parts = vec![decide_arc(0, period)?];
         } else {
             break;
+        }
+    }
+    // Refine each change point to the grid: move it by up to one candidate
+    // step either way, to the grid point where its two sections score best
+    // with their controllers unchanged.
+    let k = parts.len();
+    let joints = match (wrap, k) {
+        (_, 0 | 1) => 0,
+        (true, _) => k,
+        (false, _) => k - 1,
+    };
+    let ev = |x: &Decided| x.len as f64 * clarity(&x.decision);
+    for b in 0..joints {
+        let (ia, ib) = (b, (b + 1) % k);
+        let (a, bb) = (&parts[ia], &parts[ib]);
+        let (ca, cb) = (a.decision.controller, bb.decision.controller);
+        let mut best = (ev(a) + ev(bb), None);
+        let reach = grid.step as isize;
+        for delta in -reach..=reach {
+            let la = a.len as isize + delta;
+            let lb = bb.len as isize - delta;
+            if delta == 0 || la < grid.min_len as isize || lb < grid.min_len as isize {
+                continue;
+            }
+            let na = decide_arc(a.start, la as usize)?;
+            let nb = decide_arc((a.start + la as usize) % period, lb as usize)?;
+            if na.decision.controller != ca || nb.decision.controller != cb {
+                continue;
+            }
+            let v = ev(&na) + ev(&nb);
+            if v > best.0 + 1e-12 {
+                best = (v, Some((na, nb)));
+            }
+        }
+        if let Some((na, nb)) = best.1 {
+            parts[ia] = na;
+            parts[ib] = nb;
         }
     }
     let mut warnings = Vec::new();

@@ -6,7 +6,9 @@
 mod support;
 
 use support::{noise, phase_set, Columns, Signal, TrialSpec};
-use taskframe_authority::sections::{optimal_partition, robustness, Grid};
+use taskframe_authority::sections::{
+    arc_points, optimal_circular_partition, optimal_partition, robustness, Grid,
+};
 use taskframe_authority::{Peternel2017, Peternel2017Params};
 use taskframe_core::plugin::{Derivation, StiffnessParams};
 use taskframe_core::strategy::{ControllerKind, Reference, Strategy};
@@ -440,6 +442,44 @@ fn bad_section_keys_are_recipe_errors() {
     assert!(!p.sections);
     assert_eq!(
         (p.min_section, p.section_step, p.section_penalty),
-        (0.1, 0.02, 0.1)
+        (0.1, 0.05, 0.1)
     );
+}
+
+/// The periodic search on a score with known arcs, one of them across the
+/// period's end: on a period of 100 intervals the true arcs are [30, 80]
+/// and [80, 130] (= [80, 100] ∪ [0, 30]); a section scores its length
+/// inside one true arc and half its length across a change. The optimum is
+/// exactly the true arcs whatever the candidates' origin.
+#[test]
+fn circular_partition_finds_a_section_across_the_end() {
+    let inside = |s: usize, l: usize| {
+        let (a, b) = (s, s + l);
+        (30 <= a && b <= 80) || (80 <= a && b <= 130) || (a + 100 >= 80 && b + 100 <= 130)
+    };
+    let score = |s: usize, l: usize| {
+        Ok(if inside(s, l) {
+            l as f64
+        } else {
+            0.5 * l as f64
+        })
+    };
+    let cand: Vec<usize> = (0..100).step_by(5).collect();
+    let (v, arcs) = optimal_circular_partition(&cand, 100, 10, 1.0, score)
+        .unwrap()
+        .unwrap();
+    assert_eq!(arcs, [(30, 50), (80, 50)]);
+    assert!((v - (100.0 - 2.0)).abs() < 1e-9, "{v}");
+    // A penalty above the gain: no partition into two or more arcs beats
+    // the whole (the caller keeps it); min_len over half the period: none.
+    let (v, _) = optimal_circular_partition(&cand, 100, 10, 40.0, score)
+        .unwrap()
+        .unwrap();
+    assert!(v < 0.5 * 100.0);
+    assert!(optimal_circular_partition(&cand, 100, 60, 0.0, score)
+        .unwrap()
+        .is_none());
+    // The grid points of an arc across the end skip point 0 (= point N−1).
+    assert_eq!(arc_points(97, 4, 99), [97, 98, 99, 1, 2]);
+    assert_eq!(arc_points(10, 3, 99), [10, 11, 12, 13]);
 }

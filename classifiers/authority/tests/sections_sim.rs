@@ -31,18 +31,42 @@ fn show(a: &Analysis) -> String {
     taskframe_core::report::analysis_table(a)
 }
 
+/// The recipe's derivation lines for lift-wiping with sections: `f_min = 3`
+/// N, the absolute floor of condition 1, because at the top of the lift the
+/// tool's inertia gives z a consistent −1.4 N over a few tenths of the
+/// period (σ is sensor noise there, so f1 passes its relative test) — not
+/// a deliberate push (docs/derivation.md, "Sections within the period").
+const SECTIONS: &str = "sections = true\nf_min = 3.0";
+
+/// The sections of `d` with one that runs across the period's end (first
+/// and last entry with the same controller) joined: `(controller, from,
+/// to)`, `to` > 1 for the joined one.
+fn periodic(d: &taskframe_core::strategy::AxisDecision) -> Vec<(ControllerKind, f64, f64)> {
+    let mut v: Vec<(ControllerKind, f64, f64)> = d
+        .sections
+        .iter()
+        .map(|s| (s.controller, s.phase[0], s.phase[1]))
+        .collect();
+    if v.len() > 1 && v[0].0 == v[v.len() - 1].0 {
+        let first = v.remove(0);
+        v.last_mut().unwrap().2 = 1.0 + first.2;
+    } else if v[0].1 == 0.0 {
+        // No wrap: the first section starts the next period.
+        let first = v.remove(0);
+        v.push((first.0, 1.0 + first.1, 1.0 + first.2));
+    }
+    v
+}
+
 /// The Must-show on the simulator, three seeds: z (a force offset
-/// over the whole period, the paper) gives two sections, a force offset
-/// over about [0, 0.5] and position over about [0.5, 1] (boundaries within
-/// 0.05; the simulator lifts off centred on phase 0.5 and touches down
-/// centred on phase 0); the pressing section's offset is the pressing
-/// force (≈ −18 N, not the period's −9 N). y is one position section.
-/// `sections = false` gives today's analysis unchanged.
-///
-/// x: the whole-period decision (position) is unchanged, and position holds
-/// at least three quarters of the period; around the touch-down (phase ≈
-/// 0.9 … 0.1, x turning, friction ≈ 5 N) a force-offset section remains
-/// (docs/derivation.md, "Sections within the period", limits).
+/// of −9 N over the whole period, the paper) gives two sections, a force
+/// offset over about [0, 0.5] and position over about [0.5, 1] (boundaries
+/// within 0.05; the simulator lifts off centred on phase 0.5 and touches
+/// down centred on phase 0, so the force section may start just before 1
+/// and run across the period's end); the pressing section's offset is the
+/// pressing force (≈ −18 N). x is one position section. `sections =
+/// false` gives today's analysis unchanged, and the whole-period decisions
+/// stay what they are with sections on.
 #[test]
 fn lift_wiping_sections_for_three_seeds() {
     for seed in [7, 1, 2] {
@@ -53,51 +77,49 @@ fn lift_wiping_sections_for_three_seeds() {
             taskframe_core::report::analysis_json(&off)
         );
         assert!(paper.strategy.axes.values().all(|d| d.sections.is_empty()));
-        let on = lift_wiping(seed, "sections = true");
+        let floor = lift_wiping(seed, "f_min = 3.0");
+        let on = lift_wiping(seed, SECTIONS);
         let txt = show(&on);
         for (a, d) in &on.strategy.axes {
             assert_eq!(
                 d.controller, paper.strategy.axes[a].controller,
                 "seed {seed}"
             );
-            assert_eq!(d.metrics, paper.strategy.axes[a].metrics);
+            assert_eq!(d.controller, floor.strategy.axes[a].controller);
+            assert_eq!(d.metrics, floor.strategy.axes[a].metrics);
         }
         let z = &on.strategy.axes[&Axis::Z];
         assert_eq!(z.controller, ControllerKind::ForceOffset);
-        let kinds: Vec<ControllerKind> = z.sections.iter().map(|s| s.controller).collect();
+        let zp = periodic(z);
+        let kinds: Vec<ControllerKind> = zp.iter().map(|s| s.0).collect();
         assert_eq!(
             kinds,
-            [ControllerKind::ForceOffset, ControllerKind::Position],
+            [ControllerKind::Position, ControllerKind::ForceOffset],
             "seed {seed}\n{txt}"
         );
-        assert!(
-            (z.sections[0].phase[1] - 0.5).abs() <= 0.05,
-            "seed {seed}\n{txt}"
-        );
+        // Position from ≈ 0.5 to ≈ 1; the force offset from there on to
+        // ≈ 0.5 of the next period.
+        assert!((zp[0].1 - 0.5).abs() <= 0.05, "seed {seed}\n{txt}");
+        assert!((zp[0].2 - 1.0).abs() <= 0.05, "seed {seed}\n{txt}");
+        assert!((zp[1].2 - 1.5).abs() <= 0.05, "seed {seed}\n{txt}");
         let Reference::Offset { offset, .. } = z.sections[0].reference else {
             panic!("seed {seed}: offset")
         };
         assert!((-21.0..-15.0).contains(&offset), "seed {seed}: {offset}");
-        let y = &on.strategy.axes[&Axis::Y];
-        assert_eq!(y.sections.len(), 1, "seed {seed}\n{txt}");
-        assert_eq!(y.sections[0].controller, ControllerKind::Position);
         let x = &on.strategy.axes[&Axis::X];
         assert_eq!(x.controller, ControllerKind::Position);
-        let pos: f64 = x
-            .sections
-            .iter()
-            .filter(|s| s.controller == ControllerKind::Position)
-            .map(|s| s.phase[1] - s.phase[0])
-            .sum();
-        assert!(pos >= 0.75, "seed {seed}: x position over {pos}\n{txt}");
+        assert_eq!(x.sections.len(), 1, "seed {seed}\n{txt}");
+        assert_eq!(x.sections[0].controller, ControllerKind::Position);
+        assert_eq!(x.sections[0].metrics, x.metrics);
         // The JSON and the text show the sections; without them, neither.
         let doc = taskframe_core::report::analysis_json(&on);
         let zs = doc["axes"]["z"]["sections"].as_array().unwrap();
-        assert_eq!(zs.len(), 2);
+        assert_eq!(zs.len(), z.sections.len());
         assert_eq!(zs[0]["controller"], "force_offset");
-        assert_eq!(zs[0]["phase"][0], 0.0);
-        assert_eq!(zs[1]["phase"][1], 1.0);
+        assert_eq!(zs[0]["reference"]["kind"], "offset");
         assert_eq!(zs[1]["reference"]["kind"], "pattern");
+        assert_eq!(zs[0]["phase"][0], 0.0);
+        assert_eq!(zs.last().unwrap()["phase"][1], 1.0);
         assert!(zs[0]["f1"].is_number() && zs[0]["margins"]["f1"].is_number());
         assert!(txt.contains("sections: [0.000, "), "{txt}");
         let plain = serde_json::to_string(&taskframe_core::report::analysis_json(&paper)).unwrap();
