@@ -134,6 +134,24 @@ pub trait Controller: Send + Sync + dyn_clone::DynClone {
     /// that the wound-up integral does not throw the tool at the surface).
     /// Allocation-free. Default: nothing.
     fn reset_force_integrator(&mut self) {}
+    /// Switches one axis (`axis` = [`crate::Axis::index`]) to controller
+    /// `kind` during execution, for sections within the period
+    /// (docs/execution.md, "Sections"). Bumpless transfer into force
+    /// control: `measured` is the force measured along the axis at the
+    /// switch, and the force loop's integrator is preset so that the loop's
+    /// output at the next step equals it; leaving force control clears the
+    /// integrator. Allocation-free. Returns false when the controller
+    /// cannot switch single axes (the default); a run with sections then
+    /// refuses to start.
+    fn switch_axis(
+        &mut self,
+        axis: usize,
+        kind: crate::strategy::ControllerKind,
+        measured: f64,
+    ) -> bool {
+        let _ = (axis, kind, measured);
+        false
+    }
     /// One control period.
     fn step(&mut self, input: &ControlInput, setpoint: &Setpoint, out: &mut ControlOutput);
 }

@@ -32,6 +32,8 @@
 //! controller, robot) allocates nothing (tested over the whole loop).
 #![forbid(unsafe_code)]
 
+pub mod sections;
+
 use std::collections::BTreeMap;
 
 use nalgebra::{Isometry3, Matrix6, Translation3, Vector6};
@@ -99,6 +101,14 @@ pub struct RunParams {
     /// Force-reference schedule for force-offset axes (default: the mean
     /// offset throughout).
     pub schedule: Vec<ScheduleEntry>,
+    /// Sections within the period ([`sections`]): time over which a
+    /// section's position reference blends from the current pose onto its
+    /// pattern, and its force reference from the measured force to its
+    /// value, s (0.1).
+    pub section_blend_s: f64,
+    /// Sections: farthest a force section's contact search advances along
+    /// the axis from where it began, m (0.03).
+    pub section_seek_m: f64,
 }
 
 impl Default for RunParams {
@@ -114,6 +124,8 @@ impl Default for RunParams {
             time_scale: 1.0,
             start_ramp_s: 0.5,
             schedule: Vec::new(),
+            section_blend_s: 0.1,
+            section_seek_m: 0.03,
         }
     }
 }
@@ -162,6 +174,11 @@ pub struct Sample {
     pub cmd: [f64; 6],
     /// True while the metric of this sample counts (execution, settled).
     pub settled: bool,
+    /// Sections within the period: what each sectioned axis did
+    /// ([`sections::SectionState::None`] elsewhere).
+    pub section: [sections::SectionState; 6],
+    /// The section index of each sectioned axis (`u8::MAX` elsewhere).
+    pub section_index: [u8; 6],
 }
 
 /// An event during execution.
@@ -190,6 +207,16 @@ pub struct AxisExecution {
     pub force_max_error: Option<f64>,
     /// Range of motion during execution (free axes), m or rad.
     pub motion_range: f64,
+    /// Sections within the period (empty for an axis without): per
+    /// section its metrics. The axis' `position_rmse` / `force_rmse` then
+    /// count its position / force sections.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub sections: Vec<sections::SectionExecution>,
+    /// Sections: largest measured force (magnitude) within 0.3 s after a
+    /// switch into or out of force control, over the force reference's
+    /// magnitude there.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_switch_force_ratio: Option<f64>,
 }
 
 /// The result of an execution.
@@ -228,6 +255,10 @@ pub struct Execution {
     /// One recorded sample every this many control cycles (1 up to
     /// [`MAX_RECORDS`] cycles).
     pub record_every: usize,
+    /// Sections: the sectioned axes' plans (empty without sections).
+    pub section_plans: Vec<sections::AxisPlan>,
+    /// Sections: every switch, in time order.
+    pub section_switches: Vec<sections::SectionSwitch>,
 }
 
 /// The configured execution stages of a recipe.
@@ -307,6 +338,8 @@ pub const RUN_RANGES: &[(&str, bool, f64, f64)] = &[
     ("ramp_s", false, 0.0, 600.0),
     ("time_scale", false, 0.01, 100.0),
     ("start_ramp_s", false, 0.0, 60.0),
+    ("section_blend_s", false, 0.0, 10.0),
+    ("section_seek_m", true, 0.0, 0.5),
 ];
 
 /// Longest execution, s (one day).
@@ -343,6 +376,8 @@ fn run_params(recipe: &Recipe, robot: &StageSpec) -> std::result::Result<RunPara
             "contact_timeout_s" => p.contact_timeout_s,
             "ramp_s" => p.ramp_s,
             "start_ramp_s" => p.start_ramp_s,
+            "section_blend_s" => p.section_blend_s,
+            "section_seek_m" => p.section_seek_m,
             _ => p.time_scale,
         };
         let above = if lo_open { v > lo } else { v >= lo };
@@ -732,6 +767,64 @@ pub fn execute(
         .map(|(a, _)| *a)
         .collect();
 
+    // Sections within the period ([`sections`]): the sectioned axes, the
+    // period of their clock, and the schedule in effect per axis.
+    let plans = sections::plan(strategy);
+    let section_period = analysis.phase.mean_duration * params.time_scale;
+    if !plans.is_empty() {
+        let mut probe = dyn_clone::clone_box(&*stages.controller);
+        if !probe.switch_axis(0, ControllerKind::Position, 0.0) {
+            return Err(Error::stage(
+                "run",
+                "the strategy has sections within the period ([derivation] sections = true), but the [controller] cannot switch single axes during execution",
+            ));
+        }
+        if !(section_period.is_finite() && section_period > 0.0) {
+            return Err(Error::stage(
+                "run",
+                format!("sections: the period's mean duration is {section_period} s; expected > 0"),
+            ));
+        }
+    }
+    let section_schedules: Vec<sections::AxisSchedule> = plans
+        .iter()
+        .map(|p| {
+            schedule
+                .iter()
+                .zip(&schedule_from)
+                .filter(|((_, a, _), _)| *a == p.axis)
+                .map(|((at, _, v), from)| match from.strip_prefix("trial ") {
+                    Some(name) => {
+                        let short = std::path::Path::new(name)
+                            .file_name()
+                            .and_then(|s| s.to_str())
+                            .unwrap_or(name);
+                        let k = analysis
+                            .phase
+                            .trials
+                            .iter()
+                            .position(|n| n == name || n == short);
+                        (*at, None, k)
+                    }
+                    None if from == "number in the recipe" => (*at, Some(*v), None),
+                    None => (*at, None, None),
+                })
+                .collect()
+        })
+        .collect();
+    let mut section_runs = vec![sections::AxisRun::new(); plans.len()];
+    let switch_capacity = if plans.is_empty() {
+        0
+    } else {
+        let periods = (duration / section_period).ceil().min(1e6) as usize + 2;
+        let per_period: usize = plans.iter().map(|p| 3 * p.sections.len()).sum();
+        (periods * per_period + 16).min(1_000_000)
+    };
+    let mut section_switches: Vec<sections::SectionSwitch> = Vec::with_capacity(switch_capacity);
+    let mut section_tau = 0.0f64;
+    let mut section_last_x = [0.0f64; 6];
+    let mut section_last_f = [0.0f64; 6];
+
     let info = stages.robot.info();
     let dt = info.period;
     let mut state = RobotState::default();
@@ -779,7 +872,7 @@ pub fn execute(
     let capacity = cycles_estimate / record_every + 1000;
     let mut samples: Vec<Sample> = Vec::with_capacity(capacity);
     let mut unrecorded = 0usize;
-    let mut events: Vec<RunEvent> = Vec::with_capacity(256);
+    let mut events: Vec<RunEvent> = Vec::with_capacity(256 + switch_capacity);
     for ((at, axis, v), from) in schedule.iter().zip(&schedule_from) {
         if from == "number in the recipe" {
             events.push(RunEvent {
@@ -1104,11 +1197,91 @@ pub fn execute(
                 }
             }
         }
+        // Sections within the period: the sectioned axes' controllers and
+        // references at this phase of the period.
+        let mut section_state = [sections::SectionState::None; 6];
+        let mut section_index = [u8::MAX; 6];
+        let mut position_now = position_axes;
+        if phase == RunPhase::Execute && !plans.is_empty() {
+            section_tau += step_dt * warp;
+            let phi = (section_tau / section_period).rem_euclid(1.0);
+            for ((plan, run), sched) in plans
+                .iter()
+                .zip(section_runs.iter_mut())
+                .zip(&section_schedules)
+            {
+                let i = plan.axis.index();
+                let (mut value, mut trial) = (None, None);
+                for (at, v, k) in sched {
+                    if *at <= te + 1e-12 {
+                        value = *v;
+                        trial = *k;
+                    }
+                }
+                let c = sections::Cycle {
+                    t,
+                    dt: step_dt,
+                    phi,
+                    phi_rate: warp / section_period,
+                    x: x_now[i],
+                    f: state.wrench[i],
+                    value,
+                    trial,
+                    blend_s: params.section_blend_s,
+                    seek_m: params.section_seek_m,
+                    speed: params.approach_speed,
+                    contact_force: params.contact_force,
+                };
+                let o = run.step(plan, &c, section_last_x[i], section_last_f[i]);
+                x_target[i] = o.x;
+                xd_target[i] = o.xd;
+                xdd_target[i] = o.xdd;
+                f_target[i] = o.f;
+                section_last_x[i] = o.x;
+                section_last_f[i] = o.f;
+                if let Some((kind, preset)) = o.controller {
+                    ctl.switch_axis(i, kind, preset);
+                }
+                if let Some((from, to)) = o.switched {
+                    let event = if events.len() < events.capacity() {
+                        events.push(RunEvent {
+                            t,
+                            what: sections::switch_text(from, to),
+                            detail: None,
+                        });
+                        Some(events.len() - 1)
+                    } else {
+                        dropped_events += 1;
+                        None
+                    };
+                    if section_switches.len() < section_switches.capacity() {
+                        section_switches.push(sections::SectionSwitch {
+                            t,
+                            axis: plan.axis,
+                            phase: phi,
+                            from,
+                            to,
+                            section: run.current.unwrap_or(0),
+                            force: state.wrench[i],
+                            event,
+                        });
+                    }
+                }
+                section_state[i] = o.state;
+                section_index[i] = run.current.map_or(u8::MAX, |k| k.min(254) as u8);
+                position_now[i] = matches!(
+                    o.state,
+                    sections::SectionState::Position
+                        | sections::SectionState::Seeking
+                        | sections::SectionState::Held
+                );
+            }
+        }
         // Stiffness from the coupled axis' force reference.
         let v_ref = coupled.map_or(0.0, |a| f_target[a.index()]);
         let mut stiffness = Vector6::zeros();
         for a in Axis::ALL {
-            stiffness[a.index()] = law.stiffness(a, position_axes[a.index()], v_ref);
+            stiffness[a.index()] = law.stiffness(a, position_now[a.index()], v_ref);
         }
         let sp = Setpoint {
             pose: Isometry3::from_parts(
@@ -1158,6 +1331,8 @@ pub fn execute(
                 k: stiffness.into(),
                 cmd: out.wrench.into(),
                 settled,
+                section: section_state,
+                section_index,
             });
         }
         cmd.tau = out.tau;
@@ -1301,6 +1476,15 @@ pub fn execute(
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), s| {
                 (a.min(s.x[i]), b.max(s.x[i]))
             });
+        let (mut sections_out, mut ratio) = (Vec::new(), None);
+        if let Some(plan) = plans.iter().find(|p| p.axis == *axis) {
+            let (per, p, f, r) =
+                sections::metrics(plan, &samples, &section_switches, dt * record_every as f64);
+            sections_out = per;
+            prmse = p;
+            frmse = f;
+            ratio = r;
+        }
         axes.insert(
             *axis,
             AxisExecution {
@@ -1310,6 +1494,8 @@ pub fn execute(
                 force_rmse: frmse,
                 force_max_error: fmax,
                 motion_range: if hi >= lo { hi - lo } else { 0.0 },
+                sections: sections_out,
+                max_switch_force_ratio: ratio,
             },
         );
     }
@@ -1356,6 +1542,8 @@ pub fn execute(
         schedule,
         schedule_from,
         record_every,
+        section_plans: plans,
+        section_switches,
     })
 }
 
@@ -1417,9 +1605,38 @@ pub fn execution_json(e: &Execution) -> Value {
         }
         m.insert(format!("motion_range_{pu}"), num(x.motion_range));
         m.insert("stable".into(), json!(e.stable));
+        if !x.sections.is_empty() {
+            m.insert(
+                "sections".into(),
+                Value::Array(
+                    x.sections
+                        .iter()
+                        .map(|s| {
+                            let mut o = serde_json::Map::new();
+                            o.insert("phase".into(), json!([num(s.phase[0]), num(s.phase[1])]));
+                            o.insert("controller".into(), json!(s.controller.as_str()));
+                            if s.position_rmse.is_some() {
+                                o.insert(format!("position_rmse_{pu}"), opt(s.position_rmse));
+                            }
+                            if s.force_rmse.is_some() {
+                                o.insert(format!("force_rmse_{fu}"), opt(s.force_rmse));
+                            }
+                            o.insert("samples".into(), json!(s.samples));
+                            o.insert("seeking_s".into(), num(s.seeking_s));
+                            o.insert("held_s".into(), num(s.held_s));
+                            Value::Object(o)
+                        })
+                        .collect(),
+                ),
+            );
+            m.insert(
+                "max_switch_force_ratio".into(),
+                opt(x.max_switch_force_ratio),
+            );
+        }
         axes.insert(a.name().to_string(), Value::Object(m));
     }
-    json!({
+    let mut doc = json!({
         "robot": e.robot,
         "period_s": num(e.period_s),
         "duration_s": opt(e.params.duration_s),
@@ -1432,8 +1649,42 @@ pub fn execution_json(e: &Execution) -> Value {
         "axes": Value::Object(axes),
         "record_every": e.record_every,
         "schedule": e.schedule.iter().zip(&e.schedule_from).map(|((t, a, v), from)| json!({"at_s": num(*t), "axis": a.name(), "force": num(*v), "from": from})).collect::<Vec<_>>(),
-        "events": e.events.iter().map(|ev| json!({"t": num(ev.t), "what": ev.what, "detail": ev.detail})).collect::<Vec<_>>(),
-    })
+        "events": e.events.iter().enumerate().map(|(k, ev)| json!({"t": num(ev.t), "what": ev.what, "detail": ev.detail.clone().or_else(|| section_detail(e, k))})).collect::<Vec<_>>(),
+    });
+    if !e.section_plans.is_empty() {
+        doc["section_switches"] = Value::Array(
+            e.section_switches
+                .iter()
+                .map(|s| {
+                    json!({
+                        "t": num(s.t),
+                        "axis": s.axis.name(),
+                        "phase": num(s.phase),
+                        "section": s.section,
+                        "from": s.from.as_str(),
+                        "to": s.to.as_str(),
+                        "force": num(s.force),
+                    })
+                })
+                .collect(),
+        );
+    }
+    doc
+}
+
+/// The details of a section switch's event `k` (axis, phase, states,
+/// measured force), made when the report is written: recording the event
+/// in the control loop allocates nothing.
+pub fn section_detail(e: &Execution, k: usize) -> Option<String> {
+    let sw = e.section_switches.iter().find(|s| s.event == Some(k))?;
+    Some(format!(
+        "axis {} at phase {:.3}: {} → {}, measured {:.2}",
+        sw.axis.name(),
+        sw.phase,
+        sw.from.as_str(),
+        sw.to.as_str(),
+        sw.force
+    ))
 }
 
 /// The executed time series as CSV: `t, phase`, then for every axis

@@ -268,6 +268,9 @@ pub struct HybridController {
     posture: Option<JointVector>,
     safe_stop: bool,
     observer: MomentumObserver,
+    /// Per axis, the measured force to preset the integrator from at the
+    /// next step ([`Controller::switch_axis`]).
+    preset: [Option<f64>; 6],
 }
 
 /// Generalised-momentum observer state (De Luca & Mattone 2003).
@@ -320,6 +323,7 @@ impl HybridController {
             posture: None,
             safe_stop: false,
             observer: MomentumObserver::default(),
+            preset: [None; 6],
         }
     }
 
@@ -461,6 +465,30 @@ impl Controller for HybridController {
         self.integral = Vector6::zeros();
     }
 
+    /// Sections within the period: axis `axis` becomes impedance
+    /// (`position`), PI force (`force`, `force_offset`) or free; D is
+    /// recomputed at the next step (force and free axes carry extra
+    /// damping). Bumpless transfer into force control: at the next step the
+    /// integrator is preset from the measured force `F_m` at the switch,
+    /// `∫ = F_m − (F_d + k_p (F_d − F_m))` (clamped to `integral_limit`), so
+    /// the loop's output `F_d + k_p (F_d − F) + ∫` starts at the force the
+    /// tool exerts; leaving force control clears it.
+    fn switch_axis(&mut self, axis: usize, kind: ControllerKind, measured: f64) -> bool {
+        if axis >= 6 {
+            return false;
+        }
+        self.modes[axis] = match kind {
+            ControllerKind::Position => AxisMode::Impedance,
+            ControllerKind::ForceOffset | ControllerKind::Force => AxisMode::Force,
+            ControllerKind::Free => AxisMode::Free,
+        };
+        self.integral[axis] = 0.0;
+        self.preset[axis] =
+            (self.modes[axis] == AxisMode::Force && measured.is_finite()).then_some(measured);
+        self.last_k = Vector6::repeat(f64::NAN);
+        true
+    }
+
     fn step(&mut self, input: &ControlInput, sp: &Setpoint, out: &mut ControlOutput) {
         out.event = None;
         if self.safe_stop {
@@ -530,6 +558,10 @@ impl Controller for HybridController {
             let limit = if i < 3 { p.max_force } else { p.max_torque };
             if self.modes[i] == AxisMode::Force {
                 let fd = sp.wrench[i];
+                if let Some(m) = self.preset[i].take() {
+                    self.integral[i] = (m - (fd + p.force_kp * (fd - m)))
+                        .clamp(-p.integral_limit, p.integral_limit);
+                }
                 let err = fd - input.wrench[i];
                 let trial = f[i] + fd + p.force_kp * err + self.integral[i];
                 let saturating = trial.abs() >= limit && trial.signum() == err.signum();

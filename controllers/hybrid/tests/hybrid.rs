@@ -409,3 +409,46 @@ fn a_measured_force_beyond_the_limit_is_a_safe_stop() {
     ctl.step(&inp, &sp, &mut out);
     assert_eq!(out.event, Some(SafetyEvent::MeasuredForceLimit));
 }
+
+/// Sections within the period: `switch_axis` into force control presets
+/// the integrator from the measured force, so that the force loop's output
+/// `F_d + k_p (F_d − F) + ∫` equals the measured force at the switch
+/// (bumpless transfer); back to impedance it is cleared, and the other
+/// axes keep their modes.
+#[test]
+fn switch_axis_presets_the_integrator_from_the_measured_force() {
+    use taskframe_core::strategy::ControllerKind;
+    let p = HybridParams::default();
+    let mut ctl = HybridController::new(p.clone());
+    let (fm, fd) = (-7.0, -15.0);
+    let mut w = Vector6::zeros();
+    w[2] = fm;
+    let mut f = Vector6::zeros();
+    f[2] = fd;
+    let x = Vector3::new(0.0, 0.0, 0.01);
+    // At rest (no damping term): the command along z is the force loop's.
+    let inp = input(2.0, x, Vector3::zeros(), w);
+    let sp = setpoint(x, f, 400.0);
+    assert!(ctl.switch_axis(2, ControllerKind::ForceOffset, fm));
+    assert_eq!(ctl.modes()[2], AxisMode::Force);
+    assert_eq!(ctl.modes()[0], AxisMode::Impedance);
+    let mut out = ControlOutput::default();
+    ctl.step(&inp, &sp, &mut out);
+    // ∫ = F_m − (F_d + k_p (F_d − F_m)) = −7 + 15 + 0.5 · 8 = 12 N, then
+    // one integration step k_i (F_d − F_m) dt.
+    let want = fm - (fd + p.force_kp * (fd - fm));
+    let integrated = want + p.force_ki * (fd - fm) * 1e-3;
+    assert!((ctl.integral()[2] - integrated).abs() < 1e-12);
+    assert!(
+        (out.wrench[2] - (fm + p.force_ki * (fd - fm) * 1e-3)).abs() < 1e-9,
+        "{}",
+        out.wrench[2]
+    );
+    // Back to impedance: cleared.
+    assert!(ctl.switch_axis(2, ControllerKind::Position, 0.0));
+    assert_eq!(ctl.integral()[2], 0.0);
+    assert_eq!(ctl.modes()[2], AxisMode::Impedance);
+    assert!(ctl.switch_axis(2, ControllerKind::Free, 0.0));
+    assert_eq!(ctl.modes()[2], AxisMode::Free);
+    assert!(!ctl.switch_axis(6, ControllerKind::Free, 0.0));
+}
