@@ -1,13 +1,18 @@
 //! A CSV reader for the recording format without per-cell allocation.
 //!
-//! The whole file is one byte buffer. The header is split once; the body is
-//! walked line by line (`memchr` for `\n`) and cell by cell (`,`), and each
-//! wanted cell is parsed from its byte slice with `str::parse::<f64>` (the
-//! standard library's Eisel–Lemire parser). Columns are preallocated from a
-//! line-count estimate. Bodies above [`PARALLEL_MIN_BYTES`] are cut at line
-//! boundaries into one chunk per thread and parsed in parallel with
-//! `std::thread::scope`; the chunks' columns are then concatenated, so the
-//! result does not depend on the number of threads.
+//! A file is opened with [`Csv::open`]: the header is read and split once;
+//! the body is read [`BLOCK_BYTES`] at a time into one reused buffer and the
+//! complete lines of each block are parsed straight onto the ends of the
+//! output columns (no buffer as large as the file, no copy of the columns).
+//! [`Csv::new`] parses a body already in memory the same way. Each wanted
+//! cell is parsed from its bytes by an exact fast path (digits eight at a
+//! time, Clinger's exact multiplication or division by a power of ten) or,
+//! for anything unusual, by `str::parse::<f64>` (the standard library's
+//! Eisel–Lemire parser): the same bits either way. Bodies above
+//! [`PARALLEL_MIN_BYTES`] are cut at line boundaries into one range per
+//! thread and parsed in parallel with `std::thread::scope`; the result and
+//! the error reported do not depend on the number of threads or the block
+//! size (tested).
 //!
 //! Accepted: CRLF or LF line endings, a trailing newline or not, blank
 //! trailing lines, a UTF-8 byte-order mark, spaces or tabs around a cell,
@@ -18,6 +23,8 @@
 //! cells than the header, a blank line inside the data, a duplicate column
 //! name.
 
+use std::fs::File;
+use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
 
 use taskframe_core::error::{Error, Location, Result};
@@ -25,12 +32,28 @@ use taskframe_core::error::{Error, Location, Result};
 /// Bodies at least this long are parsed in parallel chunks.
 pub const PARALLEL_MIN_BYTES: usize = 1 << 20;
 
+/// Bytes read from the file per block when a file is parsed as it is read
+/// ([`Csv::open`]): small enough to stay in the processor's cache between
+/// the copy out of the page cache and the parse, and reused for the whole
+/// file, so that no buffer as large as the file is allocated and zeroed.
+pub const BLOCK_BYTES: usize = 256 << 10;
+
 /// A CSV file split into its header and its (not yet parsed) body.
 #[derive(Debug, Clone)]
 pub struct Csv<'a> {
     file: &'a Path,
     header: Vec<String>,
-    body: &'a [u8],
+    body: Body<'a>,
+}
+
+/// Where the body is.
+#[derive(Debug, Clone)]
+enum Body<'a> {
+    /// In memory ([`Csv::new`]).
+    Bytes(&'a [u8]),
+    /// Bytes `start..end` of the file, read block by block when parsed
+    /// ([`Csv::open`]); `end` excludes trailing blank lines.
+    File { start: u64, end: u64 },
 }
 
 /// A parsed chunk: its row count, or where it failed.
@@ -58,56 +81,60 @@ impl<'a> Csv<'a> {
     ///
     /// Errors: an empty file, an empty header, a duplicate column name.
     pub fn new(bytes: &'a [u8], file: &'a Path) -> Result<Csv<'a>> {
-        let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
-        let (head, body) = match memchr::memchr(b'\n', bytes) {
-            Some(i) => (&bytes[..i], &bytes[i + 1..]),
-            None => (bytes, &bytes[bytes.len()..]),
-        };
-        let head = strip_cr(head);
-        let loc = || Location::file(file).line(1);
-        let head = std::str::from_utf8(head)
-            .map_err(|_| Error::data(loc(), "the header is not valid UTF-8 text"))?;
-        if head.trim().is_empty() {
-            return Err(Error::data(
-                loc(),
-                "expected a header of comma-separated column names on line 1 (e.g. `t,x,y,z`), found an empty line",
-            ));
-        }
-        let header: Vec<String> = head
-            .split(',')
-            .map(|s| {
-                let s = s.trim();
-                // "name" as some loggers write it
-                s.strip_prefix('"')
-                    .and_then(|s| s.strip_suffix('"'))
-                    .unwrap_or(s)
-                    .to_string()
-            })
-            .collect();
-        for (i, n) in header.iter().enumerate() {
-            if n.is_empty() {
-                continue;
-            }
-            if let Some(j) = header[..i].iter().position(|m| m == n) {
-                return Err(Error::data(
-                    loc().key(n.clone()),
-                    format!(
-                        "column `{n}` appears twice in the header (columns {} and {}); column names must be unique",
-                        j + 1,
-                        i + 1
-                    ),
-                ));
-            }
-        }
+        let (header, body_at) = split_header(bytes, file)?;
+        let body = &bytes[body_at..];
         // Blank trailing lines (and the final newline, LF or CRLF) are fine.
         let end = body
             .iter()
-            .rposition(|b| !matches!(b, b'\n' | b'\r' | b' ' | b'\t'))
+            .rposition(|b| !is_blank(*b))
             .map_or(0, |i| i + 1);
         Ok(Csv {
             file,
             header,
-            body: &body[..end],
+            body: Body::Bytes(&body[..end]),
+        })
+    }
+
+    /// Opens `file` and reads its header; the body is read block by block
+    /// ([`BLOCK_BYTES`]) when parsed, straight into the columns. The same
+    /// checks and results as [`Csv::new`] on the file's content. A missing
+    /// file is a data error that says what the file is for (`what`, may be
+    /// empty).
+    pub fn open(file: &'a Path, what: &str) -> Result<Csv<'a>> {
+        let mut f = open_file(file, what)?;
+        let io = |e| Error::io(file, e);
+        let len = f.metadata().map_err(io)?.len();
+        // The header: the first line (read until a newline or the end).
+        let mut head = Vec::new();
+        let body_at = loop {
+            let got = read_block(&mut f, &mut head, 64 << 10).map_err(io)?;
+            let text = head.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(&head);
+            if got == 0 || memchr::memchr(b'\n', text).is_some() {
+                let (header, at) = split_header(&head, file)?;
+                break (header, at as u64);
+            }
+        };
+        let (header, start) = body_at;
+        let start = start.min(len);
+        // The end of the body: before trailing blank lines.
+        let mut end = start;
+        let mut window_end = len;
+        let mut tail = Vec::new();
+        while window_end > start {
+            let w0 = window_end.saturating_sub(64 << 10).max(start);
+            f.seek(SeekFrom::Start(w0)).map_err(io)?;
+            tail.clear();
+            read_block(&mut f, &mut tail, (window_end - w0) as usize).map_err(io)?;
+            if let Some(i) = tail.iter().rposition(|b| !is_blank(*b)) {
+                end = w0 + i as u64 + 1;
+                break;
+            }
+            window_end = w0;
+        }
+        Ok(Csv {
+            file,
+            header,
+            body: Body::File { start, end },
         })
     }
 
@@ -163,6 +190,20 @@ impl<'a> Csv<'a> {
         threads: usize,
         min_chunk_bytes: usize,
     ) -> Result<Vec<Vec<f64>>> {
+        self.parse_blocks(cols, threads, min_chunk_bytes, BLOCK_BYTES)
+    }
+
+    /// [`Csv::parse_chunked`] reading a body on disk ([`Csv::open`])
+    /// `block_bytes` at a time (a line longer than that grows the buffer);
+    /// the result is the same for every block size (tested). A body in
+    /// memory ignores `block_bytes`.
+    pub fn parse_blocks(
+        &self,
+        cols: &[usize],
+        threads: usize,
+        min_chunk_bytes: usize,
+        block_bytes: usize,
+    ) -> Result<Vec<Vec<f64>>> {
         let ncols = self.header.len();
         // slot[j] = output index of header column j.
         let mut slot = vec![usize::MAX; ncols];
@@ -170,15 +211,26 @@ impl<'a> Csv<'a> {
             assert!(c < ncols, "column index {c} out of range");
             slot[c] = o;
         }
-        if self.body.is_empty() {
-            return Ok(vec![Vec::new(); cols.len()]);
-        }
         let threads = if threads == 0 {
             std::thread::available_parallelism().map_or(1, |n| n.get())
         } else {
             threads
         };
-        let chunks = split_chunks(self.body, threads, min_chunk_bytes);
+        let body = match self.body {
+            Body::Bytes(b) => b,
+            Body::File { start, end } => {
+                return self.parse_file(
+                    (start, end),
+                    &slot,
+                    cols.len(),
+                    (threads, min_chunk_bytes, block_bytes.max(1)),
+                )
+            }
+        };
+        if body.is_empty() {
+            return Ok(vec![Vec::new(); cols.len()]);
+        }
+        let chunks = split_chunks(body, threads, min_chunk_bytes);
         // Exact row count per chunk (one row per line), so that every chunk
         // writes straight into its part of the final columns: no growth, no
         // concatenation.
@@ -226,6 +278,82 @@ impl<'a> Csv<'a> {
                 }
                 Err(e) => return Err(self.chunk_error(rows_before + e.row, e.kind)),
             }
+        }
+        Ok(out)
+    }
+
+    /// [`Csv::parse_chunked`] of a body on disk: cut at line boundaries
+    /// into ranges of at least `min_chunk_bytes` (one per thread at most),
+    /// each read block by block and parsed on its own thread into its own
+    /// columns, which are then joined (one range: nothing to join).
+    fn parse_file(
+        &self,
+        (start, end): (u64, u64),
+        slot: &[usize],
+        nout: usize,
+        (threads, min_chunk_bytes, block): (usize, usize, usize),
+    ) -> Result<Vec<Vec<f64>>> {
+        let io = |e| Error::io(self.file, e);
+        if end <= start {
+            return Ok(vec![Vec::new(); nout]);
+        }
+        let len = end - start;
+        let n = (threads.max(1) as u64)
+            .min(len / min_chunk_bytes.max(1) as u64)
+            .max(1);
+        let mut bounds = vec![start];
+        if n > 1 {
+            let mut f = open_file(self.file, "").map_err(|_| {
+                Error::io(
+                    self.file,
+                    std::io::Error::other("the file went away while read"),
+                )
+            })?;
+            for i in 1..n {
+                let target = (start + len * i / n).max(bounds[bounds.len() - 1]);
+                match next_line_start(&mut f, target, end).map_err(io)? {
+                    Some(b) => bounds.push(b),
+                    None => break,
+                }
+            }
+        }
+        bounds.push(end);
+        let ncols = self.header.len();
+        let ranges: Vec<(u64, u64)> = bounds.windows(2).map(|w| (w[0], w[1])).collect();
+        let results: Vec<std::io::Result<RangeResult>> = if ranges.len() == 1 {
+            vec![parse_range(self.file, ranges[0], ncols, slot, nout, block)]
+        } else {
+            std::thread::scope(|s| {
+                let handles: Vec<_> = ranges
+                    .iter()
+                    .map(|&r| s.spawn(move || parse_range(self.file, r, ncols, slot, nout, block)))
+                    .collect();
+                handles
+                    .into_iter()
+                    .map(|h| h.join().expect("CSV range parser panicked"))
+                    .collect()
+            })
+        };
+        let mut parts = Vec::with_capacity(results.len());
+        let mut rows_before = 0usize;
+        for r in results {
+            match r.map_err(io)? {
+                Ok(part) => {
+                    rows_before += part.first().map_or(0, Vec::len);
+                    parts.push(part);
+                }
+                Err(e) => return Err(self.chunk_error(rows_before + e.row, e.kind)),
+            }
+        }
+        let mut parts = parts.into_iter();
+        let mut out = parts.next().expect("at least one range");
+        for part in parts {
+            for (o, p) in out.iter_mut().zip(part) {
+                o.extend_from_slice(&p);
+            }
+        }
+        for o in &mut out {
+            o.shrink_to_fit();
         }
         Ok(out)
     }
@@ -282,6 +410,179 @@ impl<'a> Csv<'a> {
 /// Line without its trailing `\r`.
 fn strip_cr(line: &[u8]) -> &[u8] {
     line.strip_suffix(b"\r").unwrap_or(line)
+}
+
+/// Space, tab, CR or LF: what may trail the last row.
+fn is_blank(b: u8) -> bool {
+    matches!(b, b'\n' | b'\r' | b' ' | b'\t')
+}
+
+/// The header of a file's content (after a UTF-8 byte-order mark, up to the
+/// first newline) and where the body starts in `bytes`.
+fn split_header(bytes: &[u8], file: &Path) -> Result<(Vec<String>, usize)> {
+    let bom = if bytes.starts_with(b"\xEF\xBB\xBF") {
+        3
+    } else {
+        0
+    };
+    let text = &bytes[bom..];
+    let (head, body_at) = match memchr::memchr(b'\n', text) {
+        Some(i) => (&text[..i], bom + i + 1),
+        None => (text, bytes.len()),
+    };
+    let head = strip_cr(head);
+    let loc = || Location::file(file).line(1);
+    let head = std::str::from_utf8(head)
+        .map_err(|_| Error::data(loc(), "the header is not valid UTF-8 text"))?;
+    if head.trim().is_empty() {
+        return Err(Error::data(
+            loc(),
+            "expected a header of comma-separated column names on line 1 (e.g. `t,x,y,z`), found an empty line",
+        ));
+    }
+    let header: Vec<String> = head
+        .split(',')
+        .map(|s| {
+            let s = s.trim();
+            // "name" as some loggers write it
+            s.strip_prefix('"')
+                .and_then(|s| s.strip_suffix('"'))
+                .unwrap_or(s)
+                .to_string()
+        })
+        .collect();
+    for (i, n) in header.iter().enumerate() {
+        if n.is_empty() {
+            continue;
+        }
+        if let Some(j) = header[..i].iter().position(|m| m == n) {
+            return Err(Error::data(
+                loc().key(n.clone()),
+                format!(
+                    "column `{n}` appears twice in the header (columns {} and {}); column names must be unique",
+                    j + 1,
+                    i + 1
+                ),
+            ));
+        }
+    }
+    Ok((header, body_at))
+}
+
+/// Opens `path` for reading; a missing file is a data error that says what
+/// the file is for (`what`, may be empty).
+fn open_file(path: &Path, what: &str) -> Result<File> {
+    match File::open(path) {
+        Ok(f) => Ok(f),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Err(Error::data(
+            Location::file(path),
+            if what.is_empty() {
+                "missing file".to_string()
+            } else {
+                format!("missing file: {what}")
+            },
+        )),
+        Err(e) => Err(Error::io(path, e)),
+    }
+}
+
+/// Appends up to `max` bytes of `f` to `buf` (fewer only at the end of the
+/// file); returns how many.
+fn read_block(f: &mut File, buf: &mut Vec<u8>, max: usize) -> std::io::Result<usize> {
+    let n = (&mut *f).take(max as u64).read_to_end(buf)?;
+    Ok(n)
+}
+
+/// The offset just after the first `\n` at or after `at`, if that is
+/// before `end`.
+fn next_line_start(f: &mut File, at: u64, end: u64) -> std::io::Result<Option<u64>> {
+    f.seek(SeekFrom::Start(at))?;
+    let mut buf = Vec::new();
+    let mut pos = at;
+    while pos < end {
+        buf.clear();
+        let got = read_block(f, &mut buf, 4096.min((end - pos) as usize))?;
+        if got == 0 {
+            break;
+        }
+        if let Some(k) = memchr::memchr(b'\n', &buf) {
+            let b = pos + k as u64 + 1;
+            return Ok((b < end).then_some(b));
+        }
+        pos += got as u64;
+    }
+    Ok(None)
+}
+
+/// A parsed range: its columns, or where it failed (row within the range).
+type RangeResult = std::result::Result<Vec<Vec<f64>>, ChunkError>;
+
+/// Parses the rows in bytes `start..end` of `path` (a range that starts at
+/// a line and ends after a `\n` or at the body's end), reading
+/// `block` bytes ([`BLOCK_BYTES`]) at a time into one reused buffer and parsing the
+/// complete lines of each block ([`parse_chunk`]) straight onto the ends of
+/// the output columns. The columns reserve room for the most rows the
+/// range can hold (a row has at least one byte per cell and one separator
+/// after each): address space only, of which just the pages written are
+/// ever touched.
+fn parse_range(
+    path: &Path,
+    (start, end): (u64, u64),
+    ncols: usize,
+    slot: &[usize],
+    nout: usize,
+    block: usize,
+) -> std::io::Result<RangeResult> {
+    let mut f = File::open(path)?;
+    f.seek(SeekFrom::Start(start))?;
+    let mut f = f.take(end - start);
+    let max_rows = ((end - start) as usize + 1) / (2 * ncols.max(1)) + 1;
+    let mut out: Vec<Vec<f64>> = (0..nout).map(|_| Vec::with_capacity(max_rows)).collect();
+    let mut buf = vec![0u8; block];
+    let mut have = 0usize;
+    let mut rows = 0usize;
+    loop {
+        if have == buf.len() {
+            // A line longer than the buffer: make room for the rest.
+            buf.resize(buf.len() * 2, 0);
+        }
+        let got = f.read(&mut buf[have..])?;
+        have += got;
+        let eof = got == 0;
+        let cut = if eof {
+            have
+        } else {
+            match memchr::memrchr(b'\n', &buf[..have]) {
+                Some(i) => i + 1,
+                None => continue,
+            }
+        };
+        if cut > 0 {
+            let block = &buf[..cut];
+            let n = memchr::memchr_iter(b'\n', block).count()
+                + usize::from(block.last() != Some(&b'\n'));
+            let mut parts: Vec<&mut [f64]> = out
+                .iter_mut()
+                .map(|c| {
+                    let at = c.len();
+                    c.resize(at + n, 0.0);
+                    &mut c[at..]
+                })
+                .collect();
+            if let Err(e) = parse_chunk(block, ncols, slot, &mut parts) {
+                return Ok(Err(ChunkError {
+                    row: rows + e.row,
+                    kind: e.kind,
+                }));
+            }
+            rows += n;
+            buf.copy_within(cut..have, 0);
+            have -= cut;
+        }
+        if eof {
+            return Ok(Ok(out));
+        }
+    }
 }
 
 /// Cuts `body` into up to `threads` pieces, each ending after a `\n` (the

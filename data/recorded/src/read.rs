@@ -69,6 +69,19 @@ pub fn read_trials_record(
     if list.len() == 1 {
         return Ok(vec![read_trial_record(&list[0].1, &list[0].0, opts)?]);
     }
+    // The trials already keep the cores busy: a file is cut into ranges
+    // only where there are more cores than trials.
+    let shared;
+    let opts = if opts.threads == 0 {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        shared = ReadOptions {
+            threads: (cores / list.len()).max(1),
+            ..opts.clone()
+        };
+        &shared
+    } else {
+        opts
+    };
     std::thread::scope(|s| {
         let handles: Vec<_> = list
             .iter()
@@ -86,8 +99,7 @@ pub fn read_trials_record(
 /// finite numbers, one cell per header column, `t` strictly increasing,
 /// at least two samples.
 pub fn read_stream(path: &Path) -> Result<Stream> {
-    let bytes = read_file(path, "")?;
-    let csv = Csv::new(&bytes, path)?;
+    let csv = Csv::open(path, "")?;
     let t = csv.require("t", "time in seconds")?;
     let mut pick = vec![t];
     let mut names = Vec::new();
@@ -112,23 +124,6 @@ pub fn read_stream(path: &Path) -> Result<Stream> {
         names,
         columns: cols,
     })
-}
-
-/// Reads `path` whole; a missing file is a data error that says what the
-/// file is for (`what`).
-fn read_file(path: &Path, what: &str) -> Result<Vec<u8>> {
-    match std::fs::read(path) {
-        Ok(b) => Ok(b),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Err(Error::data(
-            Location::file(path),
-            if what.is_empty() {
-                "missing file".to_string()
-            } else {
-                format!("missing file: {what}")
-            },
-        )),
-        Err(e) => Err(Error::io(path, e)),
-    }
 }
 
 /// `t` strictly increasing (line of the first offender) and ≥ 2 samples.
@@ -301,11 +296,8 @@ fn take_orient(cols: &mut [Vec<f64>], at: Option<usize>, o: Orientation) -> Opti
 }
 
 fn load_motion(path: PathBuf, needs: MotionNeeds, threads: usize, hint: &str) -> Result<RawMotion> {
-    let bytes = read_file(
-        &path,
-        &format!("every trial needs motion.csv (t, x, y, z: the tool pose){hint}"),
-    )?;
-    let csv = Csv::new(&bytes, &path)?;
+    let what = format!("every trial needs motion.csv (t, x, y, z: the tool pose){hint}");
+    let csv = Csv::open(&path, &what)?;
     let mut p = Picks::new(&csv);
     let (t, pos, orient) = pick_motion(&mut p, needs)?;
     let mut cols = csv.parse(&p.cols, threads)?;
@@ -329,11 +321,10 @@ fn pick_force(p: &mut Picks<'_, '_>) -> Result<(usize, usize, Option<usize>)> {
 }
 
 fn load_force(path: PathBuf, threads: usize) -> Result<RawForce> {
-    let bytes = read_file(
+    let csv = Csv::open(
         &path,
         "every trial needs force.csv (t, fx, fy, fz: the force at the tool)",
     )?;
-    let csv = Csv::new(&bytes, &path)?;
     let mut p = Picks::new(&csv);
     let (t, f, tq) = pick_force(&mut p)?;
     let mut cols = csv.parse(&p.cols, threads)?;
@@ -348,8 +339,7 @@ fn load_force(path: PathBuf, threads: usize) -> Result<RawForce> {
 }
 
 fn load_emg(path: PathBuf, threads: usize) -> Result<Stream> {
-    let bytes = read_file(&path, "")?;
-    let csv = Csv::new(&bytes, &path)?;
+    let csv = Csv::open(&path, "")?;
     let t = csv.require("t", "time in seconds")?;
     let mut pick = vec![t];
     let mut names = Vec::new();
@@ -389,11 +379,10 @@ fn load_merged(
     emg_names: &[String],
     threads: usize,
 ) -> Result<(RawMotion, RawForce, Option<Stream>)> {
-    let bytes = read_file(
+    let csv = Csv::open(
         &path,
         "layout = \"merged\" needs recording.csv (t, x, y, z, fx, fy, fz, and the EMG columns of [emg] mvc)",
     )?;
-    let csv = Csv::new(&bytes, &path)?;
     let mut p = Picks::new(&csv);
     let (t, pos, orient) = pick_motion(&mut p, needs)?;
     let f = p

@@ -114,3 +114,81 @@ proptest! {
         }
     }
 }
+
+/// The content of `text` parsed from memory ([`Csv::new`]) and from a file
+/// read in blocks ([`Csv::open`]): the same columns bit for bit, or the
+/// same error message.
+fn memory_and_file_agree(
+    text: &[u8],
+    threads: usize,
+    chunk: usize,
+    block: usize,
+) -> Result<(), TestCaseError> {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("b.csv");
+    std::fs::write(&path, text).unwrap();
+    let bits = |r: taskframe_core::Result<Vec<Vec<f64>>>| {
+        r.map(|v| {
+            v.iter()
+                .map(|c| c.iter().map(|x| x.to_bits()).collect::<Vec<_>>())
+                .collect::<Vec<_>>()
+        })
+        .map_err(|e| e.to_string())
+    };
+    let mem = Csv::new(text, &path).map_err(|e| e.to_string());
+    let file = Csv::open(&path, "").map_err(|e| e.to_string());
+    match (mem, file) {
+        (Ok(m), Ok(f)) => {
+            prop_assert_eq!(m.header(), f.header());
+            let cols: Vec<usize> = (0..m.header().len()).rev().step_by(2).collect();
+            prop_assert_eq!(
+                bits(m.parse_chunked(&cols, threads, chunk)),
+                bits(f.parse_blocks(&cols, threads, chunk, block))
+            );
+        }
+        (Err(a), Err(b)) => prop_assert_eq!(a, b),
+        (a, b) => prop_assert!(false, "memory {:?}, file {:?}", a.is_ok(), b.is_ok()),
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    /// Valid tables: the file path (blocks of 1 to 99 bytes, so that lines
+    /// cross blocks and outgrow them, ranges for 1 to 3 threads) gives the
+    /// columns of the in-memory path.
+    #[test]
+    fn blocks_from_a_file_equal_memory(
+        s in table(),
+        crlf in any::<bool>(),
+        tail in prop::sample::select(vec!["", "\n", "\n\n", "\r\n \t\n"]),
+        bom in any::<bool>(),
+        threads in 1usize..4,
+        chunk in 1usize..200,
+        block in 1usize..100,
+    ) {
+        let mut text = stream_csv(&s);
+        text.pop();
+        text.push_str(tail);
+        if crlf {
+            text = text.replace('\n', "\r\n");
+        }
+        if bom {
+            text.insert(0, '\u{feff}');
+        }
+        memory_and_file_agree(text.as_bytes(), threads, chunk, block)?;
+    }
+
+    /// Garbage: the same columns or the same error (file, line, column and
+    /// what was expected) either way.
+    #[test]
+    fn blocks_from_a_file_fail_as_memory(
+        text in "[0-9.,eE+\\-\r\n \tna]{0,300}",
+        threads in 1usize..4,
+        chunk in 1usize..64,
+        block in 1usize..40,
+    ) {
+        memory_and_file_agree(text.as_bytes(), threads, chunk, block)?;
+    }
+}
