@@ -399,38 +399,49 @@ fn distance_series(x: Series<'_>, y: Series<'_>, opts: &Options) -> f64 {
     let xc = x.channels(false);
     let yr = y.channels(true);
     let inf = f64::INFINITY;
-    // buf[i + 1] is row i; buf[0] is row −1.
-    let mut prev2 = vec![inf; n + 2];
-    let mut prev1 = vec![inf; n + 2];
-    let mut cur = vec![inf; n + 2];
+    // buf[i + 1] is row i; buf[0] is row −1. Element i of the buffers and
+    // x[i − 1] sit on a 64-byte boundary when i is a multiple of 8, so that
+    // after a short head of each diagonal the store and two of the loads
+    // of the vector loop are aligned (no cache-line splits).
+    let mut prev2 = Aligned::new(n + 2, inf, 0);
+    let mut prev1 = Aligned::new(n + 2, inf, 0);
+    let mut cur = Aligned::new(n + 2, inf, 0);
+    let x1 = if x.dims == 1 {
+        Aligned::from_slice(&xc[0], 1)
+    } else {
+        Aligned::new(0, 0.0, 0)
+    };
     let mut tmp = vec![0.0; if x.dims > 1 { n } else { 0 }];
-    prev2[0] = 0.0; // D(−1, −1)
+    prev2.get_mut()[0] = 0.0; // D(−1, −1)
     for k in 0..n + m - 1 {
         let (lo, len) = diag_range(k, n, m, below, above);
+        let (prev2s, prev1s, curs) = (prev2.get(), prev1.get(), cur.get_mut());
         if len > 0 {
             let yoff = m - 1 + lo - k; // y[k − i] = yr[m − 1 − k + i]
-            let out = &mut cur[lo + 1..lo + 1 + len];
-            let a = &prev2[lo..lo + len];
-            let b = &prev1[lo..lo + len];
-            let c = &prev1[lo + 1..lo + 1 + len];
+            let out = &mut curs[lo + 1..lo + 1 + len];
+            let a = &prev2s[lo..lo + len];
+            let b = &prev1s[lo..lo + len];
+            let c = &prev1s[lo + 1..lo + 1 + len];
             if x.dims == 1 {
-                let xs = &xc[0][lo..lo + len];
+                let xs = &x1.get()[lo..lo + len];
                 let ys = &yr[0][yoff..yoff + len];
+                // Head up to the first aligned cell, then the vector loop;
+                // the same operations per cell in both.
+                let h = ((8 - (lo + 1) % 8) % 8).min(len);
+                let (o0, o1) = out.split_at_mut(h);
+                let (xs0, xs1) = xs.split_at(h);
+                let (ys0, ys1) = ys.split_at(h);
+                let (a0, a1) = a.split_at(h);
+                let (b0, b1) = b.split_at(h);
+                let (c0, c1) = c.split_at(h);
                 match opts.cost {
                     Cost::Squared => {
-                        for (((((o, &xi), &yi), &a), &b), &c) in
-                            out.iter_mut().zip(xs).zip(ys).zip(a).zip(b).zip(c)
-                        {
-                            let d = xi - yi;
-                            *o = d * d + min2(min2(a, b), c);
-                        }
+                        cells_squared(o0, xs0, ys0, a0, b0, c0);
+                        cells_squared(o1, xs1, ys1, a1, b1, c1);
                     }
                     Cost::Absolute => {
-                        for (((((o, &xi), &yi), &a), &b), &c) in
-                            out.iter_mut().zip(xs).zip(ys).zip(a).zip(b).zip(c)
-                        {
-                            *o = (xi - yi).abs() + min2(min2(a, b), c);
-                        }
+                        cells_absolute(o0, xs0, ys0, a0, b0, c0);
+                        cells_absolute(o1, xs1, ys1, a1, b1, c1);
                     }
                 }
             } else {
@@ -443,14 +454,69 @@ fn distance_series(x: Series<'_>, y: Series<'_>, opts: &Options) -> f64 {
             }
         }
         // Guards: rows lo − 1 and lo + len of this diagonal are outside.
-        cur[lo] = inf;
-        if lo + len + 1 < cur.len() {
-            cur[lo + len + 1] = inf;
+        curs[lo] = inf;
+        if lo + len + 1 < curs.len() {
+            curs[lo + len + 1] = inf;
         }
         std::mem::swap(&mut prev2, &mut prev1);
         std::mem::swap(&mut prev1, &mut cur);
     }
-    finish(prev1[n], opts)
+    finish(prev1.get()[n], opts)
+}
+
+/// One anti-diagonal stretch, squared cost: `o = (x − y)² + min(min(a, b), c)`.
+#[inline(always)]
+fn cells_squared(o: &mut [f64], xs: &[f64], ys: &[f64], a: &[f64], b: &[f64], c: &[f64]) {
+    for (((((o, &xi), &yi), &a), &b), &c) in o.iter_mut().zip(xs).zip(ys).zip(a).zip(b).zip(c) {
+        let d = xi - yi;
+        *o = d * d + min2(min2(a, b), c);
+    }
+}
+
+/// One anti-diagonal stretch, absolute cost: `o = |x − y| + min(min(a, b), c)`.
+#[inline(always)]
+fn cells_absolute(o: &mut [f64], xs: &[f64], ys: &[f64], a: &[f64], b: &[f64], c: &[f64]) {
+    for (((((o, &xi), &yi), &a), &b), &c) in o.iter_mut().zip(xs).zip(ys).zip(a).zip(b).zip(c) {
+        *o = (xi - yi).abs() + min2(min2(a, b), c);
+    }
+}
+
+/// `len` values in a vector with up to 7 spare ones in front, placed so
+/// that element `i` is 64-byte aligned exactly when `(i + shift) % 8 == 0`.
+struct Aligned {
+    v: Vec<f64>,
+    off: usize,
+    len: usize,
+}
+
+impl Aligned {
+    fn new(len: usize, fill: f64, shift: usize) -> Aligned {
+        let v = vec![fill; len + 8];
+        // The allocation is 8-byte aligned; p: first index on a 64-byte
+        // boundary.
+        let p = ((64 - v.as_ptr() as usize % 64) % 64) / 8;
+        Aligned {
+            off: (p + shift) % 8,
+            v,
+            len,
+        }
+    }
+
+    fn from_slice(s: &[f64], shift: usize) -> Aligned {
+        let mut a = Aligned::new(s.len(), 0.0, shift);
+        a.get_mut().copy_from_slice(s);
+        a
+    }
+
+    #[inline(always)]
+    fn get(&self) -> &[f64] {
+        &self.v[self.off..self.off + self.len]
+    }
+
+    #[inline(always)]
+    fn get_mut(&mut self) -> &mut [f64] {
+        &mut self.v[self.off..self.off + self.len]
+    }
 }
 
 /// Predecessor code bits stored per cell (0: diagonal).
