@@ -461,7 +461,7 @@ enum Segment<'a> {
 type Chunk<'a> = (&'a [u8], &'a [u8], usize);
 
 /// `(opcode, body, next offset)` of the record at `pos`, if it fits.
-fn record_at(b: &[u8], pos: usize) -> Option<(u8, &[u8], usize)> {
+pub(crate) fn record_at(b: &[u8], pos: usize) -> Option<(u8, &[u8], usize)> {
     let op = *b.get(pos)?;
     let len = u64::from_le_bytes(b.get(pos + 1..pos + 9)?.try_into().ok()?);
     let start = pos + 9;
@@ -582,7 +582,7 @@ fn check_chunk_sizes(b: &[u8]) -> std::result::Result<usize, String> {
 }
 
 /// Registers a channel; checks a wanted topic's type and encoding.
-fn register(
+pub(crate) fn register(
     bag: &Path,
     topic: &str,
     ty: &str,

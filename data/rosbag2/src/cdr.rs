@@ -71,7 +71,12 @@ impl<'a> Cdr<'a> {
     }
 
     fn take(&mut self, n: usize, field: &'static str) -> CdrResult<&'a [u8]> {
-        let align = n.min(8);
+        self.take_aligned(n.min(8), n, field)
+    }
+
+    /// `n` bytes after padding to a multiple of `align` (1, 2, 4 or 8).
+    fn take_aligned(&mut self, align: usize, n: usize, field: &'static str) -> CdrResult<&'a [u8]> {
+        let align = align.max(1);
         // Alignment counts from the end of the 4-byte header.
         let rel = self.pos - 4;
         let pad = (align - rel % align) % align;
@@ -175,6 +180,26 @@ impl<'a> Cdr<'a> {
         })
     }
 
+    /// Skips a string whose text is not used: its length and terminating
+    /// NUL are checked, its encoding is not.
+    pub fn skip_string(&mut self, field: &'static str) -> CdrResult<()> {
+        let at = self.pos;
+        let n = self.u32(field)? as usize;
+        let start = self.pos;
+        if n > self.buf.len() - start {
+            return Err(self.short(start, n, field));
+        }
+        self.pos = start + n;
+        if n > 0 && self.buf[start + n - 1] != 0 {
+            return Err(CdrError {
+                offset: at,
+                field,
+                what: "a string without its terminating NUL".into(),
+            });
+        }
+        Ok(())
+    }
+
     /// `builtin_interfaces/Time` as nanoseconds since the epoch.
     pub fn time(&mut self, field: &'static str) -> CdrResult<i64> {
         let sec = self.i32(field)?;
@@ -211,7 +236,8 @@ impl<'a> Cdr<'a> {
 /// z, w).
 pub fn pose_stamped(data: &[u8]) -> CdrResult<(i64, [f64; 3], [f64; 4])> {
     let mut c = Cdr::new(data)?;
-    let (t, _) = c.header()?;
+    let t = c.time("header.stamp")?;
+    c.skip_string("header.frame_id")?;
     let p = c.f64s::<3>("pose.position")?;
     let [x, y, z, w] = c.f64s::<4>("pose.orientation")?;
     Ok((t, p, [w, x, y, z]))
@@ -220,26 +246,70 @@ pub fn pose_stamped(data: &[u8]) -> CdrResult<(i64, [f64; 3], [f64; 4])> {
 /// `geometry_msgs/msg/WrenchStamped`: stamp (ns), force, torque.
 pub fn wrench_stamped(data: &[u8]) -> CdrResult<(i64, [f64; 3], [f64; 3])> {
     let mut c = Cdr::new(data)?;
-    let (t, _) = c.header()?;
+    let t = c.time("header.stamp")?;
+    c.skip_string("header.frame_id")?;
     let f = c.f64s::<3>("wrench.force")?;
     let tq = c.f64s::<3>("wrench.torque")?;
     Ok((t, f, tq))
 }
 
+/// The `data` entries of a `Float64MultiArray` or `Float32MultiArray`
+/// from `layout.data_offset` on, borrowed from the payload: `len()`
+/// values, read by [`get`](Self::get) (f32 widened exactly to f64).
+#[derive(Debug, Clone, Copy)]
+pub struct ArrayData<'a> {
+    bytes: &'a [u8],
+    f32: bool,
+    le: bool,
+}
+
+impl ArrayData<'_> {
+    /// Number of entries.
+    pub fn len(&self) -> usize {
+        self.bytes.len() / if self.f32 { 4 } else { 8 }
+    }
+    /// Whether there is none.
+    pub fn is_empty(&self) -> bool {
+        self.bytes.is_empty()
+    }
+    /// Entry `i` (`i < len()`).
+    pub fn get(&self, i: usize) -> f64 {
+        if self.f32 {
+            let b: [u8; 4] = self.bytes[4 * i..4 * i + 4].try_into().expect("4 bytes");
+            (if self.le {
+                f32::from_le_bytes(b)
+            } else {
+                f32::from_be_bytes(b)
+            }) as f64
+        } else {
+            let b: [u8; 8] = self.bytes[8 * i..8 * i + 8].try_into().expect("8 bytes");
+            if self.le {
+                f64::from_le_bytes(b)
+            } else {
+                f64::from_be_bytes(b)
+            }
+        }
+    }
+    /// The entries in order.
+    pub fn iter(&self) -> impl Iterator<Item = f64> + '_ {
+        (0..self.len()).map(|i| self.get(i))
+    }
+}
+
 /// `std_msgs/msg/Float64MultiArray` (`f32 = false`) or
-/// `Float32MultiArray` (`f32 = true`, widened exactly to f64): appends the
-/// entries of `data` from `layout.data_offset` on to `out`; returns how
-/// many.
-pub fn multi_array(data: &[u8], f32: bool, out: &mut Vec<f64>) -> CdrResult<usize> {
+/// `Float32MultiArray` (`f32 = true`): the entries of `data` from
+/// `layout.data_offset` on, without copying them.
+pub fn multi_array_data(data: &[u8], f32: bool) -> CdrResult<ArrayData<'_>> {
     let mut c = Cdr::new(data)?;
     let ndim = c.seq_len(12, "layout.dim")?;
     for _ in 0..ndim {
-        c.string("layout.dim.label")?;
+        c.skip_string("layout.dim.label")?;
         c.u32("layout.dim.size")?;
         c.u32("layout.dim.stride")?;
     }
     let offset = c.u32("layout.data_offset")? as usize;
-    let n = c.seq_len(if f32 { 4 } else { 8 }, "data")?;
+    let elem = if f32 { 4 } else { 8 };
+    let n = c.seq_len(elem, "data")?;
     if offset > n {
         return Err(CdrError {
             offset: c.pos,
@@ -247,17 +317,28 @@ pub fn multi_array(data: &[u8], f32: bool, out: &mut Vec<f64>) -> CdrResult<usiz
             what: format!("data_offset {offset} beyond the {n} entries of data"),
         });
     }
-    for k in 0..n {
-        let v = if f32 {
-            c.f32("data")? as f64
-        } else {
-            c.f64("data")?
-        };
-        if k >= offset {
-            out.push(v);
-        }
-    }
-    Ok(n - offset)
+    let bytes = if n == 0 {
+        &[][..]
+    } else {
+        // Aligned to the element once; seq_len bounded n by the bytes left
+        // before the padding, so this may still fail.
+        c.take_aligned(elem, n * elem, "data")?
+    };
+    Ok(ArrayData {
+        bytes: &bytes[offset * elem..],
+        f32,
+        le: c.le,
+    })
+}
+
+/// `std_msgs/msg/Float64MultiArray` (`f32 = false`) or
+/// `Float32MultiArray` (`f32 = true`, widened exactly to f64): appends the
+/// entries of `data` from `layout.data_offset` on to `out`; returns how
+/// many.
+pub fn multi_array(data: &[u8], f32: bool, out: &mut Vec<f64>) -> CdrResult<usize> {
+    let a = multi_array_data(data, f32)?;
+    out.extend(a.iter());
+    Ok(a.len())
 }
 
 /// `sensor_msgs/msg/JointState`: stamp (ns), then `f(name, position)` per

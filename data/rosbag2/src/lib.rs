@@ -36,6 +36,7 @@ use taskframe_data_recorded::ReadOptions;
 
 pub mod bag;
 pub mod cdr;
+mod par;
 pub mod read;
 pub mod write;
 

@@ -229,6 +229,303 @@ impl Acc {
     }
 }
 
+/// A TF edge: parent, child, whether every message of it was on
+/// `/tf_static`, and its samples.
+type Edge = (String, String, bool, Acc);
+
+/// The three streams a message can add to.
+#[derive(Debug, Clone, Copy)]
+enum Which {
+    Pose = 0,
+    Wrench = 1,
+    Emg = 2,
+}
+
+/// Where decoded samples go: the growing streams of the one-pass reader
+/// ([`Decoded`]) or one chunk's share of the preallocated columns
+/// ([`Sink`]).
+trait Out {
+    /// The stamp of stream `s`'s last sample.
+    fn last(&self, s: Which) -> Option<i64>;
+    /// Appends a sample.
+    fn push(&mut self, s: Which, t: i64, v: &[f64]) -> std::result::Result<(), String>;
+    /// The TF edges (the one-pass reader only).
+    fn edges(&mut self) -> Option<&mut Vec<Edge>>;
+}
+
+/// The streams decoded in one pass over a bag.
+struct Decoded {
+    acc: [Acc; 3],
+    edges: Vec<Edge>,
+}
+
+impl Decoded {
+    fn new(emg_cols: usize) -> Self {
+        Decoded {
+            acc: [Acc::new(7), Acc::new(6), Acc::new(emg_cols)],
+            edges: Vec::new(),
+        }
+    }
+}
+
+impl Out for Decoded {
+    fn last(&self, s: Which) -> Option<i64> {
+        self.acc[s as usize].t.last().copied()
+    }
+    fn push(&mut self, s: Which, t: i64, v: &[f64]) -> std::result::Result<(), String> {
+        self.acc[s as usize].push(t, v);
+        Ok(())
+    }
+    fn edges(&mut self) -> Option<&mut Vec<Edge>> {
+        Some(&mut self.edges)
+    }
+}
+
+/// One chunk's rows of a stream's preallocated columns.
+struct Slot<'a> {
+    t: &'a mut [i64],
+    v: Vec<&'a mut [f64]>,
+    n: usize,
+}
+
+/// One chunk's rows of the three streams' columns, as many as its Message
+/// Index records count; more messages are an error (the one-pass reader
+/// then reads the bag).
+struct Sink<'a> {
+    slots: [Slot<'a>; 3],
+}
+
+impl Out for Sink<'_> {
+    fn last(&self, s: Which) -> Option<i64> {
+        let s = &self.slots[s as usize];
+        s.n.checked_sub(1).map(|i| s.t[i])
+    }
+    fn push(&mut self, s: Which, t: i64, v: &[f64]) -> std::result::Result<(), String> {
+        let s = &mut self.slots[s as usize];
+        if s.n == s.t.len() {
+            return Err("more messages in the chunk than its message index counts".into());
+        }
+        s.t[s.n] = t;
+        for (c, x) in s.v.iter_mut().zip(v) {
+            c[s.n] = *x;
+        }
+        s.n += 1;
+        Ok(())
+    }
+    fn edges(&mut self) -> Option<&mut Vec<Edge>> {
+        None
+    }
+}
+
+/// Decodes the bag's chunks on every core straight into the trial's
+/// columns, sized by the summary's message counts. `None` when the bag has
+/// no usable summary or anything is unusual (a decoding error, counts that
+/// do not match, stamps that do not increase across chunks): the caller
+/// then reads it in one pass, whose errors name the message.
+fn read_parallel(
+    bag: &Bag,
+    wants: &[Want],
+    dec: &Decoder<'_>,
+    emg_cols: usize,
+) -> Option<(Decoded, crate::bag::Scan)> {
+    let plans = crate::par::plan_files(&bag.files, wants)?;
+    let hints = plans.hints();
+    let width = [7, 6, emg_cols];
+    let mut total = [0usize; 3];
+    for h in &hints {
+        for (s, tot) in total.iter_mut().enumerate() {
+            // wants: 0 pose, 1 wrench, then EMG (if any).
+            let w = if s == 2 { dec.emg_at } else { Some(s) };
+            *tot += w.and_then(|w| h.get(w)).copied().unwrap_or(0);
+        }
+    }
+    let mut cols: Vec<(Vec<i64>, Vec<Vec<f64>>)> = (0..3)
+        .map(|s| (vec![0i64; total[s]], vec![vec![0.0; total[s]]; width[s]]))
+        .collect();
+    let scan = {
+        let mut rest: Vec<(&mut [i64], Vec<&mut [f64]>)> = cols
+            .iter_mut()
+            .map(|(t, v)| (&mut t[..], v.iter_mut().map(|c| &mut c[..]).collect()))
+            .collect();
+        let mut sinks = Vec::with_capacity(hints.len());
+        for h in &hints {
+            let mut slots = Vec::with_capacity(3);
+            for (s, (t, v)) in rest.iter_mut().enumerate() {
+                let w = if s == 2 { dec.emg_at } else { Some(s) };
+                let n = w.and_then(|w| h.get(w)).copied().unwrap_or(0);
+                let (head, tail) = std::mem::take(t).split_at_mut(n);
+                *t = tail;
+                let mut vs = Vec::with_capacity(v.len());
+                for c in v.iter_mut() {
+                    let (head, tail) = std::mem::take(c).split_at_mut(n);
+                    *c = tail;
+                    vs.push(head);
+                }
+                slots.push(Slot {
+                    t: head,
+                    v: vs,
+                    n: 0,
+                });
+            }
+            let slots: [Slot<'_>; 3] = slots.try_into().ok()?;
+            sinks.push((Sink { slots }, Scratch::default()));
+        }
+        let (sinks, scan) = crate::par::run(plans, sinks, |(sink, scratch), w, log, data, ty| {
+            dec.message(sink, scratch, w, log, data, ty)
+        })?;
+        // Every row written, as many as the index counted.
+        if sinks
+            .iter()
+            .any(|(k, _)| k.slots.iter().any(|s| s.n != s.t.len()))
+        {
+            return None;
+        }
+        scan
+    };
+    // Stamps increase across chunk boundaries too.
+    if cols.iter().any(|(t, _)| t.windows(2).any(|w| w[1] <= w[0])) {
+        return None;
+    }
+    let mut acc = cols.into_iter().map(|(t, v)| Acc { t, v });
+    let d = Decoded {
+        acc: [acc.next()?, acc.next()?, acc.next()?],
+        edges: Vec::new(),
+    };
+    Some((d, scan))
+}
+
+/// Per-reader scratch space (no allocation per message).
+#[derive(Default)]
+struct Scratch {
+    emg: Vec<f64>,
+    joint_q: Vec<f64>,
+}
+
+/// How the messages of a trial's topics become samples.
+struct Decoder<'a> {
+    src: &'a PoseSource,
+    stamp: StampSource,
+    emg_names: &'a [String],
+    emg_at: Option<usize>,
+    tf_static_at: Option<usize>,
+}
+
+impl Decoder<'_> {
+    fn pick(&self, hdr: i64, log: i64) -> i64 {
+        if self.stamp == StampSource::Header {
+            hdr
+        } else {
+            log
+        }
+    }
+
+    /// Message `data` of wanted topic `w` (0 pose source, 1 wrench, then
+    /// EMG and `/tf_static`), logged at `log` ns, of type `ty`, into `d`.
+    fn message(
+        &self,
+        d: &mut impl Out,
+        scratch: &mut Scratch,
+        w: usize,
+        log: i64,
+        data: &[u8],
+        ty: &str,
+    ) -> std::result::Result<(), String> {
+        if w == 0 {
+            match self.src {
+                PoseSource::Pose(_) => {
+                    let (h, p, q) = cdr::pose_stamped(data).map_err(|e| e.to_string())?;
+                    let t = self.pick(h, log);
+                    increasing(d.last(Which::Pose).as_ref(), t, "stamp")?;
+                    let v = [p[0], p[1], p[2], q[0], q[1], q[2], q[3]];
+                    finite(&POSE_NAMES, &v)?;
+                    let q = unit(q)?;
+                    d.push(Which::Pose, t, &[p[0], p[1], p[2], q[0], q[1], q[2], q[3]])?;
+                }
+                PoseSource::Joints(_, model) => {
+                    let n = model.dof();
+                    let joint_q = &mut scratch.joint_q;
+                    joint_q.clear();
+                    joint_q.resize(n, f64::NAN);
+                    let joints = model.joints();
+                    let mut bad: Option<String> = None;
+                    let h = cdr::joint_state(data, |name, q| {
+                        if let Some(i) = joints.iter().position(|j| j.name == name) {
+                            if !q.is_finite() && bad.is_none() {
+                                bad = Some(format!(
+                                    "position of joint `{name}` = {q}; expected a finite number"
+                                ));
+                            }
+                            joint_q[i] = q;
+                        }
+                    })
+                    .map_err(|e| e.to_string())?;
+                    if let Some(b) = bad {
+                        return Err(b);
+                    }
+                    if let Some(i) = joint_q.iter().position(|q| q.is_nan()) {
+                        return Err(format!(
+                            "no position of joint `{}` of the robot model",
+                            joints[i].name
+                        ));
+                    }
+                    let t = self.pick(h, log);
+                    increasing(d.last(Which::Pose).as_ref(), t, "stamp")?;
+                    let x = model
+                        .forward_kinematics(joint_q)
+                        .map_err(|e| e.to_string())?;
+                    let q = x.rotation.quaternion();
+                    d.push(
+                        Which::Pose,
+                        t,
+                        &[
+                            x.translation.x,
+                            x.translation.y,
+                            x.translation.z,
+                            q.w,
+                            q.i,
+                            q.j,
+                            q.k,
+                        ],
+                    )?;
+                }
+                PoseSource::Tf(..) => {
+                    let edges = d.edges().ok_or("TF is read in one pass")?;
+                    tf_edges(data, log, false, edges, |h, l| self.pick(h, l))?
+                }
+            }
+        } else if w == 1 {
+            let (h, f, tq) = cdr::wrench_stamped(data).map_err(|e| e.to_string())?;
+            let t = self.pick(h, log);
+            increasing(d.last(Which::Wrench).as_ref(), t, "stamp")?;
+            let v = [f[0], f[1], f[2], tq[0], tq[1], tq[2]];
+            finite(&WRENCH_NAMES, &v)?;
+            d.push(Which::Wrench, t, &v)?;
+        } else if Some(w) == self.emg_at {
+            let names = self.emg_names;
+            let a = cdr::multi_array_data(data, ty == FLOAT32_ARRAY).map_err(|e| e.to_string())?;
+            if a.len() != names.len() {
+                return Err(format!(
+                    "{} entries; emg_channels names {} ({})",
+                    a.len(),
+                    names.len(),
+                    names.join(", ")
+                ));
+            }
+            scratch.emg.clear();
+            scratch.emg.extend(a.iter());
+            if let Some((i, v)) = scratch.emg.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+                return Err(format!("{} = {v}; expected a finite number", names[i]));
+            }
+            increasing(d.last(Which::Emg).as_ref(), log, "log time")?;
+            d.push(Which::Emg, log, &scratch.emg)?;
+        } else if Some(w) == self.tf_static_at {
+            let edges = d.edges().ok_or("TF is read in one pass")?;
+            tf_edges(data, log, true, edges, |h, l| self.pick(h, l))?;
+        }
+        Ok(())
+    }
+}
+
 fn finite(names: &[&str], vals: &[f64]) -> std::result::Result<(), String> {
     match vals.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
@@ -478,124 +775,50 @@ pub fn read_bag_trial(dir: &Path, name: &str, opts: &ReadOptions) -> Result<Tria
         }
     }
 
-    let mut pose = Acc::new(7);
-    let mut wrench = Acc::new(6);
-    let mut emg = Acc::new(emg_names.len());
-    // Room for the declared message counts (metadata.yaml), so the columns
-    // are not regrown.
-    if !matches!(pose_src, PoseSource::Tf(..)) {
-        pose.reserve(bag.count_hint(&wants[0].topic));
-    }
-    wrench.reserve(bag.count_hint(&wants[1].topic));
-    if let Some(w) = emg_at {
-        emg.reserve(bag.count_hint(&wants[w].topic));
-    }
-    let mut emg_buf: Vec<f64> = Vec::with_capacity(emg_names.len());
-    // TF edges: (parent, child, static, samples).
-    let mut edges: Vec<(String, String, bool, Acc)> = Vec::new();
-    let mut joint_q: Vec<f64> = Vec::new();
-    let pick = |hdr: i64, log: i64| {
-        if stamp == StampSource::Header {
-            hdr
-        } else {
-            log
+    let dec = Decoder {
+        src: &pose_src,
+        stamp,
+        emg_names: &emg_names,
+        emg_at,
+        tf_static_at,
+    };
+    // The chunks decoded on every core (a bag with a summary section, and
+    // a pose that is not from TF), else, or on any error, in one pass in
+    // file order, whose errors name the message.
+    let parallel = if matches!(pose_src, PoseSource::Tf(..)) {
+        None
+    } else {
+        read_parallel(&bag, &wants, &dec, emg_names.len())
+    };
+    let (decoded, scan) = match parallel {
+        Some(x) => x,
+        None => {
+            let mut d = Decoded::new(emg_names.len());
+            // Room for the declared message counts (metadata.yaml), so the
+            // columns are not regrown.
+            if !matches!(pose_src, PoseSource::Tf(..)) {
+                d.acc[0].reserve(bag.count_hint(&wants[0].topic));
+            }
+            d.acc[1].reserve(bag.count_hint(&wants[1].topic));
+            if let Some(w) = emg_at {
+                d.acc[2].reserve(bag.count_hint(&wants[w].topic));
+            }
+            let mut scratch = Scratch::default();
+            let scan = bag.scan(&wants, |w, _k, log, data, ty| {
+                dec.message(&mut d, &mut scratch, w, log, data, ty)
+            })?;
+            (d, scan)
         }
     };
-    let mut pose_src = pose_src;
-
-    let scan = bag.scan(&wants, |w, _k, log, data, ty| {
-        if w == 0 {
-            match &mut pose_src {
-                PoseSource::Pose(_) => {
-                    let (h, p, q) = cdr::pose_stamped(data).map_err(|e| e.to_string())?;
-                    let t = pick(h, log);
-                    increasing(pose.t.last(), t, "stamp")?;
-                    let v = [p[0], p[1], p[2], q[0], q[1], q[2], q[3]];
-                    finite(&POSE_NAMES, &v)?;
-                    let q = unit(q)?;
-                    pose.push(t, &[p[0], p[1], p[2], q[0], q[1], q[2], q[3]]);
-                }
-                PoseSource::Joints(_, model) => {
-                    let n = model.dof();
-                    joint_q.clear();
-                    joint_q.resize(n, f64::NAN);
-                    let joints = model.joints();
-                    let mut bad: Option<String> = None;
-                    let h = cdr::joint_state(data, |name, q| {
-                        if let Some(i) = joints.iter().position(|j| j.name == name) {
-                            if !q.is_finite() && bad.is_none() {
-                                bad = Some(format!(
-                                    "position of joint `{name}` = {q}; expected a finite number"
-                                ));
-                            }
-                            joint_q[i] = q;
-                        }
-                    })
-                    .map_err(|e| e.to_string())?;
-                    if let Some(b) = bad {
-                        return Err(b);
-                    }
-                    if let Some(i) = joint_q.iter().position(|q| q.is_nan()) {
-                        return Err(format!(
-                            "no position of joint `{}` of the robot model",
-                            joints[i].name
-                        ));
-                    }
-                    let t = pick(h, log);
-                    increasing(pose.t.last(), t, "stamp")?;
-                    let x = model
-                        .forward_kinematics(&joint_q)
-                        .map_err(|e| e.to_string())?;
-                    let q = x.rotation.quaternion();
-                    pose.push(
-                        t,
-                        &[
-                            x.translation.x,
-                            x.translation.y,
-                            x.translation.z,
-                            q.w,
-                            q.i,
-                            q.j,
-                            q.k,
-                        ],
-                    );
-                }
-                PoseSource::Tf(..) => tf_edges(data, log, false, &mut edges, pick)?,
-            }
-        } else if w == 1 {
-            let (h, f, tq) = cdr::wrench_stamped(data).map_err(|e| e.to_string())?;
-            let t = pick(h, log);
-            increasing(wrench.t.last(), t, "stamp")?;
-            let v = [f[0], f[1], f[2], tq[0], tq[1], tq[2]];
-            finite(&WRENCH_NAMES, &v)?;
-            wrench.push(t, &v);
-        } else if Some(w) == emg_at {
-            let f32 = ty == FLOAT32_ARRAY;
-            emg_buf.clear();
-            let n = cdr::multi_array(data, f32, &mut emg_buf).map_err(|e| e.to_string())?;
-            if n != emg_names.len() {
-                return Err(format!(
-                    "{n} entries; emg_channels names {} ({})",
-                    emg_names.len(),
-                    emg_names.join(", ")
-                ));
-            }
-            if let Some(i) = emg_buf.iter().position(|v| !v.is_finite()) {
-                return Err(format!(
-                    "{} = {}; expected a finite number",
-                    emg_names[i], emg_buf[i]
-                ));
-            }
-            increasing(emg.t.last(), log, "log time")?;
-            emg.push(log, &emg_buf);
-        } else if Some(w) == tf_static_at {
-            tf_edges(data, log, true, &mut edges, pick)?;
-        }
-        Ok(())
-    })?;
+    let Decoded {
+        acc: [pose, wrench, emg],
+        edges,
+    } = decoded;
 
     let start = bag.metadata_start_ns.or(scan.min_log_ns).unwrap_or(0);
-    let secs = |ns: &[i64]| -> Vec<f64> { ns.iter().map(|&t| (t - start) as f64 / 1e9).collect() };
+    // In place (same size): no second allocation of the time columns.
+    let secs =
+        |ns: Vec<i64>| -> Vec<f64> { ns.into_iter().map(|t| (t - start) as f64 / 1e9).collect() };
 
     // The pose stream.
     let (pose_topic, pose) = match &pose_src {
@@ -638,15 +861,15 @@ pub fn read_bag_trial(dir: &Path, name: &str, opts: &ReadOptions) -> Result<Tria
     let [fx, fy, fz, tx, ty, tz]: [Vec<f64>; 6] = wrench.v.try_into().expect("6 columns");
     let streams = SourceStreams {
         motion_file: label(&pose_topic),
-        motion_t: secs(&pose.t),
+        motion_t: secs(pose.t),
         position: [x, y, z],
         orientation: keep_rot.then_some([qw, qx, qy, qz]),
         force_file: label(b.wrench.get_ref()),
-        force_t: secs(&wrench.t),
+        force_t: secs(wrench.t),
         force: [fx, fy, fz],
         torque: keep_torque.then_some([tx, ty, tz]),
         emg: emg_at.map(|_| Stream {
-            t: secs(&emg.t),
+            t: secs(emg.t),
             names: emg_names.clone(),
             columns: emg.v,
         }),
@@ -659,7 +882,7 @@ fn tf_edges(
     data: &[u8],
     log: i64,
     is_static: bool,
-    edges: &mut Vec<(String, String, bool, Acc)>,
+    edges: &mut Vec<Edge>,
     pick: impl Fn(i64, i64) -> i64,
 ) -> std::result::Result<(), String> {
     let mut err: Option<String> = None;
@@ -717,7 +940,7 @@ fn tf_chain(
     bag: &Path,
     parent: &str,
     child: &str,
-    edges: &[(String, String, bool, Acc)],
+    edges: &[Edge],
     scan: &crate::bag::Scan,
 ) -> Result<Acc> {
     let key = format!("tf {parent} -> {child}");
