@@ -573,25 +573,34 @@ fn execution_figure(
     let mut k_axes = Vec::new();
     for (a, d) in &analysis.strategy.axes {
         let i = a.index();
-        match d.controller {
-            ControllerKind::Position => {
-                cols.push((
-                    format!("position {}", a.name()),
-                    format!("{} (m)", a.motion()),
-                    e.samples.iter().map(|s| s.x_ref[i]).collect(),
-                    e.samples.iter().map(|s| s.x[i]).collect(),
-                    "actual",
-                ));
-                k_axes.push(*a);
+        // Sections within the period: the axis is position- and
+        // force-controlled in turn (both panels; its force spans shaded).
+        let controllers: &[ControllerKind] = if d.sections.is_empty() {
+            std::slice::from_ref(&d.controller)
+        } else {
+            &[ControllerKind::Position, ControllerKind::Force]
+        };
+        for c in controllers {
+            match c {
+                ControllerKind::Position => {
+                    cols.push((
+                        format!("position {}", a.name()),
+                        format!("{} (m)", a.motion()),
+                        e.samples.iter().map(|s| s.x_ref[i]).collect(),
+                        e.samples.iter().map(|s| s.x[i]).collect(),
+                        "actual",
+                    ));
+                    k_axes.push(*a);
+                }
+                ControllerKind::Force | ControllerKind::ForceOffset => cols.push((
+                    format!("force {}", a.force()),
+                    format!("{} (N)", a.force()),
+                    e.samples.iter().map(|s| s.f_ref[i]).collect(),
+                    e.samples.iter().map(|s| s.f[i]).collect(),
+                    "measured",
+                )),
+                ControllerKind::Free => {}
             }
-            ControllerKind::Force | ControllerKind::ForceOffset => cols.push((
-                format!("force {}", a.force()),
-                format!("{} (N)", a.force()),
-                e.samples.iter().map(|s| s.f_ref[i]).collect(),
-                e.samples.iter().map(|s| s.f[i]).collect(),
-                "measured",
-            )),
-            ControllerKind::Free => {}
         }
     }
     let ks: Vec<(String, Vec<f64>)> = k_axes
@@ -624,12 +633,48 @@ fn execution_figure(
                 .collect(),
         });
     }
-    taskframe_figures::time_series_figure(
+    let spans = section_spans(e);
+    taskframe_figures::time_series_figure_with_spans(
         dir,
         "execution",
         &format!("{name}: execution on {}", e.robot),
         &panels,
+        &spans,
     )
+}
+
+/// Sections within the period: the spans in which each sectioned axis was
+/// force-controlled (shaded in the execution figure, ends = switch times).
+fn section_spans(e: &taskframe_exec::Execution) -> Vec<taskframe_figures::Span> {
+    use taskframe_exec::sections::SectionState;
+    let mut out = Vec::new();
+    for plan in &e.section_plans {
+        let i = plan.axis.index();
+        let label = format!("{}: force control (section)", plan.axis.name());
+        let mut start = None;
+        for s in &e.samples {
+            match (start, s.section[i] == SectionState::Force) {
+                (None, true) => start = Some(s.t),
+                (Some(t0), false) => {
+                    out.push(taskframe_figures::Span {
+                        t0,
+                        t1: s.t,
+                        label: label.clone(),
+                    });
+                    start = None;
+                }
+                _ => {}
+            }
+        }
+        if let (Some(t0), Some(last)) = (start, e.samples.last()) {
+            out.push(taskframe_figures::Span {
+                t0,
+                t1: last.t,
+                label,
+            });
+        }
+    }
+    out
 }
 
 fn execution_html(e: &taskframe_exec::Execution) -> String {

@@ -384,6 +384,19 @@ pub struct Panel<'a> {
     pub series: Vec<(String, &'a [f64], &'a [f64])>,
 }
 
+/// A time span shaded behind every panel of a time-series figure, its
+/// ends marked by thin vertical lines (the execution figure's sections
+/// within the period: the force-controlled spans of a sectioned axis).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Span {
+    /// Start and end, s.
+    pub t0: f64,
+    /// End, s.
+    pub t1: f64,
+    /// Legend label (the first span of each label is named in the legend).
+    pub label: String,
+}
+
 /// Writes stacked time-series panels (the execution figure, like Fig. 5 of
 /// Peternel 2017) as `<stem>.png` and `<stem>.svg` in `dir`.
 pub fn time_series_figure(
@@ -392,18 +405,32 @@ pub fn time_series_figure(
     title: &str,
     panels: &[Panel<'_>],
 ) -> Result<FigureFiles> {
+    time_series_figure_with_spans(dir, stem, title, panels, &[])
+}
+
+/// [`time_series_figure`] with `spans` shaded behind every panel and their
+/// ends marked (sections within the period: where a sectioned axis was
+/// force-controlled, and its switch times). With no spans the figure is
+/// that of [`time_series_figure`].
+pub fn time_series_figure_with_spans(
+    dir: &Path,
+    stem: &str,
+    title: &str,
+    panels: &[Panel<'_>],
+    spans: &[Span],
+) -> Result<FigureFiles> {
     register_font();
     let size = (1400u32, (260 * panels.len().max(1)) as u32 + 60);
     let png = dir.join(format!("{stem}.png"));
     let svg = dir.join(format!("{stem}.svg"));
     {
         let root = BitMapBackend::new(&png, size).into_drawing_area();
-        draw_time_series(&root, title, panels)?;
+        draw_time_series(&root, title, panels, spans)?;
         root.present().map_err(draw_err(title))?;
     }
     {
         let root = SVGBackend::new(&svg, size).into_drawing_area();
-        draw_time_series(&root, title, panels)?;
+        draw_time_series(&root, title, panels, spans)?;
         root.present().map_err(draw_err(title))?;
     }
     Ok(FigureFiles {
@@ -418,6 +445,7 @@ fn draw_time_series<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
     panels: &[Panel<'_>],
+    spans: &[Span],
 ) -> Result<()> {
     let e = draw_err(title);
     root.fill(&WHITE).map_err(&e)?;
@@ -453,6 +481,46 @@ fn draw_time_series<DB: DrawingBackend>(
             .label_style((FAMILY, 13))
             .draw()
             .map_err(&e)?;
+        let mut named: Vec<&str> = Vec::new();
+        let mut labels: Vec<&str> = Vec::new();
+        let shades = [
+            RGBColor(240, 170, 90),
+            RGBColor(120, 190, 120),
+            RGBColor(170, 140, 220),
+        ];
+        for sp in spans {
+            let (a, b) = (sp.t0.max(t0), sp.t1.min(t1));
+            if a.partial_cmp(&b) != Some(std::cmp::Ordering::Less) {
+                continue;
+            }
+            let k = match labels.iter().position(|l| *l == sp.label) {
+                Some(k) => k,
+                None => {
+                    labels.push(sp.label.as_str());
+                    labels.len() - 1
+                }
+            };
+            let shade = shades[k % shades.len()];
+            let series = chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(a, lo), (b, hi)],
+                    shade.mix(0.25).filled(),
+                )))
+                .map_err(&e)?;
+            if !named.contains(&sp.label.as_str()) {
+                named.push(sp.label.as_str());
+                series.label(sp.label.as_str()).legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 18, y + 5)], shade.mix(0.5).filled())
+                });
+            }
+            chart
+                .draw_series(
+                    [a, b]
+                        .into_iter()
+                        .map(|x| PathElement::new(vec![(x, lo), (x, hi)], shade.stroke_width(1))),
+                )
+                .map_err(&e)?;
+        }
         for (i, (name, t, y)) in p.series.iter().enumerate() {
             let c = palette[i % palette.len()];
             // Thin long series for drawing (at most ~4000 points per line).

@@ -271,3 +271,44 @@ fn html_shows_the_segmentation_timeline_with_rejections() {
     assert_eq!(html.matches("outside the &lt;active&gt; window").count(), 2);
     assert!(html.contains("<polyline"));
 }
+
+/// Sections within the period: the execution figure shades spans behind
+/// every panel (with a legend entry) and marks their ends; without spans it
+/// is byte for byte the plain figure.
+#[test]
+fn time_series_spans_are_shaded_and_no_spans_is_the_plain_figure() {
+    use taskframe_figures::{time_series_figure_with_spans, Span};
+    let dir = tempfile::tempdir().unwrap();
+    let t: Vec<f64> = (0..2000).map(|k| k as f64 * 1e-3).collect();
+    let a: Vec<f64> = t.iter().map(|t| t.sin()).collect();
+    let panels = vec![Panel {
+        caption: "z".into(),
+        ylabel: "z (m)".into(),
+        series: vec![("reference".into(), &t, &a)],
+    }];
+    let plain = time_series_figure(dir.path(), "plain", "t", &panels).unwrap();
+    let none = time_series_figure_with_spans(dir.path(), "none", "t", &panels, &[]).unwrap();
+    assert_eq!(
+        std::fs::read(&plain.svg).unwrap(),
+        std::fs::read(&none.svg).unwrap()
+    );
+    let spans = vec![
+        Span {
+            t0: 0.2,
+            t1: 0.7,
+            label: "z: force control (section)".into(),
+        },
+        Span {
+            t0: 1.2,
+            t1: 1.7,
+            label: "z: force control (section)".into(),
+        },
+    ];
+    let f = time_series_figure_with_spans(dir.path(), "spans", "t", &panels, &spans).unwrap();
+    let svg = std::fs::read_to_string(&f.svg).unwrap();
+    let plain_svg = std::fs::read_to_string(&plain.svg).unwrap();
+    assert!(svg.contains("#F0AA5A"), "the shade is drawn");
+    assert!(!plain_svg.contains("#F0AA5A"));
+    // One legend entry for the label, however many spans carry it.
+    assert_eq!(svg.matches("z: force control (section)").count(), 1);
+}
