@@ -542,6 +542,16 @@ pub trait RobotBackend: Send {
         let _ = truth;
         false
     }
+
+    /// Where the task frame is: its pose in the robot's base frame
+    /// (`T_base_task`, so that the TCP in the base is `T_base_task ·
+    /// pose`), if the backend places it (e.g. `task_frame_xyz` /
+    /// `task_frame_rpy`); `None` for a robot without a base (a point mass).
+    /// Read once per run (`run.mcap` publishes it as the `base` → `task`
+    /// transform).
+    fn task_frame_in_base(&self) -> Option<Isometry3<f64>> {
+        None
+    }
 }
 
 /// A compliant contact environment (plane, beam, material, …) acting on the

@@ -255,6 +255,12 @@ pub struct Execution {
     /// One recorded sample every this many control cycles (1 up to
     /// [`MAX_RECORDS`] cycles).
     pub record_every: usize,
+    /// The TCP pose in the task frame at the start of the run (the samples'
+    /// rotation vectors are relative to its orientation).
+    pub start_pose: Isometry3<f64>,
+    /// The task frame in the robot's base frame, if the backend places it
+    /// ([`RobotBackend::task_frame_in_base`]).
+    pub task_frame_in_base: Option<Isometry3<f64>>,
     /// Sections: the sectioned axes' plans (empty without sections).
     pub section_plans: Vec<sections::AxisPlan>,
     /// Sections: every switch, in time order.
@@ -1542,6 +1548,8 @@ pub fn execute(
         schedule,
         schedule_from,
         record_every,
+        start_pose,
+        task_frame_in_base: stages.robot.task_frame_in_base(),
         section_plans: plans,
         section_switches,
     })
@@ -1651,6 +1659,16 @@ pub fn execution_json(e: &Execution) -> Value {
         "schedule": e.schedule.iter().zip(&e.schedule_from).map(|((t, a, v), from)| json!({"at_s": num(*t), "axis": a.name(), "force": num(*v), "from": from})).collect::<Vec<_>>(),
         "events": e.events.iter().enumerate().map(|(k, ev)| json!({"t": num(ev.t), "what": ev.what, "detail": ev.detail.clone().or_else(|| section_detail(e, k))})).collect::<Vec<_>>(),
     });
+    // Frames (translation m, unit quaternion x y z w, as ROS and Foxglove
+    // write them).
+    let pose = |p: &Isometry3<f64>| {
+        let (t, q) = (p.translation.vector, p.rotation.quaternion());
+        json!({"translation": [num(t.x), num(t.y), num(t.z)], "rotation_xyzw": [num(q.i), num(q.j), num(q.k), num(q.w)]})
+    };
+    doc["start_pose_in_task_frame"] = pose(&e.start_pose);
+    if let Some(b) = &e.task_frame_in_base {
+        doc["task_frame_in_base"] = pose(b);
+    }
     if !e.section_plans.is_empty() {
         doc["section_switches"] = Value::Array(
             e.section_switches

@@ -35,7 +35,7 @@ use std::io::ErrorKind;
 use std::net::{SocketAddr, UdpSocket};
 use std::time::{Duration, Instant};
 
-use nalgebra::Vector6;
+use nalgebra::{Isometry3, Vector6};
 use serde::Deserialize;
 use taskframe_core::params::PluginParams;
 use taskframe_core::plugin::BuildContext;
@@ -1127,6 +1127,10 @@ fn prealloc_monitoring() -> FriMonitoringMessage {
 }
 
 impl RobotBackend for FriClient {
+    fn task_frame_in_base(&self) -> Option<Isometry3<f64>> {
+        Some(isometry(self.p.task_frame_xyz, self.p.task_frame_rpy))
+    }
+
     fn info(&self) -> RobotInfo {
         RobotInfo {
             name: "kuka-fri",

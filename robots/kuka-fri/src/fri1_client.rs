@@ -1145,6 +1145,10 @@ impl Fri1Client {
 }
 
 impl RobotBackend for Fri1Client {
+    fn task_frame_in_base(&self) -> Option<Isometry3<f64>> {
+        Some(isometry(self.p.task_frame_xyz, self.p.task_frame_rpy))
+    }
+
     fn info(&self) -> RobotInfo {
         RobotInfo {
             name: "kuka-fri",
