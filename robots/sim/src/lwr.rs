@@ -1165,7 +1165,10 @@ fn lambda_from_factor(ch: Option<&Chol<7>>, j: &TaskJacobian) -> Matrix6<f64> {
 
 impl RobotBackend for SimLwr {
     fn task_frame_in_base(&self) -> Option<Isometry3<f64>> {
-        Some(common::isometry(self.p.task_frame_xyz, self.p.task_frame_rpy))
+        Some(common::isometry(
+            self.p.task_frame_xyz,
+            self.p.task_frame_rpy,
+        ))
     }
 
     fn info(&self) -> RobotInfo {
