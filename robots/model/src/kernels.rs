@@ -404,8 +404,11 @@ pub(crate) fn rnea_forward(
     if b.kind.is_rotational() {
         let sq = b.axis * dq;
         wi += sq;
-        // a += S qdd + v x (S qd)
-        awi += b.axis * ddq + wi.cross(&sq);
+        // a += S qdd + v x (S qd) (without the zero S qdd when qdd = 0)
+        awi += match qdd {
+            Some(_) => b.axis * ddq + wi.cross(&sq),
+            None => wi.cross(&sq),
+        };
         avi += vi.cross(&sq);
     } else {
         let sq = b.axis * dq;
@@ -544,10 +547,11 @@ pub(crate) fn crba_step(
         (ch.cross(&a), a * cm)
     };
     let dot = |k: usize, fn_: &Vector3<f64>, ff: &Vector3<f64>| {
-        if bodies[k].kind.is_rotational() {
-            bodies[k].axis.dot(fn_)
+        let b = &bodies[k];
+        if b.kind.is_rotational() {
+            b.axis.dot(fn_)
         } else {
-            bodies[k].axis.dot(ff)
+            b.axis.dot(ff)
         }
     };
     m[i + n * i] = dot(i, &fn_, &ff);
