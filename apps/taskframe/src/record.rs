@@ -25,9 +25,15 @@ use taskframe_core::plugin::Segmenter;
 use taskframe_core::trial::{Emg, EmgKind, Stream};
 use taskframe_core::{recording, Error, Recipe, Trial};
 use taskframe_robot_kuka_fri::record::{
-    record_sunrise, Activity, Msg, RecordParams, Recorder, Sample, SessionEnd,
+    record_fri1, record_sunrise, Activity, Msg, RecordParams, Recorder, Sample, SessionEnd,
 };
 use taskframe_robot_kuka_fri::{FriClient, FriParams};
+
+/// The client of the recipe's controller family.
+enum Client {
+    Sunrise(Box<FriClient>),
+    Fri1(Box<taskframe_robot_kuka_fri::fri1_client::Fri1Client>),
+}
 
 /// Options of one recording.
 pub struct Options<'a> {
@@ -270,12 +276,7 @@ pub fn record(recipe_path: &Path, out: &Path, opts: &Options) -> Result<Summary,
         return Err(Error::Recipe(e));
     }
     let fp: FriParams = robot.params.parse()?;
-    if fp.sdk == "fri1" {
-        return Err(Error::Recipe(robot.params.error(
-            "sdk",
-            "`taskframe record` supports Sunrise FRI (sdk = \"1.15\" or \"2.7\") so far; recording from an LWR 4+ over FRI 1.x is not built yet",
-        )));
-    }
+    let fri1 = fp.sdk == "fri1";
     let mut rp = record_params(&robot.params)?;
     if let Some(n) = opts.trials {
         if n == 0 {
@@ -295,22 +296,50 @@ pub fn record(recipe_path: &Path, out: &Path, opts: &Options) -> Result<Summary,
         return Err(Error::Recipe(e));
     }
     let segmenter = recipe.segmenter.build::<dyn Segmenter>(&recipe.context)?;
-    let mut client = FriClient::from_params_in(&robot.params, &recipe.context)?;
+    let mut client = if fri1 {
+        Client::Fri1(Box::new(
+            taskframe_robot_kuka_fri::fri1_client::Fri1Client::from_params_in(
+                &robot.params,
+                &recipe.context,
+            )?,
+        ))
+    } else {
+        Client::Sunrise(Box::new(FriClient::from_params_in(
+            &robot.params,
+            &recipe.context,
+        )?))
+    };
     prepare_out(out)?;
-    let force_source = format!(
-        "the controller's external joint torques (Sunrise FRI {}), mapped to the TCP wrench by the damped pseudo-inverse of Jᵀ (model {}, tool {}){}{}",
-        fp.sdk,
-        fp.model.as_deref().unwrap_or("iiwa14"),
-        fp.tool,
-        if rp.tool_weight && fp.tool != "none" { ", the tool's weight taken out" } else { "" },
-        if rp.bias { ", bias taken out (mean over the rest before the first demonstration)" } else { "" },
-    );
+    let weight = if rp.tool_weight && fp.tool != "none" {
+        ", the tool's weight taken out"
+    } else {
+        ""
+    };
+    let bias = if rp.bias {
+        ", bias taken out (mean over the rest before the first demonstration)"
+    } else {
+        ""
+    };
+    let force_source = if fri1 {
+        format!(
+            "the controller's estimated TCP force/torque (FRI 1.x estExtTcpFT; model {}, tool {}){weight}{bias}",
+            fp.model.as_deref().unwrap_or("lwr4+"),
+            fp.tool,
+        )
+    } else {
+        format!(
+            "the controller's external joint torques (Sunrise FRI {}), mapped to the TCP wrench by the damped pseudo-inverse of Jᵀ (model {}, tool {}){weight}{bias}",
+            fp.sdk,
+            fp.model.as_deref().unwrap_or("iiwa14"),
+            fp.tool,
+        )
+    };
     let base = written_recipe_base(&recipe)?;
     let (tx, rx) = sync_channel::<Msg>(1 << 16);
     let period = fp.send_period_ms as f64 * 1e-3 * fp.receive_multiplier as f64;
     let task_frame =
         taskframe_robot_kuka_fri::model::isometry(fp.task_frame_xyz, fp.task_frame_rpy);
-    let mut rec = Recorder::new(rp.clone(), &fp.tool, &task_frame, false, period, tx);
+    let mut rec = Recorder::new(rp.clone(), &fp.tool, &task_frame, fri1, period, tx);
     let writer = Writer {
         out: out.to_path_buf(),
         p: rp,
@@ -334,7 +363,10 @@ pub fn record(recipe_path: &Path, out: &Path, opts: &Options) -> Result<Summary,
         .name("record-writer".into())
         .spawn(move || writer.run(rx))
         .map_err(|e| Error::stage("record", format!("cannot start the writer thread: {e}")))?;
-    let end = record_sunrise(&mut client, &mut rec, opts.stop, &opts.keys);
+    let end = match &mut client {
+        Client::Sunrise(c) => record_sunrise(c, &mut rec, opts.stop, &opts.keys),
+        Client::Fri1(c) => record_fri1(c, &mut rec, opts.stop, &opts.keys),
+    };
     let overflow = rec.overflow;
     drop(rec);
     let w = handle
@@ -358,7 +390,10 @@ pub fn record(recipe_path: &Path, out: &Path, opts: &Options) -> Result<Summary,
         }
         _ => None,
     };
-    let h = client.handling();
+    let (h, missed) = match &client {
+        Client::Sunrise(c) => (c.handling(), c.counters().missed),
+        Client::Fri1(c) => (c.handling(), c.counters().missed),
+    };
     Ok(Summary {
         written: w.written,
         dropped: w.dropped,
@@ -368,7 +403,7 @@ pub fn record(recipe_path: &Path, out: &Path, opts: &Options) -> Result<Summary,
         force_source,
         handling_us: [h.quantile_us(0.5), h.quantile_us(0.99), h.max_us()],
         cycles: h.count(),
-        missed: client.counters().missed,
+        missed,
         overflow,
         emg: emg.is_some(),
     })

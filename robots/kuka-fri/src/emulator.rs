@@ -433,21 +433,7 @@ pub struct Emulator {
     t_bt: nalgebra::Isometry3<f64>,
     report: EmulatorReport,
     /// The simulated demonstrator's hand (hand-guiding application).
-    guide: Option<GuideState>,
-}
-
-/// The hand of `[robot.emulator.guide]` with what the emulator needs for
-/// the reported external torques.
-struct GuideState {
-    hand: crate::guide::Guide,
-    /// The arm's tool (its weight with `tool_load`).
-    tool: Option<taskframe_robot_model::tools::Tool>,
-    /// Gravity in the task frame.
-    g_task: nalgebra::Vector3<f64>,
-    /// Robot time the demonstrator began (the client first answered).
-    t0: Option<f64>,
-    /// The hand's joint torques of the last step.
-    tau_hand: JointVector,
+    guide: Option<crate::guide::GuidedArm>,
 }
 
 /// A running emulator.
@@ -560,20 +546,7 @@ impl Emulator {
             t_bt: crate::model::isometry(sim.params().task_frame_xyz, sim.params().task_frame_rpy),
             report: EmulatorReport::default(),
             guide: match &p.guide_params {
-                Some(g) => {
-                    g.check().map_err(|(k, m)| format!("guide `{k}`: {m}"))?;
-                    let t_bt = crate::model::isometry(
-                        sim.params().task_frame_xyz,
-                        sim.params().task_frame_rpy,
-                    );
-                    Some(GuideState {
-                        hand: crate::guide::Guide::new(g.clone()),
-                        tool: taskframe_robot_model::tools::tool(&sim.params().tool).ok(),
-                        g_task: t_bt.rotation.inverse() * nalgebra::Vector3::new(0.0, 0.0, -9.81),
-                        t0: None,
-                        tau_hand: JointVector::zeros(),
-                    })
-                }
+                Some(g) => Some(crate::guide::GuidedArm::new(g.clone(), sim.params())?),
                 None => None,
             },
             sim,
@@ -823,49 +796,23 @@ impl Emulator {
         let Some(g) = &mut self.guide else {
             return Ok(());
         };
-        if g.t0.is_none()
-            && !matches!(
-                self.session,
-                SessionState::Idle | SessionState::MonitoringWait
-            )
-        {
-            g.t0 = Some(self.state.time);
-        }
-        let t = g.t0.map_or(-1.0, |t0| self.state.time - t0);
-        let w = g.hand.wrench(&self.state, t);
-        g.tau_hand = self.state.jacobian.tr_mul(&w);
+        let started = !matches!(
+            self.session,
+            SessionState::Idle | SessionState::MonitoringWait
+        );
+        let cmd = g.command(&self.state, started);
         self.commanded_tau = JointVector::zeros();
-        let cmd = RobotCommand {
-            flags: CommandFlags::JOINT_TORQUE,
-            tau: g.tau_hand,
-            ..RobotCommand::default()
-        };
         self.sim
             .cycle(&cmd, &mut self.state)
             .map_err(|e| e.to_string())?;
         while self.sim.poll_event().is_some() {}
-        let gp = &g.hand.p;
-        let s = &mut self.state;
-        for i in 0..7 {
-            s.tau_external[i] += gp.torque_bias[i];
-        }
-        if gp.hand_sensed {
-            s.tau_external += g.tau_hand;
-        }
-        if let (true, Some(tool)) = (gp.tool_load, &g.tool) {
-            let wt = crate::guide::tool_weight_wrench(tool, &s.pose, &g.g_task);
-            s.tau_external += s.jacobian.tr_mul(&wt);
-        }
+        g.sense(&mut self.state);
         Ok(())
     }
 
     /// With a guide that ends the session: whether its last rest is over.
     fn guide_done(&self) -> bool {
-        self.guide.as_ref().is_some_and(|g| {
-            g.hand.p.end_session
-                && g.t0
-                    .is_some_and(|t0| self.state.time - t0 >= g.hand.p.total_s())
-        })
+        self.guide.as_ref().is_some_and(|g| g.done(self.state.time))
     }
 
     fn fill_monitoring(&mut self) {
@@ -1488,6 +1435,12 @@ fn fri1_from(rf: &RecipeFile) -> Result<(Fri1EmulatorParams, SimLwr), Error> {
     let at = ["robot", "emulator"];
     let pp = rf.params_at(&at);
     let mut ep: Fri1EmulatorParams = pp.parse()?;
+    if ep.guide.is_some() {
+        let gp = rf.params_at(&["robot", "emulator", "guide"]);
+        let g: crate::guide::GuideParams = gp.parse()?;
+        g.check().map_err(|(k, m)| Error::Recipe(gp.error(k, m)))?;
+        ep.guide_params = Some(g);
+    }
     let bad = |k: &str, m: String| Error::Recipe(pp.error(k, m));
     ep.faults.check().map_err(|(k, m)| {
         Error::Recipe(rf.params_at(&["robot", "emulator", "faults"]).error(k, m))

@@ -282,6 +282,8 @@ pub struct Fri1Client {
     saturated: [bool; 7],
     rx_at: Option<Instant>,
     handling: Handling,
+    /// Monitoring only (`taskframe record`): never commands motion.
+    monitor: bool,
     rx: [u8; 2048],
     tx: [u8; CMD_SIZE],
 }
@@ -408,6 +410,7 @@ impl Fri1Client {
             saturated: [false; 7],
             rx_at: None,
             handling: Handling::default(),
+            monitor: false,
             rx: [0; 2048],
             tx: [0; CMD_SIZE],
         })
@@ -508,6 +511,16 @@ impl Fri1Client {
             || Err(std::io::Error::other("not bound")),
             |s| s.local_addr(),
         )
+    }
+
+    /// Monitoring only, for recording demonstrations (`taskframe record`,
+    /// docs/kinesthetic.md): `start` returns at the first valid measurement
+    /// (MON or CMD), and every answer mirrors the controller (facts §B:
+    /// jntPos = cmdJntPos + cmdJntPosFriOffset, cartPos = msrCartPos, no
+    /// additional torque or force) whatever the command — the remote never
+    /// moves the arm and never holds it.
+    pub fn set_monitor_only(&mut self, on: bool) {
+        self.monitor = on;
     }
 
     /// The counters so far.
@@ -1030,6 +1043,15 @@ impl Fri1Client {
     /// send buffer; `Some(reason)` when the command was refused (the
     /// answer is then the hold).
     fn build_reply(&mut self, command: &RobotCommand) -> Option<&'static str> {
+        if self.monitor {
+            let mut c = Command::default();
+            self.mirror(&mut c);
+            self.counters.mirrored += 1;
+            c.header = Command::answer_header(self.seq, &self.msr);
+            c.encode(&mut self.tx);
+            self.set_flags();
+            return None;
+        }
         let mut refused = if command.is_finite() {
             None
         } else {
@@ -1185,6 +1207,12 @@ impl RobotBackend for Fri1Client {
         loop {
             let now = Instant::now();
             if now >= end {
+                if self.monitor {
+                    return Err(RobotError::Connection(format!(
+                        "no FRI 1.x controller answered on {}:{} within {} s (`connect_timeout_s`): is the KRL program (or `taskframe fri-emulator`) running and sending to this address?",
+                        self.p.bind, self.p.port, self.p.connect_timeout_s
+                    )));
+                }
                 return Err(RobotError::Connection(format!(
                     "the FRI 1.x controller did not enter command mode within {} s (state {})",
                     self.p.connect_timeout_s, self.msr.state
@@ -1204,7 +1232,7 @@ impl RobotBackend for Fri1Client {
                     self.p.send_period_ms
                 )));
             }
-            if self.msr.state == STATE_CMD {
+            if self.msr.state == STATE_CMD || self.monitor {
                 break;
             }
             let mut c = Command::default();

@@ -141,6 +141,12 @@ pub struct Fri1EmulatorParams {
     pub faults: FaultParams,
     /// `sim-lwr` parameters (`[robot.emulator.sim]`; read separately).
     pub sim: Option<toml::Table>,
+    /// The simulated demonstrator guiding the arm (`[robot.emulator.guide]`;
+    /// read separately into `guide_params`).
+    pub guide: Option<toml::Table>,
+    /// The parsed guide ([`crate::guide`]): a hand-guiding KRL program.
+    #[serde(skip)]
+    pub guide_params: Option<crate::guide::GuideParams>,
 }
 
 impl Default for Fri1EmulatorParams {
@@ -157,6 +163,8 @@ impl Default for Fri1EmulatorParams {
             max_cycles: None,
             faults: FaultParams::default(),
             sim: None,
+            guide: None,
+            guide_params: None,
         }
     }
 }
@@ -173,6 +181,7 @@ pub const FRI1_EMULATOR_DOCS: &[ParamDoc] = &[
     ParamDoc { name: "command_after", ty: "integer", default: "50", doc: "cycles at OK or better before command mode" },
     ParamDoc { name: "max_cycles", ty: "integer", default: "none", doc: "stop after this many cycles" },
     ParamDoc { name: "faults", ty: "table", default: "none", doc: "loss, answer_loss, delay, delay_cycles, duplicate, reorder, corrupt, corrupt_range, outage_start_cycle, outage_cycles, seed" },
+    ParamDoc { name: "guide", ty: "table", default: "none", doc: "a simulated person guiding the arm (kinesthetic teaching; docs/kinesthetic.md)" },
     ParamDoc { name: "sim", ty: "table", default: "sim-lwr defaults", doc: "sim-lwr parameters of the emulated robot" },
 ];
 
@@ -286,6 +295,8 @@ pub struct Fri1Emulator {
     cmd_tau: JointVector,
     report: Fri1EmulatorReport,
     rx: [u8; 2048],
+    /// The simulated demonstrator's hand (hand-guiding program).
+    guide: Option<crate::guide::GuidedArm>,
 }
 
 /// A running FRI 1.x emulator.
@@ -432,6 +443,10 @@ impl Fri1Emulator {
             cmd_tau: JointVector::zeros(),
             report: Fri1EmulatorReport::default(),
             rx: [0; 2048],
+            guide: match &p.guide_params {
+                Some(g) => Some(crate::guide::GuidedArm::new(g.clone(), sim.params())?),
+                None => None,
+            },
             sim,
             p,
         })
@@ -465,7 +480,10 @@ impl Fri1Emulator {
         let period = Duration::from_micros(self.p.period_ms as u64 * 1000);
         let t0 = Instant::now();
         let mut k: u64 = 0;
-        while !stop.load(Ordering::Relaxed) && self.p.max_cycles.is_none_or(|m| k < m) {
+        while !stop.load(Ordering::Relaxed)
+            && self.p.max_cycles.is_none_or(|m| k < m)
+            && !self.guide.as_ref().is_some_and(|g| g.done(self.state.time))
+        {
             self.answered = false;
             self.rx_cmd = None;
             let delivered = self.send_measurement(k);
@@ -723,11 +741,26 @@ impl Fri1Emulator {
         } else {
             None
         };
-        let sim_cmd = self.sim_command(&cmd, jimp.as_ref());
+        let sim_cmd = match &mut self.guide {
+            // A hand-guiding KRL program: the hand's torques, the remote's
+            // commands answered but not applied.
+            Some(g) => g.command(&self.state, self.quality >= QUALITY_OK || self.answered),
+            None => self.sim_command(&cmd, jimp.as_ref()),
+        };
         self.sim
             .cycle(&sim_cmd, &mut self.state)
             .map_err(|e| e.to_string())?;
         while self.sim.poll_event().is_some() {}
+        if let Some(g) = &mut self.guide {
+            // The KRC's estExtTcpFT is its estimate from the external joint
+            // torques (what the hand-guided arm's torque sensing gives).
+            g.sense(&mut self.state);
+            let w = crate::model::ClientModel::wrench_from_external_torque(
+                &self.state.jacobian,
+                &self.state.tau_external,
+            );
+            self.state.wrench = w;
+        }
         if self.iface != STATE_CMD {
             self.cmd_q = self.state.q;
             self.cmd_pose = self.state.pose;

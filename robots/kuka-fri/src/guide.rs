@@ -286,8 +286,9 @@ impl Guide {
     /// The hand's wrench on the tool (task axes, at the TCP) for the state
     /// `s` (pose and twist in the task frame) at guide time `t` (s since
     /// the demonstrator began; negative: not yet, the hand holds the arm
-    /// still at its start pose).
-    pub fn wrench(&mut self, s: &RobotState, t: f64) -> Vector6<f64> {
+    /// still at its start pose). The person feels the contact force the
+    /// tool exerts along z, `felt_fz` (N; negative pressing down).
+    pub fn wrench(&mut self, s: &RobotState, t: f64, felt_fz: f64) -> Vector6<f64> {
         let start = *self.start.get_or_insert(s.pose);
         let p = &self.p;
         let ph = self.phase(t);
@@ -328,7 +329,7 @@ impl Guide {
         let dt = (t - self.last_t).clamp(0.0, 0.1);
         self.last_t = t;
         if ph.press >= 1.0 {
-            self.push_i += p.push_gain * dt * (s.wrench[2] + level);
+            self.push_i += p.push_gain * dt * (felt_fz + level);
         } else if ph.press == 0.0 {
             self.push_i = 0.0;
         }
@@ -339,6 +340,88 @@ impl Guide {
         let om = Vector3::new(s.twist[3], s.twist[4], s.twist[5]);
         let m = e * p.rot_stiffness - om * p.rot_damping;
         Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z)
+    }
+}
+
+/// The simulated arm of a hand-guiding application: the hand and what the
+/// emulators (Sunrise and FRI 1.x) need for the external torques they
+/// report.
+pub struct GuidedArm {
+    /// The hand.
+    pub hand: Guide,
+    /// The arm's tool (its weight with `tool_load`).
+    tool: Option<taskframe_robot_model::tools::Tool>,
+    /// Gravity in the task frame.
+    g_task: Vector3<f64>,
+    /// Robot time the demonstrator began (the client first answered).
+    t0: Option<f64>,
+    /// The hand's joint torques of the last step.
+    tau_hand: taskframe_core::robot::JointVector,
+    /// The contact force along z the person felt in the last step, N.
+    felt_fz: f64,
+}
+
+impl GuidedArm {
+    /// The guide `p` (checked) on the arm of `sim` (its tool and task frame).
+    pub fn new(p: GuideParams, sim: &taskframe_robot_sim::lwr::LwrParams) -> Result<Self, String> {
+        p.check().map_err(|(k, m)| format!("guide `{k}`: {m}"))?;
+        let t_bt = crate::model::isometry(sim.task_frame_xyz, sim.task_frame_rpy);
+        Ok(GuidedArm {
+            hand: Guide::new(p),
+            tool: taskframe_robot_model::tools::tool(&sim.tool).ok(),
+            g_task: t_bt.rotation.inverse() * Vector3::new(0.0, 0.0, -9.81),
+            t0: None,
+            tau_hand: taskframe_core::robot::JointVector::zeros(),
+            felt_fz: 0.0,
+        })
+    }
+
+    /// The command for the simulation at state `s`: the hand's torques
+    /// Jᵀ W_hand (the arm's gravity compensation is `sim-lwr`'s). The
+    /// demonstrator's clock starts at the first call with `started` (the
+    /// client answers).
+    pub fn command(
+        &mut self,
+        s: &RobotState,
+        started: bool,
+    ) -> taskframe_core::robot::RobotCommand {
+        if self.t0.is_none() && started {
+            self.t0 = Some(s.time);
+        }
+        let t = self.t0.map_or(-1.0, |t0| s.time - t0);
+        let w = self.hand.wrench(s, t, self.felt_fz);
+        self.tau_hand = s.jacobian.tr_mul(&w);
+        taskframe_core::robot::RobotCommand {
+            flags: taskframe_core::robot::CommandFlags::JOINT_TORQUE,
+            tau: self.tau_hand,
+            ..Default::default()
+        }
+    }
+
+    /// The external torques the controller reports, in `s` after the step:
+    /// the contact's (`sim-lwr`), plus the bias, the hand's (`hand_sensed`)
+    /// and the tool's weight (`tool_load`) as configured.
+    /// `s.wrench` must still be the simulation's contact wrench (what the
+    /// person feels).
+    pub fn sense(&mut self, s: &mut RobotState) {
+        self.felt_fz = s.wrench[2];
+        let gp = &self.hand.p;
+        for i in 0..7 {
+            s.tau_external[i] += gp.torque_bias[i];
+        }
+        if gp.hand_sensed {
+            s.tau_external += self.tau_hand;
+        }
+        if let (true, Some(tool)) = (gp.tool_load, &self.tool) {
+            let wt = tool_weight_wrench(tool, &s.pose, &self.g_task);
+            s.tau_external += s.jacobian.tr_mul(&wt);
+        }
+    }
+
+    /// With `end_session`: whether the last demonstration's rest is over at
+    /// robot time `t`.
+    pub fn done(&self, t: f64) -> bool {
+        self.hand.p.end_session && self.t0.is_some_and(|t0| t - t0 >= self.hand.p.total_s())
     }
 }
 

@@ -21,8 +21,8 @@
 //! load data without the tool) and τ_bias the mean of the remaining
 //! external torque over the last still stretch before the first
 //! demonstration (`bias = true`). FRI 1.x: the controller's estimated TCP
-//! force/torque (the state's wrench) with the same bias removal in the
-//! wrench.
+//! force/torque (the state's wrench) with the tool's weight added back and
+//! the bias (mean over the same still stretch) taken out in the wrench.
 //!
 //! **Splitting** (`split`): `rest` — a demonstration begins when the TCP
 //! (speed low-passed over 50 ms) has moved faster than `motion_speed` for
@@ -437,8 +437,17 @@ impl Recorder {
         self.cycle += 1;
         let (mut smp, tau) = self.sample(s);
         // Force, bias removed.
+        // FRI 1.x: the controller's estimate; it holds −W_tool when its
+        // load data lack the tool: added back (and the bias is taken on
+        // this corrected wrench, so the weight is not removed twice).
+        let mut w_corr = s.wrench;
+        if self.wrench_only {
+            if let Some(tool) = &self.tool {
+                w_corr += crate::guide::tool_weight_wrench(tool, &s.pose, &self.g_task);
+            }
+        }
         let w = if self.wrench_only {
-            let mut w = s.wrench;
+            let mut w = w_corr;
             if let Some((_, wb)) = &self.bias {
                 for i in 0..6 {
                     w[i] -= wb[i];
@@ -495,7 +504,7 @@ impl Recorder {
                             self.bias_sum[i] += tau[i];
                         }
                         for i in 0..6 {
-                            self.bias_sum[7 + i] += s.wrench[i];
+                            self.bias_sum[7 + i] += w_corr[i];
                         }
                         self.bias_n += 1;
                     }
@@ -645,8 +654,30 @@ pub fn record_sunrise(
     stop: &std::sync::atomic::AtomicBool,
     key: &AtomicU32,
 ) -> Result<SessionEnd, taskframe_core::robot::RobotError> {
-    use taskframe_core::robot::{RobotBackend, RobotCommand, RobotError};
     client.set_monitor_only(true);
+    record_session(client, rec, stop, key)
+}
+
+/// [`record_sunrise`] for the LWR 4+ over FRI 1.x
+/// ([`crate::fri1_client::Fri1Client`] in monitoring only; the recorder
+/// built with `wrench_only`: the force is the controller's estExtTcpFT).
+pub fn record_fri1(
+    client: &mut crate::fri1_client::Fri1Client,
+    rec: &mut Recorder,
+    stop: &std::sync::atomic::AtomicBool,
+    key: &AtomicU32,
+) -> Result<SessionEnd, taskframe_core::robot::RobotError> {
+    client.set_monitor_only(true);
+    record_session(client, rec, stop, key)
+}
+
+fn record_session(
+    client: &mut dyn taskframe_core::robot::RobotBackend,
+    rec: &mut Recorder,
+    stop: &std::sync::atomic::AtomicBool,
+    key: &AtomicU32,
+) -> Result<SessionEnd, taskframe_core::robot::RobotError> {
+    use taskframe_core::robot::{RobotCommand, RobotError};
     let mut st = RobotState::default();
     client.start(&mut st)?;
     let zero = RobotCommand::default();

@@ -158,3 +158,73 @@ fn recording_a_session_splits_it_into_the_guided_demonstrations() {
     let len = t_end - first.t;
     assert!((2.5..4.5).contains(&len), "lasts {len} s");
 }
+
+/// FRI 1.x (LWR 4+): the KRC's estExtTcpFT (from the external joint
+/// torques, with the sponge's weight and a torque bias in it) with the
+/// tool's weight added back and the bias taken out gives the guided
+/// pressing force; the remote only mirrors.
+#[test]
+fn fri1_records_the_guided_force_from_the_tcp_estimate() {
+    let dir = tempfile::tempdir().unwrap();
+    let port = free_port();
+    let text = format!(
+        "[data]\nplugin = \"recorded\"\ntrials = [\"t\"]\n\
+         [robot]\nplugin = \"kuka-fri\"\nsdk = \"fri1\"\nbind = \"127.0.0.1\"\nport = {port}\n\
+         tool = \"sponge\"\nconnection_timeout_ms = 1000\nconnect_timeout_s = 20.0\n\
+         [robot.emulator]\nclient = \"127.0.0.1:{port}\"\nbind = \"127.0.0.1:0\"\n\
+         control = \"jnt-imp\"\npacing = \"lockstep\"\nanswer_timeout_ms = 100\n\
+         [robot.emulator.sim]\ntool = \"sponge\"\nstart_xyz = [0.0, 0.0, 0.01]\n\
+         [robot.emulator.guide]\nlevels_n = [20.0]\ndemo_s = 5.0\nrest_s = 1.0\n\
+         tool_load = true\ntorque_bias = [0.4, -0.3, 0.2, 0.15, -0.1, 0.05, 0.02]\n\
+         [environment]\nplugin = \"plane\"\nmu = 0.2\n"
+    );
+    let p = dir.path().join("f.toml");
+    std::fs::write(&p, text).unwrap();
+    let (ep, sim) = taskframe_robot_kuka_fri::emulator::fri1_emulator_from_recipe(&p).unwrap();
+    assert!(ep.guide_params.is_some());
+    let _emu = taskframe_robot_kuka_fri::fri1_emulator::Fri1Emulator::spawn(ep, sim).unwrap();
+    let recipe = taskframe_core::Recipe::load(&p).unwrap();
+    let robot = recipe.robot.as_ref().unwrap();
+    let mut c = taskframe_robot_kuka_fri::fri1_client::Fri1Client::from_params_in(
+        &robot.params,
+        &recipe.context,
+    )
+    .unwrap();
+    let (tx, rx) = sync_channel::<Msg>(1 << 16);
+    let drain = std::thread::spawn(move || rx.iter().collect::<Vec<Msg>>());
+    let mut rec = Recorder::new(
+        RecordParams::default(),
+        "sponge",
+        &taskframe_robot_kuka_fri::model::isometry([0.59, 0.0, 0.25], [0.0; 3]),
+        true,
+        1e-3,
+        tx,
+    );
+    let stop = AtomicBool::new(false);
+    let end =
+        taskframe_robot_kuka_fri::record::record_fri1(&mut c, &mut rec, &stop, &AtomicU32::new(0))
+            .unwrap();
+    assert!(matches!(end, SessionEnd::Closed(_)), "{end:?}");
+    assert_eq!(rec.completed(), 1);
+    assert!(rec.bias().is_some());
+    drop(rec);
+    let msgs = drain.join().unwrap();
+    let samples: Vec<_> = msgs
+        .iter()
+        .filter_map(|m| match m {
+            Msg::Sample(s) => Some(*s),
+            _ => None,
+        })
+        .collect();
+    // The third quarter of the demonstration: pressing with the level,
+    // after the person's correction of the push has settled.
+    let (a, b) = (samples.len() / 2, 3 * samples.len() / 4);
+    let fz: f64 = samples[a..b].iter().map(|s| s.w[2]).sum::<f64>() / (b - a) as f64;
+    assert!(
+        (fz + 20.0).abs() < 2.0,
+        "mean fz {fz} N against the guided 20 N"
+    );
+    // Before the demonstration, at rest, the force is zero: weight and bias out.
+    let rest = samples[0].w;
+    assert!(rest[..3].iter().all(|f| f.abs() < 0.5), "{rest:?}");
+}
