@@ -143,7 +143,13 @@ fn kinesthetic_wiping_is_recorded_and_analysed_to_the_wiping_strategy() {
 #[test]
 fn a_lost_connection_keeps_the_completed_trials_and_names_the_cut_one() {
     let dir = tempfile::tempdir().unwrap();
-    let r = recipe(dir.path(), free_port(), &[("demo_s = 4.5", "demo_s = 3.0")]);
+    // Realtime pacing: the controller's clock runs on the wall clock, so
+    // the test knows when the second demonstration is under way.
+    let r = recipe(
+        dir.path(),
+        free_port(),
+        &[("pacing = \"lockstep\"", "pacing = \"realtime\"")],
+    );
     let mut emu = emulator(&r);
     let out = dir.path().join("demos");
     let rec = Command::new(bin())
@@ -159,7 +165,9 @@ fn a_lost_connection_keeps_the_completed_trials_and_names_the_cut_one() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    // The controller disappears during the second demonstration.
+    // The controller disappears during the second demonstration: `low`
+    // is written 0.8 s after its strokes (about 7.8 s), `high` moves from
+    // about 9 s to 14 s.
     let deadline = std::time::Instant::now() + Duration::from_secs(90);
     while !out.join("low").exists() {
         assert!(
@@ -168,7 +176,7 @@ fn a_lost_connection_keeps_the_completed_trials_and_names_the_cut_one() {
         );
         std::thread::sleep(Duration::from_millis(20));
     }
-    std::thread::sleep(Duration::from_millis(1500));
+    std::thread::sleep(Duration::from_millis(3000));
     emu.kill().unwrap();
     let _ = emu.wait();
     let o = rec.wait_with_output().unwrap();
