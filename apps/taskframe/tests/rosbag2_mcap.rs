@@ -59,9 +59,11 @@ fn run_mcap_has_every_channel_one_message_per_cycle_equal_to_the_csv() {
             .or_default()
             .push((m.log_time, v));
     }
+    // A point mass has no base: no base -> task transform.
+    assert!(!per_topic.contains_key("/tf_static"));
     for t in taskframe_run_mcap::TOPICS {
-        if t == "/events" {
-            continue; // present when the run has events
+        if t == "/events" || t == "/tf_static" {
+            continue; // present when the run has events / a robot base
         }
         assert_eq!(per_topic[t].len(), rows.len(), "{t}: one message per cycle");
     }
@@ -112,6 +114,116 @@ fn run_mcap_has_every_channel_one_message_per_cycle_equal_to_the_csv() {
     let now = csv.len() - header.join(",").len();
     eprintln!("timeseries.csv: {now} bytes; with {{}} formatting {plain}");
     assert!(now <= plain);
+}
+
+/// The pose of a `foxglove.FrameTransform` message.
+fn frame(v: &serde_json::Value) -> nalgebra::Isometry3<f64> {
+    let t = &v["translation"];
+    let r = &v["rotation"];
+    let g = |v: &serde_json::Value, k: &str| v[k].as_f64().unwrap();
+    nalgebra::Isometry3::from_parts(
+        nalgebra::Translation3::new(g(t, "x"), g(t, "y"), g(t, "z")),
+        nalgebra::UnitQuaternion::new_normalize(nalgebra::Quaternion::new(
+            g(r, "w"),
+            g(r, "x"),
+            g(r, "y"),
+            g(r, "z"),
+        )),
+    )
+}
+
+#[test]
+fn run_mcap_tf_chain_base_task_tool_is_the_forward_kinematics() {
+    // The sim-lwr's start joint angles, chosen here (by inverse kinematics
+    // of the default start pose), so that the test knows q and can compute
+    // the TCP in the base by forward kinematics.
+    let mut model = taskframe_robot_model::lwr4plus();
+    model.set_tool(taskframe_robot_model::tools::tool("sponge").unwrap().tcp);
+    let rpy = |r: f64, p: f64, y: f64| nalgebra::UnitQuaternion::from_euler_angles(r, p, y);
+    let t_bt = nalgebra::Isometry3::from_parts(
+        nalgebra::Translation3::new(0.55, 0.05, 0.3),
+        rpy(0.0, 0.0, 0.3),
+    );
+    let start = nalgebra::Isometry3::from_parts(
+        nalgebra::Translation3::new(0.0, 0.0, 0.02),
+        rpy(std::f64::consts::PI, 0.0, std::f64::consts::PI),
+    );
+    let seed = [0.0, -0.6, 0.0, 1.4, 0.0, -1.1, 0.0];
+    let q = model
+        .inverse_kinematics(&(t_bt * start), &seed, &Default::default())
+        .unwrap()
+        .q;
+    let q: Vec<f64> = q.iter().copied().collect();
+    let fk = model.forward_kinematics(&q).unwrap();
+
+    let d = tempfile::tempdir().unwrap();
+    let full = std::fs::read_to_string(root().join("examples/wiping.toml")).unwrap();
+    let text = full[..full.find("# ---- execution").unwrap()].to_string()
+        + &format!(
+            "\n[run]\nduration_s = 0.2\napproach_s = 0.2\n\n[robot]\nplugin = \"sim-lwr\"\ntool = \"sponge\"\ntask_frame_xyz = [0.55, 0.05, 0.3]\ntask_frame_rpy = [0.0, 0.0, 0.3]\nstart_q = {:?}\n\n[environment]\nplugin = \"plane\"\n",
+            q.iter().collect::<Vec<_>>()
+        );
+    let recipe = root()
+        .join("examples")
+        .join(format!(".run-mcap-tf-test-{}.toml", std::process::id()));
+    std::fs::write(&recipe, text).unwrap();
+    let out = d.path().join("run");
+    let o = bin()
+        .args([
+            "run".as_ref(),
+            recipe.as_os_str(),
+            "--out".as_ref(),
+            out.as_os_str(),
+            "--quiet".as_ref(),
+        ])
+        .output()
+        .unwrap();
+    let _ = std::fs::remove_file(&recipe);
+    // A short run may end without contact; the record is written either way.
+    assert!(
+        out.join("run.mcap").exists(),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let bytes = std::fs::read(out.join("run.mcap")).unwrap();
+    let mut tf_static = Vec::new();
+    let mut tf = Vec::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+        match m.channel.topic.as_str() {
+            "/tf_static" => tf_static.push(v),
+            "/tf" => tf.push(v),
+            _ => {}
+        }
+    }
+    assert_eq!(tf_static.len(), 1, "one base -> task transform");
+    assert_eq!(tf_static[0]["parent_frame_id"], "base");
+    assert_eq!(tf_static[0]["child_frame_id"], "task");
+    assert_eq!(tf[0]["parent_frame_id"], "task");
+    assert_eq!(tf[0]["child_frame_id"], "tool");
+    let base_task = frame(&tf_static[0]);
+    assert!((base_task.translation.vector - t_bt.translation.vector).norm() < 1e-12);
+    assert!(base_task.rotation.angle_to(&t_bt.rotation) < 1e-12);
+    // The first cycle: the robot at its start joint angles q.
+    let chain = base_task * frame(&tf[0]);
+    let dp = (chain.translation.vector - fk.translation.vector).norm();
+    let dr = chain.rotation.angle_to(&fk.rotation);
+    assert!(
+        dp < 1e-9 && dr < 1e-9,
+        "base -> task -> tool vs FK(q): {dp} m, {dr} rad"
+    );
+    // report.json holds the same frames.
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let e = &report["execution"];
+    let tr = e["task_frame_in_base"]["translation"].as_array().unwrap();
+    assert_eq!(tr[0].as_f64().unwrap(), base_task.translation.x);
+    assert!(e["start_pose_in_task_frame"]["rotation_xyzw"].is_array());
+    // Later cycles: the tool moves in the task frame, the chain stays a
+    // rigid motion (unit rotation).
+    let last = base_task * frame(tf.last().unwrap());
+    assert!((last.rotation.norm() - 1.0).abs() < 1e-12);
 }
 
 #[test]

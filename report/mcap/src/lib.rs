@@ -15,8 +15,12 @@
 //! | `/stiffness` | `taskframe.Stiffness` | `k_x … k_rz` |
 //! | `/cmd_wrench` | `taskframe.Wrench` | commanded wrench (robot on tool) |
 //! | `/phase` | `taskframe.Phase` | `phase` (approach, contact, execute, …) |
-//! | `/tf` | `foxglove.FrameTransform` | the tool in the task frame (`task` → `tool`, measured) |
+//! | `/tf` | `foxglove.FrameTransform` | the tool in the task frame (`task` → `tool`, measured; rotation = the sample's rotation vector applied to the start orientation) |
 //! | `/events` | `foxglove.Log` | one log message per event |
+//! | `/tf_static` | `foxglove.FrameTransform` | the task frame in the robot base (`base` → `task`), one message at the first cycle, for robots that place the task frame (`sim-lwr`, `kuka-fri`) |
+//!
+//! So `base` → `task` → `tool` is the TCP in the robot's base frame, the
+//! pose the robot's forward kinematics gives.
 #![forbid(unsafe_code)]
 
 use std::collections::BTreeMap;
@@ -29,7 +33,7 @@ use taskframe_core::{Axis, Error, Location, Result};
 use taskframe_exec::Execution;
 
 /// Topics of `run.mcap`, in channel order.
-pub const TOPICS: [&str; 9] = [
+pub const TOPICS: [&str; 10] = [
     "/pose",
     "/pose_ref",
     "/wrench",
@@ -39,6 +43,7 @@ pub const TOPICS: [&str; 9] = [
     "/phase",
     "/tf",
     "/events",
+    "/tf_static",
 ];
 
 fn object_schema(title: &str, fields: &[&str]) -> Value {
@@ -139,15 +144,16 @@ pub fn write_run_mcap(path: &Path, e: &Execution) -> Result<()> {
         "taskframe.Phase",
         "foxglove.FrameTransform",
         "foxglove.Log",
+        "foxglove.FrameTransform",
     ];
     let none = BTreeMap::new();
-    let mut chans = [0u16; 9];
+    let mut chans = [0u16; 10];
     for (i, topic) in TOPICS.iter().enumerate() {
         chans[i] = w
             .add_channel(ids[chan_schema[i]], topic, "json", &none)
             .map_err(err)?;
     }
-    let mut seq = [0u32; 9];
+    let mut seq = [0u32; 10];
     let mut put = |w: &mut mcap::Writer<BufWriter<std::fs::File>>, i: usize, ns: u64, v: &Value| {
         let r = w.write_to_known_channel(
             &mcap::records::MessageHeader {
@@ -163,6 +169,27 @@ pub fn write_run_mcap(path: &Path, e: &Execution) -> Result<()> {
     };
     let mnames = || motion.iter().map(|s| s.to_string());
     let fnames = || force.iter().map(|s| s.to_string());
+    let transform =
+        |ns: u64, parent: &str, child: &str, t: Vector3<f64>, q: UnitQuaternion<f64>| {
+            json!({
+                "timestamp": stamp(ns),
+                "parent_frame_id": parent,
+                "child_frame_id": child,
+                "translation": {"x": t.x, "y": t.y, "z": t.z},
+                "rotation": {"x": q.i, "y": q.j, "z": q.k, "w": q.w},
+            })
+        };
+    if let (Some(b), Some(s0)) = (&e.task_frame_in_base, e.samples.first()) {
+        let v = transform(
+            time_ns(s0.t),
+            "base",
+            "task",
+            b.translation.vector,
+            b.rotation,
+        );
+        put(&mut w, 9, time_ns(s0.t), &v).map_err(err)?;
+    }
+    let start_rot = e.start_pose.rotation;
     let mut events = e.events.iter().peekable();
     for s in &e.samples {
         let ns = time_ns(s.t);
@@ -178,14 +205,10 @@ pub fn write_run_mcap(path: &Path, e: &Execution) -> Result<()> {
         put(&mut w, 5, ns, &axes(fnames(), &s.cmd)).map_err(err)?;
         // RunPhase serialises as the snake_case name timeseries.csv writes.
         put(&mut w, 6, ns, &json!({"phase": s.phase})).map_err(err)?;
-        let q = UnitQuaternion::from_scaled_axis(Vector3::new(s.x[3], s.x[4], s.x[5]));
-        let tf = json!({
-            "timestamp": stamp(ns),
-            "parent_frame_id": "task",
-            "child_frame_id": "tool",
-            "translation": {"x": s.x[0], "y": s.x[1], "z": s.x[2]},
-            "rotation": {"x": q.i, "y": q.j, "z": q.k, "w": q.w},
-        });
+        // x[3..6] is the rotation from the start orientation (exec's pose
+        // coordinates): R = exp([r]) · R_start.
+        let q = UnitQuaternion::from_scaled_axis(Vector3::new(s.x[3], s.x[4], s.x[5])) * start_rot;
+        let tf = transform(ns, "task", "tool", Vector3::new(s.x[0], s.x[1], s.x[2]), q);
         put(&mut w, 7, ns, &tf).map_err(err)?;
     }
     for ev in events {
