@@ -349,7 +349,7 @@ pub(crate) fn gather(phase: &PhaseSet, axes: &[Axis], idx: &[usize]) -> PhaseSet
                     .collect()
             })
             .collect(),
-        mean_duration: phase.mean_duration * len as f64 / (n - 1) as f64,
+        mean_duration: phase.mean_duration * (len as f64 / (n - 1) as f64),
         variables,
         trial_activation: phase.trial_activation.clone(),
     }
@@ -517,7 +517,7 @@ pub(crate) fn sections(
                     taskframe_core::strategy::Reference::Pattern {
                         variable: variable.clone(),
                         values: v.mu[i..=j].to_vec(),
-                        duration_s: phase.mean_duration * (j - i) as f64 / scale,
+                        duration_s: phase.mean_duration * ((j - i) as f64 / scale),
                     }
                 }
                 other => other.clone(),

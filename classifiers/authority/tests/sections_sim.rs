@@ -127,3 +127,57 @@ fn lift_wiping_sections_for_three_seeds() {
         assert!(!show(&paper).contains("sections:"));
     }
 }
+
+/// The example `task` with `[derivation]` keys `extra` (its own
+/// `sections` line dropped).
+fn example(task: &str, extra: &str) -> Analysis {
+    let p = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../examples")
+        .join(format!("{task}.toml"));
+    let text = std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    let text = text.replace("sections = true\n", "").replace(
+        "plugin = \"peternel2017\"\n",
+        &format!("plugin = \"peternel2017\"\n{extra}\n"),
+    );
+    let recipe = Recipe::parse(RecipeSource::new(&p, text.as_str()))
+        .unwrap_or_else(|e| panic!("{task}: {e}"));
+    analyze(&recipe).unwrap_or_else(|e| panic!("{task}: {e}"))
+}
+
+/// Where the evidence does not change within the period, sections add
+/// nothing: on the paper's wiping and sawing every axis is one section
+/// with the whole-period decision. Peck drilling (approach, push, retract
+/// along x; `[data.drilling] retract_m = 0.03`), free over the whole
+/// period, becomes position → force → position, the push starting within
+/// 0.05 of the simulator's ≈ 0.23.
+#[test]
+fn paper_tasks_keep_one_section_and_peck_drilling_gets_three() {
+    for task in ["wiping", "sawing"] {
+        let a = example(task, "sections = true");
+        for (ax, d) in &a.strategy.axes {
+            assert_eq!(d.sections.len(), 1, "{task} {ax}: {}", show(&a));
+            assert_eq!(d.sections[0].controller, d.controller);
+            assert_eq!(d.sections[0].metrics, d.metrics);
+            assert_eq!(d.sections[0].reference, d.reference);
+        }
+    }
+    let a = example("drilling-peck", "sections = true");
+    let x = &a.strategy.axes[&Axis::X];
+    let kinds: Vec<ControllerKind> = x.sections.iter().map(|s| s.controller).collect();
+    assert_eq!(
+        kinds,
+        [
+            ControllerKind::Position,
+            ControllerKind::Force,
+            ControllerKind::Position
+        ],
+        "{}",
+        show(&a)
+    );
+    assert!(
+        (x.sections[1].phase[0] - 0.23).abs() <= 0.05,
+        "{}",
+        show(&a)
+    );
+    assert!(x.sections[1].phase[1] > 0.7, "{}", show(&a));
+}
