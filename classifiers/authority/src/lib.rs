@@ -30,6 +30,14 @@
 //! value over which the controller (for `s_th`, the stiffness coupling)
 //! stays the same (docs/derivation.md, "Threshold sensitivity").
 //!
+//! With `sections = true` (default false, the paper) every axis also gets
+//! sections within the period ([`taskframe_core::strategy::AxisDecision::sections`],
+//! module [`sections`]): the exact optimal partition of the phase into
+//! slices, each decided by conditions 1–3 on its own slice, where the
+//! length-weighted evidence score (robustness minus unexplained
+//! consistency) beats the whole period (docs/derivation.md, "Sections
+//! within the period").
+//!
 //! Division by zero follows one rule everywhere ([`ratio`]): `a/0 = +∞` for
 //! `a > 0` and `0/0 = 0`, so no NaN reaches a decision or the strategy.
 #![forbid(unsafe_code)]

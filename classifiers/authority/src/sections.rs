@@ -4,35 +4,31 @@
 //! section gets its own decision (conditions 1–3 and free of method.md §3
 //! applied to the phase slice alone).
 //!
-//! **What is measured.** A candidate section is a slice `[i, j]` of the
-//! phase grid whose ends lie on a coarse grid of candidate boundaries (every
-//! `section_step` of the period, and 0 and 1) and which is at least
-//! `min_section` long. On the slice the derivation computes the same
-//! metrics as over the whole period (f1, f2, w_pos, w_force, the dynamics
-//! residuals, the offset fits) from the sliced μ, σ and per-trial means, and
-//! decides it exactly as the whole period ([`crate::decide`]). Its
-//! evidence is how robust that decision is: with `ρ` the factor by which
-//! the nearest threshold (f_th1, f_th2, w_th, q_th) can be multiplied or
-//! divided before the slice's controller flips (from the exact
-//! [`crate::sensitivity`] ranges), the section's robustness is
-//! `g = 1 − 1/ρ` ∈ [0, 1] (0 on a threshold, 1 where no threshold flips it).
+//! **What is measured.** A candidate section is an arc of the phase grid
+//! between two candidate boundaries (every `section_step` of the period)
+//! that is at least `min_section` long. On the arc the derivation computes
+//! the same metrics as over the whole period (f1, f2, w_pos, w_force, the
+//! dynamics residuals, the offset fits) from the sliced μ, σ and per-trial
+//! means and decides it exactly as the whole period (the same `decide`).
+//! Its evidence score per unit of phase is [`clarity`] `e = g − h`: the
+//! [`robustness`] `g = 1 − 1/ρ` (ρ: the factor by which the nearest
+//! threshold can be scaled before the controller flips, from the exact
+//! [`crate::sensitivity`] ranges) minus the consistency the decision leaves
+//! [`unexplained`] `h` (a force offset over a consistent motion, an
+//! unresolved conflict).
 //!
-//! **How the change points are chosen.** Among all partitions of [0, 1]
-//! into sections of candidate boundaries, each at least `min_section` long,
-//! the exact optimum of
+//! **How the change points are chosen.** The exact maximum of
 //!
-//! `J = Σ_k len_k · g_k − section_penalty · (K − 1)`
+//! `J = Σ_k len_k · e_k − section_penalty · (number of change points)`
 //!
-//! is found by dynamic programming over the candidate boundaries (optimal
-//! partitioning, Jackson et al., IEEE SPL 12(2), 2005): `J` rewards
-//! sections whose decision is clearly inside its thresholds, weighted by
-//! their length, and charges each change point. A split therefore pays off
-//! exactly where the pieces are decided more robustly than the whole, which
-//! is where the evidence changes: a force offset that holds on the pressing
-//! half and a consistent lift on the other half are each far inside their
-//! thresholds, while the whole period mixes them. Neighbouring sections
-//! with the same controller are then merged (and the merged slice decided
-//! again) until every neighbour differs.
+//! over all partitions into candidate arcs ([`optimal_partition`]; on a
+//! periodic phase [`optimal_circular_partition`], every rotation, so one
+//! section may cross the period's end) by dynamic programming (optimal
+//! partitioning, Jackson et al., IEEE SPL 12(2), 2005); the whole period
+//! is kept unless a partition scores higher. Neighbouring sections with
+//! the same controller are merged (the union decided again) until all
+//! differ; each change point is then refined to the phase grid within one
+//! `section_step`.
 
 use taskframe_core::error::Result;
 use taskframe_core::strategy::{AxisDecision, RobustRange, Section};
