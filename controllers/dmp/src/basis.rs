@@ -147,6 +147,7 @@ impl Basis {
     /// [`Basis::advance`] followed by [`Window::normalised_all`], the sum
     /// `Σ ψ_i` taken in the same pass over the window as the weighted sums.
     /// Allocation-free.
+    #[inline]
     pub fn advance_normalised_all(
         &self,
         s_new: f64,
@@ -187,6 +188,7 @@ impl Basis {
 
     /// The marching part of [`Basis::advance`]: updates `win.val` and the
     /// window range; `false` (after a plain [`Basis::eval`]) for other bases.
+    #[inline]
     fn march(&self, s_new: f64, ds: f64, win: &mut Window) -> bool {
         let (Basis::TimeGaussian { count, h }, Plan::Time { d, r, .. }) = (self, &win.plan) else {
             self.eval(s_new, win);
@@ -232,7 +234,8 @@ impl Basis {
         } else if let Some(m) = &mut win.march {
             if !m.frozen {
                 let v = m.v;
-                for (p, u) in win.val[m.lo..=m.hi].iter_mut().zip(&mut win.u[m.lo..=m.hi]) {
+                let (lo, end) = (m.lo, m.hi + 1);
+                for (p, u) in win.val[lo..end].iter_mut().zip(&mut win.u[lo..end]) {
                     *p *= *u;
                     *u *= v;
                 }

@@ -622,10 +622,13 @@ fn lwr_sums<const W: usize>(
     let dc = 1.0 / (k as f64 - 1.0);
     let q = (-2.0 * h * delta * delta).exp();
     let floor = (-30.0f64).exp();
-    let rows: Vec<[f64; W]> = rows
-        .chunks_exact(W)
-        .map(|r| std::array::from_fn(|q| r[q]))
-        .collect();
+    // Fixed-width views of the rows (no copy).
+    let row = |j: usize| -> &[f64; W] { rows[j * W..(j + 1) * W].try_into().unwrap() };
+    let views = |a: usize, b: usize| {
+        rows[a * W..b * W]
+            .chunks_exact(W)
+            .map(|r| -> &[f64; W] { r.try_into().unwrap() })
+    };
     for i in 0..k {
         let c = i as f64 * dc;
         let j0 = ((c / delta).round() as usize).min(n - 1);
@@ -633,11 +636,11 @@ fn lwr_sums<const W: usize>(
         let p0 = (-h * e * e).exp();
         let a0 = (-h * (2.0 * e * delta + delta * delta)).exp();
         let mut acc = [0.0; W];
-        for (v, r) in acc.iter_mut().zip(&rows[j0]) {
+        for (v, r) in acc.iter_mut().zip(row(j0)) {
             *v = p0 * r;
         }
-        walk(rows[j0 + 1..].iter(), p0, a0, q, floor, &mut acc);
-        walk(rows[..j0].iter().rev(), p0, q / a0, q, floor, &mut acc);
+        walk(views(j0 + 1, n), p0, a0, q, floor, &mut acc);
+        walk(views(0, j0).rev(), p0, q / a0, q, floor, &mut acc);
         let qd = acc[0] + lambda;
         for d in 0..W - 1 {
             weights[d * k + i] = if qd > 0.0 { acc[d + 1] / qd } else { 0.0 };
