@@ -137,8 +137,42 @@ impl Default for EmgParams {
     }
 }
 
-/// Median sampling rate of a clock, Hz (robust to uneven sampling).
+/// Median sampling rate of a clock, Hz (robust to uneven sampling):
+/// `1 / median(t[k+1] − t[k])`, the median being the element of rank
+/// `⌊(n−1)/2⌋` of the n − 1 steps in `f64::total_cmp` order.
+///
+/// A long clock whose steps take few distinct values (a logger's fixed
+/// rate written with a fixed number of decimals) is answered in one pass
+/// without a copy: the median of a sample of the steps is checked by
+/// counting the steps below and equal to it. Otherwise, and whenever that
+/// check fails, the steps are copied and selected; the same value either
+/// way (tested).
 pub fn median_rate(t: &[f64]) -> f64 {
+    if t.len() > 4096 {
+        let m = t.len() - 1;
+        let mid = m / 2;
+        let stride = m / 1024;
+        let mut sample: Vec<f64> = (0..m).step_by(stride).map(|k| t[k + 1] - t[k]).collect();
+        let p = sample.len() / 2;
+        let (_, c, _) = sample.select_nth_unstable_by(p, |a, b| a.total_cmp(b));
+        let c = *c;
+        let (mut below, mut equal) = (0usize, 0usize);
+        for w in t.windows(2) {
+            match (w[1] - w[0]).total_cmp(&c) {
+                std::cmp::Ordering::Less => below += 1,
+                std::cmp::Ordering::Equal => equal += 1,
+                std::cmp::Ordering::Greater => {}
+            }
+        }
+        if below <= mid && mid < below + equal {
+            return 1.0 / c;
+        }
+    }
+    median_rate_by_selection(t)
+}
+
+/// [`median_rate`] by copying the steps and selecting the middle one.
+fn median_rate_by_selection(t: &[f64]) -> f64 {
     let mut dt: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
     if dt.is_empty() {
         return 0.0;
@@ -450,6 +484,38 @@ mod tests {
         let mut v = vec![2.5; 100];
         Biquad::butter_lowpass(6.0, 1000.0).filtfilt(&mut v);
         assert!(v.iter().all(|x| (x - 2.5).abs() < 1e-12));
+    }
+
+    #[test]
+    fn median_rate_by_counting_equals_selection() {
+        // A fixed rate written with 3 decimals (few distinct steps), the
+        // same with jitter (all steps distinct: the selection answers), a
+        // clock with a pause, and one whose steps alternate.
+        let fixed: Vec<f64> = (0..300_000)
+            .map(|k| format!("{:.3}", k as f64 * 1e-3).parse().unwrap())
+            .collect();
+        let mut x = 1u64;
+        let jitter: Vec<f64> = (0..20_000)
+            .map(|k| {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                k as f64 * 0.01 + 0.002 * (x % 1000) as f64 / 1000.0
+            })
+            .collect();
+        let paused: Vec<f64> = (0..10_000)
+            .map(|k| k as f64 * 1e-3 + if k > 6000 { 5.0 } else { 0.0 })
+            .collect();
+        let alternating: Vec<f64> = (0..9_001)
+            .map(|k| k as f64 * 1.5e-3 + if k % 2 == 1 { 0.5e-3 } else { 0.0 })
+            .collect();
+        for t in [&fixed, &jitter, &paused, &alternating] {
+            assert_eq!(
+                median_rate(t).to_bits(),
+                median_rate_by_selection(t).to_bits()
+            );
+        }
+        assert!((median_rate(&fixed) - 1000.0).abs() < 1e-6);
     }
 
     #[test]
