@@ -148,8 +148,25 @@ fn a_lost_connection_keeps_the_completed_trials_and_names_the_cut_one() {
     let r = recipe(
         dir.path(),
         free_port(),
-        &[("pacing = \"lockstep\"", "pacing = \"realtime\"")],
+        &[
+            ("pacing = \"lockstep\"", "pacing = \"realtime\""),
+            (
+                "trial_names = [\"low\", \"high\"]",
+                "trial_names = [\"low\", \"high\"]\nemg = { file = \"emg.csv\", kind = \"raw\", mvc = { BB = 0.5, TB = 0.4 } }",
+            ),
+        ],
     );
+    // An EMG recording made alongside, on the session clock (100 Hz).
+    let mut emg = String::from("t,BB,TB\n");
+    for k in 0..6000 {
+        let t = k as f64 * 0.01;
+        emg.push_str(&format!(
+            "{t},{},{}\n",
+            0.1 * (t * 40.0).sin(),
+            0.05 * (t * 37.0).cos()
+        ));
+    }
+    std::fs::write(dir.path().join("emg.csv"), emg).unwrap();
     let mut emu = emulator(&r);
     let out = dir.path().join("demos");
     let rec = Command::new(bin())
@@ -188,7 +205,15 @@ fn a_lost_connection_keeps_the_completed_trials_and_names_the_cut_one() {
     assert!(err.contains("trial `high` was cut"), "{err}");
     assert!(text.contains("trial `high` was cut"), "{text}");
     // The completed trial is whole and in the recipe; the cut one apart.
-    taskframe_data_recorded::read_trial(&out.join("low"), "low").unwrap();
+    // Its EMG is the recording's, cut to the trial's span.
+    assert!(text.contains("EMG: recorded alongside"), "{text}");
+    let low = taskframe_data_recorded::read_trial(&out.join("low"), "low").unwrap();
+    let e = low.emg.as_ref().expect("EMG of trial low");
+    assert_eq!(e.stream.names, ["BB", "TB"]);
+    assert_eq!(e.mvc, [0.5, 0.4]);
+    let (t0, t1) = (low.motion.t[0], *low.motion.t.last().unwrap());
+    assert!(e.stream.t[0] >= t0 && *e.stream.t.last().unwrap() <= t1);
+    assert!(e.stream.t[0] - t0 < 0.011 && t1 - e.stream.t.last().unwrap() < 0.011);
     assert!(out.join("incomplete/high/motion.csv").exists());
     assert!(!out.join("high").exists());
     let rt = std::fs::read_to_string(out.join("recipe.toml")).unwrap();

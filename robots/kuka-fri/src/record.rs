@@ -767,6 +767,48 @@ mod tests {
         assert_eq!(r.completed(), 2);
     }
 
+    /// `split = "key"`: the first press begins a demonstration, the next
+    /// ends it, whatever the motion; `timer`: `trial_s` from the motion.
+    #[test]
+    fn splits_by_key_press_and_by_timer() {
+        for split in [SplitMode::Key, SplitMode::Timer] {
+            let (tx, rx) = sync_channel(100_000);
+            let p = RecordParams {
+                split,
+                trial_s: 1.5,
+                ..Default::default()
+            };
+            let mut r = Recorder::new(p, "none", &nalgebra::Isometry3::identity(), false, 1e-3, tx);
+            let key = AtomicU32::new(0);
+            for k in 0..5000 {
+                let t = k as f64 * 1e-3;
+                if k == 1000 || k == 3000 {
+                    key.fetch_add(1, Ordering::Relaxed);
+                }
+                let v = if (0.5..4.0).contains(&t) { 0.2 } else { 0.0 };
+                r.on_state(&state(t, 0.0, v), &key);
+            }
+            let msgs: Vec<Msg> = rx.try_iter().collect();
+            let ends: Vec<f64> = msgs
+                .iter()
+                .filter_map(|m| match m {
+                    Msg::End { t_end, .. } => Some(*t_end),
+                    _ => None,
+                })
+                .collect();
+            match split {
+                // Pressed at 1 s and 3 s.
+                SplitMode::Key => assert_eq!(ends, [3.0], "{ends:?}"),
+                // Motion from 0.5 s (+14 ms): 1.5 s, then again at once
+                // (still moving) until the motion ends at 4 s.
+                _ => {
+                    assert!(ends.len() == 2, "{ends:?}");
+                    assert!((ends[0] - (0.514 + 1.5)).abs() < 3e-3, "{ends:?}");
+                }
+            }
+        }
+    }
+
     #[test]
     fn a_short_movement_is_dropped_and_bad_values_name_their_key() {
         let (tx, rx) = sync_channel(100_000);
