@@ -46,6 +46,7 @@ pub struct Cdr<'a> {
 impl<'a> Cdr<'a> {
     /// Opens a payload: checks the encapsulation header (plain CDR, little or
     /// big endian).
+    #[inline]
     pub fn new(buf: &'a [u8]) -> CdrResult<Self> {
         if buf.len() < 4 {
             return Err(CdrError {
@@ -70,11 +71,13 @@ impl<'a> Cdr<'a> {
         Ok(Cdr { buf, pos: 4, le })
     }
 
+    #[inline]
     fn take(&mut self, n: usize, field: &'static str) -> CdrResult<&'a [u8]> {
         self.take_aligned(n.min(8), n, field)
     }
 
     /// `n` bytes after padding to a multiple of `align` (1, 2, 4 or 8).
+    #[inline]
     fn take_aligned(&mut self, align: usize, n: usize, field: &'static str) -> CdrResult<&'a [u8]> {
         let align = align.max(1);
         // Alignment counts from the end of the 4-byte header.
@@ -102,6 +105,7 @@ impl<'a> Cdr<'a> {
     }
 
     /// A `uint32`.
+    #[inline]
     pub fn u32(&mut self, field: &'static str) -> CdrResult<u32> {
         let b: [u8; 4] = self.take(4, field)?.try_into().expect("4 bytes");
         Ok(if self.le {
@@ -112,11 +116,13 @@ impl<'a> Cdr<'a> {
     }
 
     /// An `int32`.
+    #[inline]
     pub fn i32(&mut self, field: &'static str) -> CdrResult<i32> {
         Ok(self.u32(field)? as i32)
     }
 
     /// A `float64`.
+    #[inline]
     pub fn f64(&mut self, field: &'static str) -> CdrResult<f64> {
         let b: [u8; 8] = self.take(8, field)?.try_into().expect("8 bytes");
         Ok(if self.le {
@@ -127,6 +133,7 @@ impl<'a> Cdr<'a> {
     }
 
     /// A `float32`.
+    #[inline]
     pub fn f32(&mut self, field: &'static str) -> CdrResult<f32> {
         let b: [u8; 4] = self.take(4, field)?.try_into().expect("4 bytes");
         Ok(if self.le {
@@ -138,6 +145,7 @@ impl<'a> Cdr<'a> {
 
     /// A sequence length, checked against the bytes left (each element takes
     /// at least `min_elem` bytes), so a corrupt count cannot ask for memory.
+    #[inline]
     pub fn seq_len(&mut self, min_elem: usize, field: &'static str) -> CdrResult<usize> {
         let at = self.pos;
         let n = self.u32(field)? as usize;
@@ -182,6 +190,7 @@ impl<'a> Cdr<'a> {
 
     /// Skips a string whose text is not used: its length and terminating
     /// NUL are checked, its encoding is not.
+    #[inline]
     pub fn skip_string(&mut self, field: &'static str) -> CdrResult<()> {
         let at = self.pos;
         let n = self.u32(field)? as usize;
@@ -201,6 +210,7 @@ impl<'a> Cdr<'a> {
     }
 
     /// `builtin_interfaces/Time` as nanoseconds since the epoch.
+    #[inline]
     pub fn time(&mut self, field: &'static str) -> CdrResult<i64> {
         let sec = self.i32(field)?;
         let at = self.pos;
@@ -222,6 +232,7 @@ impl<'a> Cdr<'a> {
         Ok((t, frame))
     }
 
+    #[inline]
     fn f64s<const N: usize>(&mut self, field: &'static str) -> CdrResult<[f64; N]> {
         let mut out = [0.0; N];
         for v in &mut out {
@@ -265,6 +276,7 @@ pub struct ArrayData<'a> {
 
 impl ArrayData<'_> {
     /// Number of entries.
+    #[inline]
     pub fn len(&self) -> usize {
         self.bytes.len() / if self.f32 { 4 } else { 8 }
     }
@@ -273,6 +285,7 @@ impl ArrayData<'_> {
         self.bytes.is_empty()
     }
     /// Entry `i` (`i < len()`).
+    #[inline]
     pub fn get(&self, i: usize) -> f64 {
         if self.f32 {
             let b: [u8; 4] = self.bytes[4 * i..4 * i + 4].try_into().expect("4 bytes");

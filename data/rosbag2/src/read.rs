@@ -296,10 +296,12 @@ struct Sink<'a> {
 }
 
 impl Out for Sink<'_> {
+    #[inline]
     fn last(&self, s: Which) -> Option<i64> {
         let s = &self.slots[s as usize];
         s.n.checked_sub(1).map(|i| s.t[i])
     }
+    #[inline]
     fn push(&mut self, s: Which, t: i64, v: &[f64]) -> std::result::Result<(), String> {
         let s = &mut self.slots[s as usize];
         if s.n == s.t.len() {
