@@ -6,7 +6,9 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::{Matrix6, SMatrix, SVector};
-use taskframe_robot_model::{cartesian_inertia, lwr4plus, Chain7, DynamicsState, LambdaDamping};
+use taskframe_robot_model::{
+    cartesian_inertia, lwr4plus, Chain7, DynamicsState, LambdaDamping, RigidBodyTerms,
+};
 
 fn bench(c: &mut Criterion) {
     let mut chain: Chain7 = lwr4plus().fixed().unwrap();
@@ -50,6 +52,20 @@ fn bench(c: &mut Criterion) {
             chain.mass_matrix(black_box(&q), &mut m);
             chain.jacobian(black_box(&q), &mut j);
             cartesian_inertia(&m, &j, &damping, &mut lam).unwrap();
+        })
+    });
+    // The same four from one set of frame updates, Lambda from that M's Cholesky factor.
+    let mut terms = RigidBodyTerms::<7>::default();
+    g.bench_function("rnea+crba+jacobian+lambda_one_pass", |b| {
+        b.iter(|| {
+            chain
+                .rnea_crba_jacobian_lambda(
+                    black_box(&q),
+                    black_box(&qd),
+                    black_box(&qdd),
+                    &mut terms,
+                )
+                .unwrap()
         })
     });
     let mut st = DynamicsState::<7>::default();

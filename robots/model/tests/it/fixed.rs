@@ -131,3 +131,35 @@ fn jacobian_dot_qd_matches_finite_differences() {
     c.dynamics(&q, &qd, &mut st).unwrap();
     assert!((st.jacobian_dot_qd - got).amax() < 1e-12);
 }
+
+/// The one-pass calls give the numbers of the separate calls bit for bit (and Λ that
+/// of `cartesian_inertia` from those M and J), for the bundled models with their
+/// different joint structures.
+#[test]
+fn one_pass_equals_the_separate_calls_bit_for_bit() {
+    use taskframe_robot_model::{bundled, cartesian_inertia, RigidBodyTerms};
+    let q = q_test();
+    let qd = SVector::<f64, 7>::from_column_slice(&[0.5, -0.2, 0.9, -1.0, 0.3, 0.8, -0.4]);
+    let qdd = SVector::<f64, 7>::from_column_slice(&[1.0, -2.0, 0.5, 0.3, -1.1, 2.2, 0.9]);
+    for name in ["lwr4+", "iiwa14", "med7"] {
+        let mut c: Chain7 = bundled(name).unwrap().load().fixed().unwrap();
+        let (mut tau, mut m, mut j) = (SVector::zeros(), SMatrix::zeros(), SMatrix::zeros());
+        c.rnea(&q, &qd, &qdd, &mut tau);
+        c.mass_matrix(&q, &mut m);
+        let pose = c.jacobian(&q, &mut j);
+        let mut lam = nalgebra::Matrix6::zeros();
+        cartesian_inertia(&m, &j, &LambdaDamping::default(), &mut lam).unwrap();
+        let mut t = RigidBodyTerms::<7>::default();
+        c.rnea_crba_jacobian_lambda(&q, &qd, &qdd, &mut t).unwrap();
+        assert_eq!(
+            (t.tau, t.mass_matrix, t.jacobian, t.lambda, t.pose),
+            (tau, m, j, lam, pose),
+            "{name}"
+        );
+        let mut bias = SVector::zeros();
+        c.rnea(&q, &qd, &SVector::zeros(), &mut bias);
+        let (mut b2, mut m2, mut j2) = (SVector::zeros(), SMatrix::zeros(), SMatrix::zeros());
+        c.rnea_crba_jacobian(&q, &qd, None, &mut b2, &mut m2, &mut j2);
+        assert_eq!((b2, m2, j2), (bias, m, j), "{name}, q̈ = 0");
+    }
+}
