@@ -375,3 +375,40 @@ fn shortest_numbers_read_back_bit_identical() {
     }
     assert_eq!(s, "2.41e-25 1e-3 1 -0.5 1e16 123.456 ");
 }
+
+/// The same file without its summary section (the footer's summary_start
+/// set to 0, which the MCAP specification reads as "no summary"): read by
+/// the one-pass reader instead of the parallel one; the trial is the same,
+/// bit for bit, and the same as the CSV recording.
+#[test]
+fn without_a_summary_the_one_pass_reader_gives_the_same_trial() {
+    let tmp = tempfile::tempdir().unwrap();
+    let csv = read_trial(&root().join("examples/data/wiping/low"), "low").unwrap();
+    for f in ["wiping-low-zstd.mcap", "wiping-low-lz4.mcap"] {
+        let mut bytes = std::fs::read(fixture(f)).unwrap();
+        let n = bytes.len();
+        // Footer record: opcode 0x02, length 20, summary_start, ..., magic.
+        assert_eq!(bytes[n - 8 - 29], 0x02, "{f}: footer");
+        let at = n - 8 - 20;
+        assert_ne!(bytes[at..at + 8], [0; 8], "{f}: the fixture has a summary");
+        bytes[at..at + 16].fill(0);
+        let plain = tmp.path().join(format!("plain-{f}"));
+        std::fs::write(&plain, &bytes).unwrap();
+        let a = read_bag_trial(
+            &trial_dir(tmp.path(), &format!("a-{f}"), &fixture(f), LOW_TOML),
+            "low",
+            &ReadOptions::default(),
+        )
+        .unwrap();
+        let b = read_bag_trial(
+            &trial_dir(tmp.path(), &format!("b-{f}"), &plain, LOW_TOML),
+            "low",
+            &ReadOptions::default(),
+        )
+        .unwrap();
+        assert_eq!(a.motion, b.motion, "{f}");
+        assert_eq!(a.force, b.force, "{f}");
+        assert_eq!(a.emg, b.emg, "{f}");
+        assert_eq!(b.motion, csv.motion, "{f}");
+    }
+}
