@@ -42,6 +42,13 @@
 //! the torque overlay or the wrench (task-frame axes); in every other state
 //! it holds (`HOLD`, `sim-lwr`'s hold).
 //!
+//! With `[robot.emulator.guide]` the application is a hand-guiding one
+//! instead ([`crate::guide`]): the arm in gravity compensation is guided by
+//! the simulated demonstrator's hand in every session state, the client's
+//! commands are answered but not applied, the reported external torques are
+//! the contact's (plus the configured tool load, bias, hand), and the
+//! session ends (IDLE) after the last demonstration's rest.
+//!
 //! Pacing: `realtime` sends on a wall-clock grid of the send period (a real
 //! controller); `lockstep` sends the next message as soon as the answer
 //! came or `answer_timeout_ms` passed (deterministic tests on a loaded
