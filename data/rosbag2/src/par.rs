@@ -280,6 +280,15 @@ fn plan(f: &mut File, len: u64, wants: &[Want], scan: &mut Scan) -> Option<Plan>
     {
         return None;
     }
+    // The Message Index lengths must add up to the Statistics counts (the
+    // columns are allocated by them; a corrupt index must not allocate).
+    let mut indexed = vec![0u64; counts.len()];
+    for (id, n) in chunks.iter().flat_map(|c| &c.per_chan) {
+        *indexed.get_mut(*id as usize)? += *n as u64;
+    }
+    if indexed != counts {
+        return None;
+    }
     Some(Plan {
         chunks,
         chans,
