@@ -471,7 +471,14 @@ fn cursor(t: &[f64], q: f64) -> usize {
     }
     // Here n ≥ 2 and t[0] ≤ q < t[n−1].
     let guess = ((q - t[0]) / (t[n - 1] - t[0]) * (n - 1) as f64) as usize;
-    let g = guess.min(n - 2);
+    search_near(t, q, guess.min(n - 2))
+}
+
+/// The last `k` with `t[k] ≤ q`, for `t[0] ≤ q < t[n−1]`, by a doubling
+/// search up or down from the guess `g ≤ n − 2` and a binary search in the
+/// last step: a few comparisons when the guess is close.
+fn search_near(t: &[f64], q: f64, g: usize) -> usize {
+    let n = t.len();
     let (lo, hi) = if t[g] <= q {
         let (mut lo, mut step) = (g, 1);
         while lo + step < n && t[lo + step] <= q {
@@ -501,6 +508,12 @@ pub fn interpolate_into(t: &[f64], y: &[f64], tq: &[f64], out: &mut [f64]) {
     }
     // Start the cursor near the first query, then walk forward.
     let mut k = tq.first().map_or(0, |&q| cursor(t, q));
+    // Samples per second on average (for the guesses; any value is exact).
+    let per_second = if n > 1 {
+        (n - 1) as f64 / (t[n - 1] - t[0])
+    } else {
+        0.0
+    };
     for (q, o) in tq.iter().zip(out.iter_mut()) {
         if *q <= t[0] {
             *o = y[0];
@@ -511,20 +524,14 @@ pub fn interpolate_into(t: &[f64], y: &[f64], tq: &[f64], out: &mut [f64]) {
             continue;
         }
         if t[k] > *q {
-            k = t.partition_point(|&ti| ti <= *q).saturating_sub(1);
+            k = cursor(t, *q);
         }
-        // The last k with t[k] ≤ q: one step when the clock is as fast as
-        // the queries, else a doubling search and a binary search inside
-        // (the same k as stepping one sample at a time).
+        // The last k with t[k] ≤ q (the same k as stepping one sample at
+        // a time): from where the clock's mean rate puts q, searched
+        // around that guess.
         if k + 1 < n && t[k + 1] <= *q {
-            let mut lo = k + 1;
-            let mut step = 1;
-            while lo + step < n && t[lo + step] <= *q {
-                lo += step;
-                step *= 2;
-            }
-            let hi = (lo + step).min(n);
-            k = lo + t[lo + 1..hi].partition_point(|&ti| ti <= *q);
+            let ahead = ((*q - t[k + 1]) * per_second) as usize;
+            k = search_near(t, *q, (k + 1).saturating_add(ahead).min(n - 2));
         }
         let (t0, t1) = (t[k], t[k + 1]);
         let f = (q - t0) / (t1 - t0);
@@ -685,10 +692,15 @@ mod tests {
             if q.len() > 2 {
                 q[1] = q[0];
             }
-            let mut out = vec![0.0; q.len()];
-            interpolate_into(&t, &ys, &q, &mut out);
+            // Sorted queries (the cursor moves forward), then as drawn
+            // (it also moves back).
+            let mut both = q.clone();
+            both.extend_from_slice(&qs);
+            let mut out = vec![0.0; both.len()];
+            interpolate_into(&t, &ys, &q, &mut out[..q.len()]);
+            interpolate_into(&t, &ys, &qs, &mut out[q.len()..]);
             let n = t.len();
-            for (qi, o) in q.iter().zip(&out) {
+            for (qi, o) in both.iter().zip(&out) {
                 let want = if *qi <= t[0] {
                     ys[0]
                 } else if *qi >= t[n - 1] {
