@@ -15,7 +15,11 @@
 //! stamp = "header"             # or "log"
 //! ```
 //!
-//! The container is read with the `mcap` crate ([`bag`]); the CDR payloads
+//! A file with a summary section is decoded chunk by chunk on every core
+//! straight into the trial's columns (`par`, sized by its Message Index
+//! lengths); anything unusual, and every error, goes to the one-pass
+//! reader, whose errors name the message. The container is read with the
+//! `mcap` crate ([`bag`]); the CDR payloads
 //! are decoded here ([`cdr`]); time is seconds from the bag's starting
 //! time. The streams then go through the manifest's steps of
 //! `taskframe-data-recorded` ([`taskframe_data_recorded::assemble_streams`]),
