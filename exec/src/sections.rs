@@ -19,7 +19,8 @@
 //!   `section_blend_s` (minimum jerk). Into position control: the position
 //!   reference starts at the current pose and blends onto the section's
 //!   pattern, `x_d = r(φ) + (x₀ − r(φ₀))(1 − s(t))`, `s` minimum jerk over
-//!   `section_blend_s`.
+//!   `max(section_blend_s, |x₀ − r(φ₀)| / approach_speed)` (a far pose
+//!   blends back at no more than the approach speed on average).
 //! - **Contact check.** A force section starts only in contact (measured
 //!   force along the section's push direction ≥ `contact_force`). Without
 //!   contact the axis stays position-controlled and advances from its pose
@@ -242,6 +243,9 @@ pub struct AxisRun {
     pub since: f64,
     /// Position blend: pose minus pattern at the start of the section.
     pub offset: f64,
+    /// Its duration: `section_blend_s`, longer for a far pose (at most
+    /// `approach_speed` on average), s.
+    pub blend_t: f64,
     /// Force blend: the reference at the start (measured force).
     pub f0: f64,
     /// Contact search: where it began and the moving target.
@@ -258,6 +262,7 @@ impl AxisRun {
             state: SectionState::None,
             since: 0.0,
             offset: 0.0,
+            blend_t: 0.0,
             f0: 0.0,
             seek_from: 0.0,
             seek_x: 0.0,
@@ -431,6 +436,7 @@ impl AxisRun {
                         self.offset = c.x - r;
                         out.controller = Some((ControllerKind::Position, 0.0));
                     }
+                    self.blend_t = c.blend_s.max(self.offset.abs() / c.speed);
                 }
                 _ => {
                     to = SectionState::Free;
@@ -485,8 +491,12 @@ impl AxisRun {
             }
             SectionState::Position if !sec.values.is_empty() => {
                 let (r, rd, rdd) = interpolate(&sec.values, sec.phase[0], plan.h, c.phi);
-                let (s, sd, sdd) = ramp(self.since);
-                let b = c.blend_s.max(1e-9);
+                let b = self.blend_t.max(1e-9);
+                let (s, sd, sdd) = if self.blend_t > 0.0 {
+                    blend((c.t - self.since) / b)
+                } else {
+                    (1.0, 0.0, 0.0)
+                };
                 out.x = r + self.offset * (1.0 - s);
                 out.xd = rd * c.phi_rate - self.offset * sd / b;
                 out.xdd = rdd * c.phi_rate * c.phi_rate - self.offset * sdd / (b * b);

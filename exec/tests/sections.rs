@@ -335,3 +335,36 @@ fn the_sectioned_loop_allocates_nothing() {
         b as i64 - a as i64
     );
 }
+
+#[test]
+fn peck_drilling_approaches_pushes_and_retracts_along_one_axis() {
+    let (path, text) = example("drilling-peck");
+    let text = text.replace("duration_s = 12.0", "duration_s = 8.0");
+    let (analysis, e) = analyze_and_run(&path, text);
+    let x = &analysis.strategy.axes[&Axis::X];
+    let kinds: Vec<ControllerKind> = x.sections.iter().map(|s| s.controller).collect();
+    assert_eq!(
+        kinds,
+        [
+            ControllerKind::Position,
+            ControllerKind::Force,
+            ControllerKind::Position
+        ],
+        "{:?}",
+        x.sections
+    );
+    assert!(e.stable && !e.safe_stop, "{:?}", e.events);
+    let xe = &e.axes[&Axis::X];
+    // Every push found its contact (the hole deepens; the search follows).
+    assert!(
+        xe.sections.iter().all(|s| s.held_s == 0.0),
+        "{:?}",
+        xe.sections
+    );
+    let pushes = spans(&e, Axis::X.index(), SectionState::Force);
+    assert!(pushes.len() >= 2, "{pushes:?}");
+    assert!(xe.force_rmse.unwrap() < 2.0, "{:?}", xe.force_rmse);
+    assert!(xe.position_rmse.unwrap() < 0.005, "{:?}", xe.position_rmse);
+    assert!(xe.max_switch_force_ratio.unwrap() < 2.0);
+    assert!(!e.events.iter().any(|v| v.what.starts_with("force limit")));
+}
