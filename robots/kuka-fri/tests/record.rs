@@ -228,3 +228,48 @@ fn fri1_records_the_guided_force_from_the_tcp_estimate() {
     let rest = samples[0].w;
     assert!(rest[..3].iter().all(|f| f.abs() < 0.5), "{rest:?}");
 }
+
+/// The recorder's step allocates nothing (1 kHz loop): samples, begins,
+/// ends and progress go into the preallocated channel.
+#[test]
+fn the_recorder_step_allocates_nothing() {
+    let (tx, rx) = sync_channel::<Msg>(1 << 16);
+    let p = RecordParams {
+        split: taskframe_robot_kuka_fri::record::SplitMode::Timer,
+        trial_s: 1.2,
+        motion_speed: 0.0,
+        ..RecordParams::default()
+    };
+    let tf = taskframe_robot_kuka_fri::model::isometry([0.59, 0.0, 0.25], [0.0; 3]);
+    let mut rec = Recorder::new(p, "sponge", &tf, false, 1e-3, tx);
+    let mut model = taskframe_robot_kuka_fri::model::ClientModel::with_model(
+        taskframe_robot_model::bundled("iiwa14").unwrap().load(),
+        "sponge",
+        tf,
+    )
+    .unwrap();
+    let key = AtomicU32::new(0);
+    let mut s = RobotState::default();
+    s.q = nalgebra::SVector::from_column_slice(&[0.1, -0.5, 0.2, 1.4, -0.1, -1.0, 0.3]);
+    s.tau_external = nalgebra::SVector::from_element(0.3);
+    s.qd[0] = 0.1;
+    model.fill(&mut s);
+    // Warm up (first begin, the bias).
+    for k in 0..100 {
+        s.time = k as f64 * 1e-3;
+        rec.on_state(&s, &key);
+    }
+    let info = allocation_counter::measure(|| {
+        for k in 100..3000 {
+            s.time = k as f64 * 1e-3;
+            s.q[0] = 0.1 + 1e-4 * k as f64;
+            model.fill(&mut s);
+            std::hint::black_box(rec.on_state(&s, &key));
+        }
+    });
+    assert_eq!(info.count_total, 0, "allocations in 2900 recorder steps");
+    assert_eq!(rec.overflow, 0);
+    // Demonstrations went through (timer of 1.2 s).
+    assert!(rec.completed() >= 2, "{}", rec.completed());
+    assert!(rx.try_iter().count() > 2900);
+}
