@@ -61,12 +61,78 @@ fn coarse_of(t: &Trial, name: &str) -> Option<Coarse> {
     Some(Coarse::new(tt, y, a, b, coarse_rate(b - a)))
 }
 
-/// A channel's bin means (not differentiated) on the coarse clock at
-/// `rate`, carried in [`Coarse::velocity`]'s place.
-fn coarse_level(t: &Trial, name: &str, rate: f64) -> Option<Coarse> {
-    let (a, b) = t.common_span();
-    let (tt, y) = samples(t, name)?;
-    Some(Coarse::levels(tt, y, a, b, rate))
+/// Every channel's coarse signal and period over one trial, computed once
+/// and shared by discovery and the active windows (each costs a pass over
+/// the channel's samples and an autocorrelation).
+#[derive(Debug, Clone)]
+pub struct Analysis {
+    names: Vec<String>,
+    coarse: Vec<Option<Coarse>>,
+    periods: Vec<Option<Periodicity>>,
+}
+
+impl Analysis {
+    /// The coarse velocity and period of each of `channels` in `t`.
+    pub fn new(t: &Trial, channels: &[String]) -> Self {
+        let coarse: Vec<Option<Coarse>> = channels.iter().map(|c| coarse_of(t, c)).collect();
+        let periods = coarse
+            .iter()
+            .map(|k| {
+                k.as_ref()
+                    .and_then(|k| period(&k.velocity, k.rate, PERIOD_RANGE.0, PERIOD_RANGE.1))
+            })
+            .collect();
+        Analysis {
+            names: channels.to_vec(),
+            coarse,
+            periods,
+        }
+    }
+
+    fn index(&self, name: &str) -> Option<usize> {
+        self.names.iter().position(|n| n == name)
+    }
+
+    /// A channel's coarse signal.
+    pub fn coarse(&self, name: &str) -> Option<&Coarse> {
+        self.index(name).and_then(|i| self.coarse[i].as_ref())
+    }
+
+    /// A channel's period.
+    pub fn period(&self, name: &str) -> Option<Periodicity> {
+        self.index(name).and_then(|i| self.periods[i])
+    }
+
+    /// A channel's bin means (its level, not differentiated) in
+    /// [`Coarse::velocity`]'s place.
+    fn level(&self, name: &str) -> Option<Coarse> {
+        self.coarse(name).map(|k| Coarse {
+            t0: k.t0,
+            rate: k.rate,
+            velocity: k.bins.clone(),
+            bins: Vec::new(),
+        })
+    }
+
+    /// The channel whose velocity repeats most clearly, with its period
+    /// and coarse signal.
+    pub fn best(&self) -> Option<(String, Periodicity, Coarse)> {
+        let mut best: Option<usize> = None;
+        for (i, p) in self.periods.iter().enumerate() {
+            if let Some(p) = p {
+                if best.is_none_or(|b| p.strength > self.periods[b].expect("set").strength) {
+                    best = Some(i);
+                }
+            }
+        }
+        best.map(|i| {
+            (
+                self.names[i].clone(),
+                self.periods[i].expect("set"),
+                self.coarse[i].clone().expect("a period has a signal"),
+            )
+        })
+    }
 }
 
 /// Runs (coarse sample ranges within window `w`, at least `min_len` long)
@@ -75,15 +141,15 @@ fn coarse_level(t: &Trial, name: &str, rate: f64) -> Option<Coarse> {
 /// channels or force variation.
 fn low_force_runs(
     t: &Trial,
+    a: &Analysis,
     channels: &[String],
-    k: &Coarse,
     w: [usize; 2],
     min_len: usize,
 ) -> Option<Vec<[usize; 2]>> {
     let fs: Vec<Coarse> = channels
         .iter()
         .filter(|c| t.force.column(c).is_some())
-        .filter_map(|c| coarse_level(t, c, k.rate))
+        .filter_map(|c| a.level(c))
         .collect();
     let n = fs.iter().map(|f| f.velocity.len()).min()?;
     let hi_w = w[1].min(n);
@@ -122,16 +188,7 @@ fn low_force_runs(
 /// The period of a trial: the channel of `channels` whose velocity repeats
 /// most clearly, with its coarse signal.
 pub fn trial_period(t: &Trial, channels: &[String]) -> Option<(String, Periodicity, Coarse)> {
-    let mut best: Option<(String, Periodicity, Coarse)> = None;
-    for c in channels {
-        let Some(k) = coarse_of(t, c) else { continue };
-        if let Some(p) = period(&k.velocity, k.rate, PERIOD_RANGE.0, PERIOD_RANGE.1) {
-            if best.as_ref().is_none_or(|b| p.strength > b.1.strength) {
-                best = Some((c.clone(), p, k));
-            }
-        }
-    }
-    best
+    Analysis::new(t, channels).best()
 }
 
 /// The active windows of a trial, s, widened by a quarter period on each
@@ -152,7 +209,12 @@ pub fn trial_windows(k: &Coarse, p: &Periodicity) -> Vec<[f64; 2]> {
 /// Discovers a template in trial `t` from `channels`; `Err` says what was
 /// tried.
 pub fn discover(t: &Trial, channels: &[String]) -> Result<Discovery, String> {
-    let Some((name, per, k)) = trial_period(t, channels) else {
+    discover_with(t, &Analysis::new(t, channels), channels)
+}
+
+/// [`discover`] with the trial's [`Analysis`] already made.
+pub fn discover_with(t: &Trial, an: &Analysis, channels: &[String]) -> Result<Discovery, String> {
+    let Some((name, per, k)) = an.best() else {
         return Err(format!(
             "no period between {} s and {} s in the autocorrelation of the velocity of any of {}",
             PERIOD_RANGE.0,
@@ -169,7 +231,7 @@ pub fn discover(t: &Trial, channels: &[String]) -> Result<Discovery, String> {
         ));
     };
     // Overall activity on the coarse clock.
-    let coarse: Vec<Coarse> = channels.iter().filter_map(|c| coarse_of(t, c)).collect();
+    let coarse: Vec<&Coarse> = channels.iter().filter_map(|c| an.coarse(c)).collect();
     let n = coarse.iter().map(|c| c.velocity.len()).min().unwrap_or(0);
     let mut act = vec![0.0; n];
     for c in &coarse {
@@ -209,7 +271,7 @@ pub fn discover(t: &Trial, channels: &[String]) -> Result<Discovery, String> {
     // its 5th percentile in the window): where a tool is lifted or
     // released between pushes, which may move (a drill backing off) and so
     // not be still. They are the rests ...
-    if let Some(low) = low_force_runs(t, channels, &k, w, quiet_min) {
+    if let Some(low) = low_force_runs(t, an, channels, w, quiet_min) {
         // ... when two consecutive ones are about a period apart.
         let spaced = low.windows(2).any(|r| {
             let d = 0.5 * ((r[1][0] + r[1][1]) as f64 - (r[0][0] + r[0][1]) as f64);
@@ -227,12 +289,7 @@ pub fn discover(t: &Trial, channels: &[String]) -> Result<Discovery, String> {
         .filter(|c| t.force.column(c).is_some())
         .collect();
     if quiet.len() >= 2 && !force.is_empty() {
-        let (a, b) = t.common_span();
-        let rate = coarse_rate(b - a);
-        let fs: Vec<Coarse> = force
-            .iter()
-            .filter_map(|c| coarse_level(t, c, rate))
-            .collect();
+        let fs: Vec<Coarse> = force.iter().filter_map(|c| an.level(c)).collect();
         let level = |q: &[usize; 2]| -> f64 {
             (q[0]..q[1])
                 .map(|i| {
@@ -283,8 +340,7 @@ pub fn discover(t: &Trial, channels: &[String]) -> Result<Discovery, String> {
         .collect();
     let mut pick: Option<(&String, f64)> = None;
     for c in motion {
-        let Some(kc) = coarse_of(t, c) else { continue };
-        let Some(pc) = period(&kc.velocity, kc.rate, PERIOD_RANGE.0, PERIOD_RANGE.1) else {
+        let (Some(kc), Some(pc)) = (an.coarse(c), an.period(c)) else {
             continue;
         };
         if pc.strength < 0.8 * per.strength.min(0.9) {

@@ -35,6 +35,7 @@ use taskframe_core::segmentation::{back_to_back, Rejected, SegmentationReport, T
 use taskframe_core::trial::Stream;
 use taskframe_core::{Axis, Error, RecipeError, Segment, Trial};
 
+use crate::discover::Analysis;
 use crate::dtw::{warping_path_nd, Cost, Options, Series};
 use crate::spring::{Spring, SpringOptions};
 use crate::subsequence::Corridor;
@@ -410,11 +411,17 @@ impl DtwSegmenter {
                 .collect(),
         };
         let mut discovered: Option<crate::discover::Discovery> = None;
+        // Each trial's coarse signals and periods, made once.
+        let mut analyses: Vec<Option<Analysis>> = vec![None; trials.len()];
         let [ts, te] = match p.template {
             Some(b) => b,
             None => match tt.bounds.as_ref().and_then(|b| b.first()).filter(|_| p.template_from_bounds) {
                 Some(b) => *b,
-                None => match crate::discover::discover(tt, &channels) {
+                None => match crate::discover::discover_with(
+                    tt,
+                    analyses[ti].get_or_insert_with(|| Analysis::new(tt, &channels)),
+                    &channels,
+                ) {
                     Ok(d) => {
                         let t = d.template;
                         discovered = Some(d);
@@ -697,7 +704,10 @@ impl DtwSegmenter {
             }
             };
             let (period_s, windows) = if p.active_only {
-                match crate::discover::trial_period(trial, &channels) {
+                match analyses[k]
+                    .get_or_insert_with(|| Analysis::new(trial, &channels))
+                    .best()
+                {
                     Some((_, per, kc)) => (
                         Some(per.period_s),
                         crate::discover::trial_windows(&kc, &per),
@@ -786,7 +796,7 @@ impl DtwSegmenter {
                     .map_err(|e| Error::stage("segmenter", format!("dtw: {e}")))?;
                     let j0 = (f.start * q).saturating_sub(q);
                     let j1 = ((f.end + 2) * q).min(n);
-                    corridor.project(&cp.path, q, f.start * q - j0, q, m, j1 - j0);
+                    corridor.project(&cp.path, q, f.start * q - j0, q / 2 + 1, m, j1 - j0);
                     match corridor.matched(&z[j0 * d..j1 * d], &tpl, d) {
                         Some(r) => (j0 + r.start, j0 + r.end, r.distance),
                         // No path in the corridor: the coarse bounds.
@@ -817,7 +827,7 @@ impl DtwSegmenter {
                             .iter()
                             .map(|&(i, j)| (i, j.saturating_sub(base)))
                             .collect();
-                        corridor.project(&rel, 1, 0, 2 * q, m, len);
+                        corridor.project(&rel, 1, 0, q, m, len);
                         Some(pinned_path(&mut corridor, &seg, &tpl, d, &rel))
                     } else {
                         let a = warping_path_nd(tpl_s, Series::trusted(&seg, d), &path_opts(band))

@@ -159,21 +159,21 @@ impl Corridor {
         for i in 1..m {
             let (plo, phi, poff) = (self.lo[i - 1], self.hi[i - 1], self.off[i - 1]);
             let (lo, hi, off) = (self.lo[i], self.hi[i], self.off[i]);
+            let yi = &y[i * d..(i + 1) * d];
+            let (before, cur) = self.acc.split_at_mut(off);
+            let prev = &before[poff..];
+            let back = &mut self.back[off..];
+            let mut left = f64::INFINITY;
             for j in lo..=hi {
-                let prev = |jj: usize| -> f64 {
+                let at = |jj: usize| -> f64 {
                     if jj >= plo && jj <= phi {
-                        self.acc[poff + jj - plo]
+                        prev[jj - plo]
                     } else {
                         f64::INFINITY
                     }
                 };
-                let diag = if j > 0 { prev(j - 1) } else { f64::INFINITY };
-                let up = prev(j);
-                let left = if j > lo {
-                    self.acc[off + j - 1 - lo]
-                } else {
-                    f64::INFINITY
-                };
+                let diag = if j > 0 { at(j - 1) } else { f64::INFINITY };
+                let up = at(j);
                 let (mut best, mut dir) = (diag, 1u8);
                 if up < best {
                     (best, dir) = (up, 2);
@@ -181,10 +181,20 @@ impl Corridor {
                 if left < best {
                     (best, dir) = (left, 3);
                 }
-                if best.is_finite() {
-                    self.acc[off + j - lo] = cost(i, j) + best;
-                    self.back[off + j - lo] = dir;
-                }
+                let v = if best.is_finite() {
+                    let xj = &x[j * d..(j + 1) * d];
+                    let mut c = 0.0;
+                    for (a, b) in xj.iter().zip(yi) {
+                        let e = a - b;
+                        c += e * e;
+                    }
+                    back[j - lo] = dir;
+                    c + best
+                } else {
+                    f64::INFINITY
+                };
+                cur[j - lo] = v;
+                left = v;
             }
         }
         let (lo, hi, off) = (self.lo[m - 1], self.hi[m - 1], self.off[m - 1]);
