@@ -249,9 +249,11 @@ fn the_recorder_step_allocates_nothing() {
     )
     .unwrap();
     let key = AtomicU32::new(0);
-    let mut s = RobotState::default();
-    s.q = nalgebra::SVector::from_column_slice(&[0.1, -0.5, 0.2, 1.4, -0.1, -1.0, 0.3]);
-    s.tau_external = nalgebra::SVector::from_element(0.3);
+    let mut s = RobotState {
+        q: nalgebra::SVector::from_column_slice(&[0.1, -0.5, 0.2, 1.4, -0.1, -1.0, 0.3]),
+        tau_external: nalgebra::SVector::from_element(0.3),
+        ..Default::default()
+    };
     s.qd[0] = 0.1;
     model.fill(&mut s);
     // Warm up (first begin, the bias).
