@@ -16,7 +16,14 @@
 //!    trial with the template's. Each `σ_c` is floored at
 //!    `std_floor · max σ` of the channels of the same kind (translation,
 //!    rotation, force, torque);
-//! 4. SPRING with squared cost; a match is accepted when its normalised
+//! 4. SPRING with squared cost, on block means of `q` samples
+//!    (`template_samples`), separately inside each active window and in
+//!    each stretch between them; each match refined at `rate_hz` in a
+//!    corridor around its coarse path ([`crate::subsequence`]), and with a
+//!    discovered template in continuous motion its ends moved to the
+//!    nearest maximum of the template's feature channel (docs: "Coarse to
+//!    fine"). A match is accepted when its normalised (on the coarse
+//!    clock: m and S of the decimated template)
 //!    distance `δ = D / (m · S)` is at most `threshold`, where
 //!    `S = (1/m) Σ_i ‖ŷ_i − mean ŷ‖²` is the template's self-scale (its
 //!    mean squared deviation after normalisation, = number of channels
@@ -150,8 +157,8 @@ pub struct DtwParams {
     /// ([`crate::discover`], default).
     pub template_from_bounds: bool,
     /// Reject a match whose force profile correlates with the template's
-    /// by less than this (Pearson, over the force channels resampled onto
-    /// the template's length); 0 switches the check off.
+    /// by less than this (Pearson, over the force channels at the pairs of
+    /// the DTW path); 0 switches the check off.
     pub min_force_correlation: f64,
     /// Reject matches outside the active windows ([`crate::discover`]).
     pub active_only: bool,
