@@ -166,8 +166,9 @@ fn end_text(e: &SessionEnd) -> String {
     }
 }
 
-/// Checks `out`: absent, or an empty directory (created here).
-fn prepare_out(out: &Path) -> Result<(), Error> {
+/// Checks `out`: absent (created here: `Ok(true)`), or an empty directory
+/// (`Ok(false)`).
+fn prepare_out(out: &Path) -> Result<bool, Error> {
     match std::fs::read_dir(out) {
         Ok(mut it) => {
             if it.next().is_some() {
@@ -179,10 +180,11 @@ fn prepare_out(out: &Path) -> Result<(), Error> {
                     ),
                 ));
             }
-            Ok(())
+            Ok(false)
         }
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))
+            std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+            Ok(true)
         }
         Err(e) if out.is_file() => Err(Error::stage(
             "record",
@@ -309,7 +311,7 @@ pub fn record(recipe_path: &Path, out: &Path, opts: &Options) -> Result<Summary,
             &recipe.context,
         )?))
     };
-    prepare_out(out)?;
+    let created = prepare_out(out)?;
     let weight = if rp.tool_weight && fp.tool != "none" {
         ", the tool's weight taken out"
     } else {
@@ -375,7 +377,10 @@ pub fn record(recipe_path: &Path, out: &Path, opts: &Options) -> Result<Summary,
     let end = match end {
         Ok(e) => e,
         Err(e) => {
-            let _ = std::fs::remove_dir(out);
+            // Nothing was recorded: leave no directory we made.
+            if created {
+                let _ = std::fs::remove_dir(out);
+            }
             return Err(Error::stage("record", e.to_string()));
         }
     };
