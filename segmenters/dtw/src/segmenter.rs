@@ -1363,7 +1363,9 @@ fn resample(t: &Trial, channels: &[String], clock: &[f64], h: f64) -> Vec<f64> {
     let mut lin = vec![0.0; n];
     for (c, name) in channels.iter().enumerate() {
         let (s, col) = column(t, name).expect("channels checked by the caller");
-        interpolate_into(&s.t, col, clock, &mut lin);
+        // The linear interpolation only where a bin holds fewer than two
+        // input samples (computed for the whole clock once one does).
+        let mut have_lin = false;
         let mut a = 0usize;
         for (k, &tq) in clock.iter().enumerate() {
             let (w0, w1) = (tq - 0.5 * h, tq + 0.5 * h);
@@ -1377,7 +1379,15 @@ fn resample(t: &Trial, channels: &[String], clock: &[f64], h: f64) -> Vec<f64> {
                 b += 1;
             }
             let cnt = b - a;
-            out[k * d + c] = if cnt >= 2 { sum / cnt as f64 } else { lin[k] };
+            out[k * d + c] = if cnt >= 2 {
+                sum / cnt as f64
+            } else {
+                if !have_lin {
+                    interpolate_into(&s.t, col, clock, &mut lin);
+                    have_lin = true;
+                }
+                lin[k]
+            };
         }
     }
     out
