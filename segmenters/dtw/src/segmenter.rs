@@ -834,7 +834,7 @@ impl DtwSegmenter {
                             .iter()
                             .map(|&(i, j)| (i, j.saturating_sub(base)))
                             .collect();
-                        corridor.project(&rel, 1, 0, q, m, len);
+                        corridor.project(&rel, 1, 0, q / 2 + 1, m, len);
                         Some(pinned_path(&mut corridor, &seg, &tpl, d, &rel))
                     } else {
                         let a = warping_path_nd(tpl_s, Series::trusted(&seg, d), &path_opts(band))
