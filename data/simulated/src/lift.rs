@@ -29,7 +29,7 @@ use serde::{Deserialize, Serialize};
 use crate::oneway::min_jerk;
 use crate::params::{per_trial, SimParams};
 use crate::rng::Xoshiro256;
-use crate::tasks::{friction_2d, Environment, Intention, StrokeState, Strokes};
+use crate::tasks::{plane_contact, Environment, Intention, StrokeState, Strokes};
 
 /// `[data.lift-wiping]`: strokes that press on the way out and lift off on
 /// the way back.
@@ -247,19 +247,17 @@ impl LiftWiping {
 
     /// Force of the tool on the plane at `p`, `v` (0 off the surface).
     fn contact(&self, p: &[f64; 3], v: &[f64; 3]) -> [f64; 3] {
-        let d = -p[2];
-        if d <= 0.0 {
-            return [0.0; 3];
-        }
-        let n = (self.w.surface_stiffness_n_per_m * d - self.w.surface_damping_n_s_per_m * v[2])
-            .max(0.0);
-        let f = friction_2d(
-            self.w.friction * n,
-            v[0],
-            v[1],
-            self.w.friction_speed_m_per_s,
-        );
-        [f[0], f[1], -n]
+        let w = &self.w;
+        plane_contact(
+            [
+                w.surface_stiffness_n_per_m,
+                w.surface_damping_n_s_per_m,
+                w.friction,
+                w.friction_speed_m_per_s,
+            ],
+            p,
+            v,
+        )
     }
 
     fn plan(&self, s: &StrokeState) -> Intention {

@@ -213,6 +213,22 @@ pub(crate) fn friction_2d(mu_n: f64, vx: f64, vy: f64, v0: f64) -> [f64; 2] {
     [m * vx, m * vy]
 }
 
+/// The force of a tool on the compliant plane z = 0 (wiping, lift-wiping)
+/// at `p`, `v`, with `[k, b, μ, v₀]` its stiffness, damping, friction
+/// coefficient and friction speed: `N = max(0, k(−z) − b ż)` while `z < 0`,
+/// `F = (μN tanh(|v|/v₀) v̂_xy, −N)`; zero off the plane.
+#[inline]
+pub(crate) fn plane_contact(surface: [f64; 4], p: &[f64; 3], v: &[f64; 3]) -> [f64; 3] {
+    let [k, b, mu, v0] = surface;
+    let d = -p[2];
+    if d <= 0.0 {
+        return [0.0; 3];
+    }
+    let n = (k * d - b * v[2]).max(0.0);
+    let f = friction_2d(mu * n, v[0], v[1], v0);
+    [f[0], f[1], -n]
+}
+
 /// Wiping: elliptical strokes on the plane z = 0, pressing into it.
 pub struct Wiping {
     w: WipingParams,
@@ -267,13 +283,17 @@ impl Environment for Wiping {
     }
 
     fn force(&self, p: &[f64; 3], v: &[f64; 3]) -> [f64; 3] {
-        let d = -p[2];
-        if d <= 0.0 {
-            return [0.0; 3];
-        }
-        let n = (self.w.surface_stiffness_n_per_m * d - self.w.surface_damping_n_s_per_m * v[2])
-            .max(0.0);
-        self.contact(n, v[0], v[1])
+        let w = &self.w;
+        plane_contact(
+            [
+                w.surface_stiffness_n_per_m,
+                w.surface_damping_n_s_per_m,
+                w.friction,
+                w.friction_speed_m_per_s,
+            ],
+            p,
+            v,
+        )
     }
 
     fn advance(&mut self, _: &[f64; 3], _: &[f64; 3], _: &[f64; 3], _: f64) {}
