@@ -107,7 +107,6 @@ fn real_world_example_gives_the_manual_decisions_with_afo() {
 }
 
 #[test]
-#[ignore = "not met yet: dtw at its defaults finds the 20 strokes but y comes out free instead of position (issue #14 report)"]
 fn real_world_example_gives_the_manual_decisions_with_dtw() {
     real_world_with("dtw");
 }

@@ -868,7 +868,7 @@ impl DtwSegmenter {
                     Align::Linear => None,
                     Align::Dtw => path
                         .as_ref()
-                        .map(|pa| warp_from_path(pa, m, &clock[fs..=fe])),
+                        .map(|pa| smooth_warp(warp_from_path(pa, m, &clock[fs..=fe]))),
                 };
                 segs.push(Found {
                     segment: Segment { start, end, warp },
@@ -1114,6 +1114,33 @@ fn path_correlation(
         return if sxx <= 0.0 && syy <= 0.0 { 1.0 } else { 0.0 };
     }
     sxy / (sxx * syy).sqrt()
+}
+
+/// A warp smoothed by a centred moving average over `max(1, m/10)`
+/// entries (shrinking at the ends; first and last entries kept): a DTW path
+/// is a staircase, and differentiating a staircase-warped signal (the
+/// velocity and acceleration of the dynamics model) amplifies its steps.
+/// The mean of a non-decreasing sequence is non-decreasing, so the warp
+/// stays monotone.
+fn smooth_warp(w: Vec<f64>) -> Vec<f64> {
+    let m = w.len();
+    let h = (m / 20).max(1);
+    if m < 3 {
+        return w;
+    }
+    let mut c = vec![0.0; m + 1];
+    for (i, v) in w.iter().enumerate() {
+        c[i + 1] = c[i] + v;
+    }
+    let mut out: Vec<f64> = (0..m)
+        .map(|i| {
+            let r = h.min(i).min(m - 1 - i);
+            (c[i + r + 1] - c[i - r]) / (2 * r + 1) as f64
+        })
+        .collect();
+    out[0] = w[0];
+    out[m - 1] = w[m - 1];
+    out
 }
 
 /// Warp of a template of `m` samples onto a segment with sample times
