@@ -521,10 +521,10 @@ type RangeResult = std::result::Result<Vec<Vec<f64>>, ChunkError>;
 /// a line and ends after a `\n` or at the body's end), reading
 /// `block` bytes ([`BLOCK_BYTES`]) at a time into one reused buffer and parsing the
 /// complete lines of each block ([`parse_chunk`]) straight onto the ends of
-/// the output columns. The columns reserve room for the most rows the
-/// range can hold (a row has at least one byte per cell and one separator
-/// after each): address space only, of which just the pages written are
-/// ever touched.
+/// the output columns. After the first block the columns reserve room for
+/// the rows the whole range holds at that block's bytes per row (and a
+/// tenth more), so that they are allocated once in the usual case; a range
+/// with longer rows further on grows them as usual.
 fn parse_range(
     path: &Path,
     (start, end): (u64, u64),
@@ -536,8 +536,8 @@ fn parse_range(
     let mut f = File::open(path)?;
     f.seek(SeekFrom::Start(start))?;
     let mut f = f.take(end - start);
-    let max_rows = ((end - start) as usize + 1) / (2 * ncols.max(1)) + 1;
-    let mut out: Vec<Vec<f64>> = (0..nout).map(|_| Vec::with_capacity(max_rows)).collect();
+    let total = (end - start) as f64;
+    let mut out: Vec<Vec<f64>> = vec![Vec::new(); nout];
     let mut buf = vec![0u8; block];
     let mut have = 0usize;
     let mut rows = 0usize;
@@ -561,6 +561,10 @@ fn parse_range(
             let block = &buf[..cut];
             let n = memchr::memchr_iter(b'\n', block).count()
                 + usize::from(block.last() != Some(&b'\n'));
+            if rows == 0 {
+                let rows_est = (total / cut as f64 * n as f64 * 1.1) as usize + 64;
+                out.iter_mut().for_each(|c| c.reserve(rows_est));
+            }
             let mut parts: Vec<&mut [f64]> = out
                 .iter_mut()
                 .map(|c| {
