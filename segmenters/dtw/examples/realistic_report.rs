@@ -4,6 +4,10 @@
 //! and the rejected matches.
 //!
 //! `cargo run --release -p taskframe-segmenter-dtw --example realistic_report`
+//!
+//! Diagnostics: `DTW_THRESHOLD=…` and `DTW_FORCE=…` override `threshold` and
+//! `min_force_correlation`; `DTW_ALL=1` lists every segment, not only those
+//! with an end more than 10 % off.
 
 use taskframe_core::plugin::Segmenter;
 use taskframe_data_simulated::scenarios::realistic_segmentation;
