@@ -106,6 +106,8 @@ pub fn analyze_trials(
 /// (a cut-off of 0 disables the filter and is never checked).
 pub fn check_emg_filters(recipe: &Recipe, trials: &[Trial]) -> Result<()> {
     let mut problems = Vec::new();
+    // Each trial's EMG rate, computed once for both keys.
+    let mut rates: Vec<Option<f64>> = vec![None; trials.len()];
     for (key, fc) in [
         ("highpass_hz", recipe.emg.highpass_hz),
         ("lowpass_hz", recipe.emg.lowpass_hz),
@@ -113,11 +115,11 @@ pub fn check_emg_filters(recipe: &Recipe, trials: &[Trial]) -> Result<()> {
         if fc <= 0.0 {
             continue;
         }
-        for t in trials {
+        for (t, rate) in trials.iter().zip(rates.iter_mut()) {
             let Some(e) = t.emg.as_ref().filter(|e| e.kind == EmgKind::Raw) else {
                 continue;
             };
-            let fs = crate::signal::median_rate(&e.stream.t);
+            let fs = *rate.get_or_insert_with(|| crate::signal::median_rate(&e.stream.t));
             if fc >= fs / 2.0 {
                 let mut loc = Location::file(&recipe.source.path).key(format!("emg.{key}"));
                 if let Some(l) =

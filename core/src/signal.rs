@@ -158,11 +158,10 @@ pub fn median_rate(t: &[f64]) -> f64 {
         let c = *c;
         let (mut below, mut equal) = (0usize, 0usize);
         for w in t.windows(2) {
-            match (w[1] - w[0]).total_cmp(&c) {
-                std::cmp::Ordering::Less => below += 1,
-                std::cmp::Ordering::Equal => equal += 1,
-                std::cmp::Ordering::Greater => {}
-            }
+            // Counted without a branch (the steps' order is random).
+            let o = (w[1] - w[0]).total_cmp(&c);
+            below += usize::from(o == std::cmp::Ordering::Less);
+            equal += usize::from(o == std::cmp::Ordering::Equal);
         }
         if below <= mid && mid < below + equal {
             return 1.0 / c;
