@@ -31,23 +31,15 @@ fn nums(v: &[f64]) -> Value {
 /// thresholds, margins, reference.
 pub fn axis_json(d: &AxisDecision) -> Value {
     let mut m = Map::new();
-    m.insert("controller".into(), json!(d.controller.as_str()));
-    m.insert("decided_by".into(), json!(d.decided_by.as_str()));
-    let mut margins = Map::new();
-    let mut thresholds = Map::new();
-    for (k, metric) in &d.metrics {
-        m.insert(k.clone(), num(metric.value));
-        margins.insert(k.clone(), num(metric.margin));
-        thresholds.insert(k.clone(), num(metric.threshold));
-    }
-    m.insert("margins".into(), Value::Object(margins));
-    m.insert("thresholds".into(), Value::Object(thresholds));
-    m.insert(
-        "explained_by".into(),
-        d.explained_by.as_ref().map_or(Value::Null, |s| json!(s)),
+    decision_fields(
+        &mut m,
+        d.controller,
+        d.decided_by,
+        &d.metrics,
+        d.explained_by.as_deref(),
+        &d.reference,
+        &d.reason,
     );
-    m.insert("reference".into(), reference_json(&d.reference));
-    m.insert("reason".into(), json!(d.reason));
     if !d.robust_range.is_empty() {
         let r: Map<String, Value> = d
             .robust_range
@@ -73,11 +65,35 @@ pub fn section_json(x: &crate::strategy::Section) -> Value {
     let mut m = Map::new();
     m.insert("phase".into(), json!([num(x.phase[0]), num(x.phase[1])]));
     m.insert("index".into(), json!(x.index));
-    m.insert("controller".into(), json!(x.controller.as_str()));
-    m.insert("decided_by".into(), json!(x.decided_by.as_str()));
+    decision_fields(
+        &mut m,
+        x.controller,
+        x.decided_by,
+        &x.metrics,
+        x.explained_by.as_deref(),
+        &x.reference,
+        &x.reason,
+    );
+    Value::Object(m)
+}
+
+/// The fields an axis and a section share, in this order: controller,
+/// decided_by, every metric flat, margins, thresholds, explained_by,
+/// reference, reason.
+fn decision_fields(
+    m: &mut Map<String, Value>,
+    controller: crate::strategy::ControllerKind,
+    decided_by: crate::strategy::Condition,
+    metrics: &std::collections::BTreeMap<String, crate::strategy::Metric>,
+    explained_by: Option<&str>,
+    reference: &crate::strategy::Reference,
+    reason: &str,
+) {
+    m.insert("controller".into(), json!(controller.as_str()));
+    m.insert("decided_by".into(), json!(decided_by.as_str()));
     let mut margins = Map::new();
     let mut thresholds = Map::new();
-    for (k, metric) in &x.metrics {
+    for (k, metric) in metrics {
         m.insert(k.clone(), num(metric.value));
         margins.insert(k.clone(), num(metric.margin));
         thresholds.insert(k.clone(), num(metric.threshold));
@@ -86,11 +102,10 @@ pub fn section_json(x: &crate::strategy::Section) -> Value {
     m.insert("thresholds".into(), Value::Object(thresholds));
     m.insert(
         "explained_by".into(),
-        x.explained_by.as_ref().map_or(Value::Null, |s| json!(s)),
+        explained_by.map_or(Value::Null, |s| json!(s)),
     );
-    m.insert("reference".into(), reference_json(&x.reference));
-    m.insert("reason".into(), json!(x.reason));
-    Value::Object(m)
+    m.insert("reference".into(), reference_json(reference));
+    m.insert("reason".into(), json!(reason));
 }
 
 /// The readable line of an axis' sections (`sections: [0, 0.52]
