@@ -260,10 +260,12 @@ pub struct RobustRange {
     /// The recipe's value of the threshold.
     pub value: f64,
     /// Lower end (the domain's end where `below` is `None`).
+    #[serde(with = "inf_as_string")]
     pub lo: f64,
     /// Whether `lo` itself belongs to the interval.
     pub lo_closed: bool,
     /// Upper end (+∞ where `above` is `None`).
+    #[serde(with = "inf_as_string")]
     pub hi: f64,
     /// Whether `hi` itself belongs to the interval.
     pub hi_closed: bool,
@@ -354,4 +356,80 @@ pub struct Strategy {
     /// lists them after the pipeline's.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<crate::warning::Warning>,
+}
+
+/// ±∞ written as the strings `"inf"` / `"-inf"`, as in the report JSON
+/// (`crate::report`), so a [`RobustRange`] survives a serde_json round trip
+/// (serde_json would write an infinite `f64` as `null`, which does not read
+/// back as a number).
+mod inf_as_string {
+    use serde::{de, Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if *x == f64::INFINITY {
+            s.serialize_str("inf")
+        } else if *x == f64::NEG_INFINITY {
+            s.serialize_str("-inf")
+        } else {
+            s.serialize_f64(*x)
+        }
+    }
+
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum NumOrStr {
+        Num(f64),
+        Str(String),
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        match NumOrStr::deserialize(d)? {
+            NumOrStr::Num(x) => Ok(x),
+            NumOrStr::Str(s) if s == "inf" => Ok(f64::INFINITY),
+            NumOrStr::Str(s) if s == "-inf" => Ok(f64::NEG_INFINITY),
+            NumOrStr::Str(s) => Err(de::Error::custom(format!(
+                "expected a number, \"inf\" or \"-inf\", found \"{s}\""
+            ))),
+        }
+    }
+}
+
+#[cfg(test)]
+mod robust_range_serde_tests {
+    use super::RobustRange;
+
+    #[test]
+    fn an_unbounded_range_round_trips_through_json() {
+        let r = RobustRange {
+            value: 2.0,
+            lo: 0.0,
+            lo_closed: true,
+            hi: f64::INFINITY,
+            hi_closed: false,
+            below: None,
+            above: None,
+        };
+        let text = serde_json::to_string(&r).unwrap();
+        assert!(text.contains("\"hi\":\"inf\""), "{text}");
+        let back: RobustRange = serde_json::from_str(&text).unwrap();
+        assert_eq!(back, r);
+        let finite = RobustRange {
+            hi: 3.841,
+            above: Some("free".into()),
+            ..r
+        };
+        let back: RobustRange =
+            serde_json::from_str(&serde_json::to_string(&finite).unwrap()).unwrap();
+        assert_eq!(back, finite);
+    }
+
+    #[test]
+    fn a_bad_bound_names_what_was_expected() {
+        let e = serde_json::from_str::<RobustRange>(
+            r#"{"value":2,"lo":0,"lo_closed":true,"hi":"big","hi_closed":false,"below":null,"above":null}"#,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("expected a number, \"inf\" or \"-inf\""), "{e}");
+    }
 }
