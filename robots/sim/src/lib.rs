@@ -24,6 +24,7 @@ pub mod linalg;
 pub mod lwr;
 pub mod mismatch;
 pub mod point_mass;
+pub mod speed;
 
 /// Plugins this crate registers, as `(stage table, name)`; the
 /// registration test in `taskframe-plugins` checks each is registered.
