@@ -14,17 +14,18 @@ fn ok(o: &Output) {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
-#[test]
-fn run_mcap_has_every_channel_one_message_per_cycle_equal_to_the_csv() {
-    let d = tempfile::tempdir().unwrap();
+/// Runs `taskframe run --quiet` on examples/wiping.toml with its execution
+/// part replaced by `execution` (written next to the examples as
+/// `.{tag}-{pid}.toml`, so the trial paths resolve, and removed after), into
+/// `dir/run`; returns the output directory and the process output.
+fn run_wiping_with(dir: &std::path::Path, tag: &str, execution: &str) -> (PathBuf, Output) {
     let full = std::fs::read_to_string(root().join("examples/wiping.toml")).unwrap();
-    let text = full[..full.find("# ---- execution").unwrap()].to_string()
-        + "\n[run]\nduration_s = 1.5\napproach_s = 0.5\n\n[robot]\nplugin = \"sim-point-mass\"\nstart_xyz = [0.0, 0.0, 0.01]\n";
+    let text = full[..full.find("# ---- execution").unwrap()].to_string() + execution;
     let recipe = root()
         .join("examples")
-        .join(format!(".run-mcap-test-{}.toml", std::process::id()));
+        .join(format!(".{tag}-{}.toml", std::process::id()));
     std::fs::write(&recipe, text).unwrap();
-    let out = d.path().join("run");
+    let out = dir.join("run");
     let o = bin()
         .args([
             "run".as_ref(),
@@ -36,6 +37,17 @@ fn run_mcap_has_every_channel_one_message_per_cycle_equal_to_the_csv() {
         .output()
         .unwrap();
     let _ = std::fs::remove_file(&recipe);
+    (out, o)
+}
+
+#[test]
+fn run_mcap_has_every_channel_one_message_per_cycle_equal_to_the_csv() {
+    let d = tempfile::tempdir().unwrap();
+    let (out, o) = run_wiping_with(
+        d.path(),
+        "run-mcap-test",
+        "\n[run]\nduration_s = 1.5\napproach_s = 0.5\n\n[robot]\nplugin = \"sim-point-mass\"\nstart_xyz = [0.0, 0.0, 0.01]\n",
+    );
     ok(&o);
     let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
     let mut lines = csv.lines();
@@ -157,28 +169,11 @@ fn run_mcap_tf_chain_base_task_tool_is_the_forward_kinematics() {
     let fk = model.forward_kinematics(&q).unwrap();
 
     let d = tempfile::tempdir().unwrap();
-    let full = std::fs::read_to_string(root().join("examples/wiping.toml")).unwrap();
-    let text = full[..full.find("# ---- execution").unwrap()].to_string()
-        + &format!(
+    let execution = format!(
             "\n[run]\nduration_s = 0.2\napproach_s = 0.2\n\n[robot]\nplugin = \"sim-lwr\"\ntool = \"sponge\"\ntask_frame_xyz = [0.55, 0.05, 0.3]\ntask_frame_rpy = [0.0, 0.0, 0.3]\nstart_q = {:?}\n\n[environment]\nplugin = \"plane\"\n",
             q.iter().collect::<Vec<_>>()
         );
-    let recipe = root()
-        .join("examples")
-        .join(format!(".run-mcap-tf-test-{}.toml", std::process::id()));
-    std::fs::write(&recipe, text).unwrap();
-    let out = d.path().join("run");
-    let o = bin()
-        .args([
-            "run".as_ref(),
-            recipe.as_os_str(),
-            "--out".as_ref(),
-            out.as_os_str(),
-            "--quiet".as_ref(),
-        ])
-        .output()
-        .unwrap();
-    let _ = std::fs::remove_file(&recipe);
+    let (out, o) = run_wiping_with(d.path(), "run-mcap-tf-test", &execution);
     // A short run may end without contact; the record is written either way.
     assert!(
         out.join("run.mcap").exists(),
