@@ -26,6 +26,7 @@ pub mod pipeline;
 pub mod plugin;
 pub mod primitive;
 pub mod recipe;
+pub mod recorder;
 pub mod recording;
 pub mod registry;
 pub mod report;
@@ -51,5 +52,6 @@ pub fn extra_listings() -> Vec<registry::StageListing> {
     v.extend(control::listings());
     v.extend(robot::listings());
     v.extend(sensor::listings());
+    v.extend(recorder::listings());
     v
 }

@@ -4,7 +4,7 @@
 //! one and registers a [`crate::registry::PluginEntry`] for it with
 //! `inventory::submit!`.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use crate::error::Result;
 use crate::frame::{Preprocessing, TaskFrameInfo};
@@ -67,6 +67,39 @@ pub trait DataSource: Send + Sync {
             .map(|t| (t, String::new()))
             .collect())
     }
+}
+
+/// The registry table of [`TrialFormat`]s. It is not a recipe table:
+/// formats are named on the command line (`taskframe convert --to NAME`).
+pub const FORMAT_TABLE: &str = "format";
+
+/// A recording format that reads and writes one trial directory, for
+/// `taskframe convert DIR --to NAME --out OUT`: the input is read by the
+/// registered format (other than `NAME`) that [recognises](Self::recognises)
+/// it, and written by `NAME`. `csv` (the recording format,
+/// `data/recorded`) and `bag` (ROS 2 bags, `data/rosbag2`) are registered;
+/// a crate adds a format by submitting a `PluginEntry::<dyn TrialFormat>`
+/// (built without parameters), so the binary names no format crate.
+pub trait TrialFormat: Send + Sync {
+    /// Whether the directory `dir` holds a trial of this format, decided
+    /// from its manifest without reading the data (e.g. `bag`: its
+    /// `trial.toml` has a `[bag]` table).
+    fn recognises(&self, dir: &Path) -> bool;
+    /// Reads the trial directory `dir` as the trial `name`, with the
+    /// recording format's default read options.
+    fn read(&self, dir: &Path, name: &str) -> Result<Trial>;
+    /// Writes `trial` into the new, empty directory `dir` as a trial
+    /// directory this format reads back (the caller makes the write atomic).
+    fn write(&self, trial: &Trial, dir: &Path) -> Result<()>;
+}
+
+/// Whether the trial directory `dir` has a `trial.toml` that parses and has
+/// a top-level table `key` (`bag`): how a [`TrialFormat`] recognises its
+/// trials. `None` when there is no readable, parsable `trial.toml`.
+pub fn manifest_has_table(dir: &Path, key: &str) -> Option<bool> {
+    let text = std::fs::read_to_string(dir.join("trial.toml")).ok()?;
+    let t: toml::Table = toml::from_str(&text).ok()?;
+    Some(matches!(t.get(key), Some(toml::Value::Table(_))))
 }
 
 /// What the task-frame stage did: one frame per trial, and its warnings.

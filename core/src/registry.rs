@@ -6,7 +6,9 @@ use std::sync::OnceLock;
 
 use crate::error::{Location, RecipeError};
 use crate::params::PluginParams;
-use crate::plugin::{BuildContext, DataSource, Derivation, DynamicsModel, Segmenter, TaskFrame};
+use crate::plugin::{
+    BuildContext, DataSource, Derivation, DynamicsModel, Segmenter, TaskFrame, TrialFormat,
+};
 
 /// Builds a configured plugin from its recipe table.
 pub type BuildFn<T> = fn(&PluginParams, &BuildContext) -> Result<Box<T>, RecipeError>;
@@ -201,6 +203,7 @@ declare_stage!(dyn TaskFrame, "task_frame", Some("given"));
 declare_stage!(dyn Segmenter, "segmenter", Some("manual"));
 declare_stage!(dyn DynamicsModel, "dynamics", Some("mass-spring-damper"));
 declare_stage!(dyn Derivation, "derivation", Some("peternel2017"));
+declare_stage!(dyn TrialFormat, "format", None);
 
 /// A one-line listing of every stage for `taskframe plugins`: `(table,
 /// entries)`, stages in pipeline order.
@@ -234,7 +237,15 @@ pub fn all_listings() -> Vec<StageListing> {
         listing::<dyn DynamicsModel>(),
     ];
     v.extend(crate::extra_listings());
+    v.push(listing::<dyn TrialFormat>());
     v
+}
+
+/// Builds the [`TrialFormat`] `name` (no parameters): `taskframe convert
+/// --to NAME`. An unknown name is an error listing the registered ones.
+pub fn build_format(name: &str) -> Result<Box<dyn TrialFormat>, RecipeError> {
+    let params = PluginParams::empty(&[crate::plugin::FORMAT_TABLE]);
+    Registry::<dyn TrialFormat>::get().build(name, &params, &BuildContext::default())
 }
 
 #[cfg(test)]

@@ -301,25 +301,34 @@ pub const MIN_STRENGTH: f64 = 0.2;
 /// `v` is zero, no such peak exists below `max_s`, or the peak is below
 /// [`MIN_STRENGTH`].
 pub fn period(v: &[f64], rate: f64, min_s: f64, max_s: f64) -> Option<Periodicity> {
+    period_with(v, rate, min_s, max_s, |a, b| {
+        a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>()
+    })
+}
+
+/// [`period`] with the lag sums `Σ a_k b_k` computed by `dot` (a caller
+/// with many long channels passes a faster summation order; the sums, and
+/// so the last digits of the period, are then its own). `period` is
+/// `period_with` with the sequential sum.
+pub fn period_with(
+    v: &[f64],
+    rate: f64,
+    min_s: f64,
+    max_s: f64,
+    dot: impl Fn(&[f64], &[f64]) -> f64,
+) -> Option<Periodicity> {
     let n = v.len();
     let lmax = ((max_s * rate).ceil() as usize).min(n.saturating_sub(2) / 2);
     let lmin = ((min_s * rate).floor() as usize).max(1);
     if lmax < lmin + 2 {
         return None;
     }
-    let r0: f64 = v.iter().map(|x| x * x).sum();
+    let r0 = dot(v, v);
     if !(r0.is_finite() && r0 > 0.0) {
         return None;
     }
     let r: Vec<f64> = (0..=lmax + 1)
-        .map(|l| {
-            v[..n - l]
-                .iter()
-                .zip(&v[l..])
-                .map(|(a, b)| a * b)
-                .sum::<f64>()
-                / r0
-        })
+        .map(|l| dot(&v[..n - l], &v[l..]) / r0)
         .collect();
     let z = (1..=lmax).find(|&l| r[l] < 0.0)?;
     let top = r[z..=lmax].iter().copied().fold(f64::MIN, f64::max);

@@ -152,15 +152,12 @@ impl Approach {
     /// The error of an approach that found no contact.
     pub(crate) fn timeout_error(&self, params: &RunParams) -> Error {
         let axes: Vec<&str> = self.force_axes.iter().map(|a| a.name()).collect();
-        Error::stage(
-            "run",
-            format!(
-                "no contact on force axis {} within {} s of approach at {} m/s; check that the environment is in reach of the start pose ([robot] start_xyz, [environment])",
-                axes.join(", "),
-                params.contact_timeout_s,
-                params.approach_speed
-            ),
-        )
+        crate::ExecError::NoContact {
+            axes: axes.join(", "),
+            timeout_s: params.contact_timeout_s,
+            speed: params.approach_speed,
+        }
+        .into()
     }
 
     /// The targets `local` s into the approach; a force axis short of

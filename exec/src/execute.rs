@@ -106,16 +106,10 @@ impl Sections {
         if !plans.is_empty() {
             let mut probe = dyn_clone::clone_box(controller);
             if !probe.switch_axis(0, taskframe_core::strategy::ControllerKind::Position, 0.0) {
-                return Err(Error::stage(
-                    "run",
-                    "the strategy has sections within the period ([derivation] sections = true), but the [controller] cannot switch single axes during execution",
-                ));
+                return Err(crate::ExecError::SectionsNeedAxisSwitching.into());
             }
             if !(period.is_finite() && period > 0.0) {
-                return Err(Error::stage(
-                    "run",
-                    format!("sections: the period's mean duration is {period} s; expected > 0"),
-                ));
+                return Err(crate::ExecError::SectionsPeriod { period }.into());
             }
         }
         let schedules: Vec<AxisSchedule> = plans

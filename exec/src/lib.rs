@@ -39,6 +39,7 @@
 
 mod approach;
 mod contact;
+mod error;
 mod events;
 mod execute;
 mod model;
@@ -65,6 +66,7 @@ use taskframe_core::robot::{
 use taskframe_core::strategy::ControllerKind;
 use taskframe_core::{Axis, Error, Result};
 
+pub use error::ExecError;
 pub use params::{RunParams, ScheduleEntry, MAX_CYCLES, MAX_DURATION_S, MAX_RECORDS, RUN_RANGES};
 pub use report::{execution_csv, execution_json, failure, section_detail};
 
@@ -319,13 +321,11 @@ pub fn execute(
     };
     let joints = resized.joints();
     let result = match stages.controller.resized(joints) {
-        None => Err(Error::stage(
-            "run",
-            format!(
-                "robot `{}` has {joints} joints, and the [controller] has no {joints}-joint form (Controller::resized)",
-                resized.info().name
-            ),
-        )),
+        None => Err(ExecError::NoJointForm {
+            robot: resized.info().name.to_string(),
+            joints,
+        }
+        .into()),
         Some(controller) => {
             let (prim, params) = (&*stages.primitive, &stages.params);
             match (&mut resized, controller) {
@@ -338,12 +338,7 @@ pub fn execute(
                 (AnyRobot::Joints8(r), AnyController::Joints8(c)) => {
                     run_loop::<8>(analysis, prim, &*c, r.as_mut(), params, progress)
                 }
-                _ => Err(Error::stage(
-                    "run",
-                    format!(
-                        "the [controller]'s {joints}-joint form (Controller::resized) is for another joint count"
-                    ),
-                )),
+                _ => Err(ExecError::JointFormMismatch { joints }.into()),
             }
         }
     };
@@ -395,13 +390,11 @@ fn run_loop<const N: usize>(
     if controller.needs_cartesian_inertia() {
         if let Some(why) = model::start_problem(&state, first_issue) {
             let _ = robot.stop();
-            return Err(Error::stage(
-                "run",
-                format!(
-                    "robot `{}` {why}; the controller needs Λ (double-diagonalisation damping, Λ ẍ_d feed-forward, null-space projector) and will not run with a substitute",
-                    info.name
-                ),
-            ));
+            return Err(ExecError::NoCartesianInertia {
+                robot: info.name.to_string(),
+                why: why.to_string(),
+            }
+            .into());
         }
     }
     let x_start = pose_coords(&start_pose, &start_pose);
@@ -486,12 +479,7 @@ fn run_loop<const N: usize>(
         };
         if k_step >= max_cycles {
             let _ = robot.stop();
-            return Err(Error::stage(
-                "run",
-                format!(
-                    "the robot's clock did not advance: {k_step} cycles for {t:.3} s of robot time"
-                ),
-            ));
+            return Err(ExecError::ClockStalled { cycles: k_step, t }.into());
         }
         // Stage transitions.
         match phase {

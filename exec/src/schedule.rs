@@ -5,7 +5,7 @@
 use taskframe_core::strategy::{Reference, Strategy};
 use taskframe_core::{Axis, Error, Result};
 
-use crate::RunParams;
+use crate::{ExecError, RunParams};
 
 /// Resolves the schedule into `(at_s, axis, value)` steps, sorted by time,
 /// each with where its value came from (`mean offset`, `trial <name>` or
@@ -35,18 +35,15 @@ pub(crate) fn resolve(
     for (i, e) in params.schedule.iter().enumerate() {
         let axis = match &e.axis {
             Some(n) => Axis::from_name(n).expect("checked"),
-            None => default_axis.ok_or_else(|| {
-                Error::stage("run", format!("[run] schedule entry {}: the strategy has no force-offset axis to schedule", i + 1))
-            })?,
+            None => default_axis
+                .ok_or_else(|| Error::from(ExecError::ScheduleNoOffsetAxis { entry: i + 1 }))?,
         };
         let Some((_, _, per_trial)) = offsets.iter().find(|(a, _, _)| *a == axis) else {
-            return Err(Error::stage(
-                "run",
-                format!(
-                    "[run] schedule entry {}: axis {axis} is not force-offset controlled",
-                    i + 1
-                ),
-            ));
+            return Err(ExecError::ScheduleAxisNotOffset {
+                entry: i + 1,
+                axis: axis.to_string(),
+            }
+            .into());
         };
         let value = match (&e.trial, e.force) {
             (Some(t), _) => {
@@ -62,14 +59,11 @@ pub(crate) fn resolve(
                     .position(|n| n == t)
                     .or_else(|| trials.iter().position(|n| n == short))
                     .ok_or_else(|| {
-                        Error::stage(
-                            "run",
-                            format!(
-                                "[run] schedule entry {}: unknown trial `{t}`; trials: {}",
-                                i + 1,
-                                trials.join(", ")
-                            ),
-                        )
+                        Error::from(ExecError::ScheduleUnknownTrial {
+                            entry: i + 1,
+                            trial: t.clone(),
+                            trials: trials.join(", "),
+                        })
                     })?;
                 (per_trial[k], format!("trial {t}"))
             }

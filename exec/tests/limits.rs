@@ -11,7 +11,7 @@ use taskframe_core::Recipe;
 use taskframe_exec::{execute, failure, Execution, ExecutionStages, MAX_RECORDS};
 use taskframe_plugins as _;
 
-mod common;
+use crate::common;
 use common::{example, run, with};
 
 fn wiping() -> (String, String) {

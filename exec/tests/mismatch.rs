@@ -7,7 +7,7 @@ use taskframe_core::Axis;
 use taskframe_exec::Execution;
 use taskframe_plugins as _;
 
-mod common;
+use crate::common;
 use common::{example, run, with};
 
 /// 10 % heavier links, 50 % more joint friction than the nominal values.

@@ -5,7 +5,7 @@
 //! a switch, an event per switch; a force section without contact searches
 //! along the axis and then holds; and the sectioned loop allocates nothing.
 
-mod common;
+use crate::common;
 
 use common::example;
 use taskframe_core::params::RecipeSource;

@@ -6,7 +6,7 @@
 //! error < 1 N). Shortened to 4 s of execution (both force levels: the
 //! schedule switches at 2 s) to keep the debug test short.
 
-mod common;
+use crate::common;
 
 use common::example;
 use taskframe_core::params::RecipeSource;

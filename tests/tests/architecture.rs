@@ -3,12 +3,12 @@
 //! it differs. Regenerate it with
 //!
 //! ```sh
-//! TASKFRAME_BLESS=1 cargo test -p taskframe-tests --test architecture
+//! TASKFRAME_BLESS=1 cargo test -p taskframe-tests --test e2e architecture
 //! ```
 
 use taskframe_tests::workspace::Workspace;
 
-const BEGIN: &str = "<!-- crate-graph:begin (generated: TASKFRAME_BLESS=1 cargo test -p taskframe-tests --test architecture) -->\n";
+const BEGIN: &str = "<!-- crate-graph:begin (generated: TASKFRAME_BLESS=1 cargo test -p taskframe-tests --test e2e architecture) -->\n";
 const END: &str = "<!-- crate-graph:end -->";
 
 /// `doc` with the text between the markers replaced by `graph`.
@@ -40,7 +40,7 @@ fn the_crate_graph_in_the_architecture_doc_is_current() {
         return;
     }
     panic!(
-        "the crate graph in docs/architecture.md is out of date; regenerate it with\n  TASKFRAME_BLESS=1 cargo test -p taskframe-tests --test architecture\nexpected:\n{graph}"
+        "the crate graph in docs/architecture.md is out of date; regenerate it with\n  TASKFRAME_BLESS=1 cargo test -p taskframe-tests --test e2e architecture\nexpected:\n{graph}"
     );
 }
 

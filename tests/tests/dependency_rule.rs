@@ -15,14 +15,10 @@ use taskframe_tests::workspace::{Workspace, BINARY};
 // too); add none.
 /// `(plugin crate or library, workspace dependency)` pairs still allowed.
 const TEMPORARY_EXCEPTIONS: &[(&str, &str)] = &[];
-/// Plugin crates the binary still depends on directly: `taskframe record`
-/// drives the FRI client's recorder, and `taskframe convert` calls the
-/// recorded and rosbag2 readers and writers by name.
-const TEMPORARY_BINARY_EXCEPTIONS: &[&str] = &[
-    "taskframe-robot-kuka-fri",
-    "taskframe-data-recorded",
-    "taskframe-data-rosbag2",
-];
+/// Plugin crates the binary still depends on directly (none: `taskframe
+/// record` finds the robot's recorder and `taskframe convert` the trial
+/// formats through the registry).
+const TEMPORARY_BINARY_EXCEPTIONS: &[&str] = &[];
 // ---- END OF TEMPORARY EXCEPTIONS ------------------------------------------
 
 #[test]

@@ -324,3 +324,50 @@ fn a_bad_bag_fails_and_writes_nothing() {
     assert!(!o.status.success());
     assert!(!csv.exists());
 }
+
+/// `taskframe convert` takes its formats from the registry: an unknown
+/// `--to` lists the registered ones, and an input no other format
+/// recognises (a CSV trial converted `--to csv`, a directory without a
+/// trial.toml) says what was tried; neither writes anything.
+#[test]
+fn convert_names_unknown_formats_and_unrecognised_inputs() {
+    let d = tempfile::tempdir().unwrap();
+    let csv_trial = root().join("examples/data/wiping/low");
+    let convert = |input: &Path, to: &str, out: &Path| {
+        bin()
+            .args([
+                "convert".as_ref(),
+                input.as_os_str(),
+                "--to".as_ref(),
+                to.as_ref(),
+                "--out".as_ref(),
+                out.as_os_str(),
+            ])
+            .output()
+            .unwrap()
+    };
+    let out = d.path().join("a");
+    let o = convert(&csv_trial, "bga", &out);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        err.contains("convert: --to: unknown format plugin `bga`; registered: bag, csv (did you mean `bag`?)"),
+        "{err}"
+    );
+    assert!(!out.exists());
+    let o = convert(&csv_trial, "csv", &out);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        err.contains("not a trial directory of a format other than `csv` (tried: bag)"),
+        "{err}"
+    );
+    assert!(!out.exists());
+    let empty = d.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    let o = convert(&empty, "bag", &out);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(err.contains("(tried: csv)"), "{err}");
+    assert!(!out.exists());
+}

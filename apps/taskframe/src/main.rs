@@ -15,11 +15,14 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use taskframe_core::output::write_dir_atomically;
 use taskframe_core::plugin::DataSource;
-use taskframe_core::registry::all_listings;
+use taskframe_core::plugin::TrialFormat;
+use taskframe_core::registry::{all_listings, Registry};
 use taskframe_core::{pipeline, recording, report, Error, Recipe};
 use taskframe_plugins as _;
 
-mod record;
+use error::CliError;
+
+mod error;
 mod sweep;
 
 #[derive(Parser)]
@@ -114,14 +117,15 @@ enum Command {
         #[arg(long, value_name = "N")]
         trials: Option<usize>,
     },
-    /// Convert one trial between a ROS 2 bag and the CSV recording format
-    /// (docs/rosbag2.md): `--to csv` reads a trial whose trial.toml has a
+    /// Convert one trial between recording formats (`taskframe plugins`,
+    /// "format"): between a ROS 2 bag and the CSV recording format
+    /// (docs/rosbag2.md), `--to csv` reads a trial whose trial.toml has a
     /// [bag] table, `--to bag` a CSV trial directory.
     Convert {
-        /// The input trial directory.
+        /// The input trial directory (read by the format that recognises it).
         input: PathBuf,
-        /// `csv` (bag → recording format) or `bag` (recording format → rosbag2).
-        #[arg(long, value_parser = ["csv", "bag"])]
+        /// The output format: `csv` (the recording format) or `bag` (rosbag2).
+        #[arg(long)]
         to: String,
         /// Output trial directory (replaced atomically).
         #[arg(long)]
@@ -231,7 +235,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             let sweep = sweep
                 .map(|s| sweep::parse(&s))
                 .transpose()
-                .map_err(|e| Error::stage("sweep", e))?;
+                .map_err(CliError::Sweep)?;
             let recipe = Recipe::load(&recipe)?;
             let stages = pipeline::AnalysisStages::build(&recipe)?;
             let analysis = analyze_logged(&recipe, &stages, quiet)?;
@@ -310,16 +314,39 @@ fn run(cli: Cli) -> Result<(), Error> {
                 .file_name()
                 .map(|n| n.to_string_lossy().into_owned())
                 .unwrap_or_else(|| "trial".into());
-            if to == "csv" {
-                let opts = taskframe_data_recorded::ReadOptions::default();
-                let trial = taskframe_data_rosbag2::read_bag_trial(&input, &name, &opts)?;
-                write_dir_atomically(&out, |tmp| recording::write_trial(tmp, &trial))?;
-            } else {
-                let trial = taskframe_data_recorded::read_trial(&input, &name)?;
-                write_dir_atomically(&out, |tmp| {
-                    taskframe_data_rosbag2::write::write_bag_files(tmp, &trial, 0)
-                })?;
+            // Both formats come from the registry: the binary names no
+            // format crate.
+            let writer = taskframe_core::registry::build_format(&to).map_err(|e| {
+                CliError::UnknownFormat(
+                    e.problems
+                        .first()
+                        .map(|p| p.message.clone())
+                        .unwrap_or_default(),
+                )
+            })?;
+            let others: Vec<&str> = Registry::<dyn TrialFormat>::get()
+                .names()
+                .into_iter()
+                .filter(|n| *n != to)
+                .collect();
+            let mut reader = None;
+            for n in &others {
+                let f = taskframe_core::registry::build_format(n)?;
+                if f.recognises(&input) {
+                    reader = Some(f);
+                    break;
+                }
             }
+            let Some(reader) = reader else {
+                return Err(CliError::UnknownInput {
+                    input,
+                    to,
+                    tried: others.join(", "),
+                }
+                .into());
+            };
+            let trial = reader.read(&input, &name)?;
+            write_dir_atomically(&out, |tmp| writer.write(&trial, tmp))?;
             eprintln!("wrote {} ({})", out.display(), to);
             Ok(())
         }
@@ -364,51 +391,45 @@ fn run(cli: Cli) -> Result<(), Error> {
                         line.clear();
                     }
                 });
-            let s = record::record(
+            let recorder = recorder_of(&recipe)?;
+            let r = recorder.record(
                 &recipe,
                 &out,
-                &record::Options {
+                &taskframe_core::recorder::RecordOptions {
                     trials,
                     quiet,
                     stop: &STOP,
                     keys,
                 },
             )?;
-            print!("{}", s.text(&out));
-            match &s.end {
-                taskframe_robot_kuka_fri::record::SessionEnd::Lost(m) => Err(Error::stage(
-                    "record",
-                    format!(
-                        "connection lost ({m}); {} completed trial(s) kept{}",
-                        s.written.len(),
-                        s.cut
-                            .as_ref()
-                            .map(|c| format!(", trial `{c}` was cut (kept apart in incomplete/)"))
-                            .unwrap_or_default()
-                    ),
-                )),
-                _ => Ok(()),
+            print!("{}", r.text);
+            match r.lost {
+                Some(why) => Err(CliError::ConnectionLost(why).into()),
+                None => Ok(()),
             }
         }
         Command::Plugins { markdown } => {
             let listings = all_listings();
             for l in &listings {
                 if !l.duplicates.is_empty() {
-                    return Err(Error::stage(
-                        "registry",
-                        format!(
-                            "{} plugin name(s) registered more than once: {}",
-                            l.table,
-                            l.duplicates.join(", ")
-                        ),
-                    ));
+                    return Err(CliError::DuplicatePlugins {
+                        table: l.table.to_string(),
+                        names: l.duplicates.join(", "),
+                    }
+                    .into());
                 }
             }
             if markdown {
                 print!("{}", plugins_markdown(&listings));
             } else {
                 for l in &listings {
-                    println!("[{}]", l.table);
+                    if l.table == taskframe_core::plugin::FORMAT_TABLE {
+                        println!("format (taskframe convert --to)");
+                    } else if l.table == taskframe_core::recorder::RECORDER_TABLE {
+                        println!("recorder (taskframe record, by [robot] plugin)");
+                    } else {
+                        println!("[{}]", l.table);
+                    }
                     for (name, summary, _) in &l.plugins {
                         println!("  {name:<26} {summary}");
                     }
@@ -425,6 +446,46 @@ fn display_name(p: &Path) -> String {
         .unwrap_or_default()
 }
 
+/// The recorder of the recipe's robot plugin (`taskframe record`): a
+/// recipe without `[robot]`, or with a robot that registers no recorder, is
+/// an error naming the robots that have one.
+fn recorder_of(path: &Path) -> Result<Box<dyn taskframe_core::recorder::Recorder>, Error> {
+    use taskframe_core::recorder::Recorder;
+    let recipe = Recipe::load(path)?;
+    let reg = Registry::<dyn Recorder>::get();
+    let names = reg
+        .names()
+        .iter()
+        .map(|n| format!("plugin = {n:?}"))
+        .collect::<Vec<_>>()
+        .join(" or ");
+    let Some(robot) = &recipe.robot else {
+        return Err(CliError::NoRobot {
+            recipe: path.to_path_buf(),
+            names,
+        }
+        .into());
+    };
+    if !reg.names().contains(&robot.plugin.as_str()) {
+        let mut e = robot.params.error(
+            "plugin",
+            format!(
+                "`taskframe record` records from a robot with a recorder: [robot] {names}, not \"{}\"",
+                robot.plugin
+            ),
+        );
+        if let (Some(l), Some(p)) = (robot.line, e.problems.first_mut()) {
+            p.location = p.location.clone().line(l);
+        }
+        return Err(Error::Recipe(e));
+    }
+    let ctx = taskframe_core::plugin::BuildContext {
+        recipe_dir: recipe.context.recipe_dir.clone(),
+        recipe_file: path.to_path_buf(),
+    };
+    Ok(reg.build(&robot.plugin, &robot.params, &ctx)?)
+}
+
 fn plugins_markdown(listings: &[taskframe_core::registry::StageListing]) -> String {
     use std::fmt::Write as _;
     let mut s = String::new();
@@ -434,7 +495,15 @@ fn plugins_markdown(listings: &[taskframe_core::registry::StageListing]) -> Stri
         "Generated by `taskframe plugins --markdown`; a test keeps this page equal to the registry.\n"
     );
     for l in listings {
-        let _ = writeln!(s, "## `[{}]`\n", l.table);
+        if l.table == taskframe_core::plugin::FORMAT_TABLE {
+            // Not a recipe table: the formats of `taskframe convert --to`.
+            let _ = writeln!(s, "## `taskframe convert --to` formats\n");
+        } else if l.table == taskframe_core::recorder::RECORDER_TABLE {
+            // Not a recipe table: `taskframe record`, by `[robot] plugin`.
+            let _ = writeln!(s, "## `taskframe record` recorders, by `[robot] plugin`\n");
+        } else {
+            let _ = writeln!(s, "## `[{}]`\n", l.table);
+        }
         for (name, summary, params) in &l.plugins {
             let _ = writeln!(s, "### `{name}`\n\n{summary}\n");
             if params.is_empty() {
@@ -556,7 +625,7 @@ fn run_recipe(path: &Path, out: Option<PathBuf>, quiet: bool) -> Result<(), Erro
     eprintln!("wrote {}", dir.display());
     // A safe stop or a robot fault fails the run (output kept for diagnosis).
     if let Some(why) = taskframe_exec::failure(&execution) {
-        return Err(Error::stage("run", why));
+        return Err(CliError::RunFailed(why.to_string()).into());
     }
     Ok(())
 }

@@ -300,7 +300,7 @@ fn bad_offset_check_parameters_are_errors() {
 }
 
 /// The figures of docs/derivation.md, "Offset check" (run with
-/// `cargo test -p taskframe-authority --test offset_check -- --ignored
+/// `cargo test -p taskframe-authority --test tests offset_check:: -- --ignored
 /// --nocapture`): per task over seeds 1–20, the decisions with and without
 /// the check, the offset residuals and the warnings; and the contour's x
 /// residual against the edge's geometry.

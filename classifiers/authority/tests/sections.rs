@@ -3,7 +3,7 @@
 //! `sections = false` leaving the paper's result unchanged.
 
 #[allow(dead_code)] // the shared helpers: this file uses a few
-mod support;
+use crate::support;
 
 use support::{noise, phase_set, Columns, Signal, TrialSpec};
 use taskframe_authority::sections::{

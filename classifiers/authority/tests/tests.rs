@@ -1192,3 +1192,8 @@ mod properties {
         }
     }
 }
+
+mod offset_check;
+mod sections;
+mod sections_sim;
+mod sensitivity;

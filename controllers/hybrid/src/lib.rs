@@ -53,6 +53,31 @@ use taskframe_core::robot::{JointValues, SUPPORTED_JOINTS};
 use taskframe_core::strategy::{ControllerKind, Strategy};
 use taskframe_core::{Axis, RecipeError};
 
+/// The hybrid controller's own errors; each becomes core's
+/// `Error::Stage { stage: "controller" }` with this error as its source.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum HybridError {
+    /// `friction_coulomb` / `friction_viscous` lists whose length is not
+    /// the arm's joint count (nor empty).
+    #[error("[controller] friction_coulomb / friction_viscous: {coulomb} / {viscous} values for an arm of {joints} joints; expected {joints} (or all zero)")]
+    FrictionLength {
+        /// `friction_coulomb`'s length.
+        coulomb: usize,
+        /// `friction_viscous`'s length.
+        viscous: usize,
+        /// The arm's joint count.
+        joints: usize,
+    },
+}
+
+impl From<HybridError> for taskframe_core::Error {
+    /// `controller: <error>`, with the [`HybridError`] kept as the source.
+    fn from(e: HybridError) -> Self {
+        taskframe_core::Error::caused("controller", e)
+    }
+}
+
 /// Plugins this crate registers, as `(stage table, name)`.
 pub const PLUGINS: &[(&str, &str)] = &[("controller", "hybrid-force-impedance")];
 
@@ -485,14 +510,12 @@ fn input_finite<const N: usize>(i: &ControlInputN<N>, s: &Setpoint) -> bool {
 impl<const N: usize> Controller<N> for HybridControllerN<N> {
     fn configure(&mut self, strategy: &Strategy) -> taskframe_core::Result<()> {
         if !self.friction_fits {
-            return Err(taskframe_core::Error::stage(
-                "controller",
-                format!(
-                    "[controller] friction_coulomb / friction_viscous: {} / {} values for an arm of {N} joints; expected {N} (or all zero)",
-                    self.params.friction_coulomb.len(),
-                    self.params.friction_viscous.len()
-                ),
-            ));
+            return Err(HybridError::FrictionLength {
+                coulomb: self.params.friction_coulomb.len(),
+                viscous: self.params.friction_viscous.len(),
+                joints: N,
+            }
+            .into());
         }
         let mut modes = [AxisMode::Impedance; 6];
         for axis in Axis::ALL {

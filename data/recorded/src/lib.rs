@@ -42,9 +42,11 @@ pub use taskframe_recording::{
 };
 use taskframe_recording::{check_bias_offsets, check_bias_window};
 
+mod format;
+
 /// Plugins this crate registers, as `(stage table, name)`; the
 /// registration test in `taskframe-plugins` checks each is registered.
-pub const PLUGINS: &[(&str, &str)] = &[("data", "recorded")];
+pub const PLUGINS: &[(&str, &str)] = &[("data", "recorded"), ("format", "csv")];
 
 /// Parameters of `recorded` (`[data]` table).
 #[derive(Debug, Clone, Default, Deserialize)]

@@ -121,8 +121,10 @@ fn main() {
     }
     println!("load average before: {load_before}; after: {}", load());
     for (i, name) in names.iter().enumerate() {
+        // CPU is counted in clock ticks (10 ms): the mean resolves less.
+        let mean_cpu = cpu[i].iter().sum::<f64>() / cpu[i].len().max(1) as f64;
         println!(
-            "median of {rounds}: {name}: wall {:.1} ms, CPU {:.0} ms",
+            "median of {rounds}: {name}: wall {:.1} ms, CPU {:.0} ms (mean {mean_cpu:.1} ms)",
             median(&mut wall[i]),
             median(&mut cpu[i])
         );

@@ -354,6 +354,125 @@ pub fn multi_array(data: &[u8], f32: bool, out: &mut Vec<f64>) -> CdrResult<usiz
     Ok(a.len())
 }
 
+/// The little-endian fast path of the decoders above, for the parallel
+/// reader: the same fields, the same checks, the same values, but `None`
+/// for every payload that is not plain little-endian CDR or does not decode
+/// (the caller then decodes it with [`pose_stamped`], [`wrench_stamped`] or
+/// [`multi_array_data`], which name the field). No error value is built,
+/// so a message is a few bounds checks and loads.
+pub mod le {
+    /// A little-endian cursor; alignment counts from the end of the 4-byte
+    /// encapsulation header, as in [`Cdr`](super::Cdr).
+    struct Cur<'a> {
+        buf: &'a [u8],
+        pos: usize,
+    }
+
+    impl<'a> Cur<'a> {
+        /// After the header `00 01 _ _`; `None` for big endian or short.
+        #[inline(always)]
+        fn new(buf: &'a [u8]) -> Option<Self> {
+            match buf.get(..4) {
+                Some([0, 1, _, _]) => Some(Cur { buf, pos: 4 }),
+                _ => None,
+            }
+        }
+        /// Pads to `align` (a power of two) from the header's end.
+        #[inline(always)]
+        fn align(&mut self, align: usize) {
+            self.pos = ((self.pos - 4 + align - 1) & !(align - 1)) + 4;
+        }
+        #[inline(always)]
+        fn bytes(&mut self, n: usize) -> Option<&'a [u8]> {
+            let end = self.pos.checked_add(n)?;
+            let b = self.buf.get(self.pos..end)?;
+            self.pos = end;
+            Some(b)
+        }
+        #[inline(always)]
+        fn u32(&mut self) -> Option<u32> {
+            self.align(4);
+            Some(u32::from_le_bytes(self.bytes(4)?.try_into().ok()?))
+        }
+        /// `builtin_interfaces/Time` in ns (nanosec < 10⁹).
+        #[inline(always)]
+        fn time(&mut self) -> Option<i64> {
+            let sec = self.u32()? as i32;
+            let nsec = self.u32()?;
+            (nsec < 1_000_000_000).then_some(sec as i64 * 1_000_000_000 + nsec as i64)
+        }
+        /// A string whose text is not used: length in bounds, NUL-terminated.
+        #[inline(always)]
+        fn skip_string(&mut self) -> Option<()> {
+            let n = self.u32()? as usize;
+            let s = self.bytes(n)?;
+            match s.last() {
+                None | Some(0) => Some(()),
+                Some(_) => None,
+            }
+        }
+        /// `N` aligned float64 values.
+        #[inline(always)]
+        fn f64s<const N: usize>(&mut self) -> Option<[f64; N]> {
+            self.align(8);
+            let b = self.bytes(8 * N)?;
+            let mut out = [0.0; N];
+            for (v, c) in out.iter_mut().zip(b.chunks_exact(8)) {
+                *v = f64::from_le_bytes(c.try_into().ok()?);
+            }
+            Some(out)
+        }
+    }
+
+    /// [`pose_stamped`](super::pose_stamped) of a little-endian payload:
+    /// stamp (ns), `[x, y, z, qx, qy, qz, qw]` in message order.
+    #[inline]
+    pub fn pose_stamped(data: &[u8]) -> Option<(i64, [f64; 7])> {
+        let mut c = Cur::new(data)?;
+        let t = c.time()?;
+        c.skip_string()?;
+        Some((t, c.f64s::<7>()?))
+    }
+
+    /// [`wrench_stamped`](super::wrench_stamped) of a little-endian
+    /// payload: stamp (ns), `[fx, fy, fz, tx, ty, tz]`.
+    #[inline]
+    pub fn wrench_stamped(data: &[u8]) -> Option<(i64, [f64; 6])> {
+        let mut c = Cur::new(data)?;
+        let t = c.time()?;
+        c.skip_string()?;
+        Some((t, c.f64s::<6>()?))
+    }
+
+    /// [`multi_array_data`](super::multi_array_data) of a little-endian
+    /// `Float64MultiArray`: the bytes of the entries from
+    /// `layout.data_offset` on, 8 per entry.
+    #[inline]
+    pub fn f64_array(data: &[u8]) -> Option<&[u8]> {
+        let mut c = Cur::new(data)?;
+        let ndim = c.u32()? as usize;
+        if ndim.saturating_mul(12) > data.len() - c.pos {
+            return None;
+        }
+        for _ in 0..ndim {
+            c.skip_string()?;
+            c.u32()?;
+            c.u32()?;
+        }
+        let offset = c.u32()? as usize;
+        let n = c.u32()? as usize;
+        if n.saturating_mul(8) > data.len() - c.pos || offset > n {
+            return None;
+        }
+        if n == 0 {
+            return Some(&[]);
+        }
+        c.align(8);
+        let b = c.bytes(n * 8)?;
+        b.get(offset * 8..)
+    }
+}
+
 /// `sensor_msgs/msg/JointState`: stamp (ns), then `f(name, position)` per
 /// joint (velocity and effort are not read). A `position` shorter than
 /// `name` is an error.

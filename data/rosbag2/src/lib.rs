@@ -40,6 +40,7 @@ use taskframe_recording::ReadOptions;
 
 pub mod bag;
 pub mod cdr;
+mod format;
 mod par;
 pub mod read;
 pub mod write;
@@ -47,7 +48,7 @@ pub mod write;
 pub use read::{read_bag_trial, read_manifest, StampSource};
 
 /// Plugins this crate registers, as `(stage table, name)`.
-pub const PLUGINS: &[(&str, &str)] = &[("data", "rosbag2")];
+pub const PLUGINS: &[(&str, &str)] = &[("data", "rosbag2"), ("format", "bag")];
 
 /// Parameters of `rosbag2` (`[data]` table).
 #[derive(Debug, Clone, Default, Deserialize)]

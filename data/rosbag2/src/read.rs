@@ -295,6 +295,31 @@ struct Sink<'a> {
     slots: [Slot<'a>; 3],
 }
 
+impl Slot<'_> {
+    /// The row the next sample goes to, if the share has room and `t` is
+    /// after the previous sample's stamp; `None` otherwise.
+    #[inline(always)]
+    fn next_row(&self, t: i64) -> Option<usize> {
+        let n = self.n;
+        if n >= self.t.len() {
+            return None;
+        }
+        match n.checked_sub(1) {
+            Some(p) if t <= self.t[p] => None,
+            _ => Some(n),
+        }
+    }
+    /// Stores row `n` (from [`next_row`](Self::next_row)) with stamp `t`.
+    #[inline(always)]
+    fn store(&mut self, n: usize, t: i64, v: &[f64]) {
+        self.t[n] = t;
+        for (c, x) in self.v.iter_mut().zip(v) {
+            c[n] = *x;
+        }
+        self.n = n + 1;
+    }
+}
+
 impl Out for Sink<'_> {
     #[inline]
     fn last(&self, s: Which) -> Option<i64> {
@@ -341,9 +366,19 @@ fn read_parallel(
             *tot += w.and_then(|w| h.get(w)).copied().unwrap_or(0);
         }
     }
+    // Each column its own zeroed allocation (`vec![vec![..]; n]` would
+    // clone, i.e. copy, the first one): its pages are touched first by the
+    // worker that decodes into them.
     let mut cols: Vec<(Vec<i64>, Vec<Vec<f64>>)> = (0..3)
-        .map(|s| (vec![0i64; total[s]], vec![vec![0.0; total[s]]; width[s]]))
+        .map(|s| {
+            (
+                vec![0i64; total[s]],
+                (0..width[s]).map(|_| vec![0.0; total[s]]).collect(),
+            )
+        })
         .collect();
+    // Per stream, where each chunk's share ends.
+    let mut starts: [Vec<usize>; 3] = Default::default();
     let scan = {
         let mut rest: Vec<(&mut [i64], Vec<&mut [f64]>)> = cols
             .iter_mut()
@@ -355,6 +390,7 @@ fn read_parallel(
             for (s, (t, v)) in rest.iter_mut().enumerate() {
                 let w = if s == 2 { dec.emg_at } else { Some(s) };
                 let n = w.and_then(|w| h.get(w)).copied().unwrap_or(0);
+                starts[s].push(starts[s].last().map_or(0, |a| a + n));
                 let (head, tail) = std::mem::take(t).split_at_mut(n);
                 *t = tail;
                 let mut vs = Vec::with_capacity(v.len());
@@ -373,7 +409,11 @@ fn read_parallel(
             sinks.push((Sink { slots }, Scratch::default()));
         }
         let (sinks, scan) = crate::par::run(plans, sinks, |(sink, scratch), w, log, data, ty| {
-            dec.message(sink, scratch, w, log, data, ty)
+            if dec.message_fast(sink, scratch, w, log, data, ty) {
+                Ok(())
+            } else {
+                dec.message(sink, scratch, w, log, data, ty)
+            }
         })?;
         // Every row written, as many as the index counted.
         if sinks
@@ -384,9 +424,15 @@ fn read_parallel(
         }
         scan
     };
-    // Stamps increase across chunk boundaries too.
-    if cols.iter().any(|(t, _)| t.windows(2).any(|w| w[1] <= w[0])) {
-        return None;
+    // Stamps increase across chunk boundaries too (within a share, every
+    // stamp was checked against the previous one as it was stored).
+    for ((t, _), ends) in cols.iter().zip(&starts) {
+        if ends
+            .iter()
+            .any(|&b| b > 0 && b < t.len() && t[b] <= t[b - 1])
+        {
+            return None;
+        }
     }
     let mut acc = cols.into_iter().map(|(t, v)| Acc { t, v });
     let d = Decoded {
@@ -401,6 +447,26 @@ fn read_parallel(
 struct Scratch {
     emg: Vec<f64>,
     joint_q: Vec<f64>,
+    /// The last type name compared with [`FLOAT64_ARRAY`] (its address
+    /// and length: the channel's name, which lives as long as the pass)
+    /// and the answer, so a chunk compares each channel's type once.
+    f64_ty: Option<((usize, usize), bool)>,
+}
+
+impl Scratch {
+    /// `ty == FLOAT64_ARRAY`, remembered for the last `ty` seen.
+    #[inline(always)]
+    fn is_f64_array(&mut self, ty: &str) -> bool {
+        let key = (ty.as_ptr() as usize, ty.len());
+        match self.f64_ty {
+            Some((k, v)) if k == key => v,
+            _ => {
+                let v = ty == FLOAT64_ARRAY;
+                self.f64_ty = Some((key, v));
+                v
+            }
+        }
+    }
 }
 
 /// How the messages of a trial's topics become samples.
@@ -418,6 +484,89 @@ impl Decoder<'_> {
             hdr
         } else {
             log
+        }
+    }
+
+    /// The parallel reader's fast path of [`message`](Self::message):
+    /// a little-endian PoseStamped, WrenchStamped or Float64MultiArray that
+    /// decodes and passes every check of `message` (finite values, a unit
+    /// quaternion, the array's length, an increasing stamp, room in the
+    /// chunk's share) is stored, with the same values, and `true` returned.
+    /// Anything else returns `false` without counting a sample (the share's
+    /// `n` unchanged), and the caller hands the message to `message`, which
+    /// stores it or names what is wrong.
+    #[inline]
+    fn message_fast(
+        &self,
+        d: &mut Sink<'_>,
+        scratch: &mut Scratch,
+        w: usize,
+        log: i64,
+        data: &[u8],
+        ty: &str,
+    ) -> bool {
+        if w == 0 {
+            if !matches!(self.src, PoseSource::Pose(_)) {
+                return false;
+            }
+            let Some((h, [x, y, z, qx, qy, qz, qw])) = cdr::le::pose_stamped(data) else {
+                return false;
+            };
+            let s = &mut d.slots[Which::Pose as usize];
+            let t = self.pick(h, log);
+            let Some(row) = s.next_row(t) else {
+                return false;
+            };
+            let v = [x, y, z, qw, qx, qy, qz];
+            if !v.iter().all(|v| v.is_finite()) {
+                return false;
+            }
+            let Ok(q) = unit([qw, qx, qy, qz]) else {
+                return false;
+            };
+            s.store(row, t, &[x, y, z, q[0], q[1], q[2], q[3]]);
+            true
+        } else if w == 1 {
+            let Some((h, v)) = cdr::le::wrench_stamped(data) else {
+                return false;
+            };
+            let s = &mut d.slots[Which::Wrench as usize];
+            let t = self.pick(h, log);
+            let Some(row) = s.next_row(t) else {
+                return false;
+            };
+            if !v.iter().all(|v| v.is_finite()) {
+                return false;
+            }
+            s.store(row, t, &v);
+            true
+        } else if Some(w) == self.emg_at && scratch.is_f64_array(ty) {
+            let Some(bytes) = cdr::le::f64_array(data) else {
+                return false;
+            };
+            let s = &mut d.slots[Which::Emg as usize];
+            if bytes.len() != 8 * self.emg_names.len() || s.v.len() != self.emg_names.len() {
+                return false;
+            }
+            let Some(row) = s.next_row(log) else {
+                return false;
+            };
+            // Written before the finite check: a rejected row is not
+            // counted (`n` unchanged), and `message` overwrites it.
+            let mut finite = true;
+            for (c, b) in s.v.iter_mut().zip(bytes.chunks_exact(8)) {
+                let x = f64::from_le_bytes(b.try_into().unwrap_or([0xff; 8]));
+                finite &= x.is_finite();
+                c[row] = x;
+            }
+            if !finite {
+                return false;
+            }
+            s.t[row] = log;
+            s.n = row + 1;
+            true
+        } else {
+            false
         }
     }
 

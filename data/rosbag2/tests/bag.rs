@@ -278,6 +278,69 @@ fn stamps_out_of_order_name_the_message() {
     assert!(e.contains("strictly increasing"), "{e}");
 }
 
+/// A bag of one message per chunk (zstd), so that every pair of
+/// consecutive messages of a topic lies in two chunks decoded apart;
+/// pose message `late` (if any) gets its predecessor's stamp.
+fn one_message_per_chunk(path: &Path, late: Option<usize>) {
+    use taskframe_data_rosbag2::cdr;
+    use taskframe_data_rosbag2::read::{POSE_STAMPED, WRENCH_STAMPED};
+    let f = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    let mut w = mcap::WriteOptions::new()
+        .compression(Some(mcap::Compression::Zstd))
+        .chunk_size(Some(1))
+        .profile("ros2")
+        .create(f)
+        .unwrap();
+    let none = std::collections::BTreeMap::new();
+    let sp = w.add_schema(POSE_STAMPED, "ros2msg", b"").unwrap();
+    let sw = w.add_schema(WRENCH_STAMPED, "ros2msg", b"").unwrap();
+    let cp = w.add_channel(sp, "/tool/pose", "cdr", &none).unwrap();
+    let cw = w.add_channel(sw, "/ft/wrench", "cdr", &none).unwrap();
+    for k in 0..10u32 {
+        let log = 1_000_000_000 + 10_000_000 * k as u64;
+        let stamp = |k: u32| 1_000_000_000 + 10_000_000 * k as i64;
+        let ks = if Some(k as usize) == late { k - 1 } else { k };
+        let x = k as f64 * 0.25;
+        let pose = cdr::encode_pose(stamp(ks), "task", [x, 0.5, -x], [1.0, 0.0, 0.0, 0.0]);
+        let wrench = cdr::encode_wrench(stamp(k), "task", [x, 1.0, -2.0], [0.0, x, 0.0]);
+        for (chan, data, t) in [(cp, pose, log), (cw, wrench, log + 1)] {
+            let header = mcap::records::MessageHeader {
+                channel_id: chan,
+                sequence: k,
+                log_time: t,
+                publish_time: t,
+            };
+            w.write_to_known_channel(&header, &data).unwrap();
+        }
+    }
+    w.finish().unwrap();
+}
+
+#[test]
+fn stamps_out_of_order_across_chunks_name_the_message() {
+    let tmp = tempfile::tempdir().unwrap();
+    let good = tmp.path().join("good.mcap");
+    one_message_per_chunk(&good, None);
+    let d = trial_dir(tmp.path(), "g", &good, SMALL);
+    let t = read_bag_trial(&d, "g", &ReadOptions::default()).unwrap();
+    assert_eq!(t.motion.len(), 10);
+    assert_eq!(t.force.len(), 10);
+    // t from the earliest log time; position x = 0.25 k.
+    assert_eq!(t.motion.t[3], 0.03);
+    assert_eq!(t.motion.columns[0][3], 0.75);
+    assert_eq!(t.force.columns[1][9], 1.0);
+
+    let bad = tmp.path().join("late.mcap");
+    one_message_per_chunk(&bad, Some(6));
+    let d = trial_dir(tmp.path(), "l", &bad, SMALL);
+    let e = read_bag_trial(&d, "l", &ReadOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("late.mcap (`/tool/pose`)"), "{e}");
+    assert!(e.contains("message 6 "), "{e}");
+    assert!(e.contains("strictly increasing"), "{e}");
+}
+
 #[test]
 fn nan_names_the_message_and_field() {
     let e = err("n", SMALL, "nan.mcap");

@@ -49,6 +49,77 @@ proptest! {
     }
 }
 
+/// The little-endian fast path (`cdr::le`) accepts exactly the payloads
+/// the general decoders accept (little-endian ones), with the same bits.
+fn fast_path_agrees(b: &[u8]) -> Result<(), TestCaseError> {
+    let le = b.len() >= 2 && b[0] == 0 && b[1] == 1;
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    match (cdr::pose_stamped(b), cdr::le::pose_stamped(b)) {
+        (Ok((t, p, [w, x, y, z])), Some((tf, v))) => {
+            prop_assert_eq!(t, tf);
+            prop_assert_eq!(bits(&[p[0], p[1], p[2], x, y, z, w]), bits(&v));
+        }
+        (Ok(_), None) => prop_assert!(!le, "fast path refused a pose"),
+        (Err(_), Some(_)) => prop_assert!(false, "fast path accepted a bad pose"),
+        (Err(_), None) => {}
+    }
+    match (cdr::wrench_stamped(b), cdr::le::wrench_stamped(b)) {
+        (Ok((t, f, tq)), Some((tf, v))) => {
+            prop_assert_eq!(t, tf);
+            prop_assert_eq!(bits(&[f[0], f[1], f[2], tq[0], tq[1], tq[2]]), bits(&v));
+        }
+        (Ok(_), None) => prop_assert!(!le, "fast path refused a wrench"),
+        (Err(_), Some(_)) => prop_assert!(false, "fast path accepted a bad wrench"),
+        (Err(_), None) => {}
+    }
+    match (cdr::multi_array_data(b, false), cdr::le::f64_array(b)) {
+        (Ok(a), Some(v)) => {
+            let fast: Vec<f64> = v
+                .chunks_exact(8)
+                .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+                .collect();
+            prop_assert_eq!(v.len(), 8 * a.len());
+            prop_assert_eq!(bits(&a.iter().collect::<Vec<_>>()), bits(&fast));
+        }
+        (Ok(_), None) => prop_assert!(!le, "fast path refused an array"),
+        (Err(_), Some(_)) => prop_assert!(false, "fast path accepted a bad array"),
+        (Err(_), None) => {}
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(3000))]
+
+    #[test]
+    fn le_fast_path_agrees_with_the_decoders(
+        ns in 0i64..2_147_483_647_000_000_000,
+        v in proptest::array::uniform3(-1e3f64..1e3),
+        frame in "[a-z_/]{0,12}",
+        vals in proptest::collection::vec(-1e3f64..1e3, 0..12),
+        kind in 0usize..3,
+        flip in proptest::option::of((0usize..200, 1u8..=255)),
+        cut in proptest::option::of(0usize..200),
+        mut random in proptest::collection::vec(any::<u8>(), 0..120),
+    ) {
+        let mut b = match kind {
+            0 => cdr::encode_pose(ns, &frame, v, [0.5, 0.5, -0.5, 0.5]),
+            1 => cdr::encode_wrench(ns, &frame, v, v),
+            _ => cdr::encode_f64_array(&frame, &vals),
+        };
+        if let Some((at, x)) = flip {
+            let n = b.len();
+            b[at % n] ^= x;
+        }
+        if let Some(c) = cut {
+            b.truncate(c);
+        }
+        fast_path_agrees(&b)?;
+        if random.len() >= 2 { random[0] = 0; random[1] = 1; }
+        fast_path_agrees(&random)?;
+    }
+}
+
 /// The bag reader on corrupted copies of a real bag: flipped bytes and
 /// truncations give an error or a trial, never a panic.
 #[test]

@@ -216,9 +216,9 @@ pub struct Fri1EmulatorReport {
     /// The invalid commands by reason.
     pub invalid: Fri1InvalidCommands,
     /// Cycles in CMD.
-    pub command_cycles: u64,
+    pub commanding_cycles: u64,
     /// Drops from CMD to MON.
-    pub drops_to_monitor: u64,
+    pub drops_to_monitoring: u64,
     /// Interface state transitions `(cycle, new state)`.
     pub transitions: Vec<(u64, u16)>,
     /// The closing measurement in state OFF went out at the end of the run
@@ -587,7 +587,7 @@ impl Fri1Emulator {
     fn transition(&mut self, k: u64, s: u16) {
         if s != self.iface {
             if self.iface == STATE_CMD {
-                self.report.drops_to_monitor += 1;
+                self.report.drops_to_monitoring += 1;
             }
             self.iface = s;
             self.good_run = 0;
@@ -748,7 +748,7 @@ impl Fri1Emulator {
         }
         let cmd = match (self.iface, self.last_cmd) {
             (STATE_CMD, Some(c)) => {
-                self.report.command_cycles += 1;
+                self.report.commanding_cycles += 1;
                 c
             }
             _ => RobotCommand {
@@ -903,5 +903,54 @@ impl Fri1Emulator {
             }
             Err(_) => self.report.bad_answers += 1,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The FRI 1.x joint impedance law by hand, for one joint:
+    /// τ = K (q_cmd − q) − D q̇ + τ_add with D = 2 ζ √(K M_jj).
+    #[test]
+    fn joint_impedance_is_the_fri1_law() {
+        let mut m = JointMatrix::identity();
+        m[(2, 2)] = 0.25;
+        let imp = JointImpedance {
+            k: JointVector::repeat(400.0),
+            zeta: Some(JointVector::repeat(0.5)),
+            d_abs: JointVector::repeat(99.0),
+        };
+        let q_cmd = JointVector::repeat(0.1);
+        let q = JointVector::zeros();
+        let qd = JointVector::repeat(2.0);
+        let tau_add = JointVector::repeat(1.0);
+        let t = imp.torque(&q_cmd, &q, &qd, &m, &tau_add);
+        // Joint 0: M = 1, D = 2 · 0.5 · √400 = 20: 40 − 40 + 1 = 1.
+        assert!((t[0] - 1.0).abs() < 1e-12, "{}", t[0]);
+        // Joint 2: M = 0.25, D = 2 · 0.5 · √100 = 10: 40 − 20 + 1 = 21.
+        assert!((t[2] - 21.0).abs() < 1e-12, "{}", t[2]);
+        // Without ratios the absolute damping is used: 40 − 198 + 1.
+        let abs = JointImpedance { zeta: None, ..imp };
+        let t = abs.torque(&q_cmd, &q, &qd, &m, &tau_add);
+        assert!((t[0] - (40.0 - 198.0 + 1.0)).abs() < 1e-12, "{}", t[0]);
+    }
+
+    #[test]
+    fn an_empty_table_gives_the_documented_defaults() {
+        let p: Fri1EmulatorParams = toml::from_str("").unwrap();
+        assert_eq!(p, Fri1EmulatorParams::default());
+        let doc = |k: &str| {
+            FRI1_EMULATOR_DOCS
+                .iter()
+                .find(|d| d.name == k)
+                .unwrap()
+                .default
+        };
+        assert_eq!(doc("period_ms"), p.period_ms.to_string());
+        assert_eq!(doc("command_after"), p.command_after.to_string());
+        assert_eq!(doc("quality_window"), p.quality_window.to_string());
+        // The Sunrise emulator's key is not one of FRI 1.x's.
+        assert!(toml::from_str::<Fri1EmulatorParams>("send_period_ms = 1").is_err());
     }
 }

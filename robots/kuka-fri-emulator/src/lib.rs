@@ -25,9 +25,11 @@
 #![forbid(unsafe_code)]
 
 pub mod emulator;
+pub mod error;
 pub mod faults;
 pub mod fri1_emulator;
 pub mod ft;
 pub mod guide;
 
 pub use emulator::{run_emulator, Emulator, EmulatorHandle, EmulatorParams, EmulatorReport};
+pub use error::EmulatorError;

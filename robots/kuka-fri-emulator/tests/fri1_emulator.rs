@@ -135,7 +135,7 @@ fn five_percent_loss_completes_without_leaving_command_mode() {
     );
     assert_eq!(commanding, n, "every client cycle in command mode");
     assert!(!holding);
-    assert_eq!(r.drops_to_monitor, 0, "{:?}", r.transitions);
+    assert_eq!(r.drops_to_monitoring, 0, "{:?}", r.transitions);
     assert_eq!(r.transitions.len(), 1);
     assert_eq!(r.injected_losses, r.injected.lost);
     assert!(
@@ -161,7 +161,7 @@ fn answer_loss_is_counted_and_tolerated() {
     };
     let (c, commanding, _, r, _) = run_hold(faults, 20, 1500);
     assert_eq!(commanding, 1500);
-    assert_eq!(r.drops_to_monitor, 0);
+    assert_eq!(r.drops_to_monitoring, 0);
     let answers = c.counters().sent;
     assert!(
         binomial_ok(r.injected.answers_lost, answers, 0.05),
@@ -237,7 +237,7 @@ fn duplicated_delayed_and_reordered_measurements_are_skipped_as_stale() {
         assert!(skipped <= injected, "{name}: {n:?}");
         assert_eq!(n.bad_datagrams, 0);
         assert_eq!(commanding, 1500, "{name}");
-        assert_eq!(r.drops_to_monitor, 0, "{name}");
+        assert_eq!(r.drops_to_monitoring, 0, "{name}");
         assert!(dev < 1e-3, "{name}: {dev}");
     }
 }
@@ -258,7 +258,7 @@ fn corrupted_header_bytes_are_dropped_by_the_client() {
     assert!(r.injected.corrupted > 40, "{:?}", r.injected);
     assert_eq!(n.bad_datagrams, r.injected.corrupted);
     assert_eq!(commanding, 1500);
-    assert_eq!(r.drops_to_monitor, 0);
+    assert_eq!(r.drops_to_monitoring, 0);
     assert!(dev < 1e-3);
 }
 
@@ -294,7 +294,7 @@ fn an_outage_of_100_cycles_drops_to_monitor_mode_and_recovers() {
     );
     assert_eq!(r.injected.outage, 100);
     assert_eq!(r.injected_losses, 100);
-    assert!(r.drops_to_monitor >= 1);
+    assert!(r.drops_to_monitoring >= 1);
     let states: Vec<u16> = r.transitions.iter().map(|t| t.1).collect();
     assert_eq!(states, vec![STATE_CMD, STATE_MON, STATE_CMD]);
     // The drop happens within the outage (the window is 100 cycles: the
@@ -371,7 +371,7 @@ fn joint_offset(k: f32, j: usize, tau: f32) -> (JointVector, Fri1EmulatorReport)
     let r = emu.stop();
     assert!(r.error.is_none(), "{:?}", r.error);
     assert_eq!(last.state, STATE_CMD);
-    assert_eq!(r.drops_to_monitor, 0);
+    assert_eq!(r.drops_to_monitoring, 0);
     assert_eq!(r.invalid_commands, 0);
     (q_of(&last.msr_jnt_pos) - q_of(&q_cmd.unwrap()), r)
 }
@@ -388,7 +388,7 @@ fn commanded_joint_stiffness_gives_the_static_offset_tau_over_k() {
         "FRI 1.x joint impedance: offset {} rad (K 200), {} rad (K 400)",
         d200[j], d400[j]
     );
-    assert!(r.command_cycles > 3000);
+    assert!(r.commanding_cycles > 3000);
     assert!((d200[j] - 0.01).abs() < 1e-4, "{}", d200[j]);
     assert!((d400[j] - 0.005).abs() < 5e-5, "{}", d400[j]);
     assert!((d200[j] / d400[j] - 2.0).abs() < 0.02);
@@ -460,7 +460,7 @@ fn invalid_joint_impedance_drops_to_monitor_mode() {
             "{:?}",
             r.invalid
         );
-        assert!(r.drops_to_monitor >= 1, "{stiff} {damp}");
+        assert!(r.drops_to_monitoring >= 1, "{stiff} {damp}");
     }
 }
 
@@ -622,7 +622,7 @@ fn step_overshoot(j: usize, k: f32, zeta: f32, step: f32) -> f64 {
         c
     });
     let r = emu.stop();
-    assert_eq!(r.drops_to_monitor, 0);
+    assert_eq!(r.drops_to_monitoring, 0);
     peak / step as f64 - 1.0
 }
 
@@ -671,7 +671,7 @@ fn a_flipped_bit_anywhere_is_only_partly_detected() {
     let detected = n.bad_datagrams + n.bad_content;
     eprintln!(
         "FRI 1.x corrupt anywhere: {} corrupted, {} detected ({} framing, {} content), client errors {errors}, drops {}",
-        r.injected.corrupted, detected, n.bad_datagrams, n.bad_content, r.drops_to_monitor
+        r.injected.corrupted, detected, n.bad_datagrams, n.bad_content, r.drops_to_monitoring
     );
     assert!(r.error.is_none(), "{:?}", r.error);
     assert!(r.injected.corrupted > 250, "{:?}", r.injected);

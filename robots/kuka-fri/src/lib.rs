@@ -30,6 +30,7 @@ pub mod model;
 pub mod proto;
 pub mod realtime;
 pub mod record;
+pub mod record_cmd;
 pub mod wire;
 
 pub use client::{FriClient, FriParams};
@@ -37,4 +38,4 @@ pub use wire::WireFormat;
 
 /// Plugins this crate registers, as `(stage table, name)`; the
 /// registration test in `taskframe-plugins` checks each is registered.
-pub const PLUGINS: &[(&str, &str)] = &[("robot", "kuka-fri")];
+pub const PLUGINS: &[(&str, &str)] = &[("robot", "kuka-fri"), ("recorder", "kuka-fri")];

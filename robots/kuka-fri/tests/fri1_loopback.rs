@@ -86,10 +86,10 @@ fn fri1_holds_a_pose_against_a_push() {
     // MON → CMD once, never back.
     assert_eq!(r.transitions.len(), 1, "{:?}", r.transitions);
     assert_eq!(r.transitions[0].1, STATE_CMD);
-    assert_eq!(r.drops_to_monitor, 0);
+    assert_eq!(r.drops_to_monitoring, 0);
     assert_eq!(r.invalid_commands, 0);
     assert_eq!(r.bad_answers, 0);
-    assert!(r.command_cycles >= 1500, "{}", r.command_cycles);
+    assert!(r.commanding_cycles >= 1500, "{}", r.commanding_cycles);
     // The emulator's simulation agrees with the client's model (f32 joints).
     let fs = r.final_state.unwrap();
     assert!((fs.pose.translation.vector - s.pose.translation.vector).norm() < 1e-4);
@@ -124,7 +124,7 @@ fn fri1_tracks_a_small_motion() {
     }
     let r = emu.stop();
     assert!(r.error.is_none(), "{:?}", r.error);
-    assert_eq!(r.drops_to_monitor, 0);
+    assert_eq!(r.drops_to_monitoring, 0);
     // The same commands straight to sim-lwr after the same number of hold
     // cycles in monitor mode (FRI 1.x carries no desired twist: zero in
     // both).
@@ -195,7 +195,7 @@ fn fri1_bad_datagrams_are_dropped_and_counted() {
     let r = emu.stop();
     assert!(r.error.is_none(), "{:?}", r.error);
     assert_eq!(r.bad_answers, 2);
-    assert_eq!(r.drops_to_monitor, 0);
+    assert_eq!(r.drops_to_monitoring, 0);
 }
 
 #[test]
@@ -232,7 +232,7 @@ fn fri1_refuses_a_command_the_strategy_cannot_take_and_holds() {
     assert!(s.flags.contains(StateFlags::COMMANDING));
     let r = emu.stop();
     assert_eq!(r.invalid_commands, 0);
-    assert_eq!(r.drops_to_monitor, 0);
+    assert_eq!(r.drops_to_monitoring, 0);
 }
 
 #[test]
@@ -264,7 +264,7 @@ fn fri1_joint_impedance_moves_a_joint() {
     assert!((s.q[0] - q0[0]) > 0.045);
     let r = emu.stop();
     assert!(r.error.is_none(), "{:?}", r.error);
-    assert_eq!(r.drops_to_monitor, 0);
+    assert_eq!(r.drops_to_monitoring, 0);
 }
 
 #[test]
@@ -285,7 +285,7 @@ fn fri1_joint_impedance_carries_a_cartesian_law_as_torque_overlay() {
     assert!(d.x.abs() < 0.0005 && d.y.abs() < 0.0005, "{d:?}");
     let r = emu.stop();
     assert!(r.error.is_none(), "{:?}", r.error);
-    assert_eq!((r.drops_to_monitor, r.invalid_commands), (0, 0));
+    assert_eq!((r.drops_to_monitoring, r.invalid_commands), (0, 0));
     // A torque command in Cartesian impedance mode is refused (held).
     let (mut c, emu) = setup(Fri1Control::CartImp);
     c.start(&mut s).unwrap();
@@ -337,7 +337,7 @@ fn fri1_joint_impedance_hold_commands_its_own_stiffness() {
     assert!(s.qd.norm() < 1e-3, "at rest: |q̇| = {}", s.qd.norm());
     let r = emu.stop();
     assert!(r.error.is_none(), "{:?}", r.error);
-    assert_eq!((r.drops_to_monitor, r.invalid_commands), (0, 0), "{r:?}");
+    assert_eq!((r.drops_to_monitoring, r.invalid_commands), (0, 0), "{r:?}");
 }
 
 #[test]
@@ -416,7 +416,7 @@ fn fri1_is_selected_by_sdk_fri1_in_the_recipe() {
     robot.stop().unwrap();
     let r = emu.stop();
     assert!(r.error.is_none(), "{:?}", r.error);
-    assert_eq!(r.drops_to_monitor, 0);
+    assert_eq!(r.drops_to_monitoring, 0);
     // Parameter errors name the file, line and key.
     let e = Fri1Client::from_params(&params(
         "[robot]\nplugin = \"kuka-fri\"\nsdk = \"fri1\"\ntool = \"hammer\"\n",
@@ -482,7 +482,7 @@ fn fri1_emulator_drops_to_monitor_on_silence_and_recommands() {
     assert!((s.pose.translation.vector - p0.translation.vector).norm() < 1e-3);
     let r = emu.stop();
     assert!(r.error.is_none(), "{:?}", r.error);
-    assert_eq!(r.drops_to_monitor, 1);
+    assert_eq!(r.drops_to_monitoring, 1);
     let states: Vec<u16> = r.transitions.iter().map(|t| t.1).collect();
     assert_eq!(states, vec![STATE_CMD, 1, STATE_CMD]);
     eprintln!(
@@ -1273,7 +1273,7 @@ fn fri1_emulated_outage_holds_then_recovers() {
     assert!(!r.states.iter().any(|s| s.flags.contains(StateFlags::FAULT)));
     assert_eq!(r.counters.holds, 1);
     assert_eq!(r.counters.missed, 100);
-    assert_eq!(r.report.drops_to_monitor, 1);
+    assert_eq!(r.report.drops_to_monitoring, 1);
     // After the recovery the push acts again: 5 mm.
     let dz = r.states.last().unwrap().pose.translation.z - r.p0.translation.z;
     assert!((dz - 0.005).abs() < 0.0005, "{dz}");
@@ -1334,7 +1334,7 @@ fn fri1_five_percent_loss_completes_without_holds() {
     );
     assert_eq!(k.holds, 0);
     assert!(!s.flags.contains(StateFlags::FAULT));
-    assert_eq!(r.drops_to_monitor, 0, "{r:?}");
+    assert_eq!(r.drops_to_monitoring, 0, "{r:?}");
     let m = k.missed - c0.missed;
     assert!(m > 75 && m < 250, "{m} missed");
     assert!(r.injected_losses >= m);
@@ -1369,7 +1369,7 @@ fn fri1_five_percent_corrupt_measurements_do_not_stop_the_run() {
     let r = emu.stop();
     eprintln!(
         "FRI 1.x 5 % corrupt: {:?} injected, client {k:?}, held cycles {held}, drops {}",
-        r.injected, r.drops_to_monitor
+        r.injected, r.drops_to_monitoring
     );
     assert!(r.error.is_none(), "{:?}", r.error);
     assert_eq!(k.holds, 0, "{k:?}");

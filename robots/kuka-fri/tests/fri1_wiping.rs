@@ -73,15 +73,15 @@ fn wiping_on_fri1_matches_sim_lwr() {
     let (_, fri) = run(&recipe(&text));
     let report = emu.stop();
     assert!(report.error.is_none(), "{:?}", report.error);
-    assert_eq!(report.drops_to_monitor, 0, "{report:?}");
+    assert_eq!(report.drops_to_monitoring, 0, "{report:?}");
     assert_eq!(report.invalid_commands, 0, "{report:?}");
     // The execution really ran over FRI 1.x: the emulator commanded its
     // simulation for the whole run (approach + ramp + 6 s).
     let steps = fri.samples.len() as u64;
     assert!(
-        report.command_cycles + 5 >= steps && steps > 6000,
+        report.commanding_cycles + 5 >= steps && steps > 6000,
         "{} cycles commanded, {steps} samples",
-        report.command_cycles
+        report.commanding_cycles
     );
     assert!(fri.stable, "events: {:?}", fri.events);
     assert!(
@@ -124,7 +124,7 @@ fn wiping_on_fri1_completes_with_five_percent_loss() {
     let report = emu.stop();
     assert!(report.error.is_none(), "{:?}", report.error);
     assert!(report.injected_losses > 200, "{report:?}");
-    assert_eq!(report.drops_to_monitor, 0, "{report:?}");
+    assert_eq!(report.drops_to_monitoring, 0, "{report:?}");
     assert!(fri.stable, "events: {:?}", fri.events);
     assert!(
         !fri.events

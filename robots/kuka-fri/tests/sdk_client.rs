@@ -706,9 +706,9 @@ fn fri1_remote_in_position_control_reaches_command_mode_and_sees_off() {
     // MON, CMD, then OFF when the run ends (friClose).
     assert_eq!(states, [1, 2, 0], "{:?}", r.transitions);
     assert!(r.closed);
-    assert_eq!(r.command_cycles as u32, cmd_cycles);
+    assert_eq!(r.commanding_cycles as u32, cmd_cycles);
     assert!(cmd_cycles > 500, "{cmd_cycles}");
-    assert_eq!(r.drops_to_monitor, 0);
+    assert_eq!(r.drops_to_monitoring, 0);
     assert!(
         (last_q[6] - last_cmd[6]).abs() < 5e-3,
         "{last_q:?} {last_cmd:?}"

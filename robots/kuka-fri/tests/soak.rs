@@ -284,7 +284,7 @@ fn soak_fri1_one_khz_realtime() {
         r.cycles,
         r.answers,
         r.in_time,
-        r.drops_to_monitor,
+        r.drops_to_monitoring,
         h.count(),
         h.quantile_us(0.5),
         h.quantile_us(0.99),

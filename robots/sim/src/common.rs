@@ -176,3 +176,198 @@ pub fn cycle_result(refused: bool) -> Result<(), RobotError> {
         Ok(())
     }
 }
+
+/// The cycle bookkeeping both simulated backends share (`sim-lwr`,
+/// `sim-point-mass`): whether the backend runs, its clock (t = k T, from
+/// the cycle count, so no drift), whether it holds, the contact state, and
+/// the event queue. [`Cycles::begin`] and [`Cycles::end`] are the two ends
+/// of every `write_command`; the backends differ only in what they step in
+/// between.
+#[derive(Debug, Clone, Default)]
+pub struct Cycles {
+    /// Events for `poll_event`.
+    pub events: EventQueue,
+    /// `start` was called and the state has not diverged.
+    pub started: bool,
+    /// Robot time, s: `cycle · period_s`.
+    pub time: f64,
+    /// Cycles run since `start`.
+    pub cycle: u64,
+    /// The hold law is active (HOLD commanded, or a command refused).
+    pub holding: bool,
+    /// The tool touches the environment (for `ContactMade` / `ContactLost`).
+    pub in_contact: bool,
+}
+
+/// What [`Cycles::begin`] found about the cycle's command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CycleStart {
+    /// The command was not finite: refused, and the robot holds.
+    pub refused: bool,
+    /// The hold was engaged at this cycle: the caller anchors it at the
+    /// current state.
+    pub engaged: bool,
+}
+
+impl Cycles {
+    /// Back to time 0, not holding, no events, with the contact state
+    /// `in_contact` (not started: [`Cycles::started`] is set by `start`).
+    pub fn reset(&mut self, in_contact: bool) {
+        self.time = 0.0;
+        self.cycle = 0;
+        self.holding = false;
+        self.events.clear();
+        self.in_contact = in_contact;
+    }
+
+    /// `start`: running, with the `CommandingStarted` event at t = 0.
+    pub fn start(&mut self) {
+        self.started = true;
+        self.events.push(0.0, RobotEventKind::CommandingStarted);
+    }
+
+    /// `read_state` and `write_command` before `start` are
+    /// [`RobotError::NotStarted`] of backend `name`.
+    pub fn require_started(&self, name: &'static str) -> Result<(), RobotError> {
+        if self.started {
+            Ok(())
+        } else {
+            Err(RobotError::NotStarted(name))
+        }
+    }
+
+    /// The start of `write_command`: a command that is not finite is
+    /// refused (`CommandRefused`) and held; HOLD or a refusal engages the
+    /// hold (`HoldEngaged`, once, at the current time).
+    pub fn begin(
+        &mut self,
+        name: &'static str,
+        command_finite: bool,
+        hold_flag: bool,
+    ) -> Result<CycleStart, RobotError> {
+        self.require_started(name)?;
+        let refused = !command_finite;
+        let hold = refused || hold_flag;
+        let engaged = hold && !self.holding;
+        if engaged {
+            self.events.push(self.time, RobotEventKind::HoldEngaged);
+        }
+        if refused {
+            self.events.push(self.time, RobotEventKind::CommandRefused);
+        }
+        self.holding = hold;
+        Ok(CycleStart { refused, engaged })
+    }
+
+    /// After the cycle's substeps: the clock advances one period
+    /// (t = k T); a state that is not finite stops the backend with
+    /// [`RobotError::Diverged`] naming `what`.
+    pub fn advance(
+        &mut self,
+        period_s: f64,
+        state_finite: bool,
+        what: &'static str,
+    ) -> Result<(), RobotError> {
+        self.cycle += 1;
+        self.time = self.cycle as f64 * period_s;
+        if !state_finite {
+            self.started = false;
+            return Err(RobotError::Diverged {
+                time: self.time,
+                what,
+            });
+        }
+        Ok(())
+    }
+
+    /// The end of `write_command`: the contact change as an event, then the
+    /// cycle's result ([`cycle_result`]).
+    pub fn end(&mut self, in_contact: bool, start: CycleStart) -> Result<(), RobotError> {
+        note_contact(
+            &mut self.events,
+            self.time,
+            &mut self.in_contact,
+            in_contact,
+        );
+        cycle_result(start.refused)
+    }
+}
+
+#[cfg(test)]
+mod cycles_tests {
+    use super::*;
+
+    fn kinds(c: &mut Cycles) -> Vec<(f64, RobotEventKind)> {
+        std::iter::from_fn(|| c.events.pop().map(|e| (e.time, e.kind))).collect()
+    }
+
+    #[test]
+    fn a_cycle_before_start_is_refused_and_the_clock_does_not_drift() {
+        let mut c = Cycles::default();
+        assert!(matches!(
+            c.begin("sim", true, false),
+            Err(RobotError::NotStarted("sim"))
+        ));
+        c.start();
+        for _ in 0..1000 {
+            let s = c.begin("sim", true, false).unwrap();
+            c.advance(0.001, true, "state").unwrap();
+            c.end(false, s).unwrap();
+        }
+        // 1000 · 0.001 exactly as the product, not a running sum.
+        assert_eq!(c.time, 1000.0 * 0.001);
+        assert_eq!(c.cycle, 1000);
+        assert_eq!(kinds(&mut c), [(0.0, RobotEventKind::CommandingStarted)]);
+    }
+
+    #[test]
+    fn refusal_holds_once_and_contact_changes_are_events() {
+        let mut c = Cycles::default();
+        c.start();
+        let _ = kinds(&mut c);
+        let s = c.begin("sim", false, false).unwrap();
+        assert_eq!(
+            s,
+            CycleStart {
+                refused: true,
+                engaged: true
+            }
+        );
+        c.advance(0.5, true, "state").unwrap();
+        assert!(matches!(c.end(true, s), Err(RobotError::InvalidCommand(_))));
+        // Still holding: HOLD engages nothing new.
+        let s = c.begin("sim", true, true).unwrap();
+        assert_eq!(
+            s,
+            CycleStart {
+                refused: false,
+                engaged: false
+            }
+        );
+        c.advance(0.5, true, "state").unwrap();
+        c.end(false, s).unwrap();
+        assert_eq!(
+            kinds(&mut c),
+            [
+                (0.0, RobotEventKind::HoldEngaged),
+                (0.0, RobotEventKind::CommandRefused),
+                (0.5, RobotEventKind::ContactMade),
+                (1.0, RobotEventKind::ContactLost),
+            ]
+        );
+    }
+
+    #[test]
+    fn a_diverged_state_stops_the_backend() {
+        let mut c = Cycles::default();
+        c.start();
+        let s = c.begin("sim", true, false).unwrap();
+        assert!(matches!(
+            c.advance(0.002, false, "joint state"),
+            Err(RobotError::Diverged { what: "joint state", time }) if time == 0.002
+        ));
+        let _ = s;
+        assert!(!c.started);
+        assert!(c.begin("sim", true, false).is_err());
+    }
+}

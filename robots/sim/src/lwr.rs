@@ -38,9 +38,9 @@ use taskframe_core::params::PluginParams;
 use taskframe_core::plugin::BuildContext;
 use taskframe_core::registry::{ParamDoc, PluginEntry};
 use taskframe_core::robot::{
-    AnyRobot, CommandFlags, ContactEnvironment, EventQueue, GroundTruth, JointMatrixN,
-    JointVectorN, ResizedRobot, RobotBackend, RobotCommandN, RobotError, RobotEvent,
-    RobotEventKind, RobotInfoN, RobotStateN, StateFlags, TaskJacobianN, SUPPORTED_JOINTS,
+    AnyRobot, CommandFlags, ContactEnvironment, GroundTruth, JointMatrixN, JointVectorN,
+    ResizedRobot, RobotBackend, RobotCommandN, RobotError, RobotEvent, RobotEventKind, RobotInfoN,
+    RobotStateN, StateFlags, TaskJacobianN, SUPPORTED_JOINTS,
 };
 use taskframe_core::RecipeError;
 use taskframe_robot_model::{
@@ -484,16 +484,13 @@ pub struct SimLwrN<const N: usize> {
     lambda: Matrix6<f64>,
     lambda_valid: bool,
     noise: Noise,
-    events: EventQueue,
-    started: bool,
-    time: f64,
-    cycle: u64,
-    holding: bool,
+    /// Running, clock, hold, contact state and events (shared with
+    /// `sim-point-mass`).
+    cyc: common::Cycles,
     anchor: JointVectorN<N>,
     dissipated: f64,
     at_limit: [bool; N],
     saturated: [bool; N],
-    in_contact: bool,
     /// The controller's nominal chain when the physics differs from it.
     nominal: Option<Chain<N>>,
     /// M(q) of the nominal model at the current state.
@@ -555,13 +552,29 @@ impl<const N: usize> SimLwrN<N> {
         env: Box<dyn ContactEnvironment>,
         ctx: &BuildContext,
     ) -> Result<Self, (&'static str, String)> {
-        let mut model = load_model(
-            p.model.as_deref(),
-            p.urdf.as_deref(),
-            &p.base_link,
-            &p.tip_link,
-            ctx,
-        )?;
+        Self::new_with_model(p, env, ctx, None)
+    }
+
+    /// [`SimLwrN::new`] with the arm's model already loaded from the same
+    /// `model` / `urdf` / `base_link` / `tip_link` (the registry's build
+    /// loads it once to learn the joint count, and passes it on instead of
+    /// parsing the URDF again); `None` loads it here.
+    fn new_with_model(
+        p: LwrParamsN<N>,
+        env: Box<dyn ContactEnvironment>,
+        ctx: &BuildContext,
+        loaded: Option<RobotModel>,
+    ) -> Result<Self, (&'static str, String)> {
+        let mut model = match loaded {
+            Some(m) => m,
+            None => load_model(
+                p.model.as_deref(),
+                p.urdf.as_deref(),
+                &p.base_link,
+                &p.tip_link,
+                ctx,
+            )?,
+        };
         if model.dof() != N {
             return Err((
                 "urdf",
@@ -658,16 +671,11 @@ impl<const N: usize> SimLwrN<N> {
             lambda: Matrix6::identity(),
             lambda_valid: false,
             noise: Noise::new(p.seed),
-            events: EventQueue::default(),
-            started: false,
-            time: 0.0,
-            cycle: 0,
-            holding: false,
+            cyc: common::Cycles::default(),
             anchor: q0,
             dissipated: 0.0,
             at_limit: [false; N],
             saturated: [false; N],
-            in_contact: false,
             chain,
             nominal,
             m_nominal: JointMatrixN::<N>::identity(),
@@ -744,10 +752,24 @@ impl<const N: usize> SimLwrN<N> {
     where
         [f64; N]: serde::de::DeserializeOwned,
     {
+        Self::from_params_with_model(params, ctx, None)
+    }
+
+    /// [`SimLwrN::from_params`] with the arm's model already loaded (see
+    /// [`SimLwrN::new_with_model`]): a model that loaded needs no second
+    /// check of its URDF.
+    fn from_params_with_model(
+        params: &PluginParams,
+        ctx: &BuildContext,
+        loaded: Option<RobotModel>,
+    ) -> Result<Self, RecipeError>
+    where
+        [f64; N]: serde::de::DeserializeOwned,
+    {
         let p: LwrParamsN<N> = params.parse()?;
         // A URDF that does not load: the recipe problem keeps the model's
         // typed error as its source (the CLI prints it as `caused by:`).
-        if let (Some(f), None) = (p.urdf.as_deref(), p.model.as_deref()) {
+        if let (Some(f), None, None) = (p.urdf.as_deref(), p.model.as_deref(), loaded.as_ref()) {
             let file = ctx.resolve(f);
             if let Err(e) = RobotModel::from_urdf_file(&file, &p.base_link, &p.tip_link) {
                 let what = format!("cannot load the robot model from {}", file.display());
@@ -808,7 +830,7 @@ impl<const N: usize> SimLwrN<N> {
             ));
         }
         let env = common::environment_from_recipe(params, ctx)?;
-        Self::new(p, env, ctx).map_err(|(k, m)| params.error(k, m))
+        Self::new_with_model(p, env, ctx, loaded).map_err(|(k, m)| params.error(k, m))
     }
 
     /// The contact environment.
@@ -844,19 +866,16 @@ impl<const N: usize> SimLwrN<N> {
         self.q = self.q0;
         self.qd = JointVectorN::<N>::zeros();
         self.anchor = self.q0;
-        self.time = 0.0;
-        self.cycle = 0;
-        self.holding = false;
         self.dissipated = 0.0;
         self.at_limit = [false; N];
         self.saturated = [false; N];
         self.noise = Noise::new(self.p.seed);
         self.env.reset();
-        self.events.clear();
         let (q, qd) = (self.q, self.qd);
         self.cur = self.eval(&q, &qd);
         self.update_cycle_model();
-        self.in_contact = self.env.in_contact(&self.cur.pose);
+        let touching = self.env.in_contact(&self.cur.pose);
+        self.cyc.reset(touching);
     }
 
     /// Kinematics, M, bias and the environment's wrench at (q, q̇).
@@ -901,7 +920,7 @@ impl<const N: usize> SimLwrN<N> {
         qd: &JointVectorN<N>,
     ) -> (JointVectorN<N>, [bool; N]) {
         let mut tau = JointVectorN::<N>::zeros();
-        if self.holding {
+        if self.cyc.holding {
             for i in 0..N {
                 let k = self.p.hold_stiffness;
                 let d = 2.0 * (k * ev.m[(i, i)]).sqrt();
@@ -945,8 +964,8 @@ impl<const N: usize> SimLwrN<N> {
             if sat != self.saturated[i] {
                 self.saturated[i] = sat;
                 if sat {
-                    self.events.push(
-                        self.time,
+                    self.cyc.events.push(
+                        self.cyc.time,
                         RobotEventKind::TorqueSaturated { joint: i as u8 },
                     );
                 }
@@ -1102,8 +1121,9 @@ impl<const N: usize> SimLwrN<N> {
             }
             let at = hit || self.q[i] >= self.q_max[i] || self.q[i] <= self.q_min[i];
             if at && !self.at_limit[i] {
-                self.events
-                    .push(self.time, RobotEventKind::JointLimit { joint: i as u8 });
+                self.cyc
+                    .events
+                    .push(self.cyc.time, RobotEventKind::JointLimit { joint: i as u8 });
             }
             self.at_limit[i] = at;
         }
@@ -1154,8 +1174,8 @@ impl<const N: usize> SimLwrN<N> {
     }
 
     fn fill(&mut self, s: &mut RobotStateN<N>) {
-        s.time = self.time;
-        s.cycle = self.cycle;
+        s.time = self.cyc.time;
+        s.cycle = self.cyc.cycle;
         s.period = self.p.period_s;
         s.n_joints = N;
         s.q = self.q;
@@ -1186,9 +1206,9 @@ impl<const N: usize> SimLwrN<N> {
             | StateFlags::COMMANDING;
         f.set(StateFlags::CARTESIAN_INERTIA, self.lambda_valid);
         f.set(StateFlags::GRAVITY_COMPENSATED, self.p.gravity_compensation);
-        f.set(StateFlags::HOLDING, self.holding);
+        f.set(StateFlags::HOLDING, self.cyc.holding);
         f.set(StateFlags::AT_LIMIT, self.at_limit.iter().any(|&b| b));
-        f.set(StateFlags::CONTACT, self.in_contact);
+        f.set(StateFlags::CONTACT, self.cyc.in_contact);
         s.flags = f;
     }
 }
@@ -1222,34 +1242,26 @@ impl<const N: usize> RobotBackend<N> for SimLwrN<N> {
 
     fn start(&mut self, state: &mut RobotStateN<N>) -> Result<(), RobotError> {
         self.reset();
-        self.started = true;
-        self.events.push(0.0, RobotEventKind::CommandingStarted);
+        self.cyc.start();
         self.fill(state);
         Ok(())
     }
 
     fn read_state(&mut self, state: &mut RobotStateN<N>) -> Result<(), RobotError> {
-        if !self.started {
-            return Err(RobotError::NotStarted("sim-lwr"));
-        }
+        self.cyc.require_started("sim-lwr")?;
         self.fill(state);
         Ok(())
     }
 
     fn write_command(&mut self, command: &RobotCommandN<N>) -> Result<(), RobotError> {
-        if !self.started {
-            return Err(RobotError::NotStarted("sim-lwr"));
-        }
-        let refused = !command.is_finite();
-        let hold = refused || command.flags.contains(CommandFlags::HOLD);
-        if hold && !self.holding {
+        let start = self.cyc.begin(
+            "sim-lwr",
+            command.is_finite(),
+            command.flags.contains(CommandFlags::HOLD),
+        )?;
+        if start.engaged {
             self.anchor = self.q;
-            self.events.push(self.time, RobotEventKind::HoldEngaged);
         }
-        if refused {
-            self.events.push(self.time, RobotEventKind::CommandRefused);
-        }
-        self.holding = hold;
         if command.flags.contains(CommandFlags::CARTESIAN_IMPEDANCE) {
             self.ensure_lambda();
         }
@@ -1269,28 +1281,20 @@ impl<const N: usize> RobotBackend<N> for SimLwrN<N> {
             let w = self.env.wrench(&self.cur.pose, &self.cur.twist);
             self.cur.set_env(w, &self.r_bt);
         }
-        self.cycle += 1;
-        self.time = self.cycle as f64 * self.p.period_s;
-        if !(self.q.iter().all(|v| v.is_finite()) && self.qd.iter().all(|v| v.is_finite())) {
-            self.started = false;
-            return Err(RobotError::Diverged {
-                time: self.time,
-                what: "joint state",
-            });
-        }
+        let finite = self.q.iter().all(|v| v.is_finite()) && self.qd.iter().all(|v| v.is_finite());
+        self.cyc.advance(self.p.period_s, finite, "joint state")?;
         self.update_cycle_model();
         let c = self.env.in_contact(&self.cur.pose);
-        common::note_contact(&mut self.events, self.time, &mut self.in_contact, c);
-        common::cycle_result(refused)
+        self.cyc.end(c, start)
     }
 
     fn stop(&mut self) -> Result<(), RobotError> {
-        self.started = false;
+        self.cyc.started = false;
         Ok(())
     }
 
     fn poll_event(&mut self) -> Option<RobotEvent> {
-        self.events.pop()
+        self.cyc.events.pop()
     }
 
     fn ground_truth(&self, truth: &mut GroundTruth) -> bool {
@@ -1324,9 +1328,10 @@ fn lwr_tip() -> String {
     LWR4PLUS_TIP.into()
 }
 
-/// The joint count of the arm the recipe names, if it loads (else the
-/// 7-joint build reports the problem).
-fn arm_joints(params: &PluginParams, ctx: &BuildContext) -> Option<usize> {
+/// The arm the recipe names, if it loads (else the 7-joint build reports
+/// the problem): its joint count decides the build, and the model is
+/// passed on so the URDF is parsed once.
+fn arm_model(params: &PluginParams, ctx: &BuildContext) -> Option<RobotModel> {
     let k: ArmKeys = params.parse().ok()?;
     let m = load_model(
         k.model.as_deref(),
@@ -1336,19 +1341,23 @@ fn arm_joints(params: &PluginParams, ctx: &BuildContext) -> Option<usize> {
         ctx,
     )
     .ok()?;
-    Some(m.dof())
+    Some(m)
 }
 
 /// Builds `sim-lwr` at the arm's joint count: a 7-joint arm directly, a 6-
 /// or 8-joint one inside a [`ResizedRobot`] (the run takes it out).
 fn build(params: &PluginParams, ctx: &BuildContext) -> Result<Box<dyn RobotBackend>, RecipeError> {
-    Ok(match arm_joints(params, ctx) {
+    let model = arm_model(params, ctx);
+    Ok(match model.as_ref().map(RobotModel::dof) {
         Some(6) => Box::new(ResizedRobot::new(AnyRobot::Joints6(Box::new(
-            SimLwrN::<6>::from_params(params, ctx)?,
+            SimLwrN::<6>::from_params_with_model(params, ctx, model)?,
         )))),
         Some(8) => Box::new(ResizedRobot::new(AnyRobot::Joints8(Box::new(
-            SimLwrN::<8>::from_params(params, ctx)?,
+            SimLwrN::<8>::from_params_with_model(params, ctx, model)?,
         )))),
+        Some(7) => Box::new(SimLwr::from_params_with_model(params, ctx, model)?),
+        // Another joint count, or a model that does not load: the 7-joint
+        // build loads it again and reports the problem.
         _ => Box::new(SimLwr::from_params(params, ctx)?),
     })
 }

@@ -20,8 +20,8 @@ use taskframe_core::params::PluginParams;
 use taskframe_core::plugin::BuildContext;
 use taskframe_core::registry::{ParamDoc, PluginEntry};
 use taskframe_core::robot::{
-    CommandFlags, ContactEnvironment, EventQueue, GroundTruth, JointVector, RobotBackend,
-    RobotCommand, RobotError, RobotEvent, RobotEventKind, RobotInfo, RobotState, StateFlags,
+    CommandFlags, ContactEnvironment, GroundTruth, JointVector, RobotBackend, RobotCommand,
+    RobotError, RobotEvent, RobotInfo, RobotState, StateFlags,
 };
 use taskframe_core::RecipeError;
 
@@ -184,15 +184,12 @@ pub struct PointMass {
     p: PointMassParams,
     env: Box<dyn ContactEnvironment>,
     noise: Noise,
-    events: EventQueue,
-    started: bool,
-    time: f64,
-    cycle: u64,
+    /// Running, clock, hold, contact state and events (shared with
+    /// `sim-lwr`).
+    cyc: common::Cycles,
     pose: Isometry3<f64>,
     twist: Vector6<f64>,
     contact: Vector6<f64>,
-    in_contact: bool,
-    holding: bool,
     anchor: Isometry3<f64>,
     dissipated: f64,
     lambda: Matrix6<f64>,
@@ -212,15 +209,10 @@ impl PointMass {
             noise: Noise::new(p.seed),
             p,
             env,
-            events: EventQueue::default(),
-            started: false,
-            time: 0.0,
-            cycle: 0,
+            cyc: common::Cycles::default(),
             pose: start,
             twist: Vector6::zeros(),
             contact: Vector6::zeros(),
-            in_contact: false,
-            holding: false,
             anchor: start,
             dissipated: 0.0,
             lambda,
@@ -283,8 +275,8 @@ impl PointMass {
     }
 
     fn fill(&mut self, s: &mut RobotState) {
-        s.time = self.time;
-        s.cycle = self.cycle;
+        s.time = self.cyc.time;
+        s.cycle = self.cyc.cycle;
         s.period = self.p.period_s;
         s.n_joints = 0;
         s.q = JointVector::zeros();
@@ -312,15 +304,15 @@ impl PointMass {
             | StateFlags::CARTESIAN_INERTIA
             | StateFlags::COMMANDING
             | StateFlags::GRAVITY_COMPENSATED;
-        f.set(StateFlags::HOLDING, self.holding);
-        f.set(StateFlags::CONTACT, self.in_contact);
+        f.set(StateFlags::HOLDING, self.cyc.holding);
+        f.set(StateFlags::CONTACT, self.cyc.in_contact);
         s.flags = f;
     }
 
     /// Integrates one substep of `h` seconds with `cmd` (already checked).
     fn substep(&mut self, cmd: &RobotCommand, h: f64) {
         let env_w = self.env.wrench(&self.pose, &self.twist);
-        let robot_w = if self.holding {
+        let robot_w = if self.cyc.holding {
             common::hold_wrench(
                 &self.anchor,
                 &self.pose,
@@ -406,72 +398,53 @@ impl RobotBackend for PointMass {
         self.pose = start;
         self.anchor = start;
         self.twist = Vector6::zeros();
-        self.time = 0.0;
-        self.cycle = 0;
-        self.holding = false;
         self.dissipated = 0.0;
         self.noise = Noise::new(self.p.seed);
         self.env.reset();
-        self.events.clear();
         self.contact = -self.env.wrench(&self.pose, &self.twist);
-        self.in_contact = self.env.in_contact(&self.pose);
-        self.started = true;
-        self.events.push(0.0, RobotEventKind::CommandingStarted);
+        let touching = self.env.in_contact(&self.pose);
+        self.cyc.reset(touching);
+        self.cyc.start();
         self.fill(state);
         Ok(())
     }
 
     fn read_state(&mut self, state: &mut RobotState) -> Result<(), RobotError> {
-        if !self.started {
-            return Err(RobotError::NotStarted("sim-point-mass"));
-        }
+        self.cyc.require_started("sim-point-mass")?;
         self.fill(state);
         Ok(())
     }
 
     fn write_command(&mut self, command: &RobotCommand) -> Result<(), RobotError> {
-        if !self.started {
-            return Err(RobotError::NotStarted("sim-point-mass"));
-        }
-        let refused = !command.is_finite();
-        let hold = refused || command.flags.contains(CommandFlags::HOLD);
-        if hold && !self.holding {
+        let start = self.cyc.begin(
+            "sim-point-mass",
+            command.is_finite(),
+            command.flags.contains(CommandFlags::HOLD),
+        )?;
+        if start.engaged {
             self.anchor = self.pose;
-            self.events.push(self.time, RobotEventKind::HoldEngaged);
         }
-        if refused {
-            self.events.push(self.time, RobotEventKind::CommandRefused);
-        }
-        self.holding = hold;
         let n = self.p.substeps;
         let h = self.p.period_s / n as f64;
         for _ in 0..n {
             self.substep(command, h);
         }
-        self.cycle += 1;
-        self.time = self.cycle as f64 * self.p.period_s;
-        if !(self.pose.translation.vector.iter().all(|v| v.is_finite())
-            && self.twist.iter().all(|v| v.is_finite()))
-        {
-            self.started = false;
-            return Err(RobotError::Diverged {
-                time: self.time,
-                what: "point-mass state",
-            });
-        }
+        let finite = self.pose.translation.vector.iter().all(|v| v.is_finite())
+            && self.twist.iter().all(|v| v.is_finite());
+        self.cyc
+            .advance(self.p.period_s, finite, "point-mass state")?;
         self.contact = -self.env.wrench(&self.pose, &self.twist);
         let c = self.env.in_contact(&self.pose);
-        common::note_contact(&mut self.events, self.time, &mut self.in_contact, c);
-        common::cycle_result(refused)
+        self.cyc.end(c, start)
     }
 
     fn stop(&mut self) -> Result<(), RobotError> {
-        self.started = false;
+        self.cyc.started = false;
         Ok(())
     }
 
     fn poll_event(&mut self) -> Option<RobotEvent> {
-        self.events.pop()
+        self.cyc.events.pop()
     }
 
     fn ground_truth(&self, truth: &mut GroundTruth) -> bool {

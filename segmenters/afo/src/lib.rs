@@ -25,8 +25,8 @@ use taskframe_core::phase::interpolate_into;
 use taskframe_core::plugin::{BuildContext, Segmenter};
 use taskframe_core::registry::{ParamDoc, PluginEntry};
 use taskframe_core::segmentation::{
-    active_windows, back_to_back, coarse_rate, period, Coarse, Rejected, SegmentationReport,
-    TrialSegmentation,
+    active_windows, back_to_back, coarse_rate, period, Coarse, Periodicity, Rejected,
+    SegmentationReport, TrialSegmentation,
 };
 use taskframe_core::{Axis, Error, Location, RecipeError, Segment, Trial};
 
@@ -34,6 +34,37 @@ pub use oscillator::{
     wrap, Afo, AfoConfig, AfoOutput, ConvergenceMonitor, Criteria, CycleStats, MAX_HARMONICS,
     MAX_WINDOW,
 };
+
+/// The failures of `afo` on valid parameters. Each becomes core's stage
+/// error of stage `segmenter` (text `segmenter: <this error>`) that keeps
+/// it as its source ([`Error::caused`]), so callers can downcast to it.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum AfoError {
+    /// The signal is chosen among the motion axes, and a trial lacks one.
+    #[error("afo: not every trial has the motion columns x, y, z; set `signal`")]
+    NoMotionAxes,
+    /// The oscillator found no periodic motion in a trial.
+    #[error("signal `{signal}` of trial `{trial}` did not converge to a periodic motion; use `manual` or `dtw` ({why}{tried})")]
+    NotPeriodic {
+        /// The signal followed (a column, or `pc1`).
+        signal: String,
+        /// The trial.
+        trial: String,
+        /// What was found: the best period candidate, its strength, the
+        /// prediction error, or why no candidate exists.
+        why: String,
+        /// `; signals tried: …` when the signal was chosen automatically,
+        /// else empty.
+        tried: String,
+    },
+}
+
+/// A stage error of stage `segmenter` with the [`AfoError`] as its source.
+impl From<AfoError> for Error {
+    fn from(e: AfoError) -> Self {
+        Error::caused("segmenter", e)
+    }
+}
 
 /// Plugins this crate registers, as `(stage table, name)`; the
 /// registration test in `taskframe-plugins` checks each is registered.
@@ -109,7 +140,10 @@ pub struct AfoParams {
     pub min_amplitude: f64,
     /// Move each cut to the signal's feature (`start_at` maximum or minimum)
     /// within a quarter period (true): the oscillator's phase lags a
-    /// repetition that is much shorter or longer than the last.
+    /// repetition that is much shorter or longer than the last. A cut with
+    /// no cycle next to it (a rest, the approach or the retreat) then goes
+    /// to where the motion leaves or reaches its extreme, extrapolated from
+    /// the power law of its distance from it (`rest_onset`).
     pub snap: bool,
 }
 
@@ -290,22 +324,40 @@ fn run_pass(afo: &mut Afo, u: &[f64], dt: f64, delta: f64, criteria: &Criteria) 
     let mut cycles = Vec::new();
     let mut converged_at = None;
     let mut last_locked = None;
-    // Unwrapped θ; a cycle ends each time it passes a new multiple of 2π.
-    let mut theta_prev = afo.signal_phase(delta);
-    let mut big = theta_prev;
+    // Unwrapped θ = φ − ψ + δ; a cycle ends each time it passes a new
+    // multiple of 2π. Its change per step is Δφ − Δψ, with the change of
+    // ψ = atan2(β₁, α₁) from the rotation of (α₁, β₁):
+    // Δψ = atan(x), x = (α₁β₁' − β₁α₁')/(α₁α₁' + β₁β₁') ≈ x − x³/3 for
+    // |x| < 0.01 (error below 2·10⁻¹¹ per step), atan2 otherwise.
+    let mut big = afo.signal_phase(delta);
+    let mut phi_prev = afo.phase();
+    let mut ab_prev = (afo.alpha()[1], afo.beta()[1]);
     let mut next = TAU;
     let mut last_wrap: Option<f64> = None;
-    for (k, &y) in u.iter().enumerate() {
-        let out = afo.step(y, dt);
-        let th = afo.signal_phase(delta);
-        let mut d = th - theta_prev;
+    let wrap_pi = |mut d: f64| {
         if d > PI {
             d -= TAU;
         } else if d < -PI {
             d += TAU;
         }
+        d
+    };
+    for (k, &y) in u.iter().enumerate() {
+        let out = afo.step(y, dt);
+        let phi = afo.phase();
+        let ab = (afo.alpha()[1], afo.beta()[1]);
+        let dot = ab_prev.0 * ab.0 + ab_prev.1 * ab.1;
+        let cross = ab_prev.0 * ab.1 - ab_prev.1 * ab.0;
+        let dpsi = if dot > 0.0 && cross.abs() < 0.01 * dot {
+            let x = cross / dot;
+            x - x * x * x / 3.0
+        } else {
+            wrap_pi(ab.1.atan2(ab.0) - ab_prev.1.atan2(ab_prev.0))
+        };
+        let d = wrap_pi(wrap_pi(phi - phi_prev) - dpsi);
+        phi_prev = phi;
+        ab_prev = ab;
         let big_new = big + d;
-        theta_prev = th;
         mon.push(&out, dt);
         if big_new >= next {
             // Position of the crossing between samples k (before this
@@ -343,10 +395,19 @@ fn run_pass(afo: &mut Afo, u: &[f64], dt: f64, delta: f64, criteria: &Criteria) 
     // to lose lock or has just regained it: not kept either.
     // A rest (amplitude below `min_amplitude`) next to a cycle is not a
     // loss of lock: the cycle stays.
-    let raw: Vec<bool> = cycles
-        .iter()
-        .map(|c| c.3 || c.2.amplitude < criteria.min_amplitude)
-        .collect();
+    // The last stroke before a rest eases into it and, with a spread of the
+    // durations, may last half the previous one: a cycle followed by a rest
+    // (or by nothing) that meets every criterion but the cycle-to-cycle
+    // change of its duration is locked (its duration is checked against the
+    // period by the caller).
+    let rest = |c: &(f64, f64, CycleStats, bool)| c.2.amplitude < criteria.min_amplitude;
+    for i in 0..cycles.len() {
+        let next_rest = cycles.get(i + 1).is_none_or(rest);
+        if !cycles[i].3 && !rest(&cycles[i]) && next_rest && criteria.locked(&cycles[i].2, None) {
+            cycles[i].3 = true;
+        }
+    }
+    let raw: Vec<bool> = cycles.iter().map(|c| c.3 || rest(c)).collect();
     for (i, c) in cycles.iter_mut().enumerate() {
         let prev_unlocked = i > 0 && !raw[i - 1];
         if raw.get(i + 1) == Some(&false) || prev_unlocked {
@@ -454,6 +515,12 @@ impl SignalChoice {
     }
 }
 
+/// Periods of the joined active windows the learning pass runs over, at
+/// most: the series has converged after a few periods (η = 2 per period:
+/// a time constant of half a period), so a long recording is not learned
+/// twice over.
+const LEARN_PERIODS: f64 = 64.0;
+
 /// Shortest and longest period searched, s.
 const PERIOD_RANGE: (f64, f64) = (0.2, 12.0);
 
@@ -547,16 +614,77 @@ fn why_unlocked(c: &CycleStats, prev: Option<&CycleStats>, k: &Criteria) -> Stri
     }
 }
 
+/// Max − min of `y` (clock `a + k dt`) over the window `w` (0 when empty).
+fn window_range(y: &[f64], a: f64, dt: f64, w: &[f64; 2]) -> f64 {
+    let n = y.len();
+    if n == 0 {
+        return 0.0;
+    }
+    let idx = |t: f64| (((t - a) / dt).round().max(0.0) as usize).min(n - 1);
+    let (w0, w1) = (idx(w[0]), idx(w[1]));
+    if w1 < w0 {
+        return 0.0;
+    }
+    let (lo, hi) = y[w0..=w1]
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+            (l.min(*v), h.max(*v))
+        });
+    hi - lo
+}
+
 /// A cut at `t` moved to the signal's feature nearby (`start_at` maximum or
 /// minimum; others unchanged): among the samples of `y` (clock `a + k dt`)
-/// within `±r` of `t` and inside the window `w`, those within 2 % of the
-/// window's range of the extreme value; for a segment's start the last of
-/// them (where the motion leaves a flat extreme, e.g. a rest), for its end
-/// the first (where it arrives). In continuous motion the extreme is sharp
-/// and both are the same point within a few per cent of the period; the
-/// caller joins such near-touching cuts.
+/// within `±r` of `t` and inside the window `w`, those within
+/// [`SNAP_TOLERANCE`] of the window's `range` (max − min of `y` over `w`)
+/// of the extreme value, the one nearest to `t`. In continuous motion the
+/// extreme is sharp and this is the extreme within a few per cent of the
+/// period; the caller joins near-touching cuts and refines those next to a
+/// rest ([`rest_onset`]).
 #[allow(clippy::too_many_arguments)]
-fn snap(
+fn snap(y: &[f64], a: f64, dt: f64, t: f64, r: f64, w: &[f64; 2], at: StartAt, range: f64) -> f64 {
+    let sign = match at {
+        StartAt::Maximum => 1.0,
+        StartAt::Minimum => -1.0,
+        _ => return t,
+    };
+    let n = y.len();
+    let idx = |t: f64| (((t - a) / dt).round().max(0.0) as usize).min(n - 1);
+    let (i0, i1) = (idx((t - r).max(w[0])), idx((t + r).min(w[1])));
+    let (w0, w1) = (idx(w[0]), idx(w[1]));
+    if i1 <= i0 || w1 <= w0 {
+        return t;
+    }
+    let ext = y[i0..=i1]
+        .iter()
+        .map(|v| sign * v)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let tol = SNAP_TOLERANCE * range;
+    let k0 = idx(t);
+    (i0..=i1)
+        .filter(|&k| sign * y[k] >= ext - tol)
+        .min_by_key(|&k| k.abs_diff(k0))
+        .map_or(t, |k| a + k as f64 * dt)
+}
+
+/// A cut at `t` next to a rest moved to where the motion leaves (start) or
+/// reaches (end) its extreme: near a turning point the distance from the
+/// extreme grows as a power of the time from it, `d(τ) ≈ c τ^p`, with
+/// `p = 2` at a sharp turn and `p = 4` where the stroke eases into or out of
+/// a rest (zero velocity and acceleration at the turn). Over the samples
+/// within `2r` on the stroke's side where `d` is 1 % to 15 % of the
+/// window's range (before `d` first exceeds 15 %; at most 64 of them),
+/// `d^{1/p}` is fitted by a straight line in time for p = 2, 2.5, 3, 3.5
+/// and 4; the zero of the line with the smallest rms residual (relative to
+/// the span of `d^{1/p}` over 1 % to 15 %) is the cut. A fit whose slope
+/// points the wrong way or whose zero lies further than `r` from `t` is
+/// not used; with fewer than 4 samples or no usable fit, and for
+/// `start_at` other than maximum or minimum, `t` is unchanged.
+/// (Simulated wiping and sawing with rests, approach and retreat, seeds 1,
+/// 2, 3, 5, 7, 11, 13: every end of a found repetition within 9.7 % of its
+/// duration, where the extreme alone was up to 13.4 % off.)
+#[allow(clippy::too_many_arguments)]
+fn rest_onset(
     y: &[f64],
     a: f64,
     dt: f64,
@@ -572,9 +700,12 @@ fn snap(
         _ => return t,
     };
     let n = y.len();
+    if n < 8 {
+        return t;
+    }
     let idx = |t: f64| (((t - a) / dt).round().max(0.0) as usize).min(n - 1);
-    let (i0, i1) = (idx((t - r).max(w[0])), idx((t + r).min(w[1])));
     let (w0, w1) = (idx(w[0]), idx(w[1]));
+    let (i0, i1) = (idx((t - r).max(w[0])), idx((t + r).min(w[1])));
     if i1 <= i0 || w1 <= w0 {
         return t;
     }
@@ -583,17 +714,178 @@ fn snap(
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
             (l.min(*v), h.max(*v))
         });
+    let range = hi - lo;
     let ext = y[i0..=i1]
         .iter()
         .map(|v| sign * v)
         .fold(f64::NEG_INFINITY, f64::max);
-    let tol = SNAP_TOLERANCE * (hi - lo);
+    if !(range > 0.0 && ext.is_finite()) {
+        return t;
+    }
     let k0 = idx(t);
-    let _ = is_start;
-    (i0..=i1)
-        .filter(|&k| sign * y[k] >= ext - tol)
-        .min_by_key(|&k| k.abs_diff(k0))
-        .map_or(t, |k| a + k as f64 * dt)
+    let dir: isize = if is_start { 1 } else { -1 };
+    let reach = ((2.0 * r / dt).round() as isize).max(4);
+    // (t, d) on the stroke's side of the cut.
+    let mut ts = [0.0; 64];
+    let mut ds = [0.0; 64];
+    let mut m = 0;
+    let step = (((2.0 * r / dt) / 256.0).ceil() as isize).max(1);
+    let mut j = 0isize;
+    while j <= reach {
+        let k = k0 as isize + dir * j;
+        if k < w0 as isize || k > w1 as isize {
+            break;
+        }
+        let d = (ext - sign * y[k as usize]) / range;
+        if d > 0.15 {
+            break;
+        }
+        if d >= 0.01 && m < ts.len() {
+            ts[m] = a + k as f64 * dt;
+            ds[m] = d;
+            m += 1;
+        }
+        j += step;
+    }
+    if m < 4 {
+        return t;
+    }
+    // (normalised rms residual, zero) for each exponent p.
+    let mut fits: [Option<(f64, f64)>; 5] = [None; 5];
+    let mut ls = [0.0; 64];
+    for (l, d) in ls.iter_mut().zip(&ds).take(m) {
+        *l = d.ln();
+    }
+    let mut qs = [0.0; 64];
+    for (pi, pw) in [2.0, 2.5, 3.0, 3.5, 4.0].into_iter().enumerate() {
+        let (mut st, mut sq, mut stt, mut stq) = (0.0, 0.0, 0.0, 0.0);
+        for i in 0..m {
+            let q = (ls[i] / pw).exp();
+            qs[i] = q;
+            let tt = ts[i] - t;
+            st += tt;
+            sq += q;
+            stt += tt * tt;
+            stq += tt * q;
+        }
+        let mf = m as f64;
+        let den = mf * stt - st * st;
+        if den.abs() <= 0.0 {
+            continue;
+        }
+        let beta = (mf * stq - st * sq) / den;
+        let alpha = (sq - beta * st) / mf;
+        if beta * dir as f64 <= 0.0 {
+            continue;
+        }
+        let (qmin, qmax) = (0.01f64.powf(1.0 / pw), 0.15f64.powf(1.0 / pw));
+        let res = (0..m)
+            .map(|i| (qs[i] - alpha - beta * (ts[i] - t)).powi(2))
+            .sum::<f64>()
+            / mf;
+        let res = res.sqrt() / (qmax - qmin);
+        let t0 = t - alpha / beta;
+        if (t0 - t).abs() <= r {
+            fits[pi] = Some((res, t0));
+        }
+    }
+    let best = fits
+        .iter()
+        .flatten()
+        .copied()
+        .min_by(|x, y| x.0.total_cmp(&y.0));
+    best.map_or(t, |b| b.1)
+}
+
+/// The phase, of 64 evenly spaced, at which the learned series of `s`
+/// (frequency Ω = `s.omega()`) best predicts the first period of `u`
+/// (sampled every `dt`): the φ₀ minimising
+/// `e(φ₀) = Σ_k (u_k − ŷ(φ₀ + Ω k dt))²` over the samples `k < T/dt`
+/// (every `⌈len/150⌉`-th). With `ŷ(x) = Σ_{m=−M}^{M} d_m e^{imx}`
+/// (`d_0 = α_0`, `d_{±h} = (α_h ∓ iβ_h)/2`), `θ_k = Ω k dt`,
+/// `U_m = Σ_k u_k e^{imθ_k}` and `P_q = Σ_k e^{iqθ_k}`:
+/// `e(φ₀) = Σ u_k² − 2 Re Σ_m d_m e^{imφ₀} U_m + Re Σ_q Q_q e^{iqφ₀} P_q`,
+/// `Q_q = Σ_{m+m'=q} d_m d_m'` — the same sums as sample by sample, in
+/// O(len·M + 64·M) instead of O(64·len·M) with a sine per term.
+fn best_start_phase(s: &Afo, u: &[f64], dt: f64) -> f64 {
+    let n = u.len();
+    if n == 0 {
+        return 0.0;
+    }
+    let omega = s.omega();
+    let len = (((TAU / omega) / dt) as usize).clamp(1, n);
+    let step = (len / 150).max(1);
+    let m = s.config().harmonics.min(MAX_HARMONICS);
+    let (al, be) = (s.alpha(), s.beta());
+    // d_m for m = 0..=M (d_{−m} = conj d_m), as (re, im).
+    let mut d = [(0.0, 0.0); MAX_HARMONICS + 1];
+    d[0] = (al[0], 0.0);
+    for h in 1..=m {
+        d[h] = (0.5 * al[h], -0.5 * be[h]);
+    }
+    // U_m (m = 0..=M) and P_q (q = 0..=2M); negative indices by conjugation.
+    let mut um = [(0.0, 0.0); MAX_HARMONICS + 1];
+    let mut pq = [(0.0, 0.0); 2 * MAX_HARMONICS + 1];
+    let mut su2 = 0.0;
+    for k in (0..len).step_by(step) {
+        let (s1, c1) = (omega * k as f64 * dt).sin_cos();
+        let (mut c, mut sn) = (1.0, 0.0);
+        for q in 0..=2 * m {
+            if q <= m {
+                um[q].0 += u[k] * c;
+                um[q].1 += u[k] * sn;
+            }
+            pq[q].0 += c;
+            pq[q].1 += sn;
+            let cn = c * c1 - sn * s1;
+            sn = sn * c1 + c * s1;
+            c = cn;
+        }
+        su2 += u[k] * u[k];
+    }
+    let conj = |z: (f64, f64)| (z.0, -z.1);
+    let mul = |a: (f64, f64), b: (f64, f64)| (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0);
+    let dm = |i: isize| {
+        if i >= 0 {
+            d[i as usize]
+        } else {
+            conj(d[(-i) as usize])
+        }
+    };
+    let mi = m as isize;
+    // Q_q for q = 0..=2M (Q_{−q} = conj Q_q: the series is real).
+    let mut qq = [(0.0, 0.0); 2 * MAX_HARMONICS + 1];
+    for (q, slot) in qq.iter_mut().enumerate().take(2 * m + 1) {
+        let q = q as isize;
+        for a in (q - mi).max(-mi)..=mi.min(q + mi) {
+            let z = mul(dm(a), dm(q - a));
+            slot.0 += z.0;
+            slot.1 += z.1;
+        }
+    }
+    let mut best = (f64::INFINITY, 0.0);
+    for j in 0..64 {
+        let phi0 = TAU * j as f64 / 64.0;
+        let (s1, c1) = phi0.sin_cos();
+        // Σ over m ≥ 0 of the real parts; m < 0 terms are the conjugates.
+        let (mut c, mut sn) = (1.0, 0.0);
+        let (mut cross, mut sq) = (0.0, 0.0);
+        for q in 0..=2 * m {
+            let w = if q == 0 { 1.0 } else { 2.0 };
+            if q <= m {
+                cross += w * mul(mul(d[q], (c, sn)), um[q]).0;
+            }
+            sq += w * mul(mul(qq[q], (c, sn)), pq[q]).0;
+            let cn = c * c1 - sn * s1;
+            sn = sn * c1 + c * s1;
+            c = cn;
+        }
+        let e = su2 - 2.0 * cross + sq;
+        if e < best.0 {
+            best = (e, phi0);
+        }
+    }
+    best.1
 }
 
 /// Samples this close to the extreme (fraction of the window's range) count
@@ -661,19 +953,27 @@ impl AfoSegmenter {
     /// direction of the strokes in the motion plane). Variance does not
     /// decide: an approach along z has the most variance and no period.
     pub fn choose(&self, trials: &[Trial]) -> Result<SignalChoice> {
+        self.choose_with_periods(trials).map(|c| c.0)
+    }
+
+    /// [`AfoSegmenter::choose`] and, when the choice is a recorded motion
+    /// axis, the period [`period`] found in each trial's coarse velocity of
+    /// it (the same input [`AfoSegmenter::analyze`] computes it from).
+    #[allow(clippy::type_complexity)]
+    fn choose_with_periods(
+        &self,
+        trials: &[Trial],
+    ) -> Result<(SignalChoice, Option<Vec<Option<Periodicity>>>)> {
         if let Some(s) = &self.params.signal {
             self.check_signal(s, trials)?;
-            return Ok(SignalChoice::column(s));
+            return Ok((SignalChoice::column(s), None));
         }
         let xyz = ["x", "y", "z"];
         if !trials
             .iter()
             .all(|t| xyz.iter().all(|c| t.motion.column(c).is_some()))
         {
-            return Err(Error::stage(
-                "segmenter",
-                "afo: not every trial has the motion columns x, y, z; set `signal`",
-            ));
+            return Err(AfoError::NoMotionAxes.into());
         }
         let coarse_of =
             |t: &Trial, c: &SignalChoice| signal_samples(t, c).map(|(tt, y)| coarse(t, tt, &y));
@@ -710,11 +1010,18 @@ impl AfoSegmenter {
         let mut tried = Vec::new();
         // (candidate, strength, velocity energy)
         let mut scored: Vec<(usize, f64, f64)> = Vec::new();
+        // Per candidate, the period in each trial when computed from the
+        // coarse velocity of a recorded column.
+        let mut found: Vec<Option<Vec<Option<Periodicity>>>> = Vec::new();
         for (ci, c) in candidates.iter().enumerate() {
             let mut total = 0.0;
             let mut energy = 0.0;
             let mut all = true;
+            let mut per_trial = Some(Vec::with_capacity(trials.len()));
             for (ti, t) in trials.iter().enumerate() {
+                if c.direction.is_some() || cols.get(ti).is_none() {
+                    per_trial = None;
+                }
                 let v = match (c.direction, cols.get(ti)) {
                     (Some(d), Some(cs)) => {
                         let n = cs.iter().map(|c| c.velocity.len()).min().unwrap_or(0);
@@ -734,11 +1041,16 @@ impl AfoSegmenter {
                     },
                 };
                 energy += v.0.iter().map(|x| x * x).sum::<f64>() / v.0.len().max(1) as f64;
-                match period(&v.0, v.1, PERIOD_RANGE.0, PERIOD_RANGE.1) {
+                let f = period(&v.0, v.1, PERIOD_RANGE.0, PERIOD_RANGE.1);
+                match f {
                     Some(p) => total += p.strength,
                     None => all = false,
                 }
+                if let Some(pt) = per_trial.as_mut() {
+                    pt.push(f);
+                }
             }
+            found.push(per_trial);
             let score = all.then(|| total / trials.len() as f64);
             tried.push((c.name.clone(), score));
             if let Some(sc) = score {
@@ -764,15 +1076,18 @@ impl AfoSegmenter {
                 )
             })
             .max_by(|a, b| a.1.total_cmp(&b.1));
-        let mut choice = match best {
-            Some((i, _)) => candidates.swap_remove(i),
-            None => SignalChoice::column(
-                // Nothing repeats: the per-trial analysis explains it.
-                "x",
+        let (mut choice, periods) = match best {
+            Some((i, _)) => (candidates.swap_remove(i), found.swap_remove(i)),
+            None => (
+                SignalChoice::column(
+                    // Nothing repeats: the per-trial analysis explains it.
+                    "x",
+                ),
+                found.swap_remove(0),
             ),
         };
         choice.tried = tried;
-        Ok(choice)
+        Ok((choice, periods))
     }
 
     /// The name of the signal used for all trials (see
@@ -793,6 +1108,17 @@ impl AfoSegmenter {
     /// `passes = 2`) a backward pass; keeps the locked cycles inside the
     /// windows.
     pub fn analyze(&self, trial: &Trial, choice: &SignalChoice) -> Result<TrialAnalysis> {
+        self.analyze_with(trial, choice, None)
+    }
+
+    /// [`AfoSegmenter::analyze`] with the period of the trial's coarse
+    /// velocity of the signal when already known (`found`).
+    fn analyze_with(
+        &self,
+        trial: &Trial,
+        choice: &SignalChoice,
+        found: Option<Option<Periodicity>>,
+    ) -> Result<TrialAnalysis> {
         let p = &self.params;
         let signal = choice.name.as_str();
         let tried = if choice.tried.is_empty() {
@@ -800,14 +1126,14 @@ impl AfoSegmenter {
         } else {
             format!("; signals tried: {}", choice.tried_text())
         };
-        let not_periodic = |why: String| {
-            Error::stage(
-                "segmenter",
-                format!(
-                    "signal `{signal}` of trial `{}` did not converge to a periodic motion; use `manual` or `dtw` ({why}{tried})",
-                    trial.name
-                ),
-            )
+        let not_periodic = |why: String| -> Error {
+            AfoError::NotPeriodic {
+                signal: signal.to_string(),
+                trial: trial.name.clone(),
+                why,
+                tried: tried.clone(),
+            }
+            .into()
         };
         let (st, col) = signal_samples(trial, choice).ok_or_else(|| {
             Error::Recipe(RecipeError::one(
@@ -835,7 +1161,8 @@ impl AfoSegmenter {
         }
         // Period and active windows from the coarse velocity.
         let cv = coarse(trial, st, &col);
-        let found = period(&cv.velocity, cv.rate, PERIOD_RANGE.0, PERIOD_RANGE.1);
+        let found =
+            found.unwrap_or_else(|| period(&cv.velocity, cv.rate, PERIOD_RANGE.0, PERIOD_RANGE.1));
         let hint = match (p.frequency_hint_hz, found) {
             (Some(h), _) => h,
             (None, Some(f)) => 1.0 / f.period_s,
@@ -893,13 +1220,15 @@ impl AfoSegmenter {
         let mut forward = (0, 0);
         let mut best_error = f64::INFINITY;
         let mut window_notes = Vec::new();
-        // Learning: one forward pass over the windows joined end to end
-        // learns the shape (Fourier series) and frequency, so that each
-        // window, however short, starts from a learned oscillator.
+        // Learning: one forward pass over the windows joined end to end (at
+        // most their first `LEARN_PERIODS` periods) learns the shape
+        // (Fourier series) and frequency, so that each window, however
+        // short, starts from a learned oscillator.
         let learned = if windows.len() > 1 {
             let joined: Vec<f64> = windows
                 .iter()
                 .flat_map(|w| u[idx(w[0])..=idx(w[1])].iter().copied())
+                .take((LEARN_PERIODS * period_s * rate).ceil() as usize)
                 .collect();
             let cfg = AfoConfig::scaled(hint, p.coupling, p.learning_rate, p.harmonics);
             let mut afo = Afo::new(cfg);
@@ -918,6 +1247,9 @@ impl AfoSegmenter {
             // (then the smallest error) is used.
             let i0 = idx(w[0] - if learned.is_some() { 0.0 } else { period_s });
             let i1 = idx(w[1] + period_s);
+            let phi0 = learned
+                .as_ref()
+                .map_or(0.0, |l| best_start_phase(l, &u[i0..=i1], dt));
             let run = |shift: f64| {
                 self.run_window(
                     &u[i0..=i1],
@@ -925,7 +1257,7 @@ impl AfoSegmenter {
                     hint,
                     dt,
                     b,
-                    learned.as_ref().map(|l| (l, shift)),
+                    learned.as_ref().map(|l| (l, phi0 + shift)),
                 )
             };
             let first = run(0.0);
@@ -956,6 +1288,7 @@ impl AfoSegmenter {
                     w[0], w[1], r.forward.1, r.forward.0, p.window_cycles
                 ));
             }
+            let range = window_range(&y, a, dt, w);
             for mut c in r.kept {
                 let dur = c.end - c.start;
                 if !(0.5 * period_s..=1.6 * period_s).contains(&dur) {
@@ -970,8 +1303,8 @@ impl AfoSegmenter {
                 }
                 if p.snap {
                     let r = 0.25 * period_s;
-                    c.start = snap(&y, a, dt, c.start, r, w, p.start_at, true);
-                    c.end = snap(&y, a, dt, c.end, r, w, p.start_at, false);
+                    c.start = snap(&y, a, dt, c.start, r, w, p.start_at, range);
+                    c.end = snap(&y, a, dt, c.end, r, w, p.start_at, range);
                 }
                 if c.start >= w[0] - 1e-9 && c.end <= w[1] + 1e-9 && c.end > c.start {
                     kept.push(c);
@@ -1015,7 +1348,41 @@ impl AfoSegmenter {
             }
             clean.push(c);
         }
-        let kept = clean;
+        let mut kept = clean;
+        // A cut with no cycle next to it is next to a rest (or an approach
+        // or retreat): moved to the onset of the power law the motion leaves
+        // (or reaches) its extreme with ([`rest_onset`]).
+        if p.snap {
+            let gap = 0.1 * period_s;
+            for i in 0..kept.len() {
+                let w = windows
+                    .iter()
+                    .find(|w| kept[i].start >= w[0] - 1e-9 && kept[i].end <= w[1] + 1e-9)
+                    .copied()
+                    .unwrap_or([a, b]);
+                let r = 0.25 * period_s;
+                if i == 0 || kept[i - 1].end < kept[i].start - gap {
+                    let lo = if i == 0 {
+                        w[0]
+                    } else {
+                        kept[i - 1].end.max(w[0])
+                    };
+                    let t = rest_onset(&y, a, dt, kept[i].start, r, &w, p.start_at, true);
+                    let hi = kept[i].end - 0.5 * period_s;
+                    if lo <= hi {
+                        kept[i].start = t.max(lo).min(hi);
+                    }
+                }
+                if i + 1 == kept.len() || kept[i + 1].start > kept[i].end + gap {
+                    let hi = kept.get(i + 1).map_or(w[1], |n| n.start.min(w[1]));
+                    let t = rest_onset(&y, a, dt, kept[i].end, r, &w, p.start_at, false);
+                    let lo = kept[i].start + 0.5 * period_s;
+                    if lo <= hi {
+                        kept[i].end = t.max(lo).min(hi);
+                    }
+                }
+            }
+        }
         if kept.is_empty() {
             let err = if best_error.is_finite() {
                 format!("smallest relative prediction error of a cycle {best_error:.2}, error_tolerance = {}", p.error_tolerance)
@@ -1064,6 +1431,7 @@ impl AfoSegmenter {
         t_end: f64,
         init: Option<(&Afo, f64)>,
     ) -> WindowCycles {
+        // `init`: a learned oscillator and the phase to start it at.
         let p = &self.params;
         let n = u.len();
         let cfg = AfoConfig::scaled(hint, p.coupling, p.learning_rate, p.harmonics);
@@ -1071,28 +1439,12 @@ impl AfoSegmenter {
         let delta = p.start_at.delta();
         let to_time = |pos: f64| (t0 + pos * dt).clamp(t0, t_end);
         let mut fwd = Afo::new(cfg);
-        if let Some((s, shift)) = init {
-            // The learned series at the phase that best predicts the
-            // window's first period (64 trial phases).
-            // The learned series at the phase (of 64) that best predicts
-            // the window's first period.
-            let len = (((TAU / s.omega()) / dt) as usize).clamp(1, n);
-            let step = (len / 150).max(1);
-            let mut best = (f64::INFINITY, 0.0, s.omega());
-            for f in [1.0] {
-                let omega = f * s.omega();
-                for j in 0..64 {
-                    let phi0 = TAU * j as f64 / 64.0;
-                    let e: f64 = (0..len)
-                        .step_by(step)
-                        .map(|k| (u[k] - s.predict(phi0 + omega * k as f64 * dt)).powi(2))
-                        .sum();
-                    if e < best.0 {
-                        best = (e, phi0, omega);
-                    }
-                }
-            }
-            fwd.set_state(best.1 + shift, best.2, s.alpha(), s.beta());
+        // A learned oscillator is locked from its first cycle: its cycles
+        // are kept from the start, not only after the first window of
+        // locked cycles.
+        let learned = init.is_some();
+        if let Some((s, phi0)) = init {
+            fwd.set_state(phi0, s.omega(), s.alpha(), s.beta());
         }
         let res = run_pass(&mut fwd, u, dt, delta, &criteria);
         let best_error = res
@@ -1141,7 +1493,9 @@ impl AfoSegmenter {
         let converged_at = t0 + conv as f64 * dt;
         let mut kept: Vec<Cycle> = forward
             .iter()
-            .filter(|c| c.locked && c.end > c.start && c.start >= converged_at - 0.5 * dt)
+            .filter(|c| {
+                c.locked && c.end > c.start && (learned || c.start >= converged_at - 1.5 * dt)
+            })
             .copied()
             .collect();
         let mut rejected = unlocked(&forward);
@@ -1222,14 +1576,15 @@ impl AfoSegmenter {
 
     /// The segmentation of every trial with its report.
     pub fn report(&self, trials: &[Trial]) -> Result<SegmentationReport> {
-        let choice = self.choose(trials)?;
+        let (choice, periods) = self.choose_with_periods(trials)?;
         let mut out = SegmentationReport {
             method: "afo".into(),
             quality: "relative prediction error rms(e)/std(u) of the cycle".into(),
             trials: Vec::with_capacity(trials.len()),
         };
-        for t in trials {
-            let a = self.analyze(t, &choice)?;
+        for (i, t) in trials.iter().enumerate() {
+            let found = periods.as_ref().and_then(|p| p.get(i).copied());
+            let a = self.analyze_with(t, &choice, found)?;
             let periodic = back_to_back(&a.segments);
             out.trials.push(TrialSegmentation {
                 trial: t.name.clone(),
@@ -1360,5 +1715,45 @@ taskframe_core::inventory::submit! {
         summary: "adaptive frequency oscillator with adaptive Fourier series: cuts at each phase wrap after convergence",
         params: PARAM_DOCS,
         build,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The closed form of [`best_start_phase`] picks the phase the direct
+    /// sum `Σ (u_k − ŷ(φ₀ + Ω k dt))²` over 64 phases picks, and its error
+    /// values agree.
+    #[test]
+    fn start_phase_matches_the_direct_search() {
+        let mut s = Afo::new(AfoConfig::scaled(1.3, 30.0, 2.0, 5));
+        let alpha = [0.1, 0.8, -0.2, 0.05, 0.0, 0.02];
+        let beta = [0.0, 0.5, 0.3, -0.1, 0.04, 0.0];
+        s.set_state(0.0, TAU * 1.3, &alpha, &beta);
+        let dt = 1.0 / 200.0;
+        for shift in [0.3, 2.0, 4.4] {
+            let u: Vec<f64> = (0..400)
+                .map(|k| {
+                    s.predict(shift + TAU * 1.3 * k as f64 * dt)
+                        + 0.05 * ((k * 7919 % 13) as f64 / 13.0 - 0.5)
+                })
+                .collect();
+            let len = ((TAU / s.omega()) / dt) as usize;
+            let direct = |phi0: f64| -> f64 {
+                (0..len)
+                    .map(|k| (u[k] - s.predict(phi0 + s.omega() * k as f64 * dt)).powi(2))
+                    .sum()
+            };
+            let best = (0..64)
+                .map(|j| TAU * j as f64 / 64.0)
+                .min_by(|a, b| direct(*a).total_cmp(&direct(*b)))
+                .unwrap();
+            let got = best_start_phase(&s, &u, dt);
+            assert!((got - best).abs() < 1e-12, "{got} vs {best}");
+            // Within half a grid step of the true shift.
+            let off = wrap(got - shift);
+            assert!(off.min(TAU - off) <= TAU / 128.0 + 1e-9, "{got} vs {shift}");
+        }
     }
 }

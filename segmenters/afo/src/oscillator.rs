@@ -220,22 +220,22 @@ impl Afo {
                 wrapped: false,
             };
         }
-        let m = self.cfg.harmonics;
+        let m = self.cfg.harmonics.min(MAX_HARMONICS);
         let (s1, c1) = (self.sin_phi, self.cos_phi);
         // cos(hφ), sin(hφ) for h = 1..=M by angle addition, in two
         // independent chains (odd and even h, each advancing by 2φ) to halve
-        // the dependency latency.
-        let mut cs = [0.0; MAX_HARMONICS + 2];
-        let mut sn = [0.0; MAX_HARMONICS + 2];
+        // the dependency latency; computed again (the same operations, so
+        // the same values) for the update instead of being stored.
         let c2 = c1 * c1 - s1 * s1;
         let s2 = 2.0 * s1 * c1;
+        let (mut ya, mut yb) = (self.alpha[0], 0.0);
         let (mut ca, mut sa, mut cb, mut sb) = (c1, s1, c2, s2);
         let mut h = 1;
         while h <= m {
-            cs[h] = ca;
-            sn[h] = sa;
-            cs[h + 1] = cb;
-            sn[h + 1] = sb;
+            ya += self.alpha[h] * ca + self.beta[h] * sa;
+            if h < m {
+                yb += self.alpha[h + 1] * cb + self.beta[h + 1] * sb;
+            }
             let can = ca * c2 - sa * s2;
             sa = sa * c2 + ca * s2;
             ca = can;
@@ -244,23 +244,26 @@ impl Afo {
             cb = cbn;
             h += 2;
         }
-        let (mut ya, mut yb) = (self.alpha[0], 0.0);
-        let mut h = 1;
-        while h < m {
-            ya += self.alpha[h] * cs[h] + self.beta[h] * sn[h];
-            yb += self.alpha[h + 1] * cs[h + 1] + self.beta[h + 1] * sn[h + 1];
-            h += 2;
-        }
-        if h == m {
-            ya += self.alpha[h] * cs[h] + self.beta[h] * sn[h];
-        }
         let yhat = ya + yb;
         let e = u - yhat;
         let ge = self.cfg.learning_rate * e * dt;
         self.alpha[0] += ge;
-        for h in 1..=m {
-            self.alpha[h] += ge * cs[h];
-            self.beta[h] += ge * sn[h];
+        let (mut ca, mut sa, mut cb, mut sb) = (c1, s1, c2, s2);
+        let mut h = 1;
+        while h <= m {
+            self.alpha[h] += ge * ca;
+            self.beta[h] += ge * sa;
+            if h < m {
+                self.alpha[h + 1] += ge * cb;
+                self.beta[h + 1] += ge * sb;
+            }
+            let can = ca * c2 - sa * s2;
+            sa = sa * c2 + ca * s2;
+            ca = can;
+            let cbn = cb * c2 - sb * s2;
+            sb = sb * c2 + cb * s2;
+            cb = cbn;
+            h += 2;
         }
         let es = e * s1;
         let dphi = dt * (self.omega - self.cfg.k_phase * es);

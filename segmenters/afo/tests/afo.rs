@@ -301,7 +301,16 @@ fn non_periodic_signals_fail_with_a_clear_error() {
                 tr.name
             );
             assert!(msg.contains(&want), "{msg}");
+            assert!(msg.starts_with("segmenter: signal `x`"), "{msg}");
             assert!(matches!(e, Error::Stage { .. }));
+            // The typed error is kept as the source, with the same text.
+            let src = std::error::Error::source(&e).expect("a source");
+            let afo = src.downcast_ref::<AfoError>().expect("an AfoError");
+            assert!(
+                matches!(afo, AfoError::NotPeriodic { trial, .. } if *trial == tr.name),
+                "{afo:?}"
+            );
+            assert_eq!(msg, format!("segmenter: {afo}"));
         }
     }
 }
@@ -422,4 +431,32 @@ fn the_state_is_plain_data() {
     fn copy<T: Copy>() {}
     copy::<Afo>();
     copy::<ConvergenceMonitor>();
+}
+
+#[test]
+fn without_the_motion_axes_the_automatic_signal_choice_fails_with_a_typed_error() {
+    let mut t = trial("only-x", &clock(100.0, 20.0), |t| (TAU * 0.8 * t).sin());
+    let mut motion = taskframe_core::trial::Stream::with_names(&["x"]);
+    for (k, &tt) in t.motion.t.clone().iter().enumerate() {
+        motion.push(tt, &[t.motion.column("x").unwrap()[k]]);
+    }
+    t.motion = motion;
+    let e = AfoSegmenter::new(AfoParams::default())
+        .choose(std::slice::from_ref(&t))
+        .unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "segmenter: afo: not every trial has the motion columns x, y, z; set `signal`"
+    );
+    let src = std::error::Error::source(&e).expect("a source");
+    assert_eq!(
+        src.downcast_ref::<AfoError>(),
+        Some(&AfoError::NoMotionAxes)
+    );
+    // With `signal` set, the column is used.
+    let s = AfoSegmenter::new(AfoParams {
+        signal: Some("x".into()),
+        ..AfoParams::default()
+    });
+    assert_eq!(s.choose_signal(std::slice::from_ref(&t)).unwrap(), "x");
 }

@@ -2,10 +2,10 @@
 //! retreat (`[data.realism]`), rests between groups of strokes and a ±30 %
 //! spread of the stroke durations (`[data.timing]`): every segment is one
 //! repetition (nothing outside the active windows, no split, no merge),
-//! both ends within 10 % of its duration (15 % next to a rest, see
-//! `score_segments`); at most one of 15 strokes per trial is missed (measured:
-//! 117 of 120; the miss is the first or last stroke of a group, where the
-//! oscillator has not locked yet).
+//! every repetition is found (measured: 120 of 120) and both ends lie within
+//! 10 % of its duration, also next to a rest, where `score_segments` would
+//! allow 15 % (measured worst: 8.4 %, an end into a rest; the cut there is
+//! the onset of the power law the stroke reaches its extreme with).
 
 use taskframe_core::plugin::Segmenter;
 use taskframe_core::segmentation::check_segments;
@@ -36,6 +36,9 @@ fn defaults_find_the_strokes_of_wiping_and_sawing_with_approach_rests_and_spread
                 let segs: Vec<[f64; 2]> = r.segments.iter().map(|s| [s.start, s.end]).collect();
                 let truth = t.bounds.as_ref().unwrap();
                 let (bad, n, worst) = score_segments(&name, &segs, truth, 0.1, 0.15);
+                // Measured worst 8.4 %: 10 % next to a rest too.
+                let (strict, _, _) = score_segments(&name, &segs, truth, 0.1, 0.1);
+                problems.extend(strict);
                 println!(
                     "{name}: {n} of {} found, worst end error {:.1} %",
                     truth.len(),
@@ -44,8 +47,8 @@ fn defaults_find_the_strokes_of_wiping_and_sawing_with_approach_rests_and_spread
                 problems.extend(bad);
                 found += n;
                 total += truth.len();
-                // Measured: at most one stroke of 15 missed per trial.
-                if n + 1 < truth.len() {
+                // Measured: every stroke found.
+                if n < truth.len() {
                     problems.push(format!("{name}: only {n} of {} found", truth.len()));
                 }
                 assert!(!r.active.is_empty(), "{name}: no active window");
@@ -54,6 +57,7 @@ fn defaults_find_the_strokes_of_wiping_and_sawing_with_approach_rests_and_spread
         }
     }
     assert!(problems.is_empty(), "{}", problems.join("\n"));
-    // Measured 117 of 120.
+    // Measured 120 of 120.
     assert!(found * 100 >= 97 * total, "{found} of {total}");
+    assert_eq!(found, total);
 }

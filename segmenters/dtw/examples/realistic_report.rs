@@ -7,7 +7,8 @@
 //!
 //! Diagnostics: `DTW_THRESHOLD=…` and `DTW_FORCE=…` override `threshold` and
 //! `min_force_correlation`; `DTW_ALL=1` lists every segment, not only those
-//! with an end more than 10 % off.
+//! with an end more than 10 % off; `DTW_SEEDS=3,5` other simulator seeds
+//! than 7 and 11.
 
 use taskframe_core::plugin::Segmenter;
 use taskframe_data_simulated::scenarios::realistic_segmentation;
@@ -16,7 +17,11 @@ use taskframe_segmenter_dtw::segmenter::{DtwParams, DtwSegmenter};
 
 fn main() {
     for task in [Task::Wiping, Task::Sawing, Task::Drilling] {
-        for seed in [7, 11] {
+        let seeds: Vec<u64> = std::env::var("DTW_SEEDS")
+            .ok()
+            .map(|v| v.split(',').filter_map(|x| x.trim().parse().ok()).collect())
+            .unwrap_or_else(|| vec![7, 11]);
+        for &seed in &seeds {
             let trials = simulate(&realistic_segmentation(task, seed));
             let mut params = DtwParams::default();
             if let Some(v) = std::env::var("DTW_THRESHOLD")

@@ -5,7 +5,10 @@
 //! 1. Every channel (motion and force) is put on a coarse clock
 //!    ([`Coarse`], 8–25 Hz) and differentiated; the period `P` of each is
 //!    the first major peak of the autocorrelation of its velocity
-//!    ([`period`]); the channel with the strongest peak gives `P`.
+//!    ([`fast_period`]); the channel with the strongest peak gives `P`,
+//!    unless another channel repeats at about `2P` with at least 70 % of
+//!    its strength: then that one (the strongest channel was a second
+//!    harmonic, e.g. a saw's height along a curved kerf).
 //! 2. The active windows ([`active_windows`]) of that channel are where the
 //!    motion is energetic and repeats with lag `P ± 40 %`; approach,
 //!    retreat and long rests are outside.
@@ -36,7 +39,7 @@
 //!    cycle: cycles then start at a fixed feature of the motion, as `afo`'s
 //!    default `start_at = "maximum"`.
 
-use taskframe_core::segmentation::{active_windows, coarse_rate, period, Coarse, Periodicity};
+use taskframe_core::segmentation::{active_windows, coarse_rate, Coarse, Periodicity};
 use taskframe_core::Trial;
 
 /// Shortest and longest period searched, s.
@@ -80,6 +83,37 @@ fn coarse_of(t: &Trial, name: &str) -> Option<Coarse> {
     Some(Coarse::new(tt, y, a, b, coarse_rate(b - a)))
 }
 
+/// `Σ a_k b_k` with eight independent partial sums (so that it
+/// vectorises; the sum differs from the serial one by rounding only).
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0f64; 8];
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in ca.zip(cb) {
+        for k in 0..8 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    acc.iter().sum::<f64>() + tail
+}
+
+/// [`taskframe_core::segmentation::period`] (the same rule: the first local maximum of the normalised
+/// autocorrelation `ρ(L) = Σ v_k v_{k+L} / Σ v_k²` after its first zero
+/// that reaches half the largest value beyond it, parabolic refinement,
+/// strength at least [`taskframe_core::segmentation::MIN_STRENGTH`]) with
+/// the lag sums computed with eight partial sums: the autocorrelation of every channel
+/// of a 10-minute recording is most of the discovery's time otherwise.
+pub fn fast_period(v: &[f64], rate: f64, min_s: f64, max_s: f64) -> Option<Periodicity> {
+    taskframe_core::segmentation::period_with(v, rate, min_s, max_s, dot)
+}
+
 /// Every channel's coarse signal and period over one trial, computed once
 /// and shared by discovery and the active windows (each costs a pass over
 /// the channel's samples and an autocorrelation).
@@ -88,6 +122,9 @@ pub struct Analysis {
     names: Vec<String>,
     coarse: Vec<Option<Coarse>>,
     periods: Vec<Option<Periodicity>>,
+    /// The active windows of the best channel ([`Analysis::windows`]),
+    /// computed once.
+    windows: std::cell::OnceCell<Vec<[usize; 2]>>,
 }
 
 impl Analysis {
@@ -98,14 +135,43 @@ impl Analysis {
             .iter()
             .map(|k| {
                 k.as_ref()
-                    .and_then(|k| period(&k.velocity, k.rate, PERIOD_RANGE.0, PERIOD_RANGE.1))
+                    .and_then(|k| fast_period(&k.velocity, k.rate, PERIOD_RANGE.0, PERIOD_RANGE.1))
             })
             .collect();
         Analysis {
             names: channels.to_vec(),
             coarse,
             periods,
+            windows: std::cell::OnceCell::new(),
         }
+    }
+
+    /// The active windows ([`active_windows`], coarse samples) of the
+    /// channel of [`Analysis::best`] at its period; empty without a period.
+    pub fn windows(&self) -> &[[usize; 2]] {
+        self.windows.get_or_init(|| match self.best_index() {
+            Some(i) => {
+                let (k, p) = (
+                    self.coarse[i].as_ref().expect("a period has a signal"),
+                    self.periods[i].expect("set"),
+                );
+                active_windows(&k.velocity, p.period_s * k.rate)
+            }
+            None => Vec::new(),
+        })
+    }
+
+    /// The active windows of [`Analysis::windows`] in s, widened by a
+    /// quarter period on each side, as [`trial_windows`].
+    pub fn windows_s(&self) -> Vec<[f64; 2]> {
+        let Some(i) = self.best_index() else {
+            return Vec::new();
+        };
+        let (k, p) = (
+            self.coarse[i].as_ref().expect("a period has a signal"),
+            self.periods[i].expect("set"),
+        );
+        widen(k, &p, self.windows())
     }
 
     fn index(&self, name: &str) -> Option<usize> {
@@ -133,9 +199,13 @@ impl Analysis {
         })
     }
 
-    /// The channel whose velocity repeats most clearly, with its period
-    /// and coarse signal.
-    pub fn best(&self) -> Option<(String, Periodicity, Coarse)> {
+    /// The channel of [`Analysis::best`]: the strongest period, unless
+    /// that is a second harmonic. When another channel repeats at 1.7–2.3
+    /// times that period with at least 70 % of its strength, the strongest
+    /// such channel is taken: a repetition moves some channels at twice its
+    /// rate (a saw's height along a curved kerf, `z ∝ x²`, peaks at both
+    /// ends of every stroke), never at half of it.
+    fn best_index(&self) -> Option<usize> {
         let mut best: Option<usize> = None;
         for (i, p) in self.periods.iter().enumerate() {
             if let Some(p) = p {
@@ -144,7 +214,25 @@ impl Analysis {
                 }
             }
         }
-        best.map(|i| {
+        let b = best?;
+        let pb = self.periods[b].expect("set");
+        let fundamental = self
+            .periods
+            .iter()
+            .enumerate()
+            .filter_map(|(i, p)| p.map(|p| (i, p)))
+            .filter(|(_, p)| {
+                (1.7..=2.3).contains(&(p.period_s / pb.period_s)) && p.strength >= 0.7 * pb.strength
+            })
+            .max_by(|a, b| a.1.strength.total_cmp(&b.1.strength))
+            .map(|(i, _)| i);
+        Some(fundamental.unwrap_or(b))
+    }
+
+    /// The channel whose velocity repeats most clearly, with its period
+    /// and coarse signal.
+    pub fn best(&self) -> Option<(String, Periodicity, Coarse)> {
+        self.best_index().map(|i| {
             (
                 self.names[i].clone(),
                 self.periods[i].expect("set"),
@@ -213,9 +301,13 @@ pub fn trial_period(t: &Trial, channels: &[String]) -> Option<(String, Periodici
 /// The active windows of a trial, s, widened by a quarter period on each
 /// side (empty when none is found).
 pub fn trial_windows(k: &Coarse, p: &Periodicity) -> Vec<[f64; 2]> {
+    widen(k, p, &active_windows(&k.velocity, p.period_s * k.rate))
+}
+
+/// Windows `w` (coarse samples of `k`) in s, widened by a quarter period.
+fn widen(k: &Coarse, p: &Periodicity, w: &[[usize; 2]]) -> Vec<[f64; 2]> {
     let m = 0.25 * p.period_s;
-    active_windows(&k.velocity, p.period_s * k.rate)
-        .iter()
+    w.iter()
         .map(|w| {
             [
                 k.time(w[0]) - 0.5 / k.rate - m,
@@ -242,7 +334,7 @@ pub fn discover_with(t: &Trial, an: &Analysis, channels: &[String]) -> Result<Di
         ));
     };
     let pl = per.period_s * k.rate;
-    let wins = active_windows(&k.velocity, pl);
+    let wins = an.windows();
     let Some(&w) = wins.iter().max_by_key(|w| w[1] - w[0]) else {
         return Err(format!(
             "period {:.3} s (strength {:.2} on `{name}`) but no stretch where the motion is energetic and repeats for two periods",
@@ -424,7 +516,8 @@ pub fn discover_with(t: &Trial, an: &Analysis, channels: &[String]) -> Result<Di
 /// The low-force runs `low` (coarse samples) as contact rests between
 /// repetitions of period `pl` (coarse samples): at least three runs of at
 /// least `0.2 pl` whose consecutive midpoints are `0.6–1.4 pl` apart for
-/// at least 70 % of the pairs. Returns the two consecutive runs between
+/// at least 70 % of the pairs, the median repetition between them at least
+/// `0.3 pl` long. Returns the two consecutive runs between
 /// which the repetition is nearest the median one's duration, preferring
 /// pairs that do not start at
 /// the first run or end at the last (those border the approach and the
@@ -452,13 +545,20 @@ fn contact_pair(low: &[[usize; 2]], pl: f64) -> Option<([usize; 2], [usize; 2])>
     let mut bodies: Vec<f64> = (0..spacing.len()).map(body).collect();
     bodies.sort_by(f64::total_cmp);
     let median = bodies[bodies.len() / 2];
+    // A repetition between contact rests is a fair part of the period (a
+    // drill's push, hold and release about half of it); short bodies
+    // between long low-force runs are the dips of a continuous motion's
+    // force (a wiping stroke pressing less at one end).
+    if median < 0.3 * pl {
+        return None;
+    }
     let inner = if spacing.len() >= 3 {
         1..spacing.len() - 1
     } else {
         0..spacing.len()
     };
     let best = inner
-        .filter(|&j| (0.6 * pl..=1.4 * pl).contains(&spacing[j]))
+        .filter(|&j| (0.6 * pl..=1.4 * pl).contains(&spacing[j]) && body(j) >= 0.3 * pl)
         .min_by(|&a, &b| {
             (body(a) - median)
                 .abs()
@@ -499,9 +599,13 @@ pub fn snap_to_contact(
     if n < 3 || min_rest == 0 {
         return single(segs.len());
     }
+    // The two order statistics (selection, not a sort of the recording).
     let mut sorted = f[..n].to_vec();
-    sorted.sort_by(f64::total_cmp);
-    let q = |p: f64| sorted[((p * (n - 1) as f64) as usize).min(n - 1)];
+    let mut q = |p: f64| {
+        *sorted
+            .select_nth_unstable_by(((p * (n - 1) as f64) as usize).min(n - 1), f64::total_cmp)
+            .1
+    };
     let (lo, hi) = (q(0.05), q(0.995));
     if hi - lo <= 1e-9 * hi.abs().max(1.0) {
         return single(segs.len());
@@ -573,4 +677,41 @@ pub fn snap_to_contact(
         }
     }
     groups
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use taskframe_core::segmentation::period;
+
+    #[test]
+    fn fast_period_is_core_period_up_to_rounding() {
+        // A sine with a slow drift and xorshift noise, and pure noise.
+        let mut s = 88172645463325252u64;
+        let mut noise = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let v: Vec<f64> = (0..5003)
+            .map(|k| (k as f64 * 0.13).sin() + 0.01 * k as f64 / 5003.0 + 0.3 * noise())
+            .collect();
+        let (a, b) = (
+            period(&v, 13.3, 0.2, 12.0),
+            fast_period(&v, 13.3, 0.2, 12.0),
+        );
+        let (a, b) = (a.unwrap(), b.unwrap());
+        assert!((a.period_s - b.period_s).abs() < 1e-9, "{a:?} {b:?}");
+        assert!(
+            (a.period_s - std::f64::consts::TAU / 0.13 / 13.3).abs() < 0.05,
+            "{a:?}"
+        );
+        assert!((a.strength - b.strength).abs() < 1e-12);
+        let w: Vec<f64> = (0..3001).map(|_| noise()).collect();
+        assert_eq!(period(&w, 25.0, 0.2, 12.0), None);
+        assert_eq!(fast_period(&w, 25.0, 0.2, 12.0), None);
+        assert_eq!(fast_period(&[0.0; 500], 25.0, 0.2, 12.0), None);
+        assert_eq!(dot(&[1.0; 19], &[2.0; 19]), 38.0);
+    }
 }

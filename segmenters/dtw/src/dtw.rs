@@ -128,6 +128,46 @@ pub enum DtwError {
         /// Sample index.
         index: usize,
     },
+    /// The `dtw` segmenter was given no trial. (This and the next two
+    /// variants are the segmenter's own failures: their text is the whole
+    /// message of core's stage error, `segmenter: dtw: …`.)
+    #[error("dtw: no trials to segment")]
+    NoTrials,
+    /// Template discovery found nothing to use as the template.
+    #[error("dtw: no repetition found in trial `{trial}` to use as the template: {why} (tried: autocorrelation period of each channel's velocity, then the most repeated stretch at that period; set `template = [t_start, t_end]` or use `manual`)")]
+    NoTemplate {
+        /// The template trial.
+        trial: String,
+        /// What discovery tried and found.
+        why: String,
+    },
+    /// Every match of the template in a trial was rejected.
+    #[error("dtw: every match of the template in trial `{trial}` was rejected: {}{tried}", list_rejected(.rejected))]
+    AllRejected {
+        /// The trial.
+        trial: String,
+        /// The rejected matches with their reasons.
+        rejected: Vec<taskframe_core::segmentation::Rejected>,
+        /// How the template was found (empty for a given template), as
+        /// `; the template … was discovered at …`.
+        tried: String,
+    },
+}
+
+/// `[start, end] s reason` of each rejection, joined by `; `.
+fn list_rejected(r: &[taskframe_core::segmentation::Rejected]) -> String {
+    r.iter()
+        .map(|r| format!("[{:.2}, {:.2}] s {}", r.start, r.end, r.reason))
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// A stage error of stage `segmenter` with the [`DtwError`] as its source
+/// (text `segmenter: <the DtwError>`).
+impl From<DtwError> for taskframe_core::Error {
+    fn from(e: DtwError) -> Self {
+        taskframe_core::Error::caused("segmenter", e)
+    }
 }
 
 /// A multivariate series: `n` samples of `d` values, row-major

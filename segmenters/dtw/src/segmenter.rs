@@ -18,11 +18,19 @@
 //!    rotation, force, torque);
 //! 4. SPRING with squared cost, on block means of `q` samples
 //!    (`template_samples`), separately inside each active window and in
-//!    each stretch between them; each match refined at `rate_hz` in a
+//!    each stretch between them; inside an active window, every stretch
+//!    that no match covers and that could hold one is searched again on its
+//!    own (SPRING drops a repetition whose best path shares a sample with a
+//!    better neighbour), skipped when the envelope bound of the template
+//!    against it already exceeds the threshold; each match refined at
+//!    `rate_hz` in a
 //!    corridor around its coarse path ([`crate::subsequence`]), and with a
 //!    discovered template in continuous motion its ends moved to the
 //!    nearest maximum of the template's feature channel (docs: "Coarse to
-//!    fine"). A match is accepted when its normalised (on the coarse
+//!    fine"; an end into a rest to where the motion leaves the maximum's
+//!    band, `snap_to_maxima`); neighbours that overlap after refinement
+//!    are cut in the middle of the overlap. A match is accepted when its
+//!    normalised (on the coarse
 //!    clock: m and S of the decimated template)
 //!    distance `δ = D / (m · S)` is at most `threshold`, where
 //!    `S = (1/m) Σ_i ‖ŷ_i − mean ŷ‖²` is the template's self-scale (its
@@ -43,7 +51,7 @@ use taskframe_core::trial::Stream;
 use taskframe_core::{Axis, Error, RecipeError, Segment, Trial};
 
 use crate::discover::Analysis;
-use crate::dtw::{warping_path_nd, Cost, Options, Series};
+use crate::dtw::{warping_path_nd, Cost, DtwError, Options, Series};
 use crate::spring::{Spring, SpringOptions};
 use crate::subsequence::Corridor;
 
@@ -369,7 +377,7 @@ impl DtwSegmenter {
     pub fn find_report(&self, trials: &[Trial]) -> Result<(Vec<Vec<Found>>, SegmentationReport)> {
         let p = &self.params;
         if trials.is_empty() {
-            return Err(Error::stage("segmenter", "dtw: no trials to segment"));
+            return Err(DtwError::NoTrials.into());
         }
         let ti =
             match &p.template_trial {
@@ -422,7 +430,12 @@ impl DtwSegmenter {
         let mut analyses: Vec<Option<Analysis>> = vec![None; trials.len()];
         let [ts, te] = match p.template {
             Some(b) => b,
-            None => match tt.bounds.as_ref().and_then(|b| b.first()).filter(|_| p.template_from_bounds) {
+            None => match tt
+                .bounds
+                .as_ref()
+                .and_then(|b| b.first())
+                .filter(|_| p.template_from_bounds)
+            {
                 Some(b) => *b,
                 None => match crate::discover::discover_with(
                     tt,
@@ -435,13 +448,11 @@ impl DtwSegmenter {
                         t
                     }
                     Err(why) => {
-                        return Err(Error::stage(
-                            "segmenter",
-                            format!(
-                                "dtw: no repetition found in trial `{}` to use as the template: {why} (tried: autocorrelation period of each channel's velocity, then the most repeated stretch at that period; set `template = [t_start, t_end]` or use `manual`)",
-                                tt.name
-                            ),
-                        ))
+                        return Err(DtwError::NoTemplate {
+                            trial: tt.name.clone(),
+                            why,
+                        }
+                        .into())
                     }
                 },
             },
@@ -711,14 +722,9 @@ impl DtwSegmenter {
             }
             };
             let (period_s, windows) = if p.active_only {
-                match analyses[k]
-                    .get_or_insert_with(|| Analysis::new(trial, &channels))
-                    .best()
-                {
-                    Some((_, per, kc)) => (
-                        Some(per.period_s),
-                        crate::discover::trial_windows(&kc, &per),
-                    ),
+                let an = analyses[k].get_or_insert_with(|| Analysis::new(trial, &channels));
+                match an.best() {
+                    Some((_, per, _)) => (Some(per.period_s), an.windows_s()),
                     None => (None, Vec::new()),
                 }
             } else {
@@ -751,7 +757,46 @@ impl DtwSegmenter {
             let mut found = Vec::new();
             let mut lowest = f64::INFINITY;
             for ([a, b], inside) in pieces {
-                let (f, low) = search(&zc[a * d..b * d], &tpl_c, spring_opts(self_c));
+                let (mut f, low) = search(&zc[a * d..b * d], &tpl_c, spring_opts(self_c));
+                if inside {
+                    // SPRING reports, among overlapping candidates, the
+                    // best only, and drops every cell that started inside
+                    // it: a repetition whose best path shares a sample
+                    // with a better neighbour is lost with the cells that
+                    // could still have matched it (Sakurai et al. 2007,
+                    // §4.3). Each stretch that no match covers and that
+                    // could hold one is searched again on its own.
+                    let slack = usize::from(q > 1);
+                    let opts = spring_opts(self_c);
+                    for _ in 0..2 {
+                        let mut more = Vec::new();
+                        let mut from = 0usize;
+                        for g in f
+                            .iter()
+                            .map(|x| [x.start, x.end + 1])
+                            .chain([[b - a, b - a]])
+                        {
+                            let (g0, g1) = (from.saturating_sub(slack), (g[0] + slack).min(b - a));
+                            let gap = &zc[(a + g0) * d..(a + g1) * d];
+                            if g1 >= g0 + opts.min_len
+                                && envelope_bound(gap, &tpl_c, d) <= opts.threshold
+                            {
+                                let (r, _) = search(gap, &tpl_c, opts);
+                                more.extend(r.into_iter().map(|mut x| {
+                                    x.start += g0;
+                                    x.end += g0;
+                                    x
+                                }));
+                            }
+                            from = from.max(g[1]);
+                        }
+                        if more.is_empty() {
+                            break;
+                        }
+                        f.extend(more);
+                        f.sort_by_key(|x| x.start);
+                    }
+                }
                 lowest = lowest.min(low);
                 found.extend(f.into_iter().map(|mut f| {
                     f.start += a;
@@ -818,6 +863,14 @@ impl DtwSegmenter {
                 };
                 let len = fe + 1 - fs;
                 if len < 2 {
+                    rejected.push(Rejected {
+                        start: clock[fs.min(n - 1)],
+                        end: clock[fe.min(n - 1)],
+                        reason: format!(
+                            "refined at rate_hz to fewer than two samples (normalised distance {:.3})",
+                            f.distance / norm_c
+                        ),
+                    });
                     continue;
                 }
                 let (start, end) = (clock[fs], clock[fe]);
@@ -944,20 +997,52 @@ impl DtwSegmenter {
                     segs = merged;
                 }
             }
+            // Matches found again in a stretch between two others
+            // (above) may share a few samples with a neighbour after the
+            // full-rate refinement: such neighbours are cut in the middle
+            // of their overlap (a match inside the previous one is
+            // dropped).
+            if segs
+                .windows(2)
+                .any(|w| w[1].segment.start < w[0].segment.end)
+            {
+                segs.sort_by(|a, b| a.segment.start.total_cmp(&b.segment.start));
+                let mut kept: Vec<Found> = Vec::with_capacity(segs.len());
+                for f in segs {
+                    match kept.last() {
+                        Some(l) if f.segment.end <= l.segment.end => rejected.push(Rejected {
+                            start: f.segment.start,
+                            end: f.segment.end,
+                            reason: format!(
+                                "inside the match [{:.2}, {:.2}] s (normalised distance {:.3})",
+                                l.segment.start, l.segment.end, f.distance
+                            ),
+                        }),
+                        _ => kept.push(f),
+                    }
+                }
+                let old: Vec<(f64, f64)> = kept
+                    .iter()
+                    .map(|f| (f.segment.start, f.segment.end))
+                    .collect();
+                for i in 1..kept.len() {
+                    let (pe, ns) = (kept[i - 1].segment.end, kept[i].segment.start);
+                    if ns < pe {
+                        let cut = 0.5 * (ns + pe);
+                        kept[i - 1].segment.end = cut;
+                        kept[i].segment.start = cut;
+                    }
+                }
+                remap_warps(&mut kept, old);
+                segs = kept;
+            }
             if segs.is_empty() {
-                return Err(Error::stage(
-                    "segmenter",
-                    format!(
-                        "dtw: every match of the template in trial `{}` was rejected: {}{}",
-                        trial.name,
-                        rejected
-                            .iter()
-                            .map(|r| format!("[{:.2}, {:.2}] s {}", r.start, r.end, r.reason))
-                            .collect::<Vec<_>>()
-                            .join("; "),
-                        tried()
-                    ),
-                ));
+                return Err(DtwError::AllRejected {
+                    trial: trial.name.clone(),
+                    rejected,
+                    tried: tried(),
+                }
+                .into());
             }
             let segments: Vec<Segment> = segs.iter().map(|f| f.segment.clone()).collect();
             report.trials.push(TrialSegmentation {
@@ -1023,7 +1108,13 @@ fn profile_correlation(tpl: &[f64], seg: &[f64], d: usize, cols: &[usize]) -> f6
 /// leaves or reaches a rest at its maximum, this is where the motion
 /// leaves or reaches the flat stretch, which a subsequence match, free to
 /// drop samples that cost little either way, otherwise places inside the
-/// eased part of the stroke. Consecutive segments that then overlap or
+/// eased part of the stroke. An end followed by a rest (the next segment
+/// starts at least a fifth of the duration later) goes to the last sample
+/// of that run within the tolerance instead: into a rest the motion is
+/// flat to fourth order at the maximum (ease `s + s² − s³`), so it enters
+/// the band 5–10 % of the stroke before it stops, and leaves it (drift,
+/// the hand settling) after (dips out of the band shorter than 3 % of the
+/// duration, noise, are crossed). Consecutive segments that then overlap or
 /// leave a gap shorter than a fifth of their duration (too short for a
 /// rest) share one cut, at the higher of the two maxima; the warp is
 /// mapped affinely onto the new ends.
@@ -1033,7 +1124,7 @@ fn snap_to_maxima(segs: &mut [Found], t: &[f64], y: &[f64]) {
         return;
     }
     let at = |v: f64| t[..n].partition_point(|&x| x < v).min(n - 1);
-    let snap = |v: f64, dur: f64, tol: f64| -> f64 {
+    let snap = |v: f64, dur: f64, tol: f64, late: bool| -> f64 {
         let r = 0.35 * dur;
         let (i0, i1) = (at(v - r), at(v + r));
         if i1 <= i0 {
@@ -1044,13 +1135,36 @@ fn snap_to_maxima(segs: &mut [Found], t: &[f64], y: &[f64]) {
         (i0..=i1)
             .filter(|&k| y[k] >= ext - tol)
             .min_by_key(|&k| k.abs_diff(k0))
+            .map(|mut k| {
+                // Across dips of the noise shorter than 3 % of the stroke.
+                let hop = ((0.03 * dur) / ((t[i1] - t[i0]) / (i1 - i0) as f64)).ceil() as usize;
+                if late {
+                    while let Some(j) = (k + 1..=(k + hop.max(1)).min(i1))
+                        .rev()
+                        .find(|&j| y[j] >= ext - tol)
+                    {
+                        k = j;
+                    }
+                }
+                k
+            })
             .map_or(v, |k| t[k])
     };
     let old: Vec<(f64, f64)> = segs
         .iter()
         .map(|f| (f.segment.start, f.segment.end))
         .collect();
-    for f in segs.iter_mut() {
+    // Ends into a rest before the next segment: the stroke eases into the
+    // maximum (flat to fourth order, the last 5–10 % within the noise),
+    // and ends where the motion leaves the maximum's tolerance band, not
+    // where it enters it.
+    let into_rest: Vec<bool> = (0..segs.len())
+        .map(|i| {
+            let (a, b) = old[i];
+            old.get(i + 1).is_some_and(|n| n.0 - b >= 0.2 * (b - a))
+        })
+        .collect();
+    for (f, late) in segs.iter_mut().zip(into_rest) {
         let s = &mut f.segment;
         let dur = s.end - s.start;
         let (a, b) = (at(s.start), at(s.end));
@@ -1060,8 +1174,8 @@ fn snap_to_maxima(segs: &mut [Found], t: &[f64], y: &[f64]) {
                 (l.min(*v), h.max(*v))
             });
         let tol = 0.002 * (hi - lo);
-        s.start = snap(s.start, dur, tol);
-        s.end = snap(s.end, dur, tol);
+        s.start = snap(s.start, dur, tol, false);
+        s.end = snap(s.end, dur, tol, late);
     }
     for i in 1..segs.len() {
         let (pe, ns) = (segs[i - 1].segment.end, segs[i].segment.start);
@@ -1118,6 +1232,45 @@ fn block_means(z: &[f64], d: usize, q: usize) -> Vec<f64> {
         o.iter_mut().for_each(|v| *v *= w);
     }
     out
+}
+
+/// A lower bound of the DTW cost (squared local cost) of template `tpl`
+/// (m × d) against any subsequence of `x` (n × d): every template sample is
+/// matched to at least one sample of the subsequence, whose channel `c`
+/// lies in `[lo_c, hi_c]`, the range of `x`'s channel `c`, so
+/// `D ≥ Σ_i Σ_c dist(y_ic, [lo_c, hi_c])²` (the envelope bound of LB_Keogh,
+/// Keogh and Ratanamahatana 2005, with one envelope for the whole
+/// stretch). A rest is a narrow envelope: its bound alone exceeds the
+/// threshold, and the stretch need not be searched. +∞ for an empty `x`.
+fn envelope_bound(x: &[f64], tpl: &[f64], d: usize) -> f64 {
+    if x.is_empty() {
+        return f64::INFINITY;
+    }
+    let mut lo = vec![f64::INFINITY; d];
+    let mut hi = vec![f64::NEG_INFINITY; d];
+    for row in x.chunks_exact(d) {
+        for ((l, h), &v) in lo.iter_mut().zip(hi.iter_mut()).zip(row) {
+            *l = l.min(v);
+            *h = h.max(v);
+        }
+    }
+    tpl.chunks_exact(d)
+        .map(|row| {
+            row.iter()
+                .zip(lo.iter().zip(&hi))
+                .map(|(&y, (&l, &h))| {
+                    let e = if y < l {
+                        l - y
+                    } else if y > h {
+                        y - h
+                    } else {
+                        0.0
+                    };
+                    e * e
+                })
+                .sum::<f64>()
+        })
+        .sum()
 }
 
 /// Sum over the channels of the population variance of a row-major n × d
@@ -1518,5 +1671,44 @@ taskframe_core::inventory::submit! {
         summary: "repetitions of a template found by subsequence DTW (SPRING), warped onto the template's time axis",
         params: PARAMS,
         build,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dtw::distance_nd;
+
+    #[test]
+    fn envelope_bound_is_below_every_subsequence_dtw() {
+        // Two channels; brute force over every subsequence.
+        let x: Vec<f64> = (0..30)
+            .flat_map(|k| {
+                let t = k as f64 * 0.4;
+                [t.sin(), (0.7 * t).cos() + 0.1 * (k % 3) as f64]
+            })
+            .collect();
+        let tpl: Vec<f64> = (0..8)
+            .flat_map(|k| {
+                let t = k as f64 * 0.9;
+                [1.5 * t.sin(), t.cos() - 0.5]
+            })
+            .collect();
+        let lb = envelope_bound(&x, &tpl, 2);
+        let mut best = f64::INFINITY;
+        for a in 0..30 {
+            for b in a..30 {
+                let s = Series::new(&x[a * 2..(b + 1) * 2], 2).unwrap();
+                let t = Series::new(&tpl, 2).unwrap();
+                best = best.min(distance_nd(s, t, &Options::raw(Cost::Squared)).unwrap());
+            }
+        }
+        assert!(lb > 0.0 && lb <= best, "{lb} vs {best}");
+        // A flat stretch: the bound is the template's distance to the level.
+        let flat = vec![0.0; 20];
+        let lb = envelope_bound(&flat, &tpl, 2);
+        let exact: f64 = tpl.iter().map(|v| v * v).sum();
+        assert!((lb - exact).abs() < 1e-12);
+        assert_eq!(envelope_bound(&[], &tpl, 2), f64::INFINITY);
     }
 }

@@ -164,16 +164,29 @@ impl Corridor {
             let prev = &before[poff..];
             let back = &mut self.back[off..];
             let mut left = f64::INFINITY;
-            for j in lo..=hi {
-                let at = |jj: usize| -> f64 {
-                    if jj >= plo && jj <= phi {
-                        prev[jj - plo]
-                    } else {
-                        f64::INFINITY
-                    }
+            // Row i − 1 holds columns plo..=phi: `up` (column j) and
+            // `diag` (column j − 1) are read from it where they exist.
+            let prev = &prev[..phi + 1 - plo];
+            let cur = &mut cur[..hi + 1 - lo];
+            let back = &mut back[..hi + 1 - lo];
+            let xs = &x[lo * d..(hi + 1) * d];
+            for (k, ((cv, bv), xj)) in cur
+                .iter_mut()
+                .zip(back.iter_mut())
+                .zip(xs.chunks_exact(d))
+                .enumerate()
+            {
+                let j = lo + k;
+                let up = if j >= plo && j <= phi {
+                    prev[j - plo]
+                } else {
+                    f64::INFINITY
                 };
-                let diag = if j > 0 { at(j - 1) } else { f64::INFINITY };
-                let up = at(j);
+                let diag = if j > plo && j <= phi + 1 {
+                    prev[j - 1 - plo]
+                } else {
+                    f64::INFINITY
+                };
                 let (mut best, mut dir) = (diag, 1u8);
                 if up < best {
                     (best, dir) = (up, 2);
@@ -182,18 +195,17 @@ impl Corridor {
                     (best, dir) = (left, 3);
                 }
                 let v = if best.is_finite() {
-                    let xj = &x[j * d..(j + 1) * d];
                     let mut c = 0.0;
                     for (a, b) in xj.iter().zip(yi) {
                         let e = a - b;
                         c += e * e;
                     }
-                    back[j - lo] = dir;
+                    *bv = dir;
                     c + best
                 } else {
                     f64::INFINITY
                 };
-                cur[j - lo] = v;
+                *cv = v;
                 left = v;
             }
         }

@@ -10,6 +10,7 @@ use taskframe_core::segmentation::check_segments;
 use taskframe_core::{Error, Trial};
 use taskframe_data_simulated::scenarios::{realistic_segmentation, score_segments};
 use taskframe_data_simulated::{simulate, Task};
+use taskframe_segmenter_dtw::dtw::DtwError;
 use taskframe_segmenter_dtw::segmenter::{DtwParams, DtwSegmenter};
 use taskframe_segmenter_dtw::synth::{drilling_phases, DrillingSpec};
 
@@ -82,13 +83,24 @@ fn discovered_template_finds_every_push_of_synthetic_drilling() {
     }
 }
 
-/// `dtw` at its defaults on the realistic scenario of `task`: the problems
-/// found by [`score_segments`] (ends within 10 % of the repetition's
-/// duration, 15 % next to a rest), the repetitions found and in total.
-fn realistic_run(task: Task, max_missed: usize) -> (Vec<String>, usize, usize) {
+/// `dtw` at its defaults on the realistic scenario of `task` with the
+/// simulator's `seeds`: the problems found by [`score_segments`] (ends
+/// within 10 % of the repetition's duration, next to a rest too), the
+/// repetitions found and in total, and the worst end error as a fraction
+/// of the repetition's duration.
+fn realistic_run(task: Task, max_missed: usize) -> (Vec<String>, usize, usize, f64) {
+    realistic_seeds(task, max_missed, &[7, 11])
+}
+
+fn realistic_seeds(
+    task: Task,
+    max_missed: usize,
+    seeds: &[u64],
+) -> (Vec<String>, usize, usize, f64) {
     let mut problems = Vec::new();
     let (mut found, mut total) = (0, 0);
-    for seed in [7, 11] {
+    let mut worst_all: f64 = 0.0;
+    for &seed in seeds {
         let trials = realistic(task, seed);
         let seg = DtwSegmenter::new(DtwParams::default()).unwrap();
         let report = match seg.segment_report(&trials) {
@@ -103,13 +115,14 @@ fn realistic_run(task: Task, max_missed: usize) -> (Vec<String>, usize, usize) {
             let (a, b) = t.common_span();
             check_segments(&r.segments, a, b).unwrap();
             let truth = t.bounds.as_ref().unwrap();
-            let (bad, n, worst) = score_segments(&name, &spans(&r.segments), truth, 0.1, 0.15);
+            let (bad, n, worst) = score_segments(&name, &spans(&r.segments), truth, 0.1, 0.1);
             println!(
                 "{name}: {n} of {} found, worst end error {:.1} %",
                 truth.len(),
                 100.0 * worst
             );
             problems.extend(bad);
+            worst_all = worst_all.max(worst);
             if n + max_missed < truth.len() {
                 problems.push(format!("{name}: only {n} of {} found", truth.len()));
             }
@@ -119,30 +132,49 @@ fn realistic_run(task: Task, max_missed: usize) -> (Vec<String>, usize, usize) {
             total += truth.len();
         }
     }
-    (problems, found, total)
+    (problems, found, total, worst_all)
 }
 
 #[test]
 fn defaults_find_the_strokes_of_wiping_and_sawing_with_approach_rests_and_spread() {
-    // Measured: 116 of 120 strokes (three missed in one trial, one in
-    // another), every segment one stroke, none outside the active windows;
-    // interior ends within 10 %, ends next to a rest within 12 %.
+    // Measured: 119 of 120 strokes (the one missed eases into a rest and
+    // scores 1.10 against a template from the continuous strokes, above
+    // `threshold`), every segment one stroke, none outside the active
+    // windows; every end within 10 % (worst 9.6 %, next to a rest).
     let mut problems = Vec::new();
     let (mut found, mut total) = (0, 0);
+    let mut worst: f64 = 0.0;
     for task in [Task::Wiping, Task::Sawing] {
-        let (p, f, t) = realistic_run(task, 3);
+        let (p, f, t, w) = realistic_run(task, 1);
         problems.extend(p);
         found += f;
         total += t;
+        worst = worst.max(w);
     }
     assert!(problems.is_empty(), "{}", problems.join("\n"));
-    assert!(found * 100 >= 96 * total, "{found} of {total}");
+    assert!(found + 1 >= total, "{found} of {total}");
+    assert!(worst <= 0.1, "worst end error {:.1} %", 100.0 * worst);
+}
+
+#[test]
+fn sawing_whose_height_repeats_at_twice_the_stroke_rate_is_cut_per_stroke() {
+    // With these seeds the kerf height z (∝ x², two peaks per stroke) has
+    // the strongest autocorrelation, at half the stroke's period; the
+    // template is then taken at x's period (its second harmonic rule),
+    // not half a stroke. Measured: 60 of 60, worst end 8.2 %.
+    let (problems, found, total, worst) = realistic_seeds(Task::Sawing, 0, &[1, 4]);
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+    assert_eq!(found, total);
+    assert!(worst <= 0.1, "worst end error {:.1} %", 100.0 * worst);
 }
 
 #[test]
 fn defaults_find_every_push_of_simulated_drilling_with_approach_and_spread() {
-    let (problems, _, _) = realistic_run(Task::Drilling, 0);
+    let (problems, found, total, worst) = realistic_run(Task::Drilling, 0);
     assert!(problems.is_empty(), "{}", problems.join("\n"));
+    // Measured: 60 of 60, worst end 4.5 %.
+    assert_eq!(found, total);
+    assert!(worst <= 0.05, "worst end error {:.1} %", 100.0 * worst);
 }
 
 #[test]
@@ -174,6 +206,13 @@ fn a_recording_without_repetition_says_what_was_tried() {
     assert!(matches!(e, Error::Stage { .. }), "{msg}");
     assert!(msg.contains("no repetition found in trial `walk`"), "{msg}");
     assert!(msg.contains("autocorrelation"), "{msg}");
+    // The typed error is kept as the source, with the whole text.
+    let src = std::error::Error::source(&e).and_then(|s| s.downcast_ref::<DtwError>());
+    assert!(
+        matches!(src, Some(DtwError::NoTemplate { trial, .. }) if trial == "walk"),
+        "{src:?}"
+    );
+    assert_eq!(msg, format!("segmenter: {}", src.unwrap()));
 }
 
 proptest! {
@@ -197,4 +236,33 @@ proptest! {
             prop_assert!(check_segments(&segs[0], a, b).is_ok(), "{:?}", check_segments(&segs[0], a, b));
         }
     }
+}
+
+#[test]
+fn a_match_found_again_between_two_others_does_not_overlap_them() {
+    // A case proptest found (above): the stretch between two matches is
+    // searched again and its match, refined at full rate, reached into
+    // the previous one (segment 1 started at 4.12 s, segment 0 ended at
+    // 4.14 s); neighbours are now cut in the middle of their overlap.
+    let spec = DrillingSpec {
+        seed: 905,
+        reps: 7,
+        variability: 0.1146412248751781,
+        force_noise: 0.6365971442032513,
+        ..Default::default()
+    };
+    let (mut t, truth) = drilling_phases(&spec, "p");
+    t.bounds = None;
+    let segs = DtwSegmenter::new(DtwParams::default())
+        .unwrap()
+        .segment(&[t.clone()])
+        .unwrap();
+    let (a, b) = t.common_span();
+    check_segments(&segs[0], a, b).unwrap();
+    assert_eq!(segs[0].len(), truth.len());
+    println!(
+        "found {:?}\ntruth {:?}",
+        spans(&segs[0]),
+        truth.iter().map(|p| [p[0], p[3]]).collect::<Vec<_>>()
+    );
 }

@@ -1,11 +1,12 @@
-//! `taskframe record RECIPE --out DIR [--trials N]`: kinesthetic teaching
-//! (docs/kinesthetic.md). Connects like `taskframe run` with `[robot]
-//! plugin = "kuka-fri"` but only monitors (the client never commands
-//! motion), records what the robot measures
-//! ([`taskframe_robot_kuka_fri::record`]) and writes one trial directory
-//! per demonstration in the recording format (docs/recording-format.md),
-//! with `[segments]` from the recipe's segmenter, plus a `recipe.toml`
-//! that analyses them (`manual` segmentation) and runs the result.
+//! `taskframe record RECIPE --out DIR [--trials N]` for `[robot] plugin =
+//! "kuka-fri"`: kinesthetic teaching (docs/kinesthetic.md), registered as
+//! the `kuka-fri` recorder (core's [`Recorder`]), so the binary
+//! finds it by the recipe's robot plugin. Connects like `taskframe run`
+//! but only monitors (the client never commands motion), records what the
+//! robot measures ([`crate::record`]) and writes one trial directory per
+//! demonstration in the recording format (docs/recording-format.md), with
+//! `[segments]` from the recipe's segmenter, plus a `recipe.toml` that
+//! analyses them (`manual` segmentation) and runs the result.
 //!
 //! The cycle thread only fills a bounded channel; this module's writer
 //! thread builds the trials, segments and writes them. Each trial is
@@ -24,15 +25,109 @@ use taskframe_core::params::PluginParams;
 use taskframe_core::plugin::Segmenter;
 use taskframe_core::trial::{Emg, EmgKind, Stream};
 use taskframe_core::{recording, Error, Recipe, Trial};
-use taskframe_robot_kuka_fri::record::{
-    record_fri1, record_sunrise, Activity, Msg, RecordParams, Recorder, Sample, SessionEnd,
+
+use crate::record::{
+    record_fri1, record_sunrise, Activity, Msg, RecordParams, Recorder as SessionRecorder, Sample,
+    SessionEnd,
 };
-use taskframe_robot_kuka_fri::{FriClient, FriParams};
+use crate::{FriClient, FriParams};
+use taskframe_core::recorder::{RecordOptions, Recorder, Recording};
+use taskframe_core::registry::PluginEntry;
+
+/// Why `taskframe record` refused or failed, outside the FRI session and
+/// the recipe: each is core's `Error::Stage { stage: "record" }` with this
+/// error as its source (`record: <error>`).
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RecordCmdError {
+    /// `--out` has files.
+    #[error("{} exists and is not empty: record into a new or empty directory (nothing was overwritten)", .0.display())]
+    OutNotEmpty(PathBuf),
+    /// `--out` is a file.
+    #[error("{} is a file, not a directory: {source}", path.display())]
+    OutIsFile {
+        /// The `--out` path.
+        path: PathBuf,
+        /// The error of reading it as a directory.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The recipe has no `[robot]`.
+    #[error("{}: `taskframe record` needs a [robot] table with plugin = \"kuka-fri\"", .0.display())]
+    NoRobot(PathBuf),
+    /// `--trials 0`.
+    #[error("--trials must be at least 1")]
+    ZeroTrials,
+    /// The writer thread could not be started.
+    #[error("cannot start the writer thread: {0}")]
+    WriterThread(#[source] std::io::Error),
+    /// The writer thread panicked.
+    #[error("the writer thread panicked")]
+    WriterPanicked,
+    /// The written recipe could not be serialised.
+    #[error("recipe.toml: {0}")]
+    RecipeToml(#[source] toml::ser::Error),
+}
+
+impl From<RecordCmdError> for Error {
+    /// `record: <error>`, with the [`RecordCmdError`] kept as the source.
+    fn from(e: RecordCmdError) -> Self {
+        Error::caused("record", e)
+    }
+}
+
+/// The `kuka-fri` recorder: [`record`], its summary as the text, and a
+/// lost connection as [`Recording::lost`].
+struct FriRecorder;
+
+impl Recorder for FriRecorder {
+    fn record(
+        &self,
+        recipe_path: &Path,
+        out: &Path,
+        opts: &RecordOptions<'_>,
+    ) -> Result<Recording, Error> {
+        let s = record(
+            recipe_path,
+            out,
+            &Options {
+                trials: opts.trials,
+                quiet: opts.quiet,
+                stop: opts.stop,
+                keys: opts.keys.clone(),
+            },
+        )?;
+        let lost = match &s.end {
+            SessionEnd::Lost(m) => Some(format!(
+                "connection lost ({m}); {} completed trial(s) kept{}",
+                s.written.len(),
+                s.cut
+                    .as_ref()
+                    .map(|c| format!(", trial `{c}` was cut (kept apart in incomplete/)"))
+                    .unwrap_or_default()
+            )),
+            _ => None,
+        };
+        Ok(Recording {
+            text: s.text(out),
+            lost,
+        })
+    }
+}
+
+taskframe_core::inventory::submit! {
+    PluginEntry::<dyn Recorder> {
+        name: "kuka-fri",
+        summary: "kinesthetic teaching on a KUKA arm over FRI (Sunrise or FRI 1.x): monitors only, records pose, wrench (external-torque estimate or [robot.record.ft]) and EMG per demonstration (docs/kinesthetic.md)",
+        params: &[],
+        build: |_, _| Ok(Box::new(FriRecorder)),
+    }
+}
 
 /// The client of the recipe's controller family.
 enum Client {
     Sunrise(Box<FriClient>),
-    Fri1(Box<taskframe_robot_kuka_fri::fri1_client::Fri1Client>),
+    Fri1(Box<crate::fri1_client::Fri1Client>),
 }
 
 /// Options of one recording.
@@ -191,13 +286,7 @@ fn prepare_out(out: &Path) -> Result<bool, Error> {
     match std::fs::read_dir(out) {
         Ok(mut it) => {
             if it.next().is_some() {
-                return Err(Error::stage(
-                    "record",
-                    format!(
-                        "{} exists and is not empty: record into a new or empty directory (nothing was overwritten)",
-                        out.display()
-                    ),
-                ));
+                return Err(RecordCmdError::OutNotEmpty(out.to_path_buf()).into());
             }
             Ok(false)
         }
@@ -205,10 +294,11 @@ fn prepare_out(out: &Path) -> Result<bool, Error> {
             std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
             Ok(true)
         }
-        Err(e) if out.is_file() => Err(Error::stage(
-            "record",
-            format!("{} is a file, not a directory: {e}", out.display()),
-        )),
+        Err(e) if out.is_file() => Err(RecordCmdError::OutIsFile {
+            path: out.to_path_buf(),
+            source: e,
+        }
+        .into()),
         Err(e) => Err(Error::io(out, e)),
     }
 }
@@ -248,7 +338,7 @@ fn emg_source(
         }
     };
     let path = recipe.context.resolve(&e.file);
-    let stream = taskframe_data_recorded::read_stream(&path)?;
+    let stream = taskframe_recording::read_stream(&path)?;
     let mut mvc = Vec::new();
     for n in &stream.names {
         let v = e
@@ -275,13 +365,7 @@ fn emg_source(
 pub fn record(recipe_path: &Path, out: &Path, opts: &Options) -> Result<Summary, Error> {
     let recipe = Recipe::load(recipe_path)?;
     let Some(robot) = &recipe.robot else {
-        return Err(Error::stage(
-            "record",
-            format!(
-                "{}: `taskframe record` needs a [robot] table with plugin = \"kuka-fri\"",
-                recipe_path.display()
-            ),
-        ));
+        return Err(RecordCmdError::NoRobot(recipe_path.to_path_buf()).into());
     };
     if robot.plugin != "kuka-fri" {
         let mut e = robot.params.error(
@@ -301,7 +385,7 @@ pub fn record(recipe_path: &Path, out: &Path, opts: &Options) -> Result<Summary,
     let mut rp = record_params(&robot.params)?;
     if let Some(n) = opts.trials {
         if n == 0 {
-            return Err(Error::stage("record", "--trials must be at least 1"));
+            return Err(RecordCmdError::ZeroTrials.into());
         }
         rp.trials = Some(n);
     }
@@ -322,12 +406,10 @@ pub fn record(recipe_path: &Path, out: &Path, opts: &Options) -> Result<Summary,
         f.start().map_err(|e| Error::caused("record", e))?;
     }
     let mut client = if fri1 {
-        Client::Fri1(Box::new(
-            taskframe_robot_kuka_fri::fri1_client::Fri1Client::from_params_in(
-                &robot.params,
-                &recipe.context,
-            )?,
-        ))
+        Client::Fri1(Box::new(crate::fri1_client::Fri1Client::from_params_in(
+            &robot.params,
+            &recipe.context,
+        )?))
     } else {
         Client::Sunrise(Box::new(FriClient::from_params_in(
             &robot.params,
@@ -372,9 +454,8 @@ pub fn record(recipe_path: &Path, out: &Path, opts: &Options) -> Result<Summary,
     let base = written_recipe_base(&recipe)?;
     let (tx, rx) = sync_channel::<Msg>(1 << 16);
     let period = fp.send_period_ms as f64 * 1e-3 * fp.receive_multiplier as f64;
-    let task_frame =
-        taskframe_robot_kuka_fri::model::isometry(fp.task_frame_xyz, fp.task_frame_rpy);
-    let mut rec = Recorder::new(rp.clone(), &fp.tool, &task_frame, fri1, period, tx);
+    let task_frame = crate::model::isometry(fp.task_frame_xyz, fp.task_frame_rpy);
+    let mut rec = SessionRecorder::new(rp.clone(), &fp.tool, &task_frame, fri1, period, tx);
     if let Some(f) = ft {
         rec.set_ft(f);
     }
@@ -400,7 +481,7 @@ pub fn record(recipe_path: &Path, out: &Path, opts: &Options) -> Result<Summary,
     let handle = std::thread::Builder::new()
         .name("record-writer".into())
         .spawn(move || writer.run(rx))
-        .map_err(|e| Error::stage("record", format!("cannot start the writer thread: {e}")))?;
+        .map_err(RecordCmdError::WriterThread)?;
     let end = match &mut client {
         Client::Sunrise(c) => record_sunrise(c, &mut rec, opts.stop, &opts.keys),
         Client::Fri1(c) => record_fri1(c, &mut rec, opts.stop, &opts.keys),
@@ -408,9 +489,7 @@ pub fn record(recipe_path: &Path, out: &Path, opts: &Options) -> Result<Summary,
     let overflow = rec.overflow;
     let ft = rec.ft_counters();
     drop(rec);
-    let w = handle
-        .join()
-        .map_err(|_| Error::stage("record", "the writer thread panicked"))?;
+    let w = handle.join().map_err(|_| RecordCmdError::WriterPanicked)?;
     let end = match end {
         Ok(e) => e,
         Err(e) => {
@@ -460,7 +539,7 @@ fn ft_sensor(
     recipe: &Recipe,
 ) -> Result<Option<Box<dyn taskframe_core::sensor::WrenchSource>>, Error> {
     let Some(t) = &rp.ft else { return Ok(None) };
-    if rp.force_source() != taskframe_robot_kuka_fri::record::ForceSource::Ft {
+    if rp.force_source() != crate::record::ForceSource::Ft {
         return Ok(None);
     }
     let pp = PluginParams {
@@ -587,7 +666,7 @@ impl Writer {
                 "recording · {} trial(s) done{n} · {t:7.2} s · waiting for a demonstration ({})",
                 self.written.len(),
                 match self.p.split {
-                    taskframe_robot_kuka_fri::record::SplitMode::Key => "press Enter to begin",
+                    crate::record::SplitMode::Key => "press Enter to begin",
                     _ => "move to begin",
                 }
             ),
@@ -722,8 +801,7 @@ impl Writer {
             ),
         );
         t.insert("data".into(), toml::Value::Table(d));
-        let body =
-            toml::to_string(&t).map_err(|e| Error::stage("record", format!("recipe.toml: {e}")))?;
+        let body = toml::to_string(&t).map_err(RecordCmdError::RecipeToml)?;
         let text = format!(
             "# Written by `taskframe record`: the recorded trials, segmented by the\n# original recipe's segmenter ([segments] in each trial.toml), analysed with\n# `manual` segmentation. {}\n{}{body}",
             if self.emg.is_some() {

@@ -74,6 +74,7 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+use crate::error::EmulatorError;
 use serde::Deserialize;
 use taskframe_core::params::{PluginParams, RecipeSource};
 use taskframe_core::plugin::BuildContext;
@@ -95,334 +96,14 @@ use taskframe_robot_kuka_fri::proto::{
 };
 use taskframe_robot_kuka_fri::wire::{self, FrameError, WireFormat};
 
-/// How the emulator paces its messages.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
-#[serde(rename_all = "kebab-case")]
-pub enum Pacing {
-    /// A wall-clock grid of the send period (a real controller).
-    #[default]
-    Realtime,
-    /// Next message after the answer (or `answer_timeout_ms`).
-    Lockstep,
-}
+mod params;
+mod quality;
+mod recipe;
 
-/// The emulated robot application's command mode.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
-#[serde(rename_all = "kebab-case")]
-pub enum EmulatedMode {
-    /// ClientCommandMode TORQUE (joint torque overlay).
-    #[default]
-    Torque,
-    /// ClientCommandMode WRENCH (Cartesian wrench overlay).
-    Wrench,
-    /// ClientCommandMode POSITION (SDK 1.x; JOINT_POSITION in 2.5+): the
-    /// client commands joint positions only and the arm servoes to them
-    /// stiffly ([`POSITION_SERVO_HZ`]).
-    Position,
-}
-
-/// Bandwidth of the emulated position control (`command_mode =
-/// "position"`), Hz: computed torque τ = M(q) [ω² (q_cmd − q) − 2 ω q̇],
-/// ω = 2π f, every joint a critically damped second-order servo — a stiff
-/// servo to the commanded joint positions, as KUKA's position control; the
-/// emulator's choice, not a KUKA figure.
-pub const POSITION_SERVO_HZ: f64 = 50.0;
-
-/// Default joint stiffness of the emulated robot application's joint
-/// impedance in torque and wrench mode, N·m/rad (A1–A7): the emulator's
-/// choice of a typical setting (1000 on A1–A4, 300 on A5–A7, as the FRI 1.x
-/// client's hold), not a KUKA figure. `[0, …]` for a pure torque overlay
-/// (what `taskframe run` expects).
-pub const DEFAULT_JOINT_STIFFNESS: [f64; 7] = [1000.0, 1000.0, 1000.0, 1000.0, 300.0, 300.0, 300.0];
-
-/// Default normalised joint damping ratio (Sunrise's default damping of its
-/// impedance control modes, 0.7).
-pub const DEFAULT_JOINT_DAMPING: [f64; 7] = [0.7; 7];
-
-/// An IO of the emulated controller (`[[robot.emulator.io]]`).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct IoParams {
-    /// Name (≤ 64 characters), as the client reads or writes it.
-    pub name: String,
-    /// `boolean`, `digital` or `analog`.
-    #[serde(rename = "type")]
-    pub kind: IoKind,
-    /// `input` (the controller's value, read by the client) or `output`
-    /// (written by the client).
-    pub direction: IoDirection,
-    /// Initial value (boolean: 0 or 1).
-    #[serde(default)]
-    pub value: f64,
-}
-
-/// Type of an IO (FriIOType).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum IoKind {
-    /// BOOLEAN 0.
-    Boolean,
-    /// DIGITAL 1.
-    Digital,
-    /// ANALOG 2.
-    Analog,
-}
-
-/// Direction of an IO (FriIODirection).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum IoDirection {
-    /// INPUT 0.
-    Input,
-    /// OUTPUT 1.
-    Output,
-}
-
-/// Invalid commands by reason (each also ends commanding: the session drops
-/// to MONITORING_WAIT).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct InvalidCommands {
-    /// No joint positions, or not 7 of them.
-    pub joint_position: u64,
-    /// A non-finite value.
-    pub non_finite: u64,
-    /// Torque mode without 7 joint torques.
-    pub torque: u64,
-    /// Wrench mode without a 6-element wrench.
-    pub wrench: u64,
-    /// A commanded transformation that was not requested or has the wrong
-    /// number of values.
-    pub transformation: u64,
-    /// An IO written that is not a declared output, or a value outside its
-    /// type.
-    pub io: u64,
-}
-
-impl InvalidCommands {
-    /// All of them.
-    pub fn total(&self) -> u64 {
-        self.joint_position
-            + self.non_finite
-            + self.torque
-            + self.wrench
-            + self.transformation
-            + self.io
-    }
-}
-
-/// Parameters of the emulator (`[robot.emulator]` of a `kuka-fri` recipe,
-/// or built in code).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct EmulatorParams {
-    /// The client's address (where monitoring messages go).
-    pub client: String,
-    /// Local address to bind, the controller's address: the client gets
-    /// the messages from it (default port 30200; port 0: ephemeral, tests).
-    pub bind: String,
-    /// Wire format: `"1.15"` or `"2.7"`.
-    pub sdk: String,
-    /// Send period, ms (1–100); the simulation's period is set to it.
-    pub send_period_ms: u32,
-    /// Receive multiplier announced to the client.
-    pub receive_multiplier: u32,
-    /// Client command mode of the emulated application.
-    pub command_mode: EmulatedMode,
-    /// `realtime` or `lockstep`.
-    pub pacing: Pacing,
-    /// Lockstep: longest wait for an answer, ms.
-    pub answer_timeout_ms: u32,
-    /// Expected answers in the quality window.
-    pub quality_window: u32,
-    /// Mean latency above which quality is at most FAIR, ms (default: one
-    /// control period in realtime, none in lockstep).
-    pub latency_limit_ms: Option<f64>,
-    /// Cycles in MONITORING_READY at GOOD before commanding starts.
-    pub ready_cycles: u32,
-    /// Cycles in COMMANDING_WAIT before COMMANDING_ACTIVE.
-    pub commanding_wait_cycles: u32,
-    /// The emulated application starts commanding by itself.
-    pub auto_command: bool,
-    /// It starts commanding again after a drop to monitoring.
-    pub recommand: bool,
-    /// Stop after this many cycles (none: until stopped).
-    pub max_cycles: Option<u64>,
-    /// Joint stiffness of the application's joint impedance (torque and
-    /// wrench mode), N·m/rad.
-    pub joint_stiffness: [f64; 7],
-    /// Normalised joint damping ratios of that impedance (0–1).
-    pub joint_damping: [f64; 7],
-    /// IOs of the controller, sent in every monitoring message.
-    pub io: Vec<IoParams>,
-    /// Transformation ids the application requests from the client (≤ 5).
-    pub transformations: Vec<String>,
-    /// Fault injection.
-    pub faults: FaultParams,
-    /// `sim-lwr` parameters (`[robot.emulator.sim]`; read separately).
-    pub sim: Option<toml::Table>,
-    /// The simulated demonstrator guiding the arm (`[robot.emulator.guide]`;
-    /// read separately into `guide_params`).
-    pub guide: Option<toml::Table>,
-    /// The parsed guide ([`crate::guide`]): a hand-guiding application.
-    #[serde(skip)]
-    pub guide_params: Option<crate::guide::GuideParams>,
-    /// The arm's F/T sensor, served as a Net F/T RDT stream
-    /// (`[robot.emulator.ft]`; read separately into `ft_params`).
-    pub ft: Option<toml::Table>,
-    /// The parsed sensor ([`crate::ft::FtParams`]).
-    #[serde(skip)]
-    pub ft_params: Option<crate::ft::FtParams>,
-}
-
-impl Default for EmulatorParams {
-    fn default() -> Self {
-        EmulatorParams {
-            client: "127.0.0.1:30200".into(),
-            bind: "0.0.0.0:30200".into(),
-            sdk: "1.15".into(),
-            send_period_ms: 1,
-            receive_multiplier: 1,
-            command_mode: EmulatedMode::Torque,
-            pacing: Pacing::Realtime,
-            answer_timeout_ms: 50,
-            quality_window: 100,
-            latency_limit_ms: None,
-            ready_cycles: 50,
-            commanding_wait_cycles: 10,
-            auto_command: true,
-            recommand: true,
-            max_cycles: None,
-            joint_stiffness: DEFAULT_JOINT_STIFFNESS,
-            joint_damping: DEFAULT_JOINT_DAMPING,
-            io: Vec::new(),
-            transformations: Vec::new(),
-            faults: FaultParams::default(),
-            sim: None,
-            guide: None,
-            guide_params: None,
-            ft: None,
-            ft_params: None,
-        }
-    }
-}
-
-/// Parameter documentation of `[robot.emulator]`.
-pub const EMULATOR_DOCS: &[ParamDoc] = &[
-    ParamDoc { name: "client", ty: "string", default: "\"127.0.0.1:30200\"", doc: "the client's address" },
-    ParamDoc { name: "bind", ty: "string", default: "\"0.0.0.0:30200\"", doc: "local address of the emulator: the controller sends from port 30200 (tests: port 0)" },
-    ParamDoc { name: "sdk", ty: "string", default: "\"1.15\"", doc: "wire format: \"1.15\" or \"2.7\"" },
-    ParamDoc { name: "send_period_ms", ty: "integer", default: "1", doc: "send period, ms (1–100)" },
-    ParamDoc { name: "receive_multiplier", ty: "integer", default: "1", doc: "receive multiplier announced to the client" },
-    ParamDoc { name: "command_mode", ty: "string", default: "\"torque\"", doc: "client command mode: torque, wrench or position (stiff servo to the commanded joint positions)" },
-    ParamDoc { name: "pacing", ty: "string", default: "\"realtime\"", doc: "realtime (wall-clock grid) or lockstep (next message after the answer)" },
-    ParamDoc { name: "answer_timeout_ms", ty: "integer", default: "50", doc: "lockstep: longest wait for an answer, ms" },
-    ParamDoc { name: "quality_window", ty: "integer", default: "100", doc: "expected answers in the quality window" },
-    ParamDoc { name: "latency_limit_ms", ty: "float", default: "one period (realtime)", doc: "mean latency above which quality is at most FAIR" },
-    ParamDoc { name: "ready_cycles", ty: "integer", default: "50", doc: "cycles at GOOD in MONITORING_READY before commanding" },
-    ParamDoc { name: "commanding_wait_cycles", ty: "integer", default: "10", doc: "cycles in COMMANDING_WAIT" },
-    ParamDoc { name: "auto_command", ty: "bool", default: "true", doc: "the emulated application starts commanding" },
-    ParamDoc { name: "recommand", ty: "bool", default: "true", doc: "it starts again after a drop to monitoring" },
-    ParamDoc { name: "max_cycles", ty: "integer", default: "none", doc: "stop after this many cycles" },
-    ParamDoc { name: "joint_stiffness", ty: "[float; 7]", default: "[1000, 1000, 1000, 1000, 300, 300, 300]", doc: "joint impedance of the robot application in torque/wrench mode, N·m/rad (0: pure overlay)" },
-    ParamDoc { name: "joint_damping", ty: "[float; 7]", default: "[0.7; 7]", doc: "normalised joint damping ratios of that impedance (0–1)" },
-    ParamDoc { name: "io", ty: "array of tables", default: "none", doc: "IOs: { name, type = boolean/digital/analog, direction = input/output, value }" },
-    ParamDoc { name: "transformations", ty: "[string]", default: "[]", doc: "transformation ids requested from the client (≤ 5)" },
-    ParamDoc { name: "faults", ty: "table", default: "none", doc: "loss, answer_loss, delay, delay_cycles, duplicate, reorder, corrupt, corrupt_range, outage_start_cycle, outage_cycles, seed" },
-    ParamDoc { name: "sim", ty: "table", default: "sim-lwr defaults", doc: "sim-lwr parameters of the emulated robot" },
-    ParamDoc { name: "guide", ty: "table", default: "none", doc: "a simulated person guiding the arm (kinesthetic teaching; docs/kinesthetic.md): task, levels_n, demo_s, rest_s, …" },
-    ParamDoc { name: "ft", ty: "table", default: "none", doc: "an F/T sensor between handle and tool, served as a Net F/T RDT stream (crate::ft::FT_DOCS): bind, rate_hz, counts_per_force, counts_per_torque, sensor_xyz, sensor_rpy, tool_weight, force_noise, torque_noise, seed" },
-];
-
-/// What the emulator did.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct EmulatorReport {
-    /// Cycles run.
-    pub cycles: u64,
-    /// Monitoring datagrams sent (duplicates included).
-    pub sent: u64,
-    /// Monitoring messages dropped by fault injection (loss and outage).
-    pub injected_losses: u64,
-    /// What the fault injector did, by kind.
-    pub injected: FaultCounters,
-    /// Answers accepted.
-    pub answers: u64,
-    /// Answers in time.
-    pub in_time: u64,
-    /// Answers dropped: bad size, CRC, encoding or identifier.
-    pub bad_answers: u64,
-    /// Invalid commands in commanding (→ MONITORING_WAIT).
-    pub invalid_commands: u64,
-    /// The invalid commands by reason.
-    pub invalid: InvalidCommands,
-    /// IO values at the end `(name, value)`, in declaration order.
-    pub io: Vec<(String, f64)>,
-    /// The last value the client provided for each requested transformation
-    /// `(id, values)` (empty: never provided), in request order.
-    pub transformations: Vec<(String, Vec<f64>)>,
-    /// Commanded transformations received (valid ones).
-    pub transformation_updates: u64,
-    /// IO writes applied.
-    pub io_writes: u64,
-    /// Cycles in COMMANDING_ACTIVE.
-    pub commanding_cycles: u64,
-    /// Drops from commanding to monitoring.
-    pub drops_to_monitoring: u64,
-    /// Session transitions `(cycle, new state)`.
-    pub transitions: Vec<(u64, SessionState)>,
-    /// The simulation's last state.
-    pub final_state: Option<RobotState>,
-    /// The simulation's ground truth at the end.
-    pub truth: GroundTruth,
-    /// F/T records sent by the emulated sensor (`[robot.emulator.ft]`).
-    pub ft_records: Option<u64>,
-    /// Error that ended the emulation, if any.
-    pub error: Option<String>,
-}
-
-struct Window {
-    slots: Vec<(bool, f64)>,
-    next: usize,
-    filled: usize,
-}
-
-impl Window {
-    fn push(&mut self, ok: bool, latency: f64) {
-        let n = self.slots.len();
-        self.slots[self.next] = (ok, latency);
-        self.next = (self.next + 1) % n;
-        self.filled = (self.filled + 1).min(n);
-    }
-    fn quality(&self, latency_limit: Option<f64>) -> ConnectionQuality {
-        let n = self.slots.len();
-        if self.filled * 2 < n {
-            return ConnectionQuality::Poor;
-        }
-        let (mut ok, mut lat) = (0usize, 0.0);
-        for i in 0..self.filled {
-            let (a, l) = self.slots[(self.next + n - 1 - i) % n];
-            if a {
-                ok += 1;
-                lat += l;
-            }
-        }
-        let r = ok as f64 / self.filled as f64;
-        let mut q = if r >= 0.98 {
-            ConnectionQuality::Excellent
-        } else if r >= 0.85 {
-            ConnectionQuality::Good
-        } else if r >= 0.6 {
-            ConnectionQuality::Fair
-        } else {
-            ConnectionQuality::Poor
-        };
-        if let (Some(lim), true) = (latency_limit, ok > 0) {
-            if lat / ok as f64 > lim && q > ConnectionQuality::Fair {
-                q = ConnectionQuality::Fair;
-            }
-        }
-        q
-    }
-}
+pub use params::*;
+use quality::Window;
+use recipe::check_sunrise_arm;
+pub use recipe::*;
 
 /// The controller emulator (runs on its own thread via [`Emulator::spawn`]).
 pub struct Emulator {
@@ -1169,20 +850,6 @@ impl Emulator {
     }
 }
 
-/// The Sunrise emulator runs an LBR iiwa / Med: a bundled LWR 4+ model
-/// (the default of `sim-lwr`) is refused, naming it.
-fn check_sunrise_arm(sp: &LwrParams) -> Result<(), String> {
-    if sp.urdf.is_some() {
-        return Ok(());
-    }
-    let name = sp.model.as_deref().unwrap_or("lwr4+");
-    let b = taskframe_robot_model::models::bundled_or_err(name)?;
-    taskframe_robot_kuka_fri::model::check_family(b, taskframe_robot_model::Family::Sunrise)
-        .map_err(|(_, m)| {
-            format!("the emulated arm: {m} (set `model` of the simulation, e.g. \"iiwa14\")")
-        })
-}
-
 /// Checks the emulated application's settings: joint impedance, IOs and
 /// transformation ids.
 pub(crate) fn check_controller(p: &EmulatorParams) -> Result<(), (&'static str, String)> {
@@ -1292,462 +959,84 @@ pub(crate) fn recv_before(
     got
 }
 
-/// A recipe read for the emulator: its text, table and build context.
-struct RecipeFile {
-    source: RecipeSource,
-    table: toml::Table,
-    ctx: BuildContext,
-}
+#[cfg(test)]
+mod tests {
+    use super::*;
 
-impl RecipeFile {
-    fn read(recipe_path: &Path) -> Result<RecipeFile, Error> {
-        let text = std::fs::read_to_string(recipe_path).map_err(|e| Error::io(recipe_path, e))?;
-        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
-            Error::Recipe(RecipeSource::new(recipe_path, text.as_str()).toml_error("", &e))
-        })?;
-        Ok(RecipeFile {
-            source: RecipeSource::new(recipe_path, text.as_str()),
-            table,
-            ctx: BuildContext {
-                recipe_dir: recipe_path
-                    .parent()
-                    .map(Path::to_path_buf)
-                    .unwrap_or_default(),
-                recipe_file: recipe_path.to_path_buf(),
-            },
-        })
-    }
-
-    fn params_at(&self, path: &[&str]) -> PluginParams {
-        PluginParams {
-            table_path: path.iter().map(|s| s.to_string()).collect(),
-            source: Some(self.source.clone()),
-            table: toml::Table::new(),
+    fn io(name: &str, kind: IoKind, value: f64) -> IoParams {
+        IoParams {
+            name: name.into(),
+            kind,
+            direction: IoDirection::Output,
+            value,
         }
     }
 
-    fn robot_str(&self, key: &str) -> Option<&str> {
-        self.table
-            .get("robot")
-            .and_then(|r| r.get(key))
-            .and_then(|p| p.as_str())
+    #[test]
+    fn the_default_application_is_valid() {
+        assert_eq!(check_controller(&EmulatorParams::default()), Ok(()));
     }
 
-    /// `[robot.emulator.ft]`, parsed and checked.
-    fn ft_params(&self) -> Result<crate::ft::FtParams, Error> {
-        let fp = self.params_at(&["robot", "emulator", "ft"]);
-        let f: crate::ft::FtParams = fp.parse()?;
-        f.check().map_err(|(k, m)| Error::Recipe(fp.error(k, m)))?;
-        Ok(f)
-    }
-
-    /// `[robot] plugin = "kuka-fri"` with `sdk = "fri1"`.
-    fn is_fri1(&self) -> bool {
-        self.robot_str("plugin") == Some("kuka-fri") && self.robot_str("sdk") == Some("fri1")
-    }
-
-    /// The simulation of `sim_params` with its period set to `period_ms`
-    /// and the recipe's `[environment]`.
-    fn sim(
-        &self,
-        sim_params: &PluginParams,
-        mut sp: LwrParams,
-        period_ms: u32,
-    ) -> Result<SimLwr, Error> {
-        sp.period_s = period_ms as f64 * 1e-3;
-        let env = taskframe_robot_sim::common::environment_from_recipe(sim_params, &self.ctx)?;
-        SimLwr::new(sp, env, &self.ctx).map_err(|(k, m)| Error::Recipe(sim_params.error(k, m)))
-    }
-}
-
-/// The emulator a recipe selects, with its parameters and simulation.
-// Built once per run and moved into the emulator: the size difference of
-// the variants' parameters does not matter.
-#[allow(clippy::large_enum_variant)]
-pub enum RecipeEmulator {
-    /// Sunrise FRI (`sdk = "1.15"` / `"2.7"`, or a `sim-lwr` recipe).
-    Sunrise(EmulatorParams, SimLwr),
-    /// LWR 4+ FRI 1.x (`[robot] plugin = "kuka-fri"`, `sdk = "fri1"`).
-    Fri1(Fri1EmulatorParams, SimLwr),
-}
-
-/// Reads the emulator a recipe selects: FRI 1.x when `[robot] plugin =
-/// "kuka-fri"` has `sdk = "fri1"` ([`fri1_emulator_from_recipe`]), else
-/// the Sunrise emulator ([`emulator_from_recipe`]).
-pub fn recipe_emulator(recipe_path: &Path) -> Result<RecipeEmulator, Error> {
-    let rf = RecipeFile::read(recipe_path)?;
-    if rf.is_fri1() {
-        let (p, s) = fri1_from(&rf)?;
-        Ok(RecipeEmulator::Fri1(p, s))
-    } else {
-        let (p, s) = sunrise_from(&rf)?;
-        Ok(RecipeEmulator::Sunrise(p, s))
-    }
-}
-
-/// Reads the Sunrise emulator's configuration from a recipe: with `[robot]
-/// plugin = "kuka-fri"`, `[robot.emulator]` ([`EmulatorParams`]) and
-/// `[robot.emulator.sim]` (`sim-lwr` parameters); with `plugin = "sim-lwr"`
-/// (or no `[robot]`), the `[robot]` table is the simulation and the
-/// emulator uses its defaults. The contact environment is the recipe's
-/// `[environment]`. The send period is the simulation's `period_s`. A
-/// recipe with `sdk = "fri1"` is an error here (see [`recipe_emulator`]).
-pub fn emulator_from_recipe(recipe_path: &Path) -> Result<(EmulatorParams, SimLwr), Error> {
-    let rf = RecipeFile::read(recipe_path)?;
-    if rf.is_fri1() {
-        return Err(Error::Recipe(rf.params_at(&["robot"]).error(
-            "sdk",
-            "this recipe selects the FRI 1.x emulator (sdk = \"fri1\"): use `recipe_emulator` / `run_recipe_emulator`",
-        )));
-    }
-    sunrise_from(&rf)
-}
-
-fn sunrise_from(rf: &RecipeFile) -> Result<(EmulatorParams, SimLwr), Error> {
-    let plugin = rf.robot_str("plugin").unwrap_or("sim-lwr").to_string();
-    let (mut ep, sim_params) = match plugin.as_str() {
-        "kuka-fri" => {
-            let pp = rf.params_at(&["robot", "emulator"]);
-            let mut ep: EmulatorParams = pp.parse()?;
-            check_controller(&ep).map_err(|(k, m)| Error::Recipe(pp.error(k, m)))?;
-            if ep.guide.is_some() {
-                let gp = rf.params_at(&["robot", "emulator", "guide"]);
-                let g: crate::guide::GuideParams = gp.parse()?;
-                g.check().map_err(|(k, m)| Error::Recipe(gp.error(k, m)))?;
-                ep.guide_params = Some(g);
-            }
-            if ep.ft.is_some() {
-                ep.ft_params = Some(rf.ft_params()?);
-            }
-            (ep, rf.params_at(&["robot", "emulator", "sim"]))
+    #[test]
+    fn controller_settings_out_of_range_name_their_key() {
+        let key = |p: EmulatorParams| check_controller(&p).unwrap_err().0;
+        let mut p = EmulatorParams::default();
+        p.joint_stiffness[3] = -1.0;
+        assert_eq!(key(p), "joint_stiffness");
+        let mut p = EmulatorParams::default();
+        p.joint_damping[0] = 1.5;
+        assert_eq!(key(p), "joint_damping");
+        // IO values must fit their type (facts: boolean, digital u64, analog).
+        for (kind, bad) in [
+            (IoKind::Boolean, 0.5),
+            (IoKind::Digital, -1.0),
+            (IoKind::Digital, 2.5),
+            (IoKind::Analog, f64::NAN),
+        ] {
+            let p = EmulatorParams {
+                io: vec![io("a", kind, bad)],
+                ..EmulatorParams::default()
+            };
+            assert_eq!(key(p), "io", "{kind:?} {bad}");
         }
-        "sim-lwr" => (EmulatorParams::default(), rf.params_at(&["robot"])),
-        other => {
-            return Err(Error::Recipe(rf.params_at(&["robot"]).error(
-                "plugin",
-                format!("the FRI emulator runs `kuka-fri` or `sim-lwr` recipes, not `{other}`"),
-            )))
-        }
-    };
-    let mut sp: LwrParams = sim_params.parse()?;
-    if plugin == "kuka-fri" && sp.model.is_none() && sp.urdf.is_none() {
-        // The emulated arm is the client's robot: `[robot] urdf` (with its
-        // chain ends) or `model` (default iiwa14).
-        if let Some(u) = rf.robot_str("urdf") {
-            sp.urdf = Some(u.to_string());
-            if let Some(b) = rf.robot_str("base_link") {
-                sp.base_link = b.to_string();
-            }
-            if let Some(t) = rf.robot_str("tip_link") {
-                sp.tip_link = t.to_string();
-            }
-        } else {
-            let m =
-                rf.robot_str("model")
-                    .unwrap_or(taskframe_robot_kuka_fri::model::default_model(
-                        taskframe_robot_model::Family::Sunrise,
-                    ));
-            sp.model = Some(m.to_string());
-        }
-    }
-    check_sunrise_arm(&sp).map_err(|m| {
-        let at = if plugin == "kuka-fri" && !sim_params_has(rf, "model") {
-            rf.params_at(&["robot"])
-        } else {
-            sim_params.clone()
+        let p = EmulatorParams {
+            io: vec![io("a", IoKind::Analog, 1.0), io("a", IoKind::Analog, 2.0)],
+            ..EmulatorParams::default()
         };
-        Error::Recipe(at.error("model", m))
-    })?;
-    if plugin == "sim-lwr" {
-        let ms = (sp.period_s * 1e3).round();
-        if (ms * 1e-3 - sp.period_s).abs() > 1e-9 || !(1.0..=100.0).contains(&ms) {
-            return Err(Error::Recipe(sim_params.error(
-                "period_s",
-                "the FRI send period is a whole number of milliseconds, 1 to 100",
-            )));
-        }
-        ep.send_period_ms = ms as u32;
-    }
-    let sim = rf.sim(&sim_params, sp, ep.send_period_ms)?;
-    Ok((ep, sim))
-}
-
-/// Reads the FRI 1.x emulator's configuration from a recipe with `[robot]
-/// plugin = "kuka-fri"`, `sdk = "fri1"`: `[robot.emulator]`
-/// ([`Fri1EmulatorParams`]: `client`, `bind`, `period_ms`, `control`,
-/// `pacing`, `answer_timeout_ms`, `quality_window`, `command_after`,
-/// `max_cycles`), `[robot.emulator.faults]` ([`FaultParams`]) and
-/// `[robot.emulator.sim]` (`sim-lwr` parameters; `period_s` is set to
-/// `period_ms`). Without `client` the emulator sends to
-/// `127.0.0.1:<[robot] port>` (the client of the same recipe; default
-/// 30200). The contact environment is the recipe's `[environment]`.
-/// Unknown keys and bad values are errors naming the file, line and key.
-pub fn fri1_emulator_from_recipe(
-    recipe_path: &Path,
-) -> Result<(Fri1EmulatorParams, SimLwr), Error> {
-    let rf = RecipeFile::read(recipe_path)?;
-    if !rf.is_fri1() {
-        return Err(Error::Recipe(rf.params_at(&["robot"]).error(
-            "sdk",
-            "the FRI 1.x emulator needs `plugin = \"kuka-fri\"` with `sdk = \"fri1\"`",
-        )));
-    }
-    fri1_from(&rf)
-}
-
-fn fri1_from(rf: &RecipeFile) -> Result<(Fri1EmulatorParams, SimLwr), Error> {
-    let at = ["robot", "emulator"];
-    let pp = rf.params_at(&at);
-    let mut ep: Fri1EmulatorParams = pp.parse()?;
-    if ep.guide.is_some() {
-        let gp = rf.params_at(&["robot", "emulator", "guide"]);
-        let g: crate::guide::GuideParams = gp.parse()?;
-        g.check().map_err(|(k, m)| Error::Recipe(gp.error(k, m)))?;
-        ep.guide_params = Some(g);
-    }
-    if ep.ft.is_some() {
-        ep.ft_params = Some(rf.ft_params()?);
-    }
-    let bad = |k: &str, m: String| Error::Recipe(pp.error(k, m));
-    ep.faults.check().map_err(|(k, m)| {
-        Error::Recipe(rf.params_at(&["robot", "emulator", "faults"]).error(k, m))
-    })?;
-    if !(1..=100).contains(&ep.period_ms) {
-        return Err(bad("period_ms", "`period_ms` must be 1 to 100".into()));
-    }
-    if !(2..=100_000).contains(&ep.quality_window) {
-        return Err(bad(
-            "quality_window",
-            "`quality_window` must be 2 to 100000".into(),
-        ));
-    }
-    let has_client = rf
-        .table
-        .get("robot")
-        .and_then(|r| r.get("emulator"))
-        .and_then(|e| e.get("client"))
-        .is_some();
-    if !has_client {
-        let port = rf
-            .table
-            .get("robot")
-            .and_then(|r| r.get("port"))
-            .and_then(|p| p.as_integer())
-            .unwrap_or(taskframe_robot_kuka_fri::fri1_client::FRI1_PORT as i64);
-        ep.client = format!("127.0.0.1:{port}");
-    }
-    if ep.client.parse::<SocketAddr>().is_err() {
-        return Err(bad(
-            "client",
-            format!(
-                "`client` must be an address such as \"127.0.0.1:49938\", not \"{}\"",
-                ep.client
-            ),
-        ));
-    }
-    let sim_params = rf.params_at(&["robot", "emulator", "sim"]);
-    let mut sp: LwrParams = sim_params.parse()?;
-    if sp.model.is_none() && sp.urdf.is_none() {
-        sp.model = rf.robot_str("model").map(str::to_string);
-    }
-    crate::fri1_emulator::check_fri1_arm(&sp).map_err(|m| {
-        let at = if sim_params_has(rf, "model") {
-            sim_params.clone()
-        } else {
-            rf.params_at(&["robot"])
+        assert!(check_controller(&p)
+            .unwrap_err()
+            .1
+            .contains("declared twice"));
+        // At most 10 IOs and 5 transformation ids fit the messages.
+        let p = EmulatorParams {
+            io: (0..11)
+                .map(|i| io(&format!("io{i}"), IoKind::Boolean, 0.0))
+                .collect(),
+            ..EmulatorParams::default()
         };
-        Error::Recipe(at.error("model", m))
-    })?;
-    let sim = rf.sim(&sim_params, sp, ep.period_ms)?;
-    Ok((ep, sim))
-}
-
-/// `[robot.emulator.sim]` has `key`.
-fn sim_params_has(rf: &RecipeFile, key: &str) -> bool {
-    rf.table
-        .get("robot")
-        .and_then(|r| r.get("emulator"))
-        .and_then(|e| e.get("sim"))
-        .and_then(|s| s.get(key))
-        .is_some()
-}
-
-/// Options of an emulator run from a recipe (`taskframe fri-emulator`).
-#[derive(Debug, Default)]
-pub struct RunOptions<'a> {
-    /// Stop after this much robot time, s (none: until `stop`).
-    pub duration_s: Option<f64>,
-    /// The client's address instead of the recipe's.
-    pub client: Option<String>,
-    /// The emulator's local address instead of the recipe's (port 0:
-    /// ephemeral, for tests).
-    pub bind: Option<String>,
-    /// Set to end the run (Ctrl-C): the session is closed with IDLE.
-    pub stop: Option<&'a AtomicBool>,
-}
-
-/// What an emulator run of [`run_recipe_emulator`] reports.
-#[derive(Debug, Clone, PartialEq)]
-pub enum EmulatorRun {
-    /// The Sunrise emulator's report.
-    Sunrise(EmulatorReport),
-    /// The FRI 1.x emulator's report.
-    Fri1(Fri1EmulatorReport),
-}
-
-impl EmulatorRun {
-    /// One line for `taskframe fri-emulator`.
-    pub fn summary(&self) -> String {
-        match self {
-            EmulatorRun::Sunrise(r) => {
-                let i = &r.invalid;
-                let mut line = format!(
-                    "emulator: {} cycles, {} monitoring messages sent ({} lost by injection), {} answers ({} in time, {} bad), {} cycles commanding, {} drops to monitoring, {} invalid commands",
-                    r.cycles, r.sent, r.injected_losses, r.answers, r.in_time, r.bad_answers, r.commanding_cycles, r.drops_to_monitoring, r.invalid_commands
-                );
-                if r.invalid_commands > 0 {
-                    line += &format!(
-                        " ({} joint positions, {} non-finite, {} torques, {} wrench, {} transformations, {} IO)",
-                        i.joint_position, i.non_finite, i.torque, i.wrench, i.transformation, i.io
-                    );
-                }
-                if let Some(n) = r.ft_records {
-                    line += &format!(", {n} F/T records sent");
-                }
-                line += ", session closed (IDLE)";
-                line
-            }
-            EmulatorRun::Fri1(r) => {
-                let i = &r.invalid;
-                let mut line = format!(
-                    "FRI 1.x emulator: {} cycles, {} measurements sent ({} lost by injection), {} answers ({} in time, {} bad), {} cycles in command mode, {} drops to monitor mode, {} invalid commands",
-                    r.cycles, r.sent, r.injected_losses, r.answers, r.in_time, r.bad_answers, r.command_cycles, r.drops_to_monitor, r.invalid_commands
-                );
-                if r.invalid_commands > 0 {
-                    line += &format!(
-                        " ({} missing, {} non-finite, {} out of range, {} not in the strategy)",
-                        i.missing, i.non_finite, i.out_of_range, i.not_in_strategy
-                    );
-                }
-                if let Some(n) = r.ft_records {
-                    line += &format!(", {n} F/T records sent");
-                }
-                if r.closed {
-                    line += ", closed (OFF)";
-                }
-                line
-            }
-        }
+        assert_eq!(key(p), "io");
+        let p = EmulatorParams {
+            transformations: (0..6).map(|i| format!("t{i}")).collect(),
+            ..EmulatorParams::default()
+        };
+        assert_eq!(key(p), "transformations");
+        let p = EmulatorParams {
+            transformations: vec!["t".into(), "t".into()],
+            ..EmulatorParams::default()
+        };
+        assert_eq!(key(p), "transformations");
     }
-}
 
-/// Prints the emulated F/T sensor's address at start, one line on stdout
-/// (flushed: a test reads it to point the recorder's `[robot.record.ft]
-/// address` at it).
-pub(crate) fn announce_ft(a: SocketAddr) {
-    use std::io::Write as _;
-    let mut out = std::io::stdout().lock();
-    let _ = writeln!(out, "F/T sensor (Net F/T RDT over UDP) on {a}");
-    let _ = out.flush();
-}
-
-fn max_cycles(duration_s: Option<f64>, period_ms: u32) -> Result<Option<u64>, Error> {
-    match duration_s {
-        None => Ok(None),
-        Some(d) if d.is_finite() && d > 0.0 => {
-            Ok(Some((d / (period_ms as f64 * 1e-3)).round() as u64))
-        }
-        Some(_) => Err(Error::stage(
-            "fri-emulator",
-            "the duration must be a positive number of seconds",
-        )),
-    }
-}
-
-/// Runs the emulator a recipe selects ([`recipe_emulator`]: Sunrise or
-/// FRI 1.x) in this thread, for `duration_s` seconds of robot time if
-/// given (else until the process ends or `max_cycles`), and returns its
-/// report. This is what `taskframe fri-emulator RECIPE` calls.
-pub fn run_recipe_emulator(
-    recipe_path: &Path,
-    duration_s: Option<f64>,
-) -> Result<EmulatorRun, Error> {
-    run_recipe_emulator_with(
-        recipe_path,
-        &RunOptions {
-            duration_s,
-            ..RunOptions::default()
-        },
-    )
-}
-
-/// [`run_recipe_emulator`] with the options of `taskframe fri-emulator`
-/// (`--client`, `--bind`, Ctrl-C).
-pub fn run_recipe_emulator_with(
-    recipe_path: &Path,
-    o: &RunOptions<'_>,
-) -> Result<EmulatorRun, Error> {
-    let never = AtomicBool::new(false);
-    let stop = o.stop.unwrap_or(&never);
-    let duration_s = o.duration_s;
-    match recipe_emulator(recipe_path)? {
-        RecipeEmulator::Sunrise(mut ep, sim) => {
-            if let Some(c) = &o.client {
-                ep.client = c.clone();
-            }
-            if let Some(b) = &o.bind {
-                ep.bind = b.clone();
-            }
-            run_sunrise(ep, sim, duration_s, stop).map(EmulatorRun::Sunrise)
-        }
-        RecipeEmulator::Fri1(mut ep, sim) => {
-            if let Some(c) = &o.client {
-                ep.client = c.clone();
-            }
-            if let Some(b) = &o.bind {
-                ep.bind = b.clone();
-            }
-            if let Some(m) = max_cycles(duration_s, ep.period_ms)? {
-                ep.max_cycles = Some(m);
-            }
-            let mut e = Fri1Emulator::new(ep, sim).map_err(|m| Error::stage("fri-emulator", m))?;
-            if let Some(a) = e.ft_addr() {
-                announce_ft(a);
-            }
-            let r = e.run(stop);
-            match &r.error {
-                Some(m) => Err(Error::stage("fri-emulator", m.clone())),
-                None => Ok(EmulatorRun::Fri1(r)),
-            }
-        }
-    }
-}
-
-/// Runs the Sunrise emulator of `recipe_path` (see [`emulator_from_recipe`];
-/// a `sdk = "fri1"` recipe is an error here, [`run_recipe_emulator`] runs
-/// both) in this thread, for `duration_s` seconds of robot time if given
-/// (else until the process ends or `max_cycles`), and returns its report.
-pub fn run_emulator(recipe_path: &Path, duration_s: Option<f64>) -> Result<EmulatorReport, Error> {
-    let (ep, sim) = emulator_from_recipe(recipe_path)?;
-    run_sunrise(ep, sim, duration_s, &AtomicBool::new(false))
-}
-
-fn run_sunrise(
-    mut ep: EmulatorParams,
-    sim: SimLwr,
-    duration_s: Option<f64>,
-    stop: &AtomicBool,
-) -> Result<EmulatorReport, Error> {
-    if let Some(m) = max_cycles(duration_s, ep.send_period_ms)? {
-        ep.max_cycles = Some(m);
-    }
-    let mut e = Emulator::new(ep, sim).map_err(|m| Error::stage("fri-emulator", m))?;
-    if let Some(a) = e.ft_addr() {
-        announce_ft(a);
-    }
-    let r = e.run(stop);
-    match &r.error {
-        Some(m) => Err(Error::stage("fri-emulator", m.clone())),
-        None => Ok(r),
+    #[test]
+    fn an_empty_table_gives_the_documented_defaults() {
+        let p: EmulatorParams = toml::from_str("").unwrap();
+        assert_eq!(p, EmulatorParams::default());
+        // The documented defaults (EMULATOR_DOCS) are the values used.
+        let doc = |k: &str| EMULATOR_DOCS.iter().find(|d| d.name == k).unwrap().default;
+        assert_eq!(doc("send_period_ms"), p.send_period_ms.to_string());
+        assert_eq!(doc("quality_window"), p.quality_window.to_string());
+        assert_eq!(doc("ready_cycles"), p.ready_cycles.to_string());
+        assert_eq!(doc("answer_timeout_ms"), p.answer_timeout_ms.to_string());
+        assert!(toml::from_str::<EmulatorParams>("period_ms = 1").is_err());
     }
 }

@@ -1,0 +1,7 @@
+//! The integration tests of this crate, linked into one test binary: each
+//! file of `tests/` is a module here, so the crate and its dependencies
+//! are linked once for all of them. Run one file's tests with a filter,
+//! e.g. `cargo test -p taskframe-task-frame --test integration estimate::`.
+
+mod estimate;
+mod pipeline;

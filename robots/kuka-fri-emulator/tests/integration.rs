@@ -1,0 +1,8 @@
+//! The integration tests of this crate, linked into one test binary: each
+//! file of `tests/` is a module here, so the crate and its dependencies
+//! are linked once for all of them. Run one file's tests with a filter,
+//! e.g. `cargo test -p taskframe-robot-kuka-fri-emulator --test integration emulator::`.
+
+mod emulator;
+mod fri1_emulator;
+mod ft;
