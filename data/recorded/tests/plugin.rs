@@ -1,7 +1,7 @@
 //! The `recorded` plugin through the registry, as a recipe builds it.
 
 use taskframe_core::params::{PluginParams, RecipeSource};
-use taskframe_core::plugin::{BuildContext, DataSource};
+use taskframe_core::plugin::{BuildContext, DataSource, TrialFormat};
 use taskframe_core::registry::Registry;
 use taskframe_core::RecipeError;
 
@@ -23,11 +23,35 @@ fn build(recipe_dir: &std::path::Path, text: &str) -> Result<Box<dyn DataSource>
 
 #[test]
 fn plugins_constant_is_registered() {
-    let names = Registry::<dyn DataSource>::get().names();
+    let data = Registry::<dyn DataSource>::get().names();
+    let formats = Registry::<dyn TrialFormat>::get().names();
     for (table, name) in taskframe_data_recorded::PLUGINS {
-        assert_eq!(*table, "data");
-        assert!(names.contains(name), "{name} not in {names:?}");
+        let names = match *table {
+            "data" => &data,
+            "format" => &formats,
+            other => panic!("unexpected table {other}"),
+        };
+        assert!(names.contains(name), "[{table}] {name} not in {names:?}");
     }
+    assert_eq!(
+        taskframe_data_recorded::PLUGINS,
+        [("data", "recorded"), ("format", "csv")]
+    );
+}
+
+/// The `csv` trial format (`taskframe convert --to csv`) recognises a CSV
+/// trial and not a bag trial, and reads a trial as the data source does.
+#[test]
+fn the_csv_format_recognises_csv_trials_and_reads_them() {
+    let f = taskframe_core::registry::build_format("csv").unwrap();
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/data");
+    assert!(f.recognises(&root.join("wiping/low")));
+    assert!(!f.recognises(&root.join("wiping-bag/low")));
+    assert!(!f.recognises(&root.join("no-such-trial")));
+    let t = f.read(&root.join("wiping/low"), "low").unwrap();
+    let want = taskframe_data_recorded::read_trial(&root.join("wiping/low"), "low").unwrap();
+    assert_eq!(t.motion.t, want.motion.t);
+    assert_eq!(t.force.columns, want.force.columns);
 }
 
 #[test]

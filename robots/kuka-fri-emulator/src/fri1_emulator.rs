@@ -65,12 +65,12 @@ use nalgebra::{Isometry3, Vector6};
 use serde::Deserialize;
 use taskframe_core::registry::ParamDoc;
 use taskframe_core::robot::{
-    CommandFlags, GroundTruth, JointMatrix, JointVector, RobotBackend, RobotCommand, RobotState,
+    CommandFlags, JointMatrix, JointVector, RobotBackend, RobotCommand, RobotState,
 };
 use taskframe_robot_sim::lwr::SimLwr;
 
 use crate::emulator::{recv_before, Pacing};
-use crate::faults::{FaultCounters, FaultInjector, FaultParams};
+use crate::faults::{FaultInjector, FaultParams};
 use taskframe_robot_kuka_fri::fri1::{
     Command, Header, Measurement, FLAG_CARTDAMP, FLAG_CARTPOS, FLAG_CARTSTIFF, FLAG_JNTDAMP,
     FLAG_JNTPOS, FLAG_JNTSTIFF, FLAG_JNTTRQ, FLAG_TCPFT, MSR_ID, MSR_SIZE,
@@ -194,45 +194,10 @@ pub const FRI1_EMULATOR_DOCS: &[ParamDoc] = &[
     ParamDoc { name: "sim", ty: "table", default: "sim-lwr defaults", doc: "sim-lwr parameters of the emulated robot" },
 ];
 
-/// What the FRI 1.x emulator did.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Fri1EmulatorReport {
-    /// Cycles run.
-    pub cycles: u64,
-    /// Measurement datagrams sent (duplicates and delayed ones included).
-    pub sent: u64,
-    /// Measurements dropped by fault injection (loss and outage).
-    pub injected_losses: u64,
-    /// What the fault injector did, by kind.
-    pub injected: FaultCounters,
-    /// Answers accepted (valid size and id).
-    pub answers: u64,
-    /// Answers reflecting the current measurement in time.
-    pub in_time: u64,
-    /// Answers dropped: wrong size, `packetSize` or id.
-    pub bad_answers: u64,
-    /// Invalid commands in CMD (→ MON).
-    pub invalid_commands: u64,
-    /// The invalid commands by reason.
-    pub invalid: Fri1InvalidCommands,
-    /// Cycles in CMD.
-    pub commanding_cycles: u64,
-    /// Drops from CMD to MON.
-    pub drops_to_monitoring: u64,
-    /// Interface state transitions `(cycle, new state)`.
-    pub transitions: Vec<(u64, u16)>,
-    /// The closing measurement in state OFF went out at the end of the run
-    /// (not counted in `sent`).
-    pub closed: bool,
-    /// The simulation's last state.
-    pub final_state: Option<RobotState>,
-    /// The simulation's ground truth at the end.
-    pub truth: GroundTruth,
-    /// F/T records sent by the emulated sensor (`[robot.emulator.ft]`).
-    pub ft_records: Option<u64>,
-    /// Error that ended the emulation, if any.
-    pub error: Option<String>,
-}
+/// What the FRI 1.x emulator did ([`crate::report::SessionReport`]: the
+/// interface state as `u16`, the closing measurement as its wire part).
+pub type Fri1EmulatorReport =
+    crate::report::SessionReport<Fri1InvalidCommands, u16, crate::report::Fri1Wire>;
 
 /// Joint impedance of the emulated KRC in JNT_IMP with jntStiffness /
 /// jntDamping commanded.
@@ -546,7 +511,7 @@ impl Fri1Emulator {
         let mut out = [0u8; MSR_SIZE];
         m.encode(&mut out);
         self.seq = self.seq.wrapping_add(1);
-        self.report.closed = self.socket.send_to(&out, self.client).is_ok();
+        self.report.wire.closed = self.socket.send_to(&out, self.client).is_ok();
         self.report.cycles = k;
         self.report.final_state = Some(self.state);
         self.report.injected = self.faults.counters();

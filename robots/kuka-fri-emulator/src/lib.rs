@@ -30,6 +30,7 @@ pub mod faults;
 pub mod fri1_emulator;
 pub mod ft;
 pub mod guide;
+pub mod report;
 
 pub use emulator::{run_emulator, Emulator, EmulatorHandle, EmulatorParams, EmulatorReport};
 pub use error::EmulatorError;

@@ -1446,7 +1446,7 @@ fn fri1_the_controller_closing_the_session_ends_the_run_in_order() {
         assert!(n < 2000, "the run never ended");
     };
     let r = emu.join();
-    assert!(r.closed, "{r:?}");
+    assert!(r.wire.closed, "{r:?}");
     match err {
         RobotError::SessionClosed(m) => assert!(m.contains("OFF"), "{m}"),
         other => panic!("{other:?}"),

@@ -551,9 +551,12 @@ fn io_and_transformations(sdk: &str) {
     assert_eq!(seen.requested, ["PBase"]);
     // The commanded IO value is applied; the provided transformation is
     // reported.
-    assert_eq!(r.io, [("In1".to_string(), 5.0), ("Out1".to_string(), 0.25)]);
-    assert_eq!(r.io_writes, seen.commanded);
-    let tf = &r.transformations[0];
+    assert_eq!(
+        r.wire.io,
+        [("In1".to_string(), 5.0), ("Out1".to_string(), 0.25)]
+    );
+    assert_eq!(r.wire.io_writes, seen.commanded);
+    let tf = &r.wire.transformations[0];
     assert_eq!(tf.0, "PBase");
     let want: &[f64] = if sdk == "2.7" {
         &[100.0, 0.0, 50.0, 1.0, 0.0, 0.0, 0.0]
@@ -561,7 +564,7 @@ fn io_and_transformations(sdk: &str) {
         &[1.0, 0.0, 0.0, 0.1, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.05]
     };
     assert_eq!(tf.1, want);
-    assert_eq!(r.transformation_updates, seen.replies);
+    assert_eq!(r.wire.transformation_updates, seen.replies);
 }
 
 #[test]
@@ -594,7 +597,7 @@ fn writing_an_input_is_an_invalid_command_counted_by_reason() {
     assert!(r.invalid.io >= 1, "{:?}", r.invalid);
     assert_eq!(r.invalid.total(), r.invalid_commands);
     assert_eq!(r.invalid.io, r.invalid_commands);
-    assert_eq!(r.io, [("In1".to_string(), 0.0)]);
+    assert_eq!(r.wire.io, [("In1".to_string(), 0.0)]);
     assert!(r.drops_to_monitoring >= 1);
     assert_eq!(seen.states.last(), Some(&IDLE));
 }
@@ -705,7 +708,7 @@ fn fri1_remote_in_position_control_reaches_command_mode_and_sees_off() {
     assert!(r.error.is_none(), "{:?}", r.error);
     // MON, CMD, then OFF when the run ends (friClose).
     assert_eq!(states, [1, 2, 0], "{:?}", r.transitions);
-    assert!(r.closed);
+    assert!(r.wire.closed);
     assert_eq!(r.commanding_cycles as u32, cmd_cycles);
     assert!(cmd_cycles > 500, "{cmd_cycles}");
     assert_eq!(r.drops_to_monitoring, 0);

@@ -79,14 +79,12 @@ use serde::Deserialize;
 use taskframe_core::params::{PluginParams, RecipeSource};
 use taskframe_core::plugin::BuildContext;
 use taskframe_core::registry::ParamDoc;
-use taskframe_core::robot::{
-    CommandFlags, GroundTruth, JointVector, RobotBackend, RobotCommand, RobotState,
-};
+use taskframe_core::robot::{CommandFlags, JointVector, RobotBackend, RobotCommand, RobotState};
 use taskframe_core::Error;
 use taskframe_robot_sim::lwr::{LwrParams, SimLwr};
 
+use crate::faults::FaultInjector;
 pub use crate::faults::FaultParams;
-use crate::faults::{FaultCounters, FaultInjector};
 use crate::fri1_emulator::{Fri1Emulator, Fri1EmulatorParams, Fri1EmulatorReport};
 use taskframe_robot_kuka_fri::proto::{
     self, ClientCommandMode, ConnectionInfo, ConnectionQuality, ControlMode, DriveState,
@@ -369,14 +367,14 @@ impl Emulator {
             self.report.sent += 1;
         }
         self.report.cycles = k;
-        self.report.io = self
+        self.report.wire.io = self
             .p
             .io
             .iter()
             .zip(&self.io_values)
             .map(|(i, v)| (i.name.clone(), *v))
             .collect();
-        self.report.transformations = self
+        self.report.wire.transformations = self
             .p
             .transformations
             .iter()
@@ -744,7 +742,7 @@ impl Emulator {
                     Some(i) if t.matrix.len() == n_tf && t.matrix.iter().all(|v| v.is_finite()) => {
                         self.tf_values[i].clear();
                         self.tf_values[i].extend_from_slice(&t.matrix);
-                        self.report.transformation_updates += 1;
+                        self.report.wire.transformation_updates += 1;
                     }
                     _ => bad_tf = true,
                 }
@@ -766,7 +764,7 @@ impl Emulator {
                 match ok {
                     Some((i, v)) => {
                         self.io_values[i] = v;
-                        self.report.io_writes += 1;
+                        self.report.wire.io_writes += 1;
                     }
                     None => bad_io = true,
                 }

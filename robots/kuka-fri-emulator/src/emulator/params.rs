@@ -241,48 +241,7 @@ pub const EMULATOR_DOCS: &[ParamDoc] = &[
     ParamDoc { name: "ft", ty: "table", default: "none", doc: "an F/T sensor between handle and tool, served as a Net F/T RDT stream (crate::ft::FT_DOCS): bind, rate_hz, counts_per_force, counts_per_torque, sensor_xyz, sensor_rpy, tool_weight, force_noise, torque_noise, seed" },
 ];
 
-/// What the emulator did.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct EmulatorReport {
-    /// Cycles run.
-    pub cycles: u64,
-    /// Monitoring datagrams sent (duplicates included).
-    pub sent: u64,
-    /// Monitoring messages dropped by fault injection (loss and outage).
-    pub injected_losses: u64,
-    /// What the fault injector did, by kind.
-    pub injected: FaultCounters,
-    /// Answers accepted.
-    pub answers: u64,
-    /// Answers in time.
-    pub in_time: u64,
-    /// Answers dropped: bad size, CRC, encoding or identifier.
-    pub bad_answers: u64,
-    /// Invalid commands in commanding (→ MONITORING_WAIT).
-    pub invalid_commands: u64,
-    /// The invalid commands by reason.
-    pub invalid: InvalidCommands,
-    /// IO values at the end `(name, value)`, in declaration order.
-    pub io: Vec<(String, f64)>,
-    /// The last value the client provided for each requested transformation
-    /// `(id, values)` (empty: never provided), in request order.
-    pub transformations: Vec<(String, Vec<f64>)>,
-    /// Commanded transformations received (valid ones).
-    pub transformation_updates: u64,
-    /// IO writes applied.
-    pub io_writes: u64,
-    /// Cycles in COMMANDING_ACTIVE.
-    pub commanding_cycles: u64,
-    /// Drops from commanding to monitoring.
-    pub drops_to_monitoring: u64,
-    /// Session transitions `(cycle, new state)`.
-    pub transitions: Vec<(u64, SessionState)>,
-    /// The simulation's last state.
-    pub final_state: Option<RobotState>,
-    /// The simulation's ground truth at the end.
-    pub truth: GroundTruth,
-    /// F/T records sent by the emulated sensor (`[robot.emulator.ft]`).
-    pub ft_records: Option<u64>,
-    /// Error that ended the emulation, if any.
-    pub error: Option<String>,
-}
+/// What the Sunrise emulator did ([`crate::report::SessionReport`], with
+/// the IOs and transformations as its wire part).
+pub type EmulatorReport =
+    crate::report::SessionReport<InvalidCommands, SessionState, crate::report::SunriseWire>;

@@ -358,7 +358,7 @@ impl EmulatorRun {
                 if let Some(n) = r.ft_records {
                     line += &format!(", {n} F/T records sent");
                 }
-                if r.closed {
+                if r.wire.closed {
                     line += ", closed (OFF)";
                 }
                 line
