@@ -479,11 +479,7 @@ fn recorder_of(path: &Path) -> Result<Box<dyn taskframe_core::recorder::Recorder
         }
         return Err(Error::Recipe(e));
     }
-    let ctx = taskframe_core::plugin::BuildContext {
-        recipe_dir: recipe.context.recipe_dir.clone(),
-        recipe_file: path.to_path_buf(),
-    };
-    Ok(reg.build(&robot.plugin, &robot.params, &ctx)?)
+    Ok(reg.build(&robot.plugin, &robot.params, &recipe.context)?)
 }
 
 fn plugins_markdown(listings: &[taskframe_core::registry::StageListing]) -> String {

@@ -253,3 +253,40 @@ fn bad_input_gets_clear_errors() {
     let err = String::from_utf8_lossy(&o.stderr).into_owned();
     assert!(err.contains("robot.record.rest_s"), "{err}");
 }
+
+/// `taskframe record` finds the recorder of the recipe's `[robot] plugin`:
+/// a recipe without `[robot]`, and a robot without a recorder (the
+/// simulated arm), are errors naming the robots that have one, with the
+/// file and line; nothing is written.
+#[test]
+fn a_robot_without_a_recorder_is_an_error_naming_the_ones_with_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let out = dir.path().join("demos");
+    let o = record(&root.join("examples/data/sawing/recipe.toml"), &out);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        err.contains(
+            "recipe.toml: `taskframe record` needs a [robot] table with plugin = \"kuka-fri\""
+        ),
+        "{err}"
+    );
+    assert!(!out.exists());
+    let wiping = root.join("examples/wiping.toml");
+    let line = std::fs::read_to_string(&wiping)
+        .unwrap()
+        .lines()
+        .position(|l| l.starts_with("plugin = \"sim-lwr\""))
+        .unwrap()
+        + 1;
+    let o = record(&wiping, &out);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        err.contains("`taskframe record` records from a robot with a recorder: [robot] plugin = \"kuka-fri\", not \"sim-lwr\""),
+        "{err}"
+    );
+    assert!(err.contains(&format!("wiping.toml:{line}")), "{err}");
+    assert!(!out.exists());
+}
