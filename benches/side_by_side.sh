@@ -8,6 +8,16 @@
 #
 #   bash benches/side_by_side.sh            # all rows, 6 rounds, core 1
 #   ROUNDS=8 CORE=0 ROWS="dtw-distance dmp" bash benches/side_by_side.sh
+#   BEFORE=/tmp/tgt-old/release bash benches/side_by_side.sh
+#
+# With BEFORE (a directory holding an older commit's release binaries
+# `taskframe-side-by-side` and `taskframe`, e.g. built by
+#   git worktree add /tmp/wt-old OLD_COMMIT
+#   (cd /tmp/wt-old && CARGO_TARGET_DIR=/tmp/tgt-old \
+#       cargo build --release -p taskframe-side-by-side -p taskframe)
+# ) every round also measures that build, in the same rounds as the current
+# one and the peer, and the table gains its median and the after/before
+# ratio: before and after from one run, not from two moments.
 #
 # Peers (Python only here, never in the tests):
 #   pip install dtaidistance==2.5.1 numpy          # DTW rows
@@ -82,10 +92,14 @@ wall() {
 # One measurement of one side of a row: prints a number, or n/a.
 measure() {
     local row=$1 side=$2 v
-    if [ "$side" = project ]; then
+    if [ "$side" = project ] || [ "$side" = before ]; then
+        local tf=target/release/taskframe sbs=$BIN
+        if [ "$side" = before ]; then
+            tf=$BEFORE/taskframe sbs=$BEFORE/taskframe-side-by-side
+        fi
         case $row in
-            analyze) v=$(wall pin_all target/release/taskframe analyze "$DATA/recipe.toml" --json 2>/dev/null) || true ;;
-            *) v=$(pin "$BIN" "$row" 2>/dev/null) || true ;;
+            analyze) v=$(wall pin_all "$tf" analyze "$DATA/recipe.toml" --json 2>/dev/null) || true ;;
+            *) v=$(pin "$sbs" "$row" 2>/dev/null) || true ;;
         esac
     else
         case $row in
@@ -101,18 +115,42 @@ measure() {
     echo "${v:-n/a}" | tail -n 1
 }
 
-declare -A P Q
+if [ -n "${BEFORE:-}" ]; then
+    for exe in taskframe taskframe-side-by-side; do
+        if [ ! -x "$BEFORE/$exe" ]; then
+            echo "side_by_side.sh: BEFORE=$BEFORE has no executable $exe" >&2
+            exit 2
+        fi
+    done
+    echo "# before: $BEFORE ($("$BEFORE/taskframe" --version 2>/dev/null || echo ?))"
+fi
+
+declare -A P Q B
 echo "# load average before: $(cut -d' ' -f1-3 /proc/loadavg)"
 for r in $(seq "$ROUNDS"); do
     for row in $ROWS; do
         # Alternate which side goes first, so neither always follows the other.
-        if [ $((r % 2)) -eq 1 ]; then
-            a=$(measure "$row" project || echo n/a); b=$(measure "$row" peer || echo n/a)
+        # With BEFORE, the three sides rotate: project, peer, before; then
+        # peer, before, project; then before, project, peer.
+        if [ -n "${BEFORE:-}" ]; then
+            case $((r % 3)) in
+                1) order="project peer before" ;;
+                2) order="peer before project" ;;
+                0) order="before project peer" ;;
+            esac
+        elif [ $((r % 2)) -eq 1 ]; then
+            order="project peer"
         else
-            b=$(measure "$row" peer || echo n/a); a=$(measure "$row" project || echo n/a)
+            order="peer project"
         fi
-        P[$row]="${P[$row]:-} $a"
-        Q[$row]="${Q[$row]:-} $b"
+        for side in $order; do
+            v=$(measure "$row" "$side" || echo n/a)
+            case $side in
+                project) P[$row]="${P[$row]:-} $v" ;;
+                peer) Q[$row]="${Q[$row]:-} $v" ;;
+                before) B[$row]="${B[$row]:-} $v" ;;
+            esac
+        done
     done
     echo "# round $r done, load average $(cut -d' ' -f1-3 /proc/loadavg)"
 done
@@ -151,8 +189,13 @@ peer_name() {
 }
 
 echo
-echo "| row | unit | taskframe median [range] (rounds) | peer | peer median [range] (rounds) | ratio |"
-echo "|---|---|---|---|---|---|"
+if [ -n "${BEFORE:-}" ]; then
+    echo "| row | unit | taskframe median [range] (rounds) | peer | peer median [range] (rounds) | ratio | before median [range] (rounds) | after / before |"
+    echo "|---|---|---|---|---|---|---|---|"
+else
+    echo "| row | unit | taskframe median [range] (rounds) | peer | peer median [range] (rounds) | ratio |"
+    echo "|---|---|---|---|---|---|"
+fi
 for row in $ROWS; do
     sp=$(echo "${P[$row]}" | stats)
     sq=$(echo "${Q[$row]}" | stats)
@@ -165,7 +208,20 @@ for row in $ROWS; do
     else
         ratio=$(awk -v a="$mp" -v b="$mq" 'BEGIN { printf "%.3g×", b / a }')
     fi
-    echo "| $row | $(unit "$row") | $sp | $(peer_name "$row") | $sq | $ratio |"
+    if [ -n "${BEFORE:-}" ]; then
+        sb=$(echo "${B[$row]:-}" | stats)
+        mb=${sb%% *}
+        if [ "$mp" = n/a ] || [ "$mb" = n/a ]; then
+            ab=n/a
+        else
+            # after / before of the measured quantity (for sim a real-time
+            # factor: above 1 is faster; for the others a time: below 1 is).
+            ab=$(awk -v a="$mp" -v b="$mb" 'BEGIN { printf "%.3g", a / b }')
+        fi
+        echo "| $row | $(unit "$row") | $sp | $(peer_name "$row") | $sq | $ratio | $sb | $ab |"
+    else
+        echo "| $row | $(unit "$row") | $sp | $(peer_name "$row") | $sq | $ratio |"
+    fi
 done
 echo
 echo "# load average after: $(cut -d' ' -f1-3 /proc/loadavg); $(date -u '+%H:%M:%S UTC')"

@@ -10,32 +10,9 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use taskframe_core::primitive::{Demonstration, Primitive, PrimitiveRunner};
 use taskframe_dmp::{Convention, DiscreteRunner, Dmp, DmpParams, DmpState, Kind};
 
-const N: usize = 1000;
-const TAU: f64 = 1.5;
-
-/// The same 3-D demonstration as scripts/bench_movement_primitives.py.
-fn discrete_demo() -> Vec<f64> {
-    let mut v = Vec::with_capacity(3 * N);
-    for j in 0..N {
-        let p = j as f64 / (N - 1) as f64;
-        let s = |p: f64| 1.0 / (1.0 + (-12.0 * (p - 0.5)).exp());
-        v.push(0.08 * (s(p) - s(0.0)) / (s(1.0) - s(0.0)));
-        v.push(0.3 + 0.2 * (10.0 * p.powi(3) - 15.0 * p.powi(4) + 6.0 * p.powi(5)));
-        v.push(-0.05 + 0.03 * (std::f64::consts::PI * p).sin().powi(2) + 0.01 * p);
-    }
-    v
-}
-
-fn rhythmic_demo() -> Vec<f64> {
-    let mut v = Vec::with_capacity(3 * N);
-    for j in 0..N {
-        let p = std::f64::consts::TAU * j as f64 / (N - 1) as f64;
-        v.push(0.4 + 0.1 * p.cos() + 0.015 * (2.0 * p + 0.3).cos());
-        v.push(-0.2 + 0.05 * p.sin() + 0.01 * (3.0 * p).sin());
-        v.push(0.1 + 0.02 * (2.0 * p).sin());
-    }
-    v
-}
+#[path = "../tests/demos/mod.rs"]
+mod demos;
+use demos::{discrete_demo, rhythmic_demo, N, TAU};
 
 fn fit_and_rollout(dmp: &Dmp, values: &[f64]) -> f64 {
     let demo = Demonstration {

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 /// Basis functions below `exp(-CUTOFF)` (≈ 9.4e-14) relative to the
 /// nearest one are left out: with K ≤ 10000 the normalised sum changes by
 /// less than 1e-9 relative, far below any fit error.
-const CUTOFF: f64 = 30.0;
+pub(crate) const CUTOFF: f64 = 30.0;
 
 /// The basis of a forcing term.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 use taskframe_core::primitive::{check_dims, PrimitiveRunner, StepError};
 
 use crate::basis::{Basis, Window};
+use crate::march::TimeMarch;
 use crate::rk4::Rk4Map;
 use crate::{Convention, Scaling};
 
@@ -112,11 +113,19 @@ pub struct DiscreteRunner {
     /// The weights transposed, `K × D` row-major (all dimensions of one
     /// basis function together, for [`Window::normalised_all`]).
     wt: Vec<f64>,
+    /// The fused march of the taskframe step (time Gaussians only).
+    tm: Option<TimeMarch>,
     tau: f64,
     inv_tau2: f64,
     inv_tau: f64,
     /// The RK4 step as an affine map (see `rk4.rs`).
     rk: Rk4Map,
+    /// Per dimension, the RK4 map with the inputs folded in (see
+    /// [`DiscreteRunner::step_fixed`]), for the step `coef_dt` (NaN: stale).
+    coef: Vec<[f64; 8]>,
+    coef_dt: f64,
+    /// `(A, B) = (αβ/τ², α/τ)` of `coef`.
+    ca_cb: [f64; 2],
     scale: f64,
     t: f64,
     s: f64,
@@ -150,10 +159,17 @@ impl DiscreteRunner {
         let mut r = DiscreteRunner {
             win: state.basis.window(),
             wt,
+            tm: match state.convention {
+                Convention::Taskframe => TimeMarch::new(&state.basis, &state.weights, d),
+                Convention::MovementPrimitives => None,
+            },
             tau: state.tau,
             inv_tau2: 1.0 / (state.tau * state.tau),
             inv_tau: 1.0 / state.tau,
             rk: Rk4Map::new(),
+            coef: vec![[0.0; 8]; d],
+            coef_dt: f64::NAN,
+            ca_cb: [0.0; 2],
             scale: 1.0,
             t: 0.0,
             s: 0.0,
@@ -189,6 +205,7 @@ impl DiscreteRunner {
             };
             self.sigma[i] = base * self.scale;
         }
+        self.coef_dt = f64::NAN;
     }
 
     /// `x Σψw/Σψ` at phase time `s` (with `x = exp(−α_x s)`) into one of
@@ -216,6 +233,87 @@ impl DiscreteRunner {
     /// Current position.
     pub fn position(&self) -> &[f64] {
         &self.y
+    }
+}
+
+impl DiscreteRunner {
+    /// The taskframe step for `D` dimensions with the fused march
+    /// ([`TimeMarch`]), forcing at the step's ends and the midpoint value
+    /// interpolated as in the general path of `step`. With
+    /// `u = G + F f` (`G = A g`, `F = σ/τ²`, `A = αβ/τ²`) and
+    /// `f_m = (f₀ + f₁)/2`, the RK4 map `y' = p₀ y + p₁ ẏ + p₂ u₀ + p₃ u_m +
+    /// p₄ u₁` is `y' = p₀ y + p₁ ẏ + K + P f₀ + Q f₁` with
+    /// `K = (p₂ + p₃ + p₄) G`, `P = F (p₂ + p₃/2)`, `Q = F (p₄ + p₃/2)`
+    /// (likewise for `ẏ'`), computed once per `dt`, goal, amplitude and
+    /// duration: the same map, fewer operations, rounded differently
+    /// (docs/perf/dmp.md, "Issue 21").
+    #[inline]
+    fn step_fixed<const D: usize>(
+        &mut self,
+        dt: f64,
+        ds: f64,
+        s_new: f64,
+        y: &mut [f64],
+        yd: &mut [f64],
+        ydd: &mut [f64],
+    ) {
+        if ds != self.decay.0 {
+            self.decay = (ds, (-self.st.alpha_x * ds).exp());
+        }
+        if dt != self.coef_dt {
+            self.update_coef(dt);
+        }
+        let x_new = self.x * self.decay.1;
+        let mut f1 = [0.0; D];
+        if let Some(tm) = &mut self.tm {
+            tm.advance(s_new, ds, x_new, &mut f1);
+        }
+        self.x = x_new;
+        let [p, q] = *self.rk.matrix();
+        let (ca, cb) = (self.ca_cb[0], self.ca_cb[1]);
+        let (ys, vs) = (&mut self.y[..D], &mut self.v[..D]);
+        let (coef, f_now) = (&self.coef[..D], &mut self.f_now[..D]);
+        let (y, yd, ydd) = (&mut y[..D], &mut yd[..D], &mut ydd[..D]);
+        for i in 0..D {
+            let [ky, py, qy, kv, pv, qv, g, fs] = coef[i];
+            let (f0, f1) = (f_now[i], f1[i]);
+            let (y0, v0) = (ys[i], vs[i]);
+            let yn = (p[0] * y0 + p[1] * v0) + (ky + py * f0) + qy * f1;
+            let vn = (q[0] * y0 + q[1] * v0) + (kv + pv * f0) + qv * f1;
+            ys[i] = yn;
+            vs[i] = vn;
+            y[i] = yn;
+            yd[i] = vn;
+            ydd[i] = -ca * yn - cb * vn + (g + fs * f1);
+            f_now[i] = f1;
+        }
+        self.t += dt;
+        self.s = s_new;
+    }
+
+    /// The folded RK4 coefficients of [`DiscreteRunner::step_fixed`] for
+    /// step `dt`.
+    fn update_coef(&mut self, dt: f64) {
+        let (a, b) = (self.st.alpha, self.st.beta);
+        let (ca, cb) = (a * b * self.inv_tau2, a * self.inv_tau);
+        self.rk.update(dt, ca, cb);
+        self.ca_cb = [ca, cb];
+        let [p, q] = *self.rk.matrix();
+        for ((c, goal), sigma) in self.coef.iter_mut().zip(&self.goal).zip(&self.sigma) {
+            let g = ca * goal;
+            let fs = sigma * self.inv_tau2;
+            *c = [
+                (p[2] + p[3] + p[4]) * g,
+                fs * (p[2] + 0.5 * p[3]),
+                fs * (p[4] + 0.5 * p[3]),
+                (q[2] + q[3] + q[4]) * g,
+                fs * (q[2] + 0.5 * q[3]),
+                fs * (q[4] + 0.5 * q[3]),
+                g,
+                fs,
+            ];
+        }
+        self.coef_dt = dt;
     }
 }
 
@@ -248,6 +346,9 @@ impl PrimitiveRunner for DiscreteRunner {
         self.x = 1.0;
         self.update_sigma();
         self.forcing_at(0.0, Which::Now);
+        if let Some(tm) = &mut self.tm {
+            tm.invalidate();
+        }
         Ok(())
     }
 
@@ -268,6 +369,7 @@ impl PrimitiveRunner for DiscreteRunner {
         self.tau = duration_s;
         self.inv_tau2 = 1.0 / (duration_s * duration_s);
         self.inv_tau = 1.0 / duration_s;
+        self.coef_dt = f64::NAN;
         Ok(())
     }
 
@@ -301,6 +403,15 @@ impl PrimitiveRunner for DiscreteRunner {
         }
         let ds = dt * self.inv_tau;
         let s_new = self.s + ds;
+        if self.tm.is_some() && (1..=4).contains(&d) {
+            match d {
+                1 => self.step_fixed::<1>(dt, ds, s_new, y, yd, ydd),
+                2 => self.step_fixed::<2>(dt, ds, s_new, y, yd, ydd),
+                3 => self.step_fixed::<3>(dt, ds, s_new, y, yd, ydd),
+                _ => self.step_fixed::<4>(dt, ds, s_new, y, yd, ydd),
+            }
+            return Ok(());
+        }
         let mp = self.st.convention == Convention::MovementPrimitives;
         if mp {
             self.forcing_at(s_new, Which::Now);
@@ -311,14 +422,18 @@ impl PrimitiveRunner for DiscreteRunner {
                 self.decay = (ds, (-self.st.alpha_x * ds).exp());
             }
             let x_new = self.x * self.decay.1;
-            self.st.basis.advance_normalised_all(
-                s_new,
-                ds,
-                &mut self.win,
-                &self.wt,
-                x_new,
-                &mut self.f_next,
-            );
+            if let Some(tm) = &mut self.tm {
+                tm.advance(s_new, ds, x_new, &mut self.f_next);
+            } else {
+                self.st.basis.advance_normalised_all(
+                    s_new,
+                    ds,
+                    &mut self.win,
+                    &self.wt,
+                    x_new,
+                    &mut self.f_next,
+                );
+            }
             self.x = x_new;
             for i in 0..d {
                 self.f_mid[i] = 0.5 * (self.f_now[i] + self.f_next[i]);

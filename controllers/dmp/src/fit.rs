@@ -22,15 +22,20 @@ pub fn column(values: &[f64], dims: usize, d: usize) -> Vec<f64> {
 /// inside; at the ends second-order one-sided differences
 /// (`(−3y₀ + 4y₁ − y₂)/2h`), as `numpy.gradient(edge_order=2)`.
 pub fn gradient2(y: &[f64], h: f64) -> Vec<f64> {
+    let mut g = vec![0.0; y.len()];
+    gradient2_into(y, h, &mut g);
+    g
+}
+
+/// [`gradient2`] into `g` (`g.len() == y.len() ≥ 3`).
+fn gradient2_into(y: &[f64], h: f64, g: &mut [f64]) {
     let n = y.len();
-    let mut g = vec![0.0; n];
     let c = 0.5 / h;
     for (gj, w) in g[1..n - 1].iter_mut().zip(y.windows(3)) {
         *gj = (w[2] - w[0]) * c;
     }
     g[0] = (-3.0 * y[0] + 4.0 * y[1] - y[2]) * c;
     g[n - 1] = (3.0 * y[n - 1] - 4.0 * y[n - 2] + y[n - 3]) * c;
-    g
 }
 
 /// `numpy.gradient` with its default `edge_order=1`: central inside,
@@ -58,19 +63,15 @@ pub fn is_periodic(values: &[f64], dims: usize, tol_value: f64, tol_slope: f64) 
     }
     let h = 1.0 / (n as f64 - 1.0);
     (0..dims).all(|d| {
-        let y = column(values, dims, d);
-        let (lo, hi) = y
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-                (a.min(*v), b.max(*v))
-            });
-        let r = hi - lo;
+        // Column d read in place (no copy).
+        let y = |j: usize| values[j * dims + d];
+        let r = range_strided(values, dims, d);
         if r <= 0.0 {
             return false;
         }
-        let s0 = (-3.0 * y[0] + 4.0 * y[1] - y[2]) / (2.0 * h);
-        let s1 = (3.0 * y[n - 1] - 4.0 * y[n - 2] + y[n - 3]) / (2.0 * h);
-        (y[n - 1] - y[0]).abs() <= tol_value * r && (s1 - s0).abs() <= tol_slope * r
+        let s0 = (-3.0 * y(0) + 4.0 * y(1) - y(2)) / (2.0 * h);
+        let s1 = (3.0 * y(n - 1) - 4.0 * y(n - 2) + y(n - 3)) / (2.0 * h);
+        (y(n - 1) - y(0)).abs() <= tol_value * r && (s1 - s0).abs() <= tol_slope * r
     })
 }
 
@@ -119,61 +120,44 @@ pub fn fit_discrete(
     let mut start = vec![0.0; dims];
     let mut goal = vec![0.0; dims];
     let mut demo_offset = vec![0.0; dims];
-    // Targets, samples × dims.
-    let mut f = vec![0.0; n * dims];
-    for d in 0..dims {
-        let y = column(values, dims, d);
-        let (yd, ydd) = if mp {
-            let mut yd = gradient1(&y, h);
-            yd[n - 1] = 0.0;
-            let mut ydd = gradient1(&yd, h);
-            ydd[n - 1] = 0.0;
-            (yd, ydd)
-        } else {
-            let yd = gradient2(&y, h);
-            let ydd = gradient2(&yd, h);
-            (yd, ydd)
+    let weights = if !mp {
+        let Basis::TimeGaussian { h: width, .. } = basis else {
+            return Err("the taskframe discrete fit needs a time_gaussian basis".into());
         };
-        let g = y[n - 1];
-        start[d] = y[0];
-        goal[d] = g;
-        let off = g - y[0];
-        // Degenerate goal offset (Ijspeert 2013 §3.1.3): below 1e-3 of the
-        // range the (g − y0) scaling is switched off for this dimension.
-        demo_offset[d] = if scaling == Scaling::GoalOffset && off.abs() > 1e-3 * range(&y) {
-            off
-        } else {
-            0.0
-        };
-        for j in 0..n {
-            f[j * dims + d] = tau * tau * ydd[j] - alpha * (beta * (g - y[j]) - tau * yd[j]);
-        }
-    }
-    let arg = |s: f64, x: f64| if mp { x } else { s };
-    let mut win = basis.window();
-    let mut weights = vec![0.0; dims * k];
-    if mp {
-        let mut x_mat = DMatrix::<f64>::zeros(k, n);
-        for j in 0..n {
-            let s = j as f64 / (n as f64 - 1.0);
-            let x = (-alpha_x * s).exp();
-            basis.eval(arg(s, x), &mut win);
-            for (i, v) in win.active() {
-                x_mat[(i, j)] = x * v * win.inv_sum();
-            }
-        }
-        let f_mat = DMatrix::from_row_slice(n, dims, &f);
-        let w = ridge(&x_mat, &f_mat, p.regularization)?;
         for d in 0..dims {
-            for i in 0..k {
-                weights[d * k + i] = w[(i, d)];
-            }
+            let (y0, g) = (values[d], values[(n - 1) * dims + d]);
+            start[d] = y0;
+            goal[d] = g;
+            let off = g - y0;
+            let r = range_strided(values, dims, d);
+            // Degenerate goal offset (Ijspeert 2013 §3.1.3): below 1e-3 of
+            // the range the (g − y0) scaling is switched off for this
+            // dimension.
+            demo_offset[d] = if scaling == Scaling::GoalOffset && off.abs() > 1e-3 * r {
+                off
+            } else {
+                0.0
+            };
         }
-    } else if let Basis::TimeGaussian { h, .. } = basis {
-        lwr_time_gaussian(&f, dims, n, k, h, alpha_x, p.regularization, &mut weights);
+        let rows = lwr_rows(values, dims, tau, alpha, beta, alpha_x, &goal);
+        let mut weights = vec![0.0; dims * k];
+        lwr_sums_any(&rows, dims + 1, n, k, width, p.regularization, &mut weights);
+        weights
     } else {
-        return Err("the taskframe discrete fit needs a time_gaussian basis".into());
-    }
+        mp_weights(
+            values,
+            dims,
+            tau,
+            h,
+            alpha,
+            beta,
+            &basis,
+            p,
+            &mut start,
+            &mut goal,
+            &mut demo_offset,
+        )?
+    };
     if weights.iter().any(|w| !w.is_finite()) {
         return Err("the fit produced non-finite weights (check the demonstration)".into());
     }
@@ -191,6 +175,71 @@ pub fn fit_discrete(
         goal,
         demo_offset,
     })
+}
+
+/// The movement_primitives convention's weights (ridge regression of the
+/// forcing targets on the normalised, phase-weighted basis), with the
+/// start, goal and goal offset per dimension.
+#[allow(clippy::too_many_arguments)]
+fn mp_weights(
+    values: &[f64],
+    dims: usize,
+    tau: f64,
+    h: f64,
+    alpha: f64,
+    beta: f64,
+    basis: &Basis,
+    p: &DmpParams,
+    start: &mut [f64],
+    goal: &mut [f64],
+    demo_offset: &mut [f64],
+) -> Result<Vec<f64>, String> {
+    let n = values.len() / dims;
+    let k = p.basis;
+    let alpha_x = ALPHA_X_MP;
+    let scaling = Scaling::None;
+    // movement_primitives: targets, samples × dims.
+    let mut f = vec![0.0; n * dims];
+    for d in 0..dims {
+        let y = column(values, dims, d);
+        let mut yd = gradient1(&y, h);
+        yd[n - 1] = 0.0;
+        let mut ydd = gradient1(&yd, h);
+        ydd[n - 1] = 0.0;
+        let g = y[n - 1];
+        start[d] = y[0];
+        goal[d] = g;
+        let off = g - y[0];
+        demo_offset[d] = if scaling == Scaling::GoalOffset && off.abs() > 1e-3 * range(&y) {
+            off
+        } else {
+            0.0
+        };
+        for j in 0..n {
+            f[j * dims + d] = tau * tau * ydd[j] - alpha * (beta * (g - y[j]) - tau * yd[j]);
+        }
+    }
+    let mut win = basis.window();
+    let mut weights = vec![0.0; dims * k];
+    {
+        let mut x_mat = DMatrix::<f64>::zeros(k, n);
+        for j in 0..n {
+            let s = j as f64 / (n as f64 - 1.0);
+            let x = (-alpha_x * s).exp();
+            basis.eval(x, &mut win);
+            for (i, v) in win.active() {
+                x_mat[(i, j)] = x * v * win.inv_sum();
+            }
+        }
+        let f_mat = DMatrix::from_row_slice(n, dims, &f);
+        let w = ridge(&x_mat, &f_mat, p.regularization)?;
+        for d in 0..dims {
+            for i in 0..k {
+                weights[d * k + i] = w[(i, d)];
+            }
+        }
+    }
+    Ok(weights)
 }
 
 /// The rhythmic forcing target of a one-period demonstration (see
@@ -569,47 +618,138 @@ pub fn solve_spd(a: DMatrix<f64>, b: DMatrix<f64>, lambda: f64) -> Result<DMatri
     Ok(pinv * b)
 }
 
-/// LWR (Ijspeert 2013 eq. 2.14) for equal-width Gaussians in phase time on
-/// uniformly spaced samples `s_j = j/(n−1)`: per basis function `i`,
-/// `w_i = Σ_j ψ_i(s_j) x_j f_j / (Σ_j ψ_i(s_j) x_j² + λ)`, the sums running
-/// outwards from the sample nearest `c_i` with the product recurrence
-/// `ψ(s ± δ) = ψ(s) a_±`, `a_± ← a_± exp(−2hδ²)` until `ψ < exp(−30)`.
-#[allow(clippy::too_many_arguments)]
-fn lwr_time_gaussian(
-    f: &[f64],
+/// `max − min` of column `d` of a row-major `samples × dims` array.
+fn range_strided(values: &[f64], dims: usize, d: usize) -> f64 {
+    let (lo, hi) = min_max_strided(values, dims, d);
+    hi - lo
+}
+
+/// `(min, max)` of column `d` of a row-major `samples × dims` array, in
+/// four interleaved lanes (independent chains; exact, as any order).
+fn min_max_strided(values: &[f64], dims: usize, d: usize) -> (f64, f64) {
+    let (mut lo, mut hi) = ([f64::INFINITY; 4], [f64::NEG_INFINITY; 4]);
+    let chunks = values.chunks_exact(4 * dims);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for q in 0..4 {
+            let v = c[q * dims + d];
+            lo[q] = lo[q].min(v);
+            hi[q] = hi[q].max(v);
+        }
+    }
+    for v in rest.iter().skip(d).step_by(dims) {
+        lo[0] = lo[0].min(*v);
+        hi[0] = hi[0].max(*v);
+    }
+    (
+        lo[0].min(lo[1]).min(lo[2].min(lo[3])),
+        hi[0].max(hi[1]).max(hi[2].max(hi[3])),
+    )
+}
+
+/// The LWR rows `[x_j², x_j f_j0, …, x_j f_j(D−1)]` of a taskframe discrete
+/// fit (see [`fit_discrete`]), straight from the row-major samples:
+/// `ẏ` by [`gradient2`] of each column, `ÿ` by [`gradient2`] of `ẏ`,
+/// `f = τ² ÿ − α (β (g − y) − τ ẏ)`, `x_j` by the exact ratio
+/// `exp(−α_x δ)`, `δ = 1/(n−1)` — the same operations as column by column,
+/// in one pass over the samples for the derivative and one for the rows.
+fn lwr_rows(
+    values: &[f64],
     dims: usize,
-    n: usize,
-    k: usize,
-    h: f64,
+    tau: f64,
+    alpha: f64,
+    beta: f64,
     alpha_x: f64,
-    lambda: f64,
-    weights: &mut [f64],
-) {
-    let delta = 1.0 / (n as f64 - 1.0);
-    // Rows `[x_j², x_j f_j0, …, x_j f_j(D−1)]`, x_j by the exact ratio
-    // exp(−α_x δ).
+    goal: &[f64],
+) -> Vec<f64> {
+    let n = values.len() / dims;
+    let c = 0.5 / (tau / (n as f64 - 1.0));
+    // ẏ, samples × dims (gradient2's formulas).
+    let mut yd = vec![0.0; n * dims];
+    let y = |j: usize, d: usize| values[j * dims + d];
+    for d in 0..dims {
+        yd[d] = (-3.0 * y(0, d) + 4.0 * y(1, d) - y(2, d)) * c;
+        yd[(n - 1) * dims + d] = (3.0 * y(n - 1, d) - 4.0 * y(n - 2, d) + y(n - 3, d)) * c;
+    }
+    for ((o, a), b) in yd[dims..(n - 1) * dims]
+        .iter_mut()
+        .zip(&values[..(n - 2) * dims])
+        .zip(&values[2 * dims..])
+    {
+        *o = (b - a) * c;
+    }
     let w = dims + 1;
-    let step = (-alpha_x * delta).exp();
+    let step = (-alpha_x * (1.0 / (n as f64 - 1.0))).exp();
     let mut rows = vec![0.0; n * w];
-    let mut x = 1.0;
-    for (row, fj) in rows.chunks_exact_mut(w).zip(f.chunks_exact(dims)) {
+    let ydv = |j: usize| &yd[j * dims..(j + 1) * dims];
+    // Row j from ÿ_j (per dimension) and x_j.
+    let fill = |row: &mut [f64], j: usize, x: f64, ydd: &mut dyn Iterator<Item = f64>| {
         row[0] = x * x;
-        for (r, fv) in row[1..].iter_mut().zip(fj) {
-            *r = x * fv;
+        let yv = &values[j * dims..(j + 1) * dims];
+        let cols = row[1..].iter_mut().zip(yv.iter().zip(ydv(j)).zip(goal));
+        for ((r, ((yj, ydj), g)), ydd) in cols.zip(ydd) {
+            let f = tau * tau * ydd - alpha * (beta * (g - yj) - tau * ydj);
+            *r = x * f;
+        }
+    };
+    let mut x = 1.0;
+    let (first, rest) = rows.split_at_mut(w);
+    let (inner, last) = rest.split_at_mut((n - 2) * w);
+    let v = |j: usize, d: usize| yd[j * dims + d];
+    fill(
+        first,
+        0,
+        x,
+        &mut (0..dims).map(|d| (-3.0 * v(0, d) + 4.0 * v(1, d) - v(2, d)) * c),
+    );
+    x *= step;
+    for (j, row) in (1..n - 1).zip(inner.chunks_exact_mut(w)) {
+        row[0] = x * x;
+        let yv = &values[j * dims..(j + 1) * dims];
+        let (prev, next) = (ydv(j - 1), ydv(j + 1));
+        let cols = row[1..].iter_mut().zip(yv.iter().zip(ydv(j)).zip(goal));
+        for ((r, ((yj, ydj), g)), (a, b)) in cols.zip(prev.iter().zip(next)) {
+            let ydd = (b - a) * c;
+            let f = tau * tau * ydd - alpha * (beta * (g - yj) - tau * ydj);
+            *r = x * f;
         }
         x *= step;
     }
+    fill(
+        last,
+        n - 1,
+        x,
+        &mut (0..dims).map(|d| (3.0 * v(n - 1, d) - 4.0 * v(n - 2, d) + v(n - 3, d)) * c),
+    );
+    rows
+}
+
+/// LWR (Ijspeert 2013 eq. 2.14) for equal-width Gaussians in phase time on
+/// uniformly spaced samples `s_j = j/(n−1)` from the rows of [`lwr_rows`]
+/// (width `w = D + 1`): per basis function `i`,
+/// `w_i = Σ_j ψ_i(s_j) x_j f_j / (Σ_j ψ_i(s_j) x_j² + λ)`, the sums running
+/// outwards from the sample nearest `c_i` with the product recurrence
+/// `ψ(s ± δ) = ψ(s) a_±`, `a_± ← a_± exp(−2hδ²)` until `ψ < exp(−30)`.
+fn lwr_sums_any(
+    rows: &[f64],
+    w: usize,
+    n: usize,
+    k: usize,
+    h: f64,
+    lambda: f64,
+    weights: &mut [f64],
+) {
     match w {
-        2 => lwr_sums::<2>(&rows, n, k, h, lambda, weights),
-        3 => lwr_sums::<3>(&rows, n, k, h, lambda, weights),
-        4 => lwr_sums::<4>(&rows, n, k, h, lambda, weights),
-        5 => lwr_sums::<5>(&rows, n, k, h, lambda, weights),
-        7 => lwr_sums::<7>(&rows, n, k, h, lambda, weights),
-        _ => lwr_sums_dyn(&rows, w, n, k, h, lambda, weights),
+        2 => lwr_sums::<2>(rows, n, k, h, lambda, weights),
+        3 => lwr_sums::<3>(rows, n, k, h, lambda, weights),
+        4 => lwr_sums::<4>(rows, n, k, h, lambda, weights),
+        5 => lwr_sums::<5>(rows, n, k, h, lambda, weights),
+        7 => lwr_sums::<7>(rows, n, k, h, lambda, weights),
+        _ => lwr_sums_dyn(rows, w, n, k, h, lambda, weights),
     }
 }
 
-/// The sums of [`lwr_time_gaussian`] for rows of `W = D + 1` values.
+/// The sums of [`lwr_sums_any`] for rows of `W = D + 1` values.
 fn lwr_sums<const W: usize>(
     rows: &[f64],
     n: usize,
@@ -844,7 +984,7 @@ mod tests {
         }
     }
 
-    /// The recurrences of `lwr_time_gaussian` against the LWR sums written
+    /// The recurrences of `lwr_sums_any` against the LWR sums written
     /// out over every sample with one `exp` each (fixed-width and any-width
     /// paths).
     #[test]

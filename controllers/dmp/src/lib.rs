@@ -24,6 +24,7 @@ pub mod basis;
 pub mod discrete;
 pub mod error;
 pub mod fit;
+mod march;
 pub mod rhythmic;
 mod rk4;
 

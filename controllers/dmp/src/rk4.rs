@@ -61,6 +61,12 @@ impl Rk4Map {
         self.key = (dt, a, b);
     }
 
+    /// The matrix: rows new y, new ẏ; columns y, ẏ, u₀, u_m, u₁.
+    #[inline]
+    pub(crate) fn matrix(&self) -> &[[f64; 5]; 2] {
+        &self.c
+    }
+
     /// New `(y, ẏ)` from `(y, ẏ)` and the inputs.
     #[inline]
     pub(crate) fn apply(&self, y: f64, v: f64, u0: f64, um: f64, u1: f64) -> (f64, f64) {

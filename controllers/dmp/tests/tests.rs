@@ -13,6 +13,7 @@ use taskframe_core::strategy::{
     AxisDecision, Condition, ControllerKind, Reference, StiffnessLaw, Strategy,
 };
 use taskframe_core::Axis;
+mod demos;
 use taskframe_dmp::{
     fit_strategy, rollout, runner, state_of, Convention, Dmp, DmpParams, DmpState, Kind,
 };
@@ -855,5 +856,100 @@ mod golden {
             100.0 * e_mp
         );
         assert!(e_ours < 0.01);
+    }
+}
+
+mod reference {
+    //! The demonstrations of `benches/dmp.rs` (3-D, K = 50, N = 1000,
+    //! dt = τ/999) against the outputs of the code before issue 21
+    //! (`tests/data/reference_before_issue21.json`, written by
+    //! `examples/dmp_parts.rs dump` at git 427ad54; docs/perf/dmp.md).
+    use super::*;
+    use crate::demos::{discrete_demo, rhythmic_demo, N, TAU};
+    use serde_json::Value;
+
+    const REFERENCE: &str = include_str!("data/reference_before_issue21.json");
+
+    fn floats(v: &Value) -> Vec<f64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .flat_map(|x| match x.as_array() {
+                Some(row) => row.iter().map(|y| y.as_f64().unwrap()).collect(),
+                None => vec![x.as_f64().unwrap()],
+            })
+            .collect()
+    }
+
+    /// The fits are bit-identical to the old code (same operations in the
+    /// same order). The rhythmic rollout is too (its runner is unchanged);
+    /// the discrete step sums the window in two chains and folds the RK4
+    /// inputs (docs/perf/dmp.md, "Issue 21"), measured max deviations
+    /// 1.4e-15 (y), 8.3e-15 (ẏ), 3.8e-14 (ÿ) of each quantity's largest
+    /// value: bounded here at 1e-13, 1e-13, 1e-12 (≥ 12× margin, 1e6× below
+    /// the movement_primitives golden tolerance).
+    #[test]
+    fn bench_cases_match_the_code_before_issue_21() {
+        let reference: Value = serde_json::from_str(REFERENCE).unwrap();
+        for (name, kind, values, tol) in [
+            (
+                "discrete",
+                Kind::Discrete,
+                discrete_demo(),
+                [1e-13, 1e-13, 1e-12],
+            ),
+            ("rhythmic", Kind::Rhythmic, rhythmic_demo(), [0.0; 3]),
+        ] {
+            let want = &reference["cases"][name];
+            let dmp = Dmp::new(DmpParams {
+                kind,
+                ..DmpParams::default()
+            })
+            .unwrap();
+            let fitted = dmp
+                .fit(&Demonstration {
+                    variable: "xyz",
+                    values: &values,
+                    dims: 3,
+                    duration_s: TAU,
+                })
+                .unwrap();
+            let weights = match state_of(&fitted).unwrap() {
+                DmpState::Discrete(s) => s.weights,
+                DmpState::Rhythmic(s) => s.weights,
+            };
+            assert_eq!(weights, floats(&want["weights"]), "{name} weights");
+            let mut r = dmp.runner(&fitted).unwrap();
+            let dt = TAU / (N - 1) as f64;
+            let (mut y, mut yd, mut ydd) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+            let mut got: [Vec<f64>; 3] = Default::default();
+            let kept = floats(&want["step"]);
+            for step in 1..N {
+                r.step(dt, &mut y, &mut yd, &mut ydd).unwrap();
+                if kept.contains(&(step as f64)) {
+                    for (g, v) in got.iter_mut().zip([y, yd, ydd]) {
+                        g.extend(v);
+                    }
+                }
+            }
+            for ((g, key), tol) in got.iter().zip(["y", "yd", "ydd"]).zip(tol) {
+                let w = floats(&want[key]);
+                assert_eq!(g.len(), w.len());
+                let scale = w.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                let dev = g
+                    .iter()
+                    .zip(&w)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max);
+                println!(
+                    "{name} {key}: max deviation {:.2e} of max |{key}|",
+                    dev / scale
+                );
+                assert!(
+                    dev <= tol * scale,
+                    "{name} {key}: {dev:e} (scale {scale:e})"
+                );
+            }
+        }
     }
 }

@@ -68,6 +68,55 @@ impl<const N: usize> Chol<N> {
         (ok_a.then_some(ca), ok_b.then_some(cb))
     }
 
+    /// The factor of the identity (L = I), as storage for [`Chol::refactor`].
+    pub fn identity() -> Self {
+        let mut c = Chol {
+            l: [[0.0; N]; N],
+            inv_diag: [1.0; N],
+        };
+        for j in 0..N {
+            c.l[j][j] = 1.0;
+        }
+        c
+    }
+
+    /// Factors `a` into `self`, reusing its storage (no copy of the factor
+    /// out of a return value): on `true` the same factor as [`Chol::new`];
+    /// on `false` (`a` not positive definite) `self` is unusable until the
+    /// next successful call. Only the lower triangle of L is ever written,
+    /// so a `self` from [`Chol::identity`] or [`Chol::new`] keeps its zero
+    /// upper triangle.
+    #[inline]
+    pub fn refactor(&mut self, a: &SMatrix<f64, N, N>) -> bool {
+        for j in 0..N {
+            if !self.column(a, j) {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// [`Chol::new_pair`] into existing storage: `self` factors `a`, `other`
+    /// factors `b`, in lockstep; each flag as [`Chol::refactor`]'s.
+    #[inline]
+    pub fn refactor_pair<const M: usize>(
+        &mut self,
+        a: &SMatrix<f64, N, N>,
+        other: &mut Chol<M>,
+        b: &SMatrix<f64, M, M>,
+    ) -> (bool, bool) {
+        let (mut ok_a, mut ok_b) = (true, true);
+        for j in 0..N.max(M) {
+            if ok_a && j < N {
+                ok_a = self.column(a, j);
+            }
+            if ok_b && j < M {
+                ok_b = other.column(b, j);
+            }
+        }
+        (ok_a, ok_b)
+    }
+
     /// Column `j` of L (after columns `0..j`); false unless its pivot is positive.
     #[inline(always)]
     fn column(&mut self, a: &SMatrix<f64, N, N>, j: usize) -> bool {
@@ -242,6 +291,25 @@ mod tests {
         assert_eq!((pb.l, pb.inv_diag), (sb.l, sb.inv_diag));
         let (na, nb) = Chol::new_pair(&(-a), &b);
         assert!(na.is_none() && nb.is_some());
+    }
+
+    /// Factoring into existing storage gives the factor of a fresh one.
+    #[test]
+    fn refactor_equals_new() {
+        let a = spd();
+        let b = SMatrix::<f64, 6, 6>::from_fn(|i, j| ((i * 6 + j) as f64 * 0.53).cos());
+        let b = b * b.transpose() + SMatrix::<f64, 6, 6>::identity();
+        let (fa, fb) = (Chol::new(&a).unwrap(), Chol::new(&b).unwrap());
+        let mut ca = Chol::<7>::identity();
+        assert!(ca.refactor(&(a * 3.0)));
+        assert!(ca.refactor(&a));
+        assert_eq!((ca.l, ca.inv_diag), (fa.l, fa.inv_diag));
+        assert!(!ca.refactor(&(-a)));
+        let mut cb = Chol::<6>::identity();
+        assert_eq!(ca.refactor_pair(&a, &mut cb, &b), (true, true));
+        assert_eq!((ca.l, ca.inv_diag), (fa.l, fa.inv_diag));
+        assert_eq!((cb.l, cb.inv_diag), (fb.l, fb.inv_diag));
+        assert_eq!(ca.refactor_pair(&a, &mut cb, &(-b)), (true, false));
     }
 
     /// The structured Gram products give the numbers of the plain

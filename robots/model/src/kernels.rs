@@ -169,23 +169,34 @@ impl LocalRot {
     }
 
     /// `A R` (columns of the result are `A` times the columns of `R`).
+    /// Row by row, one `match` per call (not per entry), every entry the
+    /// same sum as before.
     #[inline(always)]
     pub(crate) fn right_mul(self, a: &Matrix3<f64>, r: &Matrix3<f64>) -> Matrix3<f64> {
-        if self == LocalRot::General {
-            return a * r;
+        match self {
+            LocalRot::General => a * r,
+            LocalRot::X => by_rows(a, |x, y, z| {
+                [
+                    x * r[(0, 0)],
+                    y * r[(1, 1)] + z * r[(2, 1)],
+                    y * r[(1, 2)] + z * r[(2, 2)],
+                ]
+            }),
+            LocalRot::Y => by_rows(a, |x, y, z| {
+                [
+                    x * r[(0, 0)] + z * r[(2, 0)],
+                    y * r[(1, 1)],
+                    x * r[(0, 2)] + z * r[(2, 2)],
+                ]
+            }),
+            LocalRot::Z => by_rows(a, |x, y, z| {
+                [
+                    x * r[(0, 0)] + y * r[(1, 0)],
+                    x * r[(0, 1)] + y * r[(1, 1)],
+                    z * r[(2, 2)],
+                ]
+            }),
         }
-        Matrix3::from_fn(|i, j| {
-            let (x, y) = (a[(i, 0)], a[(i, 1)]);
-            let z = a[(i, 2)];
-            match (self, j) {
-                (LocalRot::X, 0) => x * r[(0, 0)],
-                (LocalRot::X, _) => y * r[(1, j)] + z * r[(2, j)],
-                (LocalRot::Y, 1) => y * r[(1, 1)],
-                (LocalRot::Y, _) => x * r[(0, j)] + z * r[(2, j)],
-                (LocalRot::Z, 2) => z * r[(2, 2)],
-                _ => x * r[(0, j)] + y * r[(1, j)],
-            }
-        })
     }
 
     /// `R A` (columns of the result are `R` times the columns of `A`).
@@ -199,26 +210,45 @@ impl LocalRot {
         Matrix3::from_columns(&[c0, c1, c2])
     }
 
-    /// `A R^T`.
+    /// `A R^T`: entry (i, j) is row i of `A` times row j of `R`, one
+    /// `match` per call.
     #[inline(always)]
     pub(crate) fn right_mul_tr(self, a: &Matrix3<f64>, r: &Matrix3<f64>) -> Matrix3<f64> {
-        if self == LocalRot::General {
-            return a * r.transpose();
+        match self {
+            LocalRot::General => a * r.transpose(),
+            LocalRot::X => by_rows(a, |x, y, z| {
+                [
+                    x * r[(0, 0)],
+                    y * r[(1, 1)] + z * r[(1, 2)],
+                    y * r[(2, 1)] + z * r[(2, 2)],
+                ]
+            }),
+            LocalRot::Y => by_rows(a, |x, y, z| {
+                [
+                    x * r[(0, 0)] + z * r[(0, 2)],
+                    y * r[(1, 1)],
+                    x * r[(2, 0)] + z * r[(2, 2)],
+                ]
+            }),
+            LocalRot::Z => by_rows(a, |x, y, z| {
+                [
+                    x * r[(0, 0)] + y * r[(0, 1)],
+                    x * r[(1, 0)] + y * r[(1, 1)],
+                    z * r[(2, 2)],
+                ]
+            }),
         }
-        // (A R^T)_ij = sum_k A_ik R_jk: row i of A times row j of R.
-        Matrix3::from_fn(|i, j| {
-            let (x, y) = (a[(i, 0)], a[(i, 1)]);
-            let z = a[(i, 2)];
-            match (self, j) {
-                (LocalRot::X, 0) => x * r[(0, 0)],
-                (LocalRot::X, _) => y * r[(j, 1)] + z * r[(j, 2)],
-                (LocalRot::Y, 1) => y * r[(1, 1)],
-                (LocalRot::Y, _) => x * r[(j, 0)] + z * r[(j, 2)],
-                (LocalRot::Z, 2) => z * r[(2, 2)],
-                _ => x * r[(j, 0)] + y * r[(j, 1)],
-            }
-        })
     }
+}
+
+/// The matrix whose row `i` is `f` of row `i` of `a`.
+#[inline(always)]
+fn by_rows(a: &Matrix3<f64>, f: impl Fn(f64, f64, f64) -> [f64; 3]) -> Matrix3<f64> {
+    let g = |i: usize| f(a[(i, 0)], a[(i, 1)], a[(i, 2)]);
+    let (r0, r1, r2) = (g(0), g(1), g(2));
+    Matrix3::new(
+        r0[0], r0[1], r0[2], r1[0], r1[1], r1[2], r2[0], r2[1], r2[2],
+    )
 }
 
 /// Per-body scratch space of the kernels.
@@ -234,10 +264,6 @@ pub(crate) struct Scratch {
     pub av: Vector3<f64>,
     pub n: Vector3<f64>,
     pub f: Vector3<f64>,
-    /// Composite inertia (CRBA).
-    pub cm: f64,
-    pub ch: Vector3<f64>,
-    pub ci: Matrix3<f64>,
 }
 
 #[inline]
@@ -295,12 +321,15 @@ pub(crate) fn update_local(bodies: &[Body], q: &[f64], s: &mut [Scratch]) {
 pub(crate) fn update_world(bodies: &[Body], s: &mut [Scratch]) {
     let mut prev = Frame::default();
     for (si, b) in s.iter_mut().zip(bodies) {
-        // prev * local, the rotation product without the local rotation's zeros.
-        si.world = Frame {
+        // prev * local, the rotation product without the local rotation's zeros;
+        // carried in registers (not re-read from `si.world`, which stalls the
+        // store forwarding).
+        let world = Frame {
             r: b.rot.right_mul(&prev.r, &si.local.r),
             p: prev.r * si.local.p + prev.p,
         };
-        prev = si.world;
+        si.world = world;
+        prev = world;
     }
 }
 
@@ -511,35 +540,46 @@ pub(crate) fn crba(
     m: &mut [f64],
     constants: Option<&[Matrix3<f64>]>,
 ) {
-    crba_init(bodies, s);
+    let mut carry = CrbaCarry::default();
     for i in (0..bodies.len()).rev() {
-        crba_step(bodies, s, i, m, constants);
+        crba_step(bodies, s, i, m, constants, &mut carry);
     }
 }
 
-/// Composite inertias start as the bodies' own.
-#[inline(always)]
-pub(crate) fn crba_init(bodies: &[Body], s: &mut [Scratch]) {
-    for (si, b) in s.iter_mut().zip(bodies) {
-        si.cm = b.mass;
-        si.ch = b.h;
-        si.ci = b.inertia;
-    }
+/// What [`crba_step`] of body `i` hands to body `i - 1` (a serial chain: its
+/// only child): the composite inertia of bodies `i..n` in the parent's
+/// coordinates, `(m, h, I)`, to be added to the parent's own. Carried in
+/// registers from one step to the next instead of through the scratch space.
+#[derive(Clone, Copy, Default)]
+pub(crate) struct CrbaCarry {
+    cm: f64,
+    ch: Vector3<f64>,
+    ci: Matrix3<f64>,
+    /// False before the last body (nothing to add).
+    set: bool,
 }
 
-/// [`crba`] for body `i` (after bodies `i+1..n`): row and column `i` of `M` up to the
-/// diagonal, and the composite inertia of `i` added to its parent's.
+/// [`crba`] for body `i` (after bodies `i+1..n`, whose composite inertia is in
+/// `carry`): row and column `i` of `M` up to the diagonal, and the composite
+/// inertia of `i` in its parent's coordinates into `carry`.
 #[inline(always)]
 pub(crate) fn crba_step(
     bodies: &[Body],
-    s: &mut [Scratch],
+    s: &[Scratch],
     i: usize,
     m: &mut [f64],
     constants: Option<&[Matrix3<f64>]>,
+    carry: &mut CrbaCarry,
 ) {
     let n = bodies.len();
+    // The composite inertia of bodies i..n: body i's own plus its child's.
+    let b = &bodies[i];
+    let (cm, ch, ci) = if carry.set {
+        (b.mass + carry.cm, b.h + carry.ch, b.inertia + carry.ci)
+    } else {
+        (b.mass, b.h, b.inertia)
+    };
     // F = I^c_i S_i in body i coordinates.
-    let (cm, ch, ci) = (s[i].cm, s[i].ch, s[i].ci);
     let a = bodies[i].axis;
     let (mut fn_, mut ff) = if bodies[i].kind.is_rotational() {
         (ci * a, -ch.cross(&a))
@@ -583,9 +623,12 @@ pub(crate) fn crba_step(
         let rir = rot.right_mul_tr(&rot.left_mul(&x.r, &ci), &x.r);
         let ip = rir - (skew_sym_product(&rh, &x.p) + ppm);
         let dh = rh + x.p * cm;
-        s[i - 1].cm += cm;
-        s[i - 1].ch += dh;
-        s[i - 1].ci += ip;
+        *carry = CrbaCarry {
+            cm,
+            ch: dh,
+            ci: ip,
+            set: true,
+        };
     }
 }
 
@@ -638,11 +681,11 @@ pub(crate) fn jacobian_crba_rnea(
     tau: &mut [f64],
 ) {
     let n = bodies.len();
-    crba_init(bodies, s);
+    let mut carry = CrbaCarry::default();
     let mut prev = RneaCarry::base(gravity);
     for k in 0..n {
         rnea_forward(bodies, s, k, qd, qdd, &mut prev);
-        crba_step(bodies, s, n - 1 - k, m, constants);
+        crba_step(bodies, s, n - 1 - k, m, constants, &mut carry);
     }
     for i in (0..n).rev() {
         rnea_backward(bodies, s, i, tau);

@@ -504,8 +504,12 @@ pub struct SimLwrN<const N: usize> {
     tau_joint: JointVectorN<N>,
     /// The next semi-implicit substep's factored matrix M + h B + h Jᵀ D_c J
     /// and joint friction f(q̇), prepared at the current evaluation
-    /// ([`SimLwrN::prepare_step`]; `step_valid`).
-    step_chol: Option<Chol<N>>,
+    /// ([`SimLwrN::prepare_step`]; `step_valid`), factored in place
+    /// (`step_ok`: the matrix was positive definite).
+    step_chol: Chol<N>,
+    step_ok: bool,
+    /// Storage for the factor of the nominal M at the cycle's end (Λ).
+    m_chol: Chol<N>,
     step_friction: JointVectorN<N>,
     step_valid: bool,
 }
@@ -686,7 +690,9 @@ impl<const N: usize> SimLwrN<N> {
             },
             substeps: p.substeps,
             tau_joint: JointVectorN::<N>::zeros(),
-            step_chol: None,
+            step_chol: Chol::identity(),
+            step_ok: false,
+            m_chol: Chol::identity(),
             step_friction: JointVectorN::<N>::zeros(),
             step_valid: false,
             env,
@@ -992,7 +998,9 @@ impl<const N: usize> SimLwrN<N> {
     /// The semi-implicit substep's matrix at the current evaluation and
     /// state, M + h B + h Jᵀ D_c J (lower triangle: all the factorisation
     /// reads), and the joint friction f(q̇).
-    fn step_matrix(&self, h: f64) -> (JointMatrixN<N>, JointVectorN<N>) {
+    /// `task_jacobian`: `jac_t` is the task Jacobian of this evaluation (the
+    /// cycle's end), so its rows are reused instead of rotated again.
+    fn step_matrix(&self, h: f64, task_jacobian: bool) -> (JointMatrixN<N>, JointVectorN<N>) {
         let ev = &self.cur;
         let (f, b) = self.friction(&self.qd);
         let mut a = ev.m;
@@ -1004,7 +1012,11 @@ impl<const N: usize> SimLwrN<N> {
         let dc = self.env.damping(&ev.pose, &ev.twist);
         if dc != Matrix6::zeros() {
             let r_tb = self.r_bt.transpose();
-            let jv = r_tb * ev.jac.fixed_rows::<3>(0);
+            let jv = if task_jacobian {
+                self.jac_t.fixed_rows::<3>(0).into_owned()
+            } else {
+                r_tb * ev.jac.fixed_rows::<3>(0)
+            };
             let point_contact = dc.fixed_view::<3, 3>(0, 3) == Matrix3::zeros()
                 && dc.fixed_view::<3, 3>(3, 0) == Matrix3::zeros()
                 && dc.fixed_view::<3, 3>(3, 3) == Matrix3::zeros();
@@ -1020,10 +1032,15 @@ impl<const N: usize> SimLwrN<N> {
                     }
                 }
             } else {
-                let jw = r_tb * ev.jac.fixed_rows::<3>(3);
-                let mut jt = Jac::<N>::zeros();
-                jt.fixed_rows_mut::<3>(0).copy_from(&jv);
-                jt.fixed_rows_mut::<3>(3).copy_from(&jw);
+                let jt = if task_jacobian {
+                    self.jac_t
+                } else {
+                    let jw = r_tb * ev.jac.fixed_rows::<3>(3);
+                    let mut jt = Jac::<N>::zeros();
+                    jt.fixed_rows_mut::<3>(0).copy_from(&jv);
+                    jt.fixed_rows_mut::<3>(3).copy_from(&jw);
+                    jt
+                };
                 a += jt.tr_mul(&(dc * jt)) * h;
             }
         }
@@ -1032,16 +1049,17 @@ impl<const N: usize> SimLwrN<N> {
 
     /// Factors the next semi-implicit substep's matrix at the current
     /// evaluation (it does not depend on the command).
-    fn prepare_step(&mut self) {
-        let (a, f) = self.step_matrix(self.p.period_s / self.substeps as f64);
-        self.step_chol = Chol::new(&a);
+    /// `task_jacobian` as for [`SimLwrN::step_matrix`].
+    fn prepare_step(&mut self, task_jacobian: bool) {
+        let (a, f) = self.step_matrix(self.p.period_s / self.substeps as f64, task_jacobian);
+        self.step_ok = self.step_chol.refactor(&a);
         self.step_friction = f;
         self.step_valid = true;
     }
 
     fn substep_semi_implicit(&mut self, cmd: &RobotCommandN<N>, h: f64, first: bool) {
         if !self.step_valid {
-            self.prepare_step();
+            self.prepare_step(false);
         }
         self.step_valid = false;
         let (q, qd) = (self.q, self.qd);
@@ -1049,9 +1067,10 @@ impl<const N: usize> SimLwrN<N> {
         let (tau, saturated) = self.command_torque(cmd, ev, &q, &qd);
         let f = self.step_friction;
         let rhs = (tau + ev.tau_env - ev.bias - f) * h;
-        let dqd = match &self.step_chol {
-            Some(ch) => ch.solve(&rhs),
-            None => JointVectorN::<N>::from_element(f64::NAN),
+        let dqd = if self.step_ok {
+            self.step_chol.solve(&rhs)
+        } else {
+            JointVectorN::<N>::from_element(f64::NAN)
         };
         if first {
             self.note_saturation(&saturated);
@@ -1147,17 +1166,20 @@ impl<const N: usize> SimLwrN<N> {
         let semi_implicit = self.p.integrator == Integrator::SemiImplicit;
         if semi_implicit && self.p.cartesian_inertia {
             // The state's Λ and the next substep need one factorisation each;
-            // done in lockstep (same numbers as one after the other).
-            let (a, f) = self.step_matrix(self.p.period_s / self.substeps as f64);
-            let (ch_m, ch_a) = Chol::new_pair(&self.m_nominal, &a);
-            self.lambda = lambda_from_factor(ch_m.as_ref(), &self.jac_t);
+            // done in lockstep (same numbers as one after the other), into
+            // the backend's own storage.
+            let (a, f) = self.step_matrix(self.p.period_s / self.substeps as f64, true);
+            let (ok_m, ok_a) = self
+                .m_chol
+                .refactor_pair(&self.m_nominal, &mut self.step_chol, &a);
+            self.lambda = lambda_from_factor(ok_m.then_some(&self.m_chol), &self.jac_t);
             self.lambda_valid = true;
-            self.step_chol = ch_a;
+            self.step_ok = ok_a;
             self.step_friction = f;
             self.step_valid = true;
         } else {
             if semi_implicit {
-                self.prepare_step();
+                self.prepare_step(true);
             }
             if self.p.cartesian_inertia {
                 self.ensure_lambda();

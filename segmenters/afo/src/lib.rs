@@ -25,7 +25,7 @@ use taskframe_core::phase::interpolate_into;
 use taskframe_core::plugin::{BuildContext, Segmenter};
 use taskframe_core::registry::{ParamDoc, PluginEntry};
 use taskframe_core::segmentation::{
-    active_windows, back_to_back, coarse_rate, period, Coarse, Periodicity, Rejected,
+    active_windows, back_to_back, coarse_rate, period_with, Coarse, Periodicity, Rejected,
     SegmentationReport, TrialSegmentation,
 };
 use taskframe_core::{Axis, Error, Location, RecipeError, Segment, Trial};
@@ -107,8 +107,7 @@ impl StartAt {
 #[serde(deny_unknown_fields, default)]
 pub struct AfoParams {
     /// Column to learn from (a motion or force column); default: the
-    /// translational motion axis (x, y, z) with the largest variance, summed
-    /// over all trials.
+    /// candidate that repeats most clearly ([`AfoSegmenter::choose`]).
     pub signal: Option<String>,
     /// Initial frequency f₀ = Ω(0)/2π, Hz; default: estimated per trial from
     /// the first peak of the signal's autocorrelation.
@@ -173,7 +172,7 @@ pub const PARAM_DOCS: &[ParamDoc] = &[
     ParamDoc {
         name: "signal",
         ty: "string",
-        default: "largest-variance of x, y, z",
+        default: "most periodic of x, y, z, pc1 (force columns on pushes)",
         doc: "column to learn the phase from: x y z rx ry rz fx fy fz tx ty tz",
     },
     ParamDoc {
@@ -490,6 +489,11 @@ pub struct SignalChoice {
     /// Every candidate tried with the mean strength of its period over the
     /// trials (`None`: no period in some trial).
     pub tried: Vec<(String, Option<f64>)>,
+    /// The repetitions are pulses on a rest level (push, hold, release):
+    /// a force column chosen automatically because its level repeats
+    /// ([`FORCE_MARGIN`]). Each cycle is then cut in the rest and trimmed
+    /// to where the force leaves and returns to it ([`pulse_bounds`]).
+    pub pulses: bool,
 }
 
 impl SignalChoice {
@@ -499,6 +503,7 @@ impl SignalChoice {
             name: name.to_string(),
             direction: None,
             tried: Vec::new(),
+            pulses: false,
         }
     }
 
@@ -523,6 +528,72 @@ const LEARN_PERIODS: f64 = 64.0;
 
 /// Shortest and longest period searched, s.
 const PERIOD_RANGE: (f64, f64) = (0.2, 12.0);
+
+/// A force column is chosen automatically only when its level repeats
+/// more clearly than every motion candidate by this much (autocorrelation
+/// strength, mean over the trials; a motion candidate without a period
+/// counts 0). Measured on the simulated realistic scenarios (seeds 1, 2,
+/// 3, 5, 7, 11, 13): on wiping the force never repeats more clearly than
+/// the motion, on sawing `fx` by up to 0.13 (seed 1: 0.49 against `z`'s
+/// 0.36); on drilling no motion candidate repeats in every trial and `fx`
+/// reaches 0.62–0.69.
+pub const FORCE_MARGIN: f64 = 0.3;
+
+/// [`taskframe_core::segmentation::period`] of `v`, the same result bit for bit: the lag sums
+/// `Σ_k v_k v_{k+L}` are each summed in the same order (k increasing, from
+/// −0), but eight lags at a time in one sweep, so the eight dependency
+/// chains overlap instead of running one after the other.
+fn period_batched(v: &[f64], rate: f64, min_s: f64, max_s: f64) -> Option<Periodicity> {
+    let n = v.len();
+    // The lags `period_with` asks for: 0 ..= lmax + 1.
+    let top = ((max_s * rate).ceil() as usize).min(n.saturating_sub(2) / 2) + 1;
+    let mut cache = vec![0.0; top + 1];
+    let mut l = 0;
+    while l <= top {
+        let m = (top + 1 - l).min(8);
+        let mut s = [-0.0f64; 8];
+        let common = n.saturating_sub(l + m - 1);
+        if m == 8 {
+            // Eight lags per sweep, each summed in k order.
+            let a = &v[..common];
+            let b = &v[l..l + common + 7];
+            for (k, &x) in a.iter().enumerate() {
+                let w = &b[k..k + 8];
+                s[0] += x * w[0];
+                s[1] += x * w[1];
+                s[2] += x * w[2];
+                s[3] += x * w[3];
+                s[4] += x * w[4];
+                s[5] += x * w[5];
+                s[6] += x * w[6];
+                s[7] += x * w[7];
+            }
+        } else {
+            for k in 0..common {
+                let x = v[k];
+                for (j, acc) in s.iter_mut().enumerate().take(m) {
+                    *acc += x * v[k + l + j];
+                }
+            }
+        }
+        for (j, acc) in s.iter_mut().enumerate().take(m) {
+            for k in common..n.saturating_sub(l + j) {
+                *acc += v[k] * v[k + l + j];
+            }
+            cache[l + j] = *acc;
+        }
+        l += m;
+    }
+    let seq = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    period_with(v, rate, min_s, max_s, |a, b| {
+        let lag = n - a.len();
+        if a.len() == n || lag >= cache.len() {
+            seq(a, b)
+        } else {
+            cache[lag]
+        }
+    })
+}
 
 /// The samples of a chosen signal in a trial: its stream's clock and values.
 fn signal_samples<'a>(
@@ -888,6 +959,85 @@ fn best_start_phase(s: &Afo, u: &[f64], dt: f64) -> f64 {
     best.1
 }
 
+/// The pulse inside the cycle `[s, e]` of `y` (clock `a + k dt`): where
+/// `q = sign·y` leaves its rest level and where it returns to it. With
+/// `lo`, `H` the minimum and range of `q` over the cycle, `t₁₀` and `t₄₀`
+/// are where `q` first reaches `lo + 0.1 H` and `lo + 0.4 H` (linearly
+/// interpolated; a tail of the previous pulse at the cycle's start is
+/// skipped first), and the start is `2 t₁₀ − t₄₀`: the zero of the line
+/// through `√d` at the two crossings, exact where the force leaves the rest
+/// as `d ∝ τ²` (a smooth push, e.g. a half-cosine ramp, starts so). The end
+/// likewise from the cycle's end backwards. `None` when there is no such
+/// pulse (flat cycle, or the two ends cross).
+fn pulse_bounds(y: &[f64], a: f64, dt: f64, s: f64, e: f64, sign: f64) -> Option<(f64, f64)> {
+    let n = y.len();
+    if n < 4 {
+        return None;
+    }
+    let idx = |t: f64| (((t - a) / dt).round().max(0.0) as usize).min(n - 1);
+    let (i0, i1) = (idx(s), idx(e));
+    if i1 < i0 + 3 {
+        return None;
+    }
+    let q = |k: usize| sign * y[k];
+    let (lo, hi) = (i0..=i1).fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), k| {
+        (l.min(q(k)), h.max(q(k)))
+    });
+    let h = hi - lo;
+    if !(h.is_finite() && h > 0.0) {
+        return None;
+    }
+    let (t10, t40) = (lo + 0.1 * h, lo + 0.4 * h);
+    // Time at which q crosses `thr` between samples `k` (below) and `j`.
+    let cross = |k: usize, j: usize, thr: f64| {
+        let (qa, qb) = (q(k), q(j));
+        let f = if qb != qa {
+            ((thr - qa) / (qb - qa)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        a + (k as f64 + f * (j as f64 - k as f64)) * dt
+    };
+    // Forward: skip a tail above 10 %, then the first rise through 10 %
+    // and 40 %.
+    let mut k = i0;
+    while k < i1 && q(k) >= t10 {
+        k += 1;
+    }
+    let mut up = None;
+    let mut k10 = None;
+    while k < i1 {
+        if k10.is_none() && q(k + 1) >= t10 {
+            k10 = Some(cross(k, k + 1, t10));
+        }
+        if k10.is_some() && q(k + 1) >= t40 {
+            up = Some((k10?, cross(k, k + 1, t40)));
+            break;
+        }
+        k += 1;
+    }
+    let mut k = i1;
+    while k > i0 && q(k) >= t10 {
+        k -= 1;
+    }
+    let mut down = None;
+    let mut k10 = None;
+    while k > i0 {
+        if k10.is_none() && q(k - 1) >= t10 {
+            k10 = Some(cross(k, k - 1, t10));
+        }
+        if k10.is_some() && q(k - 1) >= t40 {
+            down = Some((k10?, cross(k, k - 1, t40)));
+            break;
+        }
+        k -= 1;
+    }
+    let ((u10, u40), (d10, d40)) = (up?, down?);
+    let start = (2.0 * u10 - u40).max(s).min(u10);
+    let end = (2.0 * d10 - d40).min(e).max(d10);
+    (end > start && d40 > u40).then_some((start, end))
+}
+
 /// Samples this close to the extreme (fraction of the window's range) count
 /// as the feature for [`snap`].
 const SNAP_TOLERANCE: f64 = 0.002;
@@ -952,6 +1102,9 @@ impl AfoSegmenter {
     /// onto the first principal component of its velocity (the main
     /// direction of the strokes in the motion plane). Variance does not
     /// decide: an approach along z has the most variance and no period.
+    /// A force column whose level repeats more clearly than every motion
+    /// candidate by [`FORCE_MARGIN`] is chosen instead (drilling), with
+    /// [`SignalChoice::pulses`] set.
     pub fn choose(&self, trials: &[Trial]) -> Result<SignalChoice> {
         self.choose_with_periods(trials).map(|c| c.0)
     }
@@ -1005,6 +1158,7 @@ impl AfoSegmenter {
                 name: "pc1".into(),
                 direction: Some(d),
                 tried: Vec::new(),
+                pulses: false,
             });
         }
         let mut tried = Vec::new();
@@ -1041,7 +1195,7 @@ impl AfoSegmenter {
                     },
                 };
                 energy += v.0.iter().map(|x| x * x).sum::<f64>() / v.0.len().max(1) as f64;
-                let f = period(&v.0, v.1, PERIOD_RANGE.0, PERIOD_RANGE.1);
+                let f = period_batched(&v.0, v.1, PERIOD_RANGE.0, PERIOD_RANGE.1);
                 match f {
                     Some(p) => total += p.strength,
                     None => all = false,
@@ -1076,6 +1230,19 @@ impl AfoSegmenter {
                 )
             })
             .max_by(|a, b| a.1.total_cmp(&b.1));
+        // Force columns: by the periodicity of their level. Chosen only
+        // when one repeats more clearly than every motion candidate by
+        // `FORCE_MARGIN` (drilling: the motion barely moves, the force is
+        // a train of pushes).
+        let motion_top = if top.is_finite() { top } else { 0.0 };
+        if let Some((name, score, per_trial)) = self.best_force(trials, &mut tried) {
+            if score > motion_top + FORCE_MARGIN {
+                let mut choice = SignalChoice::column(&name);
+                choice.pulses = true;
+                choice.tried = tried;
+                return Ok((choice, Some(per_trial)));
+            }
+        }
         let (mut choice, periods) = match best {
             Some((i, _)) => (candidates.swap_remove(i), found.swap_remove(i)),
             None => (
@@ -1088,6 +1255,67 @@ impl AfoSegmenter {
         };
         choice.tried = tried;
         Ok((choice, periods))
+    }
+
+    /// The force column (of `fx fy fz tx ty tz`, those every trial has)
+    /// whose coarse level (bin means over the common span, mean removed)
+    /// repeats most clearly: its name, the mean autocorrelation strength
+    /// over the trials and the period in each trial. Every column tried is
+    /// added to `tried` (`None`: no period in some trial).
+    #[allow(clippy::type_complexity)]
+    fn best_force(
+        &self,
+        trials: &[Trial],
+        tried: &mut Vec<(String, Option<f64>)>,
+    ) -> Option<(String, f64, Vec<Option<Periodicity>>)> {
+        let mut best: Option<(String, f64, Vec<Option<Periodicity>>)> = None;
+        for a in Axis::ALL {
+            let name = a.force();
+            if trials.is_empty() || !trials.iter().all(|t| t.force.column(name).is_some()) {
+                continue;
+            }
+            let mut per_trial = Vec::with_capacity(trials.len());
+            let mut total = 0.0;
+            let mut all = true;
+            for t in trials {
+                let col = t.force.column(name).unwrap_or(&[]);
+                let (a, b) = t.common_span();
+                let rate = coarse_rate(b - a);
+                // At most about 4 samples per coarse bin: a 500 Hz force
+                // is taken every 12th sample on a 10 Hz clock.
+                let ft = &t.force.t;
+                let span = ft.last().copied().unwrap_or(0.0) - ft.first().copied().unwrap_or(0.0);
+                let fr = if span > 0.0 {
+                    (ft.len() - 1) as f64 / span
+                } else {
+                    0.0
+                };
+                let stride = ((fr / (4.0 * rate)).floor() as usize).max(1);
+                let c = if stride > 1 {
+                    let ts: Vec<f64> = ft.iter().step_by(stride).copied().collect();
+                    let ys: Vec<f64> = col.iter().step_by(stride).copied().collect();
+                    Coarse::levels(&ts, &ys, a, b, rate)
+                } else {
+                    Coarse::levels(ft, col, a, b, rate)
+                };
+                let m = c.velocity.iter().sum::<f64>() / c.velocity.len().max(1) as f64;
+                let level: Vec<f64> = c.velocity.iter().map(|v| v - m).collect();
+                let f = period_batched(&level, c.rate, PERIOD_RANGE.0, PERIOD_RANGE.1);
+                match f {
+                    Some(p) => total += p.strength,
+                    None => all = false,
+                }
+                per_trial.push(f);
+            }
+            let score = all.then(|| total / trials.len() as f64);
+            tried.push((name.to_string(), score));
+            if let Some(sc) = score {
+                if best.as_ref().is_none_or(|b| sc > b.1) {
+                    best = Some((name.to_string(), sc, per_trial));
+                }
+            }
+        }
+        best
     }
 
     /// The name of the signal used for all trials (see
@@ -1161,8 +1389,9 @@ impl AfoSegmenter {
         }
         // Period and active windows from the coarse velocity.
         let cv = coarse(trial, st, &col);
-        let found =
-            found.unwrap_or_else(|| period(&cv.velocity, cv.rate, PERIOD_RANGE.0, PERIOD_RANGE.1));
+        let found = found.unwrap_or_else(|| {
+            period_batched(&cv.velocity, cv.rate, PERIOD_RANGE.0, PERIOD_RANGE.1)
+        });
         let hint = match (p.frequency_hint_hz, found) {
             (Some(h), _) => h,
             (None, Some(f)) => 1.0 / f.period_s,
@@ -1214,6 +1443,34 @@ impl AfoSegmenter {
             (mean, sd)
         };
         let u: Vec<f64> = y.iter().map(|v| (v - wm) / wsd).collect();
+        // Pulses (a force chosen automatically): the rest is the level the
+        // recording starts and ends at (the mean of its first and last 5 %);
+        // pulses rise from it (`sign` 1) or fall from it (−1). Cycles are
+        // cut at the fundamental's extreme on the rest's side.
+        let sign = if choice.pulses {
+            let k = (n / 20).max(1);
+            let base =
+                (y[..k].iter().sum::<f64>() + y[n - k..].iter().sum::<f64>()) / (2 * k) as f64;
+            let (lo, hi) = windows
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), w| {
+                    y[idx(w[0])..=idx(w[1])]
+                        .iter()
+                        .fold((l, h), |(l, h), v| (l.min(*v), h.max(*v)))
+                });
+            if base - lo <= hi - base {
+                1.0
+            } else {
+                -1.0
+            }
+        } else {
+            0.0
+        };
+        let delta = match (choice.pulses, sign > 0.0) {
+            (false, _) => p.start_at.delta(),
+            (true, true) => StartAt::Minimum.delta(),
+            (true, false) => StartAt::Maximum.delta(),
+        };
         let mut kept = Vec::new();
         let mut rejected = Vec::new();
         let mut converged_at = None;
@@ -1258,6 +1515,7 @@ impl AfoSegmenter {
                     dt,
                     b,
                     learned.as_ref().map(|l| (l, phi0 + shift)),
+                    delta,
                 )
             };
             let first = run(0.0);
@@ -1301,7 +1559,22 @@ impl AfoSegmenter {
                     });
                     continue;
                 }
-                if p.snap {
+                if choice.pulses {
+                    match pulse_bounds(&y, a, dt, c.start, c.end, sign) {
+                        Some((s, e)) => {
+                            c.start = s;
+                            c.end = e;
+                        }
+                        None => {
+                            rejected.push(Rejected {
+                                start: c.start,
+                                end: c.end,
+                                reason: "no pulse from the rest level in the cycle".into(),
+                            });
+                            continue;
+                        }
+                    }
+                } else if p.snap {
                     let r = 0.25 * period_s;
                     c.start = snap(&y, a, dt, c.start, r, w, p.start_at, range);
                     c.end = snap(&y, a, dt, c.end, r, w, p.start_at, range);
@@ -1340,7 +1613,9 @@ impl AfoSegmenter {
                     });
                     continue;
                 }
-                if o > -0.1 * period_s {
+                // Pulses keep their own ends (the rest between them is not
+                // part of either).
+                if o > -0.1 * period_s && !choice.pulses {
                     let mid = 0.5 * (l.end + c.start);
                     l.end = mid;
                     c.start = mid;
@@ -1352,7 +1627,7 @@ impl AfoSegmenter {
         // A cut with no cycle next to it is next to a rest (or an approach
         // or retreat): moved to the onset of the power law the motion leaves
         // (or reaches) its extreme with ([`rest_onset`]).
-        if p.snap {
+        if p.snap && !choice.pulses {
             let gap = 0.1 * period_s;
             for i in 0..kept.len() {
                 let w = windows
@@ -1421,7 +1696,9 @@ impl AfoSegmenter {
         })
     }
 
-    /// Forward (and backward) pass over `u` starting at time `t0`.
+    /// Forward (and backward) pass over `u` starting at time `t0`; `delta`
+    /// is δ of the signal phase θ = φ − ψ + δ where the cycles are cut.
+    #[allow(clippy::too_many_arguments)]
     fn run_window(
         &self,
         u: &[f64],
@@ -1430,13 +1707,13 @@ impl AfoSegmenter {
         dt: f64,
         t_end: f64,
         init: Option<(&Afo, f64)>,
+        delta: f64,
     ) -> WindowCycles {
         // `init`: a learned oscillator and the phase to start it at.
         let p = &self.params;
         let n = u.len();
         let cfg = AfoConfig::scaled(hint, p.coupling, p.learning_rate, p.harmonics);
         let criteria = self.criteria();
-        let delta = p.start_at.delta();
         let to_time = |pos: f64| (t0 + pos * dt).clamp(t0, t_end);
         let mut fwd = Afo::new(cfg);
         // A learned oscillator is locked from its first cycle: its cycles
@@ -1721,6 +1998,59 @@ taskframe_core::inventory::submit! {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use taskframe_core::segmentation::period;
+
+    /// The batched lag sums give [`period`]'s result bit for bit, on a
+    /// noisy periodic velocity and on noise (lengths not multiples of 4).
+    #[test]
+    fn batched_period_is_bit_identical_to_period() {
+        let mut state = 12345u64;
+        let mut noise = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for (n, amp) in [(7999usize, 1.0), (4001, 1.0), (3000, 0.0), (50, 1.0)] {
+            let v: Vec<f64> = (0..n)
+                .map(|k| amp * (TAU * k as f64 / 31.7).sin() + 0.3 * noise())
+                .collect();
+            for rate in [10.4, 25.0] {
+                let a = period(&v, rate, 0.2, 12.0);
+                let b = period_batched(&v, rate, 0.2, 12.0);
+                assert_eq!(
+                    a.map(|p| (p.period_s.to_bits(), p.strength.to_bits())),
+                    b.map(|p| (p.period_s.to_bits(), p.strength.to_bits())),
+                    "n {n} rate {rate}"
+                );
+            }
+        }
+    }
+
+    /// A half-cosine pulse on a noisy rest: its onset and end from the
+    /// 10 % and 40 % crossings, within 1 % of its duration.
+    #[test]
+    fn pulse_bounds_find_a_half_cosine_pulse() {
+        let dt = 0.005;
+        let (on, push, hold, rel) = (1.3, 0.4, 1.2, 0.3);
+        let ramp = |u: f64| 0.5 - 0.5 * (PI * u.clamp(0.0, 1.0)).cos();
+        let y: Vec<f64> = (0..800)
+            .map(|k| {
+                let t = k as f64 * dt;
+                let f = ramp((t - on) / push) - ramp((t - on - push - hold) / rel);
+                2.0 + 38.0 * f + 0.2 * ((k * 7919 % 13) as f64 / 13.0 - 0.5)
+            })
+            .collect();
+        for sign in [1.0, -1.0] {
+            let yy: Vec<f64> = y.iter().map(|v| sign * v).collect();
+            let (s, e) = pulse_bounds(&yy, 0.0, dt, 0.2, 3.9, sign).unwrap();
+            let dur = push + hold + rel;
+            assert!((s - on).abs() < 0.01 * dur, "{s}");
+            assert!((e - (on + dur)).abs() < 0.01 * dur, "{e}");
+        }
+        // A flat cycle has no pulse.
+        assert!(pulse_bounds(&[1.0; 100], 0.0, dt, 0.0, 0.4, 1.0).is_none());
+    }
 
     /// The closed form of [`best_start_phase`] picks the phase the direct
     /// sum `Σ (u_k − ŷ(φ₀ + Ω k dt))²` over 64 phases picks, and its error

@@ -43,7 +43,9 @@
 //! level computes each cell with the same operations in the same order, so
 //! distances and paths are bit-identical across levels
 //! ([`distance_nd_at`], [`warping_path_nd_at`] force one, for tests and
-//! benchmarks).
+//! benchmarks). The distance of one channel without band runs on AVX2 by
+//! sweeps over four anti-diagonals at a time (`src/fused.rs`, the same
+//! operations per cell).
 
 use crate::simd::{dispatch, Level};
 
@@ -327,6 +329,9 @@ pub fn distance_nd_at(
     if x.dims != y.dims {
         return Err(DtwError::Dims(x.dims, y.dims));
     }
+    if let Some(d) = crate::fused::distance(level, x, y, opts) {
+        return Ok(d);
+    }
     Ok(dispatch(level, DistanceOp { x, y, opts }))
 }
 
@@ -392,7 +397,7 @@ impl pulp::WithSimd for PathOp<'_> {
     }
 }
 
-fn finish(d: f64, opts: &Options) -> f64 {
+pub(crate) fn finish(d: f64, opts: &Options) -> f64 {
     if opts.root {
         d.sqrt()
     } else {

@@ -19,6 +19,7 @@
 
 pub mod discover;
 pub mod dtw;
+mod fused;
 pub mod segmenter;
 pub mod simd;
 pub mod spring;

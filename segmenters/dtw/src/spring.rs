@@ -70,7 +70,6 @@ pub struct Spring {
     s: Vec<usize>,
     dn: Vec<f64>,
     sn: Vec<usize>,
-    cost: Vec<f64>,
     t: usize,
     best: Option<Match>,
     lowest: f64,
@@ -89,7 +88,6 @@ impl Spring {
             s: vec![0; m],
             dn: vec![f64::INFINITY; m],
             sn: vec![0; m],
-            cost: vec![0.0; m],
             t: 0,
             best: None,
             lowest: f64::INFINITY,
@@ -122,56 +120,80 @@ impl Spring {
     /// Consumes stream sample `x` (d values) at the next time index; returns
     /// a match when one is confirmed. No allocation.
     pub fn push(&mut self, x: &[f64]) -> Option<Match> {
-        let m = self.d.len();
-        let dims = self.dims;
-        let t = self.t;
-        // Local costs c(t, i).
-        match dims {
-            1 => {
-                let xv = x[0];
-                for (c, &y) in self.cost.iter_mut().zip(&self.template) {
-                    let e = xv - y;
-                    *c = match self.opts.cost {
-                        Cost::Squared => e * e,
-                        Cost::Absolute => e.abs(),
-                    };
-                }
-            }
-            _ => {
-                for (c, y) in self.cost.iter_mut().zip(self.template.chunks_exact(dims)) {
-                    let mut acc = 0.0;
-                    for (a, b) in x.iter().zip(y) {
-                        let e = a - b;
-                        acc += e * e;
-                    }
-                    *c = match self.opts.cost {
-                        Cost::Squared => acc,
-                        Cost::Absolute => acc.sqrt(),
-                    };
-                }
-            }
+        // The recurrence with the channel count known to the compiler for
+        // the usual counts.
+        match self.dims {
+            1 => self.recur(x, 1),
+            2 => self.recur(x, 2),
+            3 => self.recur(x, 3),
+            4 => self.recur(x, 4),
+            5 => self.recur(x, 5),
+            6 => self.recur(x, 6),
+            d => self.recur(x, d),
         }
+        self.confirm()
+    }
+
+    /// Column `t` of `d` and `s` into `dn` and `sn` (the recurrence of the
+    /// module docs), the local cost of each cell computed in the loop.
+    #[inline(always)]
+    fn recur(&mut self, x: &[f64], dims: usize) {
+        let m = self.d.len();
+        let t = self.t;
+        let absolute = self.opts.cost == Cost::Absolute;
+        // c(t, i): squared (or absolute in 1-D) difference, channels
+        // summed in order from 0 (root of the sum for the absolute cost).
+        let x = &x[..dims.min(x.len())];
+        let cost = |y: &[f64]| -> f64 {
+            if dims == 1 {
+                let e = x[0] - y[0];
+                if absolute {
+                    e.abs()
+                } else {
+                    e * e
+                }
+            } else {
+                let mut acc = 0.0;
+                for (a, b) in x.iter().zip(y) {
+                    let e = a - b;
+                    acc += e * e;
+                }
+                if absolute {
+                    acc.sqrt()
+                } else {
+                    acc
+                }
+            }
+        };
         let max_back = self.opts.max_len.saturating_sub(1);
         let band = self.opts.band;
         let admissible = |s: usize, i: usize| -> bool {
             let back = t - s;
             back <= max_back && band.is_none_or(|r| back.abs_diff(i) <= r)
         };
+        let tpl = &self.template[..m * dims];
         // i = 0: a fresh start at t always beats extending an older start.
-        self.dn[0] = self.cost[0];
+        let (mut v0, mut s0) = (cost(&tpl[..dims]), t);
+        self.dn[0] = v0;
         self.sn[0] = t;
-        for i in 1..m {
-            // Order of ties: d(t, i−1), d(t−1, i−1), d(t−1, i).
-            let (v0, s0) = (self.dn[i - 1], self.sn[i - 1]);
-            let (v1, s1) = (self.d[i - 1], self.s[i - 1]);
-            let (v2, s2) = (self.d[i], self.s[i]);
-            let (mut best, mut start) = (v0, s0);
-            if v1 < best {
-                (best, start) = (v1, s1);
-            }
-            if v2 < best {
-                (best, start) = (v2, s2);
-            }
+        let (d, s) = (&self.d[..m], &self.s[..m]);
+        let (dn, sn) = (&mut self.dn[1..m], &mut self.sn[1..m]);
+        for (i, ((((yi, (&v1, &v2)), (&s1, &s2)), o), so)) in tpl[dims..]
+            .chunks_exact(dims)
+            .zip(d.iter().zip(&d[1..]))
+            .zip(s.iter().zip(&s[1..]))
+            .zip(dn.iter_mut())
+            .zip(sn.iter_mut())
+            .enumerate()
+        {
+            let i = i + 1;
+            // Order of ties: d(t, i−1), d(t−1, i−1), d(t−1, i); selects,
+            // not branches (the comparisons are data-dependent).
+            let c1 = v1 < v0;
+            let (mut best, mut start) = (if c1 { v1 } else { v0 }, if c1 { s1 } else { s0 });
+            let c2 = v2 < best;
+            best = if c2 { v2 } else { best };
+            start = if c2 { s2 } else { start };
             if best.is_finite() && !admissible(start, i) {
                 // The best predecessor leaves the band or is too old: take
                 // the best admissible one.
@@ -184,9 +206,18 @@ impl Spring {
                     }
                 }
             }
-            self.dn[i] = self.cost[i] + best;
-            self.sn[i] = start;
+            v0 = cost(yi) + best;
+            s0 = start;
+            *o = v0;
+            *so = start;
         }
+    }
+
+    /// The paper's reporting rule after column `t` (module docs), then the
+    /// step to `t + 1`.
+    fn confirm(&mut self) -> Option<Match> {
+        let m = self.d.len();
+        let t = self.t;
         let mut out = None;
         if let Some(b) = self.best {
             // Paths starting after `cut` are disjoint from the candidate.

@@ -141,74 +141,19 @@ impl Corridor {
         self.acc.resize(total, f64::INFINITY);
         self.back.clear();
         self.back.resize(total, 0);
-        let cost = |i: usize, j: usize| -> f64 {
-            let (a, b) = (&x[j * d..(j + 1) * d], &y[i * d..(i + 1) * d]);
-            a.iter().zip(b).map(|(u, v)| (u - v) * (u - v)).sum()
-        };
-        let lo0 = self.lo[0];
-        for j in lo0..=self.hi[0] {
-            let c = cost(0, j);
-            if pinned && j > lo0 {
-                self.acc[j - lo0] = self.acc[j - 1 - lo0] + c;
-                self.back[j - lo0] = 3;
-            } else {
-                self.acc[j - lo0] = c;
-                self.back[j - lo0] = 0;
-            }
-        }
-        for i in 1..m {
-            let (plo, phi, poff) = (self.lo[i - 1], self.hi[i - 1], self.off[i - 1]);
-            let (lo, hi, off) = (self.lo[i], self.hi[i], self.off[i]);
-            let yi = &y[i * d..(i + 1) * d];
-            let (before, cur) = self.acc.split_at_mut(off);
-            let prev = &before[poff..];
-            let back = &mut self.back[off..];
-            let mut left = f64::INFINITY;
-            // Row i − 1 holds columns plo..=phi: `up` (column j) and
-            // `diag` (column j − 1) are read from it where they exist.
-            let prev = &prev[..phi + 1 - plo];
-            let cur = &mut cur[..hi + 1 - lo];
-            let back = &mut back[..hi + 1 - lo];
-            let xs = &x[lo * d..(hi + 1) * d];
-            for (k, ((cv, bv), xj)) in cur
-                .iter_mut()
-                .zip(back.iter_mut())
-                .zip(xs.chunks_exact(d))
-                .enumerate()
-            {
-                let j = lo + k;
-                let up = if j >= plo && j <= phi {
-                    prev[j - plo]
-                } else {
-                    f64::INFINITY
-                };
-                let diag = if j > plo && j <= phi + 1 {
-                    prev[j - 1 - plo]
-                } else {
-                    f64::INFINITY
-                };
-                let (mut best, mut dir) = (diag, 1u8);
-                if up < best {
-                    (best, dir) = (up, 2);
-                }
-                if left < best {
-                    (best, dir) = (left, 3);
-                }
-                let v = if best.is_finite() {
-                    let mut c = 0.0;
-                    for (a, b) in xj.iter().zip(yi) {
-                        let e = a - b;
-                        c += e * e;
-                    }
-                    *bv = dir;
-                    c + best
-                } else {
-                    f64::INFINITY
-                };
-                *cv = v;
-                left = v;
-            }
-        }
+        // The cell loops, with the channel count known to the compiler for
+        // 1 … 6 channels, compiled for the best instruction set the CPU
+        // has ([`crate::simd`]; the same operations on every level).
+        crate::simd::dispatch(
+            crate::simd::Level::best(),
+            FillOp {
+                c: self,
+                x,
+                y,
+                d,
+                pinned,
+            },
+        );
         let (lo, hi, off) = (self.lo[m - 1], self.hi[m - 1], self.off[m - 1]);
         let (end, distance) = if pinned {
             (hi, self.acc[off + hi - lo])
@@ -240,6 +185,158 @@ impl Corridor {
             end,
             distance,
         })
+    }
+}
+
+/// [`Corridor::fill`] as an operation for [`crate::simd::dispatch`].
+struct FillOp<'a> {
+    c: &'a mut Corridor,
+    x: &'a [f64],
+    y: &'a [f64],
+    d: usize,
+    pinned: bool,
+}
+
+impl pulp::WithSimd for FillOp<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) {
+        let FillOp { c, x, y, d, pinned } = self;
+        match d {
+            1 => c.fill(x, y, pinned, Fixed::<1>),
+            2 => c.fill(x, y, pinned, Fixed::<2>),
+            3 => c.fill(x, y, pinned, Fixed::<3>),
+            4 => c.fill(x, y, pinned, Fixed::<4>),
+            5 => c.fill(x, y, pinned, Fixed::<5>),
+            6 => c.fill(x, y, pinned, Fixed::<6>),
+            _ => c.fill(x, y, pinned, Any(d)),
+        }
+    }
+}
+
+/// The number of channels of a corridor match, fixed at compile time
+/// ([`Fixed`]) or not ([`Any`]).
+trait Dims: Copy {
+    /// Channels per sample.
+    fn d(self) -> usize;
+    /// `‖a − b‖²` summed over the channels in order from 0 (`a`: stream
+    /// sample, `b`: template sample).
+    #[inline(always)]
+    fn cost(self, a: &[f64], b: &[f64]) -> f64 {
+        let mut c = 0.0;
+        for (u, v) in a[..self.d()].iter().zip(&b[..self.d()]) {
+            let e = u - v;
+            c += e * e;
+        }
+        c
+    }
+}
+
+#[derive(Clone, Copy)]
+struct Fixed<const D: usize>;
+
+impl<const D: usize> Dims for Fixed<D> {
+    #[inline(always)]
+    fn d(self) -> usize {
+        D
+    }
+}
+
+#[derive(Clone, Copy)]
+struct Any(usize);
+
+impl Dims for Any {
+    #[inline(always)]
+    fn d(self) -> usize {
+        self.0
+    }
+}
+
+/// One cell: `c + min(diag, up, left)` with the ties diagonal, up, left,
+/// and the direction code (1 diagonal, 2 up, 3 left), without branches.
+/// All three +∞: +∞ (the direction is then never followed).
+#[inline(always)]
+fn step(left: f64, diag: f64, up: f64, c: f64) -> (f64, u8) {
+    let u = up < diag;
+    let b1 = if u { up } else { diag };
+    let d1 = 1 + u8::from(u);
+    let l = left < b1;
+    let best = if l { left } else { b1 };
+    (c + best, if l { 3 } else { d1 })
+}
+
+impl Corridor {
+    /// The accumulated costs and directions of every corridor cell
+    /// (buffers sized by [`Corridor::run`]).
+    #[inline(always)]
+    fn fill<K: Dims>(&mut self, x: &[f64], y: &[f64], pinned: bool, k: K) {
+        let d = k.d();
+        let m = y.len() / d;
+        let inf = f64::INFINITY;
+        let lo0 = self.lo[0];
+        let y0 = &y[..d];
+        for j in lo0..=self.hi[0] {
+            let c = k.cost(&x[j * d..(j + 1) * d], y0);
+            if pinned && j > lo0 {
+                self.acc[j - lo0] = self.acc[j - 1 - lo0] + c;
+                self.back[j - lo0] = 3;
+            } else {
+                self.acc[j - lo0] = c;
+                self.back[j - lo0] = 0;
+            }
+        }
+        for i in 1..m {
+            let (plo, phi, poff) = (self.lo[i - 1], self.hi[i - 1], self.off[i - 1]);
+            let (lo, hi, off) = (self.lo[i], self.hi[i], self.off[i]);
+            let yi = &y[i * d..(i + 1) * d];
+            let (before, cur) = self.acc.split_at_mut(off);
+            // Row i − 1 holds columns plo..=phi (plo ≤ lo, phi ≤ hi): `up`
+            // (column j) and `diag` (column j − 1) are read from it where
+            // they exist, +∞ elsewhere.
+            let prev = &before[poff..poff + phi + 1 - plo];
+            let cur = &mut cur[..hi + 1 - lo];
+            let back = &mut self.back[off..off + hi + 1 - lo];
+            let get = |j: usize| -> f64 {
+                if j >= plo && j <= phi {
+                    prev[j - plo]
+                } else {
+                    inf
+                }
+            };
+            let xs = &x[lo * d..(hi + 1) * d];
+            // Column lo, then lo + 1 ..= min(phi, hi) (both `up` and
+            // `diag` in row i − 1), then the rest.
+            let diag0 = if lo > 0 { get(lo - 1) } else { inf };
+            let (v, dir) = step(inf, diag0, get(lo), k.cost(&xs[..d], yi));
+            cur[0] = v;
+            back[0] = dir;
+            let mut left = v;
+            let mid = phi.min(hi);
+            if mid > lo {
+                let w = mid - lo;
+                let ups = &prev[lo + 1 - plo..mid + 1 - plo];
+                let diags = &prev[lo - plo..mid - plo];
+                for ((((o, bv), xj), &u), &dg) in cur[1..=w]
+                    .iter_mut()
+                    .zip(back[1..=w].iter_mut())
+                    .zip(xs[d..(w + 1) * d].chunks_exact(d))
+                    .zip(ups)
+                    .zip(diags)
+                {
+                    let (v, dir) = step(left, dg, u, k.cost(xj, yi));
+                    *o = v;
+                    *bv = dir;
+                    left = v;
+                }
+            }
+            for j in (mid + 1).max(lo + 1)..=hi {
+                let c = k.cost(&xs[(j - lo) * d..(j - lo + 1) * d], yi);
+                let (v, dir) = step(left, get(j - 1), get(j), c);
+                cur[j - lo] = v;
+                back[j - lo] = dir;
+                left = v;
+            }
+        }
     }
 }
 

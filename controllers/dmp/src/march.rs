@@ -1,0 +1,340 @@
+//! The marched basis window of a discrete runner's step, fused with the
+//! forcing sums (taskframe convention, [`Basis::TimeGaussian`]).
+//!
+//! Same arithmetic as [`Basis::advance`] followed by
+//! [`crate::basis::Window::normalised_all`]: inside the active window
+//! `ψ_i(s + ds) = ψ_i(s) u_i`, `u_i ← u_i exp(−2 h ds²)`; a centre entering
+//! the window (within `sqrt(CUTOFF/h)` of s) is initialised exactly; the
+//! whole window is recomputed exactly when `ds` changes, at the clamp
+//! `s = 1`, after a jump back and every 1024 steps. What differs is the
+//! memory layout and the number of passes: the per-basis `(ψ_i, u_i)` pairs
+//! are stored together, each weight row carries a trailing 1 so that `Σ ψ_i`
+//! is the last of the weighted sums (`ψ · 1 = ψ` exactly), and the march,
+//! the window update and the sums are one pass over the window. The sums
+//! run in two interleaved chains (even and odd `i` of the window, added at
+//! the end), so the additions of neighbouring basis functions overlap; this
+//! is the only change of floating-point order against `Basis::advance` +
+//! `normalised_all` (≤ 1 ulp per sum; measured on the bench demonstration
+//! in docs/perf/dmp.md).
+
+use crate::basis::{Basis, CUTOFF};
+
+/// State of the fused march between steps (allocation-free after `new`).
+#[derive(Debug, Clone)]
+pub(crate) struct TimeMarch {
+    k: usize,
+    h: f64,
+    /// Centre spacing `1/(K−1)`.
+    d: f64,
+    /// Window half-width `sqrt(CUTOFF/h)`.
+    r: f64,
+    /// Number of dimensions D.
+    dims: usize,
+    /// Per basis function `(ψ_i, u_i)`.
+    pu: Vec<[f64; 2]>,
+    /// Rows `[w_{i,0} … w_{i,D−1}, 1]`, `K × (D+1)` row-major.
+    rows: Vec<f64>,
+    ds: f64,
+    /// `exp(−2 h ds²)`.
+    v: f64,
+    lo: usize,
+    hi: usize,
+    s: f64,
+    steps: u32,
+    frozen: bool,
+    /// False until the first step, and after a reset.
+    valid: bool,
+}
+
+impl TimeMarch {
+    /// For a [`Basis::TimeGaussian`] basis and weights `D × K` row-major;
+    /// `None` for the other bases.
+    pub(crate) fn new(basis: &Basis, weights: &[f64], dims: usize) -> Option<TimeMarch> {
+        let &Basis::TimeGaussian { count: k, h } = basis else {
+            return None;
+        };
+        let w = dims + 1;
+        let mut rows = vec![1.0; k * w];
+        for (j, row) in rows.chunks_exact_mut(w).enumerate() {
+            for (i, r) in row[..dims].iter_mut().enumerate() {
+                *r = weights[i * k + j];
+            }
+        }
+        Some(TimeMarch {
+            k,
+            h,
+            d: 1.0 / (k as f64 - 1.0),
+            r: (CUTOFF / h).sqrt(),
+            dims,
+            pu: vec![[0.0; 2]; k],
+            rows,
+            ds: 0.0,
+            v: 1.0,
+            lo: 0,
+            hi: 0,
+            s: 0.0,
+            steps: 0,
+            frozen: false,
+            valid: false,
+        })
+    }
+
+    /// The next step starts a fresh (exact) window.
+    pub(crate) fn invalidate(&mut self) {
+        self.valid = false;
+    }
+
+    /// Advances to phase time `s_new = s_old + ds` and writes
+    /// `out[q] = scale Σ ψ_i w_{i,q} / Σ ψ_i` (0 if all ψ vanish).
+    #[inline]
+    pub(crate) fn advance(&mut self, s_new: f64, ds: f64, scale: f64, out: &mut [f64]) {
+        let (k, h, d, r) = (self.k, self.h, self.d, self.r);
+        let s = if s_new.is_nan() {
+            0.0
+        } else {
+            s_new.clamp(0.0, 1.0)
+        };
+        let fresh = !self.valid
+            || self.ds != ds
+            || self.steps >= 1024
+            || (s >= 1.0 && !self.frozen)
+            || self.s > s;
+        // Marched part `lo..m_end` (ψ multiplied by u), exact part
+        // `e_lo..=hi` (ψ and u from exp).
+        let (lo, m_end, e_lo, hi, v) = if fresh {
+            let lo = ((s - r) / d).ceil().max(0.0) as usize;
+            let hi = (((s + r) / d).floor() as usize).min(k - 1);
+            let (lo, hi) = if lo > hi {
+                let n = ((s / d).round() as usize).min(k - 1);
+                (n, n)
+            } else {
+                (lo, hi)
+            };
+            let v = (-2.0 * h * ds * ds).exp();
+            self.ds = ds;
+            self.v = v;
+            self.s = s;
+            self.steps = 0;
+            self.frozen = s >= 1.0;
+            self.valid = true;
+            (lo, lo, lo, hi, v)
+        } else if self.frozen {
+            // Unchanged window: sums of the stored values.
+            (self.lo, self.hi + 1, self.hi + 1, self.hi, 1.0)
+        } else {
+            let (lo0, hi0) = (self.lo, self.hi);
+            let mut hi = hi0;
+            while hi + 1 < k && (hi + 1) as f64 * d - s < r {
+                hi += 1;
+            }
+            let mut lo = lo0;
+            while lo < hi && s - lo as f64 * d > r {
+                lo += 1;
+            }
+            self.s = s;
+            self.steps += 1;
+            (lo, (hi0 + 1).max(lo), lo.max(hi0 + 1), hi, self.v)
+        };
+        self.lo = lo;
+        self.hi = hi;
+        let frozen = self.frozen && !fresh;
+        let (pu, rows) = (&mut self.pu[..], &self.rows[..]);
+        let args = Span {
+            lo,
+            m_end,
+            e_lo,
+            hi,
+            v,
+            march: !frozen,
+            s,
+            ds,
+            h,
+            d,
+        };
+        let sum = match self.dims {
+            1 => args.sums::<2>(pu, rows, out),
+            2 => args.sums::<3>(pu, rows, out),
+            3 => args.sums::<4>(pu, rows, out),
+            4 => args.sums::<5>(pu, rows, out),
+            _ => args.sums_dyn(pu, rows, out),
+        };
+        let inv = if sum > 0.0 && sum.is_finite() {
+            1.0 / sum
+        } else {
+            0.0
+        };
+        let c = scale * inv;
+        out.iter_mut().for_each(|o| *o *= c);
+    }
+}
+
+/// The index ranges and constants of one fused pass.
+struct Span {
+    lo: usize,
+    m_end: usize,
+    e_lo: usize,
+    hi: usize,
+    v: f64,
+    march: bool,
+    s: f64,
+    ds: f64,
+    h: f64,
+    d: f64,
+}
+
+impl Span {
+    /// `ψ_i` and `u_i` of a centre entering the window, exactly.
+    #[inline]
+    fn exact(&self, i: usize) -> [f64; 2] {
+        let e = self.s - i as f64 * self.d;
+        [
+            (-self.h * e * e).exp(),
+            (-self.h * (2.0 * e * self.ds + self.ds * self.ds)).exp(),
+        ]
+    }
+
+    /// `ψ_i` of a marched centre (updating `(ψ_i, u_i)` unless frozen).
+    #[inline]
+    fn marched(&self, p: &mut [f64; 2]) -> f64 {
+        if self.march {
+            let [a, u] = *p;
+            let a = a * u;
+            *p = [a, u * self.v];
+            a
+        } else {
+            p[0]
+        }
+    }
+
+    /// Marches and sums with rows of `W = D + 1` values; writes the `D`
+    /// weighted sums to `out`, returns `Σ ψ_i`. The marched window is
+    /// summed in `LANES` interleaved chains (basis function `lo + q` into
+    /// chain `q mod LANES`), the chains added pairwise at the end, then the
+    /// entering centres.
+    #[inline]
+    fn sums<const W: usize>(&self, pu: &mut [[f64; 2]], rows: &[f64], out: &mut [f64]) -> f64 {
+        let mut acc = [[0.0; W]; LANES];
+        let m = self.lo..self.m_end;
+        let (pu_m, rows_m) = (&mut pu[m.clone()], &rows[m.start * W..m.end * W]);
+        let mut pc = pu_m.chunks_exact_mut(LANES);
+        let mut rc = rows_m.chunks_exact(LANES * W);
+        for (p, r) in (&mut pc).zip(&mut rc) {
+            for (q, (p, acc)) in p.iter_mut().zip(acc.iter_mut()).enumerate() {
+                let psi = self.marched(p);
+                for t in 0..W {
+                    acc[t] += psi * r[q * W + t];
+                }
+            }
+        }
+        for (q, (p, r)) in pc
+            .into_remainder()
+            .iter_mut()
+            .zip(rc.remainder().chunks_exact(W))
+            .enumerate()
+        {
+            let psi = self.marched(p);
+            for t in 0..W {
+                acc[q][t] += psi * r[t];
+            }
+        }
+        let mut total = acc[0];
+        for a in &acc[1..] {
+            for t in 0..W {
+                total[t] += a[t];
+            }
+        }
+        for i in self.e_lo..self.hi + 1 {
+            let p = self.exact(i);
+            pu[i] = p;
+            for t in 0..W {
+                total[t] += p[0] * rows[i * W + t];
+            }
+        }
+        out.copy_from_slice(&total[..W - 1]);
+        total[W - 1]
+    }
+
+    /// [`Span::sums`] for any width (one chain).
+    fn sums_dyn(&self, pu: &mut [[f64; 2]], rows: &[f64], out: &mut [f64]) -> f64 {
+        let w = out.len() + 1;
+        out.iter_mut().for_each(|o| *o = 0.0);
+        let mut sum = 0.0;
+        let (m, e) = (self.lo..self.m_end, self.e_lo..self.hi + 1);
+        for i in m {
+            let psi = self.marched(&mut pu[i]);
+            sum += psi;
+            for (o, x) in out.iter_mut().zip(&rows[i * w..(i + 1) * w]) {
+                *o += psi * x;
+            }
+        }
+        for i in e {
+            let p = self.exact(i);
+            pu[i] = p;
+            sum += p[0];
+            for (o, x) in out.iter_mut().zip(&rows[i * w..(i + 1) * w]) {
+                *o += p[0] * x;
+            }
+        }
+        sum
+    }
+}
+
+/// Independent summation chains of [`Span::sums`] (the latency of one
+/// addition per basis function and chain bounds the step otherwise).
+const LANES: usize = 2;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The fused march against `Basis::advance_normalised_all` (march and
+    /// sums written separately, one chain) over a rollout with a duration
+    /// change, the end clamp (frozen window) and a restart, for the fixed
+    /// widths D = 1…4 and the any-width path (D = 5).
+    #[test]
+    fn fused_march_matches_advance_normalised_all() {
+        for (k, ov) in [(50, 0.5), (5, 0.9), (200, 0.3), (2, 0.1)] {
+            let b = Basis::time_gaussian(k, ov);
+            for dims in 1..=5 {
+                let weights: Vec<f64> = (0..dims * k)
+                    .map(|q| ((q as f64) * 0.37).sin() * (1.0 + q as f64 / 7.0))
+                    .collect();
+                let mut wt = vec![0.0; k * dims];
+                for i in 0..dims {
+                    for j in 0..k {
+                        wt[j * dims + i] = weights[i * k + j];
+                    }
+                }
+                let mut tm = TimeMarch::new(&b, &weights, dims).unwrap();
+                let mut win = b.window();
+                b.eval(0.0, &mut win);
+                let (mut got, mut want) = (vec![0.0; dims], vec![0.0; dims]);
+                let (mut s, mut ds) = (0.0f64, 0.0007);
+                for step in 0..3000 {
+                    if step == 700 {
+                        ds = 0.0011; // duration change
+                    }
+                    if step == 2500 {
+                        // Restart from the beginning.
+                        s = 0.0;
+                        tm.invalidate();
+                        b.eval(0.0, &mut win);
+                    }
+                    s += ds;
+                    let x = (-4.6 * s).exp();
+                    tm.advance(s, ds, x, &mut got);
+                    b.advance_normalised_all(s, ds, &mut win, &wt, x, &mut want);
+                    let scale = weights.iter().fold(0.0f64, |m, w| m.max(w.abs()));
+                    for (g, w) in got.iter().zip(&want) {
+                        assert!(
+                            (g - w).abs() <= 1e-14 * scale,
+                            "K {k} D {dims} step {step}: {got:?} vs {want:?}"
+                        );
+                    }
+                }
+            }
+        }
+        // Other bases have no fused march.
+        assert!(TimeMarch::new(&Basis::von_mises(8, 0.5), &[0.0; 8], 1).is_none());
+    }
+}
