@@ -23,12 +23,16 @@
 //! recurrence's boundary; rows past `n − 1` are never read by a cell of
 //! the matrix.
 
-use crate::dtw::{band_limits, finish, Cost, Options, Series};
+use crate::dtw::{band_limits, Options, Series};
+#[cfg(target_arch = "x86_64")]
+use crate::dtw::{finish, Cost};
 use crate::simd::Level;
 
 /// Anti-diagonals per sweep.
+#[cfg(target_arch = "x86_64")]
 const T: usize = 4;
 /// Lanes of f64 per AVX2 vector.
+#[cfg(target_arch = "x86_64")]
 const W: usize = 4;
 
 /// The distance by the fused AVX2 kernel when it applies: one channel, no
@@ -92,6 +96,7 @@ impl pulp::WithSimd for Op<'_> {
 }
 
 /// The local cost: `|x − y|` (`ABS`) or `(x − y)²`.
+#[cfg(target_arch = "x86_64")]
 #[derive(Clone, Copy)]
 struct Cell<const ABS: bool>;
 
