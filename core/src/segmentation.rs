@@ -301,15 +301,15 @@ pub const MIN_STRENGTH: f64 = 0.2;
 /// `v` is zero, no such peak exists below `max_s`, or the peak is below
 /// [`MIN_STRENGTH`].
 pub fn period(v: &[f64], rate: f64, min_s: f64, max_s: f64) -> Option<Periodicity> {
-    period_with(v, rate, min_s, max_s, |a, b| {
-        a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>()
-    })
+    let lmax = lag_range(v.len(), rate, min_s, max_s)?;
+    let sums = lag_sums(v, lmax + 1);
+    peak(&sums, rate, min_s, lmax)
 }
 
 /// [`period`] with the lag sums `Σ a_k b_k` computed by `dot` (a caller
 /// with many long channels passes a faster summation order; the sums, and
 /// so the last digits of the period, are then its own). `period` is
-/// `period_with` with the sequential sum.
+/// `period_with` with the sequential sum `Σ_k` in k order.
 pub fn period_with(
     v: &[f64],
     rate: f64,
@@ -318,18 +318,75 @@ pub fn period_with(
     dot: impl Fn(&[f64], &[f64]) -> f64,
 ) -> Option<Periodicity> {
     let n = v.len();
+    let lmax = lag_range(n, rate, min_s, max_s)?;
+    let sums: Vec<f64> = (0..=lmax + 1).map(|l| dot(&v[..n - l], &v[l..])).collect();
+    peak(&sums, rate, min_s, lmax)
+}
+
+/// The longest lag searched, `min(⌈max_s · rate⌉, (n − 2) / 2)`; `None`
+/// when it leaves fewer than three lags above `⌊min_s · rate⌋`.
+fn lag_range(n: usize, rate: f64, min_s: f64, max_s: f64) -> Option<usize> {
     let lmax = ((max_s * rate).ceil() as usize).min(n.saturating_sub(2) / 2);
     let lmin = ((min_s * rate).floor() as usize).max(1);
-    if lmax < lmin + 2 {
-        return None;
+    (lmax >= lmin + 2).then_some(lmax)
+}
+
+/// `Σ_k v_k v_{k+L}` for `L = 0 ..= top`, each summed in k order from −0
+/// (the sequential sum, bit for bit), but eight lags per sweep over `v`,
+/// so that eight chains of dependent additions overlap instead of running
+/// one after the other.
+fn lag_sums(v: &[f64], top: usize) -> Vec<f64> {
+    let n = v.len();
+    let mut out = vec![0.0; top + 1];
+    let mut l = 0;
+    while l <= top {
+        let m = (top + 1 - l).min(8);
+        let mut s = [-0.0f64; 8];
+        // Every k < common has all m products in range.
+        let common = n.saturating_sub(l + m - 1);
+        if m == 8 {
+            let a = &v[..common];
+            let b = &v[l..l + common + 7];
+            for (k, &x) in a.iter().enumerate() {
+                let w = &b[k..k + 8];
+                s[0] += x * w[0];
+                s[1] += x * w[1];
+                s[2] += x * w[2];
+                s[3] += x * w[3];
+                s[4] += x * w[4];
+                s[5] += x * w[5];
+                s[6] += x * w[6];
+                s[7] += x * w[7];
+            }
+        } else {
+            for k in 0..common {
+                let x = v[k];
+                for (j, acc) in s.iter_mut().enumerate().take(m) {
+                    *acc += x * v[k + l + j];
+                }
+            }
+        }
+        for (j, acc) in s.iter_mut().enumerate().take(m) {
+            for k in common..n.saturating_sub(l + j) {
+                *acc += v[k] * v[k + l + j];
+            }
+            out[l + j] = *acc;
+        }
+        l += m;
     }
-    let r0 = dot(v, v);
+    out
+}
+
+/// The period from the lag sums `sums[L]`, `L = 0 ..= lmax + 1` (see
+/// [`period`]): `ρ(L) = sums[L] / sums[0]`, the first local maximum after
+/// ρ's first zero crossing reaching half the largest ρ there, parabola-refined.
+fn peak(sums: &[f64], rate: f64, min_s: f64, lmax: usize) -> Option<Periodicity> {
+    let lmin = ((min_s * rate).floor() as usize).max(1);
+    let r0 = sums[0];
     if !(r0.is_finite() && r0 > 0.0) {
         return None;
     }
-    let r: Vec<f64> = (0..=lmax + 1)
-        .map(|l| dot(&v[..n - l], &v[l..]) / r0)
-        .collect();
+    let r: Vec<f64> = sums.iter().map(|s| s / r0).collect();
     let z = (1..=lmax).find(|&l| r[l] < 0.0)?;
     let top = r[z..=lmax].iter().copied().fold(f64::MIN, f64::max);
     if top <= 0.0 {
@@ -432,6 +489,41 @@ pub fn active_windows(v: &[f64], period: f64) -> Vec<[usize; 2]> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// [`period`]'s batched lag sums give the result of the sequential sum
+    /// (`period_with` with `Σ_k a_k b_k` in k order) bit for bit, on a noisy
+    /// periodic velocity and on noise, for lengths that are not multiples
+    /// of 8 and lag counts with a partial last batch.
+    #[test]
+    fn batched_lag_sums_give_the_sequential_period_bit_for_bit() {
+        let mut state = 12345u64;
+        let mut noise = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let seq = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+        let mut found = 0;
+        for (n, amp) in [(7999usize, 1.0), (4001, 1.0), (3000, 0.0), (50, 1.0)] {
+            let v: Vec<f64> = (0..n)
+                .map(|k| amp * (std::f64::consts::TAU * k as f64 / 31.7).sin() + 0.3 * noise())
+                .collect();
+            for rate in [10.4, 25.0] {
+                let a = period(&v, rate, 0.2, 12.0);
+                let b = period_with(&v, rate, 0.2, 12.0, seq);
+                found += usize::from(a.is_some());
+                assert_eq!(
+                    a.map(|p| (p.period_s.to_bits(), p.strength.to_bits())),
+                    b.map(|p| (p.period_s.to_bits(), p.strength.to_bits())),
+                    "n {n} rate {rate}"
+                );
+            }
+        }
+        // The periodic cases find their period, so the comparison is not
+        // only of `None`s.
+        assert!(found >= 4, "{found}");
+    }
 
     fn sine(n: usize, rate: f64, period: f64, on: impl Fn(f64) -> bool) -> Vec<f64> {
         (0..n)

@@ -25,7 +25,7 @@ use taskframe_core::phase::interpolate_into;
 use taskframe_core::plugin::{BuildContext, Segmenter};
 use taskframe_core::registry::{ParamDoc, PluginEntry};
 use taskframe_core::segmentation::{
-    active_windows, back_to_back, coarse_rate, period_with, Coarse, Periodicity, Rejected,
+    active_windows, back_to_back, coarse_rate, period, Coarse, Periodicity, Rejected,
     SegmentationReport, TrialSegmentation,
 };
 use taskframe_core::{Axis, Error, Location, RecipeError, Segment, Trial};
@@ -538,62 +538,6 @@ const PERIOD_RANGE: (f64, f64) = (0.2, 12.0);
 /// 0.36); on drilling no motion candidate repeats in every trial and `fx`
 /// reaches 0.62–0.69.
 pub const FORCE_MARGIN: f64 = 0.3;
-
-/// [`taskframe_core::segmentation::period`] of `v`, the same result bit for bit: the lag sums
-/// `Σ_k v_k v_{k+L}` are each summed in the same order (k increasing, from
-/// −0), but eight lags at a time in one sweep, so the eight dependency
-/// chains overlap instead of running one after the other.
-fn period_batched(v: &[f64], rate: f64, min_s: f64, max_s: f64) -> Option<Periodicity> {
-    let n = v.len();
-    // The lags `period_with` asks for: 0 ..= lmax + 1.
-    let top = ((max_s * rate).ceil() as usize).min(n.saturating_sub(2) / 2) + 1;
-    let mut cache = vec![0.0; top + 1];
-    let mut l = 0;
-    while l <= top {
-        let m = (top + 1 - l).min(8);
-        let mut s = [-0.0f64; 8];
-        let common = n.saturating_sub(l + m - 1);
-        if m == 8 {
-            // Eight lags per sweep, each summed in k order.
-            let a = &v[..common];
-            let b = &v[l..l + common + 7];
-            for (k, &x) in a.iter().enumerate() {
-                let w = &b[k..k + 8];
-                s[0] += x * w[0];
-                s[1] += x * w[1];
-                s[2] += x * w[2];
-                s[3] += x * w[3];
-                s[4] += x * w[4];
-                s[5] += x * w[5];
-                s[6] += x * w[6];
-                s[7] += x * w[7];
-            }
-        } else {
-            for k in 0..common {
-                let x = v[k];
-                for (j, acc) in s.iter_mut().enumerate().take(m) {
-                    *acc += x * v[k + l + j];
-                }
-            }
-        }
-        for (j, acc) in s.iter_mut().enumerate().take(m) {
-            for k in common..n.saturating_sub(l + j) {
-                *acc += v[k] * v[k + l + j];
-            }
-            cache[l + j] = *acc;
-        }
-        l += m;
-    }
-    let seq = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-    period_with(v, rate, min_s, max_s, |a, b| {
-        let lag = n - a.len();
-        if a.len() == n || lag >= cache.len() {
-            seq(a, b)
-        } else {
-            cache[lag]
-        }
-    })
-}
 
 /// The samples of a chosen signal in a trial: its stream's clock and values.
 fn signal_samples<'a>(
@@ -1195,7 +1139,7 @@ impl AfoSegmenter {
                     },
                 };
                 energy += v.0.iter().map(|x| x * x).sum::<f64>() / v.0.len().max(1) as f64;
-                let f = period_batched(&v.0, v.1, PERIOD_RANGE.0, PERIOD_RANGE.1);
+                let f = period(&v.0, v.1, PERIOD_RANGE.0, PERIOD_RANGE.1);
                 match f {
                     Some(p) => total += p.strength,
                     None => all = false,
@@ -1300,7 +1244,7 @@ impl AfoSegmenter {
                 };
                 let m = c.velocity.iter().sum::<f64>() / c.velocity.len().max(1) as f64;
                 let level: Vec<f64> = c.velocity.iter().map(|v| v - m).collect();
-                let f = period_batched(&level, c.rate, PERIOD_RANGE.0, PERIOD_RANGE.1);
+                let f = period(&level, c.rate, PERIOD_RANGE.0, PERIOD_RANGE.1);
                 match f {
                     Some(p) => total += p.strength,
                     None => all = false,
@@ -1389,9 +1333,8 @@ impl AfoSegmenter {
         }
         // Period and active windows from the coarse velocity.
         let cv = coarse(trial, st, &col);
-        let found = found.unwrap_or_else(|| {
-            period_batched(&cv.velocity, cv.rate, PERIOD_RANGE.0, PERIOD_RANGE.1)
-        });
+        let found =
+            found.unwrap_or_else(|| period(&cv.velocity, cv.rate, PERIOD_RANGE.0, PERIOD_RANGE.1));
         let hint = match (p.frequency_hint_hz, found) {
             (Some(h), _) => h,
             (None, Some(f)) => 1.0 / f.period_s,
@@ -1998,34 +1941,6 @@ taskframe_core::inventory::submit! {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use taskframe_core::segmentation::period;
-
-    /// The batched lag sums give [`period`]'s result bit for bit, on a
-    /// noisy periodic velocity and on noise (lengths not multiples of 4).
-    #[test]
-    fn batched_period_is_bit_identical_to_period() {
-        let mut state = 12345u64;
-        let mut noise = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
-        for (n, amp) in [(7999usize, 1.0), (4001, 1.0), (3000, 0.0), (50, 1.0)] {
-            let v: Vec<f64> = (0..n)
-                .map(|k| amp * (TAU * k as f64 / 31.7).sin() + 0.3 * noise())
-                .collect();
-            for rate in [10.4, 25.0] {
-                let a = period(&v, rate, 0.2, 12.0);
-                let b = period_batched(&v, rate, 0.2, 12.0);
-                assert_eq!(
-                    a.map(|p| (p.period_s.to_bits(), p.strength.to_bits())),
-                    b.map(|p| (p.period_s.to_bits(), p.strength.to_bits())),
-                    "n {n} rate {rate}"
-                );
-            }
-        }
-    }
 
     /// A half-cosine pulse on a noisy rest: its onset and end from the
     /// 10 % and 40 % crossings, within 1 % of its duration.
