@@ -39,7 +39,8 @@
 //!    cycle: cycles then start at a fixed feature of the motion, as `afo`'s
 //!    default `start_at = "maximum"`.
 
-use taskframe_core::segmentation::{active_windows, coarse_rate, Coarse, Periodicity};
+use crate::windows::active_windows;
+use taskframe_core::segmentation::{coarse_rate, Coarse, Periodicity};
 use taskframe_core::Trial;
 
 /// Shortest and longest period searched, s.

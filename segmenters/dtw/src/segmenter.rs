@@ -43,7 +43,6 @@
 use serde::Deserialize;
 use taskframe_core::error::Result;
 use taskframe_core::params::PluginParams;
-use taskframe_core::phase::interpolate_into;
 use taskframe_core::plugin::{BuildContext, Segmenter};
 use taskframe_core::registry::{ParamDoc, PluginEntry};
 use taskframe_core::segmentation::{back_to_back, Rejected, SegmentationReport, TrialSegmentation};
@@ -652,20 +651,21 @@ impl DtwSegmenter {
                 raws.iter()
                     .zip(maps1)
                     .map(|(raw, map1)| {
-                        let (found, _) = search(&block(&znorm(raw, &map1)), &tpl1, spring_opts(s1));
+                        // The block means of the normalised trial made in
+                        // one pass (no normalised copy at full rate).
+                        let zc1 = block_means_of(raw, d0, &keep, &map1, q);
+                        let (found, _) = search(&zc1, &tpl1, spring_opts(s1));
                         if found.is_empty() {
                             return map1;
                         }
                         let n = raw.len() / d0;
-                        let rows: Vec<f64> = found
+                        // The statistics of the found rows, in their order
+                        // (no copy of them).
+                        let ranges: Vec<[usize; 2]> = found
                             .iter()
-                            .flat_map(|f| {
-                                raw[(f.start * q).min(n) * d0..((f.end + 1) * q).min(n) * d0]
-                                    .iter()
-                                    .copied()
-                            })
+                            .map(|f| [(f.start * q).min(n), ((f.end + 1) * q).min(n)])
                             .collect();
-                        let (mu, sd) = stats(&rows, d0);
+                        let (mu, sd) = stats_of_ranges(raw, d0, &ranges);
                         let sc = floored(&mu, &sd);
                         (mu, sc)
                     })
@@ -703,13 +703,19 @@ impl DtwSegmenter {
         for (k, trial) in trials.iter().enumerate() {
             let clock = &clocks[k];
             let n = clock.len();
-            let z = znorm(&raws[k], &maps[k]);
+            // The normalised trial: at full rate only where a match is
+            // refined when the search is decimated (rows `a..b` on demand;
+            // the block means made from the raw rows in one pass), whole
+            // otherwise. The same operations per value either way.
+            let raw_k = &raws[k];
+            let zrows = |a: usize, b: usize| znorm(&raw_k[a * d0..b * d0], &maps[k]);
+            let z_all = if q > 1 { Vec::new() } else { zrows(0, n) };
             let zc_own;
             let zc: &[f64] = if q > 1 {
-                zc_own = block(&z);
+                zc_own = block_means_of(raw_k, d0, &keep, &maps[k], q);
                 &zc_own
             } else {
-                &z
+                &z_all
             };
             let nc = zc.len() / d;
             let tried = || {
@@ -838,7 +844,9 @@ impl DtwSegmenter {
                     continue;
                 }
                 // Full-rate refinement: the best subsequence match inside
-                // the corridor around the coarse path.
+                // the corridor around the coarse path. `zwin` holds the
+                // normalised rows from `zbase` on that cover the match.
+                let (zwin, zbase);
                 let (fs, fe, dist) = if q > 1 {
                     let cp = warping_path_nd(
                         tpl_cs,
@@ -849,7 +857,8 @@ impl DtwSegmenter {
                     let j0 = (f.start * q).saturating_sub(q);
                     let j1 = ((f.end + 2) * q).min(n);
                     corridor.project(&cp.path, q, f.start * q - j0, q / 2 + 1, m, j1 - j0);
-                    match corridor.matched(&z[j0 * d..j1 * d], &tpl, d) {
+                    (zwin, zbase) = (zrows(j0, j1), j0);
+                    match corridor.matched(&zwin, &tpl, d) {
                         Some(r) => (j0 + r.start, j0 + r.end, r.distance),
                         // No path in the corridor: the coarse bounds.
                         None => (
@@ -859,8 +868,10 @@ impl DtwSegmenter {
                         ),
                     }
                 } else {
+                    (zwin, zbase) = (Vec::new(), 0);
                     (f.start, f.end, f.distance)
                 };
+                let z: &[f64] = if q > 1 { &zwin } else { &z_all };
                 let len = fe + 1 - fs;
                 if len < 2 {
                     rejected.push(Rejected {
@@ -874,7 +885,7 @@ impl DtwSegmenter {
                     continue;
                 }
                 let (start, end) = (clock[fs], clock[fe]);
-                let seg_z = &z[fs * d..(fe + 1) * d];
+                let seg_z = &z[(fs - zbase) * d..(fe + 1 - zbase) * d];
                 // The alignment (shapes, not levels: level-matched
                 // segment), for the warp and the force check.
                 let need_path = p.align == Align::Dtw || !force_cols.is_empty();
@@ -968,7 +979,8 @@ impl DtwSegmenter {
                             (segs[g.start].segment.start, segs[g.end - 1].segment.end);
                         let fs = clock.partition_point(|&c| c < start).min(n - 1);
                         let fe = clock.partition_point(|&c| c < end).min(n - 1).max(fs + 1);
-                        let seg_z = &z[fs * d..(fe + 1) * d];
+                        let seg_own = zrows(fs, fe + 1);
+                        let seg_z = &seg_own[..];
                         let whole =
                             warping_path_nd(tpl_s, Series::trusted(seg_z, d), &path_opts(band))
                                 .map_err(|e| Error::context("segmenter", format!("dtw: {e}"), e))?;
@@ -1232,6 +1244,133 @@ fn block_means(z: &[f64], d: usize, q: usize) -> Vec<f64> {
         o.iter_mut().for_each(|v| *v *= w);
     }
     out
+}
+
+/// `block_means(&znorm(raw, map), d, q)` without the full-rate copy: the
+/// kept channels `keep` of a row-major n × d0 block mapped by
+/// `(mean, scale)` (`(v − μ_c) / s_c`), then averaged over blocks of `q`
+/// rows, with the same operations in the same order (bit-identical).
+fn block_means_of(
+    raw: &[f64],
+    d0: usize,
+    keep: &[usize],
+    (mean, scale): &(Vec<f64>, Vec<f64>),
+    q: usize,
+) -> Vec<f64> {
+    let d = keep.len();
+    let n = raw.len() / d0;
+    let nc = n.div_ceil(q);
+    let mut out = vec![0.0; nc * d];
+    // Every channel kept (the usual case): the channel count known to the
+    // compiler, the same sums over arrays.
+    if keep.iter().enumerate().all(|(i, &c)| i == c) && d == d0 {
+        match d {
+            3 => return fixed_block_means::<3>(raw, mean, scale, q, out),
+            6 => return fixed_block_means::<6>(raw, mean, scale, q, out),
+            _ => {}
+        }
+    }
+    for (k, o) in out.chunks_exact_mut(d).enumerate() {
+        let (a, b) = (k * q, ((k + 1) * q).min(n));
+        for row in raw[a * d0..b * d0].chunks_exact(d0) {
+            for (v, &c) in o.iter_mut().zip(keep) {
+                *v += (row[c] - mean[c]) / scale[c];
+            }
+        }
+        let w = 1.0 / (b - a) as f64;
+        o.iter_mut().for_each(|v| *v *= w);
+    }
+    out
+}
+
+/// [`block_means_of`] with every one of `D` channels kept, into `out`
+/// (zeros, ⌈n / q⌉ × D).
+fn fixed_block_means<const D: usize>(
+    raw: &[f64],
+    mean: &[f64],
+    scale: &[f64],
+    q: usize,
+    mut out: Vec<f64>,
+) -> Vec<f64> {
+    let n = raw.len() / D;
+    let (mean, scale): (&[f64; D], &[f64; D]) = (
+        mean[..D].try_into().expect("D channels"),
+        scale[..D].try_into().expect("D channels"),
+    );
+    for (k, o) in out.chunks_exact_mut(D).enumerate() {
+        let (a, b) = (k * q, ((k + 1) * q).min(n));
+        let mut acc = [0.0; D];
+        for row in raw[a * D..b * D].chunks_exact(D) {
+            for c in 0..D {
+                acc[c] += (row[c] - mean[c]) / scale[c];
+            }
+        }
+        let w = 1.0 / (b - a) as f64;
+        for c in 0..D {
+            o[c] = acc[c] * w;
+        }
+    }
+    out
+}
+
+/// [`stats`] of the rows `[a, b)` of each range of a row-major n × d block
+/// taken one after the other (as if concatenated; a row in two ranges
+/// counts twice), bit-identical to `stats` of that concatenation.
+fn stats_of_ranges(raw: &[f64], d: usize, ranges: &[[usize; 2]]) -> (Vec<f64>, Vec<f64>) {
+    // The channel count known to the compiler for the usual counts (the
+    // same sums, unrolled over the channels).
+    match d {
+        3 => fixed_stats::<3>(raw, ranges),
+        6 => fixed_stats::<6>(raw, ranges),
+        _ => any_stats(raw, d, ranges),
+    }
+}
+
+fn any_stats(raw: &[f64], d: usize, ranges: &[[usize; 2]]) -> (Vec<f64>, Vec<f64>) {
+    let rows = || {
+        ranges
+            .iter()
+            .flat_map(move |&[a, b]| raw[a * d..b * d].chunks_exact(d))
+    };
+    let count: usize = ranges.iter().map(|&[a, b]| b - a).sum();
+    let n = count.max(1) as f64;
+    let mut mean = vec![0.0; d];
+    for row in rows() {
+        for (m, v) in mean.iter_mut().zip(row) {
+            *m += v;
+        }
+    }
+    mean.iter_mut().for_each(|m| *m /= n);
+    let mut var = vec![0.0; d];
+    for row in rows() {
+        for ((s, v), m) in var.iter_mut().zip(row).zip(&mean) {
+            *s += (v - m) * (v - m);
+        }
+    }
+    (mean, var.into_iter().map(|s| (s / n).sqrt()).collect())
+}
+
+fn fixed_stats<const D: usize>(raw: &[f64], ranges: &[[usize; 2]]) -> (Vec<f64>, Vec<f64>) {
+    let count: usize = ranges.iter().map(|&[a, b]| b - a).sum();
+    let n = count.max(1) as f64;
+    let mut mean = [0.0; D];
+    for &[a, b] in ranges {
+        for row in raw[a * D..b * D].chunks_exact(D) {
+            for c in 0..D {
+                mean[c] += row[c];
+            }
+        }
+    }
+    mean.iter_mut().for_each(|m| *m /= n);
+    let mut var = [0.0; D];
+    for &[a, b] in ranges {
+        for row in raw[a * D..b * D].chunks_exact(D) {
+            for c in 0..D {
+                var[c] += (row[c] - mean[c]) * (row[c] - mean[c]);
+            }
+        }
+    }
+    (mean.to_vec(), var.iter().map(|s| (s / n).sqrt()).collect())
 }
 
 /// A lower bound of the DTW cost (squared local cost) of template `tpl`
@@ -1570,21 +1709,7 @@ fn differentiate(raw: &mut [f64], flags: &[bool], k: usize, h: f64) {
 /// Per-channel mean and population standard deviation of a row-major
 /// n × d block.
 fn stats(raw: &[f64], d: usize) -> (Vec<f64>, Vec<f64>) {
-    let n = (raw.len() / d).max(1) as f64;
-    let mut mean = vec![0.0; d];
-    for row in raw.chunks_exact(d) {
-        for (m, v) in mean.iter_mut().zip(row) {
-            *m += v;
-        }
-    }
-    mean.iter_mut().for_each(|m| *m /= n);
-    let mut var = vec![0.0; d];
-    for row in raw.chunks_exact(d) {
-        for ((s, v), m) in var.iter_mut().zip(row).zip(&mean) {
-            *s += (v - m) * (v - m);
-        }
-    }
-    (mean, var.into_iter().map(|s| (s / n).sqrt()).collect())
+    stats_of_ranges(raw, d, &[[0, raw.len() / d]])
 }
 
 /// The column `name` of a trial's motion or force stream, with its stream.
@@ -1611,37 +1736,103 @@ fn resample(t: &Trial, channels: &[String], clock: &[f64], h: f64) -> Vec<f64> {
     let n = clock.len();
     let d = channels.len();
     let mut out = vec![0.0; n * d];
-    let mut lin = vec![0.0; n];
-    for (c, name) in channels.iter().enumerate() {
-        let (s, col) = column(t, name).expect("channels checked by the caller");
-        // The linear interpolation only where a bin holds fewer than two
-        // input samples (computed for the whole clock once one does).
-        let mut have_lin = false;
+    // The bins and the interpolation weights depend on the stream's clock
+    // only: made once per stream (motion, force) and shared by its
+    // channels, with the same operations per channel as one pass each.
+    // Each output sample is a bin mean (`bins`: sample, first input, count)
+    // or an interpolation (`lin`: sample, input j, fraction) or an end
+    // value (`ends`); each channel runs through the three lists in turn.
+    let cols: Vec<(&Stream, &[f64])> = channels
+        .iter()
+        .map(|name| column(t, name).expect("channels checked by the caller"))
+        .collect();
+    let mut done = vec![false; d];
+    let mut bins: Vec<(usize, usize, usize)> = Vec::new();
+    let mut lin: Vec<(usize, usize, f64)> = Vec::new();
+    let mut ends: Vec<(usize, Lin)> = Vec::new();
+    for c0 in 0..d {
+        if done[c0] {
+            continue;
+        }
+        let s = cols[c0].0;
+        let ts = &s.t;
+        let m = ts.len();
+        bins.clear();
+        lin.clear();
+        ends.clear();
+        // The linear interpolation where a bin holds fewer than two input
+        // samples ([`taskframe_core::phase::interpolate_into`]'s rule: the
+        // end values outside the input's clock, else between the last
+        // input sample at or before the query and the next).
         let mut a = 0usize;
+        let mut j = 0usize;
         for (k, &tq) in clock.iter().enumerate() {
             let (w0, w1) = (tq - 0.5 * h, tq + 0.5 * h);
-            while a < s.t.len() && s.t[a] < w0 {
+            while a < m && ts[a] < w0 {
                 a += 1;
             }
             let mut b = a;
-            let mut sum = 0.0;
-            while b < s.t.len() && s.t[b] < w1 {
-                sum += col[b];
+            while b < m && ts[b] < w1 {
                 b += 1;
             }
-            let cnt = b - a;
-            out[k * d + c] = if cnt >= 2 {
-                sum / cnt as f64
+            if b - a >= 2 {
+                bins.push((k, a, b - a));
+            } else if m == 0 {
+                ends.push((k, Lin::Zero));
+            } else if tq <= ts[0] {
+                ends.push((k, Lin::First));
+            } else if tq >= ts[m - 1] {
+                ends.push((k, Lin::Last));
             } else {
-                if !have_lin {
-                    interpolate_into(&s.t, col, clock, &mut lin);
-                    have_lin = true;
+                while j + 1 < m && ts[j + 1] <= tq {
+                    j += 1;
                 }
-                lin[k]
-            };
+                lin.push((k, j, (tq - ts[j]) / (ts[j + 1] - ts[j])));
+            }
+        }
+        // The channels of this stream, written row by row (not one
+        // strided pass over the output per channel).
+        let mine: Vec<(usize, &[f64])> = (c0..d)
+            .filter(|&c| !done[c] && std::ptr::eq(cols[c].0, s))
+            .map(|c| (c, cols[c].1))
+            .collect();
+        for &(c, _) in &mine {
+            done[c] = true;
+        }
+        for &(k, a, cnt) in &bins {
+            let row = &mut out[k * d..(k + 1) * d];
+            for &(c, col) in &mine {
+                row[c] = col[a..a + cnt].iter().fold(0.0, |acc, v| acc + v) / cnt as f64;
+            }
+        }
+        for &(k, j, f) in &lin {
+            let row = &mut out[k * d..(k + 1) * d];
+            for &(c, col) in &mine {
+                row[c] = col[j] + f * (col[j + 1] - col[j]);
+            }
+        }
+        for &(k, e) in &ends {
+            for &(c, col) in &mine {
+                out[k * d + c] = match e {
+                    Lin::Zero => 0.0,
+                    Lin::First => col[0],
+                    Lin::Last => col[col.len() - 1],
+                };
+            }
         }
     }
     out
+}
+
+/// An output sample of [`resample`] at an end of the input's clock.
+#[derive(Clone, Copy)]
+enum Lin {
+    /// No input samples.
+    Zero,
+    /// At or before the first input sample: its value.
+    First,
+    /// At or after the last input sample: its value.
+    Last,
 }
 
 impl Segmenter for DtwSegmenter {
@@ -1678,6 +1869,156 @@ taskframe_core::inventory::submit! {
 mod tests {
     use super::*;
     use crate::dtw::distance_nd;
+
+    /// The per-channel resampling this crate had before the bins were
+    /// shared per stream (box mean of at least two samples, else
+    /// `interpolate_into` over the whole clock): the reference for
+    /// [`resample`].
+    fn resample_per_channel(t: &Trial, channels: &[String], clock: &[f64], h: f64) -> Vec<f64> {
+        let (n, d) = (clock.len(), channels.len());
+        let mut out = vec![0.0; n * d];
+        let mut lin = vec![0.0; n];
+        for (c, name) in channels.iter().enumerate() {
+            let (s, col) = column(t, name).unwrap();
+            let mut have_lin = false;
+            let mut a = 0usize;
+            for (k, &tq) in clock.iter().enumerate() {
+                let (w0, w1) = (tq - 0.5 * h, tq + 0.5 * h);
+                while a < s.t.len() && s.t[a] < w0 {
+                    a += 1;
+                }
+                let mut b = a;
+                let mut sum = 0.0;
+                while b < s.t.len() && s.t[b] < w1 {
+                    sum += col[b];
+                    b += 1;
+                }
+                out[k * d + c] = if b - a >= 2 {
+                    sum / (b - a) as f64
+                } else {
+                    if !have_lin {
+                        taskframe_core::phase::interpolate_into(&s.t, col, clock, &mut lin);
+                        have_lin = true;
+                    }
+                    lin[k]
+                };
+            }
+        }
+        out
+    }
+
+    /// [`block_means_of`] is `block_means` of the normalised kept
+    /// channels, and [`stats_of_ranges`] is `stats` of the concatenated
+    /// ranges (overlapping ones included), bit for bit, for 3, 6 and 5
+    /// channels (the unrolled and the general sums).
+    #[test]
+    fn fused_block_means_and_range_statistics_are_the_two_step_ones() {
+        for d0 in [3usize, 5, 6] {
+            let n = 203;
+            let raw: Vec<f64> = (0..n * d0)
+                .map(|i| ((i * 7919) % 1013) as f64 * 0.37 - 150.0 + (i as f64).sin())
+                .collect();
+            let mean: Vec<f64> = (0..d0).map(|c| c as f64 * 1.5 - 2.0).collect();
+            let scale: Vec<f64> = (0..d0).map(|c| 0.3 + c as f64).collect();
+            // Every channel kept (the unrolled sums for 3 and 6), and some.
+            for keep in [
+                (0..d0).collect::<Vec<usize>>(),
+                (0..d0).filter(|c| c % 4 != 1).collect(),
+            ] {
+                let z: Vec<f64> = raw
+                    .chunks_exact(d0)
+                    .flat_map(|row| keep.iter().map(|&c| (row[c] - mean[c]) / scale[c]))
+                    .collect();
+                let map = (mean.clone(), scale.clone());
+                for q in [1, 4, 7] {
+                    let a = block_means_of(&raw, d0, &keep, &map, q);
+                    let b = block_means(&z, keep.len(), q);
+                    assert_eq!(a.len(), b.len());
+                    assert!(
+                        a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()),
+                        "d0 {d0} q {q} keep {keep:?}"
+                    );
+                }
+            }
+            let ranges = [[0, 17], [10, 60], [150, 203], [90, 90]];
+            let cat: Vec<f64> = ranges
+                .iter()
+                .flat_map(|&[a, b]| raw[a * d0..b * d0].iter().copied())
+                .collect();
+            let (m1, s1) = stats_of_ranges(&raw, d0, &ranges);
+            let (m2, s2) = any_stats(&cat, d0, &[[0, cat.len() / d0]]);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!((bits(&m1), bits(&s1)), (bits(&m2), bits(&s2)), "d0 {d0}");
+            // Known answer: a constant channel has sd 0 and its mean.
+            let flat = vec![2.5; 10 * d0];
+            let (m, sd) = stats(&flat, d0);
+            assert!(m.iter().all(|&v| v == 2.5) && sd.iter().all(|&v| v == 0.0));
+        }
+    }
+
+    /// [`resample`] gives the per-channel reference bit for bit: motion at
+    /// a jittered ~117 Hz (bins of 1 or 2 samples, both rules), force at
+    /// 500 Hz (box means), channels interleaved between the streams, and a
+    /// clock that starts before and ends after the samples (end values).
+    #[test]
+    fn resampling_per_stream_is_the_per_channel_resampling() {
+        let mut state = 0x1234_5678_9abc_def1u64;
+        let mut uni = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let stream = |rate: f64, names: &[&str], uni: &mut dyn FnMut() -> f64| {
+            let mut s = Stream::with_names(names);
+            let mut tk = 0.013;
+            while tk < 20.0 {
+                s.t.push(tk);
+                tk += (1.0 + 0.3 * (uni() - 0.5)) / rate;
+            }
+            s.columns = (0..names.len())
+                .map(|c| {
+                    s.t.iter()
+                        .map(|&t| (t * (1.0 + c as f64)).sin() + 0.01 * uni())
+                        .collect()
+                })
+                .collect();
+            s
+        };
+        let motion = stream(117.0, &["x", "y", "z"], &mut uni);
+        let force = stream(500.0, &["fx", "fy", "fz"], &mut uni);
+        let trial = Trial {
+            name: "t".into(),
+            title: None,
+            source: std::path::PathBuf::from("<test>"),
+            motion,
+            force,
+            emg: None,
+            bounds: None,
+        };
+        let channels: Vec<String> = ["fz", "x", "fx", "z", "y", "fy"]
+            .iter()
+            .map(|c| c.to_string())
+            .collect();
+        let h = 0.01;
+        let clock: Vec<f64> = (0..2100).map(|k| -0.5 + k as f64 * h).collect();
+        let ours = resample(&trial, &channels, &clock, h);
+        let reference = resample_per_channel(&trial, &channels, &clock, h);
+        assert_eq!(ours.len(), reference.len());
+        for (i, (a, b)) in ours.iter().zip(&reference).enumerate() {
+            assert_eq!(
+                a.to_bits(),
+                b.to_bits(),
+                "sample {}, channel {}",
+                i / 6,
+                channels[i % 6]
+            );
+        }
+        // Both rules and the end values occur.
+        let x = &trial.motion.columns[0];
+        assert_eq!(ours[1], x[0]);
+        assert_eq!(ours[(clock.len() - 1) * 6 + 1], *x.last().unwrap());
+    }
 
     #[test]
     fn envelope_bound_is_below_every_subsequence_dtw() {

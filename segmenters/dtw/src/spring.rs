@@ -121,15 +121,17 @@ impl Spring {
     /// a match when one is confirmed. No allocation.
     pub fn push(&mut self, x: &[f64]) -> Option<Match> {
         // The recurrence with the channel count known to the compiler for
-        // the usual counts.
-        match self.dims {
-            1 => self.recur(x, 1),
-            2 => self.recur(x, 2),
-            3 => self.recur(x, 3),
-            4 => self.recur(x, 4),
-            5 => self.recur(x, 5),
-            6 => self.recur(x, 6),
-            d => self.recur(x, d),
+        // the usual counts (and the sample's length too, so that the
+        // channel loop of the local cost is unrolled).
+        let x = &x[..self.dims.min(x.len())];
+        match (self.dims, x.len() == self.dims) {
+            (1, true) => self.recur::<1>(x, 1),
+            (2, true) => self.recur::<2>(x, 2),
+            (3, true) => self.recur::<3>(x, 3),
+            (4, true) => self.recur::<4>(x, 4),
+            (5, true) => self.recur::<5>(x, 5),
+            (6, true) => self.recur::<6>(x, 6),
+            (d, _) => self.recur::<0>(x, d),
         }
         self.confirm()
     }
@@ -137,7 +139,9 @@ impl Spring {
     /// Column `t` of `d` and `s` into `dn` and `sn` (the recurrence of the
     /// module docs), the local cost of each cell computed in the loop.
     #[inline(always)]
-    fn recur(&mut self, x: &[f64], dims: usize) {
+    /// `D > 0`: `x` has exactly `D = dims` values (the channel loop over
+    /// arrays, unrolled); `D = 0`: any count.
+    fn recur<const D: usize>(&mut self, x: &[f64], dims: usize) {
         let m = self.d.len();
         let t = self.t;
         let absolute = self.opts.cost == Cost::Absolute;
@@ -154,9 +158,22 @@ impl Spring {
                 }
             } else {
                 let mut acc = 0.0;
-                for (a, b) in x.iter().zip(y) {
-                    let e = a - b;
-                    acc += e * e;
+                match (
+                    <&[f64; D]>::try_from(x),
+                    <&[f64; D]>::try_from(&y[..D.min(y.len())]),
+                ) {
+                    (Ok(xa), Ok(ya)) if D > 0 => {
+                        for k in 0..D {
+                            let e = xa[k] - ya[k];
+                            acc += e * e;
+                        }
+                    }
+                    _ => {
+                        for (a, b) in x.iter().zip(y) {
+                            let e = a - b;
+                            acc += e * e;
+                        }
+                    }
                 }
                 if absolute {
                     acc.sqrt()
@@ -188,12 +205,15 @@ impl Spring {
         {
             let i = i + 1;
             // Order of ties: d(t, i−1), d(t−1, i−1), d(t−1, i); selects,
-            // not branches (the comparisons are data-dependent).
-            let c1 = v1 < v0;
-            let (mut best, mut start) = (if c1 { v1 } else { v0 }, if c1 { s1 } else { s0 });
-            let c2 = v2 < best;
-            best = if c2 { v2 } else { best };
-            start = if c2 { s2 } else { start };
+            // not branches (the comparisons are data-dependent). The first
+            // of the two cells of column t − 1 is chosen before d(t, i−1)
+            // is known, so that the chain from cell to cell is one compare
+            // and one add: the first minimum of (v1, v2), then of v0 and
+            // it, is the first minimum of (v0, v1, v2).
+            let c12 = v2 < v1;
+            let (b12, s12) = (if c12 { v2 } else { v1 }, if c12 { s2 } else { s1 });
+            let c0 = b12 < v0;
+            let (mut best, mut start) = (if c0 { b12 } else { v0 }, if c0 { s12 } else { s0 });
             if best.is_finite() && !admissible(start, i) {
                 // The best predecessor leaves the band or is too old: take
                 // the best admissible one.

@@ -137,10 +137,12 @@ impl Corridor {
             self.off.push(total);
             total += self.hi[r] + 1 - self.lo[r];
         }
-        self.acc.clear();
-        self.acc.resize(total, f64::INFINITY);
-        self.back.clear();
-        self.back.resize(total, 0);
+        // Every cell of the corridor is written by the fill (no need to
+        // reset the buffers from the last call, only to grow them).
+        if self.acc.len() < total {
+            self.acc.resize(total, f64::INFINITY);
+            self.back.resize(total, 0);
+        }
         // The cell loops, with the channel count known to the compiler for
         // 1 … 6 channels, compiled for the best instruction set the CPU
         // has ([`crate::simd`]; the same operations on every level).
@@ -167,17 +169,19 @@ impl Corridor {
         }
         self.path.clear();
         let (mut i, mut j) = (m - 1, end);
+        // The steps from the direction codes by table, not by branches
+        // (the codes along a path are not predictable): 1 diagonal, 2 up,
+        // 3 left; 0 ends the path.
+        const DI: [usize; 4] = [0, 1, 1, 0];
+        const DJ: [usize; 4] = [0, 1, 0, 1];
         loop {
             self.path.push((i, j));
-            match self.back[self.off[i] + j - self.lo[i]] {
-                0 => break,
-                1 => {
-                    i -= 1;
-                    j -= 1;
-                }
-                2 => i -= 1,
-                _ => j -= 1,
+            let code = usize::from(self.back[self.off[i] + j - self.lo[i]] & 3);
+            if code == 0 {
+                break;
             }
+            i -= DI[code];
+            j -= DJ[code];
         }
         self.path.reverse();
         Some(CorridorMatch {
