@@ -43,9 +43,11 @@
 //! level computes each cell with the same operations in the same order, so
 //! distances and paths are bit-identical across levels
 //! ([`distance_nd_at`], [`warping_path_nd_at`] force one, for tests and
-//! benchmarks). The distance of one channel without band runs on AVX2 by
-//! sweeps over four anti-diagonals at a time (`src/fused.rs`, the same
-//! operations per cell).
+//! benchmarks). The distance and the path of one channel without band
+//! run on AVX2 by strided strips (`src/strip.rs`: four strips of a band in
+//! the four lanes, four anti-diagonals per sweep, no shuffle in the inner
+//! loop; the path stores 2 bits per cell), with the same operations per
+//! cell and the same tie-break, so the results are the same bits.
 
 use crate::simd::{dispatch, Level};
 
@@ -329,7 +331,7 @@ pub fn distance_nd_at(
     if x.dims != y.dims {
         return Err(DtwError::Dims(x.dims, y.dims));
     }
-    if let Some(d) = crate::fused::distance(level, x, y, opts) {
+    if let Some(d) = crate::strip::distance(level, x, y, opts) {
         return Ok(d);
     }
     Ok(dispatch(level, DistanceOp { x, y, opts }))
@@ -363,6 +365,9 @@ pub fn warping_path_nd_at(
 ) -> Result<Alignment, DtwError> {
     if x.dims != y.dims {
         return Err(DtwError::Dims(x.dims, y.dims));
+    }
+    if let Some(a) = crate::strip::path(level, x, y, opts) {
+        return Ok(a);
     }
     Ok(dispatch(level, PathOp { x, y, opts }))
 }

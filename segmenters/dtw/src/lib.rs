@@ -19,10 +19,10 @@
 
 pub mod discover;
 pub mod dtw;
-mod fused;
 pub mod segmenter;
 pub mod simd;
 pub mod spring;
+mod strip;
 pub mod subsequence;
 pub mod synth;
 
