@@ -21,7 +21,6 @@ use std::f64::consts::{FRAC_PI_2, PI, TAU};
 use serde::Deserialize;
 use taskframe_core::error::Result;
 use taskframe_core::params::PluginParams;
-use taskframe_core::phase::interpolate_into;
 use taskframe_core::plugin::{BuildContext, Segmenter};
 use taskframe_core::registry::{ParamDoc, PluginEntry};
 use taskframe_core::segmentation::{
@@ -318,7 +317,30 @@ struct PassResult {
     last_locked: Option<(usize, Afo)>,
 }
 
-fn run_pass(afo: &mut Afo, u: &[f64], dt: f64, delta: f64, criteria: &Criteria) -> PassResult {
+fn run_pass<I: Iterator<Item = f64>>(
+    afo: &mut Afo,
+    u: I,
+    dt: f64,
+    delta: f64,
+    criteria: &Criteria,
+) -> PassResult {
+    // The oscillator's step specialised to the default M (see `Afo::step`).
+    match afo.config().harmonics {
+        5 => run_pass_m(afo, u, dt, delta, criteria, 5),
+        m => run_pass_m(afo, u, dt, delta, criteria, m),
+    }
+}
+
+/// [`run_pass`] with the oscillator's M = `m`.
+#[inline(always)]
+fn run_pass_m<I: Iterator<Item = f64>>(
+    afo: &mut Afo,
+    u: I,
+    dt: f64,
+    delta: f64,
+    criteria: &Criteria,
+    m: usize,
+) -> PassResult {
     let mut mon = ConvergenceMonitor::new(*criteria);
     let mut cycles = Vec::new();
     let mut converged_at = None;
@@ -341,8 +363,8 @@ fn run_pass(afo: &mut Afo, u: &[f64], dt: f64, delta: f64, criteria: &Criteria) 
         }
         d
     };
-    for (k, &y) in u.iter().enumerate() {
-        let out = afo.step(y, dt);
+    for (k, y) in u.enumerate() {
+        let out = afo.step_m(y, dt, m);
         let phi = afo.phase();
         let ab = (afo.alpha()[1], afo.beta()[1]);
         let dot = ab_prev.0 * ab.0 + ab_prev.1 * ab.1;
@@ -418,6 +440,47 @@ fn run_pass(afo: &mut Afo, u: &[f64], dt: f64, delta: f64, criteria: &Criteria) 
         converged_at,
         last_locked,
     }
+}
+
+/// `y(a + k dt)` for `k = 0..n`, linearly interpolated in the samples
+/// `(t, y)` (`t` strictly increasing, as a [`Trial`]'s clock is), and the
+/// sum of those values in `k` order. The values are those of core's
+/// `phase::interpolate_into` at the queries `a + k dt`, bit for bit (the
+/// end values outside `[t₀, t_last]`; else, with `j` the last sample at or
+/// before the query `q`, `y_j + f (y_{j+1} − y_j)`, `f = (q − t_j)/(t_{j+1}
+/// − t_j)`), and the sum is `Iterator::sum`'s (from −0 in `k` order); the
+/// queries increase, so `j` is found by walking forward instead of a
+/// search per query, and no clock of the queries is stored.
+fn resample(t: &[f64], y: &[f64], a: f64, dt: f64, n: usize) -> (Vec<f64>, f64) {
+    let mut out = Vec::with_capacity(n);
+    let mut total = -0.0;
+    let len = t.len().min(y.len());
+    if len == 0 {
+        out.resize(n, 0.0);
+        return (out, (0..n).fold(-0.0, |s: f64, _| s + 0.0));
+    }
+    let (first, last) = (t[0], t[len - 1]);
+    let mut j = 0;
+    for k in 0..n {
+        let q = a + k as f64 * dt;
+        let v = if q <= first {
+            y[0]
+        } else if q >= last {
+            y[len - 1]
+        } else {
+            // Here t[0] < q < t[len − 1]: the last j with t[j] ≤ q is below
+            // len − 1, and the queries increase, so j only moves forward.
+            while t[j + 1] <= q {
+                j += 1;
+            }
+            let (t0, t1) = (t[j], t[j + 1]);
+            let f = (q - t0) / (t1 - t0);
+            y[j] + f * (y[j + 1] - y[j])
+        };
+        total += v;
+        out.push(v);
+    }
+    (out, total)
 }
 
 /// First-peak autocorrelation estimate of the dominant frequency of `u`
@@ -688,7 +751,7 @@ fn snap(y: &[f64], a: f64, dt: f64, t: f64, r: f64, w: &[f64; 2], at: StartAt, r
 /// `p = 2` at a sharp turn and `p = 4` where the stroke eases into or out of
 /// a rest (zero velocity and acceleration at the turn). Over the samples
 /// within `2r` on the stroke's side where `d` is 1 % to 15 % of the
-/// window's range (before `d` first exceeds 15 %; at most 64 of them),
+/// window's range `range` (max − min of `y` over `w`; before `d` first exceeds 15 %; at most 64 of them),
 /// `d^{1/p}` is fitted by a straight line in time for p = 2, 2.5, 3, 3.5
 /// and 4; the zero of the line with the smallest rms residual (relative to
 /// the span of `d^{1/p}` over 1 % to 15 %) is the cut. A fit whose slope
@@ -706,6 +769,7 @@ fn rest_onset(
     t: f64,
     r: f64,
     w: &[f64; 2],
+    range: f64,
     at: StartAt,
     is_start: bool,
 ) -> f64 {
@@ -724,12 +788,6 @@ fn rest_onset(
     if i1 <= i0 || w1 <= w0 {
         return t;
     }
-    let (lo, hi) = y[w0..=w1]
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
-            (l.min(*v), h.max(*v))
-        });
-    let range = hi - lo;
     let ext = y[i0..=i1]
         .iter()
         .map(|v| sign * v)
@@ -986,6 +1044,19 @@ fn pulse_bounds(y: &[f64], a: f64, dt: f64, s: f64, e: f64, sign: f64) -> Option
 /// as the feature for [`snap`].
 const SNAP_TOLERANCE: f64 = 0.002;
 
+/// The signal choice with what was computed on the way.
+struct Chosen {
+    choice: SignalChoice,
+    /// The period in each trial, when computed from the coarse velocity
+    /// of the chosen column.
+    periods: Option<Vec<Option<Periodicity>>>,
+    /// That coarse velocity in each trial (a recorded motion axis).
+    coarse: Option<Vec<Coarse>>,
+    /// The force columns were not scored (none could be chosen), so
+    /// `choice.tried` lacks them.
+    forces_skipped: bool,
+}
+
 /// The cycles of one active window.
 struct WindowCycles {
     kept: Vec<Cycle>,
@@ -1050,20 +1121,26 @@ impl AfoSegmenter {
     /// candidate by [`FORCE_MARGIN`] is chosen instead (drilling), with
     /// [`SignalChoice::pulses`] set.
     pub fn choose(&self, trials: &[Trial]) -> Result<SignalChoice> {
-        self.choose_with_periods(trials).map(|c| c.0)
+        self.choose_with_periods(trials, true).map(|c| c.choice)
     }
 
     /// [`AfoSegmenter::choose`] and, when the choice is a recorded motion
     /// axis, the period [`period`] found in each trial's coarse velocity of
-    /// it (the same input [`AfoSegmenter::analyze`] computes it from).
-    #[allow(clippy::type_complexity)]
-    fn choose_with_periods(
-        &self,
-        trials: &[Trial],
-    ) -> Result<(SignalChoice, Option<Vec<Option<Periodicity>>>)> {
+    /// it and that coarse velocity (the same input [`AfoSegmenter::analyze`]
+    /// computes them from). With `all_forces` false the force columns are
+    /// not scored when none can be chosen (a strength is at most 1, so
+    /// none beats a motion candidate of strength `1 − FORCE_MARGIN` or more
+    /// by [`FORCE_MARGIN`]); the choice is the same, but its
+    /// [`SignalChoice::tried`] then lacks them ([`Chosen::forces_skipped`]).
+    fn choose_with_periods(&self, trials: &[Trial], all_forces: bool) -> Result<Chosen> {
         if let Some(s) = &self.params.signal {
             self.check_signal(s, trials)?;
-            return Ok((SignalChoice::column(s), None));
+            return Ok(Chosen {
+                choice: SignalChoice::column(s),
+                periods: None,
+                coarse: None,
+                forces_skipped: false,
+            });
         }
         let xyz = ["x", "y", "z"];
         if !trials
@@ -1179,26 +1256,45 @@ impl AfoSegmenter {
         // `FORCE_MARGIN` (drilling: the motion barely moves, the force is
         // a train of pushes).
         let motion_top = if top.is_finite() { top } else { 0.0 };
-        if let Some((name, score, per_trial)) = self.best_force(trials, &mut tried) {
-            if score > motion_top + FORCE_MARGIN {
-                let mut choice = SignalChoice::column(&name);
-                choice.pulses = true;
-                choice.tried = tried;
-                return Ok((choice, Some(per_trial)));
+        let forces_skipped = !all_forces && motion_top + FORCE_MARGIN >= 1.0;
+        if !forces_skipped {
+            if let Some((name, score, per_trial)) = self.best_force(trials, &mut tried) {
+                if score > motion_top + FORCE_MARGIN {
+                    let mut choice = SignalChoice::column(&name);
+                    choice.pulses = true;
+                    choice.tried = tried;
+                    return Ok(Chosen {
+                        choice,
+                        periods: Some(per_trial),
+                        coarse: None,
+                        forces_skipped,
+                    });
+                }
             }
         }
-        let (mut choice, periods) = match best {
-            Some((i, _)) => (candidates.swap_remove(i), found.swap_remove(i)),
-            None => (
-                SignalChoice::column(
-                    // Nothing repeats: the per-trial analysis explains it.
-                    "x",
-                ),
-                found.swap_remove(0),
-            ),
+        // Nothing repeats: the per-trial analysis of `x` explains it.
+        let i = best.map_or(0, |b| b.0);
+        let periods = found.swap_remove(i);
+        // The coarse velocity of a recorded axis in every trial.
+        let coarse = (i < 3 && periods.is_some() && cols.len() == trials.len())
+            .then(|| {
+                cols.into_iter()
+                    .map(|c| c.into_iter().nth(i))
+                    .collect::<Option<Vec<_>>>()
+            })
+            .flatten();
+        let mut choice = if best.is_some() {
+            candidates.swap_remove(i)
+        } else {
+            SignalChoice::column("x")
         };
         choice.tried = tried;
-        Ok((choice, periods))
+        Ok(Chosen {
+            choice,
+            periods,
+            coarse,
+            forces_skipped,
+        })
     }
 
     /// The force column (of `fx fy fz tx ty tz`, those every trial has)
@@ -1280,30 +1376,34 @@ impl AfoSegmenter {
     /// `passes = 2`) a backward pass; keeps the locked cycles inside the
     /// windows.
     pub fn analyze(&self, trial: &Trial, choice: &SignalChoice) -> Result<TrialAnalysis> {
-        self.analyze_with(trial, choice, None)
+        self.analyze_with(trial, choice, None, None)
     }
 
     /// [`AfoSegmenter::analyze`] with the period of the trial's coarse
-    /// velocity of the signal when already known (`found`).
+    /// velocity of the signal (`found`) and that velocity (`cv`) when
+    /// already known.
     fn analyze_with(
         &self,
         trial: &Trial,
         choice: &SignalChoice,
         found: Option<Option<Periodicity>>,
+        cv: Option<Coarse>,
     ) -> Result<TrialAnalysis> {
         let p = &self.params;
         let signal = choice.name.as_str();
-        let tried = if choice.tried.is_empty() {
-            String::new()
-        } else {
-            format!("; signals tried: {}", choice.tried_text())
-        };
+        // The candidates' text only for an error (formatting every
+        // strength costs more than a short trial's analysis).
         let not_periodic = |why: String| -> Error {
+            let tried = if choice.tried.is_empty() {
+                String::new()
+            } else {
+                format!("; signals tried: {}", choice.tried_text())
+            };
             AfoError::NotPeriodic {
                 signal: signal.to_string(),
                 trial: trial.name.clone(),
                 why,
-                tried: tried.clone(),
+                tried,
             }
             .into()
         };
@@ -1323,16 +1423,14 @@ impl AfoSegmenter {
             return Err(not_periodic("empty recording".into()));
         }
         let n = ((b - a) * rate).floor() as usize + 1;
-        let tq: Vec<f64> = (0..n).map(|k| a + k as f64 * dt).collect();
-        let mut y = vec![0.0; n];
-        interpolate_into(st, &col, &tq, &mut y);
-        let mean = y.iter().sum::<f64>() / n as f64;
+        let (y, total) = resample(st, &col, a, dt, n);
+        let mean = total / n as f64;
         let sd = (y.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n as f64).sqrt();
         if !(sd.is_finite() && sd > 1e-12 * mean.abs().max(1e-300)) {
             return Err(not_periodic("the signal is constant".into()));
         }
         // Period and active windows from the coarse velocity.
-        let cv = coarse(trial, st, &col);
+        let cv = cv.unwrap_or_else(|| coarse(trial, st, &col));
         let found =
             found.unwrap_or_else(|| period(&cv.velocity, cv.rate, PERIOD_RANGE.0, PERIOD_RANGE.1));
         let hint = match (p.frequency_hint_hz, found) {
@@ -1420,20 +1518,21 @@ impl AfoSegmenter {
         let mut forward = (0, 0);
         let mut best_error = f64::INFINITY;
         let mut window_notes = Vec::new();
+        // Max − min of the signal over each window ([`window_range`]).
+        let mut ranges = Vec::with_capacity(windows.len());
         // Learning: one forward pass over the windows joined end to end (at
         // most their first `LEARN_PERIODS` periods) learns the shape
         // (Fourier series) and frequency, so that each window, however
         // short, starts from a learned oscillator.
         let learned = if windows.len() > 1 {
-            let joined: Vec<f64> = windows
-                .iter()
-                .flat_map(|w| u[idx(w[0])..=idx(w[1])].iter().copied())
-                .take((LEARN_PERIODS * period_s * rate).ceil() as usize)
-                .collect();
             let cfg = AfoConfig::scaled(hint, p.coupling, p.learning_rate, p.harmonics);
             let mut afo = Afo::new(cfg);
-            for &v in &joined {
-                afo.step(v, dt);
+            let mut budget = (LEARN_PERIODS * period_s * rate).ceil() as usize;
+            for w in &windows {
+                let part = &u[idx(w[0])..=idx(w[1])];
+                let part = &part[..part.len().min(budget)];
+                afo.step_all(part, dt);
+                budget -= part.len();
             }
             Some(afo)
         } else {
@@ -1490,6 +1589,7 @@ impl AfoSegmenter {
                 ));
             }
             let range = window_range(&y, a, dt, w);
+            ranges.push(range);
             for mut c in r.kept {
                 let dur = c.end - c.start;
                 if !(0.5 * period_s..=1.6 * period_s).contains(&dur) {
@@ -1573,11 +1673,14 @@ impl AfoSegmenter {
         if p.snap && !choice.pulses {
             let gap = 0.1 * period_s;
             for i in 0..kept.len() {
-                let w = windows
+                let (w, range) = windows
                     .iter()
-                    .find(|w| kept[i].start >= w[0] - 1e-9 && kept[i].end <= w[1] + 1e-9)
-                    .copied()
-                    .unwrap_or([a, b]);
+                    .zip(&ranges)
+                    .find(|(w, _)| kept[i].start >= w[0] - 1e-9 && kept[i].end <= w[1] + 1e-9)
+                    .map_or_else(
+                        || ([a, b], window_range(&y, a, dt, &[a, b])),
+                        |(w, r)| (*w, *r),
+                    );
                 let r = 0.25 * period_s;
                 if i == 0 || kept[i - 1].end < kept[i].start - gap {
                     let lo = if i == 0 {
@@ -1585,7 +1688,7 @@ impl AfoSegmenter {
                     } else {
                         kept[i - 1].end.max(w[0])
                     };
-                    let t = rest_onset(&y, a, dt, kept[i].start, r, &w, p.start_at, true);
+                    let t = rest_onset(&y, a, dt, kept[i].start, r, &w, range, p.start_at, true);
                     let hi = kept[i].end - 0.5 * period_s;
                     if lo <= hi {
                         kept[i].start = t.max(lo).min(hi);
@@ -1593,7 +1696,7 @@ impl AfoSegmenter {
                 }
                 if i + 1 == kept.len() || kept[i + 1].start > kept[i].end + gap {
                     let hi = kept.get(i + 1).map_or(w[1], |n| n.start.min(w[1]));
-                    let t = rest_onset(&y, a, dt, kept[i].end, r, &w, p.start_at, false);
+                    let t = rest_onset(&y, a, dt, kept[i].end, r, &w, range, p.start_at, false);
                     let lo = kept[i].start + 0.5 * period_s;
                     if lo <= hi {
                         kept[i].end = t.max(lo).min(hi);
@@ -1666,7 +1769,7 @@ impl AfoSegmenter {
         if let Some((s, phi0)) = init {
             fwd.set_state(phi0, s.omega(), s.alpha(), s.beta());
         }
-        let res = run_pass(&mut fwd, u, dt, delta, &criteria);
+        let res = run_pass(&mut fwd, u.iter().copied(), dt, delta, &criteria);
         let best_error = res
             .cycles
             .iter()
@@ -1730,8 +1833,8 @@ impl AfoSegmenter {
             // Step q goes from forward position m − q to m − q − 1 and,
             // like the forward pass, uses the sample where it starts.
             let m = end.min(n - 1);
-            let ur: Vec<f64> = u[1..=m].iter().rev().copied().collect();
-            let r = run_pass(&mut rev, &ur, dt, -delta, &criteria);
+            let ur = u[1..=m].iter().rev().copied();
+            let r = run_pass(&mut rev, ur, dt, -delta, &criteria);
             // The reversed pass starts at forward position m; its position
             // q is forward position m − q.
             let all_back: Vec<Cycle> = r
@@ -1796,15 +1899,30 @@ impl AfoSegmenter {
 
     /// The segmentation of every trial with its report.
     pub fn report(&self, trials: &[Trial]) -> Result<SegmentationReport> {
-        let (choice, periods) = self.choose_with_periods(trials)?;
+        self.report_with(trials, false)
+    }
+
+    /// [`AfoSegmenter::report`], scoring every force column or (with
+    /// `all_forces` false) only those that can be chosen.
+    fn report_with(&self, trials: &[Trial], all_forces: bool) -> Result<SegmentationReport> {
+        let chosen = self.choose_with_periods(trials, all_forces)?;
+        let choice = &chosen.choice;
+        let mut coarse = chosen.coarse.map(|c| c.into_iter());
         let mut out = SegmentationReport {
             method: "afo".into(),
             quality: "relative prediction error rms(e)/std(u) of the cycle".into(),
             trials: Vec::with_capacity(trials.len()),
         };
         for (i, t) in trials.iter().enumerate() {
-            let found = periods.as_ref().and_then(|p| p.get(i).copied());
-            let a = self.analyze_with(t, &choice, found)?;
+            let found = chosen.periods.as_ref().and_then(|p| p.get(i).copied());
+            let cv = coarse.as_mut().and_then(|c| c.next());
+            let a = match self.analyze_with(t, choice, found, cv) {
+                Ok(a) => a,
+                // The error lists every candidate tried, force columns
+                // included.
+                Err(_) if chosen.forces_skipped => return self.report_with(trials, true),
+                Err(e) => return Err(e),
+            };
             let periodic = back_to_back(&a.segments);
             out.trials.push(TrialSegmentation {
                 trial: t.name.clone(),
@@ -1965,6 +2083,57 @@ mod tests {
         }
         // A flat cycle has no pulse.
         assert!(pulse_bounds(&[1.0; 100], 0.0, dt, 0.0, 0.4, 1.0).is_none());
+    }
+
+    /// [`resample`] gives core's `interpolate_into` at the queries
+    /// `a + k dt` bit for bit, and their sum: on an uneven clock, with
+    /// queries before, inside and after it, exactly on samples, and on one
+    /// and two samples.
+    #[test]
+    fn resample_equals_core_interpolation_bit_for_bit() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut t = vec![0.013];
+        for _ in 0..3000 {
+            let last = *t.last().unwrap();
+            t.push(last + 0.002 + 0.02 * next());
+        }
+        let y: Vec<f64> = t.iter().map(|&v| (7.0 * v).sin() + next()).collect();
+        // (clock, values, first query, query step, queries)
+        type Case = (Vec<f64>, Vec<f64>, f64, f64, usize);
+        let cases: Vec<Case> = vec![
+            (t.clone(), y.clone(), 0.0, 0.005, 7000),
+            (t.clone(), y.clone(), t[10], 0.01, 3000),
+            // Queries exactly on the samples of an even clock.
+            (
+                (0..500).map(|k| k as f64 * 0.01).collect(),
+                (0..500).map(|k| (k as f64).sqrt()).collect(),
+                0.0,
+                0.01,
+                600,
+            ),
+            (vec![1.0], vec![3.0], 0.0, 0.5, 5),
+            (vec![1.0, 2.0], vec![3.0, -1.0], 0.5, 0.25, 9),
+        ];
+        for (i, (t, y, a, dt, n)) in cases.into_iter().enumerate() {
+            let tq: Vec<f64> = (0..n).map(|k| a + k as f64 * dt).collect();
+            let mut want = vec![0.0; n];
+            taskframe_core::phase::interpolate_into(&t, &y, &tq, &mut want);
+            let (got, total) = resample(&t, &y, a, dt, n);
+            let wb: Vec<u64> = want.iter().map(|v| v.to_bits()).collect();
+            let gb: Vec<u64> = got.iter().map(|v| v.to_bits()).collect();
+            assert_eq!(gb, wb, "case {i}");
+            assert_eq!(
+                total.to_bits(),
+                want.iter().sum::<f64>().to_bits(),
+                "case {i}"
+            );
+        }
     }
 
     /// The closed form of [`best_start_phase`] picks the phase the direct

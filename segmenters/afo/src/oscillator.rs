@@ -209,6 +209,29 @@ impl Afo {
     /// state unchanged (the output then repeats the current phase, error 0).
     #[inline]
     pub fn step(&mut self, y: f64, dt: f64) -> AfoOutput {
+        self.step_m(y, dt, self.cfg.harmonics)
+    }
+
+    /// [`Afo::step`] over every sample of `ys` in order (the outputs
+    /// discarded), with M dispatched once instead of per step.
+    pub fn step_all(&mut self, ys: &[f64], dt: f64) {
+        match self.cfg.harmonics {
+            5 => ys.iter().for_each(|&y| {
+                self.step_m(y, dt, 5);
+            }),
+            m => ys.iter().for_each(|&y| {
+                self.step_m(y, dt, m);
+            }),
+        }
+    }
+
+    /// [`Afo::step`] with `m` = M harmonics, inlined into each caller so
+    /// that a loop over many samples can pass a constant `m` (the harmonic
+    /// loops unrolled, no per-harmonic branch: the same operations in the
+    /// same order, so the same values bit for bit); `m` must be the
+    /// configured M.
+    #[inline(always)]
+    pub(crate) fn step_m(&mut self, y: f64, dt: f64, m: usize) -> AfoOutput {
         let u = (y - self.cfg.offset) * self.cfg.scale;
         if !(u.is_finite() && dt > 0.0) {
             return AfoOutput {
@@ -220,7 +243,7 @@ impl Afo {
                 wrapped: false,
             };
         }
-        let m = self.cfg.harmonics.min(MAX_HARMONICS);
+        let m = m.min(MAX_HARMONICS);
         let (s1, c1) = (self.sin_phi, self.cos_phi);
         // cos(hφ), sin(hφ) for h = 1..=M by angle addition, in two
         // independent chains (odd and even h, each advancing by 2φ) to halve
