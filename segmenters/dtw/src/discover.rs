@@ -39,8 +39,7 @@
 //!    cycle: cycles then start at a fixed feature of the motion, as `afo`'s
 //!    default `start_at = "maximum"`.
 
-use crate::windows::active_windows;
-use taskframe_core::segmentation::{coarse_rate, Coarse, Periodicity};
+use taskframe_core::segmentation::{active_windows, coarse_rate, Coarse, Periodicity};
 use taskframe_core::Trial;
 
 /// Shortest and longest period searched, s.

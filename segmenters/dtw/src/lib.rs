@@ -13,8 +13,6 @@
 //! - [`discover`]: the automatic template (most repeated stretch at the
 //!   autocorrelation period) and the active windows.
 //! - [`synth`]: synthetic drilling-like recordings with known bounds.
-//! - [`windows`]: the active windows (core's rule, without a buffer per
-//!   lag).
 //!
 //! Conventions and the effect of alignment on σ: docs/segmentation-dtw.md.
 #![forbid(unsafe_code)]
@@ -27,7 +25,6 @@ pub mod spring;
 mod strip;
 pub mod subsequence;
 pub mod synth;
-pub mod windows;
 
 /// Plugins this crate registers, as `(stage table, name)`; the
 /// registration test in `taskframe-plugins` checks each is registered.
