@@ -231,7 +231,84 @@ pub fn emg_activations(raw: &[&[f64]], fs: f64, mvc: &[f64], params: &EmgParams)
 /// divided by the MVC. The arithmetic per sample is that of
 /// [`Biquad::filtfilt`] on each stage, in the same order, so the result is
 /// the same bit for bit; only one allocation per channel.
+///
+/// Where both filters run (the usual case), the stages share passes over
+/// the buffers, so that each sample goes through memory four times
+/// instead of seven: the high-pass forward pass reads the raw signal
+/// (and the odd extension's padding) and writes the buffer, the backward
+/// pass stores the rectified output, the low-pass backward pass stores
+/// its output divided by the MVC, then one move to the front. Each stored
+/// value is the same operation on the same number as in the separate
+/// passes (`|y|`, `y / mvc`, exact or correctly rounded), and the
+/// recursions carry the unmapped `y`, so the bits do not change.
 fn activation_lanes<const L: usize>(
+    raw: [&[f64]; L],
+    fs: f64,
+    mvc: [f64; L],
+    params: &EmgParams,
+) -> [Vec<f64>; L] {
+    let n = raw[0].len();
+    let nyq = fs / 2.0;
+    let pad = 9.min(n - 1);
+    let hp_on = params.highpass_hz > 0.0 && params.highpass_hz < nyq;
+    let lp_on = params.lowpass_hz > 0.0 && params.lowpass_hz < nyq;
+    if !(hp_on && lp_on) {
+        return activation_lanes_stagewise(raw, fs, mvc, params);
+    }
+    let hp = Biquad::butter_highpass(params.highpass_hz, fs);
+    let lp = Biquad::butter_lowpass(params.lowpass_hz, fs);
+    let len = n + 2 * pad;
+    // The padding of the odd extension, at both ends; the interior is
+    // read from `raw` by the first pass.
+    let mut buf: [Vec<f64>; L] = std::array::from_fn(|k| {
+        let x = raw[k];
+        let mut b = Vec::with_capacity(len);
+        for i in (1..=pad).rev() {
+            b.push(2.0 * x[0] - x[i]);
+        }
+        b.resize(pad + n, 0.0);
+        for i in 1..=pad {
+            b.push(2.0 * x[n - 1] - x[n - 1 - i]);
+        }
+        b
+    });
+    // High-pass forward: padding in place, interior from `raw`, padding.
+    let mut st = hp.state_for(std::array::from_fn(|k| buf[k][0]));
+    {
+        let mut s: [&mut [f64]; L] = buf.each_mut().map(|v| &mut v[..len]);
+        hp.pass_in_place(&mut s, 0..pad, &mut st, |_, y| y);
+        hp.pass_from(&raw, &mut s, pad, &mut st);
+        hp.pass_in_place(&mut s, pad + n..len, &mut st, |_, y| y);
+        // High-pass backward, storing |y| (the rectification).
+        let mut st = hp.state_for(std::array::from_fn(|k| s[k][len - 1]));
+        hp.pass_in_place(&mut s, (0..len).rev(), &mut st, |_, y| y.abs());
+    }
+    for b in buf.iter_mut() {
+        // The odd extension of the rectified interior: 2 x[0] − x[i]
+        // before, 2 x[n−1] − x[n−1−i] after.
+        let (first, last) = (b[pad], b[pad + n - 1]);
+        for i in 1..=pad {
+            b[pad - i] = 2.0 * first - b[pad + i];
+            b[pad + n - 1 + i] = 2.0 * last - b[pad + n - 1 - i];
+        }
+    }
+    {
+        let mut s: [&mut [f64]; L] = buf.each_mut().map(|v| &mut v[..len]);
+        let mut st = lp.state_for(std::array::from_fn(|k| s[k][0]));
+        lp.pass_in_place(&mut s, 0..len, &mut st, |_, y| y);
+        // Low-pass backward, storing y / MVC.
+        let mut st = lp.state_for(std::array::from_fn(|k| s[k][len - 1]));
+        lp.pass_in_place(&mut s, (0..len).rev(), &mut st, |k, y| y / mvc[k]);
+    }
+    for b in buf.iter_mut() {
+        b.copy_within(pad..pad + n, 0);
+        b.truncate(n);
+    }
+    buf
+}
+
+/// [`activation_lanes`] stage by stage (one of the filters is off).
+fn activation_lanes_stagewise<const L: usize>(
     raw: [&[f64]; L],
     fs: f64,
     mvc: [f64; L],
@@ -276,6 +353,10 @@ fn activation_lanes<const L: usize>(
     buf
 }
 
+/// The two states `(z1, z2)` of a transposed direct form II biquad per
+/// lane.
+type LaneState<const L: usize> = ([f64; L], [f64; L]);
+
 impl Biquad {
     /// [`Biquad::run`] (or [`Biquad::run_backward`]) on `L` equally long
     /// signals at once; the same arithmetic in the same order per signal.
@@ -284,49 +365,94 @@ impl Biquad {
         if n == 0 {
             return;
         }
-        let [b0, b1, b2] = self.b;
-        let [a1, a2] = self.a;
+        let start = if backward { n - 1 } else { 0 };
+        let mut st = self.state_for(std::array::from_fn(|k| x[k][start]));
+        let mut s: [&mut [f64]; L] = x.each_mut().map(|v| &mut v[..n]);
+        if backward {
+            self.pass_in_place(&mut s, (0..n).rev(), &mut st, |_, y| y);
+        } else {
+            self.pass_in_place(&mut s, 0..n, &mut st, |_, y| y);
+        }
+    }
+
+    /// The steady state for a constant input equal to each lane's first
+    /// sample `x0` ([`Biquad::run`]'s start).
+    fn state_for<const L: usize>(&self, x0: [f64; L]) -> LaneState<L> {
+        let [b0, _, b2] = self.b;
+        let [_, a2] = self.a;
         let g = self.dc_gain();
         let mut z1 = [0.0; L];
         let mut z2 = [0.0; L];
-        let start = if backward { n - 1 } else { 0 };
         for k in 0..L {
-            let x0 = x[k][start];
-            let y0 = g * x0;
-            z2[k] = b2 * x0 - a2 * y0;
-            z1[k] = y0 - b0 * x0;
+            let y0 = g * x0[k];
+            z2[k] = b2 * x0[k] - a2 * y0;
+            z1[k] = y0 - b0 * x0[k];
         }
-        let c = [b0, b1, b2, a1, a2];
-        if backward {
-            lanes_pass(x, (0..n).rev(), c, z1, z2);
-        } else {
-            lanes_pass(x, 0..n, c, z1, z2);
-        }
+        (z1, z2)
     }
-}
 
-/// One pass of the biquad recursion over `L` signals at the indices
-/// `idx` (transposed direct form II), from the states `z1`, `z2`; the
-/// states are locals so that they stay in registers.
-#[inline(always)]
-fn lanes_pass<const L: usize>(
-    x: &mut [Vec<f64>; L],
-    idx: impl Iterator<Item = usize>,
-    [b0, b1, b2, a1, a2]: [f64; 5],
-    mut z1: [f64; L],
-    mut z2: [f64; L],
-) {
-    let n = x[0].len();
-    let s: [&mut [f64]; L] = x.each_mut().map(|v| &mut v[..n]);
-    for i in idx {
-        let xs: [f64; L] = std::array::from_fn(|k| s[k][i]);
-        for k in 0..L {
+    /// One step of the recursion on every lane: the outputs `y` for the
+    /// inputs `xs` (transposed direct form II, as in [`Biquad::run`]).
+    #[inline(always)]
+    fn step<const L: usize>(&self, xs: [f64; L], (z1, z2): &mut LaneState<L>) -> [f64; L] {
+        let [b0, b1, b2] = self.b;
+        let [a1, a2] = self.a;
+        std::array::from_fn(|k| {
             let xi = xs[k];
             let y = b0 * xi + z1[k];
             z1[k] = b1 * xi - a1 * y + z2[k];
             z2[k] = b2 * xi - a2 * y;
-            s[k][i] = y;
+            y
+        })
+    }
+
+    /// The recursion over the samples `idx` of `L` signals in place, from
+    /// the state `st` (left at the last sample's); stores `f(lane, y)` and
+    /// carries `y`. The state is a local so that it stays in registers.
+    #[inline(always)]
+    fn pass_in_place<const L: usize>(
+        &self,
+        s: &mut [&mut [f64]; L],
+        idx: impl Iterator<Item = usize>,
+        st: &mut LaneState<L>,
+        f: impl Fn(usize, f64) -> f64,
+    ) {
+        let mut z = *st;
+        for i in idx {
+            let xs: [f64; L] = std::array::from_fn(|k| s[k][i]);
+            let ys = self.step(xs, &mut z);
+            for k in 0..L {
+                s[k][i] = f(k, ys[k]);
+            }
         }
+        *st = z;
+    }
+
+    /// The recursion forward over `src` (all of it), writing the outputs to
+    /// `dst[k][at..at + src[k].len()]`, from the state `st`.
+    #[inline(always)]
+    fn pass_from<const L: usize>(
+        &self,
+        src: &[&[f64]; L],
+        dst: &mut [&mut [f64]; L],
+        at: usize,
+        st: &mut LaneState<L>,
+    ) {
+        let n = src[0].len();
+        let src: [&[f64]; L] = std::array::from_fn(|k| &src[k][..n]);
+        let mut d: [&mut [f64]; L] = std::array::from_fn(|_| &mut [][..]);
+        for (k, v) in dst.iter_mut().enumerate() {
+            d[k] = &mut v[at..at + n];
+        }
+        let mut z = *st;
+        for i in 0..n {
+            let xs: [f64; L] = std::array::from_fn(|k| src[k][i]);
+            let ys = self.step(xs, &mut z);
+            for k in 0..L {
+                d[k][i] = ys[k];
+            }
+        }
+        *st = z;
     }
 }
 
@@ -474,6 +600,55 @@ mod tests {
                         "n = {n}, channel {c}"
                     );
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn fused_passes_equal_the_stages_bit_for_bit() {
+        // The four shared passes against the stage-by-stage buffers, for
+        // several rates and cut-offs, four lanes of a noisy carrier with
+        // offsets (the rectification and the re-padding matter), long and
+        // short (n = 2: one sample of padding).
+        let chans: Vec<Vec<f64>> = (0..4)
+            .map(|c| {
+                let mut x = 0x9E37_79B9_7F4A_7C15u64 ^ c as u64;
+                (0..5000)
+                    .map(|k| {
+                        x ^= x << 13;
+                        x ^= x >> 7;
+                        x ^= x << 17;
+                        let noise = (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+                        0.3 * c as f64 - 0.4 + noise + (k as f64 * 0.21).sin()
+                    })
+                    .collect()
+            })
+            .collect();
+        let bits = |v: &[Vec<f64>]| -> Vec<Vec<u64>> {
+            v.iter()
+                .map(|c| c.iter().map(|x| x.to_bits()).collect())
+                .collect()
+        };
+        for (fs, hp, lp) in [
+            (1000.0, 20.0, 6.0),
+            (2000.0, 10.0, 3.0),
+            (1111.0, 150.0, 40.0),
+        ] {
+            let p = EmgParams {
+                highpass_hz: hp,
+                lowpass_hz: lp,
+            };
+            for n in [5000, 777, 10, 2] {
+                let raw: [&[f64]; 4] = std::array::from_fn(|k| &chans[k][..n]);
+                let mvc = [0.5, 0.75, 1.5, 3.0];
+                let fused = activation_lanes(raw, fs, mvc, &p);
+                let staged = activation_lanes_stagewise(raw, fs, mvc, &p);
+                assert_eq!(
+                    bits(&fused),
+                    bits(&staged),
+                    "fs {fs}, {hp}/{lp} Hz, n = {n}"
+                );
+                assert_eq!(fused[0].len(), n);
             }
         }
     }

@@ -970,6 +970,66 @@ mod tests {
         }
     }
 
+    /// Cells as recorders write them and as they go wrong: fixed
+    /// decimals, shortest round-trip and exponent forms of any double,
+    /// random digit strings (up to 22 digits on each side of the point,
+    /// exponents up to 4 digits), and hand-picked edge cases.
+    fn cell_strategy() -> impl proptest::strategy::Strategy<Value = String> {
+        use proptest::prelude::*;
+        prop_oneof![
+            8 => (-1e6f64..1e6).prop_map(|v| format!("{v:.6}")),
+            4 => (-1e3f64..1e3).prop_map(|v| format!("{v}")),
+            2 => any::<f64>().prop_map(|v| format!("{v:e}")),
+            2 => any::<f64>().prop_map(|v| format!("{v}")),
+            3 => "[-+]?[0-9]{0,22}(\\.[0-9]{0,22})?([eE][-+]?[0-9]{1,4})?",
+            1 => proptest::sample::select(vec![
+                "", " 1.5", "2.5 ", "\t3", "nan", "NaN", "inf", "-inf", "infinity", "1e999",
+                "abc", "1.2.3", "--1", "0x10", "1e", ".", "-", "\r", "1\r", "\"1\"",
+                "9007199254740993", "9007199254740992.5", "12345678901234567890", "1e-400",
+                "0.1e23", "1_0", "4.9e-324", "2.2250738585072014e-308", "1.7976931348623157e308",
+                "1e22", "1e-22", "123456789012345678e-5", "-0.0", "+.5e+1",
+            ])
+            .prop_map(str::to_string),
+        ]
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(3000))]
+        /// Any decimal text in a table reads as `str::parse` reads it (the
+        /// same bits) after trimming ASCII blanks, or is an error naming
+        /// its line when that is not a finite number; in any column, next
+        /// to any neighbour, with LF or CRLF line ends.
+        #[test]
+        fn cells_read_as_std_parse(
+            cell in cell_strategy(),
+            left in cell_strategy(),
+            crlf in proptest::bool::ANY,
+        ) {
+            let nl = if crlf { "\r\n" } else { "\n" };
+            let file = format!("t,a,b{nl}0,{cell},1.25{nl}1,-2.5,{cell}{nl}2,{left},{cell}");
+            let csv = Csv::new(file.as_bytes(), Path::new("f.csv")).unwrap();
+            let got = csv.parse(&[1, 2], 1);
+            let read = |s: &str| s.trim_ascii().parse::<f64>().ok().filter(|v| v.is_finite());
+            match (read(&cell), read(&left)) {
+                (Some(v), Some(l)) => {
+                    let got = got.unwrap();
+                    proptest::prop_assert_eq!(got[0][0].to_bits(), v.to_bits());
+                    proptest::prop_assert_eq!(got[1][1].to_bits(), v.to_bits());
+                    proptest::prop_assert_eq!(got[1][2].to_bits(), v.to_bits());
+                    proptest::prop_assert_eq!(got[0][2].to_bits(), l.to_bits());
+                }
+                (None, _) => {
+                    let e = got.unwrap_err().to_string();
+                    proptest::prop_assert!(e.starts_with("f.csv:2"), "{}", e);
+                }
+                (Some(_), None) => {
+                    let e = got.unwrap_err().to_string();
+                    proptest::prop_assert!(e.starts_with("f.csv:4"), "{}", e);
+                }
+            }
+        }
+    }
+
     #[test]
     fn header_errors() {
         let e = parse_all("", 1).unwrap_err().to_string();
