@@ -122,7 +122,11 @@ pub struct DiscreteRunner {
     rk: Rk4Map,
     /// Per dimension, the RK4 map with the inputs folded in (see
     /// [`DiscreteRunner::step_fixed`]), for the step `coef_dt` (NaN: stale).
-    coef: Vec<[f64; 8]>,
+    /// Stored by coefficient, one lane per dimension (D ≤ 4; lanes past D
+    /// are 0): `[K_y, P_y, Q_y, K_v, P_v, Q_v, G, F]`, so the step runs
+    /// the dimensions in the lanes of one vector (the same operations per
+    /// lane as one dimension at a time).
+    coef: [[f64; 4]; 8],
     coef_dt: f64,
     /// `(A, B) = (αβ/τ², α/τ)` of `coef`.
     ca_cb: [f64; 2],
@@ -142,6 +146,15 @@ pub struct DiscreteRunner {
     f_now: Vec<f64>,
     f_next: Vec<f64>,
     f_mid: Vec<f64>,
+    /// The fixed-width step's forcing for the next step, computed ahead
+    /// at the end of a step for the same `ds` (`ahead_ds`, NaN: none):
+    /// `x` and `x Σψw/Σψ` at `s + ds` (see [`DiscreteRunner::step_fixed`]).
+    ahead_ds: f64,
+    ahead_x: f64,
+    ahead_f: [f64; 5],
+    /// Whether `step_fixed` computes ahead (off only in a test, as the
+    /// reference without it).
+    look_ahead: bool,
 }
 
 impl DiscreteRunner {
@@ -167,7 +180,7 @@ impl DiscreteRunner {
             inv_tau2: 1.0 / (state.tau * state.tau),
             inv_tau: 1.0 / state.tau,
             rk: Rk4Map::new(),
-            coef: vec![[0.0; 8]; d],
+            coef: [[0.0; 4]; 8],
             coef_dt: f64::NAN,
             ca_cb: [0.0; 2],
             scale: 1.0,
@@ -183,6 +196,10 @@ impl DiscreteRunner {
             f_now: vec![0.0; d],
             f_next: vec![0.0; d],
             f_mid: vec![0.0; d],
+            ahead_ds: f64::NAN,
+            ahead_x: 1.0,
+            ahead_f: [0.0; 5],
+            look_ahead: true,
             st: state.clone(),
         };
         r.update_sigma();
@@ -247,8 +264,8 @@ impl DiscreteRunner {
     /// (likewise for `ẏ'`), computed once per `dt`, goal, amplitude and
     /// duration: the same map, fewer operations, rounded differently
     /// (docs/perf/dmp.md, "Issue 21").
-    #[inline]
-    fn step_fixed<const D: usize>(
+    #[inline(always)]
+    fn step_fixed<const D: usize, const W: usize>(
         &mut self,
         dt: f64,
         ds: f64,
@@ -263,32 +280,56 @@ impl DiscreteRunner {
         if dt != self.coef_dt {
             self.update_coef(dt);
         }
-        let x_new = self.x * self.decay.1;
-        let mut f1 = [0.0; D];
-        if let Some(tm) = &mut self.tm {
-            tm.advance(s_new, ds, x_new, &mut f1);
-        }
+        let Some(tm) = &mut self.tm else {
+            return;
+        };
+        let (x_new, f1) = if ds == self.ahead_ds {
+            let mut f1 = [0.0; W];
+            f1.copy_from_slice(&self.ahead_f[..W]);
+            (self.ahead_x, f1)
+        } else {
+            let x_new = self.x * self.decay.1;
+            (x_new, tm.advance_fixed::<W>(s_new, ds, x_new))
+        };
         self.x = x_new;
         let [p, q] = *self.rk.matrix();
         let (ca, cb) = (self.ca_cb[0], self.ca_cb[1]);
-        let (ys, vs) = (&mut self.y[..D], &mut self.v[..D]);
-        let (coef, f_now) = (&self.coef[..D], &mut self.f_now[..D]);
-        let (y, yd, ydd) = (&mut y[..D], &mut yd[..D], &mut ydd[..D]);
-        for i in 0..D {
-            let [ky, py, qy, kv, pv, qv, g, fs] = coef[i];
-            let (f0, f1) = (f_now[i], f1[i]);
-            let (y0, v0) = (ys[i], vs[i]);
-            let yn = (p[0] * y0 + p[1] * v0) + (ky + py * f0) + qy * f1;
-            let vn = (q[0] * y0 + q[1] * v0) + (kv + pv * f0) + qv * f1;
-            ys[i] = yn;
-            vs[i] = vn;
-            y[i] = yn;
-            yd[i] = vn;
-            ydd[i] = -ca * yn - cb * vn + (g + fs * f1);
-            f_now[i] = f1;
+        // The D dimensions in the lanes of [f64; 4] (lanes past D are 0).
+        let lanes = |v: &[f64]| {
+            let mut a = [0.0; 4];
+            a[..D].copy_from_slice(&v[..D]);
+            a
+        };
+        let (y0, v0, f0) = (lanes(&self.y), lanes(&self.v), lanes(&self.f_now));
+        let f1 = lanes(&f1);
+        let [ky, py, qy, kv, pv, qv, g, fs] = self.coef;
+        let (mut yn, mut vn, mut an) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+        for i in 0..4 {
+            yn[i] = (p[0] * y0[i] + p[1] * v0[i]) + (ky[i] + py[i] * f0[i]) + qy[i] * f1[i];
+            vn[i] = (q[0] * y0[i] + q[1] * v0[i]) + (kv[i] + pv[i] * f0[i]) + qv[i] * f1[i];
+            an[i] = -ca * yn[i] - cb * vn[i] + (g[i] + fs[i] * f1[i]);
         }
+        self.y[..D].copy_from_slice(&yn[..D]);
+        self.v[..D].copy_from_slice(&vn[..D]);
+        self.f_now[..D].copy_from_slice(&f1[..D]);
+        y[..D].copy_from_slice(&yn[..D]);
+        yd[..D].copy_from_slice(&vn[..D]);
+        ydd[..D].copy_from_slice(&an[..D]);
         self.t += dt;
         self.s = s_new;
+        // The next step's forcing, for the same ds: the same march call
+        // the next step would make (`s_new + ds` is its `self.s + ds`),
+        // made now so that it overlaps this step's RK4 and the next
+        // step's RK4 does not wait for the window sums and the division.
+        // Used only if the next step has the same ds (and no reset came
+        // between); otherwise its march starts fresh, as it would have.
+        if self.look_ahead {
+            let x_next = x_new * self.decay.1;
+            let f_next = tm.advance_fixed::<W>(s_new + ds, ds, x_next);
+            self.ahead_f[..W].copy_from_slice(&f_next);
+            self.ahead_x = x_next;
+            self.ahead_ds = ds;
+        }
     }
 
     /// The folded RK4 coefficients of [`DiscreteRunner::step_fixed`] for
@@ -299,19 +340,18 @@ impl DiscreteRunner {
         self.rk.update(dt, ca, cb);
         self.ca_cb = [ca, cb];
         let [p, q] = *self.rk.matrix();
-        for ((c, goal), sigma) in self.coef.iter_mut().zip(&self.goal).zip(&self.sigma) {
+        let c = &mut self.coef;
+        for (i, (goal, sigma)) in self.goal.iter().zip(&self.sigma).take(4).enumerate() {
             let g = ca * goal;
             let fs = sigma * self.inv_tau2;
-            *c = [
-                (p[2] + p[3] + p[4]) * g,
-                fs * (p[2] + 0.5 * p[3]),
-                fs * (p[4] + 0.5 * p[3]),
-                (q[2] + q[3] + q[4]) * g,
-                fs * (q[2] + 0.5 * q[3]),
-                fs * (q[4] + 0.5 * q[3]),
-                g,
-                fs,
-            ];
+            c[0][i] = (p[2] + p[3] + p[4]) * g;
+            c[1][i] = fs * (p[2] + 0.5 * p[3]);
+            c[2][i] = fs * (p[4] + 0.5 * p[3]);
+            c[3][i] = (q[2] + q[3] + q[4]) * g;
+            c[4][i] = fs * (q[2] + 0.5 * q[3]);
+            c[5][i] = fs * (q[4] + 0.5 * q[3]);
+            c[6][i] = g;
+            c[7][i] = fs;
         }
         self.coef_dt = dt;
     }
@@ -349,6 +389,7 @@ impl PrimitiveRunner for DiscreteRunner {
         if let Some(tm) = &mut self.tm {
             tm.invalidate();
         }
+        self.ahead_ds = f64::NAN;
         Ok(())
     }
 
@@ -398,17 +439,18 @@ impl PrimitiveRunner for DiscreteRunner {
         check_dims(d, y.len())?;
         check_dims(d, yd.len())?;
         check_dims(d, ydd.len())?;
-        if !(dt.is_finite() && dt > 0.0) {
+        // dt finite and > 0 (NaN fails both comparisons).
+        if !(dt > 0.0 && dt < f64::INFINITY) {
             return Err(StepError::InvalidValue("dt (must be finite and > 0)"));
         }
         let ds = dt * self.inv_tau;
         let s_new = self.s + ds;
         if self.tm.is_some() && (1..=4).contains(&d) {
             match d {
-                1 => self.step_fixed::<1>(dt, ds, s_new, y, yd, ydd),
-                2 => self.step_fixed::<2>(dt, ds, s_new, y, yd, ydd),
-                3 => self.step_fixed::<3>(dt, ds, s_new, y, yd, ydd),
-                _ => self.step_fixed::<4>(dt, ds, s_new, y, yd, ydd),
+                1 => self.step_fixed::<1, 2>(dt, ds, s_new, y, yd, ydd),
+                2 => self.step_fixed::<2, 3>(dt, ds, s_new, y, yd, ydd),
+                3 => self.step_fixed::<3, 4>(dt, ds, s_new, y, yd, ydd),
+                _ => self.step_fixed::<4, 5>(dt, ds, s_new, y, yd, ydd),
             }
             return Ok(());
         }
@@ -478,5 +520,86 @@ impl PrimitiveRunner for DiscreteRunner {
 
     fn time(&self) -> f64 {
         self.t
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fit::fit_discrete;
+    use crate::DmpParams;
+
+    /// A non-periodic demonstration of `dims` dimensions, `n` samples.
+    fn demo(dims: usize, n: usize) -> Vec<f64> {
+        let mut v = Vec::with_capacity(dims * n);
+        for j in 0..n {
+            let p = j as f64 / (n - 1) as f64;
+            for d in 0..dims {
+                let a = 0.1 + 0.05 * d as f64;
+                v.push(a * p * p * (3.0 - 2.0 * p) + 0.02 * (7.0 * p + d as f64).sin());
+            }
+        }
+        v
+    }
+
+    /// The fixed-width step computes the next step's forcing ahead (same
+    /// `ds`): a runner without the look-ahead gives the same bits, through
+    /// `dt` changes, a duration change that keeps `ds` (the look-ahead is
+    /// used across it) and one that changes it, goal and amplitude
+    /// changes, the end clamp and a reset.
+    #[test]
+    fn look_ahead_is_bit_identical() {
+        for dims in 1..=4 {
+            let values = demo(dims, 700);
+            let st = fit_discrete(&values, dims, 1.0, &DmpParams::default()).unwrap();
+            let mut a = DiscreteRunner::new(&st).unwrap();
+            let mut b = DiscreteRunner::new(&st).unwrap();
+            b.look_ahead = false;
+            let (mut ya, mut va, mut aa) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+            let (mut yb, mut vb, mut ab) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+            let goal = [0.3, -0.1, 0.2, 0.05];
+            let mut reused = 0;
+            for i in 0..2600 {
+                let both = |r: &mut DiscreteRunner| match i {
+                    300 => r.set_goal(&goal[..dims]).unwrap(),
+                    400 => r.set_amplitude(0.8).unwrap(),
+                    // Twice the duration with twice the dt below: the
+                    // same ds, exactly.
+                    600 => r.set_duration(2.0).unwrap(),
+                    // A different ds from here on.
+                    900 => r.set_duration(1.7).unwrap(),
+                    2000 => r.reset(&goal[..dims]).unwrap(),
+                    _ => {}
+                };
+                both(&mut a);
+                both(&mut b);
+                let dt = match i {
+                    0..600 if i % 97 == 5 => 0.0017,
+                    0..600 => 0.001,
+                    600..900 => 0.002,
+                    _ => 0.0013,
+                };
+                if a.ahead_ds == dt * a.inv_tau {
+                    reused += 1;
+                } else {
+                    assert_ne!(i, 600, "the look-ahead is kept across a duration change");
+                }
+                a.step(dt, &mut ya[..dims], &mut va[..dims], &mut aa[..dims])
+                    .unwrap();
+                b.step(dt, &mut yb[..dims], &mut vb[..dims], &mut ab[..dims])
+                    .unwrap();
+                if i == 1999 {
+                    assert!(a.phase() > 1.0, "the end clamp was reached");
+                }
+                for (x, y) in [(ya, yb), (va, vb), (aa, ab)] {
+                    let bits = |v: [f64; 4]| v.map(f64::to_bits);
+                    assert_eq!(bits(x), bits(y), "D {dims} step {i}: {x:?} vs {y:?}");
+                }
+            }
+            // The look-ahead was used (all but the first step after each
+            // change of ds and the reset).
+            assert!(reused > 2550, "{reused}");
+            assert!(ya[..dims].iter().all(|v| v.is_finite()));
+        }
     }
 }

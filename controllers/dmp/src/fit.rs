@@ -57,6 +57,32 @@ pub fn gradient1(y: &[f64], h: f64) -> Vec<f64> {
 /// slopes `dy/dφ` per unit phase by second-order one-sided differences at
 /// the ends. A constant dimension (R = 0) is not periodic.
 pub fn is_periodic(values: &[f64], dims: usize, tol_value: f64, tol_slope: f64) -> bool {
+    is_periodic_with(values, dims, tol_value, tol_slope, |d| {
+        range_strided(values, dims, d)
+    })
+}
+
+/// [`is_periodic`] with the ranges of the dimensions already known
+/// (`ranges[d]`, as [`ranges`] gives them).
+pub(crate) fn is_periodic_ranged(
+    values: &[f64],
+    dims: usize,
+    tol_value: f64,
+    tol_slope: f64,
+    ranges: &[f64],
+) -> bool {
+    is_periodic_with(values, dims, tol_value, tol_slope, |d| ranges[d])
+}
+
+/// [`is_periodic`] with `range(d)` the range of dimension d.
+#[inline]
+fn is_periodic_with(
+    values: &[f64],
+    dims: usize,
+    tol_value: f64,
+    tol_slope: f64,
+    range: impl Fn(usize) -> f64,
+) -> bool {
     let n = values.len() / dims;
     if n < 4 {
         return false;
@@ -65,7 +91,7 @@ pub fn is_periodic(values: &[f64], dims: usize, tol_value: f64, tol_slope: f64) 
     (0..dims).all(|d| {
         // Column d read in place (no copy).
         let y = |j: usize| values[j * dims + d];
-        let r = range_strided(values, dims, d);
+        let r = range(d);
         if r <= 0.0 {
             return false;
         }
@@ -73,6 +99,45 @@ pub fn is_periodic(values: &[f64], dims: usize, tol_value: f64, tol_slope: f64) 
         let s1 = (3.0 * y(n - 1) - 4.0 * y(n - 2) + y(n - 3)) / (2.0 * h);
         (y(n - 1) - y(0)).abs() <= tol_value * r && (s1 - s0).abs() <= tol_slope * r
     })
+}
+
+/// Per dimension `max − min` of a row-major `samples × dims` array, all
+/// dimensions in one pass over the rows (exact: min and max do not round,
+/// so the order does not matter; equal to [`range_strided`] per column,
+/// NaN ignored as by `f64::min`/`max`).
+pub(crate) fn ranges(values: &[f64], dims: usize) -> Vec<f64> {
+    match dims {
+        1 => ranges_fixed::<1>(values),
+        2 => ranges_fixed::<2>(values),
+        3 => ranges_fixed::<3>(values),
+        4 => ranges_fixed::<4>(values),
+        _ => (0..dims).map(|d| range_strided(values, dims, d)).collect(),
+    }
+}
+
+fn ranges_fixed<const D: usize>(values: &[f64]) -> Vec<f64> {
+    let (mut lo, mut hi) = ([f64::INFINITY; D], [f64::NEG_INFINITY; D]);
+    let (rows, _) = values.as_chunks::<D>();
+    // Two rows per iteration into two sets of chains.
+    let (mut lo2, mut hi2) = (lo, hi);
+    let (pairs, rest) = rows.as_chunks::<2>();
+    for [a, b] in pairs {
+        for d in 0..D {
+            lo[d] = lo[d].min(a[d]);
+            hi[d] = hi[d].max(a[d]);
+            lo2[d] = lo2[d].min(b[d]);
+            hi2[d] = hi2[d].max(b[d]);
+        }
+    }
+    for a in rest {
+        for d in 0..D {
+            lo[d] = lo[d].min(a[d]);
+            hi[d] = hi[d].max(a[d]);
+        }
+    }
+    (0..D)
+        .map(|d| hi[d].max(hi2[d]) - lo[d].min(lo2[d]))
+        .collect()
 }
 
 fn range(y: &[f64]) -> f64 {
@@ -102,6 +167,29 @@ pub fn fit_discrete(
     duration: f64,
     p: &DmpParams,
 ) -> Result<DiscreteState, String> {
+    fit_discrete_at(values, dims, duration, p, None)
+}
+
+/// [`fit_discrete`] with the ranges of the dimensions already known
+/// ([`ranges`]).
+pub(crate) fn fit_discrete_ranged(
+    values: &[f64],
+    dims: usize,
+    duration: f64,
+    p: &DmpParams,
+    ranges: &[f64],
+) -> Result<DiscreteState, String> {
+    fit_discrete_at(values, dims, duration, p, Some(ranges))
+}
+
+/// [`fit_discrete`] with the ranges of the dimensions, if known.
+fn fit_discrete_at(
+    values: &[f64],
+    dims: usize,
+    duration: f64,
+    p: &DmpParams,
+    ranges: Option<&[f64]>,
+) -> Result<DiscreteState, String> {
     let n = values.len() / dims;
     let k = p.basis;
     let tau = duration;
@@ -129,7 +217,10 @@ pub fn fit_discrete(
             start[d] = y0;
             goal[d] = g;
             let off = g - y0;
-            let r = range_strided(values, dims, d);
+            let r = match ranges {
+                Some(r) => r[d],
+                None => range_strided(values, dims, d),
+            };
             // Degenerate goal offset (Ijspeert 2013 §3.1.3): below 1e-3 of
             // the range the (g − y0) scaling is switched off for this
             // dimension.
@@ -1033,6 +1124,43 @@ mod tests {
                     );
                 }
             }
+        }
+    }
+
+    /// The one-pass ranges equal the per-column ranges (NaN ignored by both,
+    /// an odd and an even number of rows), and a fit given them equals the
+    /// fit that computes them.
+    #[test]
+    fn ranges_equal_the_columns() {
+        for dims in 1..=6 {
+            for n in [4, 5, 64, 999] {
+                let mut values: Vec<f64> = (0..n * dims)
+                    .map(|q| ((q * 7919) % 1013) as f64 * 0.01 - 3.0 * (q % dims) as f64)
+                    .collect();
+                values[dims * (n / 2)] = f64::NAN;
+                let got = ranges(&values, dims);
+                let want: Vec<f64> = (0..dims).map(|d| range_strided(&values, dims, d)).collect();
+                assert_eq!(got, want, "D {dims} n {n}");
+                let by_column: Vec<f64> = (0..dims)
+                    .map(|d| {
+                        range(
+                            &column(&values, dims, d)
+                                .into_iter()
+                                .filter(|v| !v.is_nan())
+                                .collect::<Vec<_>>(),
+                        )
+                    })
+                    .collect();
+                assert_eq!(got, by_column, "D {dims} n {n}");
+            }
+            let n = 400;
+            let values: Vec<f64> = (0..n * dims)
+                .map(|q| ((q / dims) as f64 / n as f64).powi(2) * (1.0 + (q % dims) as f64))
+                .collect();
+            let p = DmpParams::default();
+            let a = fit_discrete(&values, dims, 1.0, &p).unwrap();
+            let b = fit_discrete_ranged(&values, dims, 1.0, &p, &ranges(&values, dims)).unwrap();
+            assert_eq!(a, b, "D {dims}");
         }
     }
 }

@@ -248,11 +248,35 @@ impl Dmp {
     ) -> Result<(DmpState, &'static str)> {
         demo.validate("primitive", 4)?;
         let p = &self.params;
-        let (periodic, why) = self.choose_kind(demo, hints);
+        // The ranges of the dimensions, when the periodicity test or the
+        // discrete fit needs them: one pass for both.
+        let ranges = match (p.kind, hints.periodic, p.convention) {
+            (Kind::Rhythmic, _, _) | (Kind::Auto, Some(true), _) => None,
+            // The movement_primitives fit takes its ranges per column.
+            (Kind::Discrete, _, Convention::MovementPrimitives) => None,
+            _ => Some(fit::ranges(demo.values, demo.dims)),
+        };
+        let (periodic, why) = match (p.kind, hints.periodic, &ranges) {
+            (Kind::Auto, None | Some(false), Some(r)) => (
+                fit::is_periodic_ranged(
+                    demo.values,
+                    demo.dims,
+                    p.periodic_value_tol,
+                    p.periodic_slope_tol,
+                    r,
+                ),
+                "pattern ends",
+            ),
+            _ => self.choose_kind(demo, hints),
+        };
         let r = if periodic {
             fit::fit_rhythmic(demo.values, demo.dims, demo.duration_s, p).map(DmpState::Rhythmic)
         } else {
-            fit::fit_discrete(demo.values, demo.dims, demo.duration_s, p).map(DmpState::Discrete)
+            match &ranges {
+                Some(r) => fit::fit_discrete_ranged(demo.values, demo.dims, demo.duration_s, p, r),
+                None => fit::fit_discrete(demo.values, demo.dims, demo.duration_s, p),
+            }
+            .map(DmpState::Discrete)
         };
         r.map(|st| (st, why)).map_err(|message| {
             DmpError::Fit {

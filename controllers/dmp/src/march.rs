@@ -7,8 +7,10 @@
 //! the window (within `sqrt(CUTOFF/h)` of s) is initialised exactly; the
 //! whole window is recomputed exactly when `ds` changes, at the clamp
 //! `s = 1`, after a jump back and every 1024 steps. What differs is the
-//! memory layout and the number of passes: the per-basis `(ψ_i, u_i)` pairs
-//! are stored together, each weight row carries a trailing 1 so that `Σ ψ_i`
+//! memory layout and the number of passes: `ψ_i` and `u_i` are kept in two
+//! arrays (plain 8- or 16-byte loads and stores of one array, so a step
+//! reads back what the step before stored at the same width), each weight
+//! row carries a trailing 1 so that `Σ ψ_i`
 //! is the last of the weighted sums (`ψ · 1 = ψ` exactly), and the march,
 //! the window update and the sums are one pass over the window. The sums
 //! run in two interleaved chains (even and odd `i` of the window, added at
@@ -30,8 +32,10 @@ pub(crate) struct TimeMarch {
     r: f64,
     /// Number of dimensions D.
     dims: usize,
-    /// Per basis function `(ψ_i, u_i)`.
-    pu: Vec<[f64; 2]>,
+    /// Per basis function `ψ_i` and `u_i` (two arrays: the march's loads
+    /// and stores stay plain 8- or 16-byte accesses of one array).
+    psi: Vec<f64>,
+    u: Vec<f64>,
     /// Rows `[w_{i,0} … w_{i,D−1}, 1]`, `K × (D+1)` row-major.
     rows: Vec<f64>,
     ds: f64,
@@ -66,7 +70,8 @@ impl TimeMarch {
             d: 1.0 / (k as f64 - 1.0),
             r: (CUTOFF / h).sqrt(),
             dims,
-            pu: vec![[0.0; 2]; k],
+            psi: vec![0.0; k],
+            u: vec![0.0; k],
             rows,
             ds: 0.0,
             v: 1.0,
@@ -88,6 +93,42 @@ impl TimeMarch {
     /// `out[q] = scale Σ ψ_i w_{i,q} / Σ ψ_i` (0 if all ψ vanish).
     #[inline]
     pub(crate) fn advance(&mut self, s_new: f64, ds: f64, scale: f64, out: &mut [f64]) {
+        let args = self.span(s_new, ds);
+        let (pu, rows) = ((&mut self.psi[..], &mut self.u[..]), &self.rows[..]);
+        let sum = match self.dims {
+            1 => split(args.sums::<2>(pu, rows), out),
+            2 => split(args.sums::<3>(pu, rows), out),
+            3 => split(args.sums::<4>(pu, rows), out),
+            4 => split(args.sums::<5>(pu, rows), out),
+            _ => args.sums_dyn(pu, rows, out),
+        };
+        let c = scale * inverse(sum);
+        out.iter_mut().for_each(|o| *o *= c);
+    }
+
+    /// [`TimeMarch::advance`] for `D = W − 1` dimensions, by value:
+    /// `scale Σ ψ_i w_{i,q} / Σ ψ_i` for `q < D` (the same operations).
+    #[inline(always)]
+    pub(crate) fn advance_fixed<const W: usize>(
+        &mut self,
+        s_new: f64,
+        ds: f64,
+        scale: f64,
+    ) -> [f64; W] {
+        debug_assert_eq!(self.dims + 1, W);
+        let args = self.span(s_new, ds);
+        let mut total = args.sums::<W>((&mut self.psi, &mut self.u), &self.rows);
+        let c = scale * inverse(total[W - 1]);
+        for t in total.iter_mut().take(W - 1) {
+            *t *= c;
+        }
+        total
+    }
+
+    /// The window at `s_new` (updating the march state): what is marched
+    /// and what is initialised exactly.
+    #[inline(always)]
+    fn span(&mut self, s_new: f64, ds: f64) -> Span {
         let (k, h, d, r) = (self.k, self.h, self.d, self.r);
         let s = if s_new.is_nan() {
             0.0
@@ -138,8 +179,7 @@ impl TimeMarch {
         self.lo = lo;
         self.hi = hi;
         let frozen = self.frozen && !fresh;
-        let (pu, rows) = (&mut self.pu[..], &self.rows[..]);
-        let args = Span {
+        Span {
             lo,
             m_end,
             e_lo,
@@ -150,22 +190,26 @@ impl TimeMarch {
             ds,
             h,
             d,
-        };
-        let sum = match self.dims {
-            1 => args.sums::<2>(pu, rows, out),
-            2 => args.sums::<3>(pu, rows, out),
-            3 => args.sums::<4>(pu, rows, out),
-            4 => args.sums::<5>(pu, rows, out),
-            _ => args.sums_dyn(pu, rows, out),
-        };
-        let inv = if sum > 0.0 && sum.is_finite() {
-            1.0 / sum
-        } else {
-            0.0
-        };
-        let c = scale * inv;
-        out.iter_mut().for_each(|o| *o *= c);
+        }
     }
+}
+
+/// `1/Σψ`, or 0 if the sum vanished or is not finite.
+#[inline(always)]
+fn inverse(sum: f64) -> f64 {
+    // `sum > 0 && sum.is_finite()` (NaN fails the first comparison).
+    if sum > 0.0 && sum < f64::INFINITY {
+        1.0 / sum
+    } else {
+        0.0
+    }
+}
+
+/// The first `W − 1` values into `out`; returns the last.
+#[inline(always)]
+fn split<const W: usize>(total: [f64; W], out: &mut [f64]) -> f64 {
+    out.copy_from_slice(&total[..W - 1]);
+    total[W - 1]
 }
 
 /// The index ranges and constants of one fused pass.
@@ -184,7 +228,7 @@ struct Span {
 
 impl Span {
     /// `ψ_i` and `u_i` of a centre entering the window, exactly.
-    #[inline]
+    #[inline(always)]
     fn exact(&self, i: usize) -> [f64; 2] {
         let e = self.s - i as f64 * self.d;
         [
@@ -193,95 +237,102 @@ impl Span {
         ]
     }
 
-    /// `ψ_i` of a marched centre (updating `(ψ_i, u_i)` unless frozen).
-    #[inline]
-    fn marched(&self, p: &mut [f64; 2]) -> f64 {
-        if self.march {
-            let [a, u] = *p;
-            let a = a * u;
-            *p = [a, u * self.v];
-            a
-        } else {
-            p[0]
-        }
-    }
-
-    /// Marches and sums with rows of `W = D + 1` values; writes the `D`
-    /// weighted sums to `out`, returns `Σ ψ_i`. The marched window is
-    /// summed in `LANES` interleaved chains (basis function `lo + q` into
-    /// chain `q mod LANES`), the chains added pairwise at the end, then the
-    /// entering centres.
-    #[inline]
-    fn sums<const W: usize>(&self, pu: &mut [[f64; 2]], rows: &[f64], out: &mut [f64]) -> f64 {
-        let mut acc = [[0.0; W]; LANES];
-        let m = self.lo..self.m_end;
-        let (pu_m, rows_m) = (&mut pu[m.clone()], &rows[m.start * W..m.end * W]);
-        let mut pc = pu_m.chunks_exact_mut(LANES);
-        let mut rc = rows_m.chunks_exact(LANES * W);
-        for (p, r) in (&mut pc).zip(&mut rc) {
-            for (q, (p, acc)) in p.iter_mut().zip(acc.iter_mut()).enumerate() {
-                let psi = self.marched(p);
-                for t in 0..W {
-                    acc[t] += psi * r[q * W + t];
-                }
-            }
-        }
-        for (q, (p, r)) in pc
-            .into_remainder()
-            .iter_mut()
-            .zip(rc.remainder().chunks_exact(W))
-            .enumerate()
-        {
-            let psi = self.marched(p);
+    /// Marches and sums with rows of `W = D + 1` values; returns the `D`
+    /// weighted sums and `Σ ψ_i` (last). The marched window is summed in
+    /// two interleaved chains (basis function `lo + q` into chain
+    /// `q mod 2`), the chains added at the end, then the entering centres.
+    /// Plain indexed loops over fixed-width rows (no iterator adaptors:
+    /// fewer instructions per basis function).
+    #[inline(always)]
+    fn sums<const W: usize>(&self, (psi, u): Pu<'_>, rows: &[f64]) -> [f64; W] {
+        let rows: &[[f64; W]] = rows.as_chunks::<W>().0;
+        let (mut a0, mut a1) = ([0.0; W], [0.0; W]);
+        let (lo, n) = (self.lo, self.m_end - self.lo);
+        let (pm, um, rm) = (&mut psi[lo..lo + n], &mut u[lo..lo + n], &rows[lo..lo + n]);
+        let v = self.v;
+        let march = self.march;
+        let mut i = 0;
+        while i + 1 < n {
+            let (p0, p1) = if march {
+                let (p0, p1) = (pm[i] * um[i], pm[i + 1] * um[i + 1]);
+                pm[i] = p0;
+                pm[i + 1] = p1;
+                um[i] *= v;
+                um[i + 1] *= v;
+                (p0, p1)
+            } else {
+                (pm[i], pm[i + 1])
+            };
+            let (r0, r1) = (&rm[i], &rm[i + 1]);
             for t in 0..W {
-                acc[q][t] += psi * r[t];
+                a0[t] += p0 * r0[t];
+                a1[t] += p1 * r1[t];
+            }
+            i += 2;
+        }
+        if i < n {
+            let p0 = if march {
+                let p0 = pm[i] * um[i];
+                pm[i] = p0;
+                um[i] *= v;
+                p0
+            } else {
+                pm[i]
+            };
+            for t in 0..W {
+                a0[t] += p0 * rm[i][t];
             }
         }
-        let mut total = acc[0];
-        for a in &acc[1..] {
-            for t in 0..W {
-                total[t] += a[t];
-            }
+        let mut total = a0;
+        for t in 0..W {
+            total[t] += a1[t];
         }
         for i in self.e_lo..self.hi + 1 {
-            let p = self.exact(i);
-            pu[i] = p;
+            let [p, q] = self.exact(i);
+            psi[i] = p;
+            u[i] = q;
             for t in 0..W {
-                total[t] += p[0] * rows[i * W + t];
+                total[t] += p * rows[i][t];
             }
         }
-        out.copy_from_slice(&total[..W - 1]);
-        total[W - 1]
+        total
     }
 
     /// [`Span::sums`] for any width (one chain).
-    fn sums_dyn(&self, pu: &mut [[f64; 2]], rows: &[f64], out: &mut [f64]) -> f64 {
+    fn sums_dyn(&self, (psi, u): Pu<'_>, rows: &[f64], out: &mut [f64]) -> f64 {
         let w = out.len() + 1;
         out.iter_mut().for_each(|o| *o = 0.0);
         let mut sum = 0.0;
         let (m, e) = (self.lo..self.m_end, self.e_lo..self.hi + 1);
         for i in m {
-            let psi = self.marched(&mut pu[i]);
-            sum += psi;
+            let p = if self.march {
+                let p = psi[i] * u[i];
+                psi[i] = p;
+                u[i] *= self.v;
+                p
+            } else {
+                psi[i]
+            };
+            sum += p;
             for (o, x) in out.iter_mut().zip(&rows[i * w..(i + 1) * w]) {
-                *o += psi * x;
+                *o += p * x;
             }
         }
         for i in e {
-            let p = self.exact(i);
-            pu[i] = p;
-            sum += p[0];
+            let [p, q] = self.exact(i);
+            psi[i] = p;
+            u[i] = q;
+            sum += p;
             for (o, x) in out.iter_mut().zip(&rows[i * w..(i + 1) * w]) {
-                *o += p[0] * x;
+                *o += p * x;
             }
         }
         sum
     }
 }
 
-/// Independent summation chains of [`Span::sums`] (the latency of one
-/// addition per basis function and chain bounds the step otherwise).
-const LANES: usize = 2;
+/// The march state `(ψ, u)` of every basis function.
+type Pu<'a> = (&'a mut [f64], &'a mut [f64]);
 
 #[cfg(test)]
 mod tests {
