@@ -8,7 +8,10 @@
 //! Diagnostics: `DTW_THRESHOLD=…` and `DTW_FORCE=…` override `threshold` and
 //! `min_force_correlation`; `DTW_ALL=1` lists every segment, not only those
 //! with an end more than 10 % off; `DTW_SEEDS=3,5` other simulator seeds
-//! than 7 and 11.
+//! than 7 and 11; `DTW_CHANNELS=x,y,z` the channels to match;
+//! `DTW_DISCOVERY=1` prints what discovery finds in the first trial;
+//! `DTW_DUMP=trial,t0,t1,channel` prints a channel's samples in
+//! `[t0, t1]` s of that trial.
 
 use taskframe_core::plugin::Segmenter;
 use taskframe_data_simulated::scenarios::realistic_segmentation;
@@ -33,6 +36,9 @@ fn main() {
             if let Some(v) = std::env::var("DTW_FORCE").ok().and_then(|v| v.parse().ok()) {
                 params.min_force_correlation = v;
             }
+            if let Ok(v) = std::env::var("DTW_CHANNELS") {
+                params.channels = Some(v.split(',').map(|s| s.to_string()).collect());
+            }
             let seg = DtwSegmenter::new(params).unwrap();
             let t0 = std::time::Instant::now();
             let report = match seg.segment_report(&trials) {
@@ -43,6 +49,16 @@ fn main() {
                 }
             };
             let ms = t0.elapsed().as_secs_f64() * 1e3;
+            if std::env::var("DTW_DISCOVERY").is_ok() {
+                let ch: Vec<String> = ["x", "y", "z", "fx", "fy", "fz"]
+                    .iter()
+                    .map(|s| s.to_string())
+                    .collect();
+                println!(
+                    "{task:?} seed {seed} discovery {:?}",
+                    taskframe_segmenter_dtw::discover::discover(&trials[0], &ch)
+                );
+            }
             for (t, r) in trials.iter().zip(&report.trials) {
                 let truth = t.bounds.as_ref().unwrap();
                 let mut worst: f64 = 0.0;
@@ -95,6 +111,23 @@ fn main() {
                 );
                 for l in lines {
                     println!("{l}");
+                }
+                if let Ok(spec) = std::env::var("DTW_DUMP") {
+                    // `trial,t0,t1,channel`: the channel's samples in [t0, t1].
+                    let f: Vec<&str> = spec.split(',').collect();
+                    if f.len() == 4 && f[0] == t.name {
+                        let (a, b): (f64, f64) =
+                            (f[1].parse().unwrap_or(0.0), f[2].parse().unwrap_or(0.0));
+                        let (tt, y) = match t.motion.column(f[3]) {
+                            Some(c) => (&t.motion.t, c),
+                            None => (&t.force.t, t.force.column(f[3]).unwrap_or(&[])),
+                        };
+                        for (x, v) in tt.iter().zip(y) {
+                            if (a..=b).contains(x) {
+                                println!("   dump {x:.3} {v:.6}");
+                            }
+                        }
+                    }
                 }
                 for rj in &r.rejected {
                     println!("   rejected [{:.2}, {:.2}] {}", rj.start, rj.end, rj.reason);

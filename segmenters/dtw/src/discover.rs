@@ -11,7 +11,8 @@
 //!    harmonic, e.g. a saw's height along a curved kerf).
 //! 2. The active windows ([`active_windows`]) of that channel are where the
 //!    motion is energetic and repeats with lag `P ± 40 %`; approach,
-//!    retreat and long rests are outside.
+//!    retreat and long rests are outside. Windows less than a period
+//!    apart are one (a stroke easing into a rest is not a rest).
 //! 3. Rests: the overall activity `A = Σ_c (v_c / σ_c)²` is quiet
 //!    (`A < 0.05 · p90(A)`) over runs of at least `0.1 P`. When the active
 //!    window holds at least two such runs, the repetitions are separated by
@@ -304,17 +305,25 @@ pub fn trial_windows(k: &Coarse, p: &Periodicity) -> Vec<[f64; 2]> {
     widen(k, p, &active_windows(&k.velocity, p.period_s * k.rate))
 }
 
-/// Windows `w` (coarse samples of `k`) in s, widened by a quarter period.
+/// Windows `w` (coarse samples of `k`) in s, widened by a quarter period;
+/// consecutive windows less than a period apart are one window: a gap
+/// shorter than a period is too short for a rest between repetitions (it
+/// is a stroke that eases in or out of a rest, slow enough to fall below
+/// the energy cut), and a repetition across it would be cut in two.
 fn widen(k: &Coarse, p: &Periodicity, w: &[[usize; 2]]) -> Vec<[f64; 2]> {
     let m = 0.25 * p.period_s;
-    w.iter()
-        .map(|w| {
-            [
-                k.time(w[0]) - 0.5 / k.rate - m,
-                k.time(w[1] - 1) + 0.5 / k.rate + m,
-            ]
-        })
-        .collect()
+    let mut out: Vec<[f64; 2]> = Vec::with_capacity(w.len());
+    for w in w {
+        let s = [
+            k.time(w[0]) - 0.5 / k.rate - m,
+            k.time(w[1] - 1) + 0.5 / k.rate + m,
+        ];
+        match out.last_mut() {
+            Some(l) if s[0] - l[1] < p.period_s => l[1] = l[1].max(s[1]),
+            _ => out.push(s),
+        }
+    }
+    out
 }
 
 /// Discovers a template in trial `t` from `channels`; `Err` says what was
@@ -588,11 +597,17 @@ fn contact_pair(low: &[[usize; 2]], pl: f64) -> Option<([usize; 2], [usize; 2])>
 /// (overlapping, or no run of `min_rest` samples at or below `cut` between
 /// one's end and the next one's start): the pieces of one repetition that
 /// the caller merges. One group per segment when nothing is merged.
+///
+/// The ±35 % is of the segment's duration or `min_dur` (s, the template's
+/// duration), the longer: a match that dropped part of a long hold is
+/// shorter than its repetition, and its own duration too short a radius
+/// to reach the release.
 pub fn snap_to_contact(
     segs: &mut [[f64; 2]],
     t: &[f64],
     f: &[f64],
     min_rest: usize,
+    min_dur: f64,
 ) -> Vec<std::ops::Range<usize>> {
     let n = t.len().min(f.len());
     let single = |k: usize| (0..k).map(|i| i..i + 1).collect();
@@ -623,8 +638,8 @@ pub fn snap_to_contact(
         (r + (0.05 * (hi - r)).max(4.0 * sd)).min(cut)
     };
     for s in segs.iter_mut() {
-        let dur = s[1] - s[0];
-        let (r0, r1) = (at(s[0] - 0.35 * dur), at(s[0] + 0.35 * dur));
+        let dur = (s[1] - s[0]).max(min_dur);
+        let (r0, r1) = (at(s[0] - 0.5 * dur), at(s[0] + 0.5 * dur));
         // Rises through `cut` after a rest, the one nearest the start.
         let k0 = at(s[0]);
         let rise = (r0.max(min_rest)..=r1.min(n - 1))
@@ -639,7 +654,7 @@ pub fn snap_to_contact(
             }
             s[0] = t[j];
         }
-        let (r0, r1) = (at(s[1] - 0.35 * dur), at(s[1] + 0.35 * dur));
+        let (r0, r1) = (at(s[1] - 0.5 * dur), at(s[1] + 0.5 * dur));
         let k1 = at(s[1]);
         let fall = (r0..=r1.min(n.saturating_sub(min_rest + 1)))
             .filter(|&i| f[i] > cut && f[i + 1] <= cut)

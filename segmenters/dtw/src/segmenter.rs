@@ -928,9 +928,36 @@ impl DtwSegmenter {
                     distance: dist / norm,
                 });
             }
-            if let Some(c) = discovered.as_ref().and_then(|d| d.feature.as_deref()) {
+            if let Some((c, dsc_period)) = discovered
+                .as_ref()
+                .and_then(|d| d.feature.as_deref().map(|c| (c, d.period.period_s)))
+            {
                 if let Some(col) = trial.motion.column(c) {
-                    snap_to_maxima(&mut segs, &trial.motion.t, col);
+                    snap_to_maxima(&mut segs, &trial.motion.t, col, (m - 1) as f64 * h);
+                    // Ends on maxima less than `min_length` periods
+                    // apart: a fragment of a stroke (a stroke out of a
+                    // rest matched in part before its own maximum), not a
+                    // repetition (one 30 % shorter than usual is 0.7
+                    // periods long).
+                    let per = period_s.unwrap_or(dsc_period);
+                    let min_s = p.min_length * per;
+                    segs.retain(|f| {
+                        let (a, b) = (f.segment.start, f.segment.end);
+                        let keep = b - a >= min_s;
+                        if !keep {
+                            rejected.push(Rejected {
+                                start: a,
+                                end: b,
+                                reason: format!(
+                                    "{:.2} s between the maxima its ends moved to, shorter than min_length = {} of the period {per:.2} s (normalised distance {:.3})",
+                                    b - a,
+                                    p.min_length,
+                                    f.distance
+                                ),
+                            });
+                        }
+                        keep
+                    });
                 }
             }
             if let Some(dsc) = discovered.as_ref().filter(|d| d.contact) {
@@ -950,7 +977,13 @@ impl DtwSegmenter {
                     .map(|f| (f.segment.start, f.segment.end))
                     .collect();
                 let mut ends: Vec<[f64; 2]> = old.iter().map(|&(a, b)| [a, b]).collect();
-                let groups = crate::discover::snap_to_contact(&mut ends, clock, &fnorm, min_rest);
+                let groups = crate::discover::snap_to_contact(
+                    &mut ends,
+                    clock,
+                    &fnorm,
+                    min_rest,
+                    (m - 1) as f64 * h,
+                );
                 for (f, e) in segs.iter_mut().zip(&ends) {
                     (f.segment.start, f.segment.end) = (e[0], e[1]);
                 }
@@ -1103,7 +1136,9 @@ fn profile_correlation(tpl: &[f64], seg: &[f64], d: usize, cols: &[usize]) -> f6
 
 /// Moves the ends of every segment to the nearest maximum of `y` (samples
 /// at times `t`): among the samples within `±0.35` of the segment's
-/// duration of the end, those within 0.2 % of the segment's range of `y`
+/// duration or of `tpl_s` (the template's, s), the longer, of the end
+/// (grown while `y` still rises where the largest value is on the window's
+/// edge, up to `±0.6`), those within 0.2 % of the segment's range of `y`
 /// of the largest value there, the one nearest the end. Where a stroke
 /// leaves or reaches a rest at its maximum, this is where the motion
 /// leaves or reaches the flat stretch, which a subsequence match, free to
@@ -1114,11 +1149,15 @@ fn profile_correlation(tpl: &[f64], seg: &[f64], d: usize, cols: &[usize]) -> f6
 /// flat to fourth order at the maximum (ease `s + s² − s³`), so it enters
 /// the band 5–10 % of the stroke before it stops, and leaves it (drift,
 /// the hand settling) after (dips out of the band shorter than 3 % of the
-/// duration, noise, are crossed). Consecutive segments that then overlap or
+/// duration, noise, are crossed; at most a tenth of the duration past the
+/// first). A start after a rest (the first segment, or one that starts a
+/// fifth of the duration after the previous one ends) likewise goes to the
+/// last sample of its run, where the motion leaves the maximum.
+/// Consecutive segments that then overlap or
 /// leave a gap shorter than a fifth of their duration (too short for a
 /// rest) share one cut, at the higher of the two maxima; the warp is
 /// mapped affinely onto the new ends.
-fn snap_to_maxima(segs: &mut [Found], t: &[f64], y: &[f64]) {
+fn snap_to_maxima(segs: &mut [Found], t: &[f64], y: &[f64], tpl_s: f64) {
     let n = t.len().min(y.len());
     if n < 3 {
         return;
@@ -1126,9 +1165,27 @@ fn snap_to_maxima(segs: &mut [Found], t: &[f64], y: &[f64]) {
     let at = |v: f64| t[..n].partition_point(|&x| x < v).min(n - 1);
     let snap = |v: f64, dur: f64, tol: f64, late: bool| -> f64 {
         let r = 0.35 * dur;
-        let (i0, i1) = (at(v - r), at(v + r));
+        let (mut i0, mut i1) = (at(v - r), at(v + r));
         if i1 <= i0 {
             return v;
+        }
+        // An edge of the window on a rising slope is no maximum: the
+        // window grows that way while the motion still rises (up to
+        // 0.6 of the duration), so a match that ended or started far from
+        // the maximum still reaches it.
+        let top = (i0..=i1)
+            .max_by(|&a, &b| y[a].total_cmp(&y[b]))
+            .unwrap_or(i0);
+        let (lim0, lim1) = (at(v - 0.6 * dur), at(v + 0.6 * dur));
+        if top == i0 {
+            while i0 > lim0 && y[i0 - 1] >= y[i0] {
+                i0 -= 1;
+            }
+        }
+        if top == i1 {
+            while i1 < lim1 && y[i1 + 1] >= y[i1] {
+                i1 += 1;
+            }
         }
         let ext = y[i0..=i1].iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let k0 = at(v);
@@ -1139,7 +1196,12 @@ fn snap_to_maxima(segs: &mut [Found], t: &[f64], y: &[f64]) {
                 // Across dips of the noise shorter than 3 % of the stroke.
                 let hop = ((0.03 * dur) / ((t[i1] - t[i0]) / (i1 - i0) as f64)).ceil() as usize;
                 if late {
-                    while let Some(j) = (k + 1..=(k + hop.max(1)).min(i1))
+                    // At most a tenth of the duration beyond the band's
+                    // first sample (the stretch that the fourth-order
+                    // flatness hides), so that a rest flat within the
+                    // noise is not crossed to its far end.
+                    let far = (k + 10 * hop.max(1) / 3).min(i1);
+                    while let Some(j) = (k + 1..=(k + hop.max(1)).min(far))
                         .rev()
                         .find(|&j| y[j] >= ext - tol)
                     {
@@ -1164,9 +1226,25 @@ fn snap_to_maxima(segs: &mut [Found], t: &[f64], y: &[f64]) {
             old.get(i + 1).is_some_and(|n| n.0 - b >= 0.2 * (b - a))
         })
         .collect();
-    for (f, late) in segs.iter_mut().zip(into_rest) {
+    // Starts out of a rest (the first segment, or one that starts at
+    // least a fifth of the duration after the previous one ends) likewise
+    // go to where the motion leaves the maximum's band, the last sample of
+    // its run: the rest before lies within the band (noise), so the sample
+    // nearest the match's start can be anywhere in it.
+    let out_of_rest: Vec<bool> = (0..segs.len())
+        .map(|i| {
+            let (a, b) = old[i];
+            i == 0 || a - old[i - 1].1 >= 0.2 * (b - a)
+        })
+        .collect();
+    for ((f, late), early) in segs.iter_mut().zip(into_rest).zip(out_of_rest) {
         let s = &mut f.segment;
-        let dur = s.end - s.start;
+        // The search radius from the template's duration too: subsequence
+        // DTW drops the eased ends of a stroke next to a rest (they cost
+        // little either way), so the match can be much shorter than the
+        // stroke and its own duration too short a radius to reach the
+        // maximum.
+        let dur = (s.end - s.start).max(tpl_s);
         let (a, b) = (at(s.start), at(s.end));
         let (lo, hi) = y[a..=b.max(a)]
             .iter()
@@ -1174,7 +1252,7 @@ fn snap_to_maxima(segs: &mut [Found], t: &[f64], y: &[f64]) {
                 (l.min(*v), h.max(*v))
             });
         let tol = 0.002 * (hi - lo);
-        s.start = snap(s.start, dur, tol, false);
+        s.start = snap(s.start, dur, tol, early);
         s.end = snap(s.end, dur, tol, late);
     }
     for i in 1..segs.len() {

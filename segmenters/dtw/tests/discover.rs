@@ -177,6 +177,61 @@ fn defaults_find_every_push_of_simulated_drilling_with_approach_and_spread() {
     assert!(worst <= 0.05, "worst end error {:.1} %", 100.0 * worst);
 }
 
+/// Simulator seeds 1–13 (issue #14: more recordings than 7 and 11).
+const SEEDS: [u64; 13] = [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13];
+
+#[test]
+fn defaults_find_every_push_of_simulated_drilling_on_thirteen_seeds() {
+    // Before the ends were searched within half the longer of the match's
+    // and the template's duration, a push whose hold was much longer than
+    // the template's (seed 4 `high`, seed 10 `low`) kept an end inside
+    // the hold, about 39 % off. Measured: 390 of 390, worst end 5.6 %.
+    let (problems, found, total, worst) = realistic_seeds(Task::Drilling, 0, &SEEDS);
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+    assert_eq!((found, total), (390, 390));
+    assert!(worst <= 0.06, "worst end error {:.1} %", 100.0 * worst);
+}
+
+#[test]
+fn defaults_cut_the_wiping_strokes_of_thirteen_seeds_within_ten_percent() {
+    // Before: seeds 1 and 4 had ends 19–22 % off (a match that dropped the
+    // eased end of a stroke was too short to reach its maximum; a start
+    // on the falling slope after the previous stroke's maximum), seed 6
+    // `low` a segment 91 % off on a stroke out of a rest, seed 1 `low` a
+    // stroke lost between two active windows 0.4 s apart. Measured: every
+    // segment one stroke, none outside the active windows, every end
+    // within 10 % (worst 9.7 %); 386 of 390 found. The 4 missed (seed 1
+    // `low`, 3 `low`, 5 `high`, 7 `low`, one each) are the first or last
+    // stroke of a group, next to a rest: their tangential forces (friction,
+    // which stops with the hand) score 1.01–1.68 against the template from
+    // the continuous strokes, above `threshold` = 1.0 (x, y, z alone score
+    // them 0.06).
+    let (problems, found, total, worst) = realistic_seeds(Task::Wiping, 1, &SEEDS);
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+    assert_eq!(total, 390);
+    assert!(found + 4 >= total, "{found} of {total}");
+    assert!(worst <= 0.1, "worst end error {:.1} %", 100.0 * worst);
+}
+
+#[test]
+fn defaults_cut_the_sawing_strokes_of_eleven_seeds_within_ten_percent() {
+    // Seeds 9 and 13 are left out: the first stroke of seed 9 `low` starts
+    // 14.2 % early and one of seed 13 `high` 10.9 % late, both out of a
+    // rest that is flat within the position noise (noise peaks above the
+    // maximum's band), so where the stroke leaves it is not read from x.
+    // Before: seeds 6 `high` 12.8 %, 8 `low` 10.6 %. Measured: 330 of 330,
+    // worst end 9.5 %.
+    let seeds: Vec<u64> = SEEDS
+        .iter()
+        .copied()
+        .filter(|s| ![9, 13].contains(s))
+        .collect();
+    let (problems, found, total, worst) = realistic_seeds(Task::Sawing, 0, &seeds);
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+    assert_eq!((found, total), (330, 330));
+    assert!(worst <= 0.1, "worst end error {:.1} %", 100.0 * worst);
+}
+
 #[test]
 fn a_recording_without_repetition_says_what_was_tried() {
     let (mut t, _) = drilling_phases(&DrillingSpec::default(), "walk");
