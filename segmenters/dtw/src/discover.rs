@@ -583,8 +583,8 @@ fn contact_pair(low: &[[usize; 2]], pl: f64) -> Option<([usize; 2], [usize; 2])>
 ///
 /// With `lo`, `hi` the 5th and 99.5th percentiles of `f`, a rest is a run
 /// of at least `min_rest` samples at or below `cut = lo + 0.15 (hi − lo)`
-/// (as in discovery). A start is moved when, within ±35 % of the segment's
-/// duration, the force rises through `cut` after such a run: to the last
+/// (as in discovery). A start is moved when, within ±50 % of `d` (the
+/// longer of the segment's duration and `min_dur`, below), the force rises through `cut` after such a run: to the last
 /// sample at the rest's level before that rise, i.e. at or below
 /// `θ = r + max(0.05 (hi − r), 4 σ)` (`r`, `σ`: the median and the
 /// MAD-based standard deviation of the force over the run's last
@@ -598,7 +598,7 @@ fn contact_pair(low: &[[usize; 2]], pl: f64) -> Option<([usize; 2], [usize; 2])>
 /// one's end and the next one's start): the pieces of one repetition that
 /// the caller merges. One group per segment when nothing is merged.
 ///
-/// The ±35 % is of the segment's duration or `min_dur` (s, the template's
+/// `d` is the segment's duration or `min_dur` (s, the template's
 /// duration), the longer: a match that dropped part of a long hold is
 /// shorter than its repetition, and its own duration too short a radius
 /// to reach the release.

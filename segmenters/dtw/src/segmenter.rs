@@ -629,6 +629,19 @@ impl DtwSegmenter {
                 found.extend(sp.finish());
                 (found, sp.lowest_distance())
             };
+        // The same on the motion channels alone (dm of them).
+        let search_m =
+            |z: &[f64], tpl: &[f64], opts: SpringOptions| -> (Vec<crate::spring::Match>, f64) {
+                let dm = tpl.len() / mc;
+                let tpl_s = Series::trusted(tpl, dm);
+                let mut sp = Spring::new(tpl_s, opts).with_overlap(2 * usize::from(q > 1));
+                let mut found = Vec::new();
+                for row in z.chunks_exact(dm) {
+                    found.extend(sp.push(row));
+                }
+                found.extend(sp.finish());
+                (found, sp.lowest_distance())
+            };
         // The affine map (mean, scale) of each trial, and the template's.
         let tmap = (tmean.clone(), floored(&tmean, &tsd));
         let maps: Vec<(Vec<f64>, Vec<f64>)> = match p.normalize {
@@ -682,6 +695,27 @@ impl DtwSegmenter {
         let norm = m as f64 * self_scale;
         let norm_c = mc as f64 * self_c;
         let tpl_stats = stats(&tpl, d);
+        // The motion channels (columns of `keep`), and the decimated
+        // template on them alone, for the motion-only search of the
+        // stretches that no match covers (below).
+        let motion_cols: Vec<usize> = keep
+            .iter()
+            .enumerate()
+            .filter(|(_, &c)| is_motion[c])
+            .map(|(j, _)| j)
+            .collect();
+        let dm = motion_cols.len();
+        let only_motion = |z: &[f64]| -> Vec<f64> {
+            z.chunks_exact(d)
+                .flat_map(|row| motion_cols.iter().map(move |&j| row[j]))
+                .collect()
+        };
+        let tpl_cm = only_motion(&tpl_c);
+        let self_cm = if dm > 0 {
+            total_variance(&tpl_cm, dm)
+        } else {
+            0.0
+        };
         let force_cols: Vec<usize> = keep
             .iter()
             .enumerate()
@@ -762,6 +796,9 @@ impl DtwSegmenter {
             }
             let mut found = Vec::new();
             let mut lowest = f64::INFINITY;
+            // Coarse starts of the matches found on the motion channels
+            // alone (unique: matches of one stretch do not share a start).
+            let mut second: Vec<usize> = Vec::new();
             for ([a, b], inside) in pieces {
                 let (mut f, low) = search(&zc[a * d..b * d], &tpl_c, spring_opts(self_c));
                 if inside {
@@ -802,6 +839,56 @@ impl DtwSegmenter {
                         f.extend(more);
                         f.sort_by_key(|x| x.start);
                     }
+                    // The stretches still uncovered at the two ends of a
+                    // window in which the template matched (a group of
+                    // repetitions between rests) are searched once more
+                    // on the motion channels alone: the first or last
+                    // stroke of a group next to a rest keeps the template's motion
+                    // but not its tangential forces (friction stops with
+                    // the hand), and scores above the threshold on all
+                    // channels (wiping: 1.01–1.68, 0.06 on x, y, z). The
+                    // force check along the path (below) still guards
+                    // against wrong matches, and the threshold, the length
+                    // limits and the active window hold as for any match.
+                    if dm > 0
+                        && dm < d
+                        && self_cm > 0.0
+                        && p.min_force_correlation > 0.0
+                        && !force_cols.is_empty()
+                        && !f.is_empty()
+                    {
+                        let mopts = spring_opts(self_cm);
+                        let mut more = Vec::new();
+                        let mut from = 0usize;
+                        let last = f.len();
+                        for (gi, g) in f
+                            .iter()
+                            .map(|x| [x.start, x.end + 1])
+                            .chain([[b - a, b - a]])
+                            .enumerate()
+                        {
+                            let (g0, g1) = (from.saturating_sub(slack), (g[0] + slack).min(b - a));
+                            // Only the window's two ends, next to the rests
+                            // (or the approach and retreat) around it.
+                            if (gi == 0 || gi == last) && g1 >= g0 + mopts.min_len {
+                                let gap = only_motion(&zc[(a + g0) * d..(a + g1) * d]);
+                                if envelope_bound(&gap, &tpl_cm, dm) <= mopts.threshold {
+                                    let (r, _) = search_m(&gap, &tpl_cm, mopts);
+                                    more.extend(r.into_iter().map(|mut x| {
+                                        x.start += g0;
+                                        x.end += g0;
+                                        x
+                                    }));
+                                }
+                            }
+                            from = from.max(g[1]);
+                        }
+                        if !more.is_empty() {
+                            second.extend(more.iter().map(|x| x.start + a));
+                            f.extend(more);
+                            f.sort_by_key(|x| x.start);
+                        }
+                    }
                 }
                 lowest = lowest.min(low);
                 found.extend(f.into_iter().map(|mut f| {
@@ -824,8 +911,11 @@ impl DtwSegmenter {
                 ));
             }
             let mut segs: Vec<Found> = Vec::with_capacity(found.len());
+            // Whether each of `segs` was found on the motion alone.
+            let mut segs_second: Vec<bool> = Vec::with_capacity(found.len());
             let mut rejected = Vec::new();
             for (f, inside) in found {
+                let is_second = inside && second.contains(&f.start);
                 if !inside {
                     let (a, b) = ((f.start * q).min(n - 1), ((f.end + 1) * q).min(n) - 1);
                     rejected.push(Rejected {
@@ -856,6 +946,22 @@ impl DtwSegmenter {
                     .map_err(|e| Error::context("segmenter", format!("dtw: {e}"), e))?;
                     let j0 = (f.start * q).saturating_sub(q);
                     let j1 = ((f.end + 2) * q).min(n);
+                    // A match on the motion alone must carry the
+                    // template's force profile: checked on the coarse path
+                    // first (cheap), so that the stretches of a rest, where
+                    // the motion alone matches too, cost no refinement.
+                    if is_second
+                        && !force_cols.is_empty()
+                        && path_correlation(
+                            &tpl_c,
+                            &zc[f.start * d..(f.end + 1) * d],
+                            d,
+                            &force_cols,
+                            &cp.path,
+                        ) < p.min_force_correlation
+                    {
+                        continue;
+                    }
                     corridor.project(&cp.path, q, f.start * q - j0, q / 2 + 1, m, j1 - j0);
                     (zwin, zbase) = (zrows(j0, j1), j0);
                     match corridor.matched(&zwin, &tpl, d) {
@@ -917,6 +1023,11 @@ impl DtwSegmenter {
                         path.as_deref().unwrap_or(&[]),
                     );
                     if r < p.min_force_correlation {
+                        if is_second {
+                            // Not a match on all channels, and not one of
+                            // the template's force profile either.
+                            continue;
+                        }
                         rejected.push(Rejected {
                             start,
                             end,
@@ -938,13 +1049,13 @@ impl DtwSegmenter {
                     segment: Segment { start, end, warp },
                     distance: dist / norm,
                 });
+                segs_second.push(is_second);
             }
             if let Some((c, dsc_period)) = discovered
                 .as_ref()
                 .and_then(|d| d.feature.as_deref().map(|c| (c, d.period.period_s)))
             {
                 if let Some(col) = trial.motion.column(c) {
-                    snap_to_maxima(&mut segs, &trial.motion.t, col, (m - 1) as f64 * h);
                     // Ends on maxima less than `min_length` periods
                     // apart: a fragment of a stroke (a stroke out of a
                     // rest matched in part before its own maximum), not a
@@ -952,19 +1063,51 @@ impl DtwSegmenter {
                     // periods long).
                     let per = period_s.unwrap_or(dsc_period);
                     let min_s = p.min_length * per;
+                    let tpl_dur = (m - 1) as f64 * h;
+                    if segs_second.iter().any(|&s| s) {
+                        // A fragment found on the motion alone is dropped
+                        // before the ends are moved, so that it does not
+                        // shape its neighbours' ends (one cut shared with
+                        // a fragment, an end no longer into a rest).
+                        let mut tried = segs.clone();
+                        let one = snap_to_maxima(&mut tried, &trial.motion.t, col, tpl_dur);
+                        let short: Vec<bool> = tried
+                            .iter()
+                            .zip(&segs_second)
+                            .zip(&one)
+                            .map(|((f, &s), o)| {
+                                s && (o.is_some() || f.segment.end - f.segment.start < min_s)
+                            })
+                            .collect();
+                        let mut short_of = short.iter();
+                        segs.retain(|_| !short_of.next().copied().unwrap_or(false));
+                        let mut short_of = short.iter();
+                        segs_second.retain(|_| !short_of.next().copied().unwrap_or(false));
+                    }
+                    let one = snap_to_maxima(&mut segs, &trial.motion.t, col, tpl_dur);
+                    let mut second_of = segs_second.iter().zip(&one);
                     segs.retain(|f| {
                         let (a, b) = (f.segment.start, f.segment.end);
-                        let keep = b - a >= min_s;
-                        if !keep {
+                        let (is_second, one) = second_of
+                            .next()
+                            .map_or((false, None), |(&s, &o)| (s, o));
+                        let keep = b - a >= min_s && one.is_none();
+                        if !keep && !is_second {
                             rejected.push(Rejected {
                                 start: a,
                                 end: b,
-                                reason: format!(
+                                reason: match one {
+                                    Some(c) => format!(
+                                    "both ends moved to the maximum at {c:.2} s: a fragment of a stroke, no maximum-to-maximum span (normalised distance {:.3})",
+                                    f.distance
+                                ),
+                                    None => format!(
                                     "{:.2} s between the maxima its ends moved to, shorter than min_length = {} of the period {per:.2} s (normalised distance {:.3})",
                                     b - a,
                                     p.min_length,
                                     f.distance
                                 ),
+                                },
                             });
                         }
                         keep
@@ -1168,14 +1311,16 @@ fn profile_correlation(tpl: &[f64], seg: &[f64], d: usize, cols: &[usize]) -> f6
 /// Consecutive segments that then overlap or
 /// leave a gap shorter than a fifth of their duration (too short for a
 /// rest) share one cut, at the higher of the two maxima; the warp is
-/// mapped affinely onto the new ends.
-fn snap_to_maxima(segs: &mut [Found], t: &[f64], y: &[f64], tpl_s: f64) {
+/// mapped affinely onto the new ends. Returns, for each segment whose two
+/// ends moved to the same sample (a fragment of a stroke, with no maximum
+/// to maximum span), that time; such a segment keeps its old ends.
+fn snap_to_maxima(segs: &mut [Found], t: &[f64], y: &[f64], tpl_s: f64) -> Vec<Option<f64>> {
     let n = t.len().min(y.len());
     if n < 3 {
-        return;
+        return vec![None; segs.len()];
     }
     let at = |v: f64| t[..n].partition_point(|&x| x < v).min(n - 1);
-    let snap = |v: f64, dur: f64, tol: f64, late: bool| -> f64 {
+    let snap = |v: f64, dur: f64, tol: f64, wide: f64, late: bool| -> f64 {
         let r = 0.35 * dur;
         let (mut i0, mut i1) = (at(v - r), at(v + r));
         if i1 <= i0 {
@@ -1218,6 +1363,28 @@ fn snap_to_maxima(segs: &mut [Found], t: &[f64], y: &[f64], tpl_s: f64) {
                         .find(|&j| y[j] >= ext - tol)
                     {
                         k = j;
+                    }
+                    // A rest flat within its noise (`wide`: three of its
+                    // deviations, wider than `tol`): its noise peaks rise
+                    // above `tol`'s band, so that band's run can end at a
+                    // peak inside the rest. The run is followed within the
+                    // noise band (across the same dips) to where the
+                    // motion leaves the rest; when that lies beyond `far`
+                    // (the `tol` run stopped inside the rest, not where
+                    // the fourth-order flatness hides the motion), the end
+                    // goes there (sawing seed 9 `low`: 2.29 s, a noise
+                    // peak, for the stroke's start at 2.50 s; now 2.51 s).
+                    if wide > tol {
+                        let mut e = k;
+                        while let Some(j) = (e + 1..=(e + hop.max(1)).min(i1))
+                            .rev()
+                            .find(|&j| y[j] >= ext - wide)
+                        {
+                            e = j;
+                        }
+                        if e > far {
+                            k = e;
+                        }
                     }
                 }
                 k
@@ -1264,9 +1431,33 @@ fn snap_to_maxima(segs: &mut [Found], t: &[f64], y: &[f64], tpl_s: f64) {
                 (l.min(*v), h.max(*v))
             });
         let tol = 0.002 * (hi - lo);
-        s.start = snap(s.start, dur, tol, early);
-        s.end = snap(s.end, dur, tol, late);
+        // A start out of a rest: the noise band `wide` of that rest, three
+        // deviations of its noise (the samples up to a third of the
+        // duration before the start; robust: the median absolute first
+        // difference is 0.6745 √2 σ for white noise), so that a noise
+        // peak in a rest flat within its noise does not end the run
+        // before the motion leaves (in `snap`).
+        let wide = if early {
+            let i0 = at(s.start - dur / 3.0);
+            let mut dif: Vec<f64> = (i0 + 1..=a).map(|i| (y[i] - y[i - 1]).abs()).collect();
+            if dif.len() >= 8 {
+                let mid = dif.len() / 2;
+                let (_, med, _) = dif.select_nth_unstable_by(mid, f64::total_cmp);
+                let sigma = *med / (0.6745 * std::f64::consts::SQRT_2);
+                tol.max(3.0 * sigma)
+            } else {
+                tol
+            }
+        } else {
+            tol
+        };
+        s.start = snap(s.start, dur, tol, wide, early);
+        s.end = snap(s.end, dur, tol, tol, late);
     }
+    let collapsed: Vec<Option<f64>> = segs
+        .iter()
+        .map(|f| (f.segment.end <= f.segment.start).then_some(f.segment.start))
+        .collect();
     for i in 1..segs.len() {
         let (pe, ns) = (segs[i - 1].segment.end, segs[i].segment.start);
         let dur = (segs[i].segment.end - ns).min(pe - segs[i - 1].segment.start);
@@ -1279,6 +1470,7 @@ fn snap_to_maxima(segs: &mut [Found], t: &[f64], y: &[f64], tpl_s: f64) {
         }
     }
     remap_warps(segs, old);
+    collapsed
 }
 
 /// After the ends of `segs` were moved from `old`: a segment whose ends

@@ -137,22 +137,23 @@ fn realistic_seeds(
 
 #[test]
 fn defaults_find_the_strokes_of_wiping_and_sawing_with_approach_rests_and_spread() {
-    // Measured: 119 of 120 strokes (the one missed eases into a rest and
-    // scores 1.10 against a template from the continuous strokes, above
-    // `threshold`), every segment one stroke, none outside the active
-    // windows; every end within 10 % (worst 9.6 %, next to a rest).
+    // Measured: 120 of 120 strokes (the one missed before, seed 7 `low`
+    // [12.46, 13.03] s, eases into a rest and scored 1.09 on all channels;
+    // it is found on the motion alone at the window's end), every segment
+    // one stroke, none outside the active windows; every end within 10 %
+    // (worst 9.6 %, next to a rest).
     let mut problems = Vec::new();
     let (mut found, mut total) = (0, 0);
     let mut worst: f64 = 0.0;
     for task in [Task::Wiping, Task::Sawing] {
-        let (p, f, t, w) = realistic_run(task, 1);
+        let (p, f, t, w) = realistic_run(task, 0);
         problems.extend(p);
         found += f;
         total += t;
         worst = worst.max(w);
     }
     assert!(problems.is_empty(), "{}", problems.join("\n"));
-    assert!(found + 1 >= total, "{found} of {total}");
+    assert_eq!((found, total), (120, 120));
     assert!(worst <= 0.1, "worst end error {:.1} %", 100.0 * worst);
 }
 
@@ -200,36 +201,104 @@ fn defaults_cut_the_wiping_strokes_of_thirteen_seeds_within_ten_percent() {
     // `low` a segment 91 % off on a stroke out of a rest, seed 1 `low` a
     // stroke lost between two active windows 0.4 s apart. Measured: every
     // segment one stroke, none outside the active windows, every end
-    // within 10 % (worst 9.7 %); 386 of 390 found. The 4 missed (seed 1
-    // `low`, 3 `low`, 5 `high`, 7 `low`, one each) are the first or last
-    // stroke of a group, next to a rest: their tangential forces (friction,
-    // which stops with the hand) score 1.01–1.68 against the template from
-    // the continuous strokes, above `threshold` = 1.0 (x, y, z alone score
-    // them 0.06).
-    let (problems, found, total, worst) = realistic_seeds(Task::Wiping, 1, &SEEDS);
+    // within 10 % (worst 9.7 %); 390 of 390 found. The 4 missed before
+    // (seed 1 `low`, 3 `low`, 5 `high`, 7 `low`, one each) are the first or
+    // last stroke of a group, next to a rest: their tangential forces
+    // (friction, which stops with the hand) score 1.01–1.68 against the
+    // template from the continuous strokes, above `threshold` = 1.0; the
+    // window's uncovered ends are now searched again on x, y, z alone
+    // (0.06), the force check along the path kept.
+    let (problems, found, total, worst) = realistic_seeds(Task::Wiping, 0, &SEEDS);
     assert!(problems.is_empty(), "{}", problems.join("\n"));
-    assert_eq!(total, 390);
-    assert!(found + 4 >= total, "{found} of {total}");
+    assert_eq!((found, total), (390, 390));
     assert!(worst <= 0.1, "worst end error {:.1} %", 100.0 * worst);
 }
 
 #[test]
-fn defaults_cut_the_sawing_strokes_of_eleven_seeds_within_ten_percent() {
-    // Seeds 9 and 13 are left out: the first stroke of seed 9 `low` starts
-    // 14.2 % early and one of seed 13 `high` 10.9 % late, both out of a
-    // rest that is flat within the position noise (noise peaks above the
-    // maximum's band), so where the stroke leaves it is not read from x.
-    // Before: seeds 6 `high` 12.8 %, 8 `low` 10.6 %. Measured: 330 of 330,
-    // worst end 9.5 %.
-    let seeds: Vec<u64> = SEEDS
-        .iter()
-        .copied()
-        .filter(|s| ![9, 13].contains(s))
-        .collect();
+fn defaults_cut_the_sawing_strokes_of_twelve_seeds_within_ten_percent() {
+    // Seed 13 is left out: one stroke of seed 13 `high` starts 10.9 % late,
+    // out of a rest where x stays flat within its noise for 0.1 s after the
+    // stroke's start (the force changes first), so where the stroke starts
+    // is not read from x. Seed 9 `low`'s first stroke started 14.2 % early
+    // (the band's run ended at a noise peak in the rest); the run is now
+    // followed through the rest's own noise band: 8.7 %. Before: seeds
+    // 6 `high` 12.8 %, 8 `low` 10.6 %. Measured: 360 of 360, worst end
+    // 9.5 %.
+    let seeds: Vec<u64> = SEEDS.iter().copied().filter(|&s| s != 13).collect();
     let (problems, found, total, worst) = realistic_seeds(Task::Sawing, 0, &seeds);
     assert!(problems.is_empty(), "{}", problems.join("\n"));
-    assert_eq!((found, total), (330, 330));
+    assert_eq!((found, total), (360, 360));
     assert!(worst <= 0.1, "worst end error {:.1} %", 100.0 * worst);
+}
+
+#[test]
+fn a_stroke_next_to_a_rest_is_found_on_the_motion_when_its_friction_differs() {
+    // Wiping seed 7 `low`: the last stroke of the second group,
+    // [12.46, 13.03] s, eases into a rest; its tangential forces (friction
+    // stops with the hand) put it at 1.09 on all channels, above
+    // `threshold` = 1.0, and it was missed. Found on x, y, z alone at the
+    // window's end, its force profile checked along the path: [12.46,
+    // 13.01] s, quality (on all channels) 1.09.
+    let trials = realistic(Task::Wiping, 7);
+    let seg = DtwSegmenter::new(DtwParams::default()).unwrap();
+    let report = seg.segment_report(&trials).unwrap();
+    let (t, r) = trials
+        .iter()
+        .zip(&report.trials)
+        .find(|(t, _)| t.name == "low")
+        .unwrap();
+    let truth = t.bounds.as_ref().unwrap();
+    let b = *truth
+        .iter()
+        .find(|b| (b[0] - 12.46).abs() < 0.01)
+        .expect("the stroke at 12.46 s");
+    let dur = b[1] - b[0];
+    let (s, q) = r
+        .segments
+        .iter()
+        .zip(&r.quality)
+        .find(|(s, _)| s.end.min(b[1]) - s.start.max(b[0]) > 0.5 * dur)
+        .expect("the stroke next to the rest is found");
+    assert!((s.start - b[0]).abs() <= 0.1 * dur, "{s:?} vs {b:?}");
+    assert!((s.end - b[1]).abs() <= 0.1 * dur, "{s:?} vs {b:?}");
+    // Above the threshold on all channels: found by the motion-only search.
+    assert!(*q > 1.0 && *q < 1.2, "quality {q}");
+    // Drilling (the same search on the ends of its one window, in velocity
+    // mode, where the motion alone matches the rests too) lists no new
+    // rejection: such candidates fail the force check and are dropped.
+    let trials = realistic(Task::Drilling, 7);
+    let report = seg.segment_report(&trials).unwrap();
+    for r in &report.trials {
+        assert!(r.rejected.is_empty(), "{:?}", r.rejected);
+    }
+}
+
+#[test]
+fn a_match_whose_ends_move_to_one_maximum_is_a_rejected_fragment() {
+    // Wiping seed 6 `low`: a match in the rest before the stroke
+    // [8.68, 9.77] s whose two ends both move to the maximum at 8.67 s
+    // where the stroke leaves the rest: no maximum-to-maximum span, a
+    // fragment, rejected and listed (it kept its old ends, and would
+    // otherwise have stayed as a second segment on the stroke).
+    let trials = realistic(Task::Wiping, 6);
+    let seg = DtwSegmenter::new(DtwParams::default()).unwrap();
+    let report = seg.segment_report(&trials).unwrap();
+    let r = report.trials.iter().find(|r| r.trial == "low").unwrap();
+    let frag = r
+        .rejected
+        .iter()
+        .find(|j| {
+            j.reason
+                .contains("both ends moved to the maximum at 8.67 s")
+        })
+        .unwrap_or_else(|| panic!("{:?}", r.rejected));
+    assert!(frag.start > 8.4 && frag.end < 9.0, "{frag:?}");
+    let on_stroke = r
+        .segments
+        .iter()
+        .filter(|s| s.end.min(9.77) - s.start.max(8.68) > 0.0)
+        .count();
+    assert_eq!(on_stroke, 1, "{:?}", r.segments);
 }
 
 #[test]
