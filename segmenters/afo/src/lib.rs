@@ -1040,6 +1040,79 @@ fn pulse_bounds(y: &[f64], a: f64, dt: f64, s: f64, e: f64, sign: f64) -> Option
     (end > start && d40 > u40).then_some((start, end))
 }
 
+/// Width of the band of [`rest_level`], as a fraction of the signal's range
+/// over the active windows.
+const REST_BAND: f64 = 0.05;
+
+/// The rest level of a pulse train `y` (push, hold, release, rest): the
+/// median of the samples in the densest band of width `w`. The band is
+/// found on a grid of `w/8` (at most [`REST_BINS`] bins over the range of
+/// `y`; `k` = 8 bins, fewer where the grid is capped): the first run of `k`
+/// bins that holds the most samples. O(n), no sort; a long `y` is read at
+/// every `⌈n / REST_SAMPLES⌉`-th sample ([`REST_SAMPLES`]).
+///
+/// Why the densest band: the rest is one level, the same from push to push
+/// (the force the tool rests with), while each hold has the level of its
+/// own push; so the rest's band holds more samples than any hold's even
+/// where holds and rests last alike, wherever the recording starts and ends
+/// (a push cut at either end adds less than one hold). The mean of the
+/// first and last 5 % of the recording, the earlier estimate, lies in the
+/// holds when the recording starts and ends mid-push (test
+/// `rest_level_is_the_rest_of_pushes_cut_mid_hold`). `y` with no finite
+/// value: 0; `w` not positive and finite or the range within `w`: the
+/// median of `y`.
+fn rest_level(y: &[f64], w: f64) -> f64 {
+    let stride = y.len().div_ceil(REST_SAMPLES).max(1);
+    let samples = || y.iter().step_by(stride).copied().filter(|v| v.is_finite());
+    let (lo, hi) = samples().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+        (l.min(v), h.max(v))
+    });
+    let median = |mut v: Vec<f64>| -> f64 {
+        if v.is_empty() {
+            return 0.0;
+        }
+        let m = v.len() / 2;
+        *v.select_nth_unstable_by(m, f64::total_cmp).1
+    };
+    if lo > hi {
+        return 0.0;
+    }
+    if !(w.is_finite() && w > 0.0 && hi - lo > w) {
+        return median(samples().collect());
+    }
+    let mut h = w / 8.0;
+    if (hi - lo) / h > REST_BINS as f64 {
+        h = (hi - lo) / REST_BINS as f64;
+    }
+    let k = ((w / h).floor() as usize).max(1);
+    let nb = ((hi - lo) / h).floor() as usize + 1;
+    let inv = 1.0 / h;
+    let bin = |v: f64| (((v - lo) * inv) as usize).min(nb - 1);
+    let mut counts = vec![0u32; nb];
+    for v in samples() {
+        counts[bin(v)] += 1;
+    }
+    let mut run: u64 = counts[..k.min(nb)].iter().map(|c| u64::from(*c)).sum();
+    let (mut best, mut at) = (run, 0);
+    for s in 1..nb.saturating_sub(k - 1) {
+        run = run + u64::from(counts[s + k - 1]) - u64::from(counts[s - 1]);
+        if run > best {
+            best = run;
+            at = s;
+        }
+    }
+    let band = at..at + k;
+    median(samples().filter(|v| band.contains(&bin(*v))).collect())
+}
+
+/// At most this many samples (every `⌈n / REST_SAMPLES⌉`-th) are read by
+/// [`rest_level`]: 82 s at 200 Hz in full, 10 minutes every 8th (25 Hz,
+/// still some 40 samples in every rest).
+const REST_SAMPLES: usize = 16_384;
+
+/// At most this many bins in [`rest_level`]'s grid.
+const REST_BINS: usize = 1 << 16;
+
 /// Samples this close to the extreme (fraction of the window's range) count
 /// as the feature for [`snap`].
 const SNAP_TOLERANCE: f64 = 0.002;
@@ -1466,8 +1539,33 @@ impl AfoSegmenter {
                 })
                 .collect()
         };
-        // Normalise with the statistics of the active part.
         let idx = |t: f64| (((t - a) * rate).round().max(0.0) as usize).min(n - 1);
+        // Pulses (a force chosen automatically): the rest is the level the
+        // signal dwells at most densely ([`rest_level`], whatever the
+        // recording starts and ends with); pulses rise from it or fall from
+        // it (`flip`). Pulses that fall are negated (exactly) so
+        // that the oscillator and the cuts see rising ones: a recording
+        // and its negative give the same cycles. Cycles are cut at the
+        // fundamental's minimum (on the rest's side).
+        let flip = if choice.pulses {
+            let (lo, hi) = windows
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), w| {
+                    y[idx(w[0])..=idx(w[1])]
+                        .iter()
+                        .fold((l, h), |(l, h), v| (l.min(*v), h.max(*v)))
+                });
+            let base = rest_level(&y, REST_BAND * (hi - lo));
+            base - lo > hi - base
+        } else {
+            false
+        };
+        let (mut y, mut mean) = (y, mean);
+        if flip {
+            y.iter_mut().for_each(|v| *v = -*v);
+            mean = -mean;
+        }
+        // Normalise with the statistics of the active part.
         let (mut s1, mut s2, mut cnt) = (0.0, 0.0, 0usize);
         for w in &windows {
             for v in &y[idx(w[0])..=idx(w[1])] {
@@ -1484,33 +1582,10 @@ impl AfoSegmenter {
             (mean, sd)
         };
         let u: Vec<f64> = y.iter().map(|v| (v - wm) / wsd).collect();
-        // Pulses (a force chosen automatically): the rest is the level the
-        // recording starts and ends at (the mean of its first and last 5 %);
-        // pulses rise from it (`sign` 1) or fall from it (−1). Cycles are
-        // cut at the fundamental's extreme on the rest's side.
-        let sign = if choice.pulses {
-            let k = (n / 20).max(1);
-            let base =
-                (y[..k].iter().sum::<f64>() + y[n - k..].iter().sum::<f64>()) / (2 * k) as f64;
-            let (lo, hi) = windows
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), w| {
-                    y[idx(w[0])..=idx(w[1])]
-                        .iter()
-                        .fold((l, h), |(l, h), v| (l.min(*v), h.max(*v)))
-                });
-            if base - lo <= hi - base {
-                1.0
-            } else {
-                -1.0
-            }
+        let delta = if choice.pulses {
+            StartAt::Minimum.delta()
         } else {
-            0.0
-        };
-        let delta = match (choice.pulses, sign > 0.0) {
-            (false, _) => p.start_at.delta(),
-            (true, true) => StartAt::Minimum.delta(),
-            (true, false) => StartAt::Maximum.delta(),
+            p.start_at.delta()
         };
         let mut kept = Vec::new();
         let mut rejected = Vec::new();
@@ -1603,7 +1678,7 @@ impl AfoSegmenter {
                     continue;
                 }
                 if choice.pulses {
-                    match pulse_bounds(&y, a, dt, c.start, c.end, sign) {
+                    match pulse_bounds(&y, a, dt, c.start, c.end, 1.0) {
                         Some((s, e)) => {
                             c.start = s;
                             c.end = e;
@@ -2059,6 +2134,52 @@ taskframe_core::inventory::submit! {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// [`rest_level`] of pushes whose holds (1.2 s, levels 40 N ± 4 %)
+    /// and ramps last longer than the rests between them (1.0 s at 2 N), cut
+    /// to start and end in a hold: the rest, 2 N (to the noise, ±0.1 N), also for
+    /// pushes to negative force; the mean of the first and last 5 % (the
+    /// earlier estimate) lies nearer the holds than the rest on the short
+    /// recording.
+    #[test]
+    fn rest_level_is_the_rest_of_pushes_cut_mid_hold() {
+        let dt = 0.01;
+        let ramp = |u: f64| 0.5 - 0.5 * (PI * u.clamp(0.0, 1.0)).cos();
+        let (push, hold, rel, rest) = (0.4, 1.2, 0.3, 1.0);
+        let cycle = push + hold + rel + rest;
+        let levels = [40.0, 41.6, 38.4, 40.8, 39.2, 41.2, 38.8, 40.4];
+        // From the middle of the first hold to the middle of the last; 70
+        // cycles (20 300 samples) are read at every second sample.
+        for cycles in [7.0, 70.0] {
+            let (t0, t1) = (push + 0.5 * hold, cycles * cycle + push + 0.5 * hold);
+            let y: Vec<f64> = (0..)
+                .map(|k| t0 + k as f64 * dt)
+                .take_while(|t| *t <= t1)
+                .enumerate()
+                .map(|(k, t)| {
+                    let c = (t / cycle).floor();
+                    let u = t - c * cycle;
+                    let f = ramp(u / push) - ramp((u - push - hold) / rel);
+                    let l = levels[c as usize % levels.len()];
+                    2.0 + (l - 2.0) * f + 0.2 * ((k * 7919 % 13) as f64 / 13.0 - 0.5)
+                })
+                .collect();
+            let range = 41.6 - 2.0;
+            for sign in [1.0, -1.0] {
+                let yy: Vec<f64> = y.iter().map(|v| sign * v).collect();
+                let r = rest_level(&yy, REST_BAND * range);
+                assert!((r - 2.0 * sign).abs() < 0.1, "{r}");
+                let k = yy.len() / 20;
+                let ends = (yy[..k].iter().sum::<f64>() + yy[yy.len() - k..].iter().sum::<f64>())
+                    / (2 * k) as f64;
+                if cycles < 10.0 {
+                    assert!((ends - 2.0 * sign).abs() > 0.5 * range, "{ends}");
+                }
+            }
+        }
+        assert_eq!(rest_level(&[], 1.0), 0.0);
+        assert_eq!(rest_level(&[3.0, 1.0, 2.0], f64::NAN), 2.0);
+    }
 
     /// A half-cosine pulse on a noisy rest: its onset and end from the
     /// 10 % and 40 % crossings, within 1 % of its duration.
