@@ -33,6 +33,43 @@ pub fn realistic_segmentation(task: Task, seed: u64) -> SimParams {
     }
 }
 
+/// The ten-minute speed scenario of `afo` (issue #14, "Speed"): one trial
+/// of 600 wiping strokes, motion at 100 Hz, no EMG, a 2.5 s rest after
+/// every fifth stroke and a ±30 % spread of the durations (772 s). Used by
+/// `segmenters/afo`'s `ten_minutes` bench and its `fingerprint` example.
+pub fn ten_minutes_wiping() -> SimParams {
+    SimParams {
+        trials: 1,
+        repetitions: 600,
+        emg: false,
+        timing: Some(TimingParams {
+            rest_s: 2.5,
+            rest_every: 5,
+            duration_spread: 0.3,
+        }),
+        ..SimParams::default()
+    }
+}
+
+/// The ten-minute speed scenario of `dtw` (issue #14, "Speed"): one trial
+/// of 170 drilling pushes (about 10 minutes), no EMG, durations spread
+/// ±30 % (drilling has its own rests between pushes). Used by
+/// `segmenters/dtw`'s `ten_minutes` bench and its `output_hash` and
+/// `ten_minutes_profile` examples.
+pub fn ten_minutes_drilling() -> SimParams {
+    SimParams {
+        task: Task::Drilling,
+        trials: 1,
+        repetitions: 170,
+        emg: false,
+        timing: Some(TimingParams {
+            duration_spread: 0.3,
+            ..TimingParams::default()
+        }),
+        ..SimParams::default()
+    }
+}
+
 /// Matches `segs` to `truth` (each segment to the repetition it overlaps
 /// most): the problems (a segment matching no repetition, two segments on
 /// one repetition, an end further than `tol` of the repetition's duration

@@ -81,19 +81,8 @@ fn segmenter(c: &mut Criterion) {
 /// spread ±30 %.
 fn ten_minutes(c: &mut Criterion) {
     use taskframe_core::plugin::Segmenter;
-    use taskframe_data_simulated::timing::TimingParams;
-    use taskframe_data_simulated::{simulate, SimParams};
-    let sim = SimParams {
-        trials: 1,
-        repetitions: 600,
-        emg: false,
-        timing: Some(TimingParams {
-            rest_s: 2.5,
-            rest_every: 5,
-            duration_spread: 0.3,
-        }),
-        ..SimParams::default()
-    };
+    use taskframe_data_simulated::simulate;
+    let sim = taskframe_data_simulated::scenarios::ten_minutes_wiping();
     let trials = simulate(&sim);
     let span = trials[0].common_span();
     eprintln!("afo ten_minutes: {:.0} s of motion", span.1 - span.0);

@@ -19,23 +19,12 @@ use taskframe_core::plugin::Segmenter;
 use taskframe_core::trial::Stream;
 use taskframe_core::{Recipe, Trial};
 use taskframe_data_simulated::scenarios::realistic_segmentation;
-use taskframe_data_simulated::timing::TimingParams;
 use taskframe_data_simulated::{simulate, SimParams, Task};
 use taskframe_plugins as _;
 use taskframe_segmenter_afo::{AfoParams, AfoSegmenter, StartAt};
 
 fn ten_minutes() -> Vec<Trial> {
-    simulate(&SimParams {
-        trials: 1,
-        repetitions: 600,
-        emg: false,
-        timing: Some(TimingParams {
-            rest_s: 2.5,
-            rest_every: 5,
-            duration_spread: 0.3,
-        }),
-        ..SimParams::default()
-    })
+    simulate(&taskframe_data_simulated::scenarios::ten_minutes_wiping())
 }
 
 fn bench_trial() -> Trial {

@@ -124,20 +124,9 @@ fn bench(c: &mut Criterion) {
 /// durations spread ±30 %).
 fn ten_minutes(c: &mut Criterion) {
     use taskframe_core::plugin::Segmenter;
-    use taskframe_data_simulated::timing::TimingParams;
-    use taskframe_data_simulated::{simulate, SimParams, Task};
+    use taskframe_data_simulated::simulate;
     use taskframe_segmenter_dtw::segmenter::{DtwParams, DtwSegmenter};
-    let sim = SimParams {
-        task: Task::Drilling,
-        trials: 1,
-        repetitions: 170,
-        emg: false,
-        timing: Some(TimingParams {
-            duration_spread: 0.3,
-            ..TimingParams::default()
-        }),
-        ..SimParams::default()
-    };
+    let sim = taskframe_data_simulated::scenarios::ten_minutes_drilling();
     let trials = simulate(&sim);
     let span = trials[0].common_span();
     eprintln!("dtw ten_minutes: {:.0} s of recording", span.1 - span.0);

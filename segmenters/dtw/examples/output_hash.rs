@@ -11,8 +11,7 @@
 //! to the same bits, so every bit of every number enters the hash.
 
 use taskframe_data_simulated::scenarios::realistic_segmentation;
-use taskframe_data_simulated::timing::TimingParams;
-use taskframe_data_simulated::{simulate, SimParams, Task};
+use taskframe_data_simulated::{simulate, Task};
 use taskframe_segmenter_dtw::segmenter::{DtwParams, DtwSegmenter};
 
 fn fnv(s: &str) -> u64 {
@@ -26,17 +25,7 @@ fn fnv(s: &str) -> u64 {
 
 fn main() {
     let seg = DtwSegmenter::new(DtwParams::default()).unwrap();
-    let ten = simulate(&SimParams {
-        task: Task::Drilling,
-        trials: 1,
-        repetitions: 170,
-        emg: false,
-        timing: Some(TimingParams {
-            duration_spread: 0.3,
-            ..TimingParams::default()
-        }),
-        ..SimParams::default()
-    });
+    let ten = simulate(&taskframe_data_simulated::scenarios::ten_minutes_drilling());
     let text = format!("{:?}", seg.find_report(&ten));
     println!("ten_minutes {:016x} ({} bytes)", fnv(&text), text.len());
     let mut all = fnv(&text);

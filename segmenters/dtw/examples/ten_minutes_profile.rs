@@ -3,22 +3,11 @@
 //! then `perf record target/release/examples/ten_minutes_profile`.
 
 use taskframe_core::plugin::Segmenter;
-use taskframe_data_simulated::timing::TimingParams;
-use taskframe_data_simulated::{simulate, SimParams, Task};
+use taskframe_data_simulated::simulate;
 use taskframe_segmenter_dtw::segmenter::{DtwParams, DtwSegmenter};
 
 fn main() {
-    let sim = SimParams {
-        task: Task::Drilling,
-        trials: 1,
-        repetitions: 170,
-        emg: false,
-        timing: Some(TimingParams {
-            duration_spread: 0.3,
-            ..TimingParams::default()
-        }),
-        ..SimParams::default()
-    };
+    let sim = taskframe_data_simulated::scenarios::ten_minutes_drilling();
     let trials = simulate(&sim);
     let s = DtwSegmenter::new(DtwParams::default()).unwrap();
     let t0 = std::time::Instant::now();
