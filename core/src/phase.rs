@@ -501,37 +501,53 @@ fn search_near(t: &[f64], q: f64, g: usize) -> usize {
 /// Linear interpolation of `(t, y)` at increasing query times `tq`, written
 /// into `out`. Queries outside `[t0, tn]` take the end value.
 pub fn interpolate_into(t: &[f64], y: &[f64], tq: &[f64], out: &mut [f64]) {
+    interpolate_at(t, y, tq.iter().copied(), out);
+}
+
+/// [`interpolate_into`] at queries given by an iterator (increasing), so
+/// that a regular clock `a + k·dt` need not be stored: the same values bit
+/// for bit. With `j` the last sample at or before a query `q`,
+/// `y_j + f (y_{j+1} − y_j)`, `f = (q − t_j)/(t_{j+1} − t_j)`; the end
+/// values outside `[t₀, t_last]`.
+pub fn interpolate_at(t: &[f64], y: &[f64], tq: impl IntoIterator<Item = f64>, out: &mut [f64]) {
     let n = t.len();
     if n == 0 {
         out.iter_mut().for_each(|o| *o = 0.0);
         return;
     }
+    let mut tq = tq.into_iter().peekable();
     // Start the cursor near the first query, then walk forward.
-    let mut k = tq.first().map_or(0, |&q| cursor(t, q));
+    let mut k = tq.peek().map_or(0, |&q| cursor(t, q));
     // Samples per second on average (for the guesses; any value is exact).
     let per_second = if n > 1 {
         (n - 1) as f64 / (t[n - 1] - t[0])
     } else {
         0.0
     };
-    for (q, o) in tq.iter().zip(out.iter_mut()) {
-        if *q <= t[0] {
+    for (q, o) in tq.zip(out.iter_mut()) {
+        if q <= t[0] {
             *o = y[0];
             continue;
         }
-        if *q >= t[n - 1] {
+        if q >= t[n - 1] {
             *o = y[n - 1];
             continue;
         }
-        if t[k] > *q {
-            k = cursor(t, *q);
+        if t[k] > q {
+            k = cursor(t, q);
         }
         // The last k with t[k] ≤ q (the same k as stepping one sample at
-        // a time): from where the clock's mean rate puts q, searched
-        // around that guess.
-        if k + 1 < n && t[k + 1] <= *q {
-            let ahead = ((*q - t[k + 1]) * per_second) as usize;
-            k = search_near(t, *q, (k + 1).saturating_add(ahead).min(n - 2));
+        // a time): a few steps first (queries about as dense as the
+        // samples, e.g. a regular clock), else from where the clock's mean
+        // rate puts q, searched around that guess.
+        let mut steps = 0;
+        while steps < 4 && k + 1 < n && t[k + 1] <= q {
+            k += 1;
+            steps += 1;
+        }
+        if k + 1 < n && t[k + 1] <= q {
+            let ahead = ((q - t[k + 1]) * per_second) as usize;
+            k = search_near(t, q, (k + 1).saturating_add(ahead).min(n - 2));
         }
         let (t0, t1) = (t[k], t[k + 1]);
         let f = (q - t0) / (t1 - t0);

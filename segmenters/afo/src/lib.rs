@@ -443,43 +443,13 @@ fn run_pass_m<I: Iterator<Item = f64>>(
 }
 
 /// `y(a + k dt)` for `k = 0..n`, linearly interpolated in the samples
-/// `(t, y)` (`t` strictly increasing, as a [`Trial`]'s clock is), and the
-/// sum of those values in `k` order. The values are those of core's
-/// `phase::interpolate_into` at the queries `a + k dt`, bit for bit (the
-/// end values outside `[t₀, t_last]`; else, with `j` the last sample at or
-/// before the query `q`, `y_j + f (y_{j+1} − y_j)`, `f = (q − t_j)/(t_{j+1}
-/// − t_j)`), and the sum is `Iterator::sum`'s (from −0 in `k` order); the
-/// queries increase, so `j` is found by walking forward instead of a
-/// search per query, and no clock of the queries is stored.
+/// `(t, y)` by core's [`phase::interpolate_at`](taskframe_core::phase::interpolate_at)
+/// (no clock of the queries stored), and the sum of those values in `k`
+/// order.
 fn resample(t: &[f64], y: &[f64], a: f64, dt: f64, n: usize) -> (Vec<f64>, f64) {
-    let mut out = Vec::with_capacity(n);
-    let mut total = -0.0;
-    let len = t.len().min(y.len());
-    if len == 0 {
-        out.resize(n, 0.0);
-        return (out, (0..n).fold(-0.0, |s: f64, _| s + 0.0));
-    }
-    let (first, last) = (t[0], t[len - 1]);
-    let mut j = 0;
-    for k in 0..n {
-        let q = a + k as f64 * dt;
-        let v = if q <= first {
-            y[0]
-        } else if q >= last {
-            y[len - 1]
-        } else {
-            // Here t[0] < q < t[len − 1]: the last j with t[j] ≤ q is below
-            // len − 1, and the queries increase, so j only moves forward.
-            while t[j + 1] <= q {
-                j += 1;
-            }
-            let (t0, t1) = (t[j], t[j + 1]);
-            let f = (q - t0) / (t1 - t0);
-            y[j] + f * (y[j + 1] - y[j])
-        };
-        total += v;
-        out.push(v);
-    }
+    let mut out = vec![0.0; n];
+    taskframe_core::phase::interpolate_at(t, y, (0..n).map(|k| a + k as f64 * dt), &mut out);
+    let total = out.iter().sum();
     (out, total)
 }
 
