@@ -968,8 +968,13 @@ pub fn read_bag_trial(dir: &Path, name: &str, opts: &ReadOptions) -> Result<Tria
 
     let start = bag.metadata_start_ns.or(scan.min_log_ns).unwrap_or(0);
     // In place (same size): no second allocation of the time columns.
-    let secs =
-        |ns: Vec<i64>| -> Vec<f64> { ns.into_iter().map(|t| (t - start) as f64 / 1e9).collect() };
+    // The difference in i128: exact, so the same value as in i64 where that
+    // does not overflow, and no overflow on a corrupt file's timestamps.
+    let secs = |ns: Vec<i64>| -> Vec<f64> {
+        ns.into_iter()
+            .map(|t| (i128::from(t) - i128::from(start)) as f64 / 1e9)
+            .collect()
+    };
 
     // The pose stream.
     let (pose_topic, pose) = match &pose_src {
