@@ -258,12 +258,24 @@ fn outage_missed_cycles_counted_once() {
     let before = c.counters().missed;
     let mut timeouts_seen = false;
     let mut missed_events = Vec::new();
-    for _ in 0..400 {
+    // Run until the outage has ended and 50 cycles after it, not for a fixed
+    // count: on a loaded machine the 300 cycles before the outage and its
+    // 100 can take more client cycles than planned (a fixed 400 failed in a
+    // clean-clone CI run with the end event not yet seen). Capped so that a
+    // client that never sees the outage still fails, not hangs.
+    let mut after_end = 0;
+    for _ in 0..5000 {
         c.cycle(&cmd, &mut s).unwrap();
         timeouts_seen |= s.flags.contains(StateFlags::HOLDING);
         while let Some(e) = c.poll_event() {
             if let RobotEventKind::MissedCycles { count } = e.kind {
                 missed_events.push(count);
+            }
+        }
+        if missed_events.len() >= 2 {
+            after_end += 1;
+            if after_end == 50 {
+                break;
             }
         }
     }
