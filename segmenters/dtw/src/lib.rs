@@ -17,6 +17,7 @@
 //! Conventions and the effect of alignment on σ: docs/segmentation-dtw.md.
 #![forbid(unsafe_code)]
 
+mod chain;
 pub mod discover;
 pub mod dtw;
 pub mod segmenter;

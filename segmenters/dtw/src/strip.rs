@@ -75,19 +75,8 @@ pub(crate) fn distance(level: Level, x: Series<'_>, y: Series<'_>, opts: &Option
         // diagonals per band, against m useful ones.
         let (x, y) = if x.len() <= y.len() { (x, y) } else { (y, x) };
         let simd = applies(level, x, y, opts)?;
-        let plan = Plan::new(x.len(), y.len());
-        let d = pulp::Simd::vectorize(
-            simd,
-            Op::<false> {
-                simd,
-                plan: &plan,
-                x: x.data(),
-                y: y.data(),
-                abs: opts.cost == Cost::Absolute,
-                dirs: &mut [],
-            },
-        );
-        Some(finish(d, opts))
+        // The strips chained lane by lane (src/chain.rs): no ramp per band.
+        Some(crate::chain::distance(simd, x, y, opts))
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
