@@ -46,8 +46,10 @@
 //! benchmarks). The distance and the path of one channel without band
 //! run on AVX2 by strided strips (`src/strip.rs`: four strips of a band in
 //! the four lanes, four anti-diagonals per sweep, no shuffle in the inner
-//! loop; the path stores 2 bits per cell), with the same operations per
-//! cell and the same tie-break, so the results are the same bits.
+//! loop; the path stores 2 bits per cell; the distance chains each lane's
+//! strips back to back, `src/chain.rs`, so the lanes' lag is paid once),
+//! with the same operations per cell and the same tie-break, so the
+//! results are the same bits.
 
 use crate::simd::{dispatch, Level};
 
