@@ -1,5 +1,8 @@
 //! The unbanded univariate DTW distance and warping path on AVX2, by
 //! strided strips (issue 21): no lane shuffle in the inner loop.
+//! The distance alone is computed by [`crate::chain`] (the same strips
+//! chained lane by lane, no ramp per band); this module's kernel always
+//! stores the predecessor codes, for the path.
 //!
 //! # Layout
 //! The rows are cut into bands of `4·S` rows (`S` ≤ 32); lane `l` of a
@@ -101,7 +104,7 @@ pub(crate) fn path(
         let mut dirs = vec![0u8; plan.dir_bytes()];
         let d = pulp::Simd::vectorize(
             simd,
-            Op::<true> {
+            Op {
                 simd,
                 plan: &plan,
                 x: x.data(),
@@ -249,10 +252,10 @@ use std::arch::x86_64::__m256d;
 #[cfg(target_arch = "x86_64")]
 type Vf = [f64; W];
 
-/// The kernel as an operation run with AVX2 enabled; `PATH`: store the
+/// The kernel as an operation run with AVX2 enabled; it stores the
 /// predecessor codes in `dirs`.
 #[cfg(target_arch = "x86_64")]
-struct Op<'a, const PATH: bool> {
+struct Op<'a> {
     simd: V3,
     plan: &'a Plan,
     x: &'a [f64],
@@ -262,14 +265,14 @@ struct Op<'a, const PATH: bool> {
 }
 
 #[cfg(target_arch = "x86_64")]
-impl<const PATH: bool> pulp::WithSimd for Op<'_, PATH> {
+impl pulp::WithSimd for Op<'_> {
     type Output = f64;
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _: S) -> f64 {
         if self.abs {
-            run::<true, PATH>(self.simd, self.plan, self.x, self.y, self.dirs)
+            run::<true>(self.simd, self.plan, self.x, self.y, self.dirs)
         } else {
-            run::<false, PATH>(self.simd, self.plan, self.x, self.y, self.dirs)
+            run::<false>(self.simd, self.plan, self.x, self.y, self.dirs)
         }
     }
 }
@@ -307,7 +310,7 @@ fn shift_in(s: V3, p: f64, v: __m256d) -> __m256d {
     s.avx._mm256_shuffle_pd::<0b0101>(t, v)
 }
 
-/// `D(n − 1, m − 1)` (no root); with `PATH`, the predecessor codes in
+/// `D(n − 1, m − 1)` (no root), and the predecessor codes in
 /// `dirs` (layout: [`Plan::backtrack`]).
 ///
 /// The row counter `r` of the inner loop is kept by hand: with
@@ -317,13 +320,7 @@ fn shift_in(s: V3, p: f64, v: __m256d) -> __m256d {
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 #[allow(clippy::explicit_counter_loop)]
-fn run<const ABS: bool, const PATH: bool>(
-    s: V3,
-    plan: &Plan,
-    x: &[f64],
-    y: &[f64],
-    dirs: &mut [u8],
-) -> f64 {
+fn run<const ABS: bool>(s: V3, plan: &Plan, x: &[f64], y: &[f64], dirs: &mut [u8]) -> f64 {
     let inf = f64::INFINITY;
     let infv = s.avx._mm256_set1_pd(inf);
     let (n, m, sh, lag) = (plan.n, plan.m, plan.s, plan.l);
@@ -391,13 +388,11 @@ fn run<const ABS: bool, const PATH: bool>(
             // Codes of diagonal kk + t at row r: dk[t][r] (one slice per
             // diagonal, so that the four byte stores are not combined).
             let mut dk: [&mut [u8]; T] = Default::default();
-            if PATH {
-                for (d, c) in dk
-                    .iter_mut()
-                    .zip(dirs[dir_off..dir_off + sh * T].chunks_exact_mut(sh))
-                {
-                    *d = c;
-                }
+            for (d, c) in dk
+                .iter_mut()
+                .zip(dirs[dir_off..dir_off + sh * T].chunks_exact_mut(sh))
+            {
+                *d = c;
             }
             let mut r = 0;
             for (((xr, p1r), p2r), yr) in xb
@@ -421,22 +416,17 @@ fn run<const ABS: bool, const PATH: bool>(
                         _ => (prev[t - 2], prev[t - 1], v[t - 1]),
                     };
                     let ct = cost::<ABS>(s, xv, yv[t]);
-                    if PATH {
-                        let up = s.avx._mm256_cmp_pd::<17>(bb, a); // _CMP_LT_OQ
-                        let bab = s.avx._mm256_min_pd(bb, a);
-                        let left = s.avx._mm256_cmp_pd::<17>(c, bab);
-                        v[t] = s.avx._mm256_add_pd(ct, s.avx._mm256_min_pd(c, bab));
-                        // Bit 2l: up, bit 2l + 1: left, of lane l.
-                        let both = s.avx._mm256_blend_ps::<0b1010_1010>(
-                            s.avx._mm256_castpd_ps(up),
-                            s.avx._mm256_castpd_ps(left),
-                        );
-                        if let Some(d) = dk[t].get_mut(r) {
-                            *d = s.avx._mm256_movemask_ps(both) as u8;
-                        }
-                    } else {
-                        let best = s.avx._mm256_min_pd(s.avx._mm256_min_pd(a, bb), c);
-                        v[t] = s.avx._mm256_add_pd(ct, best);
+                    let up = s.avx._mm256_cmp_pd::<17>(bb, a); // _CMP_LT_OQ
+                    let bab = s.avx._mm256_min_pd(bb, a);
+                    let left = s.avx._mm256_cmp_pd::<17>(c, bab);
+                    v[t] = s.avx._mm256_add_pd(ct, s.avx._mm256_min_pd(c, bab));
+                    // Bit 2l: up, bit 2l + 1: left, of lane l.
+                    let both = s.avx._mm256_blend_ps::<0b1010_1010>(
+                        s.avx._mm256_castpd_ps(up),
+                        s.avx._mm256_castpd_ps(left),
+                    );
+                    if let Some(d) = dk[t].get_mut(r) {
+                        *d = s.avx._mm256_movemask_ps(both) as u8;
                     }
                 }
                 store(p2r, v[T - 2]);
@@ -446,9 +436,7 @@ fn run<const ABS: bool, const PATH: bool>(
                 prev = v;
                 r += 1;
             }
-            if PATH {
-                dir_off += sh * T;
-            }
+            dir_off += sh * T;
             // Row S − 1 of this sweep's diagonals: h, and lane 3 into the
             // next band's row above.
             for (t, pv) in prev.iter().enumerate() {
