@@ -115,6 +115,25 @@ pub fn fast_period(v: &[f64], rate: f64, min_s: f64, max_s: f64) -> Option<Perio
     taskframe_core::segmentation::period_with(v, rate, min_s, max_s, dot)
 }
 
+/// The period of a channel's level (its bin means less their mean, by
+/// [`fast_period`]), the fallback when no channel's velocity repeats.
+/// Push-hold-release repetitions whose phases spread by ±30 % have a
+/// velocity whose autocorrelation is spread thin (sharp force edges at
+/// jittered times: simulated drilling seeds 14 and 15 `low`, the strongest
+/// velocity peak 0.26–0.31 on `fx`, after a shoulder at 0.15–0.19 that the
+/// first-peak rule takes, below [`taskframe_core::segmentation::MIN_STRENGTH`]),
+/// while the force level, a pulse per push, repeats clearly (0.63 at
+/// 3.4 s on seed 14 `low`). A position that drifts (a drill advancing)
+/// never crosses its mean once per period and has no period here.
+pub fn level_period(k: &Coarse) -> Option<Periodicity> {
+    if k.bins.is_empty() {
+        return None;
+    }
+    let mean = k.bins.iter().sum::<f64>() / k.bins.len() as f64;
+    let level: Vec<f64> = k.bins.iter().map(|b| b - mean).collect();
+    fast_period(&level, k.rate, PERIOD_RANGE.0, PERIOD_RANGE.1)
+}
+
 /// Every channel's coarse signal and period over one trial, computed once
 /// and shared by discovery and the active windows (each costs a pass over
 /// the channel's samples and an autocorrelation).
@@ -132,13 +151,21 @@ impl Analysis {
     /// The coarse velocity and period of each of `channels` in `t`.
     pub fn new(t: &Trial, channels: &[String]) -> Self {
         let coarse: Vec<Option<Coarse>> = channels.iter().map(|c| coarse_of(t, c)).collect();
-        let periods = coarse
+        let mut periods: Vec<Option<Periodicity>> = coarse
             .iter()
             .map(|k| {
                 k.as_ref()
                     .and_then(|k| fast_period(&k.velocity, k.rate, PERIOD_RANGE.0, PERIOD_RANGE.1))
             })
             .collect();
+        if periods.iter().all(Option::is_none) {
+            // No velocity repeats: the periods of the levels instead
+            // ([`level_period`]).
+            periods = coarse
+                .iter()
+                .map(|k| k.as_ref().and_then(level_period))
+                .collect();
+        }
         Analysis {
             names: channels.to_vec(),
             coarse,
@@ -459,7 +486,10 @@ pub fn discover_with(t: &Trial, an: &Analysis, channels: &[String]) -> Result<Di
     // of the period (a drill backing off or resting between pushes; not
     // the short force dips at a wiping stroke's turning points). The
     // template is one repetition between two of them.
-    if let Some((r0, r1)) = low.as_deref().and_then(|l| contact_pair(l, pl)) {
+    if let Some((r0, r1)) = low
+        .as_deref()
+        .and_then(|l| contact_pair(l, pl, (w[1] - w[0]) as f64))
+    {
         return Ok(Discovery {
             template: [k.t0 + r0[1] as f64 / k.rate, k.t0 + r1[0] as f64 / k.rate],
             period: per,
@@ -526,12 +556,19 @@ pub fn discover_with(t: &Trial, an: &Analysis, channels: &[String]) -> Result<Di
 /// repetitions of period `pl` (coarse samples): at least three runs of at
 /// least `0.2 pl` whose consecutive midpoints are `0.6–1.4 pl` apart for
 /// at least 70 % of the pairs, the median repetition between them at least
-/// `0.3 pl` long. Returns the two consecutive runs between
+/// `0.3 pl` long, and the regular pairs at least half as many as the
+/// periods in the window (`wlen` coarse samples long): contact rests come
+/// between most repetitions, all through the window. Wiping seed 15 `low`
+/// pressed less over three strokes of a group of five (three low-force
+/// runs, two regular pairs, in a window of 6.2 periods): not contact
+/// rests, but that group's continuous strokes (before, the template was
+/// the stretch between two such runs, and the whole trial one segment).
+/// Returns the two consecutive runs between
 /// which the repetition is nearest the median one's duration, preferring
 /// pairs that do not start at
 /// the first run or end at the last (those border the approach and the
 /// retreat).
-fn contact_pair(low: &[[usize; 2]], pl: f64) -> Option<([usize; 2], [usize; 2])> {
+fn contact_pair(low: &[[usize; 2]], pl: f64, wlen: f64) -> Option<([usize; 2], [usize; 2])> {
     let runs: Vec<[usize; 2]> = low
         .iter()
         .copied()
@@ -546,7 +583,7 @@ fn contact_pair(low: &[[usize; 2]], pl: f64) -> Option<([usize; 2], [usize; 2])>
         .iter()
         .filter(|&&d| (0.6 * pl..=1.4 * pl).contains(&d))
         .count();
-    if (regular as f64) < 0.7 * spacing.len() as f64 {
+    if (regular as f64) < 0.7 * spacing.len() as f64 || (regular as f64) < 0.5 * wlen / pl {
         return None;
     }
     // The repetition between runs j and j + 1, and the median of them.
@@ -637,15 +674,37 @@ pub fn snap_to_contact(
         let sd = 1.4826 * dev[dev.len() / 2];
         (r + (0.05 * (hi - r)).max(4.0 * sd)).min(cut)
     };
-    for s in segs.iter_mut() {
+    let is_rise =
+        |i: usize| f[i] > cut && f[i - 1] <= cut && f[i - min_rest..i].iter().all(|&x| x <= cut);
+    let is_fall = |i: usize| {
+        f[i] > cut && f[i + 1] <= cut && f[i + 1..=i + min_rest].iter().all(|&x| x <= cut)
+    };
+    for j in 0..segs.len() {
+        // An end in contact (above `cut`) with no rise or fall within
+        // reach lies inside a hold longer than the radius: it is walked
+        // to the rise before it (after the previous segment's end) or the
+        // fall after it (before the next segment's start), since a
+        // repetition between contact rests starts and ends at one.
+        let prev_end = if j > 0 { at(segs[j - 1][1]) } else { 0 };
+        let next_start = segs.get(j + 1).map_or(n - 1, |x| at(x[0]));
+        let s = &mut segs[j];
         let dur = (s[1] - s[0]).max(min_dur);
         let (r0, r1) = (at(s[0] - 0.5 * dur), at(s[0] + 0.5 * dur));
         // Rises through `cut` after a rest, the one nearest the start.
         let k0 = at(s[0]);
         let rise = (r0.max(min_rest)..=r1.min(n - 1))
-            .filter(|&i| f[i] > cut && f[i - 1] <= cut)
-            .filter(|&i| f[i - min_rest..i].iter().all(|&x| x <= cut))
-            .min_by_key(|&i| i.abs_diff(k0));
+            .filter(|&i| is_rise(i))
+            .min_by_key(|&i| i.abs_diff(k0))
+            .or_else(|| {
+                (f[k0] > cut)
+                    .then(|| {
+                        (prev_end.max(min_rest)..=k0)
+                            .rev()
+                            .find(|&i| f[i] <= cut || is_rise(i))
+                            .filter(|&i| is_rise(i))
+                    })
+                    .flatten()
+            });
         if let Some(i) = rise {
             let th = theta(i - min_rest, i);
             let mut j = i - 1;
@@ -656,10 +715,19 @@ pub fn snap_to_contact(
         }
         let (r0, r1) = (at(s[1] - 0.5 * dur), at(s[1] + 0.5 * dur));
         let k1 = at(s[1]);
-        let fall = (r0..=r1.min(n.saturating_sub(min_rest + 1)))
-            .filter(|&i| f[i] > cut && f[i + 1] <= cut)
-            .filter(|&i| f[i + 1..=i + min_rest].iter().all(|&x| x <= cut))
-            .min_by_key(|&i| i.abs_diff(k1));
+        let last = n.saturating_sub(min_rest + 1);
+        let fall = (r0..=r1.min(last))
+            .filter(|&i| is_fall(i))
+            .min_by_key(|&i| i.abs_diff(k1))
+            .or_else(|| {
+                (f[k1] > cut)
+                    .then(|| {
+                        (k1..=next_start.min(last))
+                            .find(|&i| f[i + 1] <= cut)
+                            .filter(|&i| is_fall(i))
+                    })
+                    .flatten()
+            });
         if let Some(i) = fall {
             let th = theta(i + 1, i + 1 + min_rest);
             let mut j = i + 1;
