@@ -19,6 +19,7 @@
 
 pub mod discover;
 pub mod dtw;
+pub mod rest_ends;
 pub mod segmenter;
 pub mod simd;
 pub mod spring;

@@ -1112,6 +1112,22 @@ impl DtwSegmenter {
                         }
                         keep
                     });
+                    // Starts out of a rest where the force leaves the
+                    // rest's level, when it leaves before the motion.
+                    let fcols: Vec<usize> = (0..d0)
+                        .filter(|&c| FORCE.contains(&channels[c].as_str()))
+                        .collect();
+                    let old: Vec<(f64, f64)> = segs
+                        .iter()
+                        .map(|f| (f.segment.start, f.segment.end))
+                        .collect();
+                    let mut ends: Vec<[f64; 2]> = old.iter().map(|&(a, b)| [a, b]).collect();
+                    if crate::rest_ends::starts_at_force(&mut ends, clock, &raws[k], d0, &fcols) {
+                        for (f, e) in segs.iter_mut().zip(&ends) {
+                            f.segment.start = e[0];
+                        }
+                        remap_warps(&mut segs, old);
+                    }
                 }
             }
             if let Some(dsc) = discovered.as_ref().filter(|d| d.contact) {
