@@ -113,6 +113,78 @@ pub fn starts_at_force(
     moved
 }
 
+/// Moves the end of each segment (`[start, end]`, s, in time order) that
+/// goes into a rest (the next segment starts at least a fifth of its
+/// duration later) to where the last of the motion channels that move
+/// into that end stops, when that is later, within 20 % of the duration.
+/// The end found at the feature channel's maximum is where that channel
+/// stops; a curved stroke's other channels can still be moving there (a
+/// wiping circle closes at x's maximum while y still rises, for about a
+/// tenth of the stroke: wiping seed 24 `low`, x stops at 7.00 s, y at
+/// 7.12 s, 18 % of the match's 0.74 s later, the stroke ends at 7.08 s). A channel counts when the stroke
+/// moves it well beyond its noise (its range over the segment at least
+/// 50 σ, σ from the median absolute first difference in the rest after,
+/// from 25 % to 55 % of the duration past the end),
+/// it moves into the end (by more than 3 σ over the last 5 % of the
+/// duration) and on past the end by more than 6 σ (the largest of a
+/// noise-flat channel's few samples lies about 3.5 σ above the first), and
+/// it stops inside the 20 % (its extreme in that stretch before the
+/// stretch's end; a drift that goes on is no stop). `t`, `cols`:
+/// the motion clock and the motion channels. Returns whether any end
+/// moved.
+pub fn ends_at_motion_stop(segs: &mut [[f64; 2]], t: &[f64], cols: &[&[f64]]) -> bool {
+    let n = cols.iter().map(|c| c.len()).fold(t.len(), usize::min);
+    if cols.is_empty() || n < 16 {
+        return false;
+    }
+    let at = |v: f64| t[..n].partition_point(|&x| x < v).min(n - 1);
+    let mut moved = false;
+    for i in 0..segs.len().saturating_sub(1) {
+        let [a, b] = segs[i];
+        let dur = b - a;
+        let next = segs[i + 1][0];
+        if dur <= 0.0 || next - b < 0.2 * dur {
+            continue;
+        }
+        let (ka, kb, kl) = (at(a), at(b), at((b + 0.2 * dur).min(next)));
+        let (r0, r1) = (at(b + 0.25 * dur), at((b + 0.55 * dur).min(next)));
+        let back = at(b - 0.05 * dur);
+        if kl <= kb + 1 || r1 < r0 + 8 || back >= kb || ka >= kb {
+            continue;
+        }
+        let mut stop: Option<usize> = None;
+        for y in cols {
+            let mut dif: Vec<f64> = (r0 + 1..r1).map(|j| (y[j] - y[j - 1]).abs()).collect();
+            let mid = dif.len() / 2;
+            let sigma = *dif.select_nth_unstable_by(mid, f64::total_cmp).1
+                / (0.6745 * std::f64::consts::SQRT_2);
+            let (lo, hi) = y[ka..=kb]
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+                    (l.min(*v), h.max(*v))
+                });
+            let step = y[kb] - y[back];
+            if hi - lo < 50.0 * sigma || step.abs() <= 3.0 * sigma {
+                continue;
+            }
+            let sgn = step.signum();
+            let top = (kb..=kl)
+                .max_by(|&p, &q| (sgn * y[p]).total_cmp(&(sgn * y[q])))
+                .unwrap_or(kb);
+            // A stop after a move beyond the noise (a channel flat within
+            // its noise at the end has its extreme anywhere).
+            if top < kl && sgn * (y[top] - y[kb]) > 6.0 * sigma {
+                stop = Some(stop.map_or(top, |s| s.max(top)));
+            }
+        }
+        if let Some(j) = stop.filter(|&j| j > kb) {
+            segs[i][1] = t[j];
+            moved = true;
+        }
+    }
+    moved
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

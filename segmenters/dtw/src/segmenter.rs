@@ -1122,9 +1122,18 @@ impl DtwSegmenter {
                         .map(|f| (f.segment.start, f.segment.end))
                         .collect();
                     let mut ends: Vec<[f64; 2]> = old.iter().map(|&(a, b)| [a, b]).collect();
-                    if crate::rest_ends::starts_at_force(&mut ends, clock, &raws[k], d0, &fcols) {
+                    // Ends into a rest where the last moving channel stops.
+                    let mcols: Vec<&[f64]> = channels
+                        .iter()
+                        .filter_map(|c| trial.motion.column(c))
+                        .collect();
+                    let a =
+                        crate::rest_ends::starts_at_force(&mut ends, clock, &raws[k], d0, &fcols);
+                    let b =
+                        crate::rest_ends::ends_at_motion_stop(&mut ends, &trial.motion.t, &mcols);
+                    if a || b {
                         for (f, e) in segs.iter_mut().zip(&ends) {
-                            f.segment.start = e[0];
+                            (f.segment.start, f.segment.end) = (e[0], e[1]);
                         }
                         remap_warps(&mut segs, old);
                     }
