@@ -1,5 +1,6 @@
-//! Starts out of a rest read from the force channels (issue #14,
-//! docs/segmentation-dtw.md "Ends at the feature").
+//! Starts out of a rest read from the force channels, ends into a rest
+//! where the motion stops (issue #14, docs/segmentation-dtw.md "Starts out
+//! of a rest at the force, ends into a rest where the motion stops").
 //!
 //! Out of a rest the hand pushes before the tool moves: static friction
 //! (a saw in its kerf, a cloth on the surface) holds the tool while the
@@ -22,14 +23,20 @@
 //! departure). When the force is not at the rest's level at the start,
 //! the start walks back to the last sample that is; it never moves into
 //! the measuring stretch (at most a fifth of the duration) and only moves
-//! earlier. Ends into a rest are left to the motion: after a stroke the
-//! tangential force relaxes over a quarter of a second or more (wiping
-//! seed 24 `low`), so the force's return to the rest's level is late.
+//! earlier, or later within 15 % of the duration when the force is still
+//! at the rest's level there (a start on the position's drift in the
+//! rest, before the push).
+//!
+//! Ends into a rest are read from the motion ([`ends_at_motion_stop`]):
+//! after a stroke the tangential force relaxes over a quarter of a second
+//! or more (wiping seed 24 `low`), so the force's return to the rest's
+//! level is late; the end goes to where the last moving channel stops.
 
 /// Moves the start of each segment (`[start, end]`, s, in time order)
 /// that comes out of a rest (the first one, or one that starts at least a
 /// fifth of its duration after the previous one ends) to where the force
-/// leaves the rest's level, when that is before it (module docs). `clock`:
+/// leaves the rest's level, when that is before it or within 15 % of the
+/// duration after it (module docs). `clock`:
 /// the sample times of `raw` (row-major, `d0` channels per row);
 /// `fcols`: the force columns of `raw`. Returns whether any start moved.
 pub fn starts_at_force(

@@ -208,10 +208,13 @@ fn defaults_cut_the_wiping_strokes_of_thirteen_seeds_within_ten_percent() {
     // template from the continuous strokes, above `threshold` = 1.0; the
     // window's uncovered ends are now searched again on x, y, z alone
     // (0.06), the force check along the path kept.
+    // Since the ends into a rest go to where the last moving channel
+    // stops (y still moves after x's maximum on a wiping circle), the
+    // worst end is 8.1 %.
     let (problems, found, total, worst) = realistic_seeds(Task::Wiping, 0, &SEEDS);
     assert!(problems.is_empty(), "{}", problems.join("\n"));
     assert_eq!((found, total), (390, 390));
-    assert!(worst <= 0.1, "worst end error {:.1} %", 100.0 * worst);
+    assert!(worst <= 0.09, "worst end error {:.1} %", 100.0 * worst);
 }
 
 #[test]
@@ -389,4 +392,41 @@ fn a_match_found_again_between_two_others_does_not_overlap_them() {
         spans(&segs[0]),
         truth.iter().map(|p| [p[0], p[3]]).collect::<Vec<_>>()
     );
+}
+
+#[test]
+fn sawing_seed_thirteen_starts_where_the_force_leaves_the_rest() {
+    // Seed 13 `high`: the stroke [10.44, 11.51] s started 10.9 % late
+    // (10.56 s): x stays flat within its noise until about 10.54 s while
+    // fx falls from 10.46 s (the hand pushes before the saw moves in the
+    // kerf). The start out of a rest now goes to where the force leaves
+    // that rest's level, measured in the rest. Measured: 30 of 30, worst
+    // end 7.2 % (that stroke now [10.51, 11.51] s, 6 %).
+    let (problems, found, total, worst) = realistic_seeds(Task::Sawing, 0, &[13]);
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+    assert_eq!((found, total), (30, 30));
+    assert!(worst <= 0.1, "worst end error {:.1} %", 100.0 * worst);
+}
+
+#[test]
+fn defaults_hold_on_the_seeds_that_failed_beyond_thirteen() {
+    // Seeds 14-25 were not used to build the rules before; these failed
+    // there. Wiping 15 (`low` and `high`): one segment over the whole
+    // trial, the template discovered as a "contact rest" repetition
+    // between three low-force runs of one group (contact rests must now
+    // recur through the window). Wiping 20 `low`, 22 `low`/`high`, 24
+    // `low`: a start out of a rest or an end into one 10.1-11.2 % off
+    // (now the force's departure and the last channel's stop). Drilling
+    // 14 and 15: no period in any velocity (the error), now the force
+    // level's period; drilling 16 `high`: an end inside a 1.7 s hold,
+    // 49.8 % off, now walked to the release. Measured: wiping 120 of 120
+    // (worst 5.3 %), drilling 90 of 90 (worst 5.3 %).
+    let (problems, found, total, worst) = realistic_seeds(Task::Wiping, 0, &[15, 20, 22, 24]);
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+    assert_eq!((found, total), (120, 120));
+    assert!(worst <= 0.06, "worst end error {:.1} %", 100.0 * worst);
+    let (problems, found, total, worst) = realistic_seeds(Task::Drilling, 0, &[14, 15, 16]);
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+    assert_eq!((found, total), (90, 90));
+    assert!(worst <= 0.06, "worst end error {:.1} %", 100.0 * worst);
 }
