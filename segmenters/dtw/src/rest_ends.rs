@@ -219,20 +219,25 @@ mod tests {
         // 1.05 N; R = 36 N over the segment): the force leaves 2.0 ± 1.8 N
         // at about 2.045 s, and the start goes to the last sample at the
         // rest's level, 2.04 s, 4 % of the stroke from the push.
+        // The stroke before it ends at 1.0 s (the first segment's own
+        // start is not moved: the stretch before it follows the approach).
         let (clock, raw) = trial(2.0);
-        let mut segs = [[2.10, 3.00]];
+        let mut segs = [[0.2, 1.0], [2.10, 3.00]];
         assert!(starts_at_force(&mut segs, &clock, &raw, 1, &[0]));
-        assert!((segs[0][0] - 2.04).abs() < 0.015, "{segs:?}");
-        assert_eq!(segs[0][1], 3.00);
+        assert!((segs[1][0] - 2.04).abs() < 0.015, "{segs:?}");
+        assert_eq!((segs[0], segs[1][1]), ([0.2, 1.0], 3.00));
+        // The same stroke as the first segment: left alone.
+        let mut first = [[2.10, 3.00]];
+        assert!(!starts_at_force(&mut first, &clock, &raw, 1, &[0]));
     }
 
     #[test]
     fn a_start_before_the_push_or_between_strokes_stays() {
         // The force still at the rest's level at the start: no move.
         let (clock, raw) = trial(2.2);
-        let mut segs = [[2.10, 3.00]];
+        let mut segs = [[0.2, 1.0], [2.10, 3.00]];
         assert!(!starts_at_force(&mut segs, &clock, &raw, 1, &[0]));
-        assert_eq!(segs[0][0], 2.10);
+        assert_eq!(segs[1][0], 2.10);
         // Back to back with the previous segment (no rest): no move.
         let (clock, raw) = trial(2.0);
         let mut segs = [[1.0, 2.08], [2.10, 3.00]];
