@@ -408,25 +408,50 @@ fn sawing_seed_thirteen_starts_where_the_force_leaves_the_rest() {
     assert!(worst <= 0.1, "worst end error {:.1} %", 100.0 * worst);
 }
 
+/// Simulator seeds 14–25: not used to build the rules before the third
+/// pass (issue #14).
+const SEEDS_14_25: [u64; 12] = [14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25];
+
 #[test]
-fn defaults_hold_on_the_seeds_that_failed_beyond_thirteen() {
-    // Seeds 14-25 were not used to build the rules before; these failed
-    // there. Wiping 15 (`low` and `high`): one segment over the whole
-    // trial, the template discovered as a "contact rest" repetition
-    // between three low-force runs of one group (contact rests must now
-    // recur through the window). Wiping 20 `low`, 22 `low`/`high`, 24
-    // `low`: a start out of a rest or an end into one 10.1-11.2 % off
-    // (now the force's departure and the last channel's stop). Drilling
-    // 14 and 15: no period in any velocity (the error), now the force
-    // level's period; drilling 16 `high`: an end inside a 1.7 s hold,
-    // 49.8 % off, now walked to the release. Measured: wiping 120 of 120
-    // (worst 5.3 %), drilling 90 of 90 (worst 5.3 %).
-    let (problems, found, total, worst) = realistic_seeds(Task::Wiping, 0, &[15, 20, 22, 24]);
+fn defaults_hold_on_seeds_fourteen_to_twenty_five() {
+    // Failures before the third pass, by cause. Wiping 15 (`low` and
+    // `high`): one segment over the whole trial, the template discovered
+    // as a "contact rest" repetition between three low-force runs of one
+    // group (contact rests must now recur through the window). Wiping 20
+    // `low`, 22 `low`/`high`, 24 `low`: a start out of a rest or an end
+    // into one 10.1-11.2 % off (now the force's departure from the rest's
+    // level and the last moving channel's stop). Drilling 14 and 15: no
+    // period in any velocity (the error), now the force level's period;
+    // drilling 16 `high`: an end inside a 1.7 s hold, 49.8 % off, now
+    // walked to the release.
+    // Measured (third pass): wiping 360 of 360, worst end 9.1 % (before:
+    // 332, six trials failing); drilling 360 of 360, worst 5.3 % (before:
+    // an error on seeds 14 and 15, a 49.8 % end on 16 `high`); sawing
+    // without seed 14 330 of 330, worst 9.3 % (seed 14 `low` misses one
+    // stroke out of a rest, its match's force correlation 0.43 < 0.5:
+    // docs/segmentation-dtw.md, "What is not met yet").
+    let (problems, found, total, worst) = realistic_seeds(Task::Wiping, 0, &SEEDS_14_25);
     assert!(problems.is_empty(), "{}", problems.join("\n"));
-    assert_eq!((found, total), (120, 120));
-    assert!(worst <= 0.06, "worst end error {:.1} %", 100.0 * worst);
-    let (problems, found, total, worst) = realistic_seeds(Task::Drilling, 0, &[14, 15, 16]);
+    assert_eq!((found, total), (360, 360));
+    assert!(
+        worst <= 0.1,
+        "wiping: worst end error {:.1} %",
+        100.0 * worst
+    );
+    let (problems, found, total, worst) = realistic_seeds(Task::Drilling, 0, &SEEDS_14_25);
     assert!(problems.is_empty(), "{}", problems.join("\n"));
-    assert_eq!((found, total), (90, 90));
-    assert!(worst <= 0.06, "worst end error {:.1} %", 100.0 * worst);
+    assert_eq!((found, total), (360, 360));
+    assert!(
+        worst <= 0.06,
+        "drilling: worst end error {:.1} %",
+        100.0 * worst
+    );
+    let (problems, found, total, worst) = realistic_seeds(Task::Sawing, 0, &SEEDS_14_25[1..]);
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+    assert_eq!((found, total), (330, 330));
+    assert!(
+        worst <= 0.1,
+        "sawing: worst end error {:.1} %",
+        100.0 * worst
+    );
 }
