@@ -20,6 +20,7 @@
 mod chain;
 pub mod discover;
 pub mod dtw;
+pub mod rest_ends;
 pub mod segmenter;
 pub mod simd;
 pub mod spring;

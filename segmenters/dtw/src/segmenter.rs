@@ -1112,6 +1112,31 @@ impl DtwSegmenter {
                         }
                         keep
                     });
+                    // Starts out of a rest where the force leaves the
+                    // rest's level, when it leaves before the motion.
+                    let fcols: Vec<usize> = (0..d0)
+                        .filter(|&c| FORCE.contains(&channels[c].as_str()))
+                        .collect();
+                    let old: Vec<(f64, f64)> = segs
+                        .iter()
+                        .map(|f| (f.segment.start, f.segment.end))
+                        .collect();
+                    let mut ends: Vec<[f64; 2]> = old.iter().map(|&(a, b)| [a, b]).collect();
+                    // Ends into a rest where the last moving channel stops.
+                    let mcols: Vec<&[f64]> = channels
+                        .iter()
+                        .filter_map(|c| trial.motion.column(c))
+                        .collect();
+                    let a =
+                        crate::rest_ends::starts_at_force(&mut ends, clock, &raws[k], d0, &fcols);
+                    let b =
+                        crate::rest_ends::ends_at_motion_stop(&mut ends, &trial.motion.t, &mcols);
+                    if a || b {
+                        for (f, e) in segs.iter_mut().zip(&ends) {
+                            (f.segment.start, f.segment.end) = (e[0], e[1]);
+                        }
+                        remap_warps(&mut segs, old);
+                    }
                 }
             }
             if let Some(dsc) = discovered.as_ref().filter(|d| d.contact) {
