@@ -235,12 +235,14 @@ pub fn emg_activations(raw: &[&[f64]], fs: f64, mvc: &[f64], params: &EmgParams)
 /// Where both filters run (the usual case), the stages share passes over
 /// the buffers, so that each sample goes through memory four times
 /// instead of seven: the high-pass forward pass reads the raw signal
-/// (and the odd extension's padding) and writes the buffer, the backward
-/// pass stores the rectified output, the low-pass backward pass stores
-/// its output divided by the MVC, then one move to the front. Each stored
-/// value is the same operation on the same number as in the separate
-/// passes (`|y|`, `y / mvc`, exact or correctly rounded), and the
-/// recursions carry the unmapped `y`, so the bits do not change.
+/// (and the odd extension's padding) and appends to the buffer (its first
+/// write: no zero fill), the backward pass stores the rectified output,
+/// the low-pass forward pass stores each output `pad` places earlier (so
+/// the result starts at the front: no final move), the low-pass backward
+/// pass stores its output divided by the MVC. Each stored value is the
+/// same operation on the same number as in the separate passes (`|y|`,
+/// `y / mvc`, exact or correctly rounded), and the recursions carry the
+/// unmapped `y`, so the bits do not change.
 fn activation_lanes<const L: usize>(
     raw: [&[f64]; L],
     fs: f64,
@@ -258,26 +260,27 @@ fn activation_lanes<const L: usize>(
     let hp = Biquad::butter_highpass(params.highpass_hz, fs);
     let lp = Biquad::butter_lowpass(params.lowpass_hz, fs);
     let len = n + 2 * pad;
-    // The padding of the odd extension, at both ends; the interior is
-    // read from `raw` by the first pass.
+    // Each buffer is written first by the high-pass forward pass, as it
+    // grows (no zero fill before it): the odd extension's leading padding,
+    // then the interior read from `raw`, then the trailing padding.
     let mut buf: [Vec<f64>; L] = std::array::from_fn(|k| {
         let x = raw[k];
         let mut b = Vec::with_capacity(len);
-        for i in (1..=pad).rev() {
-            b.push(2.0 * x[0] - x[i]);
-        }
-        b.resize(pad + n, 0.0);
-        for i in 1..=pad {
-            b.push(2.0 * x[n - 1] - x[n - 1 - i]);
-        }
+        b.extend((1..=pad).rev().map(|i| 2.0 * x[0] - x[i]));
         b
     });
     // High-pass forward: padding in place, interior from `raw`, padding.
     let mut st = hp.state_for(std::array::from_fn(|k| buf[k][0]));
     {
-        let mut s: [&mut [f64]; L] = buf.each_mut().map(|v| &mut v[..len]);
+        let mut s: [&mut [f64]; L] = buf.each_mut().map(|v| &mut v[..pad]);
         hp.pass_in_place(&mut s, 0..pad, &mut st, |_, y| y);
-        hp.pass_from(&raw, &mut s, pad, &mut st);
+    }
+    hp.pass_append(&raw, &mut buf, &mut st);
+    for (b, x) in buf.iter_mut().zip(raw) {
+        b.extend((1..=pad).map(|i| 2.0 * x[n - 1] - x[n - 1 - i]));
+    }
+    {
+        let mut s: [&mut [f64]; L] = buf.each_mut().map(|v| &mut v[..len]);
         hp.pass_in_place(&mut s, pad + n..len, &mut st, |_, y| y);
         // High-pass backward, storing |y| (the rectification).
         let mut st = hp.state_for(std::array::from_fn(|k| s[k][len - 1]));
@@ -294,14 +297,19 @@ fn activation_lanes<const L: usize>(
     }
     {
         let mut s: [&mut [f64]; L] = buf.each_mut().map(|v| &mut v[..len]);
+        // Low-pass forward, each output stored `pad` places earlier (the
+        // outputs of the leading padding are not needed: the backward
+        // pass below only feeds samples before them), so that the result
+        // ends up at the front without a final move.
         let mut st = lp.state_for(std::array::from_fn(|k| s[k][0]));
-        lp.pass_in_place(&mut s, 0..len, &mut st, |_, y| y);
-        // Low-pass backward, storing y / MVC.
-        let mut st = lp.state_for(std::array::from_fn(|k| s[k][len - 1]));
-        lp.pass_in_place(&mut s, (0..len).rev(), &mut st, |k, y| y / mvc[k]);
+        lp.pass_shifted(&mut s, len, pad, &mut st);
+        // Low-pass backward from the last sample down to the first of the
+        // interior (what lies before it only depends on it), storing
+        // y / MVC.
+        let mut st = lp.state_for(std::array::from_fn(|k| s[k][n + pad - 1]));
+        lp.pass_in_place(&mut s, (0..n + pad).rev(), &mut st, |k, y| y / mvc[k]);
     }
     for b in buf.iter_mut() {
-        b.copy_within(pad..pad + n, 0);
         b.truncate(n);
     }
     buf
@@ -428,28 +436,60 @@ impl Biquad {
         *st = z;
     }
 
-    /// The recursion forward over `src` (all of it), writing the outputs to
-    /// `dst[k][at..at + src[k].len()]`, from the state `st`.
+    /// The recursion forward over `src` (all of it), appending the outputs
+    /// to `dst[k]` (whose spare capacity they fill: no zero fill first),
+    /// from the state `st`. The outputs go through a small block on the
+    /// stack and are appended a block at a time.
     #[inline(always)]
-    fn pass_from<const L: usize>(
+    fn pass_append<const L: usize>(
         &self,
         src: &[&[f64]; L],
-        dst: &mut [&mut [f64]; L],
-        at: usize,
+        dst: &mut [Vec<f64>; L],
         st: &mut LaneState<L>,
     ) {
+        const BLOCK: usize = 128;
         let n = src[0].len();
-        let src: [&[f64]; L] = std::array::from_fn(|k| &src[k][..n]);
-        let mut d: [&mut [f64]; L] = std::array::from_fn(|_| &mut [][..]);
-        for (k, v) in dst.iter_mut().enumerate() {
-            d[k] = &mut v[at..at + n];
-        }
         let mut z = *st;
-        for i in 0..n {
-            let xs: [f64; L] = std::array::from_fn(|k| src[k][i]);
-            let ys = self.step(xs, &mut z);
+        let mut tmp = [[0.0f64; BLOCK]; L];
+        let mut at = 0;
+        while at < n {
+            let m = BLOCK.min(n - at);
+            let part: [&[f64]; L] = std::array::from_fn(|k| &src[k][at..at + m]);
+            for i in 0..m {
+                let xs: [f64; L] = std::array::from_fn(|k| part[k][i]);
+                let ys = self.step(xs, &mut z);
+                for k in 0..L {
+                    tmp[k][i] = ys[k];
+                }
+            }
             for k in 0..L {
-                d[k][i] = ys[k];
+                dst[k].extend_from_slice(&tmp[k][..m]);
+            }
+            at += m;
+        }
+        *st = z;
+    }
+
+    /// The recursion forward over the first `len` samples of `s` in place,
+    /// from the state `st`, storing the output of sample `i` at `i − shift`
+    /// (already read); the outputs of the first `shift` samples are
+    /// dropped.
+    #[inline(always)]
+    fn pass_shifted<const L: usize>(
+        &self,
+        s: &mut [&mut [f64]; L],
+        len: usize,
+        shift: usize,
+        st: &mut LaneState<L>,
+    ) {
+        let mut z = *st;
+        for i in 0..len {
+            let xs: [f64; L] = std::array::from_fn(|k| s[k][i]);
+            let ys = self.step(xs, &mut z);
+            if let Some(j) = i.checked_sub(shift) {
+                for k in 0..L {
+                    s[k][j] = ys[k];
+                }
             }
         }
         *st = z;
@@ -650,6 +690,58 @@ mod tests {
                 );
                 assert_eq!(fused[0].len(), n);
             }
+        }
+    }
+
+    #[test]
+    fn fused_passes_equal_the_stages_at_block_edges() {
+        // The high-pass forward pass appends its outputs a block (128
+        // samples) at a time and the low-pass forward pass stores them
+        // `pad` places earlier: lengths around the block size and the
+        // padding, eight lanes and four, bit for bit against the
+        // stage-by-stage buffers and the copy-per-stage reference.
+        let mut x = 0x2545_F491_4F6C_DD1Du64;
+        let chans: Vec<Vec<f64>> = (0..8)
+            .map(|c| {
+                (0..1200)
+                    .map(|k| {
+                        x ^= x << 13;
+                        x ^= x >> 7;
+                        x ^= x << 17;
+                        let noise = (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+                        0.2 * c as f64 - 0.7 + noise + (k as f64 * 0.13).sin()
+                    })
+                    .collect()
+            })
+            .collect();
+        let bits = |v: &[Vec<f64>]| -> Vec<Vec<u64>> {
+            v.iter()
+                .map(|c| c.iter().map(|x| x.to_bits()).collect())
+                .collect()
+        };
+        let p = EmgParams::default();
+        let fs = 1000.0;
+        for n in [2, 3, 9, 10, 11, 127, 128, 129, 137, 255, 256, 257, 1200] {
+            let raw8: [&[f64]; 8] = std::array::from_fn(|k| &chans[k][..n]);
+            let mvc8: [f64; 8] = std::array::from_fn(|k| 0.25 + 0.5 * k as f64);
+            let fused = activation_lanes(raw8, fs, mvc8, &p);
+            assert_eq!(
+                bits(&fused),
+                bits(&activation_lanes_stagewise(raw8, fs, mvc8, &p)),
+                "n = {n}"
+            );
+            for k in 0..8 {
+                assert_eq!(fused[k].len(), n);
+                let want = activation_by_copies(raw8[k], fs, mvc8[k], &p);
+                assert_eq!(bits(&fused[k..k + 1]), bits(&[want]), "n = {n}, lane {k}");
+            }
+            let raw4: [&[f64]; 4] = std::array::from_fn(|k| &chans[k + 4][..n]);
+            let mvc4: [f64; 4] = std::array::from_fn(|k| mvc8[k + 4]);
+            assert_eq!(
+                bits(&activation_lanes(raw4, fs, mvc4, &p)),
+                bits(&fused[4..]),
+                "n = {n}, four lanes"
+            );
         }
     }
 

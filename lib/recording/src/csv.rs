@@ -251,7 +251,7 @@ impl<'a> Csv<'a> {
             }
         }
         let results: Vec<ChunkResult> = if chunks.len() == 1 {
-            vec![parse_chunk(chunks[0], ncols, &slot, &mut parts[0])]
+            vec![parse_chunk(chunks[0], ncols, &slot, &mut parts[0][..])]
         } else {
             std::thread::scope(|s| {
                 let handles: Vec<_> = chunks
@@ -259,7 +259,7 @@ impl<'a> Csv<'a> {
                     .zip(parts.iter_mut())
                     .map(|(c, part)| {
                         let slot = &slot;
-                        s.spawn(move || parse_chunk(c, ncols, slot, part))
+                        s.spawn(move || parse_chunk(c, ncols, slot, &mut part[..]))
                     })
                     .collect();
                 handles
@@ -565,15 +565,9 @@ fn parse_range(
                 let rows_est = (total / cut as f64 * n as f64 * 1.1) as usize + 64;
                 out.iter_mut().for_each(|c| c.reserve(rows_est));
             }
-            let mut parts: Vec<&mut [f64]> = out
-                .iter_mut()
-                .map(|c| {
-                    let at = c.len();
-                    c.resize(at + n, 0.0);
-                    &mut c[at..]
-                })
-                .collect();
-            if let Err(e) = parse_chunk(block, ncols, slot, &mut parts) {
+            // Appended cell by cell: the first write of each value (no
+            // zero fill of the block's rows before it).
+            if let Err(e) = parse_chunk(block, ncols, slot, &mut Append(&mut out)) {
                 return Ok(Err(ChunkError {
                     row: rows + e.row,
                     kind: e.kind,
@@ -739,11 +733,42 @@ fn cell_end(b: &[u8], pos: usize) -> usize {
     memchr::memchr2(b',', b'\n', &b[pos..]).map_or(b.len(), |k| pos + k)
 }
 
+/// Where [`parse_chunk`] puts the value of output column `o` in row `row`.
+/// It sets each wanted column of a row once, in header order, row after
+/// row, so appending gives the same columns as storing at `row`.
+trait Cells {
+    fn set(&mut self, o: usize, row: usize, v: f64);
+}
+
+/// Slices with one entry per line of the chunk: stored at `row`.
+impl Cells for [&mut [f64]] {
+    #[inline(always)]
+    fn set(&mut self, o: usize, row: usize, v: f64) {
+        self[o][row] = v;
+    }
+}
+
+/// Columns grown as the rows are parsed: appended (a row that fails part
+/// way leaves the columns unequal, but then the whole result is an error).
+struct Append<'a>(&'a mut [Vec<f64>]);
+
+impl Cells for Append<'_> {
+    #[inline(always)]
+    fn set(&mut self, o: usize, _row: usize, v: f64) {
+        self.0[o].push(v);
+    }
+}
+
 /// Parses every row of `chunk` in one pass over its bytes into
 /// `cols[o][row]`; `slot[j]` is the output index of header column `j`
 /// (`usize::MAX`: not wanted). Each output slice has one entry per line of
-/// the chunk.
-fn parse_chunk(chunk: &[u8], ncols: usize, slot: &[usize], cols: &mut [&mut [f64]]) -> ChunkResult {
+/// the chunk (or the columns are appended to, [`Append`]).
+fn parse_chunk<C: Cells + ?Sized>(
+    chunk: &[u8],
+    ncols: usize,
+    slot: &[usize],
+    cols: &mut C,
+) -> ChunkResult {
     let b = chunk;
     let len = b.len();
     let mut row = 0usize;
@@ -765,7 +790,7 @@ fn parse_chunk(chunk: &[u8], ncols: usize, slot: &[usize], cols: &mut [&mut [f64
                 });
                 match fast {
                     Some((v, end)) => {
-                        cols[o][row] = v;
+                        cols.set(o, row, v);
                         pos = end;
                     }
                     None => {
@@ -775,7 +800,7 @@ fn parse_chunk(chunk: &[u8], ncols: usize, slot: &[usize], cols: &mut [&mut [f64
                             cell = strip_cr(cell);
                         }
                         match parse_cell(cell) {
-                            Some(v) => cols[o][row] = v,
+                            Some(v) => cols.set(o, row, v),
                             None => {
                                 return err(
                                     row,
@@ -894,6 +919,92 @@ mod tests {
             assert!(e.starts_with("m.csv:3"), "{cell}: {e}");
             assert!(e.contains(what), "{cell}: {e}");
         }
+    }
+
+    /// A file with `rows` data rows of `t,a,b` (row `k`: `k`, `k/8`,
+    /// `-k/1000`, the latter with more digits from row 2000 on, so that
+    /// later blocks hold more rows' bytes than the first predicts), the
+    /// cell of `a` in row `bad` (if any) replaced by `bad_text`.
+    fn block_test_file(rows: usize, bad: Option<(usize, &str)>) -> Vec<u8> {
+        let mut s = String::from("t,a,b\n");
+        for k in 0..rows {
+            let a = match bad {
+                Some((r, text)) if r == k => text.to_string(),
+                _ => format!("{}", k as f64 / 8.0),
+            };
+            let b = if k < 2000 {
+                format!("{:.3}", -(k as f64) / 1000.0)
+            } else {
+                format!("{:.9}", -(k as f64) / 1000.0 - 1e-9)
+            };
+            s.push_str(&format!("{k},{a},{b}\n"));
+        }
+        s.into_bytes()
+    }
+
+    #[test]
+    fn blocks_appended_equal_the_body_in_memory() {
+        // The file path appends each block's cells to the columns
+        // (`Append`); the in-memory path stores into exact slices. Same
+        // bits for every block size, with rows growing past the first
+        // block's estimate; a bad cell in a later block is named with its
+        // line and column whatever the block size.
+        let dir = std::env::temp_dir().join(format!("tf-csv-blocks-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("b.csv");
+        let text = block_test_file(5000, None);
+        std::fs::write(&path, &text).unwrap();
+        let mem = Csv::new(&text, &path)
+            .unwrap()
+            .parse(&[0, 1, 2], 1)
+            .unwrap();
+        assert_eq!(mem[0].len(), 5000);
+        assert_eq!(mem[1][4999], 4999.0 / 8.0);
+        assert_eq!(mem[2][1999], -1.999);
+        let bits = |v: &[Vec<f64>]| -> Vec<Vec<u64>> {
+            v.iter()
+                .map(|c| c.iter().map(|x| x.to_bits()).collect())
+                .collect()
+        };
+        for block in [1, 7, 64, 300, 4096, 1 << 20] {
+            for threads in [1, 2, 3] {
+                let file = Csv::open(&path, "").unwrap();
+                let got = file.parse_blocks(&[2, 0, 1], threads, 1000, block).unwrap();
+                let want = [mem[2].clone(), mem[0].clone(), mem[1].clone()];
+                assert_eq!(bits(&got), bits(&want), "block {block}, threads {threads}");
+                // One column only (the others skipped).
+                let got = file.parse_blocks(&[1], threads, 1000, block).unwrap();
+                assert_eq!(
+                    bits(&got),
+                    bits(&mem[1..2]),
+                    "block {block}, threads {threads}"
+                );
+            }
+        }
+        for (bad, text, what) in [
+            (4321, "x1", "`x1` is not a number in column `a`"),
+            (2500, "", "empty cell in column `a`"),
+            (
+                4999,
+                "1e999",
+                "`1e999` is not a finite number in column `a`",
+            ),
+        ] {
+            std::fs::write(&path, block_test_file(5000, Some((bad, text)))).unwrap();
+            for block in [5, 300, 4096] {
+                for threads in [1, 2] {
+                    let e = Csv::open(&path, "")
+                        .unwrap()
+                        .parse_blocks(&[0, 1, 2], threads, 1000, block)
+                        .unwrap_err()
+                        .to_string();
+                    let at = format!("b.csv:{}", bad + 2);
+                    assert!(e.contains(&at), "{block} {threads}: {e}");
+                    assert!(e.contains(what), "{block} {threads}: {e}");
+                }
+            }
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
