@@ -251,7 +251,7 @@ impl<'a> Csv<'a> {
             }
         }
         let results: Vec<ChunkResult> = if chunks.len() == 1 {
-            vec![parse_chunk(chunks[0], ncols, &slot, &mut parts[0][..])]
+            vec![parse_chunk(chunks[0], ncols, &slot, &mut parts[0])]
         } else {
             std::thread::scope(|s| {
                 let handles: Vec<_> = chunks
@@ -259,7 +259,7 @@ impl<'a> Csv<'a> {
                     .zip(parts.iter_mut())
                     .map(|(c, part)| {
                         let slot = &slot;
-                        s.spawn(move || parse_chunk(c, ncols, slot, &mut part[..]))
+                        s.spawn(move || parse_chunk(c, ncols, slot, part))
                     })
                     .collect();
                 handles
@@ -565,9 +565,15 @@ fn parse_range(
                 let rows_est = (total / cut as f64 * n as f64 * 1.1) as usize + 64;
                 out.iter_mut().for_each(|c| c.reserve(rows_est));
             }
-            // Appended cell by cell: the first write of each value (no
-            // zero fill of the block's rows before it).
-            if let Err(e) = parse_chunk(block, ncols, slot, &mut Append(&mut out)) {
+            let mut parts: Vec<&mut [f64]> = out
+                .iter_mut()
+                .map(|c| {
+                    let at = c.len();
+                    c.resize(at + n, 0.0);
+                    &mut c[at..]
+                })
+                .collect();
+            if let Err(e) = parse_chunk(block, ncols, slot, &mut parts) {
                 return Ok(Err(ChunkError {
                     row: rows + e.row,
                     kind: e.kind,
@@ -733,42 +739,11 @@ fn cell_end(b: &[u8], pos: usize) -> usize {
     memchr::memchr2(b',', b'\n', &b[pos..]).map_or(b.len(), |k| pos + k)
 }
 
-/// Where [`parse_chunk`] puts the value of output column `o` in row `row`.
-/// It sets each wanted column of a row once, in header order, row after
-/// row, so appending gives the same columns as storing at `row`.
-trait Cells {
-    fn set(&mut self, o: usize, row: usize, v: f64);
-}
-
-/// Slices with one entry per line of the chunk: stored at `row`.
-impl Cells for [&mut [f64]] {
-    #[inline(always)]
-    fn set(&mut self, o: usize, row: usize, v: f64) {
-        self[o][row] = v;
-    }
-}
-
-/// Columns grown as the rows are parsed: appended (a row that fails part
-/// way leaves the columns unequal, but then the whole result is an error).
-struct Append<'a>(&'a mut [Vec<f64>]);
-
-impl Cells for Append<'_> {
-    #[inline(always)]
-    fn set(&mut self, o: usize, _row: usize, v: f64) {
-        self.0[o].push(v);
-    }
-}
-
 /// Parses every row of `chunk` in one pass over its bytes into
 /// `cols[o][row]`; `slot[j]` is the output index of header column `j`
 /// (`usize::MAX`: not wanted). Each output slice has one entry per line of
-/// the chunk (or the columns are appended to, [`Append`]).
-fn parse_chunk<C: Cells + ?Sized>(
-    chunk: &[u8],
-    ncols: usize,
-    slot: &[usize],
-    cols: &mut C,
-) -> ChunkResult {
+/// the chunk.
+fn parse_chunk(chunk: &[u8], ncols: usize, slot: &[usize], cols: &mut [&mut [f64]]) -> ChunkResult {
     let b = chunk;
     let len = b.len();
     let mut row = 0usize;
@@ -790,7 +765,7 @@ fn parse_chunk<C: Cells + ?Sized>(
                 });
                 match fast {
                     Some((v, end)) => {
-                        cols.set(o, row, v);
+                        cols[o][row] = v;
                         pos = end;
                     }
                     None => {
@@ -800,7 +775,7 @@ fn parse_chunk<C: Cells + ?Sized>(
                             cell = strip_cr(cell);
                         }
                         match parse_cell(cell) {
-                            Some(v) => cols.set(o, row, v),
+                            Some(v) => cols[o][row] = v,
                             None => {
                                 return err(
                                     row,
@@ -943,12 +918,12 @@ mod tests {
     }
 
     #[test]
-    fn blocks_appended_equal_the_body_in_memory() {
-        // The file path appends each block's cells to the columns
-        // (`Append`); the in-memory path stores into exact slices. Same
-        // bits for every block size, with rows growing past the first
-        // block's estimate; a bad cell in a later block is named with its
-        // line and column whatever the block size.
+    fn blocks_equal_the_body_in_memory() {
+        // The file read block by block (each block's rows parsed onto the
+        // ends of the columns) against the body in memory (exact slices):
+        // the same bits for every block size and thread count, with rows
+        // growing past the first block's estimate; a bad cell in a later
+        // block is named with its line and column whatever the block size.
         let dir = std::env::temp_dir().join(format!("tf-csv-blocks-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("b.csv");
