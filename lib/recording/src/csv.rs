@@ -896,6 +896,92 @@ mod tests {
         }
     }
 
+    /// A file with `rows` data rows of `t,a,b` (row `k`: `k`, `k/8`,
+    /// `-k/1000`, the latter with more digits from row 2000 on, so that
+    /// later blocks hold more rows' bytes than the first predicts), the
+    /// cell of `a` in row `bad` (if any) replaced by `bad_text`.
+    fn block_test_file(rows: usize, bad: Option<(usize, &str)>) -> Vec<u8> {
+        let mut s = String::from("t,a,b\n");
+        for k in 0..rows {
+            let a = match bad {
+                Some((r, text)) if r == k => text.to_string(),
+                _ => format!("{}", k as f64 / 8.0),
+            };
+            let b = if k < 2000 {
+                format!("{:.3}", -(k as f64) / 1000.0)
+            } else {
+                format!("{:.9}", -(k as f64) / 1000.0 - 1e-9)
+            };
+            s.push_str(&format!("{k},{a},{b}\n"));
+        }
+        s.into_bytes()
+    }
+
+    #[test]
+    fn blocks_equal_the_body_in_memory() {
+        // The file read block by block (each block's rows parsed onto the
+        // ends of the columns) against the body in memory (exact slices):
+        // the same bits for every block size and thread count, with rows
+        // growing past the first block's estimate; a bad cell in a later
+        // block is named with its line and column whatever the block size.
+        let dir = std::env::temp_dir().join(format!("tf-csv-blocks-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("b.csv");
+        let text = block_test_file(5000, None);
+        std::fs::write(&path, &text).unwrap();
+        let mem = Csv::new(&text, &path)
+            .unwrap()
+            .parse(&[0, 1, 2], 1)
+            .unwrap();
+        assert_eq!(mem[0].len(), 5000);
+        assert_eq!(mem[1][4999], 4999.0 / 8.0);
+        assert_eq!(mem[2][1999], -1.999);
+        let bits = |v: &[Vec<f64>]| -> Vec<Vec<u64>> {
+            v.iter()
+                .map(|c| c.iter().map(|x| x.to_bits()).collect())
+                .collect()
+        };
+        for block in [1, 7, 64, 300, 4096, 1 << 20] {
+            for threads in [1, 2, 3] {
+                let file = Csv::open(&path, "").unwrap();
+                let got = file.parse_blocks(&[2, 0, 1], threads, 1000, block).unwrap();
+                let want = [mem[2].clone(), mem[0].clone(), mem[1].clone()];
+                assert_eq!(bits(&got), bits(&want), "block {block}, threads {threads}");
+                // One column only (the others skipped).
+                let got = file.parse_blocks(&[1], threads, 1000, block).unwrap();
+                assert_eq!(
+                    bits(&got),
+                    bits(&mem[1..2]),
+                    "block {block}, threads {threads}"
+                );
+            }
+        }
+        for (bad, text, what) in [
+            (4321, "x1", "`x1` is not a number in column `a`"),
+            (2500, "", "empty cell in column `a`"),
+            (
+                4999,
+                "1e999",
+                "`1e999` is not a finite number in column `a`",
+            ),
+        ] {
+            std::fs::write(&path, block_test_file(5000, Some((bad, text)))).unwrap();
+            for block in [5, 300, 4096] {
+                for threads in [1, 2] {
+                    let e = Csv::open(&path, "")
+                        .unwrap()
+                        .parse_blocks(&[0, 1, 2], threads, 1000, block)
+                        .unwrap_err()
+                        .to_string();
+                    let at = format!("b.csv:{}", bad + 2);
+                    assert!(e.contains(&at), "{block} {threads}: {e}");
+                    assert!(e.contains(what), "{block} {threads}: {e}");
+                }
+            }
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
     #[test]
     fn too_few_cells_and_blank_inner_line() {
         let e = parse_all("t,x,y\n0,1,2\n1,2\n", 1).unwrap_err().to_string();
