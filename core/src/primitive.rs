@@ -68,7 +68,11 @@ impl Demonstration<'_> {
                 self.samples()
             )));
         }
-        if let Some(i) = self.values.iter().position(|v| !v.is_finite()) {
+        // The fast test first; the search only for the message.
+        let bad = (!all_finite(self.values))
+            .then(|| self.values.iter().position(|v| !v.is_finite()))
+            .flatten();
+        if let Some(i) = bad {
             return Err(what(format!(
                 "sample {} (dimension {}) is {}; all values must be finite",
                 i / self.dims,
@@ -84,6 +88,21 @@ impl Demonstration<'_> {
         }
         Ok(())
     }
+}
+
+/// Whether every value is finite, in chunks of 8 lanes: `v − v` is 0 for
+/// a finite `v` and NaN for ±∞ or NaN, and a NaN stays NaN through the
+/// sums, so a lane sum is 0 exactly when every value of the lane is finite
+/// (no early exit: vector instructions, about 1 per 2 values).
+fn all_finite(values: &[f64]) -> bool {
+    let (chunks, rest) = values.as_chunks::<8>();
+    let mut acc = [0.0f64; 8];
+    for c in chunks {
+        for l in 0..8 {
+            acc[l] += c[l] - c[l];
+        }
+    }
+    acc.iter().all(|a| *a == 0.0) && rest.iter().all(|v| v.is_finite())
 }
 
 /// The fitted state of one primitive: everything needed to run it again,
@@ -387,6 +406,36 @@ mod tests {
             ..ok
         };
         assert!(neg.validate("primitive", 1).is_err());
+    }
+
+    /// The chunked finiteness test finds ±∞ and NaN at every position of
+    /// the 8-lane chunks and of the remainder, and huge finite values pass;
+    /// `validate` names the first bad sample.
+    #[test]
+    fn all_finite_finds_every_non_finite_value() {
+        for n in [0usize, 1, 7, 8, 9, 16, 23, 40] {
+            let base: Vec<f64> = (0..n).map(|i| f64::MAX * (-1f64).powi(i as i32)).collect();
+            assert!(all_finite(&base), "n {n}");
+            for i in 0..n {
+                for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+                    let mut v = base.clone();
+                    v[i] = bad;
+                    assert!(!all_finite(&v), "n {n} at {i}: {bad}");
+                    if i + 1 < n {
+                        v[n - 1] = f64::NAN;
+                    }
+                    let e = Demonstration {
+                        variable: "x",
+                        values: &v,
+                        dims: 1,
+                        duration_s: 1.0,
+                    }
+                    .validate("primitive", 1)
+                    .unwrap_err();
+                    assert!(e.to_string().contains(&format!("sample {i} ")), "{e}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -161,6 +161,18 @@ impl DiscreteRunner {
     /// A runner at the demonstrated start and goal, nominal duration.
     pub fn new(state: &DiscreteState) -> Result<DiscreteRunner, String> {
         state.validate()?;
+        DiscreteRunner::from_valid(state.clone())
+    }
+
+    /// [`DiscreteRunner::new`] taking the state (the plugin's runner: the
+    /// state just read from the JSON is moved in, not copied).
+    pub(crate) fn from_state(state: DiscreteState) -> Result<DiscreteRunner, String> {
+        state.validate()?;
+        DiscreteRunner::from_valid(state)
+    }
+
+    /// The runner of a validated state.
+    fn from_valid(state: DiscreteState) -> Result<DiscreteRunner, String> {
         let d = state.dims;
         let k = state.basis.count();
         let mut wt = vec![0.0; k * d];
@@ -200,7 +212,7 @@ impl DiscreteRunner {
             ahead_x: 1.0,
             ahead_f: [0.0; 5],
             look_ahead: true,
-            st: state.clone(),
+            st: state,
         };
         r.update_sigma();
         r.forcing_at(0.0, Which::Now);
@@ -440,7 +452,7 @@ impl PrimitiveRunner for DiscreteRunner {
         check_dims(d, yd.len())?;
         check_dims(d, ydd.len())?;
         // dt finite and > 0 (NaN fails both comparisons).
-        if !(dt > 0.0 && dt < f64::INFINITY) {
+        if !(dt > 0.0 && dt <= f64::MAX) {
             return Err(StepError::InvalidValue("dt (must be finite and > 0)"));
         }
         let ds = dt * self.inv_tau;

@@ -107,36 +107,44 @@ fn is_periodic_with(
 /// NaN ignored as by `f64::min`/`max`).
 pub(crate) fn ranges(values: &[f64], dims: usize) -> Vec<f64> {
     match dims {
-        1 => ranges_fixed::<1>(values),
-        2 => ranges_fixed::<2>(values),
-        3 => ranges_fixed::<3>(values),
-        4 => ranges_fixed::<4>(values),
+        1 => ranges_fixed::<1, 4>(values),
+        2 => ranges_fixed::<2, 8>(values),
+        3 => ranges_fixed::<3, 12>(values),
+        4 => ranges_fixed::<4, 16>(values),
         _ => (0..dims).map(|d| range_strided(values, dims, d)).collect(),
     }
 }
 
-fn ranges_fixed<const D: usize>(values: &[f64]) -> Vec<f64> {
-    let (mut lo, mut hi) = ([f64::INFINITY; D], [f64::NEG_INFINITY; D]);
-    let (rows, _) = values.as_chunks::<D>();
-    // Two rows per iteration into two sets of chains.
-    let (mut lo2, mut hi2) = (lo, hi);
-    let (pairs, rest) = rows.as_chunks::<2>();
-    for [a, b] in pairs {
-        for d in 0..D {
-            lo[d] = lo[d].min(a[d]);
-            hi[d] = hi[d].max(a[d]);
-            lo2[d] = lo2[d].min(b[d]);
-            hi2[d] = hi2[d].max(b[d]);
+/// [`ranges`] for `D` dimensions: the flat values in chunks of `L = 4 D`
+/// (four rows), lane `l` holding dimension `l mod D`, so the min/max run
+/// over whole vectors; then the remaining rows, then the lanes of each
+/// dimension. `if v < lo { v } else { lo }` is one `minsd`/`minpd` and
+/// ignores a NaN `v` (as `f64::min` does: the comparison is false).
+fn ranges_fixed<const D: usize, const L: usize>(values: &[f64]) -> Vec<f64> {
+    debug_assert_eq!(L, 4 * D);
+    let (mut lo, mut hi) = ([f64::INFINITY; L], [f64::NEG_INFINITY; L]);
+    let (chunks, rest) = values.as_chunks::<L>();
+    for c in chunks {
+        for l in 0..L {
+            lo[l] = if c[l] < lo[l] { c[l] } else { lo[l] };
+            hi[l] = if c[l] > hi[l] { c[l] } else { hi[l] };
         }
     }
-    for a in rest {
-        for d in 0..D {
-            lo[d] = lo[d].min(a[d]);
-            hi[d] = hi[d].max(a[d]);
-        }
+    for (q, &v) in rest.iter().enumerate() {
+        let l = q % D;
+        lo[l] = if v < lo[l] { v } else { lo[l] };
+        hi[l] = if v > hi[l] { v } else { hi[l] };
     }
     (0..D)
-        .map(|d| hi[d].max(hi2[d]) - lo[d].min(lo2[d]))
+        .map(|d| {
+            let (mut a, mut b) = (lo[d], hi[d]);
+            for r in 1..4 {
+                let (x, y) = (lo[r * D + d], hi[r * D + d]);
+                a = if x < a { x } else { a };
+                b = if y > b { y } else { b };
+            }
+            b - a
+        })
         .collect()
 }
 
@@ -755,20 +763,20 @@ fn lwr_rows(
 ) -> Vec<f64> {
     let n = values.len() / dims;
     let c = 0.5 / (tau / (n as f64 - 1.0));
-    // ẏ, samples × dims (gradient2's formulas).
-    let mut yd = vec![0.0; n * dims];
+    // ẏ, samples × dims (gradient2's formulas), collected in order (first
+    // row, inner rows, last row: no zero-filled buffer written twice).
     let y = |j: usize, d: usize| values[j * dims + d];
-    for d in 0..dims {
-        yd[d] = (-3.0 * y(0, d) + 4.0 * y(1, d) - y(2, d)) * c;
-        yd[(n - 1) * dims + d] = (3.0 * y(n - 1, d) - 4.0 * y(n - 2, d) + y(n - 3, d)) * c;
-    }
-    for ((o, a), b) in yd[dims..(n - 1) * dims]
-        .iter_mut()
-        .zip(&values[..(n - 2) * dims])
-        .zip(&values[2 * dims..])
-    {
-        *o = (b - a) * c;
-    }
+    let yd: Vec<f64> = (0..dims)
+        .map(|d| (-3.0 * y(0, d) + 4.0 * y(1, d) - y(2, d)) * c)
+        .chain(
+            values[..(n - 2) * dims]
+                .iter()
+                .zip(&values[2 * dims..])
+                .map(|(a, b)| (b - a) * c),
+        )
+        .chain((0..dims).map(|d| (3.0 * y(n - 1, d) - 4.0 * y(n - 2, d) + y(n - 3, d)) * c))
+        .collect();
+    debug_assert_eq!(yd.len(), n * dims);
     let w = dims + 1;
     let step = (-alpha_x * (1.0 / (n as f64 - 1.0))).exp();
     let mut rows = vec![0.0; n * w];

@@ -372,7 +372,7 @@ pub fn runner(fitted: &FittedPrimitive) -> Result<Box<dyn PrimitiveRunner>> {
         message,
     };
     Ok(match state_of(fitted)? {
-        DmpState::Discrete(s) => Box::new(DiscreteRunner::new(&s).map_err(bad)?),
+        DmpState::Discrete(s) => Box::new(DiscreteRunner::from_state(s).map_err(bad)?),
         DmpState::Rhythmic(s) => Box::new(RhythmicRunner::new(&s).map_err(bad)?),
     })
 }

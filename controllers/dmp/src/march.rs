@@ -165,11 +165,14 @@ impl TimeMarch {
         } else {
             let (lo0, hi0) = (self.lo, self.hi);
             let mut hi = hi0;
-            while hi + 1 < k && (hi + 1) as f64 * d - s < r {
+            // Indices as `i64` first: the same value (an index is far
+            // below 2⁵³), one signed conversion instead of the unsigned
+            // sequence of a `usize`.
+            while hi + 1 < k && (hi + 1) as i64 as f64 * d - s < r {
                 hi += 1;
             }
             let mut lo = lo0;
-            while lo < hi && s - lo as f64 * d > r {
+            while lo < hi && s - lo as i64 as f64 * d > r {
                 lo += 1;
             }
             self.s = s;
@@ -197,8 +200,10 @@ impl TimeMarch {
 /// `1/Σψ`, or 0 if the sum vanished or is not finite.
 #[inline(always)]
 fn inverse(sum: f64) -> f64 {
-    // `sum > 0 && sum.is_finite()` (NaN fails the first comparison).
-    if sum > 0.0 && sum < f64::INFINITY {
+    // `sum > 0 && sum.is_finite()` (NaN fails the comparison): for
+    // `sum = +∞`, `1/sum` is +0, the value of the other branch, so the
+    // finiteness needs no test of its own (one comparison and a select).
+    if sum > 0.0 {
         1.0 / sum
     } else {
         0.0
@@ -230,7 +235,7 @@ impl Span {
     /// `ψ_i` and `u_i` of a centre entering the window, exactly.
     #[inline(always)]
     fn exact(&self, i: usize) -> [f64; 2] {
-        let e = self.s - i as f64 * self.d;
+        let e = self.s - i as i64 as f64 * self.d;
         [
             (-self.h * e * e).exp(),
             (-self.h * (2.0 * e * self.ds + self.ds * self.ds)).exp(),
@@ -246,47 +251,14 @@ impl Span {
     #[inline(always)]
     fn sums<const W: usize>(&self, (psi, u): Pu<'_>, rows: &[f64]) -> [f64; W] {
         let rows: &[[f64; W]] = rows.as_chunks::<W>().0;
-        let (mut a0, mut a1) = ([0.0; W], [0.0; W]);
         let (lo, n) = (self.lo, self.m_end - self.lo);
         let (pm, um, rm) = (&mut psi[lo..lo + n], &mut u[lo..lo + n], &rows[lo..lo + n]);
-        let v = self.v;
-        let march = self.march;
-        let mut i = 0;
-        while i + 1 < n {
-            let (p0, p1) = if march {
-                let (p0, p1) = (pm[i] * um[i], pm[i + 1] * um[i + 1]);
-                pm[i] = p0;
-                pm[i + 1] = p1;
-                um[i] *= v;
-                um[i + 1] *= v;
-                (p0, p1)
-            } else {
-                (pm[i], pm[i + 1])
-            };
-            let (r0, r1) = (&rm[i], &rm[i + 1]);
-            for t in 0..W {
-                a0[t] += p0 * r0[t];
-                a1[t] += p1 * r1[t];
-            }
-            i += 2;
-        }
-        if i < n {
-            let p0 = if march {
-                let p0 = pm[i] * um[i];
-                pm[i] = p0;
-                um[i] *= v;
-                p0
-            } else {
-                pm[i]
-            };
-            for t in 0..W {
-                a0[t] += p0 * rm[i][t];
-            }
-        }
-        let mut total = a0;
-        for t in 0..W {
-            total[t] += a1[t];
-        }
+        // The loop without the `march` test inside (unswitched by hand).
+        let mut total = if self.march {
+            chains::<W, true>(pm, um, rm, self.v)
+        } else {
+            chains::<W, false>(pm, um, rm, self.v)
+        };
         for i in self.e_lo..self.hi + 1 {
             let [p, q] = self.exact(i);
             psi[i] = p;
@@ -329,6 +301,56 @@ impl Span {
         }
         sum
     }
+}
+
+/// The marched window's sums of [`Span::sums`]: with `MARCH`, `ψ_i ← ψ_i
+/// u_i`, `u_i ← u_i v` first; basis function `q` of the window into chain
+/// `q mod 2`, the chains added at the end.
+#[inline(always)]
+fn chains<const W: usize, const MARCH: bool>(
+    pm: &mut [f64],
+    um: &mut [f64],
+    rm: &[[f64; W]],
+    v: f64,
+) -> [f64; W] {
+    let n = rm.len().min(pm.len()).min(um.len());
+    let (mut a0, mut a1) = ([0.0; W], [0.0; W]);
+    let mut i = 0;
+    while i + 1 < n {
+        let (p0, p1) = if MARCH {
+            let (p0, p1) = (pm[i] * um[i], pm[i + 1] * um[i + 1]);
+            pm[i] = p0;
+            pm[i + 1] = p1;
+            um[i] *= v;
+            um[i + 1] *= v;
+            (p0, p1)
+        } else {
+            (pm[i], pm[i + 1])
+        };
+        let (r0, r1) = (&rm[i], &rm[i + 1]);
+        for t in 0..W {
+            a0[t] += p0 * r0[t];
+            a1[t] += p1 * r1[t];
+        }
+        i += 2;
+    }
+    if i < n {
+        let p0 = if MARCH {
+            let p0 = pm[i] * um[i];
+            pm[i] = p0;
+            um[i] *= v;
+            p0
+        } else {
+            pm[i]
+        };
+        for t in 0..W {
+            a0[t] += p0 * rm[i][t];
+        }
+    }
+    for t in 0..W {
+        a0[t] += a1[t];
+    }
+    a0
 }
 
 /// The march state `(ψ, u)` of every basis function.
