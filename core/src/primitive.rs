@@ -90,7 +90,7 @@ impl Demonstration<'_> {
     }
 }
 
-/// Whether every value is finite, in chunks of 8 lanes: `v − v` is 0 for
+/// Whether every value is finite, in chunks of 8 lanes: `v · 0` is ±0 for
 /// a finite `v` and NaN for ±∞ or NaN, and a NaN stays NaN through the
 /// sums, so a lane sum is 0 exactly when every value of the lane is finite
 /// (no early exit: vector instructions, about 1 per 2 values).
@@ -99,7 +99,7 @@ fn all_finite(values: &[f64]) -> bool {
     let mut acc = [0.0f64; 8];
     for c in chunks {
         for l in 0..8 {
-            acc[l] += c[l] - c[l];
+            acc[l] += c[l] * 0.0;
         }
     }
     acc.iter().all(|a| *a == 0.0) && rest.iter().all(|v| v.is_finite())

@@ -554,6 +554,32 @@ mod tests {
         v
     }
 
+    /// `dt` must be finite and > 0: 0, −0, negative, NaN and ±∞ are
+    /// rejected and leave the runner unchanged (phase, time, outputs).
+    #[test]
+    fn step_rejects_bad_dt() {
+        let values = demo(3, 200);
+        let st = fit_discrete(&values, 3, 1.0, &DmpParams::default()).unwrap();
+        let mut r = DiscreteRunner::new(&st).unwrap();
+        let (mut y, mut v, mut a) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+        r.step(0.001, &mut y, &mut v, &mut a).unwrap();
+        let (s, t, pos) = (r.phase(), r.time(), r.position().to_vec());
+        for dt in [
+            0.0,
+            -0.0,
+            -0.001,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ] {
+            assert!(r.step(dt, &mut y, &mut v, &mut a).is_err(), "dt {dt}");
+            assert_eq!((r.phase(), r.time()), (s, t), "dt {dt}");
+            assert_eq!(r.position(), &pos[..], "dt {dt}");
+        }
+        r.step(0.001, &mut y, &mut v, &mut a).unwrap();
+        assert!(r.phase() > s);
+    }
+
     /// The fixed-width step computes the next step's forcing ahead (same
     /// `ds`): a runner without the look-ahead gives the same bits, through
     /// `dt` changes, a duration change that keeps `ds` (the look-ahead is

@@ -360,6 +360,41 @@ type Pu<'a> = (&'a mut [f64], &'a mut [f64]);
 mod tests {
     use super::*;
 
+    /// `inverse` with one comparison equals the two-comparison form
+    /// `sum > 0 && sum < ∞` bit for bit, on zeros, subnormals, the
+    /// extremes, ±∞ and NaN.
+    #[test]
+    fn inverse_equals_the_finite_test() {
+        let old = |x: f64| {
+            if x > 0.0 && x < f64::INFINITY {
+                1.0 / x
+            } else {
+                0.0
+            }
+        };
+        for x in [
+            0.0,
+            -0.0,
+            f64::MIN_POSITIVE,
+            5e-324,
+            1e-310,
+            0.5,
+            1.0,
+            3.0,
+            1e300,
+            f64::MAX,
+            -1.0,
+            f64::MIN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ] {
+            assert_eq!(inverse(x).to_bits(), old(x).to_bits(), "{x:e}");
+        }
+        assert_eq!(inverse(4.0), 0.25);
+        assert_eq!(inverse(f64::INFINITY).to_bits(), 0.0f64.to_bits());
+    }
+
     /// The fused march against `Basis::advance_normalised_all` (march and
     /// sums written separately, one chain) over a rollout with a duration
     /// change, the end clamp (frozen window) and a restart, for the fixed
