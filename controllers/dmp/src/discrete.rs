@@ -161,6 +161,18 @@ impl DiscreteRunner {
     /// A runner at the demonstrated start and goal, nominal duration.
     pub fn new(state: &DiscreteState) -> Result<DiscreteRunner, String> {
         state.validate()?;
+        DiscreteRunner::from_valid(state.clone())
+    }
+
+    /// [`DiscreteRunner::new`] taking the state (the plugin's runner: the
+    /// state just read from the JSON is moved in, not copied).
+    pub(crate) fn from_state(state: DiscreteState) -> Result<DiscreteRunner, String> {
+        state.validate()?;
+        DiscreteRunner::from_valid(state)
+    }
+
+    /// The runner of a validated state.
+    fn from_valid(state: DiscreteState) -> Result<DiscreteRunner, String> {
         let d = state.dims;
         let k = state.basis.count();
         let mut wt = vec![0.0; k * d];
@@ -200,7 +212,7 @@ impl DiscreteRunner {
             ahead_x: 1.0,
             ahead_f: [0.0; 5],
             look_ahead: true,
-            st: state.clone(),
+            st: state,
         };
         r.update_sigma();
         r.forcing_at(0.0, Which::Now);
@@ -440,7 +452,7 @@ impl PrimitiveRunner for DiscreteRunner {
         check_dims(d, yd.len())?;
         check_dims(d, ydd.len())?;
         // dt finite and > 0 (NaN fails both comparisons).
-        if !(dt > 0.0 && dt < f64::INFINITY) {
+        if !(dt > 0.0 && dt <= f64::MAX) {
             return Err(StepError::InvalidValue("dt (must be finite and > 0)"));
         }
         let ds = dt * self.inv_tau;
@@ -540,6 +552,32 @@ mod tests {
             }
         }
         v
+    }
+
+    /// `dt` must be finite and > 0: 0, −0, negative, NaN and ±∞ are
+    /// rejected and leave the runner unchanged (phase, time, outputs).
+    #[test]
+    fn step_rejects_bad_dt() {
+        let values = demo(3, 200);
+        let st = fit_discrete(&values, 3, 1.0, &DmpParams::default()).unwrap();
+        let mut r = DiscreteRunner::new(&st).unwrap();
+        let (mut y, mut v, mut a) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+        r.step(0.001, &mut y, &mut v, &mut a).unwrap();
+        let (s, t, pos) = (r.phase(), r.time(), r.position().to_vec());
+        for dt in [
+            0.0,
+            -0.0,
+            -0.001,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ] {
+            assert!(r.step(dt, &mut y, &mut v, &mut a).is_err(), "dt {dt}");
+            assert_eq!((r.phase(), r.time()), (s, t), "dt {dt}");
+            assert_eq!(r.position(), &pos[..], "dt {dt}");
+        }
+        r.step(0.001, &mut y, &mut v, &mut a).unwrap();
+        assert!(r.phase() > s);
     }
 
     /// The fixed-width step computes the next step's forcing ahead (same
