@@ -14,7 +14,6 @@
 //! `[t0, t1]` s of that trial.
 
 #[path = "../tests/common/mod.rs"]
-#[allow(dead_code)]
 mod common;
 
 use taskframe_core::plugin::Segmenter;

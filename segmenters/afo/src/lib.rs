@@ -871,10 +871,10 @@ fn edge_pulses(
 /// `(start, end)`: the latest (earliest, after the last cycle) sample of
 /// `y` (clock `a + k dt`) inside the window `w`, 0.5 to 1.6 periods from
 /// the anchor's start (end), that is the extreme (`start_at` maximum or
-/// minimum) of `y` within ±0.1 periods and lies beyond the middle of the
-/// anchor's range ((max + min)/2), provided that the motion between it and
-/// the anchor passes that middle (an excursion, not a rest or an approach
-/// at the extreme). The caller checks the duration and the window and
+/// minimum) of `y` within ±0.1 periods and lies in the quarter of the
+/// anchor's range at that extreme, provided that the motion between it and
+/// the anchor reaches the opposite quarter (a stroke, not a rest or an
+/// approach at the extreme, nor the noise of a rest in the middle). The caller checks the duration and the window and
 /// refines the outer cut ([`snap`], [`rest_onset`]). (Simulated wiping
 /// with rests, approach, retreat and a ±30 % spread, seeds 1–25: the
 /// first, short stroke of a group that the oscillator had not yet
@@ -910,13 +910,16 @@ fn edge_repetition(
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
             (l.min(sign * v), h.max(sign * v))
         });
-    let mid = 0.5 * (lo + hi);
+    // The outer cut lies in the top quarter of the anchor's range and the
+    // motion between it and the anchor dips into the bottom quarter: a
+    // stroke from extreme to extreme, not the noise of a rest elsewhere.
+    let (top, bottom) = (hi - 0.25 * (hi - lo), lo + 0.25 * (hi - lo));
     let half = ((0.1 * period / dt).round() as usize).max(1);
     let near = (0.5 * period / dt).round() as usize;
     let far = (1.6 * period / dt).round() as usize;
     let is_peak = |k: usize| {
         let v = sign * y[k];
-        v > mid
+        v > top
             && y[k.saturating_sub(half).max(w0)..=(k + half).min(w1)]
                 .iter()
                 .all(|x| sign * x <= v)
@@ -938,7 +941,7 @@ fn edge_repetition(
         .iter()
         .map(|v| sign * v)
         .fold(f64::INFINITY, f64::min);
-    if dip >= mid {
+    if dip >= bottom {
         return None;
     }
     let t = a + found as f64 * dt;
