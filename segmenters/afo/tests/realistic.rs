@@ -7,7 +7,7 @@
 //! there is the onset of the power law the stroke reaches its extreme
 //! with). Seeds 7 and 11, and the seeds on which a stroke was missed before
 //! the interior-extreme split and the edge repetitions (wiping 1, 3, 6, 14,
-//! 21; sawing 6, 10, 18, 21); every seed 1–25 in the ignored
+//! 21; sawing 6, 10, 18, 21); every seed 1–25 in
 //! `defaults_on_seeds_1_to_25` (`examples/realistic_report.rs` prints it).
 
 mod common;
@@ -133,10 +133,9 @@ fn drilling_without_repeating_force_says_what_was_tried() {
 }
 
 /// Every seed 1–25 of wiping, sawing and drilling at the defaults
-/// (`cargo test --release -p taskframe-segmenter-afo --test realistic --
-/// --ignored`; `examples/realistic_report.rs` prints the same per trial).
+/// (`examples/realistic_report.rs` prints the same per trial; about 25 s
+/// in a debug build).
 #[test]
-#[ignore = "150 trials: run in release with --ignored"]
 fn defaults_on_seeds_1_to_25() {
     let seeds: Vec<u64> = (1..=25).collect();
     let mut problems = Vec::new();
