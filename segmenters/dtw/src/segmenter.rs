@@ -990,12 +990,14 @@ impl DtwSegmenter {
                     });
                     continue;
                 }
-                let (start, end) = (clock[fs], clock[fe]);
+                // `fs`, `start`: moved by the force check out of a rest.
+                let mut fs = fs;
+                let (mut start, end) = (clock[fs], clock[fe]);
                 let seg_z = &z[(fs - zbase) * d..(fe + 1 - zbase) * d];
                 // The alignment (shapes, not levels: level-matched
                 // segment), for the warp and the force check.
                 let need_path = p.align == Align::Dtw || !force_cols.is_empty();
-                let path: Option<Vec<(usize, usize)>> = if need_path {
+                let mut path: Option<Vec<(usize, usize)>> = if need_path {
                     let seg = level_matched(seg_z, &tpl_stats, d);
                     if q > 1 {
                         let base = fs - ((f.start * q).saturating_sub(q));
@@ -1022,7 +1024,58 @@ impl DtwSegmenter {
                         &force_cols,
                         path.as_deref().unwrap_or(&[]),
                     );
-                    if r < p.min_force_correlation {
+                    // A stroke out of a rest: the pooled correlation
+                    // weighs each force channel by its variance, and the
+                    // first stroke after a rest carries the contact's
+                    // settling in the normal force at several times the
+                    // template's amplitude, while its tangential force,
+                    // released from static friction, swings less (sawing
+                    // seed 14 `low`, [10.59, 11.33] s: fz varies 14× the
+                    // template's, fx a quarter; pooled 0.43 on the match
+                    // [10.70, 11.33] s, 0.44 from the force's departure).
+                    // Such a match, when it starts after the push, is
+                    // checked once more from where the force leaves the
+                    // rest's level (`rest_ends::starts_at_force`) with
+                    // every force channel on its own: each must
+                    // correlate at least `min_force_correlation` along
+                    // the path (there: fx 0.70, fy 0.77, fz 0.55).
+                    let retry = if r < p.min_force_correlation && !is_second {
+                        let fcols: Vec<usize> = (0..d0)
+                            .filter(|&c| FORCE.contains(&channels[c].as_str()))
+                            .collect();
+                        let dur = end - start;
+                        // The rest before the match: from half its
+                        // duration before it (the measuring stretch of
+                        // `starts_at_force`, which needs a rest there).
+                        let mut e = [[start - 0.5 * dur, start - 0.5 * dur], [start, end]];
+                        let moved =
+                            crate::rest_ends::starts_at_force(&mut e, clock, &raws[k], d0, &fcols);
+                        let fs2 = clock.partition_point(|&x| x < e[1][0]).min(fs);
+                        if moved && fs2 < fs {
+                            let z2 = zrows(fs2, fe + 1);
+                            let seg2 = level_matched(&z2, &tpl_stats, d);
+                            warping_path_nd(tpl_s, Series::trusted(&seg2, d), &path_opts(band))
+                                .ok()
+                                .map(|a| a.path)
+                                .filter(|pa| {
+                                    force_cols.iter().all(|&c| {
+                                        path_correlation(&tpl, &z2, d, &[c], pa)
+                                            >= p.min_force_correlation
+                                    })
+                                })
+                                .map(|pa| (fs2, pa))
+                        } else {
+                            None
+                        }
+                    } else {
+                        None
+                    };
+                    if let Some((fs2, pa)) = retry {
+                        (fs, start) = (fs2, clock[fs2]);
+                        if need_path {
+                            path = Some(pa);
+                        }
+                    } else if r < p.min_force_correlation {
                         if is_second {
                             // Not a match on all channels, and not one of
                             // the template's force profile either.

@@ -427,9 +427,10 @@ fn defaults_hold_on_seeds_fourteen_to_twenty_five() {
     // Measured (third pass): wiping 360 of 360, worst end 9.1 % (before:
     // 332, six trials failing); drilling 360 of 360, worst 5.3 % (before:
     // an error on seeds 14 and 15, a 49.8 % end on 16 `high`); sawing
-    // without seed 14 330 of 330, worst 9.3 % (seed 14 `low` misses one
-    // stroke out of a rest, its match's force correlation 0.43 < 0.5:
-    // docs/segmentation-dtw.md, "What is not met yet").
+    // 360 of 360, worst 9.3 % (before: seed 14 `low` missed the stroke
+    // out of a rest [10.59, 11.33] s, its match's pooled force
+    // correlation 0.43 < 0.5; now checked per force channel from the
+    // force's departure from the rest: found as [10.62, 11.33] s).
     let (problems, found, total, worst) = realistic_seeds(Task::Wiping, 0, &SEEDS_14_25);
     assert!(problems.is_empty(), "{}", problems.join("\n"));
     assert_eq!((found, total), (360, 360));
@@ -446,9 +447,9 @@ fn defaults_hold_on_seeds_fourteen_to_twenty_five() {
         "drilling: worst end error {:.1} %",
         100.0 * worst
     );
-    let (problems, found, total, worst) = realistic_seeds(Task::Sawing, 0, &SEEDS_14_25[1..]);
+    let (problems, found, total, worst) = realistic_seeds(Task::Sawing, 0, &SEEDS_14_25);
     assert!(problems.is_empty(), "{}", problems.join("\n"));
-    assert_eq!((found, total), (330, 330));
+    assert_eq!((found, total), (360, 360));
     assert!(
         worst <= 0.1,
         "sawing: worst end error {:.1} %",
