@@ -444,23 +444,7 @@ mod tests {
     use crate::dtw::distance_nd_at;
     use crate::simd::Level;
 
-    fn walk(seed: &mut u64, len: usize, ties: bool) -> Vec<f64> {
-        let mut v = 0.0;
-        (0..len)
-            .map(|_| {
-                *seed ^= *seed << 13;
-                *seed ^= *seed >> 7;
-                *seed ^= *seed << 17;
-                let u = (*seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
-                if ties {
-                    (u * 6.0).round()
-                } else {
-                    v += u;
-                    v
-                }
-            })
-            .collect()
-    }
+    use crate::test_series::walk;
 
     /// The geometry of the benchmark's 1000 × 1000 (module docs): S = 50
     /// (40 strips, 10 per lane, lane 3 last), 1.046 M cells; S = 32 (the

@@ -27,6 +27,8 @@ pub mod spring;
 mod strip;
 pub mod subsequence;
 pub mod synth;
+#[cfg(test)]
+mod test_series;
 
 /// Plugins this crate registers, as `(stage table, name)`; the
 /// registration test in `taskframe-plugins` checks each is registered.

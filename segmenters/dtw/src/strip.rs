@@ -461,25 +461,7 @@ mod tests {
     use super::*;
     use crate::dtw::{distance_nd_at, warping_path_nd_at};
 
-    fn walk(seed: &mut u64, len: usize, ties: bool) -> Vec<f64> {
-        let mut v = 0.0;
-        (0..len)
-            .map(|_| {
-                *seed ^= *seed << 13;
-                *seed ^= *seed >> 7;
-                *seed ^= *seed << 17;
-                let u = (*seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
-                if ties {
-                    // Few distinct small integers: many equal costs and
-                    // tied predecessors.
-                    (u * 6.0).round()
-                } else {
-                    v += u;
-                    v
-                }
-            })
-            .collect()
-    }
+    use crate::test_series::walk;
 
     /// The strip kernels against the one-diagonal kernels of the baseline
     /// level, bit for bit, on sizes around every band and strip boundary,
