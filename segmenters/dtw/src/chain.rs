@@ -53,6 +53,9 @@
 #![cfg(target_arch = "x86_64")]
 
 use crate::dtw::{finish, Cost, Options, Series};
+// The vector load, store and local cost of the strided strips: the same
+// operations per cell, so the same bits.
+use crate::strip::{cost, load, store};
 use pulp::x86::V3;
 use std::arch::x86_64::__m256d;
 
@@ -162,27 +165,6 @@ impl pulp::WithSimd for Op<'_> {
         } else {
             run::<false>(self.simd, self.plan, self.x, self.y)
         }
-    }
-}
-
-#[inline(always)]
-fn load(v: &Vf) -> __m256d {
-    pulp::bytemuck::cast(*v)
-}
-
-#[inline(always)]
-fn store(v: &mut Vf, a: __m256d) {
-    *v = pulp::bytemuck::cast(a);
-}
-
-/// The local cost: `|x − y|` (`ABS`) or `(x − y)²`.
-#[inline(always)]
-fn cost<const ABS: bool>(s: V3, x: __m256d, y: __m256d) -> __m256d {
-    let d = s.avx._mm256_sub_pd(x, y);
-    if ABS {
-        s.avx._mm256_andnot_pd(s.avx._mm256_set1_pd(-0.0), d)
-    } else {
-        s.avx._mm256_mul_pd(d, d)
     }
 }
 

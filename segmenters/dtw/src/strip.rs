@@ -279,20 +279,20 @@ impl pulp::WithSimd for Op<'_> {
 
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-fn load(v: &Vf) -> __m256d {
+pub(crate) fn load(v: &Vf) -> __m256d {
     pulp::bytemuck::cast(*v)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-fn store(v: &mut Vf, a: __m256d) {
+pub(crate) fn store(v: &mut Vf, a: __m256d) {
     *v = pulp::bytemuck::cast(a);
 }
 
 /// The local cost: `|x − y|` (`ABS`) or `(x − y)²`.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-fn cost<const ABS: bool>(s: V3, x: __m256d, y: __m256d) -> __m256d {
+pub(crate) fn cost<const ABS: bool>(s: V3, x: __m256d, y: __m256d) -> __m256d {
     let d = s.avx._mm256_sub_pd(x, y);
     if ABS {
         s.avx._mm256_andnot_pd(s.avx._mm256_set1_pd(-0.0), d)
