@@ -10,6 +10,7 @@
 //! with an end more than 10 % off; `DTW_SEEDS=3,5` other simulator seeds
 //! than 7 and 11; `DTW_CHANNELS=x,y,z` the channels to match;
 //! `DTW_DISCOVERY=1` prints what discovery finds in the first trial;
+//! `DTW_PERIODS=1` each channel's period in every trial;
 //! `DTW_DUMP=trial,t0,t1,channel` prints a channel's samples in
 //! `[t0, t1]` s of that trial.
 
@@ -58,6 +59,27 @@ fn main() {
                     "{task:?} seed {seed} discovery {:?}",
                     taskframe_segmenter_dtw::discover::discover(&trials[0], &ch)
                 );
+            }
+            if std::env::var("DTW_PERIODS").is_ok() {
+                let ch: Vec<String> = ["x", "y", "z", "fx", "fy", "fz"]
+                    .iter()
+                    .map(|s| s.to_string())
+                    .collect();
+                for t in &trials {
+                    let an = taskframe_segmenter_dtw::discover::Analysis::new(t, &ch);
+                    let per: Vec<String> = ch
+                        .iter()
+                        .map(|c| match an.period(c) {
+                            Some(p) => format!("{c} {:.3} s ({:.2})", p.period_s, p.strength),
+                            None => format!("{c} none"),
+                        })
+                        .collect();
+                    println!(
+                        "{task:?} seed {seed} {} periods: {}",
+                        t.name,
+                        per.join(", ")
+                    );
+                }
             }
             for (t, r) in trials.iter().zip(&report.trials) {
                 let truth = t.bounds.as_ref().unwrap();

@@ -202,6 +202,30 @@ impl Analysis {
         widen(k, &p, self.windows())
     }
 
+    /// The strongest channel whose period lies within `0.6–1.4 period_s`
+    /// (the template's period, when [`Analysis::best`]'s is a multiple of
+    /// it: [`crate::segmenter`]), with that period and its active windows
+    /// in s, widened as [`Analysis::windows_s`]; `None` when no channel
+    /// repeats near `period_s`.
+    pub fn near(&self, period_s: f64) -> Option<(Periodicity, Vec<[f64; 2]>)> {
+        let i = self
+            .periods
+            .iter()
+            .enumerate()
+            .filter_map(|(i, p)| p.map(|p| (i, p)))
+            .filter(|(_, p)| (0.6..=1.4).contains(&(p.period_s / period_s)))
+            .max_by(|a, b| a.1.strength.total_cmp(&b.1.strength))
+            .map(|(i, _)| i)?;
+        let (k, p) = (
+            self.coarse[i].as_ref().expect("a period has a signal"),
+            self.periods[i].expect("set"),
+        );
+        Some((
+            p,
+            widen(k, &p, &active_windows(&k.velocity, p.period_s * k.rate)),
+        ))
+    }
+
     fn index(&self, name: &str) -> Option<usize> {
         self.names.iter().position(|n| n == name)
     }

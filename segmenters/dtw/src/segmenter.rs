@@ -86,23 +86,65 @@ pub enum Motion {
 /// return: its end differs from its start by more than half its range over
 /// the template (a drill that advances, a drift). `motion = "auto"` then
 /// matches velocities.
-fn does_not_return(raw: &[f64], is_motion: &[bool]) -> bool {
+///
+/// With `still_ends` (a template that runs from one rest to the next, so
+/// that the motion is still at both ends: [`crate::discover::Discovery::rests`]),
+/// also true when one of the template's main motion channels (standard
+/// deviation at least half the largest of the motion channels') does not
+/// return once smoothed by a centred moving mean over `2 r + 1` samples,
+/// `r = max(1, ⌊m / 20⌋)` (truncated at the ends): on the raw samples the
+/// noise widens the range and moves the two ends, so a push that advances
+/// by a few times the position noise can come out as one that returns
+/// (drilling seed 28 `low`: x advances about 1.2 mm over the template
+/// [18.08, 19.92] s with ±0.3 mm of noise, 0.46 of its raw range;
+/// positions were then matched, and only the pushes near the template's
+/// depth were found, 4 of 15). Only main channels: a channel that is noise
+/// around a constant (a wiping's normal axis) drifts once smoothed. Only
+/// still ends: a truncated mean at an end where the channel moves (a
+/// wiping circle's y at x's maximum) lags that end by about `r / 2`
+/// samples, in opposite directions at the two ends.
+fn does_not_return(raw: &[f64], is_motion: &[bool], still_ends: bool) -> bool {
     let d = is_motion.len();
     let m = raw.len() / d.max(1);
     if m < 2 {
         return false;
     }
-    is_motion
+    let col = |c: usize| (0..m).map(move |i| raw[i * d + c]);
+    let range_of = |v: &mut dyn Iterator<Item = f64>| {
+        let (lo, hi) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+        hi - lo
+    };
+    let motion: Vec<usize> = (0..d).filter(|&c| is_motion[c]).collect();
+    let raw_rule = motion.iter().any(|&c| {
+        let range = range_of(&mut col(c));
+        range > 0.0 && (raw[(m - 1) * d + c] - raw[c]).abs() > 0.5 * range
+    });
+    if raw_rule || !still_ends {
+        return raw_rule;
+    }
+    let sd = |c: usize| {
+        let mean = col(c).sum::<f64>() / m as f64;
+        (col(c).map(|v| (v - mean) * (v - mean)).sum::<f64>() / m as f64).sqrt()
+    };
+    let top = motion.iter().map(|&c| sd(c)).fold(0.0, f64::max);
+    let r = (m / 20).max(1);
+    motion
         .iter()
-        .enumerate()
-        .filter(|(_, f)| **f)
-        .any(|(c, _)| {
-            let col = (0..m).map(|i| raw[i * d + c]);
-            let (lo, hi) = col.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-                (a.min(v), b.max(v))
-            });
-            let range = hi - lo;
-            range > 0.0 && (raw[(m - 1) * d + c] - raw[c]).abs() > 0.5 * range
+        .filter(|&&c| top > 0.0 && sd(c) >= 0.5 * top)
+        .any(|&c| {
+            // Prefix sums of the channel, for the moving mean.
+            let mut cum = vec![0.0; m + 1];
+            for (i, v) in col(c).enumerate() {
+                cum[i + 1] = cum[i] + v;
+            }
+            let smooth = |i: usize| {
+                let (a, b) = (i.saturating_sub(r), (i + r + 1).min(m));
+                (cum[b] - cum[a]) / (b - a) as f64
+            };
+            let range = range_of(&mut (0..m).map(smooth));
+            range > 0.0 && (smooth(m - 1) - smooth(0)).abs() > 0.5 * range
         })
 }
 
@@ -489,7 +531,11 @@ impl DtwSegmenter {
             Motion::Velocity => true,
             Motion::Auto => {
                 let clk: Vec<f64> = (0..m).map(|k| (ts + k as f64 * h).clamp(s0, s1)).collect();
-                does_not_return(&resample(tt, &channels, &clk, h), &is_motion)
+                does_not_return(
+                    &resample(tt, &channels, &clk, h),
+                    &is_motion,
+                    discovered.as_ref().is_some_and(|d| d.rests),
+                )
             }
         };
         let kv = if velocity {
@@ -763,9 +809,31 @@ impl DtwSegmenter {
             };
             let (period_s, windows) = if p.active_only {
                 let an = analyses[k].get_or_insert_with(|| Analysis::new(trial, &channels));
-                match an.best() {
-                    Some((_, per, _)) => (Some(per.period_s), an.windows_s()),
-                    None => (None, Vec::new()),
+                // A trial whose own period is 1.7–2.3 times the
+                // discovered template's took a channel that repeats in
+                // pairs of repetitions for its period (sawing seed 37
+                // `high`: y at 1.92 s, taken by the second-harmonic rule
+                // of [`Analysis::best`] over x at 0.94 s, for a template
+                // period of 1.06 s); its active windows at that period
+                // miss the repetitions that do not repeat a pair (one
+                // window, 2 of 15 found). Every trial repeats the same
+                // task: the period and windows are then those of the
+                // trial's strongest channel that repeats near the
+                // template's period (within ±40 %), when there is one.
+                let near = discovered
+                    .as_ref()
+                    .map(|d| d.period.period_s)
+                    .filter(|&pd| {
+                        k != ti
+                            && an.best().is_some_and(|(_, per, _)| {
+                                (1.7..=2.3).contains(&(per.period_s / pd))
+                            })
+                    })
+                    .and_then(|pd| an.near(pd));
+                match (an.best(), near) {
+                    (Some(_), Some((per, w))) => (Some(per.period_s), w),
+                    (Some((_, per, _)), None) => (Some(per.period_s), an.windows_s()),
+                    (None, _) => (None, Vec::new()),
                 }
             } else {
                 (discovered.as_ref().map(|d| d.period.period_s), Vec::new())
