@@ -444,12 +444,22 @@ pub fn discover_with(t: &Trial, an: &Analysis, channels: &[String]) -> Result<Di
     // not be still. They are the rests ...
     let low = low_force_runs(t, an, channels, w, quiet_min);
     if let Some(low) = low.clone() {
-        // ... when two consecutive ones are about a period apart.
-        let spaced = low.windows(2).any(|r| {
-            let d = 0.5 * ((r[1][0] + r[1][1]) as f64 - (r[0][0] + r[0][1]) as f64);
-            (0.5 * pl..=1.5 * pl).contains(&d)
-        });
-        if spaced {
+        // ... when consecutive ones are about a period apart all through
+        // the window: at least half as many such pairs as the periods in
+        // the window (as for contact rests, [`contact_pair`]). One or two
+        // such pairs are dips of a continuous motion's force: wiping seed
+        // 39 `low` pressed less at five places of a group of about six
+        // strokes, two pairs of them about a period apart (1.17 and 1.35
+        // periods), and the template ran from the middle of one dip to
+        // the middle of the next, half a stroke off every stroke.
+        let spaced = low
+            .windows(2)
+            .filter(|r| {
+                let d = 0.5 * ((r[1][0] + r[1][1]) as f64 - (r[0][0] + r[0][1]) as f64);
+                (0.5 * pl..=1.5 * pl).contains(&d)
+            })
+            .count();
+        if spaced > 0 && spaced as f64 >= 0.5 * (w[1] - w[0]) as f64 / pl {
             quiet = low;
         }
     }
