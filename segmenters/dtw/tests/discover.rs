@@ -456,3 +456,100 @@ fn defaults_hold_on_seeds_fourteen_to_twenty_five() {
         100.0 * worst
     );
 }
+
+/// One trial's result of [`realistic`] at the defaults: repetitions
+/// found, of how many, the problems of [`score_segments`], the trial's
+/// period and its number of active windows.
+fn realistic_trial(
+    task: Task,
+    seed: u64,
+    trial: &str,
+) -> (usize, usize, Vec<String>, Option<f64>, usize) {
+    let trials = realistic(task, seed);
+    let seg = DtwSegmenter::new(DtwParams::default()).unwrap();
+    let report = seg.segment_report(&trials).unwrap();
+    let (t, r) = trials
+        .iter()
+        .zip(&report.trials)
+        .find(|(t, _)| t.name == trial)
+        .expect("the trial");
+    let truth = t.bounds.as_ref().unwrap();
+    let name = format!("{task:?} seed {seed} trial {trial}");
+    let (bad, n, _) = score_segments(&name, &spans(&r.segments), truth, 0.1, 0.1);
+    (n, truth.len(), bad, r.period_s, r.active.len())
+}
+
+#[test]
+fn drilling_seed_twenty_eight_matches_velocity_when_the_template_advances() {
+    // The template [18.08, 19.92] s of trial `low` advances x by about
+    // 1.2 mm with ±0.3 mm of noise: on the raw samples its end differs
+    // from its start by 0.46 of its range, so positions were matched and
+    // only the pushes near the template's depth were found (4 of 15 in
+    // `low`, 2 of 15 in `high`). A rest-to-rest template's main motion
+    // channel is now also read smoothed (moving mean over a tenth of it):
+    // it advances, velocities are matched. Measured: 30 of 30, worst end
+    // 4.2 %.
+    let (problems, found, total, worst) = realistic_seeds(Task::Drilling, 0, &[28]);
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+    assert_eq!((found, total), (30, 30));
+    assert!(worst <= 0.06, "worst end error {:.1} %", 100.0 * worst);
+}
+
+#[test]
+fn sawing_seed_thirty_seven_high_takes_its_windows_near_the_template_period() {
+    // Trial `high` alternates long and short strokes; its lateral y
+    // repeats at 1.92 s, and the second-harmonic rule took y over x
+    // (0.94 s) for the trial's period: one active window, 2 of 15 found.
+    // A trial whose period is 1.7-2.3 times the discovered template's
+    // (1.06 s) now takes the period and windows of its strongest channel
+    // near the template's period. Measured: 15 of 15, worst end 5.5 %,
+    // period 0.946 s, three windows (one per group).
+    let (n, total, bad, period, windows) = realistic_trial(Task::Sawing, 37, "high");
+    assert!(bad.is_empty(), "{}", bad.join("\n"));
+    assert_eq!((n, total), (15, 15));
+    let period = period.unwrap();
+    assert!((0.8..=1.2).contains(&period), "period {period} s");
+    assert_eq!(windows, 3);
+}
+
+#[test]
+fn wiping_seed_thirty_nine_is_cut_at_the_strokes_not_between_force_dips() {
+    // Trial `low` presses less at five places of its middle group (about
+    // six strokes), two pairs of them about a period apart: taken for
+    // rests, they gave a template from the middle of one dip to the
+    // middle of the next, and every stroke came out half a stroke off
+    // (8 of 15 found in each trial, ends 50 % off). Low-force runs are
+    // now rests only when pairs a period apart are at least half as many
+    // as the window's periods. Measured: 30 of 30, worst end 5.7 %.
+    let (problems, found, total, worst) = realistic_seeds(Task::Wiping, 0, &[39]);
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+    assert_eq!((found, total), (30, 30));
+    assert!(worst <= 0.07, "worst end error {:.1} %", 100.0 * worst);
+}
+
+/// Simulator seeds 26–40: unseen by the first three passes (issue #14).
+const SEEDS_26_40: [u64; 15] = [26, 27, 28, 29, 30, 31, 32, 33, 34, 35, 36, 37, 38, 39, 40];
+
+#[test]
+#[ignore = "full sweep, about a minute in debug; `cargo test -p taskframe-segmenter-dtw --test discover -- --ignored`, or the realistic_report example"]
+fn defaults_on_seeds_twenty_six_to_forty() {
+    // Before this pass: wiping 436 of 450 (39 `low`/`high` cut between
+    // force dips, 36 `low` an end 10.3 %), sawing 436 (37 `high` 2 of 15,
+    // 37 `low` one miss, 29 `low` 16.6 %, 35 `high` 11.6 %), drilling 426
+    // (28 `low`/`high` 4 and 2 of 15). Measured after: wiping 450 of 450,
+    // one end over 10 % (36 `low`, 10.3 %); drilling 450 of 450, worst
+    // 5.3 %; sawing 449 of 450 (37 `low` misses [14.52, 15.26] s), two
+    // ends over 10 % (29 `low` 16.6 %, 35 `high` 11.6 %).
+    let (problems, found, total, worst) = realistic_seeds(Task::Wiping, 0, &SEEDS_26_40);
+    assert!(problems.len() <= 1, "{}", problems.join("\n"));
+    assert_eq!((found, total), (450, 450));
+    assert!(worst <= 0.11, "wiping: worst end {:.1} %", 100.0 * worst);
+    let (problems, found, total, worst) = realistic_seeds(Task::Drilling, 0, &SEEDS_26_40);
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+    assert_eq!((found, total), (450, 450));
+    assert!(worst <= 0.06, "drilling: worst end {:.1} %", 100.0 * worst);
+    let (problems, found, total, worst) = realistic_seeds(Task::Sawing, 1, &SEEDS_26_40);
+    assert!(problems.len() <= 2, "{}", problems.join("\n"));
+    assert_eq!((found, total), (449, 450));
+    assert!(worst <= 0.17, "sawing: worst end {:.1} %", 100.0 * worst);
+}
