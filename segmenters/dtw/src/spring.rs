@@ -64,6 +64,17 @@ pub struct Match {
 #[derive(Debug, Clone)]
 pub struct Spring {
     template: Vec<f64>,
+    /// The template channel-major, each channel padded with zeros to
+    /// `stride` rows (row `i` of channel `k` at `k stride + i`), for the
+    /// local costs of a column at once.
+    template_t: Vec<f64>,
+    /// Rows per channel in `template_t` (`m` rounded up to 8).
+    stride: usize,
+    /// The instruction set the local costs are computed with.
+    level: crate::simd::Level,
+    /// The local costs `c(t, i)` of the current column (`stride` values,
+    /// the first `m` used).
+    cost: Vec<f64>,
     dims: usize,
     opts: SpringOptions,
     d: Vec<f64>,
@@ -80,9 +91,22 @@ impl Spring {
     /// A matcher for `template` (m × d, row-major).
     pub fn new(template: Series<'_>, opts: SpringOptions) -> Self {
         let m = template.len();
+        let dims = template.dims();
+        let data = template.data();
+        let stride = m.div_ceil(8) * 8;
+        let mut template_t = vec![0.0; stride * dims];
+        for (i, row) in data.chunks_exact(dims.max(1)).enumerate() {
+            for (k, &v) in row.iter().enumerate() {
+                template_t[k * stride + i] = v;
+            }
+        }
         Spring {
-            template: template.data().to_vec(),
-            dims: template.dims(),
+            template: data.to_vec(),
+            template_t,
+            stride,
+            level: crate::simd::Level::best(),
+            cost: vec![0.0; stride],
+            dims,
             opts,
             d: vec![f64::INFINITY; m],
             s: vec![0; m],
@@ -189,14 +213,34 @@ impl Spring {
             back <= max_back && band.is_none_or(|r| back.abs_diff(i) <= r)
         };
         let tpl = &self.template[..m * dims];
+        // The local costs of the column first (independent of the
+        // recurrence's chain): the squared cost from the channel-major
+        // template, many rows at once, with the same operations per cell
+        // (x − y squared, summed from 0.0 over the channels in order).
+        if absolute {
+            for (o, yi) in self.cost[..m].iter_mut().zip(tpl.chunks_exact(dims)) {
+                *o = cost(yi);
+            }
+        } else {
+            crate::simd::dispatch(
+                self.level,
+                ColumnCosts {
+                    x,
+                    template_t: &self.template_t,
+                    stride: self.stride,
+                    out: &mut self.cost,
+                },
+            );
+        }
+        let cs = &self.cost[..m];
         // i = 0: a fresh start at t always beats extending an older start.
-        let (mut v0, mut s0) = (cost(&tpl[..dims]), t);
+        let (mut v0, mut s0) = (cs[0], t);
         self.dn[0] = v0;
         self.sn[0] = t;
         let (d, s) = (&self.d[..m], &self.s[..m]);
         let (dn, sn) = (&mut self.dn[1..m], &mut self.sn[1..m]);
-        for (i, ((((yi, (&v1, &v2)), (&s1, &s2)), o), so)) in tpl[dims..]
-            .chunks_exact(dims)
+        for (i, ((((&ci, (&v1, &v2)), (&s1, &s2)), o), so)) in cs[1..]
+            .iter()
             .zip(d.iter().zip(&d[1..]))
             .zip(s.iter().zip(&s[1..]))
             .zip(dn.iter_mut())
@@ -226,7 +270,7 @@ impl Spring {
                     }
                 }
             }
-            v0 = cost(yi) + best;
+            v0 = ci + best;
             s0 = start;
             *o = v0;
             *so = start;
@@ -278,6 +322,48 @@ impl Spring {
     /// Ends the stream: the pending candidate, if any.
     pub fn finish(&mut self) -> Option<Match> {
         self.best.take()
+    }
+}
+
+/// The squared local costs `c(t, i) = Σ_k (x_k − y_{i,k})²` of one column
+/// for every template row `i` at once (the channel-major template, one
+/// vector of rows per step), with the same operations per cell as the
+/// one-cell form: the sum from 0.0 over the channels in order from 0, each
+/// term `(x_k − y_{i,k})²` (the padding rows past `m` get a cost too,
+/// never read).
+struct ColumnCosts<'a> {
+    x: &'a [f64],
+    template_t: &'a [f64],
+    stride: usize,
+    out: &'a mut [f64],
+}
+
+impl pulp::WithSimd for ColumnCosts<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, s: S) {
+        let ColumnCosts {
+            x,
+            template_t,
+            stride,
+            out,
+        } = self;
+        let (ov, ot) = S::as_mut_simd_f64s(&mut out[..stride]);
+        let zero = s.splat_f64s(0.0);
+        ov.iter_mut().for_each(|o| *o = zero);
+        ot.iter_mut().for_each(|o| *o = 0.0);
+        for (k, &xk) in x.iter().enumerate() {
+            let (tv, tt) = S::as_simd_f64s(&template_t[k * stride..(k + 1) * stride]);
+            let xv = s.splat_f64s(xk);
+            for (o, &y) in ov.iter_mut().zip(tv) {
+                let e = s.sub_f64s(xv, y);
+                *o = s.add_f64s(*o, s.mul_f64s(e, e));
+            }
+            for (o, &y) in ot.iter_mut().zip(tt) {
+                let e = xk - y;
+                *o += e * e;
+            }
+        }
     }
 }
 
@@ -356,6 +442,45 @@ mod tests {
             .map(|m| m.distance)
             .fold(f64::INFINITY, f64::min);
         assert!((lowest - best).abs() < 1e-12, "{lowest} vs {best}");
+    }
+
+    #[test]
+    fn column_costs_are_the_one_cell_costs_bit_for_bit() {
+        // Every instruction set, channel counts 1…7, template lengths that
+        // are and are not multiples of the vector width.
+        for level in crate::simd::Level::available() {
+            for dims in 1..=7usize {
+                for m in [1usize, 3, 8, 13, 43] {
+                    let tpl: Vec<f64> = (0..m * dims)
+                        .map(|v| ((v * 7 + 3) as f64 * 0.61).sin() * 2.3)
+                        .collect();
+                    let x: Vec<f64> = (0..dims).map(|k| (k as f64 * 1.7).cos() / 3.0).collect();
+                    let mut sp = Spring::new(Series::new(&tpl, dims).unwrap(), opts(1.0));
+                    sp.level = level;
+                    crate::simd::dispatch(
+                        level,
+                        ColumnCosts {
+                            x: &x,
+                            template_t: &sp.template_t,
+                            stride: sp.stride,
+                            out: &mut sp.cost,
+                        },
+                    );
+                    for i in 0..m {
+                        let mut want = 0.0;
+                        for k in 0..dims {
+                            let e = x[k] - tpl[i * dims + k];
+                            want += e * e;
+                        }
+                        assert_eq!(
+                            sp.cost[i].to_bits(),
+                            want.to_bits(),
+                            "{level:?} dims {dims} m {m} row {i}"
+                        );
+                    }
+                }
+            }
+        }
     }
 
     #[test]
