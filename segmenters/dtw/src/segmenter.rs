@@ -589,8 +589,18 @@ impl DtwSegmenter {
                 r
             })
             .collect();
+        let every_kept = d == d0 && keep.iter().enumerate().all(|(i, &c)| i == c);
         let znorm = |raw: &[f64], (mean, scale): &(Vec<f64>, Vec<f64>)| -> Vec<f64> {
             let n = raw.len() / d0;
+            // Every channel kept (the usual case): the same operations
+            // over rows of a size known to the compiler.
+            if every_kept {
+                match d0 {
+                    3 => return znorm_all::<3>(raw, mean, scale),
+                    6 => return znorm_all::<6>(raw, mean, scale),
+                    _ => {}
+                }
+            }
             let mut out = Vec::with_capacity(n * d);
             for i in 0..n {
                 for &c in &keep {
@@ -1973,11 +1983,31 @@ fn check(p: &DtwParams, src: &PluginParams) -> std::result::Result<(), RecipeErr
 /// A channel constant over the segment is shifted only.
 fn level_matched(seg: &[f64], (tm, ts): &(Vec<f64>, Vec<f64>), d: usize) -> Vec<f64> {
     let (sm, ss) = stats(seg, d);
+    // Each channel's gain once (the same division as per value).
+    let g: Vec<f64> = (0..d)
+        .map(|c| if ss[c] > 1e-12 { ts[c] / ss[c] } else { 1.0 })
+        .collect();
     let mut out = seg.to_vec();
     for row in out.chunks_exact_mut(d) {
         for (c, v) in row.iter_mut().enumerate() {
-            let g = if ss[c] > 1e-12 { ts[c] / ss[c] } else { 1.0 };
-            *v = (*v - sm[c]) * g + tm[c];
+            *v = (*v - sm[c]) * g[c] + tm[c];
+        }
+    }
+    out
+}
+
+/// The rows of a row-major n × D block mapped by `(v − μ_c) / s_c`, every
+/// channel kept (`znorm` of [`DtwSegmenter::find_report`] with the channel
+/// count known to the compiler; the same operation per value).
+fn znorm_all<const D: usize>(raw: &[f64], mean: &[f64], scale: &[f64]) -> Vec<f64> {
+    let (mean, scale): (&[f64; D], &[f64; D]) = (
+        mean[..D].try_into().expect("D channels"),
+        scale[..D].try_into().expect("D channels"),
+    );
+    let mut out = vec![0.0; raw.len() / D * D];
+    for (o, row) in out.chunks_exact_mut(D).zip(raw.chunks_exact(D)) {
+        for c in 0..D {
+            o[c] = (row[c] - mean[c]) / scale[c];
         }
     }
     out
