@@ -5,8 +5,8 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::signal::{emg_activations, median_rate, EmgParams};
-use crate::trial::{EmgKind, Trial};
+use crate::signal::{emg_activations, emg_activations_in_place, median_rate, EmgParams};
+use crate::trial::{Emg, EmgKind, Trial};
 
 /// One repetition of the action in a trial's clock.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -144,6 +144,78 @@ impl PhaseSet {
         params: &PhaseParams,
         emg: &EmgParams,
     ) -> Result<PhaseSet> {
+        let plan = Plan::new(trials, segments, params)?;
+        // The EMG filters (the longest stage) run on their own threads
+        // while this one puts motion and force on the grid; then the EMG
+        // variables are put on the grid on every core. Each variable is
+        // computed exactly as alone, so the result does not depend on the
+        // scheduling.
+        let (mf_built, emg_cols) = std::thread::scope(|scope| {
+            let h = scope.spawn(|| activations(trials, emg));
+            let mf_built = plan.motion_force(trials);
+            (mf_built, h.join().expect("EMG filtering does not panic"))
+        });
+        let cols: Vec<Option<&[Vec<f64>]>> = emg_cols.iter().map(Option::as_deref).collect();
+        Ok(plan.finish(trials, segments, mf_built, &cols))
+    }
+
+    /// [`PhaseSet::build`] with each trial's EMG turned into its activation
+    /// in place: the same phase set bit for bit, without a second copy of
+    /// the EMG (for a long recording the largest buffers of the analysis).
+    ///
+    /// Afterwards each trial's [`Emg`] holds the activation it entered the
+    /// phase set with, as an envelope with MVC 1 ([`EmgKind::Envelope`],
+    /// every `mvc` 1.0): the raw samples are gone, and building a phase set
+    /// again from these trials gives the same activations (a division by 1
+    /// is exact). Use [`PhaseSet::build`] where the raw EMG is still
+    /// needed. On an error nothing has been changed.
+    pub fn build_in_place(
+        trials: &mut [Trial],
+        segments: &[Vec<Segment>],
+        params: &PhaseParams,
+        emg: &EmgParams,
+    ) -> Result<PhaseSet> {
+        let plan = Plan::new(trials, segments, params)?;
+        let mut emgs: Vec<Option<Emg>> = trials.iter_mut().map(|t| t.emg.take()).collect();
+        let mf_built = std::thread::scope(|scope| {
+            let h = scope.spawn(|| activations_in_place(&mut emgs, emg));
+            let mf_built = plan.motion_force(trials);
+            h.join().expect("EMG filtering does not panic");
+            mf_built
+        });
+        for (t, e) in trials.iter_mut().zip(emgs) {
+            t.emg = e;
+        }
+        let cols: Vec<Option<&[Vec<f64>]>> = trials
+            .iter()
+            .map(|t| t.emg.as_ref().map(|e| e.stream.columns.as_slice()))
+            .collect();
+        Ok(plan.finish(trials, segments, mf_built, &cols))
+    }
+}
+
+/// What [`PhaseSet::build`] and [`PhaseSet::build_in_place`] share: the
+/// checked inputs, the variables to build and the grid's times of every
+/// segment.
+struct Plan {
+    /// Number of phase points N.
+    n: usize,
+    /// Number of segments of all trials.
+    total: usize,
+    /// The grid φ_j.
+    phase: Vec<f64>,
+    /// Motion, force and EMG variables present in every trial.
+    names: Vec<(String, Source)>,
+    /// `seg_times[trial][segment][j]`: the trial time of φ_j.
+    seg_times: Vec<Vec<Vec<f64>>>,
+    /// Absolute or relative motion.
+    position: PositionMode,
+}
+
+impl Plan {
+    /// Checks the inputs and lists the variables (motion and force columns
+    /// and EMG channels present in every trial).
+    fn new(trials: &[Trial], segments: &[Vec<Segment>], params: &PhaseParams) -> Result<Plan> {
         let n = params.points;
         if n < 3 {
             return Err(Error::stage(
@@ -184,7 +256,7 @@ impl PhaseSet {
             }
         }
         // EMG channels present in every trial (their activations are
-        // computed below, once per channel).
+        // computed once per channel).
         if let Some(e) = first.emg.as_ref() {
             for name in &e.stream.names {
                 if trials.iter().all(|t| {
@@ -236,76 +308,105 @@ impl PhaseSet {
                     .collect()
             })
             .collect();
-        let build_var = |name: &str, source: Source, emg_cols: &[Option<Vec<Vec<f64>>>]| {
-            let mut samples: Vec<Vec<f64>> = Vec::with_capacity(total);
-            let mut trial_mu = Vec::with_capacity(trials.len());
-            for (ti, trial) in trials.iter().enumerate() {
-                let col_name = name.strip_prefix("emg.").unwrap_or(name);
-                let (t, col): (&[f64], &[f64]) = match source {
-                    Source::Motion => (
-                        &trial.motion.t,
-                        trial.motion.column(col_name).expect("checked above"),
-                    ),
-                    Source::Force => (
-                        &trial.force.t,
-                        trial.force.column(col_name).expect("checked above"),
-                    ),
-                    Source::Emg => {
-                        let e = trial.emg.as_ref().expect("checked above");
-                        let c = e
-                            .stream
-                            .names
-                            .iter()
-                            .position(|n| n == col_name)
-                            .expect("checked above");
-                        (
-                            &e.stream.t,
-                            &emg_cols[ti]
-                                .as_ref()
-                                .expect("activations of a trial with EMG")[c],
-                        )
-                    }
-                };
-                let mut mu_i = vec![0.0; n];
-                for times in &seg_times[ti] {
-                    let mut v = vec![0.0; n];
-                    interpolate_into(t, col, times, &mut v);
-                    if source == Source::Motion && params.position == PositionMode::Relative {
-                        let m = v.iter().sum::<f64>() / n as f64;
-                        v.iter_mut().for_each(|x| *x -= m);
-                    }
-                    for (a, b) in mu_i.iter_mut().zip(&v) {
-                        *a += b;
-                    }
-                    samples.push(v);
+        Ok(Plan {
+            n,
+            total,
+            phase,
+            names,
+            seg_times,
+            position: params.position,
+        })
+    }
+
+    /// One variable on the grid; `emg_cols[trial]` are that trial's EMG
+    /// activations, one per channel of its stream (read for EMG variables
+    /// only).
+    fn var(
+        &self,
+        trials: &[Trial],
+        name: &str,
+        source: Source,
+        emg_cols: &[Option<&[Vec<f64>]>],
+    ) -> PhaseVariable {
+        let n = self.n;
+        let mut samples: Vec<Vec<f64>> = Vec::with_capacity(self.total);
+        let mut trial_mu = Vec::with_capacity(trials.len());
+        for (ti, trial) in trials.iter().enumerate() {
+            let col_name = name.strip_prefix("emg.").unwrap_or(name);
+            let (t, col): (&[f64], &[f64]) = match source {
+                Source::Motion => (
+                    &trial.motion.t,
+                    trial.motion.column(col_name).expect("checked above"),
+                ),
+                Source::Force => (
+                    &trial.force.t,
+                    trial.force.column(col_name).expect("checked above"),
+                ),
+                Source::Emg => {
+                    let e = trial.emg.as_ref().expect("checked above");
+                    let c = e
+                        .stream
+                        .names
+                        .iter()
+                        .position(|n| n == col_name)
+                        .expect("checked above");
+                    (
+                        &e.stream.t,
+                        &emg_cols[ti].expect("activations of a trial with EMG")[c],
+                    )
                 }
-                if !seg_times[ti].is_empty() {
-                    let k = seg_times[ti].len() as f64;
-                    mu_i.iter_mut().for_each(|x| *x /= k);
+            };
+            let mut mu_i = vec![0.0; n];
+            for times in &self.seg_times[ti] {
+                let mut v = vec![0.0; n];
+                interpolate_into(t, col, times, &mut v);
+                if source == Source::Motion && self.position == PositionMode::Relative {
+                    let m = v.iter().sum::<f64>() / n as f64;
+                    v.iter_mut().for_each(|x| *x -= m);
                 }
-                trial_mu.push(mu_i);
+                for (a, b) in mu_i.iter_mut().zip(&v) {
+                    *a += b;
+                }
+                samples.push(v);
             }
-            let (mu, sigma) = mean_std(&samples, n);
-            PhaseVariable {
-                mu,
-                sigma,
-                trial_mu,
-                samples,
+            if !self.seg_times[ti].is_empty() {
+                let k = self.seg_times[ti].len() as f64;
+                mu_i.iter_mut().for_each(|x| *x /= k);
             }
-        };
-        // The EMG filters (the longest stage) run on their own threads
-        // while this one puts motion and force on the grid; then the EMG
-        // variables are put on the grid on every core. Each variable is
-        // computed exactly as alone, so the result does not depend on the
-        // scheduling.
-        let (mf, emg_vars): (Vec<_>, Vec<_>) = names.iter().partition(|(_, s)| *s != Source::Emg);
-        let (mf_built, emg_cols) = std::thread::scope(|scope| {
-            let h = scope.spawn(|| activations(trials, emg));
-            let mf_built: Vec<PhaseVariable> =
-                mf.iter().map(|(nm, s)| build_var(nm, *s, &[])).collect();
-            (mf_built, h.join().expect("EMG filtering does not panic"))
-        });
-        let emg_built = parallel_map(&emg_vars, |(nm, s)| build_var(nm, *s, &emg_cols));
+            trial_mu.push(mu_i);
+        }
+        let (mu, sigma) = mean_std(&samples, n);
+        PhaseVariable {
+            mu,
+            sigma,
+            trial_mu,
+            samples,
+        }
+    }
+
+    /// The motion and force variables, in the order of `names`.
+    fn motion_force(&self, trials: &[Trial]) -> Vec<PhaseVariable> {
+        self.names
+            .iter()
+            .filter(|(_, s)| *s != Source::Emg)
+            .map(|(nm, s)| self.var(trials, nm, *s, &[]))
+            .collect()
+    }
+
+    /// The phase set from the motion and force variables and the trials'
+    /// EMG activations: the EMG variables on the grid on every core, then
+    /// `A^i` and the mean duration.
+    fn finish(
+        self,
+        trials: &[Trial],
+        segments: &[Vec<Segment>],
+        mf_built: Vec<PhaseVariable>,
+        emg_cols: &[Option<&[Vec<f64>]>],
+    ) -> PhaseSet {
+        let n = self.n;
+        let (mf, emg_vars): (Vec<_>, Vec<_>) =
+            self.names.iter().partition(|(_, s)| *s != Source::Emg);
+        let emg_built = parallel_map(&emg_vars, |(nm, s)| self.var(trials, nm, *s, emg_cols));
         let variables: BTreeMap<String, PhaseVariable> = mf
             .iter()
             .chain(&emg_vars)
@@ -336,16 +437,16 @@ impl PhaseSet {
             .flatten()
             .map(Segment::duration)
             .sum::<f64>()
-            / total as f64;
+            / self.total as f64;
 
-        Ok(PhaseSet {
-            phase,
+        PhaseSet {
+            phase: self.phase,
             trials: trials.iter().map(|t| t.name.clone()).collect(),
             segments: segments.to_vec(),
             mean_duration,
             variables,
             trial_activation,
-        })
+        }
     }
 }
 
@@ -427,6 +528,54 @@ fn activations(trials: &[Trial], emg: &EmgParams) -> Vec<Option<Vec<Vec<f64>>>> 
             })
         })
         .collect()
+}
+
+/// [`activations`] in place: each trial's EMG columns are replaced by
+/// their activations (the same bits), and the EMG becomes an envelope with
+/// MVC 1. The same jobs as [`activations`] (a trial's channels eight or
+/// four at a time), shared out over the available cores.
+fn activations_in_place(emgs: &mut [Option<Emg>], emg: &EmgParams) {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let channels = |e: &Option<Emg>| e.as_ref().map_or(0, |e| e.stream.columns.len());
+    let jobs_of = |g: usize| -> usize { emgs.iter().map(|e| channels(e).div_ceil(g)).sum() };
+    let group = if jobs_of(8) >= threads { 8 } else { 4 };
+    // One job per trial and group of channels: (rate, kind, MVCs, columns).
+    let mut jobs: Vec<(f64, EmgKind, &[f64], &mut [Vec<f64>])> = Vec::new();
+    for e in emgs.iter_mut().flatten() {
+        let fs = median_rate(&e.stream.t);
+        for (cols, mvc) in e.stream.columns.chunks_mut(group).zip(e.mvc.chunks(group)) {
+            jobs.push((fs, e.kind, mvc, cols));
+        }
+    }
+    let one = |(fs, kind, mvc, cols): &mut (f64, EmgKind, &[f64], &mut [Vec<f64>])| match kind {
+        EmgKind::Raw => emg_activations_in_place(cols, *fs, mvc, emg),
+        EmgKind::Envelope => {
+            for (col, m) in cols.iter_mut().zip(mvc.iter()) {
+                col.iter_mut().for_each(|v| *v /= m);
+            }
+        }
+    };
+    let threads = threads.min(jobs.len());
+    if threads <= 1 {
+        jobs.iter_mut().for_each(one);
+    } else {
+        let mut shares: Vec<Vec<&mut (f64, EmgKind, &[f64], &mut [Vec<f64>])>> =
+            (0..threads).map(|_| Vec::new()).collect();
+        for (i, j) in jobs.iter_mut().enumerate() {
+            shares[i % threads].push(j);
+        }
+        let one = &one;
+        std::thread::scope(|scope| {
+            for share in shares {
+                scope.spawn(move || share.into_iter().for_each(one));
+            }
+        });
+    }
+    drop(jobs);
+    for e in emgs.iter_mut().flatten() {
+        e.kind = EmgKind::Envelope;
+        e.mvc.iter_mut().for_each(|m| *m = 1.0);
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -558,7 +707,7 @@ pub fn interpolate_at(t: &[f64], y: &[f64], tq: impl IntoIterator<Item = f64>, o
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::trial::Stream;
+    use crate::trial::{Emg, Stream};
 
     fn trial(name: &str, amp: f64, fz: f64) -> Trial {
         // x = amp sin(2 pi t) on 100 Hz, fz constant, 1 s periods.
@@ -617,6 +766,80 @@ mod tests {
         // z = t: linear interpolation is exact.
         let z = p.var("z").unwrap();
         assert!((z.samples[2][99] - 3.0).abs() < 1e-12);
+    }
+
+    /// `trial` with EMG at 1 kHz: eight channels of an 80 Hz carrier
+    /// whose amplitude follows the motion, plus an offset per channel.
+    fn trial_with_emg(name: &str, amp: f64, kind: EmgKind) -> Trial {
+        let mut t = trial(name, amp, -10.0 * amp);
+        let names: Vec<String> = (0..8).map(|c| format!("m{c}")).collect();
+        let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+        let mut stream = Stream::with_names(&refs);
+        for k in 0..=4000 {
+            let s = k as f64 * 1e-3;
+            let carrier = (2.0 * std::f64::consts::PI * 80.0 * s).sin();
+            let v: Vec<f64> = (0..8)
+                .map(|c| {
+                    0.1 * c as f64
+                        + amp * (0.5 + 0.4 * (2.0 * std::f64::consts::PI * s).sin()) * carrier
+                })
+                .collect();
+            stream.push(s, &v);
+        }
+        t.emg = Some(Emg {
+            stream,
+            kind,
+            mvc: (0..8).map(|c| 0.5 + 0.25 * c as f64).collect(),
+        });
+        t
+    }
+
+    #[test]
+    fn building_in_place_equals_building_from_the_raw_emg() {
+        let segs = vec![
+            vec![Segment::linear(0.0, 1.0), Segment::linear(1.0, 2.0)],
+            vec![Segment::linear(0.5, 1.5), Segment::linear(2.0, 3.5)],
+        ];
+        for kind in [EmgKind::Raw, EmgKind::Envelope] {
+            let trials = vec![
+                trial_with_emg("a", 1.0, kind),
+                trial_with_emg("b", 2.0, kind),
+            ];
+            let p = PhaseParams::default();
+            let e = EmgParams::default();
+            let want = PhaseSet::build(&trials, &segs, &p, &e).unwrap();
+            assert!(want.var("emg.m7").is_some());
+            let mut consumed = trials.clone();
+            let got = PhaseSet::build_in_place(&mut consumed, &segs, &p, &e).unwrap();
+            // `{:?}` of every f64 is its shortest round trip: equal text is
+            // equal bits.
+            assert_eq!(format!("{got:?}"), format!("{want:?}"), "{kind:?}");
+            for (c, t) in consumed.iter().zip(&trials) {
+                let ce = c.emg.as_ref().unwrap();
+                assert_eq!(ce.kind, EmgKind::Envelope);
+                assert!(ce.mvc.iter().all(|m| *m == 1.0));
+                assert_eq!(ce.stream.t, t.emg.as_ref().unwrap().stream.t);
+                assert_eq!((&c.motion, &c.force), (&t.motion, &t.force));
+            }
+            // The activations kept are those the phase set was built with:
+            // building again from them gives the same phase set.
+            let again = PhaseSet::build(&consumed, &segs, &p, &e).unwrap();
+            assert_eq!(format!("{again:?}"), format!("{want:?}"));
+            let a = want.trial_activation[1].unwrap();
+            assert!(a > 0.0 && a.is_finite(), "{a}");
+        }
+        // An error leaves the trials as they were.
+        let mut trials = vec![trial_with_emg("a", 1.0, EmgKind::Raw)];
+        let before = trials.clone();
+        let e = PhaseSet::build_in_place(
+            &mut trials,
+            &[vec![Segment::linear(0.0, 1.0)]],
+            &PhaseParams::default(),
+            &EmgParams::default(),
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("at least 2 are needed"), "{e}");
+        assert_eq!(trials, before);
     }
 
     #[test]

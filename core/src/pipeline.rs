@@ -214,14 +214,43 @@ pub fn missing_variable_warnings(trials: &[Trial]) -> Vec<Warning> {
     out
 }
 
+/// What the analysis may do with the trials' raw EMG once the phase set
+/// has its activations ([`analyze_loaded_with`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RawEmg {
+    /// Keep it: [`Analysis::trials`] hold the EMG as loaded.
+    #[default]
+    Keep,
+    /// Turn it into its activation in place ([`PhaseSet::build_in_place`]):
+    /// the same results bit for bit without a second copy of the EMG;
+    /// [`Analysis::trials`] then hold each trial's activation as an
+    /// envelope with MVC 1. For callers that read no raw EMG after the
+    /// analysis (`taskframe analyze`: its JSON, table, figures and sweep
+    /// read the phase set, the segmentation and the motion and force
+    /// streams).
+    ReplaceByActivation,
+}
+
 /// Runs the task-frame stage (where configured), segmentation, phase
 /// normalisation and derivation on loaded trials with their preprocessing
 /// record.
 pub fn analyze_loaded(
     recipe: &Recipe,
     stages: &AnalysisStages,
+    trials: Vec<Trial>,
+    preprocessing: Vec<Preprocessing>,
+) -> Result<Analysis> {
+    analyze_loaded_with(recipe, stages, trials, preprocessing, RawEmg::Keep)
+}
+
+/// [`analyze_loaded`], with what happens to the raw EMG chosen by
+/// `raw_emg`; the analysis is the same either way.
+pub fn analyze_loaded_with(
+    recipe: &Recipe,
+    stages: &AnalysisStages,
     mut trials: Vec<Trial>,
     mut preprocessing: Vec<Preprocessing>,
+    raw_emg: RawEmg,
 ) -> Result<Analysis> {
     if trials.is_empty() {
         return Err(Error::stage("data", "the data source returned no trials"));
@@ -245,7 +274,12 @@ pub fn analyze_loaded(
         segmentation.method = recipe.segmenter.plugin.clone();
     }
     let segments = segmentation.segments();
-    let phase = PhaseSet::build(&trials, &segments, &recipe.phase, &recipe.emg)?;
+    let phase = match raw_emg {
+        RawEmg::Keep => PhaseSet::build(&trials, &segments, &recipe.phase, &recipe.emg)?,
+        RawEmg::ReplaceByActivation => {
+            PhaseSet::build_in_place(&mut trials, &segments, &recipe.phase, &recipe.emg)?
+        }
+    };
     let strategy = stages.derivation.derive(&phase, &recipe.stiffness)?;
     // The spread between trials matters where positions decide; an axis
     // whose force offset holds (condition 1) does not depend on them.

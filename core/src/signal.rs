@@ -223,6 +223,127 @@ pub fn emg_activations(raw: &[&[f64]], fs: f64, mvc: &[f64], params: &EmgParams)
     out
 }
 
+/// [`emg_activations`] computed in place: each column of `cols` is
+/// replaced by its activation `LP(|HP(e)|) / MVC`, the same bits as
+/// [`emg_activations`] returns, without a second buffer as large as the
+/// channels (the raw signal is overwritten, so no memory is taken, and
+/// none first written, for the envelope). The channels are grouped as
+/// [`emg_activations`] groups them; a group of eight or four with both
+/// filters on is filtered in the raw columns themselves
+/// (`activation_lanes_in_place`), anything else is computed as
+/// [`emg_activations`] does and copied back.
+pub fn emg_activations_in_place(cols: &mut [Vec<f64>], fs: f64, mvc: &[f64], params: &EmgParams) {
+    let mut c = 0;
+    while c < cols.len() {
+        let n = cols[c].len();
+        let group = cols[c..]
+            .iter()
+            .take(8)
+            .take_while(|r| r.len() == n)
+            .count();
+        if n >= 2 && group == 8 {
+            let m: [f64; 8] = std::array::from_fn(|k| mvc[c + k]);
+            activation_lanes_in_place(lanes_mut(&mut cols[c..c + 8]), fs, m, params);
+            c += 8;
+        } else if n >= 2 && group >= 4 {
+            let m: [f64; 4] = std::array::from_fn(|k| mvc[c + k]);
+            activation_lanes_in_place(lanes_mut(&mut cols[c..c + 4]), fs, m, params);
+            c += 4;
+        } else {
+            cols[c] = emg_activation(&cols[c], fs, mvc[c], params);
+            c += 1;
+        }
+    }
+}
+
+/// The `L` columns of `cols` (exactly `L` of them) as mutable slices.
+fn lanes_mut<const L: usize>(cols: &mut [Vec<f64>]) -> [&mut [f64]; L] {
+    let mut it = cols.iter_mut();
+    std::array::from_fn(|_| it.next().expect("L columns").as_mut_slice())
+}
+
+/// [`activation_lanes`] in the channels' own memory: the four passes of
+/// the fused version (high-pass forward and backward storing `|y|`, the
+/// rectified interior re-padded, low-pass forward and backward storing
+/// `y / MVC`) over the odd extension, whose `pad` samples at each end are
+/// kept in two small arrays per lane while the interior is the channel
+/// itself. Every stored and carried value is the same operation on the
+/// same number, in the same order, as in [`activation_lanes`] (the
+/// low-pass forward pass stores in place instead of `pad` places
+/// earlier: the same values), so the result is the same bit for bit
+/// (tested). Where one filter is off, the stage-by-stage version runs and
+/// its result is copied in.
+fn activation_lanes_in_place<const L: usize>(
+    mut x: [&mut [f64]; L],
+    fs: f64,
+    mvc: [f64; L],
+    params: &EmgParams,
+) {
+    let n = x[0].len();
+    let nyq = fs / 2.0;
+    let pad = 9.min(n - 1);
+    let hp_on = params.highpass_hz > 0.0 && params.highpass_hz < nyq;
+    let lp_on = params.lowpass_hz > 0.0 && params.lowpass_hz < nyq;
+    if !(hp_on && lp_on) {
+        let out = {
+            let raw: [&[f64]; L] = std::array::from_fn(|k| &*x[k]);
+            activation_lanes_stagewise(raw, fs, mvc, params)
+        };
+        for (d, s) in x.iter_mut().zip(&out) {
+            d.copy_from_slice(s);
+        }
+        return;
+    }
+    let hp = Biquad::butter_highpass(params.highpass_hz, fs);
+    let lp = Biquad::butter_lowpass(params.lowpass_hz, fs);
+    // The odd extension's ends: `pre[j]` is extended sample `j`
+    // (`2 x[0] − x[pad − j]`), `post[j]` is extended sample `pad + n + j`
+    // (`2 x[n−1] − x[n−2−j]`).
+    let mut pre = [[0.0f64; 9]; L];
+    let mut post = [[0.0f64; 9]; L];
+    let fill_pads = |x: &[&mut [f64]; L], pre: &mut [[f64; 9]; L], post: &mut [[f64; 9]; L]| {
+        for k in 0..L {
+            let (first, last) = (x[k][0], x[k][n - 1]);
+            for i in 1..=pad {
+                pre[k][pad - i] = 2.0 * first - x[k][i];
+                post[k][i - 1] = 2.0 * last - x[k][n - 1 - i];
+            }
+        }
+    };
+    fill_pads(&x, &mut pre, &mut post);
+    // The three parts of the extended signal of every lane, in time order.
+    macro_rules! parts {
+        ($a:expr) => {{
+            let s: [&mut [f64]; L] = $a.each_mut().map(|v| &mut v[..pad]);
+            s
+        }};
+    }
+    // High-pass forward.
+    let mut st = hp.state_for(std::array::from_fn(|k| pre[k][0]));
+    hp.pass_in_place(&mut parts!(pre), 0..pad, &mut st, |_, y| y);
+    hp.pass_in_place(&mut x, 0..n, &mut st, |_, y| y);
+    hp.pass_in_place(&mut parts!(post), 0..pad, &mut st, |_, y| y);
+    // High-pass backward, storing |y| (the rectification).
+    let mut st = hp.state_for(std::array::from_fn(|k| post[k][pad - 1]));
+    hp.pass_in_place(&mut parts!(post), (0..pad).rev(), &mut st, |_, y| y.abs());
+    hp.pass_in_place(&mut x, (0..n).rev(), &mut st, |_, y| y.abs());
+    hp.pass_in_place(&mut parts!(pre), (0..pad).rev(), &mut st, |_, y| y.abs());
+    // The odd extension of the rectified interior.
+    fill_pads(&x, &mut pre, &mut post);
+    // Low-pass forward.
+    let mut st = lp.state_for(std::array::from_fn(|k| pre[k][0]));
+    lp.pass_in_place(&mut parts!(pre), 0..pad, &mut st, |_, y| y);
+    lp.pass_in_place(&mut x, 0..n, &mut st, |_, y| y);
+    lp.pass_in_place(&mut parts!(post), 0..pad, &mut st, |_, y| y);
+    // Low-pass backward from the last sample down to the first of the
+    // interior, storing y / MVC.
+    let mut st = lp.state_for(std::array::from_fn(|k| post[k][pad - 1]));
+    lp.pass_in_place(&mut parts!(post), (0..pad).rev(), &mut st, |k, y| {
+        y / mvc[k]
+    });
+    lp.pass_in_place(&mut x, (0..n).rev(), &mut st, |k, y| y / mvc[k]);
+}
+
 /// `L` equally long channels (n ≥ 2) through [`emg_activation`],
 /// interleaved, each in a single buffer of `n + 2·pad` samples: the odd
 /// extension of the raw signal, high-pass forward and backward, rectified
@@ -572,6 +693,121 @@ mod tests {
         }
     }
 
+    /// `count` channels of `len` samples, channel `c` being
+    /// `a·c + b + noise + sin(w·k)` for `(a, b, w)`: a noisy carrier with
+    /// offsets (so that the rectification and the re-padding matter). The
+    /// noise is uniform in [−0.5, 0.5), from one xorshift64 stream seeded
+    /// with `seed` that runs on from channel to channel.
+    fn noisy_channels(
+        seed: u64,
+        count: usize,
+        len: usize,
+        (a, b, w): (f64, f64, f64),
+    ) -> Vec<Vec<f64>> {
+        let mut x = seed;
+        (0..count)
+            .map(|c| {
+                (0..len)
+                    .map(|k| {
+                        x ^= x << 13;
+                        x ^= x >> 7;
+                        x ^= x << 17;
+                        let noise = (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+                        a * c as f64 + b + noise + (k as f64 * w).sin()
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// The bits of every sample of every channel (to compare results bit
+    /// for bit, −0.0 against 0.0 included).
+    fn bits<V: AsRef<[f64]>>(v: &[V]) -> Vec<Vec<u64>> {
+        v.iter()
+            .map(|c| c.as_ref().iter().map(|x| x.to_bits()).collect())
+            .collect()
+    }
+
+    #[test]
+    fn in_place_equals_the_returned_activations_bit_for_bit() {
+        // 1 to 13 channels (groups of eight, four and single channels), a
+        // length around the padding, a block and a long one, with both
+        // filters, one filter off, and a high-pass above the Nyquist
+        // frequency; against `emg_activations` and the copy-per-stage
+        // reference.
+        let chans = noisy_channels(0x1234_5678_9ABC_DEF1, 13, 3000, (0.15, -0.9, 0.37));
+        let mvc: Vec<f64> = (0..13).map(|c| 0.3 + 0.2 * c as f64).collect();
+        for (fs, p) in [
+            (1000.0, EmgParams::default()),
+            (
+                2000.0,
+                EmgParams {
+                    highpass_hz: 35.0,
+                    lowpass_hz: 4.0,
+                },
+            ),
+            (
+                1000.0,
+                EmgParams {
+                    highpass_hz: 0.0,
+                    lowpass_hz: 6.0,
+                },
+            ),
+            (
+                1000.0,
+                EmgParams {
+                    highpass_hz: 20.0,
+                    lowpass_hz: 0.0,
+                },
+            ),
+            (
+                1000.0,
+                EmgParams {
+                    highpass_hz: 600.0,
+                    lowpass_hz: 6.0,
+                },
+            ),
+        ] {
+            for count in 1..=13 {
+                for n in [2, 3, 9, 10, 11, 128, 129, 3000] {
+                    let raw: Vec<&[f64]> = chans[..count].iter().map(|c| &c[..n]).collect();
+                    let want = emg_activations(&raw, fs, &mvc[..count], &p);
+                    let mut cols: Vec<Vec<f64>> = raw.iter().map(|c| c.to_vec()).collect();
+                    emg_activations_in_place(&mut cols, fs, &mvc[..count], &p);
+                    assert_eq!(
+                        bits(&cols),
+                        bits(&want),
+                        "fs {fs}, {p:?}, {count} channels, n = {n}"
+                    );
+                    let first = activation_by_copies(raw[0], fs, mvc[0], &p);
+                    assert_eq!(bits(&cols[..1]), bits(&[first]), "{p:?}, n = {n}");
+                }
+            }
+        }
+        // Channels of unequal lengths are grouped as `emg_activations`
+        // groups them.
+        let raw: Vec<&[f64]> = (0..11)
+            .map(|c| &chans[c][..if c < 5 { 700 } else { 900 }])
+            .collect();
+        let want = emg_activations(&raw, 1000.0, &mvc[..11], &EmgParams::default());
+        let mut cols: Vec<Vec<f64>> = raw.iter().map(|c| c.to_vec()).collect();
+        emg_activations_in_place(&mut cols, 1000.0, &mvc[..11], &EmgParams::default());
+        assert_eq!(bits(&cols), bits(&want));
+        // A known answer: the envelope of an 80 Hz carrier of amplitude
+        // 0.5 with an offset is its rectified mean 2·0.5/π, over the MVC.
+        let mut cols: Vec<Vec<f64>> = vec![
+            (0..5000)
+                .map(|k| 0.3 + 0.5 * (2.0 * std::f64::consts::PI * 80.0 * k as f64 / 1000.0).sin())
+                .collect();
+            4
+        ];
+        emg_activations_in_place(&mut cols, 1000.0, &[2.0; 4], &EmgParams::default());
+        let expect = 2.0 * 0.5 / std::f64::consts::PI / 2.0;
+        for v in &cols[3][1000..4000] {
+            assert!((v - expect).abs() < 0.01 * expect, "{v} vs {expect}");
+        }
+    }
+
     /// The activation as separate passes with a copy per stage (the first
     /// implementation): odd extension, high-pass forward and backward,
     /// rectified copy with a new odd extension, low-pass forward and
@@ -626,9 +862,8 @@ mod tests {
             for c in 0..13 {
                 let want = activation_by_copies(&chans[c], fs, mvc[c], &p);
                 let one = emg_activation(&chans[c], fs, mvc[c], &p);
-                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-                assert_eq!(bits(&many[c]), bits(&want), "channel {c} {p:?}");
-                assert_eq!(bits(&one), bits(&want), "channel {c} {p:?}");
+                assert_eq!(bits(&[&many[c]]), bits(&[&want]), "channel {c} {p:?}");
+                assert_eq!(bits(&[&one]), bits(&[&want]), "channel {c} {p:?}");
             }
             for n in [2, 3, 5, 10] {
                 let short: Vec<&[f64]> = refs.iter().map(|r| &r[..n]).collect();
@@ -650,25 +885,7 @@ mod tests {
         // several rates and cut-offs, four lanes of a noisy carrier with
         // offsets (the rectification and the re-padding matter), long and
         // short (n = 2: one sample of padding).
-        let chans: Vec<Vec<f64>> = (0..4)
-            .map(|c| {
-                let mut x = 0x9E37_79B9_7F4A_7C15u64 ^ c as u64;
-                (0..5000)
-                    .map(|k| {
-                        x ^= x << 13;
-                        x ^= x >> 7;
-                        x ^= x << 17;
-                        let noise = (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
-                        0.3 * c as f64 - 0.4 + noise + (k as f64 * 0.21).sin()
-                    })
-                    .collect()
-            })
-            .collect();
-        let bits = |v: &[Vec<f64>]| -> Vec<Vec<u64>> {
-            v.iter()
-                .map(|c| c.iter().map(|x| x.to_bits()).collect())
-                .collect()
-        };
+        let chans = noisy_channels(0x9E37_79B9_7F4A_7C15, 4, 5000, (0.3, -0.4, 0.21));
         for (fs, hp, lp) in [
             (1000.0, 20.0, 6.0),
             (2000.0, 10.0, 3.0),
@@ -700,25 +917,7 @@ mod tests {
         // `pad` places earlier: lengths around the block size and the
         // padding, eight lanes and four, bit for bit against the
         // stage-by-stage buffers and the copy-per-stage reference.
-        let mut x = 0x2545_F491_4F6C_DD1Du64;
-        let chans: Vec<Vec<f64>> = (0..8)
-            .map(|c| {
-                (0..1200)
-                    .map(|k| {
-                        x ^= x << 13;
-                        x ^= x >> 7;
-                        x ^= x << 17;
-                        let noise = (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
-                        0.2 * c as f64 - 0.7 + noise + (k as f64 * 0.13).sin()
-                    })
-                    .collect()
-            })
-            .collect();
-        let bits = |v: &[Vec<f64>]| -> Vec<Vec<u64>> {
-            v.iter()
-                .map(|c| c.iter().map(|x| x.to_bits()).collect())
-                .collect()
-        };
+        let chans = noisy_channels(0x2545_F491_4F6C_DD1D, 8, 1200, (0.2, -0.7, 0.13));
         let p = EmgParams::default();
         let fs = 1000.0;
         for n in [2, 3, 9, 10, 11, 127, 128, 129, 137, 255, 256, 257, 1200] {

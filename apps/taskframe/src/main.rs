@@ -175,10 +175,16 @@ fn init_logging(verbose: u8) {
 
 /// Runs the analysis of a recipe with its built stages, logging each
 /// stage's time.
+///
+/// `raw_emg`: whether the trials in the result keep their raw EMG (`run`
+/// hands the analysis on) or have it replaced by its activation in place
+/// (`analyze` reads only the phase set, the segmentation and the motion
+/// and force streams: the same output with one copy of the EMG less).
 fn analyze_logged(
     recipe: &Recipe,
     stages: &pipeline::AnalysisStages,
     quiet: bool,
+    raw_emg: pipeline::RawEmg,
 ) -> Result<pipeline::Analysis, Error> {
     let t = std::time::Instant::now();
     let sp = spinner(quiet, &format!("loading data (`{}`)", recipe.data.plugin));
@@ -199,7 +205,7 @@ fn analyze_logged(
         recipe.data.plugin
     );
     let t = std::time::Instant::now();
-    let analysis = pipeline::analyze_loaded(recipe, stages, trials, preprocessing)?;
+    let analysis = pipeline::analyze_loaded_with(recipe, stages, trials, preprocessing, raw_emg)?;
     tracing::info!(
         segments = analysis.phase.segment_count(),
         ms = t.elapsed().as_secs_f64() * 1e3,
@@ -238,7 +244,12 @@ fn run(cli: Cli) -> Result<(), Error> {
                 .map_err(CliError::Sweep)?;
             let recipe = Recipe::load(&recipe)?;
             let stages = pipeline::AnalysisStages::build(&recipe)?;
-            let analysis = analyze_logged(&recipe, &stages, quiet)?;
+            let analysis = analyze_logged(
+                &recipe,
+                &stages,
+                quiet,
+                pipeline::RawEmg::ReplaceByActivation,
+            )?;
             if let Some(spec) = sweep {
                 return sweep::output(&recipe, &analysis, spec, json, plot.as_deref());
             }
@@ -550,7 +561,7 @@ fn run_recipe(path: &Path, out: Option<PathBuf>, quiet: bool) -> Result<(), Erro
             ));
         }
     };
-    let analysis = analyze_logged(&recipe, &analysis_stages, quiet)?;
+    let analysis = analyze_logged(&recipe, &analysis_stages, quiet, pipeline::RawEmg::Keep)?;
     let duration = exec_stages.params.duration_s.unwrap_or(20.0);
     let show = !quiet && std::io::stderr().is_terminal() && duration > 2.0;
     let bar = if show {
