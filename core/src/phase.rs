@@ -530,6 +530,15 @@ fn activations(trials: &[Trial], emg: &EmgParams) -> Vec<Option<Vec<Vec<f64>>>> 
         .collect()
 }
 
+/// One job of [`activations_in_place`]: a group of a trial's EMG
+/// channels, with their rate (Hz), kind and MVCs.
+struct EmgJob<'a> {
+    fs: f64,
+    kind: EmgKind,
+    mvc: &'a [f64],
+    cols: &'a mut [Vec<f64>],
+}
+
 /// [`activations`] in place: each trial's EMG columns are replaced by
 /// their activations (the same bits), and the EMG becomes an envelope with
 /// MVC 1. The same jobs as [`activations`] (a trial's channels eight or
@@ -539,18 +548,23 @@ fn activations_in_place(emgs: &mut [Option<Emg>], emg: &EmgParams) {
     let channels = |e: &Option<Emg>| e.as_ref().map_or(0, |e| e.stream.columns.len());
     let jobs_of = |g: usize| -> usize { emgs.iter().map(|e| channels(e).div_ceil(g)).sum() };
     let group = if jobs_of(8) >= threads { 8 } else { 4 };
-    // One job per trial and group of channels: (rate, kind, MVCs, columns).
-    let mut jobs: Vec<(f64, EmgKind, &[f64], &mut [Vec<f64>])> = Vec::new();
+    // One job per trial and group of channels.
+    let mut jobs: Vec<EmgJob<'_>> = Vec::new();
     for e in emgs.iter_mut().flatten() {
         let fs = median_rate(&e.stream.t);
         for (cols, mvc) in e.stream.columns.chunks_mut(group).zip(e.mvc.chunks(group)) {
-            jobs.push((fs, e.kind, mvc, cols));
+            jobs.push(EmgJob {
+                fs,
+                kind: e.kind,
+                mvc,
+                cols,
+            });
         }
     }
-    let one = |(fs, kind, mvc, cols): &mut (f64, EmgKind, &[f64], &mut [Vec<f64>])| match kind {
-        EmgKind::Raw => emg_activations_in_place(cols, *fs, mvc, emg),
+    let one = |j: &mut EmgJob<'_>| match j.kind {
+        EmgKind::Raw => emg_activations_in_place(j.cols, j.fs, j.mvc, emg),
         EmgKind::Envelope => {
-            for (col, m) in cols.iter_mut().zip(mvc.iter()) {
+            for (col, m) in j.cols.iter_mut().zip(j.mvc) {
                 col.iter_mut().for_each(|v| *v /= m);
             }
         }
@@ -559,8 +573,7 @@ fn activations_in_place(emgs: &mut [Option<Emg>], emg: &EmgParams) {
     if threads <= 1 {
         jobs.iter_mut().for_each(one);
     } else {
-        let mut shares: Vec<Vec<&mut (f64, EmgKind, &[f64], &mut [Vec<f64>])>> =
-            (0..threads).map(|_| Vec::new()).collect();
+        let mut shares: Vec<Vec<&mut EmgJob<'_>>> = (0..threads).map(|_| Vec::new()).collect();
         for (i, j) in jobs.iter_mut().enumerate() {
             shares[i % threads].push(j);
         }
