@@ -5,6 +5,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::march::{Grid, Walk};
+
 /// Basis functions below `exp(-CUTOFF)` (≈ 9.4e-14) relative to the
 /// nearest one are left out: with K ≤ 10000 the normalised sum changes by
 /// less than 1e-9 relative, far below any fit error.
@@ -123,7 +125,7 @@ impl Basis {
             inv_sum: 0.0,
             plan: self.plan(),
             u: vec![0.0; k],
-            march: None,
+            walk: Walk::NEW,
         }
     }
 
@@ -188,70 +190,32 @@ impl Basis {
 
     /// The marching part of [`Basis::advance`]: updates `win.val` and the
     /// window range; `false` (after a plain [`Basis::eval`]) for other bases.
+    /// The window is walked by [`Walk::span`], the walk of the fused march
+    /// of the discrete runner (`march.rs`): the same values.
     #[inline]
     fn march(&self, s_new: f64, ds: f64, win: &mut Window) -> bool {
         let (Basis::TimeGaussian { count, h }, Plan::Time { d, r, .. }) = (self, &win.plan) else {
             self.eval(s_new, win);
             return false;
         };
-        let (k, h, d, r) = (*count, *h, *d, *r);
-        let s = if s_new.is_nan() {
-            0.0
-        } else {
-            s_new.clamp(0.0, 1.0)
+        let g = Grid {
+            k: *count,
+            h: *h,
+            d: *d,
+            r: *r,
         };
-        let exact_one = |i: usize, s: f64, val: &mut [f64], u: &mut [f64]| {
-            let e = s - i as f64 * d;
-            val[i] = (-h * e * e).exp();
-            u[i] = (-h * (2.0 * e * ds + ds * ds)).exp();
-        };
-        let fresh = match &win.march {
-            Some(m) => m.ds != ds || m.steps >= 1024 || (s >= 1.0 && !m.frozen) || m.s > s,
-            None => true,
-        };
-        if fresh {
-            // Exact: window by position.
-            let lo = ((s - r) / d).ceil().max(0.0) as usize;
-            let hi = (((s + r) / d).floor() as usize).min(k - 1);
-            let (lo, hi) = if lo > hi {
-                let n = ((s / d).round() as usize).min(k - 1);
-                (n, n)
-            } else {
-                (lo, hi)
-            };
-            for i in lo..=hi {
-                exact_one(i, s, &mut win.val, &mut win.u);
-            }
-            win.march = Some(March {
-                ds,
-                v: (-2.0 * h * ds * ds).exp(),
-                lo,
-                hi,
-                s,
-                steps: 0,
-                frozen: s >= 1.0,
-            });
-        } else if let Some(m) = &mut win.march {
-            if !m.frozen {
-                let v = m.v;
-                let (lo, end) = (m.lo, m.hi + 1);
-                for (p, u) in win.val[lo..end].iter_mut().zip(&mut win.u[lo..end]) {
-                    *p *= *u;
-                    *u *= v;
-                }
-                while m.hi + 1 < k && (m.hi + 1) as f64 * d - s < r {
-                    m.hi += 1;
-                    exact_one(m.hi, s, &mut win.val, &mut win.u);
-                }
-                while m.lo < m.hi && s - m.lo as f64 * d > r {
-                    m.lo += 1;
-                }
-                m.s = s;
-                m.steps += 1;
+        let sp = win.walk.span(&g, s_new, ds);
+        if sp.march {
+            let m = sp.lo..sp.m_end;
+            for (p, u) in win.val[m.clone()].iter_mut().zip(&mut win.u[m]) {
+                *p *= *u;
+                *u *= sp.v;
             }
         }
-        let m = win.march.as_ref().map(|m| (m.lo, m.hi)).unwrap_or((0, 0));
-        win.ranges = [(m.0, m.1 + 1), (0, 0)];
+        for i in sp.e_lo..sp.hi + 1 {
+            [win.val[i], win.u[i]] = sp.exact(i);
+        }
+        win.ranges = [(sp.lo, sp.hi + 1), (0, 0)];
         true
     }
 
@@ -308,7 +272,7 @@ impl Basis {
     /// rhythmic runner rotates them step by step instead of calling
     /// `sin_cos`); ignored by the Gaussian bases.
     pub fn eval_sin_cos(&self, arg: f64, sp: f64, cp: f64, win: &mut Window) {
-        win.march = None;
+        win.walk.invalidate();
         let val = &mut win.val;
         let mut sum = 0.0;
         match (self, &win.plan) {
@@ -451,19 +415,8 @@ pub struct Window {
     plan: Plan,
     /// Per-basis step ratios of [`Basis::advance`].
     u: Vec<f64>,
-    march: Option<March>,
-}
-
-/// State of [`Basis::advance`] between steps.
-#[derive(Debug, Clone, Copy)]
-struct March {
-    ds: f64,
-    v: f64,
-    lo: usize,
-    hi: usize,
-    s: f64,
-    steps: u32,
-    frozen: bool,
+    /// The phase walk of [`Basis::advance`] (invalid after an evaluation).
+    walk: Walk,
 }
 
 impl Window {

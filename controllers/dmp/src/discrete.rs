@@ -580,6 +580,52 @@ mod tests {
         assert!(r.phase() > s);
     }
 
+    /// The look-ahead gives the bits of steps without it over long
+    /// rollouts: through the walk's exact refresh every 1024 steps (a 6 s
+    /// duration keeps `s < 1` for 6000 steps), a goal change, a short `dt`
+    /// change and a reset, and the end clamp (6000 steps after the reset).
+    #[test]
+    fn look_ahead_is_bit_identical_over_long_rollouts() {
+        for dims in 1..=4 {
+            let values = demo(dims, 900);
+            let st = fit_discrete(&values, dims, 6.0, &DmpParams::default()).unwrap();
+            let mut a = DiscreteRunner::new(&st).unwrap();
+            let mut b = DiscreteRunner::new(&st).unwrap();
+            b.look_ahead = false;
+            let (mut ya, mut va, mut aa) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+            let (mut yb, mut vb, mut ab) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+            let goal = [0.3, -0.1, 0.2, 0.05];
+            let mut reused = 0;
+            for i in 0..11300 {
+                let both = |r: &mut DiscreteRunner| match i {
+                    1003 => r.set_goal(&goal[..dims]).unwrap(),
+                    5005 => r.reset(&goal[..dims]).unwrap(),
+                    _ => {}
+                };
+                both(&mut a);
+                both(&mut b);
+                let dt = if (3001..3004).contains(&i) {
+                    0.0007
+                } else {
+                    0.001
+                };
+                if a.ahead_ds == dt * a.inv_tau {
+                    reused += 1;
+                }
+                a.step(dt, &mut ya[..dims], &mut va[..dims], &mut aa[..dims])
+                    .unwrap();
+                b.step(dt, &mut yb[..dims], &mut vb[..dims], &mut ab[..dims])
+                    .unwrap();
+                for (x, y) in [(ya, yb), (va, vb), (aa, ab)] {
+                    let bits = |v: [f64; 4]| v.map(f64::to_bits);
+                    assert_eq!(bits(x), bits(y), "D {dims} step {i}: {x:?} vs {y:?}");
+                }
+            }
+            assert!(a.phase() >= 1.0, "the end clamp was reached");
+            assert!(reused > 11290, "{reused}");
+        }
+    }
+
     /// The fixed-width step computes the next step's forcing ahead (same
     /// `ds`): a runner without the look-ahead gives the same bits, through
     /// `dt` changes, a duration change that keeps `ds` (the look-ahead is

@@ -238,9 +238,26 @@ fn fit_discrete_at(
                 0.0
             };
         }
-        let rows = lwr_rows(values, dims, tau, alpha, beta, alpha_x, &goal);
         let mut weights = vec![0.0; dims * k];
-        lwr_sums_any(&rows, dims + 1, n, k, width, p.regularization, &mut weights);
+        let lwr = Lwr {
+            tau,
+            alpha,
+            beta,
+            alpha_x,
+            h: width,
+            lambda: p.regularization,
+        };
+        match dims {
+            1 => lwr.fixed::<1, 2>(values, k, &goal, &mut weights),
+            2 => lwr.fixed::<2, 3>(values, k, &goal, &mut weights),
+            3 => lwr.fixed::<3, 4>(values, k, &goal, &mut weights),
+            4 => lwr.fixed::<4, 5>(values, k, &goal, &mut weights),
+            6 => lwr.fixed::<6, 7>(values, k, &goal, &mut weights),
+            _ => {
+                let rows = lwr_rows(values, dims, tau, alpha, beta, alpha_x, &goal);
+                lwr_sums_any(&rows, dims + 1, n, k, width, p.regularization, &mut weights);
+            }
+        }
         weights
     } else {
         mp_weights(
@@ -823,6 +840,106 @@ fn lwr_rows(
     rows
 }
 
+/// The constants of a taskframe LWR fit ([`lwr_rows`], [`lwr_sums_any`]).
+struct Lwr {
+    tau: f64,
+    alpha: f64,
+    beta: f64,
+    alpha_x: f64,
+    /// Basis width h.
+    h: f64,
+    /// Regularisation λ.
+    lambda: f64,
+}
+
+/// One LWR row `[x_j², x_j f_j0, …]` of `W = D + 1` values, 16-byte
+/// aligned (the sums' vector loads of a row are aligned).
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(16))]
+struct Row<const W: usize>([f64; W]);
+
+impl Lwr {
+    /// [`lwr_rows`] and [`lwr_sums_any`] for `D` dimensions (`W = D + 1`):
+    /// the samples read as rows of `D` values, `ẏ` and the LWR rows
+    /// collected row by row (no zero-filled buffers), then the sums. The
+    /// same operations in the same order as the any-width path, so the
+    /// same weights.
+    fn fixed<const D: usize, const W: usize>(
+        &self,
+        values: &[f64],
+        k: usize,
+        goal: &[f64],
+        weights: &mut [f64],
+    ) {
+        debug_assert_eq!(D + 1, W);
+        let rows = self.rows::<D, W>(values, goal);
+        lwr_sums::<W>(&rows, rows.len(), k, self.h, self.lambda, weights);
+    }
+
+    /// The rows of [`lwr_rows`] for `D` dimensions.
+    fn rows<const D: usize, const W: usize>(&self, values: &[f64], goal: &[f64]) -> Vec<Row<W>> {
+        let (tau, alpha, beta) = (self.tau, self.alpha, self.beta);
+        let y = values.as_chunks::<D>().0;
+        let n = y.len();
+        let c = 0.5 / (tau / (n as f64 - 1.0));
+        let mut g = [0.0; D];
+        g.copy_from_slice(&goal[..D]);
+        // ẏ (gradient2's formulas): first row, inner rows, last row.
+        // Plain loops with `push` (the constants stay in registers).
+        let mut yd: Vec<[f64; D]> = Vec::with_capacity(n);
+        yd.push(std::array::from_fn(|d| {
+            (-3.0 * y[0][d] + 4.0 * y[1][d] - y[2][d]) * c
+        }));
+        yd.extend(
+            y.iter()
+                .zip(&y[2..])
+                .map(move |(a, b)| std::array::from_fn(|d| (b[d] - a[d]) * c)),
+        );
+        yd.push(std::array::from_fn(|d| {
+            (3.0 * y[n - 1][d] - 4.0 * y[n - 2][d] + y[n - 3][d]) * c
+        }));
+        let step = (-self.alpha_x * (1.0 / (n as f64 - 1.0))).exp();
+        // Row j from x_j, y_j, ẏ_j and ÿ_j.
+        let row = move |x: f64, yj: &[f64; D], ydj: &[f64; D], ydd: [f64; D]| {
+            let mut r = [0.0; W];
+            r[0] = x * x;
+            for d in 0..D {
+                let f = tau * tau * ydd[d] - alpha * (beta * (g[d] - yj[d]) - tau * ydj[d]);
+                r[d + 1] = x * f;
+            }
+            Row(r)
+        };
+        let mut rows = Vec::with_capacity(n);
+        let mut x = 1.0;
+        rows.push(row(
+            x,
+            &y[0],
+            &yd[0],
+            std::array::from_fn(|d| (-3.0 * yd[0][d] + 4.0 * yd[1][d] - yd[2][d]) * c),
+        ));
+        x *= step;
+        let inner = y[1..n - 1]
+            .iter()
+            .zip(yd.iter().zip(&yd[1..]).zip(&yd[2..]));
+        rows.extend(inner.map(move |(yj, ((a, ydj), b))| {
+            let r = row(x, yj, ydj, std::array::from_fn(|d| (b[d] - a[d]) * c));
+            x *= step;
+            r
+        }));
+        // x of the last row: the same products as in the loop.
+        for _ in 1..n - 1 {
+            x *= step;
+        }
+        rows.push(row(
+            x,
+            &y[n - 1],
+            &yd[n - 1],
+            std::array::from_fn(|d| (3.0 * yd[n - 1][d] - 4.0 * yd[n - 2][d] + yd[n - 3][d]) * c),
+        ));
+        rows
+    }
+}
+
 /// LWR (Ijspeert 2013 eq. 2.14) for equal-width Gaussians in phase time on
 /// uniformly spaced samples `s_j = j/(n−1)` from the rows of [`lwr_rows`]
 /// (width `w = D + 1`): per basis function `i`,
@@ -838,19 +955,13 @@ fn lwr_sums_any(
     lambda: f64,
     weights: &mut [f64],
 ) {
-    match w {
-        2 => lwr_sums::<2>(rows, n, k, h, lambda, weights),
-        3 => lwr_sums::<3>(rows, n, k, h, lambda, weights),
-        4 => lwr_sums::<4>(rows, n, k, h, lambda, weights),
-        5 => lwr_sums::<5>(rows, n, k, h, lambda, weights),
-        7 => lwr_sums::<7>(rows, n, k, h, lambda, weights),
-        _ => lwr_sums_dyn(rows, w, n, k, h, lambda, weights),
-    }
+    // The fixed widths (D = 1 … 4, 6) take `Lwr::fixed`.
+    lwr_sums_dyn(rows, w, n, k, h, lambda, weights)
 }
 
 /// The sums of [`lwr_sums_any`] for rows of `W = D + 1` values.
 fn lwr_sums<const W: usize>(
-    rows: &[f64],
+    rows: &[Row<W>],
     n: usize,
     k: usize,
     h: f64,
@@ -861,13 +972,8 @@ fn lwr_sums<const W: usize>(
     let dc = 1.0 / (k as f64 - 1.0);
     let q = (-2.0 * h * delta * delta).exp();
     let floor = (-30.0f64).exp();
-    // Fixed-width views of the rows (no copy).
-    let row = |j: usize| -> &[f64; W] { rows[j * W..(j + 1) * W].try_into().unwrap() };
-    let views = |a: usize, b: usize| {
-        rows[a * W..b * W]
-            .chunks_exact(W)
-            .map(|r| -> &[f64; W] { r.try_into().unwrap() })
-    };
+    let row = |j: usize| -> &[f64; W] { &rows[j].0 };
+    let views = |a: usize, b: usize| rows[a..b].iter().map(|r| &r.0);
     for i in 0..k {
         let c = i as f64 * dc;
         let j0 = ((c / delta).round() as usize).min(n - 1);
@@ -1132,6 +1238,55 @@ mod tests {
                     );
                 }
             }
+        }
+    }
+
+    /// The fixed-width LWR rows (`Lwr::rows`, D = 1 … 4, 6) equal the
+    /// any-width rows of `lwr_rows` bit for bit (odd and even sample
+    /// counts), so the fixed-width fit gives the weights of the any-width
+    /// rows summed by `lwr_sums`.
+    #[test]
+    fn fixed_rows_equal_lwr_rows() {
+        fn check<const D: usize, const W: usize>(n: usize) {
+            let values: Vec<f64> = (0..n * D)
+                .map(|q| {
+                    let (j, d) = (q / D, q % D);
+                    let p = j as f64 / (n - 1) as f64;
+                    (0.3 + d as f64) * (2.5 * p + d as f64).sin() + 0.1 * p * p * p
+                })
+                .collect();
+            let goal: Vec<f64> = (0..D).map(|d| values[(n - 1) * D + d]).collect();
+            let lwr = Lwr {
+                tau: 1.7,
+                alpha: 25.0,
+                beta: 6.25,
+                alpha_x: 4.6,
+                h: 1664.0,
+                lambda: 0.0,
+            };
+            let fixed = lwr.rows::<D, W>(&values, &goal);
+            let flat = lwr_rows(&values, D, 1.7, 25.0, 6.25, 4.6, &goal);
+            assert_eq!(fixed.len() * W, flat.len(), "D {D} n {n}");
+            for (j, (a, b)) in fixed.iter().zip(flat.chunks_exact(W)).enumerate() {
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&a.0), bits(b), "D {D} n {n} row {j}");
+            }
+            let (k, mut w1, mut w2) = (20, vec![0.0; D * 20], vec![0.0; D * 20]);
+            lwr.fixed::<D, W>(&values, k, &goal, &mut w1);
+            let rows: Vec<Row<W>> = flat
+                .chunks_exact(W)
+                .map(|r| Row(r.try_into().unwrap()))
+                .collect();
+            lwr_sums::<W>(&rows, n, k, 1664.0, 0.0, &mut w2);
+            assert_eq!(w1, w2, "D {D} n {n}");
+            assert!(w1.iter().any(|w| *w != 0.0));
+        }
+        for n in [4, 5, 101, 1000] {
+            check::<1, 2>(n);
+            check::<2, 3>(n);
+            check::<3, 4>(n);
+            check::<4, 5>(n);
+            check::<6, 7>(n);
         }
     }
 

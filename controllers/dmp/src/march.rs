@@ -38,6 +38,16 @@ pub(crate) struct TimeMarch {
     u: Vec<f64>,
     /// Rows `[w_{i,0} … w_{i,D−1}, 1]`, `K × (D+1)` row-major.
     rows: Vec<f64>,
+    /// Where the window is (the phase walk shared with [`Basis::advance`]).
+    walk: Walk,
+}
+
+/// The phase walk of a [`Basis::TimeGaussian`] window between steps, shared
+/// by the fused march ([`TimeMarch`]) and [`Basis::advance`]: which centres
+/// are active at the phase time `s`, which of them are marched by their
+/// ratio and which are initialised exactly ([`Walk::span`]).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Walk {
     ds: f64,
     /// `exp(−2 h ds²)`.
     v: f64,
@@ -46,8 +56,21 @@ pub(crate) struct TimeMarch {
     s: f64,
     steps: u32,
     frozen: bool,
-    /// False until the first step, and after a reset.
+    /// False until the first step, and after a reset or an evaluation.
     valid: bool,
+}
+
+/// The constants of a [`Basis::TimeGaussian`] walk.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Grid {
+    /// Number of basis functions K.
+    pub(crate) k: usize,
+    /// Width h.
+    pub(crate) h: f64,
+    /// Centre spacing `1/(K−1)`.
+    pub(crate) d: f64,
+    /// Window half-width `sqrt(CUTOFF/h)`.
+    pub(crate) r: f64,
 }
 
 impl TimeMarch {
@@ -73,20 +96,13 @@ impl TimeMarch {
             psi: vec![0.0; k],
             u: vec![0.0; k],
             rows,
-            ds: 0.0,
-            v: 1.0,
-            lo: 0,
-            hi: 0,
-            s: 0.0,
-            steps: 0,
-            frozen: false,
-            valid: false,
+            walk: Walk::NEW,
         })
     }
 
     /// The next step starts a fresh (exact) window.
     pub(crate) fn invalidate(&mut self) {
-        self.valid = false;
+        self.walk.invalidate();
     }
 
     /// Advances to phase time `s_new = s_old + ds` and writes
@@ -125,11 +141,45 @@ impl TimeMarch {
         total
     }
 
-    /// The window at `s_new` (updating the march state): what is marched
-    /// and what is initialised exactly.
+    /// The window at `s_new` (updating the walk).
     #[inline(always)]
     fn span(&mut self, s_new: f64, ds: f64) -> Span {
-        let (k, h, d, r) = (self.k, self.h, self.d, self.r);
+        let g = Grid {
+            k: self.k,
+            h: self.h,
+            d: self.d,
+            r: self.r,
+        };
+        self.walk.span(&g, s_new, ds)
+    }
+}
+
+impl Walk {
+    /// A walk that starts fresh (exact) at its first step.
+    pub(crate) const NEW: Walk = Walk {
+        ds: 0.0,
+        v: 1.0,
+        lo: 0,
+        hi: 0,
+        s: 0.0,
+        steps: 0,
+        frozen: false,
+        valid: false,
+    };
+
+    /// The next step starts a fresh (exact) window.
+    pub(crate) fn invalidate(&mut self) {
+        self.valid = false;
+    }
+
+    /// The window at `s_new = s_old + ds` (updating the walk): what is
+    /// marched and what is initialised exactly. Fresh (every active centre
+    /// exact, window by position) at the first step, when `ds` changes, at
+    /// the clamp `s = 1`, after a jump back and every 1024 steps; frozen
+    /// (unchanged values) after the clamp.
+    #[inline(always)]
+    pub(crate) fn span(&mut self, g: &Grid, s_new: f64, ds: f64) -> Span {
+        let (k, h, d, r) = (g.k, g.h, g.d, g.r);
         let s = if s_new.is_nan() {
             0.0
         } else {
@@ -217,14 +267,17 @@ fn split<const W: usize>(total: [f64; W], out: &mut [f64]) -> f64 {
     total[W - 1]
 }
 
-/// The index ranges and constants of one fused pass.
-struct Span {
-    lo: usize,
-    m_end: usize,
-    e_lo: usize,
-    hi: usize,
-    v: f64,
-    march: bool,
+/// The index ranges and constants of one step of a [`Walk`]: centres
+/// `lo..m_end` are marched (`ψ_i ← ψ_i u_i`, `u_i ← u_i v`, if `march`),
+/// `e_lo..=hi` initialised exactly ([`Span::exact`]); `lo..=hi` is the
+/// window.
+pub(crate) struct Span {
+    pub(crate) lo: usize,
+    pub(crate) m_end: usize,
+    pub(crate) e_lo: usize,
+    pub(crate) hi: usize,
+    pub(crate) v: f64,
+    pub(crate) march: bool,
     s: f64,
     ds: f64,
     h: f64,
@@ -234,7 +287,7 @@ struct Span {
 impl Span {
     /// `ψ_i` and `u_i` of a centre entering the window, exactly.
     #[inline(always)]
-    fn exact(&self, i: usize) -> [f64; 2] {
+    pub(crate) fn exact(&self, i: usize) -> [f64; 2] {
         let e = self.s - i as i64 as f64 * self.d;
         [
             (-self.h * e * e).exp(),
@@ -393,6 +446,41 @@ mod tests {
         }
         assert_eq!(inverse(4.0), 0.25);
         assert_eq!(inverse(f64::INFINITY).to_bits(), 0.0f64.to_bits());
+    }
+
+    /// `Basis::advance` and the fused march walk the window the same way
+    /// (one `Walk`): the same active centres and the same `ψ_i` bit for
+    /// bit at every step, through a duration change, the walk's exact
+    /// refresh every 1024 steps, the end clamp and a restart.
+    #[test]
+    fn one_walk_for_basis_advance_and_fused_march() {
+        for (k, ov) in [(50, 0.5), (5, 0.9), (200, 0.3)] {
+            let b = Basis::time_gaussian(k, ov);
+            let weights: Vec<f64> = (0..3 * k).map(|q| ((q as f64) * 0.61).cos()).collect();
+            let mut tm = TimeMarch::new(&b, &weights, 3).unwrap();
+            let mut win = b.window();
+            let (mut s, mut ds) = (0.0f64, 0.0003);
+            let mut out = [0.0; 3];
+            for step in 0..5000 {
+                if step == 2100 {
+                    ds = 0.0011;
+                }
+                if step == 4500 {
+                    s = 0.0;
+                    tm.invalidate();
+                }
+                s += ds;
+                tm.advance(s, ds, 0.5, &mut out);
+                b.advance(s, ds, &mut win);
+                let active: Vec<(usize, u64)> =
+                    win.active().map(|(i, v)| (i, v.to_bits())).collect();
+                let fused: Vec<(usize, u64)> = (tm.walk.lo..=tm.walk.hi)
+                    .map(|i| (i, tm.psi[i].to_bits()))
+                    .collect();
+                assert_eq!(active, fused, "K {k} step {step}");
+                assert!(!active.is_empty());
+            }
+        }
     }
 
     /// The fused march against `Basis::advance_normalised_all` (march and
