@@ -715,6 +715,243 @@ fn snap(y: &[f64], a: f64, dt: f64, t: f64, r: f64, w: &[f64; 2], at: StartAt, r
         .map_or(t, |k| a + k as f64 * dt)
 }
 
+/// The longest cycle with no extreme inside that is kept as one
+/// repetition, in periods: with durations spread ±30 % about the mean a
+/// repetition lasts up to 1.3/0.7 ≈ 1.9 times the shortest ones, which can
+/// pull the autocorrelation period below the mean.
+const MAX_SINGLE_PERIODS: f64 = 2.0;
+
+/// The interior extremes (`start_at` maximum or minimum) of a cycle
+/// `[s, e]` of `y` (clock `a + k dt`) longer than 1.6 periods `period`,
+/// pushed to `out`: where one wrap of θ was missed, two or more repetitions
+/// are merged into one cycle, and each repetition begins and ends at the
+/// extreme the cycle's ends lie at. Candidates are the samples at least
+/// 0.4 periods from either end that are the extreme of `y` within ±0.1
+/// periods and lie beyond the middle of the cycle's range
+/// ((max + min)/2); taken from the most extreme down, each at least 0.4
+/// periods from those already taken. A single repetition (one excursion
+/// between its two end extremes) has none. (Simulated wiping and sawing
+/// with rests, approach, retreat and a ±30 % spread, seeds 1–25: the
+/// merged cycles of two or three strokes are cut within one sample of the
+/// strokes' extremes.)
+#[allow(clippy::too_many_arguments)]
+fn interior_extremes(
+    y: &[f64],
+    a: f64,
+    dt: f64,
+    s: f64,
+    e: f64,
+    period: f64,
+    at: StartAt,
+    out: &mut Vec<f64>,
+) {
+    let sign = match at {
+        StartAt::Maximum => 1.0,
+        StartAt::Minimum => -1.0,
+        _ => return,
+    };
+    let n = y.len();
+    if n == 0 {
+        return;
+    }
+    let idx = |t: f64| (((t - a) / dt).round().max(0.0) as usize).min(n - 1);
+    let (i0, i1) = (idx(s), idx(e));
+    let excl = ((0.4 * period / dt).round() as usize).max(1);
+    let half = ((0.1 * period / dt).round() as usize).max(1);
+    if i1 < i0 + 2 * excl {
+        return;
+    }
+    let (lo, hi) = y[i0..=i1]
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+            (l.min(sign * v), h.max(sign * v))
+        });
+    let mid = 0.5 * (lo + hi);
+    let mut cand: Vec<(f64, usize)> = (i0 + excl..=i1 - excl)
+        .filter(|&k| {
+            let v = sign * y[k];
+            v > mid
+                && y[k.saturating_sub(half)..=(k + half).min(n - 1)]
+                    .iter()
+                    .all(|w| sign * w <= v)
+        })
+        .map(|k| (sign * y[k], k))
+        .collect();
+    cand.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
+    let mut taken: Vec<usize> = Vec::new();
+    for (_, k) in cand {
+        if taken.iter().all(|&j| j.abs_diff(k) >= excl) {
+            taken.push(k);
+            out.push(a + k as f64 * dt);
+        }
+    }
+}
+
+/// Complete pulses of `y` (clock `a + k dt`, rising from the rest) in
+/// `[s, e]`, beside the kept pulse `anchor` (`[start, end]`; the stretch
+/// lies before it when `before`), as `(start, end)` in time order from the
+/// anchor outwards: with `lo` and `H` the minimum and range of `y` over the
+/// anchor, scanning away from the anchor (past its own tail above
+/// `lo + 0.1 H`), each rise through `lo + 0.4 H` that falls back below
+/// `lo + 0.1 H` inside the stretch is a pulse; its bounds are
+/// [`pulse_bounds`] of the stretch from the rest before it to the next rise
+/// through `lo + 0.4 H` (or the stretch's end). A pulse cut by the
+/// stretch's end is not one. (Simulated drilling with rests, approach,
+/// retreat and a ±30 % spread, seeds 1–25: the last pushes of a trial
+/// after the oscillator lost its wraps.)
+fn edge_pulses(
+    y: &[f64],
+    a: f64,
+    dt: f64,
+    s: f64,
+    e: f64,
+    anchor: [f64; 2],
+    before: bool,
+) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    let n = y.len();
+    if n < 4 {
+        return out;
+    }
+    let idx = |t: f64| (((t - a) / dt).round().max(0.0) as usize).min(n - 1);
+    let (i0, i1) = (idx(s), idx(e));
+    let (c0, c1) = (idx(anchor[0]), idx(anchor[1]));
+    if i1 < i0 + 4 || c1 <= c0 {
+        return out;
+    }
+    let (lo, hi) = y[c0..=c1]
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+            (l.min(*v), h.max(*v))
+        });
+    let h = hi - lo;
+    if !(h.is_finite() && h > 0.0) {
+        return out;
+    }
+    let q: Vec<f64> = if before {
+        y[i0..=i1].iter().rev().copied().collect()
+    } else {
+        y[i0..=i1].to_vec()
+    };
+    let (t10, t40) = (lo + 0.1 * h, lo + 0.4 * h);
+    let m = q.len();
+    let mut k = 0;
+    while k < m && q[k] >= t10 {
+        k += 1;
+    }
+    // `k`: where the previous pulse fell below 10 %; each pulse is taken
+    // from the middle of the rest before it to the middle of the rest
+    // after it (to the stretch's end after the last).
+    let mut from = k;
+    while k < m {
+        let Some(r) = (k..m).find(|&j| q[j] >= t40) else {
+            break;
+        };
+        let Some(f) = (r..m).find(|&j| q[j] < t10) else {
+            break;
+        };
+        let next = (f..m).find(|&j| q[j] >= t40);
+        let to = next.map_or(m - 1, |nx| (f + nx) / 2);
+        let start = from.max((k + r) / 2).min(r);
+        if let Some((ps, pe)) = pulse_bounds(&q, 0.0, 1.0, start as f64, to as f64, 1.0) {
+            out.push(if before {
+                (a + (i1 as f64 - pe) * dt, a + (i1 as f64 - ps) * dt)
+            } else {
+                (a + (i0 as f64 + ps) * dt, a + (i0 as f64 + pe) * dt)
+            });
+        }
+        from = to;
+        k = f;
+    }
+    out
+}
+
+/// A repetition beside the window's first (`before`) or last kept cycle
+/// `anchor` (`[start, end]`) that no pass completed as a cycle, as
+/// `(start, end)`: the latest (earliest, after the last cycle) sample of
+/// `y` (clock `a + k dt`) inside the window `w`, 0.5 to 1.6 periods from
+/// the anchor's start (end), that is the extreme (`start_at` maximum or
+/// minimum) of `y` within ±0.1 periods and lies in the quarter of the
+/// anchor's range at that extreme, provided that the motion between it and
+/// the anchor reaches the opposite quarter (a stroke, not a rest or an
+/// approach at the extreme, nor the noise of a rest in the middle). The caller checks the duration and the window and
+/// refines the outer cut ([`snap`], [`rest_onset`]). (Simulated wiping
+/// with rests, approach, retreat and a ±30 % spread, seeds 1–25: the
+/// first, short stroke of a group that the oscillator had not yet
+/// locked onto.)
+#[allow(clippy::too_many_arguments)]
+fn edge_repetition(
+    y: &[f64],
+    a: f64,
+    dt: f64,
+    w: &[f64; 2],
+    anchor: [f64; 2],
+    period: f64,
+    at: StartAt,
+    before: bool,
+) -> Option<(f64, f64)> {
+    let sign = match at {
+        StartAt::Maximum => 1.0,
+        StartAt::Minimum => -1.0,
+        _ => return None,
+    };
+    let n = y.len();
+    if n == 0 {
+        return None;
+    }
+    let idx = |t: f64| (((t - a) / dt).round().max(0.0) as usize).min(n - 1);
+    let (w0, w1) = (idx(w[0]), idx(w[1]));
+    let (c0, c1) = (idx(anchor[0]), idx(anchor[1]));
+    if c1 <= c0 {
+        return None;
+    }
+    let (lo, hi) = y[c0..=c1]
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+            (l.min(sign * v), h.max(sign * v))
+        });
+    // The outer cut lies in the top quarter of the anchor's range and the
+    // motion between it and the anchor dips into the bottom quarter: a
+    // stroke from extreme to extreme, not the noise of a rest elsewhere.
+    let (top, bottom) = (hi - 0.25 * (hi - lo), lo + 0.25 * (hi - lo));
+    let half = ((0.1 * period / dt).round() as usize).max(1);
+    let near = (0.5 * period / dt).round() as usize;
+    let far = (1.6 * period / dt).round() as usize;
+    let is_peak = |k: usize| {
+        let v = sign * y[k];
+        v > top
+            && y[k.saturating_sub(half).max(w0)..=(k + half).min(w1)]
+                .iter()
+                .all(|x| sign * x <= v)
+    };
+    let found = if before {
+        let hi_k = c0.checked_sub(near)?;
+        let lo_k = c0.saturating_sub(far).max(w0);
+        (lo_k..=hi_k).rev().find(|&k| is_peak(k))?
+    } else {
+        let lo_k = c1 + near;
+        let hi_k = (c1 + far).min(w1);
+        (lo_k..=hi_k).find(|&k| is_peak(k))?
+    };
+    let (i, j) = if before { (found, c0) } else { (c1, found) };
+    if j <= i || w1 < w0 {
+        return None;
+    }
+    let dip = y[i..=j]
+        .iter()
+        .map(|v| sign * v)
+        .fold(f64::INFINITY, f64::min);
+    if dip >= bottom {
+        return None;
+    }
+    let t = a + found as f64 * dt;
+    Some(if before {
+        (t, anchor[0])
+    } else {
+        (anchor[1], t)
+    })
+}
+
 /// A cut at `t` next to a rest moved to where the motion leaves (start) or
 /// reaches (end) its extreme: near a turning point the distance from the
 /// extreme grows as a power of the time from it, `d(τ) ≈ c τ^p`, with
@@ -976,14 +1213,19 @@ fn pulse_bounds(y: &[f64], a: f64, dt: f64, s: f64, e: f64, sign: f64) -> Option
     while k < i1 && q(k) >= t10 {
         k += 1;
     }
+    // The 10 % crossing is the last one before the 40 % crossing: noise of
+    // the rest that touches 10 % earlier is not the rise.
+    let lo_k = k;
     let mut up = None;
-    let mut k10 = None;
     while k < i1 {
-        if k10.is_none() && q(k + 1) >= t10 {
-            k10 = Some(cross(k, k + 1, t10));
-        }
-        if k10.is_some() && q(k + 1) >= t40 {
-            up = Some((k10?, cross(k, k + 1, t40)));
+        if q(k + 1) >= t40 {
+            let mut j = k;
+            while j > lo_k && q(j) >= t10 {
+                j -= 1;
+            }
+            if q(j) < t10 {
+                up = Some((cross(j, j + 1, t10), cross(k, k + 1, t40)));
+            }
             break;
         }
         k += 1;
@@ -992,14 +1234,17 @@ fn pulse_bounds(y: &[f64], a: f64, dt: f64, s: f64, e: f64, sign: f64) -> Option
     while k > i0 && q(k) >= t10 {
         k -= 1;
     }
+    let hi_k = k;
     let mut down = None;
-    let mut k10 = None;
     while k > i0 {
-        if k10.is_none() && q(k - 1) >= t10 {
-            k10 = Some(cross(k, k - 1, t10));
-        }
-        if k10.is_some() && q(k - 1) >= t40 {
-            down = Some((k10?, cross(k, k - 1, t40)));
+        if q(k - 1) >= t40 {
+            let mut j = k;
+            while j < hi_k && q(j) >= t10 {
+                j += 1;
+            }
+            if q(j) < t10 {
+                down = Some((cross(j, j - 1, t10), cross(k, k - 1, t40)));
+            }
             break;
         }
         k -= 1;
@@ -1563,6 +1808,9 @@ impl AfoSegmenter {
         let mut forward = (0, 0);
         let mut best_error = f64::INFINITY;
         let mut window_notes = Vec::new();
+        // Pieces of a cycle cut at its interior extremes, and the cuts.
+        let mut pieces: Vec<Cycle> = Vec::new();
+        let mut cuts: Vec<f64> = Vec::new();
         // Max − min of the signal over each window ([`window_range`]).
         let mut ranges = Vec::with_capacity(windows.len());
         // Learning: one forward pass over the windows joined end to end (at
@@ -1635,50 +1883,196 @@ impl AfoSegmenter {
             }
             let range = window_range(&y, a, dt, w);
             ranges.push(range);
-            for mut c in r.kept {
-                let dur = c.end - c.start;
-                if !(0.5 * period_s..=1.6 * period_s).contains(&dur) {
-                    rejected.push(Rejected {
-                        start: c.start,
-                        end: c.end,
-                        reason: format!(
-                            "duration {dur:.3} s outside 0.5 to 1.6 times the period {period_s:.3} s (a missed or extra wrap)"
-                        ),
-                    });
-                    continue;
-                }
-                if choice.pulses {
-                    match pulse_bounds(&y, a, dt, c.start, c.end, 1.0) {
-                        Some((s, e)) => {
-                            c.start = s;
-                            c.end = e;
-                        }
-                        None => {
-                            rejected.push(Rejected {
-                                start: c.start,
-                                end: c.end,
-                                reason: "no pulse from the rest level in the cycle".into(),
-                            });
-                            continue;
-                        }
+            let before = kept.len();
+            for c0 in r.kept {
+                // A cycle longer than 1.6 periods is either one long
+                // repetition or several merged by a missed wrap: cut at its
+                // interior extremes ([`interior_extremes`]), each piece (one
+                // repetition, no extreme inside) kept up to 2 periods.
+                pieces.clear();
+                let long = c0.end - c0.start > 1.6 * period_s
+                    && !choice.pulses
+                    && p.snap
+                    && matches!(p.start_at, StartAt::Maximum | StartAt::Minimum);
+                if long {
+                    cuts.clear();
+                    cuts.push(c0.start);
+                    interior_extremes(&y, a, dt, c0.start, c0.end, period_s, p.start_at, &mut cuts);
+                    cuts.push(c0.end);
+                    cuts.sort_by(f64::total_cmp);
+                    for k in 1..cuts.len() {
+                        pieces.push(Cycle {
+                            start: cuts[k - 1],
+                            end: cuts[k],
+                            stats: CycleStats {
+                                duration: cuts[k] - cuts[k - 1],
+                                ..c0.stats
+                            },
+                            locked: c0.locked,
+                        });
                     }
-                } else if p.snap {
-                    let r = 0.25 * period_s;
-                    c.start = snap(&y, a, dt, c.start, r, w, p.start_at, range);
-                    c.end = snap(&y, a, dt, c.end, r, w, p.start_at, range);
-                }
-                if c.start >= w[0] - 1e-9 && c.end <= w[1] + 1e-9 && c.end > c.start {
-                    kept.push(c);
                 } else {
-                    rejected.push(Rejected {
+                    pieces.push(c0);
+                }
+                let max_periods = if long { MAX_SINGLE_PERIODS } else { 1.6 };
+                for mut c in pieces.drain(..) {
+                    let dur = c.end - c.start;
+                    if !(0.5 * period_s..=max_periods * period_s).contains(&dur) {
+                        rejected.push(Rejected {
                         start: c.start,
                         end: c.end,
-                        reason: format!("outside the active window [{:.3}, {:.3}] s", w[0], w[1]),
+                        reason: if long {
+                            format!(
+                                "duration {dur:.3} s outside 0.5 to {max_periods} times the period {period_s:.3} s (one repetition: no extreme inside)"
+                            )
+                        } else {
+                            format!(
+                                "duration {dur:.3} s outside 0.5 to 1.6 times the period {period_s:.3} s (a missed or extra wrap)"
+                            )
+                        },
                     });
+                        continue;
+                    }
+                    if choice.pulses {
+                        match pulse_bounds(&y, a, dt, c.start, c.end, 1.0) {
+                            Some((s, e)) => {
+                                c.start = s;
+                                c.end = e;
+                            }
+                            None => {
+                                rejected.push(Rejected {
+                                    start: c.start,
+                                    end: c.end,
+                                    reason: "no pulse from the rest level in the cycle".into(),
+                                });
+                                continue;
+                            }
+                        }
+                    } else if p.snap {
+                        let r = 0.25 * period_s;
+                        c.start = snap(&y, a, dt, c.start, r, w, p.start_at, range);
+                        c.end = snap(&y, a, dt, c.end, r, w, p.start_at, range);
+                    }
+                    if c.start >= w[0] - 1e-9 && c.end <= w[1] + 1e-9 && c.end > c.start {
+                        kept.push(c);
+                    } else {
+                        rejected.push(Rejected {
+                            start: c.start,
+                            end: c.end,
+                            reason: format!(
+                                "outside the active window [{:.3}, {:.3}] s",
+                                w[0], w[1]
+                            ),
+                        });
+                    }
                 }
             }
+            // With several windows, each started at its beginning from the
+            // learned oscillator, the first repetition of a window (after a
+            // rest or the approach) and its last one may lie where neither
+            // pass completed a cycle: found from the signal beside the
+            // window's first and last kept cycles ([`edge_repetition`]).
+            // (One window: the oscillator starts a period before it and the
+            // backward pass covers its first cycles.)
+            let mut added: Vec<Cycle> = Vec::new();
+            if choice.pulses && p.passes >= 2 {
+                // Pulses beside the first and last kept ones that no pass
+                // completed as a cycle ([`edge_pulses`]), of 0.5 to 1.6
+                // times the median duration of the window's kept pulses.
+                let here = &kept[before..];
+                let mut durs: Vec<f64> = here.iter().map(|c| c.end - c.start).collect();
+                durs.sort_by(f64::total_cmp);
+                let med = durs.get(durs.len() / 2).copied().unwrap_or(0.0);
+                let first = here.iter().min_by(|x, y| x.start.total_cmp(&y.start));
+                let last = here.iter().max_by(|x, y| x.end.total_cmp(&y.end));
+                for (anchor, is_before) in [(first, true), (last, false)] {
+                    let Some(anchor) = anchor.copied() else {
+                        continue;
+                    };
+                    let (s, e) = if is_before {
+                        (w[0], anchor.start)
+                    } else {
+                        (anchor.end, w[1])
+                    };
+                    for (ps, pe) in
+                        edge_pulses(&y, a, dt, s, e, [anchor.start, anchor.end], is_before)
+                    {
+                        let dur = pe - ps;
+                        if (0.5 * med..=1.6 * med).contains(&dur)
+                            && ps >= w[0] - 1e-9
+                            && pe <= w[1] + 1e-9
+                        {
+                            added.push(Cycle {
+                                start: ps,
+                                end: pe,
+                                stats: CycleStats {
+                                    duration: dur,
+                                    ..anchor.stats
+                                },
+                                locked: true,
+                            });
+                        }
+                    }
+                }
+            }
+            if learned.is_some()
+                && !choice.pulses
+                && p.snap
+                && matches!(p.start_at, StartAt::Maximum | StartAt::Minimum)
+            {
+                let here = &kept[before..];
+                let first = here.iter().min_by(|x, y| x.start.total_cmp(&y.start));
+                let last = here.iter().max_by(|x, y| x.end.total_cmp(&y.end));
+                for (anchor, is_before) in [(first, true), (last, false)] {
+                    let Some(anchor) = anchor.copied() else {
+                        continue;
+                    };
+                    let Some((s, e)) = edge_repetition(
+                        &y,
+                        a,
+                        dt,
+                        w,
+                        [anchor.start, anchor.end],
+                        period_s,
+                        p.start_at,
+                        is_before,
+                    ) else {
+                        continue;
+                    };
+                    let r = 0.25 * period_s;
+                    let (s, e) = if is_before {
+                        (snap(&y, a, dt, s, r, w, p.start_at, range), e)
+                    } else {
+                        (s, snap(&y, a, dt, e, r, w, p.start_at, range))
+                    };
+                    let dur = e - s;
+                    if (0.5 * period_s..=1.6 * period_s).contains(&dur)
+                        && s >= w[0] - 1e-9
+                        && e <= w[1] + 1e-9
+                    {
+                        added.push(Cycle {
+                            start: s,
+                            end: e,
+                            stats: CycleStats {
+                                duration: dur,
+                                ..anchor.stats
+                            },
+                            locked: true,
+                        });
+                    }
+                }
+            }
+            let mut r_rejected = r.rejected;
+            for c in &added {
+                // A rejection the added repetition covers by more than half
+                // is no longer one.
+                r_rejected.retain(|x| {
+                    (c.end.min(x.end) - c.start.max(x.start)).max(0.0) <= 0.5 * (x.end - x.start)
+                });
+            }
+            kept.extend(added);
             rejected.extend(
-                r.rejected
+                r_rejected
                     .into_iter()
                     .filter(|c| c.end > w[0] && c.start < w[1]),
             );
@@ -2174,6 +2568,157 @@ mod tests {
         }
         // A flat cycle has no pulse.
         assert!(pulse_bounds(&[1.0; 100], 0.0, dt, 0.0, 0.4, 1.0).is_none());
+    }
+
+    /// A spike of the rest to 15 % of the pulse's height 0.5 s before the
+    /// push (a 10 % crossing that is not the rise) does not move the start:
+    /// the 10 % crossing used is the last one before the 40 % crossing.
+    #[test]
+    fn pulse_bounds_ignore_rest_noise_before_the_rise() {
+        let dt = 0.005;
+        let (on, push, hold, rel) = (1.3, 0.4, 1.2, 0.3);
+        let ramp = |u: f64| 0.5 - 0.5 * (PI * u.clamp(0.0, 1.0)).cos();
+        let pulse = |t: f64| ramp((t - on) / push) - ramp((t - on - push - hold) / rel);
+        let clean: Vec<f64> = (0..800)
+            .map(|k| 2.0 + 38.0 * pulse(k as f64 * dt))
+            .collect();
+        let mut y = clean.clone();
+        // Spikes at 0.8 s and, after the release, at 3.7 s.
+        y[160] = 2.0 + 0.15 * 38.0;
+        y[740] = 2.0 + 0.15 * 38.0;
+        let dur = push + hold + rel;
+        let (s, e) = pulse_bounds(&y, 0.0, dt, 0.2, 3.9, 1.0).unwrap();
+        assert!((s - on).abs() < 0.01 * dur, "{s}");
+        assert!((e - (on + dur)).abs() < 0.01 * dur, "{e}");
+        // The same bounds as without the spikes, to the bit.
+        assert_eq!(
+            (s, e),
+            pulse_bounds(&clean, 0.0, dt, 0.2, 3.9, 1.0).unwrap()
+        );
+    }
+
+    /// Two strokes `cos(2π t / T)` merged into one cycle `[0, 2T]` have
+    /// one interior maximum, at `T`; three strokes of different durations
+    /// two, at the strokes' maxima; one long stroke none.
+    #[test]
+    fn interior_extremes_cut_merged_strokes_at_their_maxima() {
+        let dt = 0.005;
+        let n = 801;
+        // Strokes of 1.0, 0.8 and 1.2 s from t = 0: maxima at 0, 1, 1.8, 3.
+        let bounds = [0.0, 1.0, 1.8, 3.0];
+        let y: Vec<f64> = (0..n)
+            .map(|k| {
+                let t = k as f64 * dt;
+                let i = bounds.windows(2).position(|b| t < b[1]).unwrap_or(2);
+                let (b0, b1) = (bounds[i], bounds[i + 1]);
+                (TAU * (t - b0) / (b1 - b0)).cos()
+            })
+            .collect();
+        let mut out = Vec::new();
+        interior_extremes(&y, 0.0, dt, 0.0, 1.8, 1.0, StartAt::Maximum, &mut out);
+        assert!(out.len() == 1 && (out[0] - 1.0).abs() < 1e-9, "{out:?}");
+        out.clear();
+        interior_extremes(&y, 0.0, dt, 0.0, 3.0, 1.0, StartAt::Maximum, &mut out);
+        out.sort_by(f64::total_cmp);
+        assert_eq!(out.len(), 2, "{out:?}");
+        assert!(
+            (out[0] - 1.0).abs() < 1e-9 && (out[1] - 1.8).abs() < 1e-9,
+            "{out:?}"
+        );
+        // One stroke of 1.8 periods: no interior maximum.
+        let long: Vec<f64> = (0..n).map(|k| (TAU * k as f64 * dt / 1.8).cos()).collect();
+        out.clear();
+        interior_extremes(&long, 0.0, dt, 0.0, 1.8, 1.0, StartAt::Maximum, &mut out);
+        assert!(out.is_empty(), "{out:?}");
+        // Minimum: the same strokes negated.
+        let neg: Vec<f64> = y.iter().map(|v| -v).collect();
+        out.clear();
+        interior_extremes(&neg, 0.0, dt, 0.0, 1.8, 1.0, StartAt::Minimum, &mut out);
+        assert!(out.len() == 1 && (out[0] - 1.0).abs() < 1e-9, "{out:?}");
+    }
+
+    /// A rest at the maximum, then strokes `cos` of 0.7 s and 1 s from
+    /// t = 1 s: beside the kept cycle [1.7, 2.7] the repetition before it
+    /// starts at the maximum where the rest ends (1.0 s, within ±0.1
+    /// periods of the rest's noise-free plateau: the latest sample of it),
+    /// and there is none before a cycle that follows only the rest.
+    #[test]
+    fn edge_repetition_finds_the_stroke_after_a_rest() {
+        let dt = 0.005;
+        let y: Vec<f64> = (0..800)
+            .map(|k| {
+                let t = k as f64 * dt;
+                if t < 1.0 {
+                    1.0
+                } else if t < 1.7 {
+                    (TAU * (t - 1.0) / 0.7).cos()
+                } else {
+                    (TAU * (t - 1.7)).cos()
+                }
+            })
+            .collect();
+        let w = [0.0, 4.0];
+        let got = edge_repetition(&y, 0.0, dt, &w, [1.7, 2.7], 1.0, StartAt::Maximum, true);
+        let (s, e) = got.unwrap();
+        assert_eq!(e, 1.7);
+        assert!((s - 1.0).abs() < 0.11, "{s}");
+        // Only the rest before the stroke of [1.0, 1.7]: no excursion.
+        assert_eq!(
+            edge_repetition(&y, 0.0, dt, &w, [1.0, 1.7], 0.7, StartAt::Maximum, true),
+            None
+        );
+        // After the last cycle [2.7, 3.7]: the stroke [3.7, 4.0) is cut by
+        // the window's end before its maximum, so none.
+        assert_eq!(
+            edge_repetition(
+                &y,
+                0.0,
+                dt,
+                &[0.0, 3.99],
+                [2.7, 3.7],
+                1.0,
+                StartAt::Maximum,
+                false
+            ),
+            None
+        );
+    }
+
+    /// Three half-cosine pushes after a kept one: the two complete ones are
+    /// found, each within 1 % of its duration, in order; the third, cut by
+    /// the stretch's end in its hold, is not; before the kept push (only
+    /// rest) there is none.
+    #[test]
+    fn edge_pulses_find_the_complete_pushes_after_the_last_kept_one() {
+        let dt = 0.005;
+        let ramp = |u: f64| 0.5 - 0.5 * (PI * u.clamp(0.0, 1.0)).cos();
+        let push = |t: f64, on: f64| ramp((t - on) / 0.4) - ramp((t - on - 1.6) / 0.3);
+        let ons = [1.0, 4.0, 7.5, 11.0];
+        let y: Vec<f64> = (0..2500)
+            .map(|k| {
+                let t = k as f64 * dt;
+                2.0 + 38.0 * ons.iter().map(|&on| push(t, on)).sum::<f64>()
+            })
+            .collect();
+        let got = edge_pulses(&y, 0.0, dt, 2.9, 12.0, [1.0, 2.9], false);
+        assert_eq!(got.len(), 2, "{got:?}");
+        for (g, on) in got.iter().zip([4.0, 7.5]) {
+            assert!(
+                (g.0 - on).abs() < 0.02 && (g.1 - on - 1.9).abs() < 0.02,
+                "{g:?}"
+            );
+        }
+        assert!(edge_pulses(&y, 0.0, dt, 0.0, 1.0, [1.0, 2.9], true).is_empty());
+        // Before the kept push at 7.5 s: the pushes at 4.0 and 1.0, nearest
+        // first.
+        let got = edge_pulses(&y, 0.0, dt, 0.0, 7.5, [7.5, 9.4], true);
+        assert_eq!(got.len(), 2, "{got:?}");
+        for (g, on) in got.iter().zip([4.0, 1.0]) {
+            assert!(
+                (g.0 - on).abs() < 0.02 && (g.1 - on - 1.9).abs() < 0.02,
+                "{g:?}"
+            );
+        }
     }
 
     /// [`resample`] gives core's `interpolate_into` at the queries

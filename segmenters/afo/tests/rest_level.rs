@@ -9,11 +9,13 @@
 //! holds (9 or 10 of 11 found, ends up to 141 % off) and, negated, the cut
 //! at the middle lost a push.
 
+mod common;
+
+use common::score_trial;
 use taskframe_core::plugin::Segmenter;
-use taskframe_core::segmentation::check_segments;
 use taskframe_core::trial::Stream;
 use taskframe_core::Trial;
-use taskframe_data_simulated::scenarios::{realistic_segmentation, score_segments};
+use taskframe_data_simulated::scenarios::realistic_segmentation;
 use taskframe_data_simulated::{simulate, Task};
 use taskframe_segmenter_afo::{AfoParams, AfoSegmenter};
 
@@ -86,24 +88,19 @@ fn check(seed: u64, at: [f64; 2], flip: bool) -> Checked {
             "drilling seed {seed} cut at {at:?} flip {flip} trial {}",
             t.name
         );
-        let (a, b) = t.common_span();
-        check_segments(&r.segments, a, b).unwrap();
         let segs: Vec<[f64; 2]> = r.segments.iter().map(|s| [s.start, s.end]).collect();
-        let truth = t.bounds.as_ref().unwrap();
         // A segment on a partial push matches no (complete) push: a problem.
-        let (bad, n, worst) = score_segments(&name, &segs, truth, 0.1, 0.1);
+        let s = score_trial(&name, t, r, 0.1);
         println!(
-            "{name}: {n} of {} found, worst end error {:.1} %, {} rejected",
-            truth.len(),
-            100.0 * worst,
+            "{name}: {} of {} found, worst end error {:.1} %, {} rejected",
+            s.found,
+            s.total,
+            100.0 * s.worst,
             r.rejected.len()
         );
-        problems.extend(bad);
-        found += n;
-        total += truth.len();
-        if n < truth.len() {
-            problems.push(format!("{name}: only {n} of {} found", truth.len()));
-        }
+        problems.extend(s.problems);
+        found += s.found;
+        total += s.total;
         for p in parts {
             for s in &segs {
                 let ov = s[1].min(p[1]) - s[0].max(p[0]);
@@ -117,7 +114,6 @@ fn check(seed: u64, at: [f64; 2], flip: bool) -> Checked {
                 }
             }
         }
-        assert!(r.quality.iter().all(|q| q.is_finite()));
         all.push(segs);
     }
     (problems, found, total, all)

@@ -5,8 +5,10 @@
 use std::f64::consts::TAU;
 use std::path::PathBuf;
 
+use taskframe_core::segmentation::{check_segments, TrialSegmentation};
 use taskframe_core::trial::Stream;
 use taskframe_core::Trial;
+use taskframe_data_simulated::scenarios::score_segments;
 
 /// A deterministic uniform generator (xorshift*), values in [-0.5, 0.5).
 pub struct Rng(pub u64);
@@ -102,4 +104,62 @@ pub fn start_errors(found: &[f64], truth: &[f64]) -> Vec<f64> {
             (s - truth[k]).abs() / period
         })
         .collect()
+}
+
+/// How one trial's segmentation compares with the simulator's true
+/// repetitions ([`score_trial`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Score {
+    /// Every violation found, each naming the trial.
+    pub problems: Vec<String>,
+    /// True repetitions matched by a segment.
+    pub found: usize,
+    /// True repetitions.
+    pub total: usize,
+    /// Worst end error of a matched segment, as a fraction of its
+    /// repetition's duration.
+    pub worst: f64,
+}
+
+/// Scores the segmentation `r` of trial `t` against its true repetitions
+/// (`t.bounds`). Problems: the segments break the segmenter contract
+/// (`check_segments`: inside the recording, in time order, no overlap); a
+/// segment matches no repetition or a second one on a repetition, or has an
+/// end further than `tol` of the repetition's duration (`score_segments`,
+/// with `tol` next to a rest too); a repetition is not found; a segment
+/// lies outside every active window; a quality figure is not finite; there
+/// is no active window.
+pub fn score_trial(name: &str, t: &Trial, r: &TrialSegmentation, tol: f64) -> Score {
+    let mut problems = Vec::new();
+    let (a, b) = t.common_span();
+    if let Err(e) = check_segments(&r.segments, a, b) {
+        problems.push(format!("{name}: {e}"));
+    }
+    let segs: Vec<[f64; 2]> = r.segments.iter().map(|s| [s.start, s.end]).collect();
+    let truth = t.bounds.as_deref().unwrap_or(&[]);
+    let (bad, found, worst) = score_segments(name, &segs, truth, tol, tol);
+    problems.extend(bad);
+    if found < truth.len() {
+        problems.push(format!("{name}: only {found} of {} found", truth.len()));
+    }
+    if r.active.is_empty() {
+        problems.push(format!("{name}: no active window"));
+    }
+    for s in &r.segments {
+        if !r.active.iter().any(|w| s.start >= w[0] && s.end <= w[1]) {
+            problems.push(format!(
+                "{name}: {s:?} outside the active windows {:?}",
+                r.active
+            ));
+        }
+    }
+    if !r.quality.iter().all(|q| q.is_finite()) {
+        problems.push(format!("{name}: a quality figure is not finite"));
+    }
+    Score {
+        problems,
+        found,
+        total: truth.len(),
+        worst,
+    }
 }
