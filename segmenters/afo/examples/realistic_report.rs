@@ -8,7 +8,9 @@
 //! `cargo run --release -p taskframe-segmenter-afo --example realistic_report`
 //!
 //! `AFO_SEEDS=1-25` or `AFO_SEEDS=3,5` the simulator seeds (default 7,11);
-//! `AFO_TASKS=wiping,sawing,drilling` the tasks (default all three);
+//! `AFO_TASKS=wiping,sawing,drilling,kinesthetic` the tasks (default all
+//! four; `kinesthetic` is the recording of `tests/data/kinesthetic`, scored
+//! against the FRI emulator's guiding schedule);
 //! `AFO_ALL=1` also lists every segment and rejected cycle of a trial with
 //! a problem; `AFO_DUMP=trial,t0,t1,column` prints that column's samples in
 //! `[t0, t1]` s of that trial.
@@ -39,7 +41,8 @@ fn seeds(spec: &str) -> Vec<u64> {
 
 fn main() {
     let seeds = seeds(&std::env::var("AFO_SEEDS").unwrap_or_else(|_| "7,11".into()));
-    let tasks = std::env::var("AFO_TASKS").unwrap_or_else(|_| "wiping,sawing,drilling".into());
+    let tasks =
+        std::env::var("AFO_TASKS").unwrap_or_else(|_| "wiping,sawing,drilling,kinesthetic".into());
     let all = std::env::var("AFO_ALL").is_ok();
     let mut summary = Vec::new();
     for (label, task) in [
@@ -127,7 +130,74 @@ fn main() {
             }
         ));
     }
+    if tasks.split(',').any(|t| t.trim() == "kinesthetic") {
+        summary.push(kinesthetic());
+    }
     for s in summary {
         println!("{s}");
     }
+}
+
+/// The kinesthetic recording of `tests/data/kinesthetic` (`taskframe
+/// record` of the FRI emulator's simulated demonstrator), each trial
+/// segmented alone as `taskframe record` does, scored against the
+/// emulator's schedule: its repetitions from maximum to maximum of the
+/// commanded x (`common::kinesthetic_truth`, the gated score) and its
+/// strokes from the start pose (`common::kinesthetic_strokes`, shown
+/// only: the cut at x's maximum lies a quarter stroke from them).
+fn kinesthetic() -> String {
+    let seg = AfoSegmenter::new(AfoParams::default());
+    let (mut found, mut total, mut worst, mut failed) = (0, 0, 0.0f64, Vec::new());
+    for (i, t) in common::kinesthetic_trials().iter().enumerate() {
+        let name = format!("kinesthetic trial {}", t.name);
+        let report = match seg.segment_report(std::slice::from_ref(t)) {
+            Ok(r) => r,
+            Err(e) => {
+                println!("{name}: error {e}");
+                failed.push(t.name.clone());
+                continue;
+            }
+        };
+        let r = &report.trials[0];
+        let s = common::score_trial(&name, t, r, 0.1);
+        let mut strokes = t.clone();
+        strokes.bounds = Some(common::kinesthetic_strokes(i));
+        let st = common::score_trial(&name, &strokes, r, 0.1);
+        println!(
+            "{name} (signal {}, period {:.3} s): {} of {} found, worst end {:.1} %{}; against the strokes from the start pose {} of {}, worst end {:.1} %",
+            r.signal,
+            r.period_s.unwrap_or(f64::NAN),
+            s.found,
+            s.total,
+            100.0 * s.worst,
+            if s.problems.is_empty() { "" } else { "  FAIL" },
+            st.found,
+            st.total,
+            100.0 * st.worst
+        );
+        for p in &s.problems {
+            println!("   {p}");
+        }
+        for g in &r.segments {
+            println!("   segment [{:.3}, {:.3}]", g.start, g.end);
+        }
+        for rj in &r.rejected {
+            println!("   rejected [{:.3}, {:.3}] {}", rj.start, rj.end, rj.reason);
+        }
+        found += s.found;
+        total += s.total;
+        worst = worst.max(s.worst);
+        if !s.problems.is_empty() {
+            failed.push(t.name.clone());
+        }
+    }
+    format!(
+        "kinesthetic: {found} of {total} found, worst end {:.1} %, trials with a problem: {}",
+        100.0 * worst,
+        if failed.is_empty() {
+            "none".to_string()
+        } else {
+            failed.join(", ")
+        }
+    )
 }

@@ -446,11 +446,68 @@ fn run_pass_m<I: Iterator<Item = f64>>(
 /// `(t, y)` by core's [`phase::interpolate_at`](taskframe_core::phase::interpolate_at)
 /// (no clock of the queries stored), and the sum of those values in `k`
 /// order.
+#[cfg(test)]
 fn resample(t: &[f64], y: &[f64], a: f64, dt: f64, n: usize) -> (Vec<f64>, f64) {
-    let mut out = vec![0.0; n];
-    taskframe_core::phase::interpolate_at(t, y, (0..n).map(|k| a + k as f64 * dt), &mut out);
-    let total = out.iter().sum();
+    let mut out = Vec::new();
+    let total = resample_into(t, y, a, dt, n, &mut out);
     (out, total)
+}
+
+/// [`resample`] into `out` (resized to `n`, its allocation reused), and
+/// the sum.
+fn resample_into(t: &[f64], y: &[f64], a: f64, dt: f64, n: usize, out: &mut Vec<f64>) -> f64 {
+    out.clear();
+    out.resize(n, 0.0);
+    taskframe_core::phase::interpolate_at(t, y, (0..n).map(|k| a + k as f64 * dt), out);
+    out.iter().sum()
+}
+
+/// The per-sample buffers of one trial's analysis (the resampled signal
+/// and its normalised copy, `n = duration × rate_hz` values each: 1.2 MB
+/// each for 772 s at 200 Hz; before that, the strided force clock and
+/// column of the signal choice, 257 kB each), kept per thread across calls. Fresh buffers
+/// of that size come from glibc's mmap or from a heap top it trims again
+/// after the call, so every call of a long-running process (the bench,
+/// `--sweep`, `taskframe record`) faulted their pages in anew (229 710
+/// page faults against 8 756 per bench run, docs/perf/afo.md).
+#[derive(Default)]
+struct Scratch {
+    y: Vec<f64>,
+    u: Vec<f64>,
+}
+
+thread_local! {
+    static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch::default());
+}
+
+/// The thread's [`Scratch`] taken for one analysis and given back when
+/// dropped (also on an early return); a nested or concurrent use gets
+/// empty buffers.
+struct Lease(Scratch);
+
+impl Lease {
+    fn take() -> Self {
+        Lease(
+            SCRATCH
+                .try_with(|s| {
+                    s.try_borrow_mut()
+                        .map(|mut s| std::mem::take(&mut *s))
+                        .unwrap_or_default()
+                })
+                .unwrap_or_default(),
+        )
+    }
+}
+
+impl Drop for Lease {
+    fn drop(&mut self) {
+        let s = std::mem::take(&mut self.0);
+        let _ = SCRATCH.try_with(|c| {
+            if let Ok(mut c) = c.try_borrow_mut() {
+                *c = s;
+            }
+        });
+    }
 }
 
 /// First-peak autocorrelation estimate of the dominant frequency of `u`
@@ -679,6 +736,41 @@ fn window_range(y: &[f64], a: f64, dt: f64, w: &[f64; 2]) -> f64 {
             (l.min(*v), h.max(*v))
         });
     hi - lo
+}
+
+/// The smallest fraction of the window's range that a piece of a cut
+/// cycle ([`interior_extremes`]) must swing through from each of its ends
+/// to its opposite extreme to be kept as a repetition ([`excursion`]).
+const MIN_PIECE_EXCURSION: f64 = 0.3;
+
+/// How far `y` (clock `a + k dt`) swings over `[s, e]` from extreme to
+/// extreme (`start_at` maximum or minimum; others: infinite): with
+/// `sign` +1 (maximum) or −1 (minimum), `min(sign y(s), sign y(e)) −
+/// min over [s, e] of sign y`, the smaller of the two ends' excursions to
+/// the opposite extreme. A repetition cut at its extremes swings through
+/// the window's range; a piece that begins where the motion leaves a rest
+/// in the middle of the range (kinesthetic wiping: the ellipse starts at
+/// its centre line, eased in) does not.
+fn excursion(y: &[f64], a: f64, dt: f64, s: f64, e: f64, at: StartAt) -> f64 {
+    let sign = match at {
+        StartAt::Maximum => 1.0,
+        StartAt::Minimum => -1.0,
+        _ => return f64::INFINITY,
+    };
+    let n = y.len();
+    if n == 0 {
+        return 0.0;
+    }
+    let idx = |t: f64| (((t - a) / dt).round().max(0.0) as usize).min(n - 1);
+    let (i0, i1) = (idx(s), idx(e));
+    if i1 <= i0 {
+        return 0.0;
+    }
+    let dip = y[i0..=i1]
+        .iter()
+        .map(|v| sign * v)
+        .fold(f64::INFINITY, f64::min);
+    (sign * y[i0]).min(sign * y[i1]) - dip
 }
 
 /// A cut at `t` moved to the signal's feature nearby (`start_at` maximum or
@@ -1597,6 +1689,7 @@ impl AfoSegmenter {
         tried: &mut Vec<(String, Option<f64>)>,
     ) -> Option<(String, f64, Vec<Option<Periodicity>>)> {
         let mut best: Option<(String, f64, Vec<Option<Periodicity>>)> = None;
+        let mut lease = Lease::take();
         for a in Axis::ALL {
             let name = a.force();
             if trials.is_empty() || !trials.iter().all(|t| t.force.column(name).is_some()) {
@@ -1620,9 +1713,14 @@ impl AfoSegmenter {
                 };
                 let stride = ((fr / (4.0 * rate)).floor() as usize).max(1);
                 let c = if stride > 1 {
-                    let ts: Vec<f64> = ft.iter().step_by(stride).copied().collect();
-                    let ys: Vec<f64> = col.iter().step_by(stride).copied().collect();
-                    Coarse::levels(&ts, &ys, a, b, rate)
+                    // The thread's buffers ([`Scratch`]; free while the
+                    // signal is chosen).
+                    let Scratch { y: ts, u: ys } = &mut lease.0;
+                    ts.clear();
+                    ts.extend(ft.iter().step_by(stride).copied());
+                    ys.clear();
+                    ys.extend(col.iter().step_by(stride).copied());
+                    Coarse::levels(ts, ys, a, b, rate)
                 } else {
                     Coarse::levels(ft, col, a, b, rate)
                 };
@@ -1711,7 +1809,9 @@ impl AfoSegmenter {
             return Err(not_periodic("empty recording".into()));
         }
         let n = ((b - a) * rate).floor() as usize + 1;
-        let (y, total) = resample(st, &col, a, dt, n);
+        let mut lease = Lease::take();
+        let Scratch { y, u } = &mut lease.0;
+        let total = resample_into(st, &col, a, dt, n, y);
         let mean = total / n as f64;
         let sd = (y.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n as f64).sqrt();
         if !(sd.is_finite() && sd > 1e-12 * mean.abs().max(1e-300)) {
@@ -1775,7 +1875,7 @@ impl AfoSegmenter {
         } else {
             false
         };
-        let (mut y, mut mean) = (y, mean);
+        let mut mean = mean;
         if flip {
             y.iter_mut().for_each(|v| *v = -*v);
             mean = -mean;
@@ -1796,7 +1896,8 @@ impl AfoSegmenter {
         } else {
             (mean, sd)
         };
-        let u: Vec<f64> = y.iter().map(|v| (v - wm) / wsd).collect();
+        u.clear();
+        u.extend(y.iter().map(|v| (v - wm) / wsd));
         let delta = if choice.pulses {
             StartAt::Minimum.delta()
         } else {
@@ -1952,6 +2053,23 @@ impl AfoSegmenter {
                         let r = 0.25 * period_s;
                         c.start = snap(&y, a, dt, c.start, r, w, p.start_at, range);
                         c.end = snap(&y, a, dt, c.end, r, w, p.start_at, range);
+                    }
+                    // A piece of a cut cycle is a repetition only when it
+                    // swings from extreme to extreme (after snapping).
+                    if long {
+                        let ex = excursion(&y, a, dt, c.start, c.end, p.start_at);
+                        if ex < MIN_PIECE_EXCURSION * range {
+                            rejected.push(Rejected {
+                                start: c.start,
+                                end: c.end,
+                                reason: format!(
+                                    "a piece of a cut cycle that does not swing from extreme to extreme ({:.0} % of the window's range, under {:.0} %)",
+                                    100.0 * ex / range,
+                                    100.0 * MIN_PIECE_EXCURSION
+                                ),
+                            });
+                            continue;
+                        }
                     }
                     if c.start >= w[0] - 1e-9 && c.end <= w[1] + 1e-9 && c.end > c.start {
                         kept.push(c);
@@ -2681,6 +2799,32 @@ mod tests {
                 false
             ),
             None
+        );
+    }
+
+    /// A stroke `cos` from maximum to maximum swings through the whole
+    /// range (2); a piece from the centre line up to a small maximum (a
+    /// stroke eased in from a rest at the centre) barely (its dip is its
+    /// start); with `minimum` the negated signal gives the same.
+    #[test]
+    fn excursion_of_a_stroke_and_of_a_fragment() {
+        let dt = 0.001;
+        let y: Vec<f64> = (0..=2000).map(|k| (TAU * k as f64 * dt).cos()).collect();
+        let ex = excursion(&y, 0.0, dt, 0.0, 1.0, StartAt::Maximum);
+        assert!((ex - 2.0).abs() < 1e-9, "{ex}");
+        // From the falling zero crossing (t = 0.25, centre) ... the next
+        // maximum: it dips to −1 and ends at +1, but starts at 0.
+        let ex = excursion(&y, 0.0, dt, 0.25, 1.0, StartAt::Maximum);
+        assert!((ex - 1.0).abs() < 1e-6, "{ex}");
+        // From the rising zero crossing (0.75) to the maximum (1.0): no dip.
+        let ex = excursion(&y, 0.0, dt, 0.75, 1.0, StartAt::Maximum);
+        assert!(ex.abs() < 1e-6, "{ex}");
+        let neg: Vec<f64> = y.iter().map(|v| -v).collect();
+        let ex = excursion(&neg, 0.0, dt, 0.0, 1.0, StartAt::Minimum);
+        assert!((ex - 2.0).abs() < 1e-9, "{ex}");
+        assert_eq!(
+            excursion(&y, 0.0, dt, 0.0, 1.0, StartAt::Rising),
+            f64::INFINITY
         );
     }
 

@@ -163,3 +163,94 @@ pub fn score_trial(name: &str, t: &Trial, r: &TrialSegmentation, tol: f64) -> Sc
         worst,
     }
 }
+
+/// The emulated hand-guiding schedule of the kinesthetic recording in
+/// `tests/data/kinesthetic` (`taskframe fri-emulator` + `taskframe record`
+/// on `examples/kinesthetic-wiping.toml` as `apps/taskframe/tests/record.rs`
+/// runs it: `rest_s = 1.5`, `ramp_s = 0.5`, `demo_s = 4.5`,
+/// `period_s = 1.5`, `amplitude_m = [0.06, 0.04]`, two demonstrations).
+/// The guide's clock starts when the client first answers, at robot time
+/// `KIN_T0`: the emulator ran 15 550 cycles of 1 ms and ends the session
+/// once `t − t0 ≥ total_s = 1.5 + 2 (5.5 + 1.5) = 15.5 s`.
+pub const KIN_T0: f64 = 0.050;
+/// `rest_s`, `ramp_s`, `demo_s`, `period_s` of that schedule, s.
+pub const KIN_SCHEDULE: [f64; 4] = [1.5, 0.5, 4.5, 1.5];
+
+/// The schedule's strokes of demonstration `i` (0-based) in robot time
+/// (`robots/kuka-fri-emulator/src/guide.rs`, `Guide::phase`): the
+/// ellipse `x_d = a A sin θ`, `y_d = a A_y (1 − cos θ)`, `θ = 2π st/P`
+/// from the start pose, `st` from `t0 + rest + i (2 ramp + demo + rest) +
+/// ramp`, one stroke per period.
+pub fn kinesthetic_strokes(i: usize) -> Vec<[f64; 2]> {
+    let [rest, ramp, demo, period] = KIN_SCHEDULE;
+    let s0 = KIN_T0 + rest + i as f64 * (2.0 * ramp + demo + rest) + ramp;
+    let n = (demo / period).round() as usize;
+    (0..n)
+        .map(|k| [s0 + k as f64 * period, s0 + (k + 1) as f64 * period])
+        .collect()
+}
+
+/// The repetitions of demonstration `i` as `afo` cuts them at its default
+/// `start_at = "maximum"`: from maximum to maximum of the schedule's
+/// commanded `x_d(t) = a(st) A sin(2π st/P)`, `a(st) = min(s(st/P),
+/// s((demo − st)/P))` with the smooth step `s(u) = 3u² − 2u³` (the
+/// amplitude eased in over the first stroke and out over the last). Its
+/// maxima (found on a 0.1 ms grid) are at st ≈ 0.530, 1.875 and 3.331 s:
+/// two repetitions per demonstration.
+pub fn kinesthetic_truth(i: usize) -> Vec<[f64; 2]> {
+    let [rest, ramp, demo, period] = KIN_SCHEDULE;
+    let s0 = KIN_T0 + rest + i as f64 * (2.0 * ramp + demo + rest) + ramp;
+    let smooth = |u: f64| {
+        let u = u.clamp(0.0, 1.0);
+        u * u * (3.0 - 2.0 * u)
+    };
+    let xd =
+        |st: f64| smooth(st / period).min(smooth((demo - st) / period)) * (TAU * st / period).sin();
+    let h = 1e-4;
+    let n = (demo / h).round() as usize;
+    let maxima: Vec<f64> = (1..n)
+        .map(|k| k as f64 * h)
+        .filter(|&st| xd(st) > xd(st - h) && xd(st) >= xd(st + h))
+        .map(|st| s0 + st)
+        .collect();
+    maxima.windows(2).map(|w| [w[0], w[1]]).collect()
+}
+
+/// A CSV file of `taskframe record` (a header `t,NAME,…`, then numbers).
+fn read_stream(path: &std::path::Path) -> Stream {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("a header").split(',').collect();
+    let mut s = Stream::with_names(&header[1..]);
+    let mut row = Vec::with_capacity(header.len());
+    for (k, line) in lines.enumerate() {
+        row.clear();
+        row.extend(line.split(',').map(|v| {
+            v.parse::<f64>()
+                .unwrap_or_else(|e| panic!("{}:{}: {e}", path.display(), k + 2))
+        }));
+        s.push(row[0], &row[1..]);
+    }
+    s
+}
+
+/// The two trials (`low`, `high`) of the kinesthetic recording in
+/// `tests/data/kinesthetic` (written by `taskframe record`; motion `t,x,y,z`
+/// of its motion.csv, the orientation columns left out; force.csv as
+/// written), with [`kinesthetic_truth`] as their bounds.
+pub fn kinesthetic_trials() -> Vec<Trial> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/kinesthetic");
+    ["low", "high"]
+        .iter()
+        .enumerate()
+        .map(|(i, name)| Trial {
+            name: name.to_string(),
+            title: None,
+            source: dir.join(name),
+            motion: read_stream(&dir.join(name).join("motion.csv")),
+            force: read_stream(&dir.join(name).join("force.csv")),
+            emg: None,
+            bounds: Some(kinesthetic_truth(i)),
+        })
+        .collect()
+}
