@@ -1809,9 +1809,11 @@ impl AfoSegmenter {
             return Err(not_periodic("empty recording".into()));
         }
         let n = ((b - a) * rate).floor() as usize + 1;
+        // The thread's buffers ([`Scratch`]), given back at the end (an
+        // early return gives back empty ones: the next call allocates).
         let mut lease = Lease::take();
-        let Scratch { y, u } = &mut lease.0;
-        let total = resample_into(st, &col, a, dt, n, y);
+        let mut y = std::mem::take(&mut lease.0.y);
+        let total = resample_into(st, &col, a, dt, n, &mut y);
         let mean = total / n as f64;
         let sd = (y.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n as f64).sqrt();
         if !(sd.is_finite() && sd > 1e-12 * mean.abs().max(1e-300)) {
@@ -1896,6 +1898,7 @@ impl AfoSegmenter {
         } else {
             (mean, sd)
         };
+        let mut u = std::mem::take(&mut lease.0.u);
         u.clear();
         u.extend(y.iter().map(|v| (v - wm) / wsd));
         let delta = if choice.pulses {
@@ -2277,6 +2280,7 @@ impl AfoSegmenter {
         rejected.sort_by(|x, y| x.start.total_cmp(&y.start));
         let frequency_hz =
             kept.iter().map(|c| c.stats.omega).sum::<f64>() / kept.len() as f64 / TAU;
+        lease.0 = Scratch { y, u };
         Ok(TrialAnalysis {
             signal: signal.to_string(),
             hint_hz: hint,
