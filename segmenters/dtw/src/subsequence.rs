@@ -26,6 +26,16 @@ pub struct Corridor {
     off: Vec<usize>,
     acc: Vec<f64>,
     back: Vec<u8>,
+    /// The stream's corridor columns `lo_0 …` in groups of 4, each group
+    /// channel-major (`xt[4 d g + 4 c + l]`: channel `c` of column
+    /// `lo_0 + 4 g + l`), for the row costs.
+    xt: Vec<f64>,
+    /// The local costs of one row's column groups (`c(i, lo_i + k)` at
+    /// `(lo_i − lo_0) mod 4 + k`).
+    cst: Vec<f64>,
+    /// The instruction-set level of the fill (`None`: the best the CPU
+    /// has; the tests force each).
+    level: Option<crate::simd::Level>,
     /// The last path, `(template index, stream index)` from start to end.
     pub path: Vec<(usize, usize)>,
 }
@@ -133,9 +143,13 @@ impl Corridor {
         }
         self.off.clear();
         let mut total = 0;
+        // Row r is stored over columns lo_r ..= max(hi_r, hi_{r+1}) (=
+        // hi_{r+1}: hi is non-decreasing): the fill sets the columns past
+        // hi_r to +∞ before row r + 1 reads them, so that row r + 1 reads
+        // its `up` and `diag` without a test for the end of row r.
         for r in 0..m {
             self.off.push(total);
-            total += self.hi[r] + 1 - self.lo[r];
+            total += self.hi[(r + 1).min(m - 1)] + 1 - self.lo[r];
         }
         // Every cell of the corridor is written by the fill (no need to
         // reset the buffers from the last call, only to grow them).
@@ -143,14 +157,39 @@ impl Corridor {
             self.acc.resize(total, f64::INFINITY);
             self.back.resize(total, 0);
         }
+        // The corridor's stream columns lo_0 ..= hi_{m−1} in groups of 4
+        // consecutive columns, each group channel-major (`xt[4 d g + 4 c +
+        // l]`: channel c of column lo_0 + 4 g + l), so that every row's
+        // costs are computed in whole groups.
+        let (base, wt) = (self.lo[0], self.hi[m - 1] + 1 - self.lo[0]);
+        let groups = wt.div_ceil(4);
+        if self.xt.len() < groups * 4 * d {
+            self.xt.resize(groups * 4 * d, 0.0);
+        }
+        let wmax = (0..m)
+            .map(|r| self.hi[r] + 1 - self.lo[r])
+            .max()
+            .unwrap_or(0);
+        if self.cst.len() < wmax + 8 {
+            self.cst.resize(wmax + 8, 0.0);
+        }
+        for (blk, xs) in self.xt[..groups * 4 * d]
+            .chunks_exact_mut(4 * d)
+            .zip(x[base * d..(base + wt) * d].chunks(4 * d))
+        {
+            for (l, xj) in xs.chunks_exact(d).enumerate() {
+                for (c, &v) in xj.iter().enumerate() {
+                    blk[4 * c + l] = v;
+                }
+            }
+        }
         // The cell loops, with the channel count known to the compiler for
         // 1 … 6 channels, compiled for the best instruction set the CPU
         // has ([`crate::simd`]; the same operations on every level).
         crate::simd::dispatch(
-            crate::simd::Level::best(),
+            self.level.unwrap_or_else(crate::simd::Level::best),
             FillOp {
                 c: self,
-                x,
                 y,
                 d,
                 pinned,
@@ -195,7 +234,6 @@ impl Corridor {
 /// [`Corridor::fill`] as an operation for [`crate::simd::dispatch`].
 struct FillOp<'a> {
     c: &'a mut Corridor,
-    x: &'a [f64],
     y: &'a [f64],
     d: usize,
     pinned: bool,
@@ -204,16 +242,16 @@ struct FillOp<'a> {
 impl pulp::WithSimd for FillOp<'_> {
     type Output = ();
     #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _: S) {
-        let FillOp { c, x, y, d, pinned } = self;
+    fn with_simd<S: pulp::Simd>(self, s: S) {
+        let FillOp { c, y, d, pinned } = self;
         match d {
-            1 => c.fill(x, y, pinned, Fixed::<1>),
-            2 => c.fill(x, y, pinned, Fixed::<2>),
-            3 => c.fill(x, y, pinned, Fixed::<3>),
-            4 => c.fill(x, y, pinned, Fixed::<4>),
-            5 => c.fill(x, y, pinned, Fixed::<5>),
-            6 => c.fill(x, y, pinned, Fixed::<6>),
-            _ => c.fill(x, y, pinned, Any(d)),
+            1 => c.fill(s, y, pinned, Fixed::<1>),
+            2 => c.fill(s, y, pinned, Fixed::<2>),
+            3 => c.fill(s, y, pinned, Fixed::<3>),
+            4 => c.fill(s, y, pinned, Fixed::<4>),
+            5 => c.fill(s, y, pinned, Fixed::<5>),
+            6 => c.fill(s, y, pinned, Fixed::<6>),
+            _ => c.fill(s, y, pinned, Any(d)),
         }
     }
 }
@@ -225,6 +263,7 @@ trait Dims: Copy {
     fn d(self) -> usize;
     /// `‖a − b‖²` summed over the channels in order from 0 (`a`: stream
     /// sample, `b`: template sample).
+    #[cfg(test)]
     #[inline(always)]
     fn cost(self, a: &[f64], b: &[f64]) -> f64 {
         let mut c = 0.0;
@@ -233,6 +272,48 @@ trait Dims: Copy {
             c += e * e;
         }
         c
+    }
+    /// The local costs of template sample `yi` against the stream column
+    /// groups `g0 …` of `xt` (4 columns per group, channel-major inside:
+    /// channel `c` of the group's column `l` at `4 d g + 4 c + l`):
+    /// `out[4 (g − g0) + l] = Σ_c (x_c − yi[c])²`, summed from 0.0 over
+    /// the channels in order (the same operations as the one-cell
+    /// `‖a − b‖²`, so the same bits). `out.len()` is a multiple of 4.
+    ///
+    /// With 4 lanes of f64 (AVX2) a group is one vector per channel; other
+    /// lane counts take the same operations on arrays of 4 (left to the
+    /// compiler). Lane by lane the same IEEE operations either way.
+    #[inline(always)]
+    fn row_costs<S: pulp::Simd>(self, s: S, xt: &[f64], g0: usize, yi: &[f64], out: &mut [f64]) {
+        let d = self.d();
+        let yi = &yi[..d];
+        let groups = out
+            .chunks_exact_mut(4)
+            .zip(xt[g0 * 4 * d..].chunks_exact(4 * d));
+        if S::F64_LANES == 4 {
+            for (o, blk) in groups {
+                let mut acc = s.splat_f64s(0.0);
+                for (c, &v) in yi.iter().enumerate() {
+                    let (xv, _) = S::as_simd_f64s(&blk[4 * c..4 * c + 4]);
+                    let e = s.sub_f64s(xv[0], s.splat_f64s(v));
+                    acc = s.add_f64s(acc, s.mul_f64s(e, e));
+                }
+                let (ov, _) = S::as_mut_simd_f64s(o);
+                ov[0] = acc;
+            }
+        } else {
+            for (o, blk) in groups {
+                let mut acc = [0.0f64; 4];
+                for (c, &v) in yi.iter().enumerate() {
+                    let x4 = &blk[4 * c..4 * c + 4];
+                    for l in 0..4 {
+                        let e = x4[l] - v;
+                        acc[l] += e * e;
+                    }
+                }
+                o.copy_from_slice(&acc);
+            }
+        }
     }
 }
 
@@ -271,9 +352,81 @@ fn step(left: f64, diag: f64, up: f64, c: f64) -> (f64, u8) {
 
 impl Corridor {
     /// The accumulated costs and directions of every corridor cell
-    /// (buffers sized by [`Corridor::run`]).
+    /// (buffers sized by [`Corridor::run`]). Each row's local costs are
+    /// computed first, four columns at a time from the channel-major copy
+    /// `xt` ([`Dims::row_costs`]), then the chain reads them.
     #[inline(always)]
-    fn fill<K: Dims>(&mut self, x: &[f64], y: &[f64], pinned: bool, k: K) {
+    fn fill<S: pulp::Simd, K: Dims>(&mut self, s: S, y: &[f64], pinned: bool, k: K) {
+        let d = k.d();
+        let m = y.len() / d;
+        let inf = f64::INFINITY;
+        let lo0 = self.lo[0];
+        let xt = &self.xt[..];
+        {
+            let w = self.hi[0] + 1 - lo0;
+            let cst = &mut self.cst[..w.div_ceil(4) * 4];
+            k.row_costs(s, xt, 0, &y[..d], cst);
+            let (acc, back) = (&mut self.acc[..w], &mut self.back[..w]);
+            for j in 0..w {
+                let c = cst[j];
+                if pinned && j > 0 {
+                    acc[j] = acc[j - 1] + c;
+                    back[j] = 3;
+                } else {
+                    acc[j] = c;
+                    back[j] = 0;
+                }
+            }
+        }
+        for i in 1..m {
+            let (plo, phi, poff) = (self.lo[i - 1], self.hi[i - 1], self.off[i - 1]);
+            let (lo, hi, off) = (self.lo[i], self.hi[i], self.off[i]);
+            let yi = &y[i * d..(i + 1) * d];
+            let w = hi + 1 - lo;
+            // Groups (lo − lo_0) / 4 ..= (hi − lo_0) / 4; column lo at
+            // `ofs` of the first.
+            let (g0, ofs) = ((lo - lo0) / 4, (lo - lo0) % 4);
+            let cst = &mut self.cst[..(ofs + w).div_ceil(4) * 4];
+            k.row_costs(s, xt, g0, yi, cst);
+            let cst = &cst[ofs..ofs + w];
+            let (before, cur) = self.acc.split_at_mut(off);
+            // Row i − 1 holds columns plo..=phi (plo ≤ lo, phi ≤ hi) and
+            // is stored up to column hi: +∞ past phi. `up` (column j) and
+            // `diag` (column j − 1) are read from it, +∞ before plo.
+            let stored = &mut before[poff..poff + hi + 1 - plo];
+            stored[phi + 1 - plo..].fill(inf);
+            let stored = &*stored;
+            let diag0 = if lo > plo { stored[lo - 1 - plo] } else { inf };
+            let prev = &stored[lo - plo..];
+            let cur = &mut cur[..w];
+            let back = &mut self.back[off..off + w];
+            // Column lo, then lo + 1 ..= hi.
+            let (v, dir) = step(inf, diag0, prev[0], cst[0]);
+            cur[0] = v;
+            back[0] = dir;
+            let mut left = v;
+            for ((((o, bv), &c), &u), &dg) in cur[1..]
+                .iter_mut()
+                .zip(back[1..].iter_mut())
+                .zip(&cst[1..])
+                .zip(&prev[1..])
+                .zip(prev)
+            {
+                let (v, dir) = step(left, dg, u, c);
+                *o = v;
+                *bv = dir;
+                left = v;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+impl Corridor {
+    /// The fill as it was before the row costs (every cell's cost on
+    /// the chain, from the row-major stream): the reference of
+    /// `tests::the_row_costs_change_no_bit`.
+    fn fill_reference<K: Dims>(&mut self, x: &[f64], y: &[f64], pinned: bool, k: K) {
         let d = k.d();
         let m = y.len() / d;
         let inf = f64::INFINITY;
@@ -401,5 +554,73 @@ mod tests {
         c.project(&[(0, 0), (1, 1)], 5, 0, 0, 10, 40);
         let r = c.matched(&stream, &tpl, 1).unwrap();
         assert!(r.end <= 9 && r.distance > 1.0, "{r:?}");
+    }
+
+    #[test]
+    fn the_row_costs_change_no_bit() {
+        // The fill with each row's costs computed first from the
+        // channel-major copy against the fill with every cell's cost on
+        // the chain (`fill_reference`): the same accumulated costs and
+        // directions, bit for bit, in every corridor cell, for 1–8
+        // channels (1–6 with the channel count fixed at compile time),
+        // open and pinned ends, corridors of every width, on every
+        // instruction-set level the CPU has.
+        let mut s: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut rnd = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            s
+        };
+        let mut c = Corridor::new();
+        let mut checked = 0;
+        for round in 0..400 {
+            let d = 1 + (rnd() % 8) as usize;
+            let m = 1 + (rnd() % 40) as usize;
+            let n = 1 + (rnd() % 90) as usize;
+            let val = |r: u64| (r >> 11) as f64 / (1u64 << 53) as f64 * 4.0 - 2.0;
+            let x: Vec<f64> = (0..n * d).map(|_| val(rnd())).collect();
+            let y: Vec<f64> = (0..m * d).map(|_| val(rnd())).collect();
+            // A monotone coarse path from (0, 0) to the last coarse
+            // cells, decimated by q.
+            let q = 1 + (rnd() % 6) as usize;
+            let (mc, nc) = (m.div_ceil(q), n.div_ceil(q));
+            let mut path = vec![(0, 0)];
+            let (mut i, mut j) = (0, 0);
+            while i + 1 < mc || j + 1 < nc {
+                match rnd() % 3 {
+                    0 if i + 1 < mc && j + 1 < nc => (i, j) = (i + 1, j + 1),
+                    1 if i + 1 < mc => i += 1,
+                    _ if j + 1 < nc => j += 1,
+                    _ => i += 1,
+                }
+                path.push((i, j));
+            }
+            let radius = (rnd() % 5) as usize;
+            c.project(&path, q, 0, radius, m, n);
+            let pinned = round % 2 == 1;
+            let levels = crate::simd::Level::available();
+            c.level = Some(levels[(round / 2) % levels.len()]);
+            let got = c.run(&x, &y, d, pinned);
+            let total: usize = (0..m).map(|r| c.hi[r] + 1 - c.lo[r]).sum();
+            if c.hi[m - 1] >= n || (pinned && (c.lo[0] != 0 || c.hi[m - 1] != n - 1)) {
+                assert!(got.is_none());
+                continue;
+            }
+            let (acc, back) = (c.acc[..total].to_vec(), c.back[..total].to_vec());
+            c.fill_reference(&x, &y, pinned, Any(d));
+            for k in 0..total {
+                assert_eq!(
+                    acc[k].to_bits(),
+                    c.acc[k].to_bits(),
+                    "round {round} cell {k}"
+                );
+                assert_eq!(back[k], c.back[k], "round {round} cell {k}");
+            }
+            checked += 1;
+        }
+        // Most rounds reach the comparison (a pinned corridor needs
+        // both corners).
+        assert!(checked > 250, "{checked}");
     }
 }
