@@ -85,8 +85,29 @@ fn coarse_of(t: &Trial, name: &str) -> Option<Coarse> {
 }
 
 /// `Σ a_k b_k` with eight independent partial sums (so that it
-/// vectorises; the sum differs from the serial one by rounding only).
+/// vectorises; the sum differs from the serial one by rounding only),
+/// compiled for the best instruction set the CPU has ([`crate::simd`]:
+/// the eight sums in two AVX2 vectors instead of four SSE2 ones; lane by
+/// lane the same multiplications and additions, so the same bits on every
+/// level).
 fn dot(a: &[f64], b: &[f64]) -> f64 {
+    crate::simd::dispatch(crate::simd::Level::best(), Dot(a, b))
+}
+
+/// [`dot`] as an operation for [`crate::simd::dispatch`].
+struct Dot<'a>(&'a [f64], &'a [f64]);
+
+impl pulp::WithSimd for Dot<'_> {
+    type Output = f64;
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) -> f64 {
+        dot_eight(self.0, self.1)
+    }
+}
+
+/// The body of [`dot`], inlined into each instruction-set level.
+#[inline(always)]
+fn dot_eight(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
     let mut acc = [0.0f64; 8];
@@ -830,5 +851,28 @@ mod tests {
         assert_eq!(fast_period(&w, 25.0, 0.2, 12.0), None);
         assert_eq!(fast_period(&[0.0; 500], 25.0, 0.2, 12.0), None);
         assert_eq!(dot(&[1.0; 19], &[2.0; 19]), 38.0);
+    }
+
+    #[test]
+    fn dot_has_the_same_bits_on_every_level() {
+        // The dispatched dot against its body run without target
+        // features, bit for bit, on every level the CPU has, lengths
+        // 0–70 (every remainder of the eight sums).
+        let mut s: u64 = 0x2545_f491_4f6c_dd1d;
+        let mut val = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for n in 0..=70 {
+            let a: Vec<f64> = (0..n).map(|_| val() * 1e3).collect();
+            let b: Vec<f64> = (0..n + 3).map(|_| val() * 1e-2).collect();
+            let want = dot_eight(&a, &b).to_bits();
+            for level in crate::simd::Level::available() {
+                let got = crate::simd::dispatch(level, Dot(&a, &b));
+                assert_eq!(got.to_bits(), want, "n {n} {level:?}");
+            }
+        }
     }
 }
