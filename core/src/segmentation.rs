@@ -424,7 +424,9 @@ fn peak(sums: &[f64], rate: f64, min_s: f64, lmax: usize) -> Option<Periodicity>
 /// definition, in its order), and only whether the ratio of the moving
 /// means is below 0.6 is kept, decided from the two differences of prefix
 /// sums, with the three divisions made only where the ratio lies within
-/// [0.5, 0.7] (`below`). The windows are those of the plain definition
+/// [0.5, 0.7] (`below`); the ratio is tested only where it can still
+/// decide an energetic sample, and the lags stop when every energetic
+/// sample is decided. The windows are those of the plain definition
 /// (test `active_windows_equal_the_plain_definition`).
 pub fn active_windows(v: &[f64], period: f64) -> Vec<[usize; 2]> {
     let n = v.len();
@@ -461,12 +463,19 @@ pub fn active_windows(v: &[f64], period: f64) -> Vec<[usize; 2]> {
     }
     let lo = ((0.6 * p as f64).floor() as usize).max(1);
     let hi = ((1.4 * p as f64).ceil() as usize).min(n - 1);
-    // `repeats[k]`: the plain definition's `min over the lags of the ratio <
-    // 0.6`, decided per lag by `below` (the ratio itself only where it is
-    // near 0.6).
-    let mut repeats = vec![false; n];
-    let mut hit = vec![false; n];
+    // `open[k]`: sample k is energetic and no lag has yet found it
+    // repeating (the plain definition's `min over the lags of the ratio <
+    // 0.6`, decided per lag by `below`, the ratio itself only where it is
+    // near 0.6). A window's sample is on when it is energetic and not
+    // open at the end. Only the pairs (k, k + l) with an open end are
+    // tested (a test can only close open samples; whether the others
+    // repeat is never read), and the lags stop once none is open.
+    let mut open: Vec<bool> = energy.iter().map(|&e| e > 0.05 * ref_e).collect();
+    let mut left = open.iter().filter(|&&o| o).count();
     for l in lo..=hi {
+        if left == 0 {
+            break;
+        }
         let len = n - l;
         let (ahead, back) = (&v[..len], &v[l..]);
         // The running sums in registers (not read back from the buffers).
@@ -480,20 +489,21 @@ pub fn active_windows(v: &[f64], period: f64) -> Vec<[usize; 2]> {
             sd += x * x + y * y;
             (*on, *od) = (sn, sd);
         }
-        for (k, h) in hit[..len].iter_mut().enumerate() {
-            let (a, b) = span(k, len);
-            *h = below(cn[b] - cn[a], cd[b] - cd[a], b - a);
-        }
         // Ahead from k, back from k + l.
-        for (r, &h) in repeats[..len].iter_mut().zip(&hit[..len]) {
-            *r |= h;
-        }
-        for (r, &h) in repeats[l..].iter_mut().zip(&hit[..len]) {
-            *r |= h;
+        for k in 0..len {
+            let (oa, ob) = (open[k], open[k + l]);
+            if oa | ob {
+                let (a, b) = span(k, len);
+                if below(cn[b] - cn[a], cd[b] - cd[a], b - a) {
+                    open[k] = false;
+                    open[k + l] = false;
+                    left -= usize::from(oa) + usize::from(ob);
+                }
+            }
         }
     }
     let mut runs: Vec<[usize; 2]> = Vec::new();
-    let on = |k: usize| energy[k] > 0.05 * ref_e && repeats[k];
+    let on = |k: usize| energy[k] > 0.05 * ref_e && !open[k];
     let mut k = 0;
     while k < n {
         if on(k) {
