@@ -202,6 +202,30 @@ impl Analysis {
         widen(k, &p, self.windows())
     }
 
+    /// The strongest channel whose period lies within `0.6–1.4 period_s`
+    /// (the template's period, when [`Analysis::best`]'s is a multiple of
+    /// it: [`crate::segmenter`]), with that period and its active windows
+    /// in s, widened as [`Analysis::windows_s`]; `None` when no channel
+    /// repeats near `period_s`.
+    pub fn near(&self, period_s: f64) -> Option<(Periodicity, Vec<[f64; 2]>)> {
+        let i = self
+            .periods
+            .iter()
+            .enumerate()
+            .filter_map(|(i, p)| p.map(|p| (i, p)))
+            .filter(|(_, p)| (0.6..=1.4).contains(&(p.period_s / period_s)))
+            .max_by(|a, b| a.1.strength.total_cmp(&b.1.strength))
+            .map(|(i, _)| i)?;
+        let (k, p) = (
+            self.coarse[i].as_ref().expect("a period has a signal"),
+            self.periods[i].expect("set"),
+        );
+        Some((
+            p,
+            widen(k, &p, &active_windows(&k.velocity, p.period_s * k.rate)),
+        ))
+    }
+
     fn index(&self, name: &str) -> Option<usize> {
         self.names.iter().position(|n| n == name)
     }
@@ -420,12 +444,22 @@ pub fn discover_with(t: &Trial, an: &Analysis, channels: &[String]) -> Result<Di
     // not be still. They are the rests ...
     let low = low_force_runs(t, an, channels, w, quiet_min);
     if let Some(low) = low.clone() {
-        // ... when two consecutive ones are about a period apart.
-        let spaced = low.windows(2).any(|r| {
-            let d = 0.5 * ((r[1][0] + r[1][1]) as f64 - (r[0][0] + r[0][1]) as f64);
-            (0.5 * pl..=1.5 * pl).contains(&d)
-        });
-        if spaced {
+        // ... when consecutive ones are about a period apart all through
+        // the window: at least half as many such pairs as the periods in
+        // the window (as for contact rests, [`contact_pair`]). One or two
+        // such pairs are dips of a continuous motion's force: wiping seed
+        // 39 `low` pressed less at five places of a group of about six
+        // strokes, two pairs of them about a period apart (1.17 and 1.35
+        // periods), and the template ran from the middle of one dip to
+        // the middle of the next, half a stroke off every stroke.
+        let spaced = low
+            .windows(2)
+            .filter(|r| {
+                let d = 0.5 * ((r[1][0] + r[1][1]) as f64 - (r[0][0] + r[0][1]) as f64);
+                (0.5 * pl..=1.5 * pl).contains(&d)
+            })
+            .count();
+        if spaced > 0 && spaced as f64 >= 0.5 * (w[1] - w[0]) as f64 / pl {
             quiet = low;
         }
     }
