@@ -683,6 +683,74 @@ fn fast_number(b: &[u8], mut pos: usize) -> Option<(f64, usize)> {
     Some((f64::from_bits(v.to_bits() | (u64::from(neg) << 63)), pos))
 }
 
+/// Positions (0..=8) of the first byte of the little-endian word `v`
+/// that is not an ASCII digit (8: all eight are digits), and `v` with the
+/// digits mapped to 0..=9 (`v ^ 0x30…`). A byte is a digit iff
+/// `x = byte ^ 0x30 ≤ 9`, i.e. neither `x` nor `x + 0x76` has its high
+/// bit set; carries of `x + 0x76` only reach bytes after the first
+/// non-digit (the SWAR test of Lemire's fast_float).
+#[inline(always)]
+fn first_non_digit(v: u64) -> (usize, u64) {
+    let x = v ^ 0x3030_3030_3030_3030;
+    let non_digit = (x.wrapping_add(0x7676_7676_7676_7676) | x) & 0x8080_8080_8080_8080;
+    ((non_digit.trailing_zeros() / 8) as usize, x)
+}
+
+/// The value of the eight decimal digits (0..=9 each) in the bytes of
+/// `d`, the first (most significant) in the lowest byte: three SWAR
+/// multiply-and-shift steps (Lemire's `parse_eight_digits_unrolled`).
+#[inline(always)]
+fn eight_digits(d: u64) -> u64 {
+    let d = (d.wrapping_mul(10) + (d >> 8)) & 0x00FF_00FF_00FF_00FF;
+    let d = (d.wrapping_mul(1 + (100 << 16)) >> 16) & 0x0000_FFFF_0000_FFFF;
+    d.wrapping_mul(1 + (10_000 << 32)) >> 32
+}
+
+/// The usual short cell `[-+]i[.f]` followed by `,` or `\n`, with at most
+/// eight digits in all (`i` up to 7, `f` up to 7 digits, at least one
+/// digit), read from two 8-byte words: returns the value and the index of
+/// the separator, or `None` (anything else, or fewer than 17 bytes left
+/// after the sign: the caller then takes [`fast_number`]). The digits `if`
+/// form one integer `m < 10^8` (one SWAR combination of the int and the
+/// fraction digits placed side by side in one word) and the value is
+/// `m / 10^len(f)`: `m` and `10^k` (k ≤ 7) are exact doubles, so the one
+/// IEEE division is the correctly rounded result (Clinger's fast path,
+/// as in [`fast_number`]): the same bits as `str::parse`.
+#[inline(always)]
+fn short_number(b: &[u8], pos: usize) -> Option<(f64, usize)> {
+    let first = *b.get(pos)?;
+    let neg = first == b'-';
+    let p = pos + usize::from(neg | (first == b'+'));
+    let w1 = u64::from_le_bytes(b.get(p..p + 8)?.try_into().expect("eight bytes"));
+    let (k1, x1) = first_non_digit(w1);
+    if k1 == 8 {
+        return None;
+    }
+    let after_int = (w1 >> (8 * k1)) as u8;
+    let (k2, x2, sep_at, sep) = if after_int == b'.' {
+        let q = p + k1 + 1;
+        let w2 = u64::from_le_bytes(b.get(q..q + 8)?.try_into().expect("eight bytes"));
+        let (k2, x2) = first_non_digit(w2);
+        if k2 == 8 {
+            return None;
+        }
+        (k2, x2, q + k2, (w2 >> (8 * k2)) as u8)
+    } else {
+        (0, 0, p + k1, after_int)
+    };
+    let digits = k1 + k2;
+    if digits == 0 || digits > 8 || !(sep == b',' || sep == b'\n') {
+        return None;
+    }
+    // The int digits (the low k1 bytes of x1) then the fraction digits
+    // (the low k2 bytes of x2) as the last `digits` bytes of one word.
+    let int = (x1 & ((1u64 << (8 * k1)) - 1)) << (8 * (8 - digits));
+    let frac = (x2 << (8 * (7 - k2))) << 8;
+    let m = eight_digits(int | frac);
+    let v = m as f64 / POW10[k2];
+    Some((f64::from_bits(v.to_bits() | (u64::from(neg) << 63)), sep_at))
+}
+
 /// `10^k` for k = 0..=8.
 const POW10_U64: [u64; 9] = [
     1,
@@ -755,13 +823,15 @@ fn parse_chunk(chunk: &[u8], ncols: usize, slot: &[usize], cols: &mut [&mut [f64
         }
         for (j, &o) in slot.iter().enumerate() {
             if o != usize::MAX {
-                let fast = fast_number(b, pos).filter(|&(_, end)| {
-                    end == len
-                        || match b[end] {
-                            b',' | b'\n' => true,
-                            b'\r' => end + 1 == len || b[end + 1] == b'\n',
-                            _ => false,
-                        }
+                let fast = short_number(b, pos).or_else(|| {
+                    fast_number(b, pos).filter(|&(_, end)| {
+                        end == len
+                            || match b[end] {
+                                b',' | b'\n' => true,
+                                b'\r' => end + 1 == len || b[end + 1] == b'\n',
+                                _ => false,
+                            }
+                    })
                 });
                 match fast {
                     Some((v, end)) => {
@@ -1024,6 +1094,114 @@ mod tests {
                 None => proptest::prop_assert!(got.is_err()),
             }
         }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(4000))]
+        /// The short-cell path gives exactly `str::parse`'s bits and the
+        /// separator's index, or defers; it takes every `[-+]i[.f]` cell
+        /// of one to eight digits (at most seven on either side) followed
+        /// by `,` or `\n` with 16 more bytes after the sign.
+        #[test]
+        fn short_path_equals_std(
+            sign in "[-+]?",
+            int in "[0-9]{0,9}",
+            frac in proptest::option::of("[0-9]{0,9}"),
+            end in proptest::sample::select(vec![",", "\n", "\r\n", "e1", "E-2", " ", "x", ";"]),
+            tail in "[-,.0-9\n]{0,17}",
+        ) {
+            let num = format!("{sign}{int}{}", frac.as_ref().map(|f| format!(".{f}")).unwrap_or_default());
+            let text = format!("{num}{end}{tail}");
+            let b = text.as_bytes();
+            let digits = int.len() + frac.as_ref().map_or(0, String::len);
+            let taken = (1..=8).contains(&digits)
+                && int.len() <= 7
+                && frac.as_ref().is_none_or(|f| f.len() <= 7)
+                && (end == "," || end == "\n")
+                && b.len() >= sign.len() + 8
+                && (frac.is_none() || b.len() >= sign.len() + int.len() + 1 + 8);
+            match short_number(b, 0) {
+                Some((v, at)) => {
+                    proptest::prop_assert_eq!(at, num.len(), "{:?}", text);
+                    let std = num.parse::<f64>();
+                    proptest::prop_assert_eq!(Some(v.to_bits()), std.ok().map(f64::to_bits), "{:?}", text);
+                }
+                None => proptest::prop_assert!(!taken, "deferred {:?}", text),
+            }
+        }
+    }
+
+    /// Every length of the int and fraction parts the short path takes,
+    /// with each digit 0–9 in each place, both signs and both separators,
+    /// against `str::parse` bit for bit; and what it must leave to the
+    /// general path.
+    #[test]
+    fn short_path_every_shape() {
+        let mut taken = 0;
+        for k1 in 0..=7usize {
+            for k2 in [
+                None,
+                Some(0),
+                Some(1),
+                Some(2),
+                Some(3),
+                Some(4),
+                Some(5),
+                Some(6),
+                Some(7),
+            ] {
+                for d in 0..10u8 {
+                    for sign in ["", "-", "+"] {
+                        for sep in [",", "\n"] {
+                            let digit = |i: usize| char::from(b'0' + (d + i as u8 * 7) % 10);
+                            let int: String = (0..k1).map(digit).collect();
+                            let frac: Option<String> =
+                                k2.map(|k| (0..k).map(|i| digit(i + 3)).collect());
+                            let num = format!(
+                                "{sign}{int}{}",
+                                frac.as_ref().map(|f| format!(".{f}")).unwrap_or_default()
+                            );
+                            let text = format!("{num}{sep}1234567890123456,");
+                            let digits = k1 + k2.unwrap_or(0);
+                            match short_number(text.as_bytes(), 0) {
+                                Some((v, at)) => {
+                                    assert_eq!(at, num.len(), "{text:?}");
+                                    assert_eq!(
+                                        v.to_bits(),
+                                        num.parse::<f64>().unwrap().to_bits(),
+                                        "{text:?}"
+                                    );
+                                    taken += 1;
+                                }
+                                None => assert!(digits == 0 || digits > 8, "deferred {text:?}"),
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        // 49 shapes of one to eight digits, 10 digit patterns, 3 signs, 2 ends.
+        assert_eq!(taken, 2940);
+        for s in [
+            "1.5e3,0000000000000000",
+            "1.5\r\n00000000000000",
+            "1.5 ,000000000000000",
+            "12345678.5,00000000000",
+            "1.23456789,0000000000",
+            "00000000,000000000000",
+            ".,000000000000000000",
+            "-,000000000000000000",
+            "--1,0000000000000000",
+            " 1.5,000000000000000",
+            "1.5.3,00000000000000",
+            "1.5",
+            "1.5,0",
+        ] {
+            assert!(short_number(s.as_bytes(), 0).is_none(), "{s:?}");
+        }
+        // -0 keeps its sign, as str::parse does.
+        let (v, _) = short_number(b"-0.000,12345678901234", 0).unwrap();
+        assert_eq!(v.to_bits(), (-0.0f64).to_bits());
     }
 
     #[test]
