@@ -320,28 +320,30 @@ fn activation_lanes_in_place<const L: usize>(
     }
     // High-pass forward.
     let mut st = hp.state_for(std::array::from_fn(|k| pre[k][0]));
-    hp.pass_in_place(&mut parts!(pre), 0..pad, &mut st, |_, y| y);
-    hp.pass_in_place(&mut x, 0..n, &mut st, |_, y| y);
-    hp.pass_in_place(&mut parts!(post), 0..pad, &mut st, |_, y| y);
+    hp.pass_in_place(&mut parts!(pre), 0..pad, Dir::Fwd, &mut st, |_, y| y);
+    hp.pass_in_place(&mut x, 0..n, Dir::Fwd, &mut st, |_, y| y);
+    hp.pass_in_place(&mut parts!(post), 0..pad, Dir::Fwd, &mut st, |_, y| y);
     // High-pass backward, storing |y| (the rectification).
     let mut st = hp.state_for(std::array::from_fn(|k| post[k][pad - 1]));
-    hp.pass_in_place(&mut parts!(post), (0..pad).rev(), &mut st, |_, y| y.abs());
-    hp.pass_in_place(&mut x, (0..n).rev(), &mut st, |_, y| y.abs());
-    hp.pass_in_place(&mut parts!(pre), (0..pad).rev(), &mut st, |_, y| y.abs());
+    hp.pass_in_place(&mut parts!(post), 0..pad, Dir::Back, &mut st, |_, y| {
+        y.abs()
+    });
+    hp.pass_in_place(&mut x, 0..n, Dir::Back, &mut st, |_, y| y.abs());
+    hp.pass_in_place(&mut parts!(pre), 0..pad, Dir::Back, &mut st, |_, y| y.abs());
     // The odd extension of the rectified interior.
     fill_pads(&x, &mut pre, &mut post);
     // Low-pass forward.
     let mut st = lp.state_for(std::array::from_fn(|k| pre[k][0]));
-    lp.pass_in_place(&mut parts!(pre), 0..pad, &mut st, |_, y| y);
-    lp.pass_in_place(&mut x, 0..n, &mut st, |_, y| y);
-    lp.pass_in_place(&mut parts!(post), 0..pad, &mut st, |_, y| y);
+    lp.pass_in_place(&mut parts!(pre), 0..pad, Dir::Fwd, &mut st, |_, y| y);
+    lp.pass_in_place(&mut x, 0..n, Dir::Fwd, &mut st, |_, y| y);
+    lp.pass_in_place(&mut parts!(post), 0..pad, Dir::Fwd, &mut st, |_, y| y);
     // Low-pass backward from the last sample down to the first of the
     // interior, storing y / MVC.
     let mut st = lp.state_for(std::array::from_fn(|k| post[k][pad - 1]));
-    lp.pass_in_place(&mut parts!(post), (0..pad).rev(), &mut st, |k, y| {
+    lp.pass_in_place(&mut parts!(post), 0..pad, Dir::Back, &mut st, |k, y| {
         y / mvc[k]
     });
-    lp.pass_in_place(&mut x, (0..n).rev(), &mut st, |k, y| y / mvc[k]);
+    lp.pass_in_place(&mut x, 0..n, Dir::Back, &mut st, |k, y| y / mvc[k]);
 }
 
 /// `L` equally long channels (n ≥ 2) through [`emg_activation`],
@@ -394,7 +396,7 @@ fn activation_lanes<const L: usize>(
     let mut st = hp.state_for(std::array::from_fn(|k| buf[k][0]));
     {
         let mut s: [&mut [f64]; L] = buf.each_mut().map(|v| &mut v[..pad]);
-        hp.pass_in_place(&mut s, 0..pad, &mut st, |_, y| y);
+        hp.pass_in_place(&mut s, 0..pad, Dir::Fwd, &mut st, |_, y| y);
     }
     hp.pass_append(&raw, &mut buf, &mut st);
     for (b, x) in buf.iter_mut().zip(raw) {
@@ -402,10 +404,10 @@ fn activation_lanes<const L: usize>(
     }
     {
         let mut s: [&mut [f64]; L] = buf.each_mut().map(|v| &mut v[..len]);
-        hp.pass_in_place(&mut s, pad + n..len, &mut st, |_, y| y);
+        hp.pass_in_place(&mut s, pad + n..len, Dir::Fwd, &mut st, |_, y| y);
         // High-pass backward, storing |y| (the rectification).
         let mut st = hp.state_for(std::array::from_fn(|k| s[k][len - 1]));
-        hp.pass_in_place(&mut s, (0..len).rev(), &mut st, |_, y| y.abs());
+        hp.pass_in_place(&mut s, 0..len, Dir::Back, &mut st, |_, y| y.abs());
     }
     for b in buf.iter_mut() {
         // The odd extension of the rectified interior: 2 x[0] − x[i]
@@ -428,7 +430,7 @@ fn activation_lanes<const L: usize>(
         // interior (what lies before it only depends on it), storing
         // y / MVC.
         let mut st = lp.state_for(std::array::from_fn(|k| s[k][n + pad - 1]));
-        lp.pass_in_place(&mut s, (0..n + pad).rev(), &mut st, |k, y| y / mvc[k]);
+        lp.pass_in_place(&mut s, 0..n + pad, Dir::Back, &mut st, |k, y| y / mvc[k]);
     }
     for b in buf.iter_mut() {
         b.truncate(n);
@@ -482,6 +484,13 @@ fn activation_lanes_stagewise<const L: usize>(
     buf
 }
 
+/// The direction of a pass over the samples: forward in time, or back.
+#[derive(Clone, Copy)]
+enum Dir {
+    Fwd,
+    Back,
+}
+
 /// The two states `(z1, z2)` of a transposed direct form II biquad per
 /// lane.
 type LaneState<const L: usize> = ([f64; L], [f64; L]);
@@ -498,9 +507,9 @@ impl Biquad {
         let mut st = self.state_for(std::array::from_fn(|k| x[k][start]));
         let mut s: [&mut [f64]; L] = x.each_mut().map(|v| &mut v[..n]);
         if backward {
-            self.pass_in_place(&mut s, (0..n).rev(), &mut st, |_, y| y);
+            self.pass_in_place(&mut s, 0..n, Dir::Back, &mut st, |_, y| y);
         } else {
-            self.pass_in_place(&mut s, 0..n, &mut st, |_, y| y);
+            self.pass_in_place(&mut s, 0..n, Dir::Fwd, &mut st, |_, y| y);
         }
     }
 
@@ -535,23 +544,35 @@ impl Biquad {
         })
     }
 
-    /// The recursion over the samples `idx` of `L` signals in place, from
-    /// the state `st` (left at the last sample's); stores `f(lane, y)` and
-    /// carries `y`. The state is a local so that it stays in registers.
+    /// The recursion over the samples `range` of `L` signals in place, in
+    /// the direction `dir` (`Back`: from `range.end − 1` down to
+    /// `range.start`), from the state `st` (left at the last sample's);
+    /// stores `f(lane, y)` and carries `y`. The state is a local so that
+    /// it stays in registers. Every lane is cut to `range` first, so all
+    /// have the length of the first and the loop's indices need no check
+    /// per lane and sample.
     #[inline(always)]
     fn pass_in_place<const L: usize>(
         &self,
         s: &mut [&mut [f64]; L],
-        idx: impl Iterator<Item = usize>,
+        range: std::ops::Range<usize>,
+        dir: Dir,
         st: &mut LaneState<L>,
         f: impl Fn(usize, f64) -> f64,
     ) {
         let mut z = *st;
-        for i in idx {
-            let xs: [f64; L] = std::array::from_fn(|k| s[k][i]);
+        let lanes: [&mut [f64]; L] = s.each_mut().map(|v| &mut v[range.clone()]);
+        let m = lanes[0].len();
+        let lanes: [&mut [f64]; L] = lanes.map(|v| &mut v[..m]);
+        for j in 0..m {
+            let i = match dir {
+                Dir::Fwd => j,
+                Dir::Back => m - 1 - j,
+            };
+            let xs: [f64; L] = std::array::from_fn(|k| lanes[k][i]);
             let ys = self.step(xs, &mut z);
             for k in 0..L {
-                s[k][i] = f(k, ys[k]);
+                lanes[k][i] = f(k, ys[k]);
             }
         }
         *st = z;
