@@ -580,6 +580,37 @@ mod tests {
         assert!(r.phase() > s);
     }
 
+    /// A runner with the look-ahead and one without, from the same state.
+    fn look_ahead_pair(st: &DiscreteState) -> (DiscreteRunner, DiscreteRunner) {
+        let a = DiscreteRunner::new(st).unwrap();
+        let mut b = DiscreteRunner::new(st).unwrap();
+        b.look_ahead = false;
+        (a, b)
+    }
+
+    /// One step of both runners of [`look_ahead_pair`]; panics unless their
+    /// positions, velocities and accelerations have the same bits. Returns
+    /// the position.
+    fn step_pair(
+        a: &mut DiscreteRunner,
+        b: &mut DiscreteRunner,
+        dims: usize,
+        dt: f64,
+        i: usize,
+    ) -> [f64; 4] {
+        let (mut ya, mut va, mut aa) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+        let (mut yb, mut vb, mut ab) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+        a.step(dt, &mut ya[..dims], &mut va[..dims], &mut aa[..dims])
+            .unwrap();
+        b.step(dt, &mut yb[..dims], &mut vb[..dims], &mut ab[..dims])
+            .unwrap();
+        for (x, y) in [(ya, yb), (va, vb), (aa, ab)] {
+            let bits = |v: [f64; 4]| v.map(f64::to_bits);
+            assert_eq!(bits(x), bits(y), "D {dims} step {i}: {x:?} vs {y:?}");
+        }
+        ya
+    }
+
     /// The look-ahead gives the bits of steps without it over long
     /// rollouts: through the walk's exact refresh every 1024 steps (a 6 s
     /// duration keeps `s < 1` for 6000 steps), a goal change, a short `dt`
@@ -589,11 +620,8 @@ mod tests {
         for dims in 1..=4 {
             let values = demo(dims, 900);
             let st = fit_discrete(&values, dims, 6.0, &DmpParams::default()).unwrap();
-            let mut a = DiscreteRunner::new(&st).unwrap();
-            let mut b = DiscreteRunner::new(&st).unwrap();
-            b.look_ahead = false;
-            let (mut ya, mut va, mut aa) = ([0.0; 4], [0.0; 4], [0.0; 4]);
-            let (mut yb, mut vb, mut ab) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+            let (mut a, mut b) = look_ahead_pair(&st);
+            let mut last = [0.0; 4];
             let goal = [0.3, -0.1, 0.2, 0.05];
             let mut reused = 0;
             for i in 0..11300 {
@@ -612,16 +640,10 @@ mod tests {
                 if a.ahead_ds == dt * a.inv_tau {
                     reused += 1;
                 }
-                a.step(dt, &mut ya[..dims], &mut va[..dims], &mut aa[..dims])
-                    .unwrap();
-                b.step(dt, &mut yb[..dims], &mut vb[..dims], &mut ab[..dims])
-                    .unwrap();
-                for (x, y) in [(ya, yb), (va, vb), (aa, ab)] {
-                    let bits = |v: [f64; 4]| v.map(f64::to_bits);
-                    assert_eq!(bits(x), bits(y), "D {dims} step {i}: {x:?} vs {y:?}");
-                }
+                last = step_pair(&mut a, &mut b, dims, dt, i);
             }
             assert!(a.phase() >= 1.0, "the end clamp was reached");
+            assert!(last[..dims].iter().all(|v| v.is_finite()));
             assert!(reused > 11290, "{reused}");
         }
     }
@@ -636,11 +658,8 @@ mod tests {
         for dims in 1..=4 {
             let values = demo(dims, 700);
             let st = fit_discrete(&values, dims, 1.0, &DmpParams::default()).unwrap();
-            let mut a = DiscreteRunner::new(&st).unwrap();
-            let mut b = DiscreteRunner::new(&st).unwrap();
-            b.look_ahead = false;
-            let (mut ya, mut va, mut aa) = ([0.0; 4], [0.0; 4], [0.0; 4]);
-            let (mut yb, mut vb, mut ab) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+            let (mut a, mut b) = look_ahead_pair(&st);
+            let mut last = [0.0; 4];
             let goal = [0.3, -0.1, 0.2, 0.05];
             let mut reused = 0;
             for i in 0..2600 {
@@ -668,22 +687,15 @@ mod tests {
                 } else {
                     assert_ne!(i, 600, "the look-ahead is kept across a duration change");
                 }
-                a.step(dt, &mut ya[..dims], &mut va[..dims], &mut aa[..dims])
-                    .unwrap();
-                b.step(dt, &mut yb[..dims], &mut vb[..dims], &mut ab[..dims])
-                    .unwrap();
+                last = step_pair(&mut a, &mut b, dims, dt, i);
                 if i == 1999 {
                     assert!(a.phase() > 1.0, "the end clamp was reached");
-                }
-                for (x, y) in [(ya, yb), (va, vb), (aa, ab)] {
-                    let bits = |v: [f64; 4]| v.map(f64::to_bits);
-                    assert_eq!(bits(x), bits(y), "D {dims} step {i}: {x:?} vs {y:?}");
                 }
             }
             // The look-ahead was used (all but the first step after each
             // change of ds and the reset).
             assert!(reused > 2550, "{reused}");
-            assert!(ya[..dims].iter().all(|v| v.is_finite()));
+            assert!(last[..dims].iter().all(|v| v.is_finite()));
         }
     }
 }
