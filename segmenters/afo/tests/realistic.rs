@@ -8,7 +8,7 @@
 //! with). Seeds 7 and 11, and the seeds on which a stroke was missed before
 //! the interior-extreme split and the edge repetitions (wiping 1, 3, 6, 14,
 //! 21; sawing 6, 10, 18, 21); every seed 1–25 in
-//! `defaults_on_seeds_1_to_25` (`examples/realistic_report.rs` prints it).
+//! `defaults_on_seeds_1_to_25` (`examples/afo_realistic_report.rs` prints it).
 
 mod common;
 
@@ -133,7 +133,7 @@ fn drilling_without_repeating_force_says_what_was_tried() {
 }
 
 /// Every seed 1–25 of wiping, sawing and drilling at the defaults
-/// (`examples/realistic_report.rs` prints the same per trial; about 25 s
+/// (`examples/afo_realistic_report.rs` prints the same per trial; about 25 s
 /// in a debug build).
 #[test]
 fn defaults_on_seeds_1_to_25() {

@@ -5,7 +5,7 @@
 //! simulator's bounds, and every problem the tests' scoring
 //! (`tests/common`'s `score_trial`, ends within 10 %) finds.
 //!
-//! `cargo run --release -p taskframe-segmenter-afo --example realistic_report`
+//! `cargo run --release -p taskframe-segmenter-afo --example afo_realistic_report`
 //!
 //! `AFO_SEEDS=1-25` or `AFO_SEEDS=3,5` the simulator seeds (default 7,11);
 //! `AFO_TASKS=wiping,sawing,drilling,kinesthetic` the tasks (default all
