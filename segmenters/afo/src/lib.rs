@@ -879,6 +879,37 @@ fn interior_extremes(
     }
 }
 
+/// The window's first kept cycle (earliest start) with `true` and its last
+/// (latest end) with `false`: the anchors of [`edge_pulses`] and
+/// [`edge_repetition`] (none when `here` is empty).
+fn first_and_last(here: &[Cycle]) -> impl Iterator<Item = (Cycle, bool)> + '_ {
+    let first = here.iter().min_by(|x, y| x.start.total_cmp(&y.start));
+    let last = here.iter().max_by(|x, y| x.end.total_cmp(&y.end));
+    [(first, true), (last, false)]
+        .into_iter()
+        .filter_map(|(c, is_before)| Some((*c?, is_before)))
+}
+
+/// A repetition `[s, e]` found beside the kept cycle `anchor`, as a locked
+/// cycle with the anchor's statistics, when it lasts 0.5 to 1.6 times
+/// `reference` (the window's median pulse, or the period) and lies inside
+/// the window `w` (1e-9 s of slack).
+fn edge_cycle(anchor: &Cycle, s: f64, e: f64, reference: f64, w: [f64; 2]) -> Option<Cycle> {
+    let duration = e - s;
+    ((0.5 * reference..=1.6 * reference).contains(&duration)
+        && s >= w[0] - 1e-9
+        && e <= w[1] + 1e-9)
+        .then_some(Cycle {
+            start: s,
+            end: e,
+            stats: CycleStats {
+                duration,
+                ..anchor.stats
+            },
+            locked: true,
+        })
+}
+
 /// Complete pulses of `y` (clock `a + k dt`, rising from the rest) in
 /// `[s, e]`, beside the kept pulse `anchor` (`[start, end]`; the stretch
 /// lies before it when `before`), as `(start, end)` in time order from the
@@ -2104,12 +2135,7 @@ impl AfoSegmenter {
                 let mut durs: Vec<f64> = here.iter().map(|c| c.end - c.start).collect();
                 durs.sort_by(f64::total_cmp);
                 let med = durs.get(durs.len() / 2).copied().unwrap_or(0.0);
-                let first = here.iter().min_by(|x, y| x.start.total_cmp(&y.start));
-                let last = here.iter().max_by(|x, y| x.end.total_cmp(&y.end));
-                for (anchor, is_before) in [(first, true), (last, false)] {
-                    let Some(anchor) = anchor.copied() else {
-                        continue;
-                    };
+                for (anchor, is_before) in first_and_last(here) {
                     let (s, e) = if is_before {
                         (w[0], anchor.start)
                     } else {
@@ -2118,21 +2144,7 @@ impl AfoSegmenter {
                     for (ps, pe) in
                         edge_pulses(&y, a, dt, s, e, [anchor.start, anchor.end], is_before)
                     {
-                        let dur = pe - ps;
-                        if (0.5 * med..=1.6 * med).contains(&dur)
-                            && ps >= w[0] - 1e-9
-                            && pe <= w[1] + 1e-9
-                        {
-                            added.push(Cycle {
-                                start: ps,
-                                end: pe,
-                                stats: CycleStats {
-                                    duration: dur,
-                                    ..anchor.stats
-                                },
-                                locked: true,
-                            });
-                        }
+                        added.extend(edge_cycle(&anchor, ps, pe, med, *w));
                     }
                 }
             }
@@ -2141,13 +2153,7 @@ impl AfoSegmenter {
                 && p.snap
                 && matches!(p.start_at, StartAt::Maximum | StartAt::Minimum)
             {
-                let here = &kept[before..];
-                let first = here.iter().min_by(|x, y| x.start.total_cmp(&y.start));
-                let last = here.iter().max_by(|x, y| x.end.total_cmp(&y.end));
-                for (anchor, is_before) in [(first, true), (last, false)] {
-                    let Some(anchor) = anchor.copied() else {
-                        continue;
-                    };
+                for (anchor, is_before) in first_and_last(&kept[before..]) {
                     let Some((s, e)) = edge_repetition(
                         &y,
                         a,
@@ -2166,21 +2172,7 @@ impl AfoSegmenter {
                     } else {
                         (s, snap(&y, a, dt, e, r, w, p.start_at, range))
                     };
-                    let dur = e - s;
-                    if (0.5 * period_s..=1.6 * period_s).contains(&dur)
-                        && s >= w[0] - 1e-9
-                        && e <= w[1] + 1e-9
-                    {
-                        added.push(Cycle {
-                            start: s,
-                            end: e,
-                            stats: CycleStats {
-                                duration: dur,
-                                ..anchor.stats
-                            },
-                            locked: true,
-                        });
-                    }
+                    added.extend(edge_cycle(&anchor, s, e, period_s, *w));
                 }
             }
             let mut r_rejected = r.rejected;
