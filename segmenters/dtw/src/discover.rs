@@ -826,12 +826,7 @@ mod tests {
     fn fast_period_is_core_period_up_to_rounding() {
         // A sine with a slow drift and xorshift noise, and pure noise.
         let mut s = 88172645463325252u64;
-        let mut noise = move || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut noise = move || crate::test_series::unit(&mut s) - 0.5;
         let v: Vec<f64> = (0..5003)
             .map(|k| (k as f64 * 0.13).sin() + 0.01 * k as f64 / 5003.0 + 0.3 * noise())
             .collect();
@@ -859,12 +854,7 @@ mod tests {
         // features, bit for bit, on every level the CPU has, lengths
         // 0–70 (every remainder of the eight sums).
         let mut s: u64 = 0x2545_f491_4f6c_dd1d;
-        let mut val = move || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut val = move || crate::test_series::unit(&mut s) * 2.0 - 1.0;
         for n in 0..=70 {
             let a: Vec<f64> = (0..n).map(|_| val() * 1e3).collect();
             let b: Vec<f64> = (0..n + 3).map(|_| val() * 1e-2).collect();

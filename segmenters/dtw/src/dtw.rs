@@ -723,12 +723,7 @@ mod tests {
     /// Small deterministic generator (xorshift) for the tests.
     fn series(seed: &mut u64, len: usize) -> Vec<f64> {
         (0..len)
-            .map(|_| {
-                *seed ^= *seed << 13;
-                *seed ^= *seed >> 7;
-                *seed ^= *seed << 17;
-                (*seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-            })
+            .map(|_| crate::test_series::unit(seed) - 0.5)
             .collect()
     }
 

@@ -2409,12 +2409,7 @@ mod tests {
     #[test]
     fn resampling_per_stream_is_the_per_channel_resampling() {
         let mut state = 0x1234_5678_9abc_def1u64;
-        let mut uni = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut uni = move || crate::test_series::unit(&mut state);
         let stream = |rate: f64, names: &[&str], uni: &mut dyn FnMut() -> f64| {
             let mut s = Stream::with_names(names);
             let mut tk = 0.013;

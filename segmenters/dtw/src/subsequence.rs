@@ -566,12 +566,7 @@ mod tests {
         // open and pinned ends, corridors of every width, on every
         // instruction-set level the CPU has.
         let mut s: u64 = 0x9e37_79b9_7f4a_7c15;
-        let mut rnd = move || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            s
-        };
+        let mut rnd = move || crate::test_series::next_u64(&mut s);
         let mut c = Corridor::new();
         let mut checked = 0;
         for round in 0..400 {
